@@ -1,0 +1,144 @@
+"""Env steps per second of every task against raw `mj_step` of the same compiled model.
+
+For each task (and for Gymnasium's ``Ant-v5`` as a peer) this measures, in the same process and
+interleaved in rounds so machine noise hits both alike:
+
+* **env**: ``env.step(actions)`` with pre-drawn uniform random actions (drawing is not timed);
+* **raw**: ``data.ctrl[:] = u; mujoco.mj_step(model, data, nstep=frame_skip)`` on a fresh
+  `MjData` of the *same* compiled model, with the same actions.
+
+and prints the median steps/s of each and their ratio (env / raw). Episodes are made long enough
+(``max_cycles``) that resets are not part of the timing; resets are timed separately.
+
+    python benchmarks/env_throughput.py [--steps 2000] [--rounds 5] [--envs two_ant_reach_v0 ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import gymnasium
+import mujoco
+import numpy as np
+
+import coopskill_envs
+
+
+def _random_action_bank(spaces: dict, steps: int, rng: np.random.Generator) -> list[dict]:
+    return [
+        {a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()} for _ in range(steps)
+    ]
+
+
+def time_env(env, bank: list[dict]) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for actions in bank:
+        env.step(actions)
+        if not env.agents:
+            env.reset()
+    return len(bank) / (time.perf_counter() - start)
+
+
+def time_raw(model: mujoco.MjModel, frame_skip: int, controls: np.ndarray) -> float:
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    start = time.perf_counter()
+    for u in controls:
+        data.ctrl[:] = u
+        mujoco.mj_step(model, data, nstep=frame_skip)
+    return len(controls) / (time.perf_counter() - start)
+
+
+def time_reset(env, repeats: int) -> float:
+    start = time.perf_counter()
+    for seed in range(repeats):
+        env.reset(seed=seed)
+    return repeats / (time.perf_counter() - start)
+
+
+def bench_task(name: str, steps: int, rounds: int) -> dict:
+    module = coopskill_envs.load_env_module(name)
+    env = module.parallel_env(max_cycles=10**9)
+    env.reset(seed=0)
+    spaces = {a: env.action_space(a) for a in env.possible_agents}
+    bank = _random_action_bank(spaces, steps, np.random.default_rng(0))
+    controls = np.zeros((steps, env.model.nu))
+    for t, actions in enumerate(bank):
+        data = mujoco.MjData(env.model)
+        for robot in env.robots:
+            robot.apply_action(data, np.asarray(actions[robot.name], np.float64))
+        controls[t] = data.ctrl
+    env_rates, raw_rates = [], []
+    time_env(env, bank[: steps // 10])  # warm-up
+    for _ in range(rounds):
+        env_rates.append(time_env(env, bank))
+        raw_rates.append(time_raw(env.model, env.frame_skip, controls))
+    resets = time_reset(env, 50)
+    env.close()
+    return _row(name, env_rates, raw_rates, resets)
+
+
+def bench_gymnasium_ant(steps: int, rounds: int) -> dict:
+    env = gymnasium.make("Ant-v5").unwrapped
+    env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (steps, env.action_space.shape[0])).astype(np.float32)
+
+    def time_gym() -> float:
+        env.reset(seed=0)
+        start = time.perf_counter()
+        for a in actions:
+            _, _, terminated, truncated, _ = env.step(a)
+            if terminated or truncated:
+                env.reset()
+        return steps / (time.perf_counter() - start)
+
+    env_rates, raw_rates = [], []
+    for _ in range(rounds):
+        env_rates.append(time_gym())
+        raw_rates.append(time_raw(env.model, env.frame_skip, actions.astype(np.float64)))
+    start = time.perf_counter()
+    for seed in range(50):
+        env.reset(seed=seed)
+    resets = 50 / (time.perf_counter() - start)
+    env.close()
+    return _row("gymnasium Ant-v5 (peer)", env_rates, raw_rates, resets)
+
+
+def _row(name, env_rates, raw_rates, resets) -> dict:
+    env_rate, raw_rate = statistics.median(env_rates), statistics.median(raw_rates)
+    return {"name": name, "env": env_rate, "raw": raw_rate, "ratio": env_rate / raw_rate, "resets": resets}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--steps", type=int, default=2000, help="env steps per timed round")
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds; medians are reported")
+    parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
+    parser.add_argument("--no-peer", action="store_true", help="skip Gymnasium Ant-v5")
+    args = parser.parse_args()
+
+    print(
+        f"machine: {platform.machine()} {platform.processor() or ''} cores={os.cpu_count()} "
+        f"python={platform.python_version()} mujoco={mujoco.__version__} "
+        f"steps/round={args.steps} rounds={args.rounds} (medians)"
+    )
+    rows = [bench_task(name, args.steps, args.rounds) for name in args.envs]
+    if not args.no_peer:
+        rows.append(bench_gymnasium_ant(args.steps, args.rounds))
+    print(f"| env | env steps/s | raw mj_step steps/s | ratio env/raw | resets/s |")
+    print("|---|---:|---:|---:|---:|")
+    for row in rows:
+        print(
+            f"| {row['name']} | {row['env']:,.0f} | {row['raw']:,.0f} | {row['ratio']:.3f} | "
+            f"{row['resets']:,.0f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

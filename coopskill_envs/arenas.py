@@ -1,0 +1,69 @@
+"""Arenas: the static world that robots and task objects are attached to."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from coopskill_envs.robots.base import WORLD_COLLISION_BIT
+
+#: Physics timestep of every floor task, seconds (Gymnasium ``Ant-v5``'s).
+FLOOR_TIMESTEP = 0.01
+#: Half-size of the floor plane, metres.
+FLOOR_HALF_SIZE = 40.0
+
+
+def floor_arena(*, view_radius: float) -> mujoco.MjSpec:
+    """An infinite-looking checker floor with a light and an ``overview`` camera.
+
+    Args:
+        view_radius: radius of the region the ``overview`` camera must show, metres.
+    """
+    spec = mujoco.MjSpec()
+    spec.modelname = "coopskill_floor"
+    spec.compiler.degree = False
+    spec.option.timestep = FLOOR_TIMESTEP
+    # RK4 as in Gymnasium's ant.xml, so the ant behaves as in Ant-v5.
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.visual.global_.offwidth = 1920
+    spec.visual.global_.offheight = 1080
+
+    spec.add_texture(
+        name="skybox", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, rgb1=[0.6, 0.75, 0.9], rgb2=[0.1, 0.1, 0.15],
+        width=256, height=256,
+    )
+    spec.add_texture(
+        name="checker", type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.25, 0.3, 0.35], rgb2=[0.4, 0.45, 0.5],
+        width=256, height=256,
+    )
+    floor_material = spec.add_material(name="floor", reflectance=0.1, texrepeat=[1, 1])
+    floor_material.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "checker"
+    floor_material.texuniform = True
+
+    spec.worldbody.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[FLOOR_HALF_SIZE, FLOOR_HALF_SIZE, 0.1],
+        material="floor", contype=WORLD_COLLISION_BIT, conaffinity=WORLD_COLLISION_BIT, condim=3,
+    )
+    spec.worldbody.add_light(
+        name="sun", pos=[0, 0, 10], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        diffuse=[0.8, 0.8, 0.8], specular=[0.1, 0.1, 0.1], castshadow=True,
+    )
+    distance = 1.6 * view_radius + 3.0
+    pitch = np.deg2rad(55.0)
+    spec.worldbody.add_camera(
+        name="overview",
+        pos=[0.0, -distance * np.cos(pitch), distance * np.sin(pitch)],
+        xyaxes=[1, 0, 0, 0, np.sin(pitch), np.cos(pitch)],
+        fovy=45.0,
+    )
+    return spec
+
+
+def add_goal_marker(spec: mujoco.MjSpec, name: str, *, radius: float, rgba: list[float]) -> None:
+    """A flat disc that only renders (no collision, no mass); moved per episode via its site pos."""
+    spec.worldbody.add_site(
+        name=name, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[radius, 0.005, 0.0],
+        pos=[0.0, 0.0, 0.005], rgba=rgba, group=0,
+    )

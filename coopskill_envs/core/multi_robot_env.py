@@ -1,0 +1,359 @@
+"""The PettingZoo ParallelEnv layer that every coopskill task shares.
+
+A task subclasses :class:`MultiRobotEnv` and supplies the scene (robots plus arena and objects),
+the episode initialisation, the task part of each agent's observation, the goal view used for the
+sparse reward and for Hindsight Experience Replay, and its diagnostics. This base class owns what
+is the same for all tasks:
+
+* the model is composed and compiled once per env instance; ``reset`` resets the `MjData`;
+* ``step`` validates every action *before* touching the simulation, clips finite out-of-range
+  values to the action space, writes all controls and advances ``frame_skip`` physics steps with
+  one `mj_step` call;
+* per-agent observations are the robot's proprioception followed by the task part;
+* a physics blow-up (MuJoCo's bad qpos/qvel/qacc warnings) ends the episode as truncated with
+  ``info[agent]["physics_unstable"] = True``; the next ``reset`` starts cleanly;
+* spaces are created once and the same objects are returned on every call;
+* ``state()`` / ``state_space`` give the global state for centralised critics;
+* ``render_mode`` ``"rgb_array"`` and ``"human"`` through Gymnasium's `MujocoRenderer`;
+* instances pickle (`EzPickle`: the copy is rebuilt from the constructor arguments, as a fresh env).
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, ClassVar
+
+import gymnasium
+import mujoco
+import numpy as np
+from gymnasium.utils import EzPickle, seeding
+from pettingzoo import ParallelEnv
+
+from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.errors import ActionError, UnknownAgentError
+from coopskill_envs.robots.base import Robot
+
+#: MuJoCo warnings that mean the state is no longer physical.
+_INSTABILITY_WARNINGS = np.array(
+    [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC],
+    dtype=np.intp,
+)
+_CASTABLE_KINDS = frozenset("biuf")
+
+RENDER_MODES = ("human", "rgb_array")
+
+
+class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
+    """Base class of the coopskill tasks; see the module docstring for what it provides.
+
+    Args:
+        robots: the robots, one per agent, in agent order; their names are the agent names.
+        frame_skip: physics steps per env step.
+        max_cycles: env steps after which the episode is truncated.
+        render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
+        width: rendered image width, pixels.
+        height: rendered image height, pixels.
+        camera_name: the scene camera used for rendering.
+        ezpickle_kwargs: the subclass's constructor arguments, so that pickling rebuilds it.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {
+        "name": "multi_robot_env",
+        "render_modes": list(RENDER_MODES),
+        "render_fps": 20,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        *,
+        robots: Sequence[Robot],
+        frame_skip: int,
+        max_cycles: int,
+        render_mode: str | None,
+        width: int,
+        height: int,
+        camera_name: str,
+        ezpickle_kwargs: Mapping[str, Any],
+    ) -> None:
+        EzPickle.__init__(self, **ezpickle_kwargs)
+        check_positive_int("frame_skip", frame_skip)
+        check_positive_int("max_cycles", max_cycles)
+        check_positive_int("width", width)
+        check_positive_int("height", height)
+        if render_mode is not None and render_mode not in RENDER_MODES:
+            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, got {render_mode!r}")
+        self.frame_skip = int(frame_skip)
+        self.max_cycles = int(max_cycles)
+        self.render_mode = render_mode
+        self._width, self._height, self._camera_name = int(width), int(height), camera_name
+
+        self.robots = tuple(robots)
+        self.possible_agents = [robot.name for robot in self.robots]
+        self.agents: list[str] = []
+        self._agent_keys = frozenset(self.possible_agents)
+
+        scene = self._build_scene()
+        for robot in self.robots:
+            robot.attach(scene)
+        self.model = scene.compile()
+        self.data = mujoco.MjData(self.model)
+        self._warning_numbers = self.data.warning.number
+        for robot in self.robots:
+            robot.bind(self.model)
+        self._bind_task()
+
+        self.dt = self.model.opt.timestep * self.frame_skip
+        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self.dt))}
+
+        self._action_spaces = {robot.name: robot.action_space for robot in self.robots}
+        self._action_dim = self.robots[0].action_space.shape[0]
+        if any(r.action_space.shape != (self._action_dim,) for r in self.robots):
+            raise ValueError("all robots of one task must share one action shape")
+        self._action_low = np.stack([r.action_space.low for r in self.robots]).astype(np.float64)
+        self._action_high = np.stack([r.action_space.high for r in self.robots]).astype(np.float64)
+        self._action_buffer = np.zeros((len(self.robots), self._action_dim))
+
+        self._observation_spaces = {
+            robot.name: gymnasium.spaces.Box(
+                -np.inf, np.inf, (robot.proprioception_size + self.task_observation_size,), np.float64
+            )
+            for robot in self.robots
+        }
+        self.state_space = gymnasium.spaces.Box(
+            -np.inf, np.inf, (self.model.nq + self.model.nv + self.task_state_size,), np.float64
+        )
+
+        self._np_random, self._np_random_seed = seeding.np_random(None)
+        self._cycle = 0
+        self._renderer = None
+
+    # ------------------------------------------------------------------------------------------
+    # What a task supplies
+    # ------------------------------------------------------------------------------------------
+    @abc.abstractmethod
+    def _build_scene(self) -> mujoco.MjSpec:
+        """The arena and task objects, before the robots are attached."""
+
+    def _bind_task(self) -> None:
+        """Resolve the task's own names (objects, sites) in :attr:`model`; called once."""
+
+    @property
+    @abc.abstractmethod
+    def task_observation_size(self) -> int:
+        """Length of the task part of each agent's observation."""
+
+    @property
+    @abc.abstractmethod
+    def task_state_size(self) -> int:
+        """Length of the task part of :meth:`state` (after qpos and qvel)."""
+
+    @abc.abstractmethod
+    def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
+        """Sample goals and object poses, and write non-robot initial state into :attr:`data`."""
+
+    @abc.abstractmethod
+    def _task_observations(self) -> np.ndarray:
+        """The task part of every agent's observation, ``(n_agents, task_observation_size)``."""
+
+    @abc.abstractmethod
+    def _task_state(self) -> np.ndarray:
+        """The task part of the global state."""
+
+    @abc.abstractmethod
+    def achieved_goal(self) -> np.ndarray:
+        """The achieved part of the goal view, a new array."""
+
+    @abc.abstractmethod
+    def desired_goal(self) -> np.ndarray:
+        """The desired part of the goal view, a new array."""
+
+    @abc.abstractmethod
+    def compute_reward(
+        self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any
+    ) -> np.ndarray | float:
+        """Vectorised sparse reward over ``(..., goal_size)`` arrays; equals the env's own reward."""
+
+    def _after_physics_step(self) -> None:
+        """Per-step bookkeeping of the task (contact statistics, ...), after the physics step."""
+
+    @abc.abstractmethod
+    def _task_info(self) -> dict[str, Any]:
+        """Diagnostics shared by all agents, added to every ``info[agent]``."""
+
+    def _agent_infos(self) -> list[dict[str, Any]]:
+        """Diagnostics of each agent (one dict per agent, in agent order), added to its info."""
+        return [{} for _ in self.robots]
+
+    # ------------------------------------------------------------------------------------------
+    # PettingZoo API
+    # ------------------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        try:
+            return self._observation_spaces[agent]
+        except KeyError:
+            raise UnknownAgentError(agent, self.possible_agents) from None
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Box:
+        try:
+            return self._action_spaces[agent]
+        except KeyError:
+            raise UnknownAgentError(agent, self.possible_agents) from None
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The generator that ``reset(seed=...)`` sets; all of the env's randomness comes from it."""
+        return self._np_random
+
+    def reset(
+        self, seed: int | None = None, options: Mapping[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self._np_random, self._np_random_seed = seeding.np_random(seed)
+        mujoco.mj_resetData(self.model, self.data)
+        for robot in self.robots:
+            robot.reset(self.model, self.data, self._np_random)
+        self._initialize_episode(self._np_random, options or {})
+        mujoco.mj_forward(self.model, self.data)
+        self._warning_counts = self._instability_warning_count()
+        self._cycle = 0
+        self.agents = list(self.possible_agents)
+        infos = self._infos(success=self._evaluate_success(), physics_unstable=False)
+        if self.render_mode == "human":
+            self.render()
+        return self._observations(), infos
+
+    def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        self._validate_actions(actions)
+        for robot, action in zip(self.robots, self._action_buffer):
+            robot.apply_action(self.data, action)
+        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+        self._cycle += 1
+
+        warnings = self._instability_warning_count()
+        physics_unstable = warnings != self._warning_counts
+        self._warning_counts = warnings
+        if not physics_unstable:
+            self._after_physics_step()
+        success = self._evaluate_success() and not physics_unstable
+        reward = 1.0 if success else 0.0
+        terminated = success and self._terminates_on_success()
+        truncated = physics_unstable or (self._cycle >= self.max_cycles and not terminated)
+
+        agents = self.possible_agents
+        observations = self._observations()
+        rewards = dict.fromkeys(agents, reward)
+        terminations = dict.fromkeys(agents, terminated)
+        truncations = dict.fromkeys(agents, truncated)
+        infos = self._infos(success=success, physics_unstable=physics_unstable)
+        if terminated or truncated:
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        return np.concatenate((self.data.qpos, self.data.qvel, self._task_state()))
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        if self._renderer is None:
+            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+            self._renderer = MujocoRenderer(
+                self.model,
+                self.data,
+                width=self._width,
+                height=self._height,
+                camera_name=self._camera_name,
+                max_geom=2000,
+            )
+        return self._renderer.render(self.render_mode)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    # ------------------------------------------------------------------------------------------
+    # Internals
+    # ------------------------------------------------------------------------------------------
+    def _terminates_on_success(self) -> bool:
+        return bool(getattr(self, "terminate_on_success", True))
+
+    def _evaluate_success(self) -> bool:
+        """Whether the current state succeeds; called once per step, before observations and infos.
+
+        A task may override it to compute (and keep for `_task_info`) intermediate quantities,
+        provided the answer is exactly ``compute_reward(achieved_goal(), desired_goal()) > 0``.
+        """
+        return bool(self.compute_reward(self.achieved_goal(), self.desired_goal(), None) > 0.0)
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        data = self.data
+        task = self._task_observations()
+        return {
+            robot.name: np.concatenate((robot.proprioception(data), task[i]))
+            for i, robot in enumerate(self.robots)
+        }
+
+    def _infos(self, *, success: bool, physics_unstable: bool) -> dict[str, dict[str, Any]]:
+        shared = self._task_info()
+        shared["is_success"] = success
+        shared["physics_unstable"] = physics_unstable
+        shared["cycle"] = self._cycle
+        return {
+            agent: {**shared, **own} for agent, own in zip(self.possible_agents, self._agent_infos())
+        }
+
+    def _instability_warning_count(self) -> bytes:
+        # data.warning.number is a view into MjData, read without building Python objects.
+        return self._warning_numbers.take(_INSTABILITY_WARNINGS).tobytes()
+
+    def _validate_actions(self, actions: Mapping[str, Any]) -> None:
+        """Check every agent's action and copy it, clipped, into the action buffer.
+
+        Raises before anything is written to the simulation, so a bad action leaves the state
+        exactly as it was.
+        """
+        if not isinstance(actions, Mapping):
+            raise ActionError(
+                f"actions must be a dict mapping agent names to arrays, got {type(actions).__name__}"
+            )
+        if actions.keys() != self._agent_keys:
+            missing = sorted(self._agent_keys - actions.keys())
+            unknown = sorted(set(actions.keys()) - self._agent_keys, key=str)
+            raise ActionError(
+                f"actions must have exactly the keys {self.possible_agents}; "
+                f"missing {missing}, unknown {unknown}"
+            )
+        buffer = self._action_buffer
+        expected = (self._action_dim,)
+        for i, agent in enumerate(self.possible_agents):
+            action = np.asarray(actions[agent])
+            if action.shape != expected:
+                raise ActionError(
+                    f"agent {agent!r}: action has shape {action.shape}, expected {expected}"
+                )
+            if action.dtype.kind not in _CASTABLE_KINDS or action.dtype.itemsize > 8:
+                raise ActionError(
+                    f"agent {agent!r}: action has dtype {action.dtype}, expected a real number type "
+                    "that casts safely to float64"
+                )
+            buffer[i] = action
+        # One reduction finds any NaN/inf (a finite sum can also overflow, hence the second look).
+        if not math.isfinite(buffer.sum()) and not np.isfinite(buffer).all():
+            bad = self.possible_agents[int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])]
+            raise ActionError(
+                f"agent {bad!r}: action has non-finite values "
+                f"{np.asarray(actions[bad]).tolist()}, expected finite numbers"
+            )
+        np.minimum(buffer, self._action_high, out=buffer)
+        np.maximum(buffer, self._action_low, out=buffer)
+

@@ -1,0 +1,152 @@
+"""The quadruped ant, taken from Gymnasium's bundled ``ant.xml`` (the model of ``Ant-v5``).
+
+One source for the model: the file is read from the installed Gymnasium package and attached
+with `mujoco.MjSpec`; its floor and light are dropped (the arena brings its own) and its collision
+bits are set per robot (see :func:`coopskill_envs.robots.base.robot_collision_bits`). Masses,
+gears (150), joint ranges, damping and armature are Gymnasium's.
+
+Proprioception (27 numbers, the layout of ``Ant-v5`` with ``exclude_current_positions_from_observation``
+and without contact forces):
+
+===== ======================================================= =========
+index  quantity                                                unit
+===== ======================================================= =========
+0      torso height z                                          m
+1-4    torso orientation quaternion (w, x, y, z), world frame
+5-12   hip and ankle angles, legs 1..4 (hip_1, ankle_1, ...)   rad
+13-15  torso linear velocity (x, y, z), world frame            m/s
+16-18  torso angular velocity, local frame                     rad/s
+19-26  hip and ankle angular velocities                        rad/s
+===== ======================================================= =========
+
+The torso's x-y position is left out on purpose: a skill learnt by one ant then acts the same
+wherever the ant stands, which is what lets a primitive trained alone act inside a two-ant task.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from importlib import resources
+
+import gymnasium
+import mujoco
+import numpy as np
+
+from coopskill_envs.robots.base import Robot, robot_collision_bits
+
+ANT_XML = resources.files("gymnasium.envs.mujoco") / "assets" / "ant.xml"
+ANT_ACTION_DIM = 8
+ANT_PROPRIOCEPTION_SIZE = 27
+#: Torso height above its feet in the model's rest pose, metres.
+ANT_TORSO_HEIGHT = 0.75
+#: Furthest reach of a leg tip from the torso centre in the rest pose, metres (hip + thigh + shin).
+ANT_LEG_REACH = float(np.hypot(0.8, 0.8))
+
+
+def _load_ant_spec() -> mujoco.MjSpec:
+    spec = mujoco.MjSpec.from_file(str(ANT_XML))
+    spec.delete(spec.geom("floor"))
+    for light in list(spec.lights):
+        spec.delete(light)
+    return spec
+
+
+class Ant(Robot):
+    """Gymnasium's ant as a composable robot.
+
+    Args:
+        name: agent name and element prefix.
+        index: robot index in the scene (selects its collision bit).
+        base_pos: x-y(-z) position of the torso's spawn point on the floor, metres.
+        base_yaw: initial heading, radians.
+        reset_noise_scale: half-width of the uniform noise added to the joint angles and the
+            scale of the Gaussian noise on the velocities at reset (``Ant-v5``'s default 0.1).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        *,
+        index: int,
+        base_pos: Sequence[float],
+        base_yaw: float = 0.0,
+        reset_noise_scale: float = 0.1,
+    ) -> None:
+        super().__init__(name, index=index, base_pos=base_pos, base_yaw=base_yaw)
+        if not np.isfinite(reset_noise_scale) or reset_noise_scale < 0:
+            raise ValueError(f"reset_noise_scale must be finite and >= 0, got {reset_noise_scale}")
+        self.reset_noise_scale = float(reset_noise_scale)
+        self._action_space = gymnasium.spaces.Box(-1.0, 1.0, (ANT_ACTION_DIM,), np.float32)
+
+    def attach(self, scene: mujoco.MjSpec) -> None:
+        ant = _load_ant_spec()
+        contype, conaffinity = robot_collision_bits(self.index)
+        for geom in ant.geoms:
+            geom.contype = contype
+            geom.conaffinity = conaffinity
+        pos = np.zeros(3)
+        pos[: len(self.base_pos)] = self.base_pos
+        frame = scene.worldbody.add_frame(
+            pos=pos, quat=[np.cos(self.base_yaw / 2), 0.0, 0.0, np.sin(self.base_yaw / 2)]
+        )
+        frame.attach_body(ant.body("torso"), self.prefix, "")
+
+    def bind(self, model: mujoco.MjModel) -> None:
+        root = model.joint(f"{self.prefix}root")
+        self.torso_body = model.body(f"{self.prefix}torso").id
+        qpos_start, qvel_start = int(root.qposadr[0]), int(root.dofadr[0])
+        # The ant's joints are consecutive in the compiled model: a free joint then 8 hinges.
+        self.qpos_index = np.arange(qpos_start, qpos_start + 15)
+        self.qvel_index = np.arange(qvel_start, qvel_start + 14)
+        actuators = [
+            i for i in range(model.nu)
+            if model.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
+            and model.jnt_bodyid[model.actuator_trnid[i, 0]] in self._subtree(model)
+        ]
+        if len(actuators) != ANT_ACTION_DIM:
+            raise RuntimeError(f"{self.name}: found {len(actuators)} actuators, expected 8")
+        self.ctrl_index = np.asarray(actuators)
+        self._xy_slice = slice(qpos_start, qpos_start + 2)
+        self._proprio_qpos_slice = slice(qpos_start + 2, qpos_start + 15)
+        self._qvel_slice = slice(qvel_start, qvel_start + 14)
+        self._bound = True
+
+    def _subtree(self, model: mujoco.MjModel) -> set[int]:
+        return {b for b in range(model.nbody) if model.body_rootid[b] == self.torso_body}
+
+    def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:
+        self._require_bound()
+        s = self.reset_noise_scale
+        data.qpos[self.qpos_index] = model.qpos0[self.qpos_index] + rng.uniform(-s, s, 15)
+        data.qvel[self.qvel_index] = s * rng.standard_normal(14)
+
+    @property
+    def action_space(self) -> gymnasium.spaces.Box:
+        return self._action_space
+
+    @property
+    def proprioception_size(self) -> int:
+        return ANT_PROPRIOCEPTION_SIZE
+
+    def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
+        data.ctrl[self.ctrl_index] = action
+
+    def proprioception(self, data: mujoco.MjData) -> np.ndarray:
+        return np.concatenate((data.qpos[self._proprio_qpos_slice], data.qvel[self._qvel_slice]))
+
+    def position(self, data: mujoco.MjData) -> np.ndarray:
+        # The free joint sits at the torso origin, so qpos is the torso position after the step
+        # (data.xpos would lag by one substep: mj_step computes kinematics before integrating).
+        return data.qpos[self._xy_slice]
+
+    def linear_velocity(self, data: mujoco.MjData) -> np.ndarray:
+        """Torso x-y velocity in the world frame, m/s (a view)."""
+        return data.qvel[self.qvel_index[:2]]
+
+    def is_flipped(self, data: mujoco.MjData) -> bool:
+        """True when the torso's up axis points below the horizon (the ant is on its back).
+
+        Read from ``data.xmat``, which lags the state by one physics substep (0.01 s) after
+        `mj_step`; a flip flag can afford that.
+        """
+        return bool(data.xmat[self.torso_body, 8] < 0.0)

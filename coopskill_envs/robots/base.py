@@ -1,0 +1,105 @@
+"""The contract every robot model follows, so that tasks compose robots without knowing their insides.
+
+A robot is attached to a scene `mujoco.MjSpec` under a name prefix (``ant_0/``), then bound to the
+compiled `mujoco.MjModel`: binding resolves every name once into index arrays, so that the per-step
+work (reading proprioception, writing the action) is array indexing only.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+
+import gymnasium
+import mujoco
+import numpy as np
+
+#: Collision bit shared by the floor, the table and the objects; every robot touches it.
+WORLD_COLLISION_BIT = 1
+
+
+def robot_collision_bits(index: int) -> tuple[int, int]:
+    """Return ``(contype, conaffinity)`` for the robot with this index.
+
+    Robot ``i`` owns bit ``2 + i``: its geoms carry that bit and the world bit in ``contype`` and
+    every *other* robot's bit in ``conaffinity``. Two robots collide with each other and with the
+    world, while a robot's own limbs do not collide among themselves (the convention the single-ant
+    model assumes: its geoms have ``conaffinity="0"``).
+    """
+    if not 0 <= index < 8:
+        raise ValueError(f"robot index must be in [0, 8), got {index}")
+    own_bit = 1 << (index + 1)
+    all_robot_bits = sum(1 << (i + 1) for i in range(8))
+    return WORLD_COLLISION_BIT | own_bit, all_robot_bits & ~own_bit
+
+
+#: ``conaffinity`` for world objects (bars, boxes): they touch the floor and every robot.
+OBJECT_CONAFFINITY = WORLD_COLLISION_BIT | sum(1 << (i + 1) for i in range(8))
+
+
+class Robot(abc.ABC):
+    """One robot in a scene: model building, binding to the compiled model, control and sensing.
+
+    Args:
+        name: the agent name, also the prefix of every element of the robot (``name + "/"``).
+        index: the robot's index in the scene; it selects its collision bit.
+        base_pos: where the robot's base frame is placed in the world, metres.
+        base_yaw: rotation of the base frame about the world z axis, radians.
+    """
+
+    def __init__(
+        self, name: str, *, index: int, base_pos: Sequence[float], base_yaw: float = 0.0
+    ) -> None:
+        self.name = name
+        self.index = index
+        self.base_pos = np.asarray(base_pos, dtype=np.float64)
+        self.base_yaw = float(base_yaw)
+        self._bound = False
+
+    @property
+    def prefix(self) -> str:
+        return f"{self.name}/"
+
+    # --- model building -----------------------------------------------------------------------
+    @abc.abstractmethod
+    def attach(self, scene: mujoco.MjSpec) -> None:
+        """Add the robot's bodies, joints and actuators to ``scene`` under :attr:`prefix`."""
+
+    # --- binding ------------------------------------------------------------------------------
+    @abc.abstractmethod
+    def bind(self, model: mujoco.MjModel) -> None:
+        """Resolve names to index arrays in the compiled ``model``; called once per env."""
+
+    # --- per-episode --------------------------------------------------------------------------
+    @abc.abstractmethod
+    def reset(
+        self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator
+    ) -> None:
+        """Write the robot's initial state into ``data`` (before `mj_forward`)."""
+
+    # --- per-step -----------------------------------------------------------------------------
+    @property
+    @abc.abstractmethod
+    def action_space(self) -> gymnasium.spaces.Box:
+        """The agent's action space; the same object on every call."""
+
+    @property
+    @abc.abstractmethod
+    def proprioception_size(self) -> int:
+        """Length of :meth:`proprioception`."""
+
+    @abc.abstractmethod
+    def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
+        """Write an action, already validated and clipped to :attr:`action_space`, into ``data``."""
+
+    @abc.abstractmethod
+    def proprioception(self, data: mujoco.MjData) -> np.ndarray:
+        """The robot's own sensing, in the layout its single-robot skill env uses (a new array)."""
+
+    @abc.abstractmethod
+    def position(self, data: mujoco.MjData) -> np.ndarray:
+        """World x-y position of the part that does the task (torso, gripper), a view."""
+
+    def _require_bound(self) -> None:
+        if not self._bound:
+            raise RuntimeError(f"robot {self.name!r} is not bound to a compiled model yet")

@@ -1,0 +1,80 @@
+"""Seeded random rollouts of a task, printing success and episode statistics.
+
+    python -m coopskill_envs.rollout --env two_ant_reach_v0 --episodes 5 --seed 0
+
+The actions come from a generator seeded with ``--seed`` and the env is reset with ``seed + episode``,
+so the printed numbers are the same on every run of the same version.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+import coopskill_envs
+
+
+def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> list[dict]:
+    """Run ``episodes`` uniformly random episodes; one dict of statistics per episode."""
+    if episodes <= 0:
+        raise ValueError(f"episodes must be a positive integer, got {episodes}")
+    env = coopskill_envs.load_env_module(name).parallel_env(**env_kwargs)
+    rng = np.random.default_rng(seed)
+    stats = []
+    for episode in range(episodes):
+        env.reset(seed=seed + episode)
+        length, total_reward, info, truncated = 0, 0.0, {}, {}
+        start = time.perf_counter()
+        while env.agents:
+            actions = {
+                agent: rng.uniform(env.action_space(agent).low, env.action_space(agent).high)
+                for agent in env.agents
+            }
+            _, rewards, _, truncated, infos = env.step(actions)
+            length += 1
+            total_reward += rewards[env.possible_agents[0]]
+            info = infos[env.possible_agents[0]]
+        stats.append(
+            {
+                "episode": episode,
+                "steps": length,
+                "return": total_reward,
+                "success": bool(info.get("is_success", False)),
+                "truncated": bool(truncated[env.possible_agents[0]]),
+                "physics_unstable": bool(info.get("physics_unstable", False)),
+                "steps_per_s": length / (time.perf_counter() - start),
+                **{k: v for k, v in info.items() if isinstance(v, (float, np.ndarray)) and k != "torso_xy"},
+            }
+        )
+    env.close()
+    return stats
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
+    parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")
+    parser.add_argument("--max-cycles", type=int, default=None, help="override the task's episode length")
+    args = parser.parse_args(argv)
+    kwargs = {} if args.max_cycles is None else {"max_cycles": args.max_cycles}
+    stats = random_rollouts(args.env, episodes=args.episodes, seed=args.seed, **kwargs)
+    np.set_printoptions(precision=3, suppress=True)
+    for row in stats:
+        extras = " ".join(f"{k}={v}" for k, v in row.items() if k not in _BASIC)
+        print(
+            f"episode {row['episode']}: steps={row['steps']} return={row['return']:.1f} "
+            f"success={row['success']} truncated={row['truncated']} "
+            f"unstable={row['physics_unstable']} ({row['steps_per_s']:.0f} steps/s) {extras}"
+        )
+    success_rate = np.mean([row["success"] for row in stats])
+    print(f"{args.env}: random policy success rate {success_rate:.2f} over {len(stats)} episodes")
+
+
+_BASIC = {"episode", "steps", "return", "success", "truncated", "physics_unstable", "steps_per_s"}
+
+if __name__ == "__main__":
+    main()

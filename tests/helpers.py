@@ -1,0 +1,51 @@
+"""Small helpers used by several test modules."""
+
+from __future__ import annotations
+
+import hashlib
+from typing import Any
+
+import numpy as np
+
+
+def random_actions(env, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Uniform actions in each agent's box, drawn from ``rng`` (not from the spaces' own seeds)."""
+    return {
+        agent: rng.uniform(env.action_space(agent).low, env.action_space(agent).high).astype(
+            env.action_space(agent).dtype
+        )
+        for agent in env.agents
+    }
+
+
+def info_fingerprint(info: dict[str, Any]) -> list:
+    """A comparable, bitwise-faithful form of one agent's info dict."""
+    items = []
+    for key in sorted(info):
+        value = info[key]
+        if isinstance(value, np.ndarray):
+            items.append((key, value.dtype.str, value.shape, value.tobytes()))
+        else:
+            items.append((key, repr(value)))
+    return items
+
+
+def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None = None) -> str:
+    """SHA-256 of the observations, rewards, flags and infos of a seeded random rollout."""
+    env = env_module.parallel_env(**(env_kwargs or {}))
+    rng = np.random.default_rng(seed)
+    digest = hashlib.sha256()
+    observations, infos = env.reset(seed=seed)
+    episode = 0
+    for _ in range(steps):
+        if not env.agents:
+            episode += 1
+            observations, infos = env.reset(seed=seed + episode)
+        observations, rewards, terminations, truncations, infos = env.step(random_actions(env, rng))
+        for agent in env.possible_agents:
+            digest.update(observations[agent].tobytes())
+            digest.update(np.float64(rewards[agent]).tobytes())
+            digest.update(bytes([terminations[agent], truncations[agent]]))
+            digest.update(repr(info_fingerprint(infos[agent])).encode())
+    env.close()
+    return digest.hexdigest()
