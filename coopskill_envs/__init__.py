@@ -50,10 +50,29 @@ def _register_with_pettingzoo() -> None:
             register("aec", env_id, entry_point=f"{module}:env")
 
 
+def hierarchy_env_id(name: str) -> str:
+    """Gymnasium id of a task's skill-hierarchy env: ``two_ant_reach_v0`` -> ``coopskill/TwoAntReachSkills-v0``."""
+    base, _, version = name.rpartition("_v")
+    return f"{NAMESPACE}/{''.join(part.capitalize() for part in base.split('_'))}Skills-v{version}"
+
+
+def _register_hierarchy_envs() -> None:
+    import gymnasium
+
+    for name in _ENV_MODULES:
+        env_id = hierarchy_env_id(name)
+        if env_id not in gymnasium.registry:
+            # A string entry point: torch and the primitives load only when the env is made.
+            gymnasium.register(
+                env_id, entry_point="baselines.hierarchy:SkillHierarchyEnv", kwargs={"task": name}
+            )
+
+
 _register_with_pettingzoo()
+_register_hierarchy_envs()
 
 for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name
 
-__all__ = ["NAMESPACE", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]
+__all__ = ["NAMESPACE", "hierarchy_env_id", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]

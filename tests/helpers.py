@@ -49,3 +49,24 @@ def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None
             digest.update(repr(info_fingerprint(infos[agent])).encode())
     env.close()
     return digest.hexdigest()
+
+
+class LinearPrimitive:
+    """A stand-in skill primitive: ``tanh(W [obs, z])`` with fixed seeded weights.
+
+    It has the attributes of `primitives.SkillPolicy` so the hierarchy can be tested without
+    trained weights; ``gain`` on the skill part makes different skills act differently.
+    """
+
+    def __init__(self, *, robot: str = "ant", obs_size: int = 27, action_size: int = 8,
+                 skill_dim: int = 2, seed: int = 0) -> None:
+        self.robot, self.obs_size, self.action_size, self.skill_dim = robot, obs_size, action_size, skill_dim
+        rng = np.random.default_rng(seed)
+        self.weights = rng.normal(0, 0.3, (obs_size + skill_dim, action_size))
+        self.weights[obs_size:] *= 5.0
+
+    def __call__(self, observation, z):
+        obs = np.atleast_2d(observation)
+        skill = np.broadcast_to(np.atleast_2d(z), (obs.shape[0], self.skill_dim))
+        action = np.tanh(np.concatenate((obs, skill), axis=1) @ self.weights).astype(np.float32)
+        return action[0] if np.ndim(observation) == 1 else action

@@ -63,6 +63,8 @@ class Ant(Robot):
             scale of the Gaussian noise on the velocities at reset (``Ant-v5``'s default 0.1).
     """
 
+    kind = "ant"
+
     def __init__(
         self,
         name: str,

@@ -47,6 +47,9 @@ class Robot(abc.ABC):
         base_yaw: rotation of the base frame about the world z axis, radians.
     """
 
+    #: Which skill primitive fits this robot (``primitives.load(kind)``).
+    kind: str = ""
+
     def __init__(
         self, name: str, *, index: int, base_pos: Sequence[float], base_yaw: float = 0.0
     ) -> None:

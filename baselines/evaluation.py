@@ -1,0 +1,191 @@
+"""What every trainer in `baselines` shares: seeded evaluation, learning-curve files, videos.
+
+Evaluation is deterministic and on a fixed set of episode seeds, so that two methods (or two
+checkpoints) are compared on the same goal layouts. An episode counts as a success when the task's
+success condition held at the end of any step (for the hierarchy, of any skill interval); the
+fraction still successful at the last step is reported beside it.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+#: Episode seeds of evaluation: far from the training seeds (which count up from the run's seed).
+EVAL_SEED_BASE = 1_000_000
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    """Success statistics of one evaluation."""
+
+    success_rate: float
+    """fraction of episodes in which the goal was reached at some step, in [0, 1]"""
+    final_success_rate: float
+    """fraction of episodes that ended in a successful state, in [0, 1]"""
+    mean_return: float
+    """mean undiscounted return (sparse: steps spent in success)"""
+    mean_cooperation: float | None
+    """mean over episodes of the smaller robot's contact share, where the task reports one"""
+    episodes: int
+    """number of evaluated episodes"""
+
+
+def eval_seeds(episodes: int) -> list[int]:
+    """The fixed episode seeds of an evaluation with ``episodes`` episodes."""
+    return [EVAL_SEED_BASE + i for i in range(episodes)]
+
+
+def evaluate(
+    predict: Callable[[Any], np.ndarray], env, *, episodes: int, render: Callable | None = None
+) -> EvalResult:
+    """Run ``episodes`` episodes with ``predict(observation) -> action`` on the fixed seeds."""
+    reached, final, returns, cooperation = [], [], [], []
+    for seed in eval_seeds(episodes):
+        observation, _ = env.reset(seed=seed)
+        done, total, ever, info = False, 0.0, False, {}
+        while not done:
+            observation, reward, terminated, truncated, info = env.step(predict(observation))
+            total += float(reward)
+            ever |= bool(info.get("is_success", False))
+            done = terminated or truncated
+            if render is not None:
+                render()
+        reached.append(ever)
+        final.append(bool(info.get("is_success", False)))
+        returns.append(total)
+        share = _cooperation_share(info)
+        if share is not None:
+            cooperation.append(share)
+    return EvalResult(
+        success_rate=float(np.mean(reached)),
+        final_success_rate=float(np.mean(final)),
+        mean_return=float(np.mean(returns)),
+        mean_cooperation=float(np.mean(cooperation)) if cooperation else None,
+        episodes=episodes,
+    )
+
+
+def _cooperation_share(info: dict) -> float | None:
+    task_info = info.get("task_info", info)
+    shares = task_info.get("contact_impulse_share") if isinstance(task_info, dict) else None
+    if shares is None:
+        return None
+    return float(np.min(shares))
+
+
+class SuccessEvalCallback(BaseCallback):
+    """Evaluate every ``eval_freq`` env steps; log ``eval/success_rate`` and keep a curve.
+
+    Args:
+        eval_env: the env to evaluate on (separate from the training env).
+        eval_freq: training env steps (the trainer's own steps) between evaluations.
+        episodes: evaluation episodes (fixed seeds, deterministic actions).
+        steps_per_env_step: low-level env steps per trainer step, to plot against env steps.
+        curve_path: CSV file written (atomically) after each evaluation.
+    """
+
+    def __init__(self, eval_env, *, eval_freq: int, episodes: int, steps_per_env_step: Callable[[], int],
+                 curve_path: Path, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self.eval_env, self.eval_freq, self.episodes = eval_env, eval_freq, episodes
+        self.low_level_steps = steps_per_env_step
+        self.curve_path = Path(curve_path)
+        self.rows: list[dict[str, Any]] = []
+
+    def _on_training_start(self) -> None:
+        self._evaluate()
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.eval_freq == 0:
+            self._evaluate()
+        return True
+
+    def _on_training_end(self) -> None:
+        if not self.rows or self.rows[-1]["timesteps"] != self.num_timesteps:
+            self._evaluate()
+
+    def _evaluate(self) -> None:
+        result = evaluate(
+            lambda obs: self.model.predict(obs, deterministic=True)[0], self.eval_env, episodes=self.episodes
+        )
+        row = {
+            "timesteps": self.num_timesteps,
+            "low_level_steps": self.low_level_steps(),
+            "success_rate": result.success_rate,
+            "final_success_rate": result.final_success_rate,
+            "mean_return": result.mean_return,
+            "mean_cooperation": result.mean_cooperation,
+        }
+        self.rows.append(row)
+        self.logger.record("eval/success_rate", result.success_rate)
+        self.logger.record("eval/final_success_rate", result.final_success_rate)
+        self.logger.record("eval/mean_return", result.mean_return)
+        self.logger.record("eval/low_level_steps", row["low_level_steps"])
+        if result.mean_cooperation is not None:
+            self.logger.record("eval/min_contact_share", result.mean_cooperation)
+        self.logger.dump(self.num_timesteps)
+        write_curve(self.curve_path, self.rows)
+
+
+def write_curve(path: Path, rows: Sequence[dict[str, Any]]) -> None:
+    """Write the learning curve as CSV, atomically (a temp file, then rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    os.replace(f.name, path)
+
+
+def plot_curve(curve_csv: Path, png: Path, *, title: str) -> None:
+    """Success rate against low-level env steps (the layout of the seed paper's Fig. 5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(curve_csv) as f:
+        rows = list(csv.DictReader(f))
+    steps = [int(r["low_level_steps"]) for r in rows]
+    fig, ax = plt.subplots(figsize=(5, 3.2), dpi=100)
+    ax.plot(steps, [float(r["success_rate"]) for r in rows], marker="o", label="reached")
+    ax.plot(steps, [float(r["final_success_rate"]) for r in rows], marker=".", ls="--", label="at episode end")
+    ax.set_xlabel("low-level env steps")
+    ax.set_ylabel("success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    fig.tight_layout()
+    fig.savefig(png)
+    plt.close(fig)
+
+
+def atomic_save(model, path: Path) -> None:
+    """`model.save` to a temp file in the same folder, then rename, so a crash never leaves half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+
+
+def write_video(frames: Sequence[np.ndarray], path: Path, *, fps: int) -> None:
+    """Write RGB frames as a video (mp4 via imageio-ffmpeg, or GIF by extension)."""
+    import imageio.v2 as imageio
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.suffix.lower() == ".gif":
+        imageio.mimsave(path, list(frames), duration=1.0 / fps)
+    else:
+        imageio.mimsave(path, list(frames), fps=fps, macro_block_size=1)

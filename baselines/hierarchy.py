@@ -1,0 +1,277 @@
+"""The hierarchical skill env: a meta policy picks one latent skill per robot every few steps.
+
+`SkillHierarchyEnv` turns any coopskill task plus one frozen skill primitive per robot into a
+single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
+
+* **Action**: the concatenation of one skill vector per robot, ``Box(-1, 1, (sum of skill dims,))``.
+  With ``normalize_skills`` (default) each robot's part is projected onto the unit sphere, where
+  METRA's and DIAYN's continuous skills were trained; a part of norm below 1e-6 is taken as-is.
+* **Step**: holds those skills for ``skill_interval`` low-level steps; at each, every robot acts with
+  its primitive on the proprioceptive part of its own per-agent observation (robots that share a
+  primitive are evaluated in one batched call).
+* **Observation**: ``Dict(observation=task.state(), achieved_goal, desired_goal)`` from the task's
+  goal view, the contract of Stable-Baselines3's `HerReplayBuffer`.
+* **Reward**: ``compute_reward(achieved_goal, desired_goal, info)``, the task's own vectorised
+  sparse reward evaluated at the end of the skill interval, so relabelled rewards are exact.
+* **Episode end**: truncated when the task truncates (its ``max_cycles`` of low-level steps, or a
+  physics blow-up). With ``terminate_on_success=True`` a success ends the episode at once. The
+  default is ``False``: SB3's HER buffer keeps the original ``done`` on relabelled transitions
+  (SB3 issue #627), so a terminal success step would end relabelled episodes whose new goal was
+  *not* reached and bias their targets; with time-limit truncation only, SB3 bootstraps through
+  every step (``TimeLimit.truncated``) and relabelling stays correct.
+* **Info**: ``is_success`` (at the end of the interval), ``success_during_interval``,
+  ``low_level_steps`` (since reset), ``physics_unstable``, and the task's own diagnostics of the
+  first agent under ``task_info``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+import coopskill_envs
+from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.errors import ActionError
+from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+
+#: Skill vectors shorter than this are not normalised (their direction is undefined).
+_MIN_SKILL_NORM = 1e-6
+
+
+class PrimitiveMismatchError(ValueError):
+    """A primitive that does not fit its robot (observation layout, action or skill size)."""
+
+
+def default_primitive(robot_kind: str):
+    """The primitive shipped for a kind of robot (``"ant"``, ``"arm"``)."""
+    import primitives
+
+    return primitives.load(robot_kind)
+
+
+class SkillHierarchyEnv(gymnasium.Env):
+    """A coopskill task driven through frozen skill primitives; see the module docstring.
+
+    Args:
+        task: a task name from `coopskill_envs.list_envs()` or a task instance.
+        primitives: one primitive per agent: a mapping agent -> policy or path, one policy or path
+            for all agents, or ``None`` for the shipped primitive of each robot's kind. A policy
+            is any callable ``(observations (n, obs), skills (n, d)) -> actions (n, a)`` with
+            ``robot``, ``skill_dim``, ``obs_size`` and ``action_size`` attributes, such as
+            `primitives.SkillPolicy`.
+        skill_interval: low-level steps per skill choice (the paper's ``d``).
+        terminate_on_success: end the episode at the first successful low-level step.
+        normalize_skills: project each robot's skill onto the unit sphere.
+        task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+
+    def __init__(
+        self,
+        task: str | MultiRobotEnv = "two_ant_reach_v0",
+        *,
+        primitives: Any = None,
+        skill_interval: int = 10,
+        terminate_on_success: bool = False,
+        normalize_skills: bool = True,
+        task_kwargs: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        self.skill_interval = check_positive_int("skill_interval", skill_interval)
+        self.terminate_on_success = bool(terminate_on_success)
+        self.normalize_skills = bool(normalize_skills)
+        if isinstance(task, str):
+            kwargs = dict(task_kwargs or {})
+            kwargs.setdefault("terminate_on_success", False)
+            if render_mode is not None:
+                kwargs["render_mode"] = render_mode
+            task = coopskill_envs.load_env_module(task).parallel_env(**kwargs)
+        elif not isinstance(task, MultiRobotEnv):
+            raise ValueError(f"task must be a task name or a coopskill task, got {type(task).__name__}")
+        elif getattr(task, "terminate_on_success", False):
+            raise ValueError("pass a task built with terminate_on_success=False; "
+                             "the hierarchy decides whether success ends the episode")
+        self.task = task
+        self.render_mode = task.render_mode
+        self.metadata = {**self.metadata, "render_fps": task.metadata["render_fps"]}
+        self.policies = self._resolve_primitives(primitives)
+        self._groups = self._group_agents_by_policy()
+
+        self._skill_dims = [self.policies[a].skill_dim for a in task.possible_agents]
+        self._skill_slices = np.cumsum([0, *self._skill_dims])
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
+        goal_size = task.achieved_goal().shape[0]
+        self.observation_space = gymnasium.spaces.Dict(
+            {
+                "observation": task.state_space,
+                "achieved_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
+                "desired_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
+            }
+        )
+        self._low_level_steps = 0
+        self._observations: dict[str, np.ndarray] = {}
+        #: Called after every low-level step (e.g. to grab video frames at the task's frame rate).
+        self.low_level_hook: Callable[[], None] | None = None
+
+    # --- set-up ---------------------------------------------------------------------------------
+    def _resolve_primitives(self, primitives: Any) -> dict[str, Any]:
+        agents = self.task.possible_agents
+        if primitives is None:
+            kinds = {robot.name: robot.kind for robot in self.task.robots}
+            cache: dict[str, Any] = {}
+            resolved = {a: cache.setdefault(kinds[a], default_primitive(kinds[a])) for a in agents}
+        elif isinstance(primitives, Mapping):
+            if set(primitives) != set(agents):
+                raise PrimitiveMismatchError(
+                    f"primitives must name exactly the agents {agents}, got {sorted(primitives)}"
+                )
+            resolved = {a: _as_policy(primitives[a]) for a in agents}
+        else:
+            policy = _as_policy(primitives)
+            resolved = dict.fromkeys(agents, policy)
+        for robot in self.task.robots:
+            _check_fits(robot, resolved[robot.name])
+        return resolved
+
+    def _group_agents_by_policy(self) -> list[tuple[Any, np.ndarray, list[str]]]:
+        groups: dict[int, tuple[Any, list[int]]] = {}
+        for i, agent in enumerate(self.task.possible_agents):
+            policy = self.policies[agent]
+            groups.setdefault(id(policy), (policy, []))[1].append(i)
+        return [
+            (policy, np.asarray(idx), [self.task.possible_agents[i] for i in idx])
+            for policy, idx in groups.values()
+        ]
+
+    # --- Gymnasium API ----------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._observations, infos = self.task.reset(seed=seed, options=options)
+        self._low_level_steps = 0
+        info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
+        info["success_during_interval"] = False
+        return self._goal_observation(), info
+
+    def step(self, action: np.ndarray):
+        if not self.task.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        skills = self._skills(action)
+        success_during_interval = False
+        terminated = truncated = False
+        infos: dict[str, dict] = {}
+        for _ in range(self.skill_interval):
+            low_level = self._low_level_actions(skills)
+            self._observations, _, terms, truncs, infos = self.task.step(low_level)
+            self._low_level_steps += 1
+            if self.low_level_hook is not None:
+                self.low_level_hook()
+            first = self.task.possible_agents[0]
+            success_during_interval |= bool(infos[first]["is_success"])
+            if self.terminate_on_success and infos[first]["is_success"]:
+                terminated = True
+                break
+            if truncs[first] or terms[first]:
+                truncated = True
+                break
+        observation = self._goal_observation()
+        info = self._info(infos, success=None)
+        info["success_during_interval"] = success_during_interval
+        reward = float(
+            self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
+        )
+        info["is_success"] = reward > 0.0
+        if self.render_mode == "human":
+            self.task.render()
+        return observation, reward, terminated, truncated, info
+
+    def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
+        """The task's vectorised sparse reward (what `HerReplayBuffer` calls on relabelled goals)."""
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
+
+    def render(self):
+        return self.task.render()
+
+    def close(self) -> None:
+        self.task.close()
+
+    # --- internals ------------------------------------------------------------------------------
+    def _skills(self, action: Any) -> list[np.ndarray]:
+        skills = np.asarray(action)
+        if skills.shape != self.action_space.shape:
+            raise ActionError(
+                f"skill action has shape {skills.shape}, expected {self.action_space.shape} "
+                f"(one {self._skill_dims} skill per agent {self.task.possible_agents}, concatenated)"
+            )
+        if skills.dtype.kind not in "biuf" or not np.isfinite(skills).all():
+            raise ActionError(f"skill action must be finite real numbers, got {skills.tolist()}")
+        skills = np.clip(skills.astype(np.float64), -1.0, 1.0)
+        parts = [skills[a:b] for a, b in zip(self._skill_slices[:-1], self._skill_slices[1:])]
+        if self.normalize_skills:
+            parts = [_to_unit_sphere(z) for z in parts]
+        return parts
+
+    def _low_level_actions(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
+        actions = {}
+        for policy, indices, agents in self._groups:
+            observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
+            z = np.stack([skills[i] for i in indices])
+            for agent, act in zip(agents, policy(observations, z)):
+                actions[agent] = act
+        return actions
+
+    def _goal_observation(self) -> dict[str, np.ndarray]:
+        return {
+            "observation": self.task.state(),
+            "achieved_goal": self.task.achieved_goal(),
+            "desired_goal": self.task.desired_goal(),
+        }
+
+    def _info(self, infos: Mapping[str, dict], *, success: bool | None) -> dict[str, Any]:
+        first = infos[self.task.possible_agents[0]]
+        info = {
+            "low_level_steps": self._low_level_steps,
+            "physics_unstable": bool(first.get("physics_unstable", False)),
+            "task_info": first,
+        }
+        if success is not None:
+            info["is_success"] = bool(success)
+        return info
+
+
+def _as_policy(primitive: Any):
+    if callable(primitive) and hasattr(primitive, "skill_dim"):
+        return primitive
+    import primitives
+
+    return primitives.load(primitive)
+
+
+def _check_fits(robot, policy) -> None:
+    expected_obs = robot.proprioception_size
+    expected_action = robot.action_space.shape[0]
+    for attribute in ("skill_dim", "obs_size", "action_size"):
+        if not hasattr(policy, attribute):
+            raise PrimitiveMismatchError(f"agent {robot.name!r}: primitive {policy!r} has no {attribute}")
+    if policy.obs_size != expected_obs:
+        raise PrimitiveMismatchError(
+            f"agent {robot.name!r}: primitive expects observations of size {policy.obs_size}, "
+            f"the robot's proprioception has size {expected_obs} (a primitive of another robot?)"
+        )
+    if policy.action_size != expected_action:
+        raise PrimitiveMismatchError(
+            f"agent {robot.name!r}: primitive outputs actions of size {policy.action_size}, "
+            f"expected {expected_action}"
+        )
+    if int(policy.skill_dim) <= 0:
+        raise PrimitiveMismatchError(
+            f"agent {robot.name!r}: primitive skill_dim must be positive, got {policy.skill_dim}"
+        )
+
+
+def _to_unit_sphere(z: np.ndarray) -> np.ndarray:
+    norm = float(np.linalg.norm(z))
+    return z / norm if norm > _MIN_SKILL_NORM else z

@@ -1,0 +1,146 @@
+"""The hierarchical skill env's contract, with stand-in primitives (no trained weights needed)."""
+
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gymnasium_check_env
+from helpers import LinearPrimitive
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from baselines.hierarchy import PrimitiveMismatchError, SkillHierarchyEnv
+from coopskill_envs.core import ActionError
+
+# Tasks whose robots the stand-in fits; every task with ants joins through its robots' kind.
+ANT_TASKS = ["two_ant_reach_v0"]
+
+
+def make(task="two_ant_reach_v0", **kwargs):
+    kwargs.setdefault("primitives", LinearPrimitive())
+    kwargs.setdefault("skill_interval", 5)
+    return SkillHierarchyEnv(task, **kwargs)
+
+
+@pytest.mark.parametrize("task", ANT_TASKS)
+def test_passes_gymnasium_and_sb3_checkers(task):
+    env = make(task)
+    gymnasium_check_env(env, skip_render_check=True)
+    sb3_check_env(make(task), warn=True)
+    env.close()
+
+
+def test_spaces():
+    env = make()
+    assert env.action_space.shape == (4,)
+    assert set(env.observation_space.spaces) == {"observation", "achieved_goal", "desired_goal"}
+    observation, info = env.reset(seed=0)
+    assert env.observation_space.contains(observation)
+    assert observation["observation"].shape == env.task.state_space.shape
+    assert info["low_level_steps"] == 0
+
+
+def test_one_step_is_skill_interval_low_level_steps():
+    env = make(skill_interval=7)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(4, np.float32))
+    assert info["low_level_steps"] == 7
+    _, _, _, _, info = env.step(np.ones(4, np.float32))
+    assert info["low_level_steps"] == 14
+
+
+def test_reward_equals_compute_reward_and_truncates_at_task_limit():
+    env = make(task_kwargs={"max_cycles": 23}, skill_interval=5)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    steps = 0
+    while True:
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        assert reward == env.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
+        assert info["is_success"] == (reward == 1.0)
+        if terminated or truncated:
+            break
+    assert truncated and not terminated
+    assert steps == 5 and info["low_level_steps"] == 23
+    del rng
+
+
+def test_success_gives_reward_and_optionally_terminates():
+    for terminate in (False, True):
+        env = make(terminate_on_success=terminate)
+        starts = env.task.start_positions.copy()
+        env.reset(seed=0, options={"goals": starts})
+        _, reward, terminated, truncated, info = env.step(np.zeros(4, np.float32))
+        assert info["success_during_interval"]
+        if terminate:
+            assert terminated and reward == 1.0 and info["low_level_steps"] == 1
+        else:
+            assert not terminated and info["low_level_steps"] == 5
+            assert reward == float(info["is_success"])
+
+
+def test_same_seed_same_trajectory():
+    def run():
+        env = make()
+        env.reset(seed=3)
+        env.action_space.seed(3)
+        out = []
+        for _ in range(10):
+            observation, reward, *_ = env.step(env.action_space.sample())
+            out.append(observation["observation"].tobytes() + np.float64(reward).tobytes())
+        return out
+
+    assert run() == run()
+
+
+def test_skills_are_normalised_per_robot():
+    env = make()
+    env.reset(seed=0)
+    parts = env._skills(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    np.testing.assert_allclose(parts[0], [1.0, 0.0])
+    np.testing.assert_allclose(parts[1], [0.0, -1.0])
+    raw = make(normalize_skills=False)._skills(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    np.testing.assert_allclose(raw[0], [0.5, 0.0])
+
+
+@pytest.mark.parametrize("action", [np.zeros(3), np.zeros((2, 2)), np.array([0, np.nan, 0, 0]), np.array(["a"] * 4)])
+def test_bad_skill_actions_raise(action):
+    env = make()
+    env.reset(seed=0)
+    with pytest.raises(ActionError, match="skill action"):
+        env.step(action)
+
+
+def test_primitive_that_does_not_fit_raises():
+    with pytest.raises(PrimitiveMismatchError, match="ant_0.*size 30.*proprioception has size 27"):
+        make(primitives=LinearPrimitive(obs_size=30))
+    with pytest.raises(PrimitiveMismatchError, match="actions of size 6"):
+        make(primitives=LinearPrimitive(action_size=6))
+    with pytest.raises(PrimitiveMismatchError, match="exactly the agents"):
+        make(primitives={"ant_0": LinearPrimitive()})
+
+
+def test_per_agent_primitives_with_different_skill_sizes():
+    env = make(primitives={"ant_0": LinearPrimitive(skill_dim=2), "ant_1": LinearPrimitive(skill_dim=3, seed=1)})
+    assert env.action_space.shape == (5,)
+    env.reset(seed=0)
+    env.step(np.zeros(5, np.float32))
+
+
+def test_task_with_termination_is_refused():
+    from coopskill_envs import two_ant_reach_v0
+
+    with pytest.raises(ValueError, match="terminate_on_success=False"):
+        SkillHierarchyEnv(two_ant_reach_v0.parallel_env(), primitives=LinearPrimitive())
+
+
+def test_unknown_skill_interval_raises():
+    with pytest.raises(ValueError, match="skill_interval"):
+        make(skill_interval=0)
+
+
+def test_registered_with_gymnasium():
+    env = gymnasium.make("coopskill/TwoAntReachSkills-v0", primitives=LinearPrimitive())
+    assert isinstance(env.unwrapped, SkillHierarchyEnv)
+    env.close()

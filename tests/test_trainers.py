@@ -1,0 +1,51 @@
+"""Smoke trainings of a few hundred steps for each trainer (long runs are benchmarks)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+from helpers import LinearPrimitive
+
+from baselines import hier_her
+
+
+def test_hier_her_smoke(tmp_path):
+    config = hier_her.HierHerConfig(
+        timesteps=300, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
+        out=tmp_path, progress_bar=False, max_cycles=100,
+    )
+    summary = hier_her.train(config, primitives=LinearPrimitive())
+    run = config.run_dir
+    for name in ("model.zip", "curve.csv", "curve.png", "summary.json"):
+        assert (run / name).is_file(), name
+    with open(run / "curve.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["timesteps"]) for r in rows] == [0, 150, 300]
+    assert int(rows[-1]["low_level_steps"]) == 300 * config.skill_interval
+    assert 0.0 <= float(rows[-1]["success_rate"]) <= 1.0
+    assert json.loads((run / "summary.json").read_text())["meta_steps"] == 300
+    assert summary["final_eval"]["timesteps"] == 300
+
+    video = tmp_path / "rollout.gif"
+    evaluated = hier_her.evaluate_saved(
+        hier_her.HierHerConfig(eval=run / "model.zip", video=video, eval_episodes=2,
+                               max_cycles=100),
+        primitives=LinearPrimitive(),
+    )
+    assert set(evaluated) >= {"success_rate", "final_success_rate", "episodes"}
+    assert video.stat().st_size > 1000
+
+
+def test_hier_her_bad_config_and_bad_model(tmp_path):
+    with pytest.raises(ValueError, match="task must be one of"):
+        hier_her.HierHerConfig(task="three_ant_dance_v0")
+    with pytest.raises(ValueError, match="skill_interval"):
+        hier_her.HierHerConfig(skill_interval=0)
+    with pytest.raises(ValueError, match="no saved model"):
+        hier_her.evaluate_saved(hier_her.HierHerConfig(eval=tmp_path / "missing.zip"))
+    corrupt = tmp_path / "corrupt.zip"
+    corrupt.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="not a readable SB3 model"):
+        hier_her.evaluate_saved(hier_her.HierHerConfig(eval=corrupt), primitives=LinearPrimitive())
