@@ -26,13 +26,13 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium
 import numpy as np
 
-import coopskill_envs
+from baselines.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
@@ -52,7 +52,7 @@ def default_primitive(robot_kind: str):
     return primitives.load(robot_kind)
 
 
-class SkillHierarchyEnv(gymnasium.Env):
+class SkillHierarchyEnv(TaskGoalEnv):
     """A coopskill task driven through frozen skill primitives; see the module docstring.
 
     Args:
@@ -68,8 +68,6 @@ class SkillHierarchyEnv(gymnasium.Env):
         task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
-
     def __init__(
         self,
         task: str | MultiRobotEnv = "two_ant_reach_v0",
@@ -82,40 +80,16 @@ class SkillHierarchyEnv(gymnasium.Env):
         render_mode: str | None = None,
     ) -> None:
         self.skill_interval = check_positive_int("skill_interval", skill_interval)
-        self.terminate_on_success = bool(terminate_on_success)
+        super().__init__(
+            task, steps_per_action=skill_interval, terminate_on_success=terminate_on_success,
+            task_kwargs=task_kwargs, render_mode=render_mode,
+        )
         self.normalize_skills = bool(normalize_skills)
-        if isinstance(task, str):
-            kwargs = dict(task_kwargs or {})
-            kwargs.setdefault("terminate_on_success", False)
-            if render_mode is not None:
-                kwargs["render_mode"] = render_mode
-            task = coopskill_envs.load_env_module(task).parallel_env(**kwargs)
-        elif not isinstance(task, MultiRobotEnv):
-            raise ValueError(f"task must be a task name or a coopskill task, got {type(task).__name__}")
-        elif getattr(task, "terminate_on_success", False):
-            raise ValueError("pass a task built with terminate_on_success=False; "
-                             "the hierarchy decides whether success ends the episode")
-        self.task = task
-        self.render_mode = task.render_mode
-        self.metadata = {**self.metadata, "render_fps": task.metadata["render_fps"]}
         self.policies = self._resolve_primitives(primitives)
         self._groups = self._group_agents_by_policy()
-
-        self._skill_dims = [self.policies[a].skill_dim for a in task.possible_agents]
+        self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
-        goal_size = task.achieved_goal().shape[0]
-        self.observation_space = gymnasium.spaces.Dict(
-            {
-                "observation": task.state_space,
-                "achieved_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
-                "desired_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
-            }
-        )
-        self._low_level_steps = 0
-        self._observations: dict[str, np.ndarray] = {}
-        #: Called after every low-level step (e.g. to grab video frames at the task's frame rate).
-        self.low_level_hook: Callable[[], None] | None = None
 
     # --- set-up ---------------------------------------------------------------------------------
     def _resolve_primitives(self, primitives: Any) -> dict[str, Any]:
@@ -147,59 +121,9 @@ class SkillHierarchyEnv(gymnasium.Env):
             for policy, idx in groups.values()
         ]
 
-    # --- Gymnasium API ----------------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        super().reset(seed=seed)
-        self._observations, infos = self.task.reset(seed=seed, options=options)
-        self._low_level_steps = 0
-        info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
-        info["success_during_interval"] = False
-        return self._goal_observation(), info
-
-    def step(self, action: np.ndarray):
-        if not self.task.agents:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
-        skills = self._skills(action)
-        success_during_interval = False
-        terminated = truncated = False
-        infos: dict[str, dict] = {}
-        for _ in range(self.skill_interval):
-            low_level = self._low_level_actions(skills)
-            self._observations, _, terms, truncs, infos = self.task.step(low_level)
-            self._low_level_steps += 1
-            if self.low_level_hook is not None:
-                self.low_level_hook()
-            first = self.task.possible_agents[0]
-            success_during_interval |= bool(infos[first]["is_success"])
-            if self.terminate_on_success and infos[first]["is_success"]:
-                terminated = True
-                break
-            if truncs[first] or terms[first]:
-                truncated = True
-                break
-        observation = self._goal_observation()
-        info = self._info(infos, success=None)
-        info["success_during_interval"] = success_during_interval
-        reward = float(
-            self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
-        )
-        info["is_success"] = reward > 0.0
-        if self.render_mode == "human":
-            self.task.render()
-        return observation, reward, terminated, truncated, info
-
-    def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
-        """The task's vectorised sparse reward (what `HerReplayBuffer` calls on relabelled goals)."""
-        return self.task.compute_reward(achieved_goal, desired_goal, info)
-
-    def render(self):
-        return self.task.render()
-
-    def close(self) -> None:
-        self.task.close()
-
     # --- internals ------------------------------------------------------------------------------
-    def _skills(self, action: Any) -> list[np.ndarray]:
+    def _prepare_action(self, action: Any) -> list[np.ndarray]:
+        """Check the skill action and split it into one (normalised) skill per robot."""
         skills = np.asarray(action)
         if skills.shape != self.action_space.shape:
             raise ActionError(
@@ -214,7 +138,7 @@ class SkillHierarchyEnv(gymnasium.Env):
             parts = [_to_unit_sphere(z) for z in parts]
         return parts
 
-    def _low_level_actions(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
+    def _act_one_step(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
         actions = {}
         for policy, indices, agents in self._groups:
             observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
@@ -222,24 +146,6 @@ class SkillHierarchyEnv(gymnasium.Env):
             for agent, act in zip(agents, policy(observations, z)):
                 actions[agent] = act
         return actions
-
-    def _goal_observation(self) -> dict[str, np.ndarray]:
-        return {
-            "observation": self.task.state(),
-            "achieved_goal": self.task.achieved_goal(),
-            "desired_goal": self.task.desired_goal(),
-        }
-
-    def _info(self, infos: Mapping[str, dict], *, success: bool | None) -> dict[str, Any]:
-        first = infos[self.task.possible_agents[0]]
-        info = {
-            "low_level_steps": self._low_level_steps,
-            "physics_unstable": bool(first.get("physics_unstable", False)),
-            "task_info": first,
-        }
-        if success is not None:
-            info["is_success"] = bool(success)
-        return info
 
 
 def _as_policy(primitive: Any):

@@ -97,10 +97,10 @@ def test_same_seed_same_trajectory():
 def test_skills_are_normalised_per_robot():
     env = make()
     env.reset(seed=0)
-    parts = env._skills(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    parts = env._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
     np.testing.assert_allclose(parts[0], [1.0, 0.0])
     np.testing.assert_allclose(parts[1], [0.0, -1.0])
-    raw = make(normalize_skills=False)._skills(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    raw = make(normalize_skills=False)._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
     np.testing.assert_allclose(raw[0], [0.5, 0.0])
 
 

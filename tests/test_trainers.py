@@ -8,7 +8,7 @@ import json
 import pytest
 from helpers import LinearPrimitive
 
-from baselines import hier_her
+from baselines import flat_her, hier_her
 
 
 def test_hier_her_smoke(tmp_path):
@@ -25,7 +25,7 @@ def test_hier_her_smoke(tmp_path):
     assert [int(r["timesteps"]) for r in rows] == [0, 150, 300]
     assert int(rows[-1]["low_level_steps"]) == 300 * config.skill_interval
     assert 0.0 <= float(rows[-1]["success_rate"]) <= 1.0
-    assert json.loads((run / "summary.json").read_text())["meta_steps"] == 300
+    assert json.loads((run / "summary.json").read_text())["env_steps"] == 300
     assert summary["final_eval"]["timesteps"] == 300
 
     video = tmp_path / "rollout.gif"
@@ -49,3 +49,14 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
     corrupt.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a readable SB3 model"):
         hier_her.evaluate_saved(hier_her.HierHerConfig(eval=corrupt), primitives=LinearPrimitive())
+
+
+def test_flat_her_smoke(tmp_path):
+    config = flat_her.FlatHerConfig(
+        timesteps=300, learning_starts=100, eval_freq=300, eval_episodes=1, batch_size=32,
+        out=tmp_path, progress_bar=False, max_cycles=60,
+    )
+    summary = flat_her.train(config)
+    assert (config.run_dir / "model.zip").is_file()
+    assert summary["low_level_steps"] == 300
+    assert config.run_dir.parent.name == "flat_her"

@@ -1,0 +1,57 @@
+"""SAC + HER on the joint low-level action, no skills: the flat baseline of the comparison.
+
+    python -m baselines.flat_her --task two_ant_reach_v0 --timesteps 150000
+
+The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/flat_her/``), but the
+policy outputs every robot's torques directly at every task step
+(`baselines.goal_env.JointActionGoalEnv`). For the same number of *low-level* env steps as a
+hierarchy run, pass ``--timesteps`` = hierarchy timesteps x skill_interval.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any, ClassVar
+
+import tyro
+
+from baselines import sac_her
+from baselines.goal_env import JointActionGoalEnv
+
+
+@dataclasses.dataclass
+class FlatHerConfig(sac_her.SacHerConfig):
+    """Settings of one flat SAC + HER run."""
+
+    timesteps: int = 150_000
+    """task steps to train"""
+    eval_freq: int = 15_000
+    """task steps between evaluations"""
+    learning_starts: int = 10_000
+    """task steps with random actions before learning"""
+    buffer_size: int = 1_000_000
+    """replay capacity, task steps"""
+    gamma: float = 0.99
+    """discount per task step"""
+
+    method: ClassVar[str] = "flat_her"
+
+
+def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointActionGoalEnv:
+    return JointActionGoalEnv(
+        config.task, terminate_on_success=config.terminate_on_success, render_mode=render_mode,
+        task_kwargs=config.task_kwargs,
+    )
+
+
+def train(config: FlatHerConfig) -> dict[str, Any]:
+    return sac_her.train(config, lambda **kw: make_env(config, **kw))
+
+
+def main() -> None:
+    config = tyro.cli(FlatHerConfig, description=__doc__)
+    sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
+
+
+if __name__ == "__main__":
+    main()

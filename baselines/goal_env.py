@@ -1,0 +1,196 @@
+"""Coopskill tasks as single-agent, goal-conditioned Gymnasium envs for SB3's `HerReplayBuffer`.
+
+`TaskGoalEnv` holds what every such view shares: the task runs with ``terminate_on_success=False``
+(the goal env decides), the observation is ``Dict(observation=task.state(), achieved_goal,
+desired_goal)``, the reward is the task's own vectorised ``compute_reward`` at the end of the
+env step, and episodes end by truncation unless ``terminate_on_success`` is set (see
+`baselines.hierarchy` for why that is the default).
+
+`JointActionGoalEnv` is the flat view: the action is every agent's low-level action,
+concatenated in agent order, applied for ``steps_per_action`` task steps (default 1).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+import coopskill_envs
+from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.errors import ActionError
+from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+
+
+class TaskGoalEnv(gymnasium.Env):
+    """A coopskill task as a single-agent goal-conditioned env: the plumbing shared by
+    `SkillHierarchyEnv` (skills as actions) and `JointActionGoalEnv` (raw joint actions).
+
+    Subclasses set ``action_space`` and implement :meth:`_act_one_step`, which turns the agent's
+    action into one low-level ``task.step`` call; this class repeats it ``steps_per_action`` times
+    and provides the HER observation, reward, termination and info.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+
+    def __init__(
+        self,
+        task: str | MultiRobotEnv,
+        *,
+        steps_per_action: int,
+        terminate_on_success: bool,
+        task_kwargs: Mapping[str, Any] | None,
+        render_mode: str | None,
+    ) -> None:
+        self.steps_per_action = check_positive_int("steps_per_action", steps_per_action)
+        self.terminate_on_success = bool(terminate_on_success)
+        if isinstance(task, str):
+            kwargs = dict(task_kwargs or {})
+            kwargs.setdefault("terminate_on_success", False)
+            if render_mode is not None:
+                kwargs["render_mode"] = render_mode
+            task = coopskill_envs.load_env_module(task).parallel_env(**kwargs)
+        elif not isinstance(task, MultiRobotEnv):
+            raise ValueError(f"task must be a task name or a coopskill task, got {type(task).__name__}")
+        elif getattr(task, "terminate_on_success", False):
+            raise ValueError("pass a task built with terminate_on_success=False; "
+                             "the goal env decides whether success ends the episode")
+        self.task = task
+        self.render_mode = task.render_mode
+        self.metadata = {**self.metadata, "render_fps": task.metadata["render_fps"]}
+        goal_size = task.achieved_goal().shape[0]
+        self.observation_space = gymnasium.spaces.Dict(
+            {
+                "observation": task.state_space,
+                "achieved_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
+                "desired_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
+            }
+        )
+        self._low_level_steps = 0
+        self._observations: dict[str, np.ndarray] = {}
+        #: Called after every low-level step (e.g. to grab video frames at the task's frame rate).
+        self.low_level_hook: Callable[[], None] | None = None
+
+    def _act_one_step(self, action: Any) -> dict[str, np.ndarray]:
+        """The low-level actions of every agent for one task step, given the prepared action."""
+        raise NotImplementedError
+
+    def _prepare_action(self, action: Any) -> Any:
+        """Validate the agent's action once per env step; the result goes to `_act_one_step`."""
+        raise NotImplementedError
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._observations, infos = self.task.reset(seed=seed, options=options)
+        self._low_level_steps = 0
+        info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
+        info["success_during_interval"] = False
+        return self._goal_observation(), info
+
+    def step(self, action: Any):
+        if not self.task.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        prepared = self._prepare_action(action)
+        success_during_interval = False
+        terminated = truncated = False
+        infos: dict[str, dict] = {}
+        first = self.task.possible_agents[0]
+        for _ in range(self.steps_per_action):
+            self._observations, _, terms, truncs, infos = self.task.step(self._act_one_step(prepared))
+            self._low_level_steps += 1
+            if self.low_level_hook is not None:
+                self.low_level_hook()
+            success_during_interval |= bool(infos[first]["is_success"])
+            if self.terminate_on_success and infos[first]["is_success"]:
+                terminated = True
+                break
+            if truncs[first] or terms[first]:
+                truncated = True
+                break
+        observation = self._goal_observation()
+        info = self._info(infos, success=None)
+        info["success_during_interval"] = success_during_interval
+        reward = float(
+            self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
+        )
+        info["is_success"] = reward > 0.0
+        if self.render_mode == "human":
+            self.task.render()
+        return observation, reward, terminated, truncated, info
+
+    def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
+        """The task's vectorised sparse reward (what `HerReplayBuffer` calls on relabelled goals)."""
+        return self.task.compute_reward(achieved_goal, desired_goal, info)
+
+    def render(self):
+        return self.task.render()
+
+    def close(self) -> None:
+        self.task.close()
+
+    def _goal_observation(self) -> dict[str, np.ndarray]:
+        return {
+            "observation": self.task.state(),
+            "achieved_goal": self.task.achieved_goal(),
+            "desired_goal": self.task.desired_goal(),
+        }
+
+    def _info(self, infos: Mapping[str, dict], *, success: bool | None) -> dict[str, Any]:
+        first = infos[self.task.possible_agents[0]]
+        info = {
+            "low_level_steps": self._low_level_steps,
+            "physics_unstable": bool(first.get("physics_unstable", False)),
+            "task_info": first,
+        }
+        if success is not None:
+            info["is_success"] = bool(success)
+        return info
+
+
+class JointActionGoalEnv(TaskGoalEnv):
+    """A task with all agents' low-level actions as one action (the no-skills baseline).
+
+    Args:
+        task: a task name or a task built with ``terminate_on_success=False``.
+        steps_per_action: task steps each action is held for.
+        terminate_on_success: end the episode at the first successful task step.
+        task_kwargs: keyword arguments of the task (when ``task`` is a name).
+    """
+
+    def __init__(
+        self,
+        task: str | MultiRobotEnv = "two_ant_reach_v0",
+        *,
+        steps_per_action: int = 1,
+        terminate_on_success: bool = False,
+        task_kwargs: Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__(
+            task, steps_per_action=steps_per_action, terminate_on_success=terminate_on_success,
+            task_kwargs=task_kwargs, render_mode=render_mode,
+        )
+        spaces = [self.task.action_space(a) for a in self.task.possible_agents]
+        self._bounds = np.cumsum([0, *(space.shape[0] for space in spaces)])
+        self.action_space = gymnasium.spaces.Box(
+            np.concatenate([space.low for space in spaces]),
+            np.concatenate([space.high for space in spaces]),
+            dtype=np.float32,
+        )
+
+    def _prepare_action(self, action: Any) -> dict[str, np.ndarray]:
+        joint = np.asarray(action)
+        if joint.shape != self.action_space.shape:
+            raise ActionError(
+                f"joint action has shape {joint.shape}, expected {self.action_space.shape} "
+                f"(the actions of {self.task.possible_agents}, concatenated)"
+            )
+        return {
+            agent: joint[lo:hi]
+            for agent, lo, hi in zip(self.task.possible_agents, self._bounds[:-1], self._bounds[1:])
+        }
+
+    def _act_one_step(self, actions: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        return actions

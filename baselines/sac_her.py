@@ -1,0 +1,197 @@
+"""SB3 SAC with `HerReplayBuffer` on a goal-conditioned task env: what `hier_her` and `flat_her` share.
+
+A trainer module supplies a config (a subclass of :class:`SacHerConfig`) and a function that
+builds its env (a `baselines.goal_env.TaskGoalEnv`); this module trains, evaluates on fixed seeds
+along the way, and writes the run folder: tensorboard logs, ``curve.csv``, ``curve.png``,
+``model.zip`` and ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, ClassVar, Literal
+
+import numpy as np
+import torch
+from stable_baselines3 import SAC, HerReplayBuffer
+from stable_baselines3.common.monitor import Monitor
+
+import coopskill_envs
+from baselines.evaluation import SuccessEvalCallback, atomic_save, evaluate, plot_curve, write_video
+from baselines.goal_env import TaskGoalEnv
+
+
+@dataclasses.dataclass
+class SacHerConfig:
+    """Settings shared by the SAC + HER trainers."""
+
+    task: str = "two_ant_reach_v0"
+    """task name, one of coopskill_envs.list_envs()"""
+    seed: int = 0
+    """seed of the networks, the exploration and the training episodes"""
+    timesteps: int = 15_000
+    """env steps to train (for the hierarchy: skill choices, each skill_interval task steps)"""
+    max_cycles: int | None = None
+    """override the task's episode length, low-level task steps (None: the task's default)"""
+    n_sampled_goal: int = 4
+    """HER: relabelled goals per real transition"""
+    goal_selection_strategy: Literal["future", "final", "episode"] = "future"
+    """HER: where relabelled goals come from"""
+    learning_rate: float = 1e-3
+    """Adam learning rate of actor, critics and entropy coefficient"""
+    batch_size: int = 256
+    """minibatch size of each gradient step"""
+    buffer_size: int = 300_000
+    """replay capacity, env steps"""
+    gamma: float = 0.95
+    """discount per env step"""
+    learning_starts: int = 1_000
+    """env steps with random actions before learning"""
+    gradient_steps: int = 1
+    """gradient steps per env step"""
+    net_width: int = 256
+    """hidden units per layer of actor and critics (two layers)"""
+    eval_freq: int = 1_500
+    """env steps between evaluations"""
+    eval_episodes: int = 20
+    """evaluation episodes (fixed seeds, deterministic actions)"""
+    terminate_on_success: bool = False
+    """end episodes at success (biases HER's relabelled targets; see baselines.hierarchy)"""
+    out: Path = Path("runs")
+    """output folder; the run goes to out/<method>/<task>_s<seed>"""
+    eval: Path | None = None
+    """evaluate this saved model instead of training"""
+    video: Path | None = None
+    """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
+    progress_bar: bool = True
+    """show SB3's progress bar"""
+    torch_threads: int = 1
+    """torch intra-op threads (1 is fastest for these small networks)"""
+
+    #: Name of the method, the run folder's parent.
+    method: ClassVar[str] = "sac_her"
+
+    def __post_init__(self) -> None:
+        if self.task not in coopskill_envs.list_envs():
+            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        for name in ("timesteps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
+                     "gradient_steps", "net_width", "torch_threads"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.max_cycles is not None and self.max_cycles <= 0:
+            raise ValueError(f"max_cycles must be positive, got {self.max_cycles}")
+        if self.n_sampled_goal < 0 or self.learning_starts < 0:
+            raise ValueError("n_sampled_goal and learning_starts must be >= 0")
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
+        if self.video is not None and self.eval is None:
+            raise ValueError("--video needs --eval MODEL")
+
+    @property
+    def run_dir(self) -> Path:
+        return self.out / self.method / f"{self.task}_s{self.seed}"
+
+    @property
+    def task_kwargs(self) -> dict[str, Any]:
+        return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
+
+
+EnvFactory = Callable[..., TaskGoalEnv]
+
+
+def build_model(config: SacHerConfig, env) -> SAC:
+    return SAC(
+        "MultiInputPolicy",
+        env,
+        replay_buffer_class=HerReplayBuffer,
+        replay_buffer_kwargs={
+            "n_sampled_goal": config.n_sampled_goal,
+            "goal_selection_strategy": config.goal_selection_strategy,
+        },
+        learning_rate=config.learning_rate,
+        buffer_size=config.buffer_size,
+        batch_size=config.batch_size,
+        gamma=config.gamma,
+        learning_starts=config.learning_starts,
+        gradient_steps=config.gradient_steps,
+        policy_kwargs={"net_arch": [config.net_width, config.net_width]},
+        tensorboard_log=str(config.run_dir / "tb"),
+        seed=config.seed,
+        device="cpu",
+        verbose=0,
+    )
+
+
+def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
+    """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
+    torch.set_num_threads(config.torch_threads)
+    run_dir = config.run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    env = Monitor(make_env())
+    env.reset(seed=config.seed)
+    eval_env = make_env()
+    steps_per_action = eval_env.steps_per_action
+    model = build_model(config, env)
+    callback = SuccessEvalCallback(
+        eval_env, eval_freq=config.eval_freq, episodes=config.eval_episodes,
+        steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
+        curve_path=run_dir / "curve.csv",
+    )
+    start = time.perf_counter()
+    model.learn(config.timesteps, callback=callback, progress_bar=config.progress_bar, tb_log_name="sac_her")
+    wall = time.perf_counter() - start
+    atomic_save(model, run_dir / "model.zip")
+    plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
+    summary = {
+        "method": config.method, "task": config.task, "seed": config.seed,
+        "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
+        "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+    }
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    env.close()
+    eval_env.close()
+    return summary
+
+
+def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
+    """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
+    path = Path(config.eval)
+    if not path.is_file():
+        raise ValueError(f"--eval: no saved model at {path}")
+    env = make_env(render_mode="rgb_array" if config.video else None)
+    try:
+        # HerReplayBuffer needs the env to rebuild itself, even for prediction only.
+        model = SAC.load(path, env=env, device="cpu")
+    except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
+        env.close()
+        raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
+    predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    if config.video is not None:
+        frames: list[np.ndarray] = []
+        env.low_level_hook = lambda: frames.append(env.render())
+        evaluate(predict, env, episodes=1)
+        env.low_level_hook = None
+        write_video(frames, config.video, fps=env.metadata["render_fps"])
+    result = evaluate(predict, env, episodes=config.eval_episodes)
+    env.close()
+    return dataclasses.asdict(result)
+
+
+def run_cli(config: SacHerConfig, make_env: EnvFactory) -> None:
+    """What ``main`` of a trainer does with its parsed config."""
+    if config.eval is not None:
+        print(json.dumps(evaluate_saved(config, make_env), indent=2))
+        return
+    summary = train(config, make_env)
+    final = summary["final_eval"]
+    print(
+        f"{config.method} on {config.task} seed {config.seed}: success rate "
+        f"{final['success_rate']:.2f} (at episode end {final['final_success_rate']:.2f}) after "
+        f"{summary['low_level_steps']} low-level steps in {summary['wall_time_s']:.0f} s; "
+        f"outputs in {config.run_dir}"
+    )
