@@ -13,7 +13,7 @@ from types import ModuleType
 __version__ = "0.1.0"
 
 #: Public tasks, by versioned module name. A new task joins the test suite by being listed here.
-_ENV_MODULES = ("two_ant_reach_v0",)
+_ENV_MODULES = ("two_ant_reach_v0", "two_ant_bar_push_v0", "two_manipulator_bar_push_v0")
 
 #: Registry namespace used with PettingZoo's (and Gymnasium's) registries.
 NAMESPACE = "coopskill"

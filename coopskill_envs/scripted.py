@@ -1,0 +1,310 @@
+"""Scripted controllers for the bar-push tasks: what the tests and the calibration measure with.
+
+* :func:`ant_gait` and :data:`ANT_PUSH_GAIT`: an open-loop ant gait (one sinusoid per joint), and
+  the gait that pushed hardest on a fixed wall in the seeded search of
+  :func:`search_push_gait` (``benchmarks/bar_push_calibration.py`` reruns it).
+* :func:`push_bar_ends`: external forces at the bar's ends (``xfrc_applied``), each bounded like
+  one ant's push, toward that end's goal position; it stands in for ants that push perfectly.
+* :func:`arm_pusher_action`: a Fetch arm that moves behind its end of the bar and pushes it toward
+  the goal, the scripted pusher of the manipulator task.
+* :func:`run_episode`: one episode of a bar-push env under such controllers.
+
+None of this is used by the envs themselves.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numpy as np
+
+from coopskill_envs.robots.ant import ANT_ACTION_DIM, Ant
+from coopskill_envs.tasks.bar import BarPushEnv
+
+#: One ant's strongest sustained push that we found, N (:data:`ANT_PUSH_GAIT` on the wall); the
+#: bound on each external push in the tests and the calibration.
+ANT_MAX_PUSH = 6.9
+
+#: Number of parameters of :func:`ant_gait`: frequency, then 8 amplitudes, phases and offsets.
+ANT_GAIT_SIZE = 1 + 3 * ANT_ACTION_DIM
+
+#: The strongest sustained push found on a fixed 0.4 m wall without flipping, the best of
+#: ``search_push_gait(seed=s)`` for s = 0, 1, 2 (6.6, 6.9, 5.9 N): seed 1, a mean force of 6.9 N
+#: over its last 2 s. Frequency (Hz), 8 amplitudes, 8 phases (rad), 8 offsets. The ant's motion
+#: is chaotic: these are the search's float64 values in full, rounding them changes the push.
+ANT_PUSH_GAIT = np.array([
+    4.461790868084335, 0.4810747725040042, 1.1580497420820326,
+    -0.3837948497762614, 0.1644309670518721, 2.212597857207093,
+    0.0038477267622080147, -0.6242982870611633, 0.13436227277561247,
+    -0.8819764158995784, -0.8326541355777035, 2.2275788714147287,
+    4.7604445196965095, 1.3747886843650017, -0.15328762482294406,
+    -2.133917761861909, -1.5662780306774917, -1.3604918288696204,
+    -0.37686373569405973, -0.47878630234600733, -0.5256366430058499,
+    0.8033010961054903, 2.066915312022104, -1.8171206168892389,
+    0.8225200044690623,
+])
+
+
+def ant_gait(params: np.ndarray, time: float) -> np.ndarray:
+    """Ant action at ``time`` (s): ``clip(A * sin(2 pi f t + phi) + b, -1, 1)`` per joint."""
+    f, amp = params[0], params[1:9]
+    phase, offset = params[9:17], params[17:25]
+    return np.clip(amp * np.sin(2.0 * math.pi * f * time + phase) + offset, -1.0, 1.0)
+
+
+# ----------------------------------------------------------------------------------------------
+# Measuring one ant's push
+# ----------------------------------------------------------------------------------------------
+def wall_push_scene(wall_height: float, wall_friction: float) -> tuple[mujoco.MjModel, mujoco.MjData, Ant]:
+    """One ant facing a fixed wall 1 m ahead (+x), with a sensor of its contact force on the wall."""
+    from coopskill_envs.arenas import floor_arena
+    from coopskill_envs.tasks.bar import add_contact_sensor
+
+    scene = floor_arena(view_radius=3.0)
+    wall = scene.worldbody.add_body(name="bar", pos=[1.1, 0.0, wall_height / 2.0])
+    wall.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 2.0, wall_height / 2.0], priority=1,
+        friction=[wall_friction, 0.005, 0.0001], contype=1, conaffinity=0x1FF,
+    )
+    ant = Ant("ant_0", index=0, base_pos=[0.0, 0.0])
+    ant.attach(scene)
+    add_contact_sensor(scene, "push", "ant_0/torso", history=0)
+    model = scene.compile()
+    data = mujoco.MjData(model)
+    ant.bind(model)
+    return model, data, ant
+
+
+def wall_push_force(
+    model: mujoco.MjModel, data: mujoco.MjData, ant: Ant, params: np.ndarray,
+    *, duration: float = 4.0, start_x: float = -0.2,
+) -> tuple[float, float, bool]:
+    """Run one gait against the wall: (mean push over the second half, peak push, flipped)."""
+    mujoco.mj_resetData(model, data)
+    data.qpos[ant.qpos_index] = model.qpos0[ant.qpos_index]
+    data.qpos[ant.qpos_index[0]] = start_x
+    steps = round(duration / model.opt.timestep)
+    push = np.empty(steps)
+    flipped = False
+    for k in range(steps):
+        data.ctrl[ant.ctrl_index] = ant_gait(params, k * model.opt.timestep)
+        mujoco.mj_step(model, data)
+        push[k] = data.sensordata[0]
+        flipped |= ant.is_flipped(data)
+    return float(push[steps // 2:].mean()), float(push.max()), flipped
+
+
+def search_push_gait(
+    *, seed: int, iterations: int = 40, population: int = 32, elite: int = 6,
+    wall_height: float = 0.4, wall_friction: float = 0.25,
+) -> tuple[np.ndarray, float]:
+    """Cross-entropy search for the gait with the largest sustained push on a fixed wall.
+
+    Gaits that flip the ant score nothing. Returns the best gait and its mean push force over the
+    last 2 s of a 4 s run, N.
+    """
+    model, data, ant = wall_push_scene(wall_height, wall_friction)
+    rng = np.random.default_rng(seed)
+    mean = std = None
+    best, best_force = None, -math.inf
+    for _ in range(iterations):
+        if mean is None:
+            candidates = np.column_stack((
+                rng.uniform(0.3, 4.0, population), rng.uniform(0, 2, (population, 8)),
+                rng.uniform(-math.pi, math.pi, (population, 8)), rng.uniform(-1, 1, (population, 8)),
+            ))
+        else:
+            candidates = mean + std * rng.standard_normal((population, ANT_GAIT_SIZE))
+        candidates[:, 0] = np.clip(candidates[:, 0], 0.2, 6.0)
+        runs = [wall_push_force(model, data, ant, c) for c in candidates]
+        # A gait that flips the ant does not count: the push of a flipped ant is not repeatable.
+        forces = np.array([-math.inf if flipped else mean for mean, _, flipped in runs])
+        if forces.max() > best_force:
+            best_force, best = float(forces.max()), candidates[int(forces.argmax())].copy()
+        top = candidates[np.argsort(forces)[-elite:]]
+        mean, std = top.mean(axis=0), top.std(axis=0) + 0.05
+    return best, best_force
+
+
+# ----------------------------------------------------------------------------------------------
+# External pushes at the bar's ends
+# ----------------------------------------------------------------------------------------------
+def push_bar_ends(
+    env: BarPushEnv, *, ends: Sequence[int], max_force: float, end_inset: float = 0.1,
+    speed: float = 0.3, stop_distance: float = 0.03, gain: float = 20.0,
+) -> None:
+    """Write one step of pushes at the bar's ends into ``env.data.xfrc_applied``.
+
+    Each pushed end gets a horizontal force of at most ``max_force`` (N), applied ``end_inset`` (m)
+    in from the end, that pushes the end toward its goal position as an ant would: along the bar's
+    normal (never pulling), tilted toward the goal along the bar by no more than the friction cone
+    of the bar's surface allows. Its size is the end's share of the bar's floor friction plus
+    ``gain`` (N s/m) times the shortfall from the wanted speed: ``speed`` (m/s, the pace of a
+    pushing ant), slowing down near the goal, zero within ``stop_distance`` (m) of the goal line.
+    Ends are numbered as in :meth:`BarPushEnv.bar_ends`.
+    """
+    bar, goal = env.bar_ends(), env.goal_ends()
+    centre = bar.mean(axis=0)
+    axis = (bar[1] - bar[0]) / np.linalg.norm(bar[1] - bar[0])
+    normal = np.array([-axis[1], axis[0]])
+    velocity = env.data.qvel[env._bar_qvel][:2]
+    yaw_rate = env.bar_yaw_rate()
+    share = 0.5 * env.bar.friction * env.bar.mass * 9.81
+    cone = env.bar.friction
+    wrench = np.zeros(6)
+    com = env.data.xipos[env._bar_body]
+    for end in ends:
+        error = goal[end] - bar[end]
+        remaining = float(error @ normal)
+        if abs(remaining) <= stop_distance:
+            continue
+        direction = normal if remaining > 0 else -normal
+        point = bar[end] + end_inset * (centre - bar[end]) / np.linalg.norm(centre - bar[end])
+        arm = point - centre
+        along = float((velocity + yaw_rate * np.array([-arm[1], arm[0]])) @ direction)
+        wanted = min(speed, math.sqrt(abs(remaining) - stop_distance))
+        push = float(np.clip(share + gain * (wanted - along), 0.0, max_force))
+        slide = float(np.clip(gain * float(error @ axis), -cone * push, cone * push))
+        force = push * direction + slide * axis
+        scale = min(1.0, max_force / max(np.hypot(*force), 1e-12))
+        force3 = np.append(scale * force, 0.0)
+        wrench[:3] += force3
+        wrench[3:] += np.cross(np.append(point, com[2]) - com, force3)
+    env.data.xfrc_applied[env._bar_body] = wrench
+
+
+def ram_bar(
+    env: BarPushEnv, *, seed: int, speed: float, gait: np.ndarray = ANT_PUSH_GAIT,
+    duration: float = 3.0, setback: float = 1.3,
+) -> dict:
+    """``ant_0`` runs into the middle of the bar at ``speed`` (m/s) while playing ``gait``.
+
+    ``ant_1`` is moved 10 m away. Returns the bar's largest displacement from its start (m) and
+    largest speed (m/s), and whether ``ant_0`` was flipped at the end.
+    """
+    env.reset(seed=seed)
+    ant, other = env.robots[0], env.robots[1]
+    start = env.bar_pose()
+    normal = np.array([-math.sin(start[2]), math.cos(start[2])])
+    data = env.data
+    data.qpos[ant.qpos_index[:2]] = start[:2] - setback * normal
+    data.qvel[ant.qvel_index[:2]] = speed * normal
+    data.qpos[other.qpos_index[:2]] = start[:2] + np.array([10.0, -10.0])
+    mujoco.mj_forward(env.model, data)
+    idle = np.zeros(ANT_ACTION_DIM)
+    largest_shift = largest_speed = 0.0
+    for k in range(round(duration / env.dt)):
+        env.step({ant.name: ant_gait(gait, k * env.dt), other.name: idle})
+        pose = env.bar_pose()
+        largest_shift = max(largest_shift, float(np.hypot(*(pose[:2] - start[:2]))))
+        largest_speed = max(largest_speed, float(np.hypot(*env.data.qvel[env._bar_qvel][:2])))
+        if not env.agents:
+            break
+    return {"shift": largest_shift, "speed": largest_speed, "flipped": ant.is_flipped(env.data)}
+
+
+def zero_actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+    """An all-zero action for every agent."""
+    return {agent: np.zeros(env.action_space(agent).shape) for agent in env.possible_agents}
+
+
+def run_episode(
+    env: BarPushEnv,
+    *,
+    seed: int,
+    actions: Callable[[BarPushEnv], dict[str, np.ndarray]] = zero_actions,
+    before_step: Callable[[BarPushEnv], None] | None = None,
+    options: dict | None = None,
+) -> dict:
+    """One episode: returns the final ``info`` of the first agent plus ``"steps"``.
+
+    ``actions(env)`` gives every step's actions; ``before_step(env)`` may write forces first.
+    """
+    env.reset(seed=seed, options=options)
+    info, steps = {}, 0
+    while env.agents:
+        if before_step is not None:
+            before_step(env)
+        _, _, _, _, infos = env.step(actions(env))
+        info = infos[env.possible_agents[0]]
+        steps += 1
+    env.data.xfrc_applied[:] = 0.0
+    return {**info, "steps": steps}
+
+
+# ----------------------------------------------------------------------------------------------
+# Fetch arms pushing their ends of the bar
+# ----------------------------------------------------------------------------------------------
+#: Where a scripted arm pushes: this far in from its end of the bar, metres.
+ARM_PUSH_INSET = 0.08
+#: Gap kept between the fingers' face and the bar while getting behind it, metres.
+_ARM_CLEARANCE = 0.03
+#: Half-thickness of the closed fingers along the push direction, metres.
+_FINGER_HALF_THICKNESS = 0.0135
+#: Height of the gripper link while pushing (fingertips 4 mm above the table), metres.
+_ARM_PUSH_HEIGHT = 0.445
+#: Height of the gripper link while moving over the bar, metres.
+_ARM_TRAVEL_HEIGHT = 0.53
+#: Largest commanded move per step while pushing, metres (0.3 of the action scale).
+_ARM_PUSH_STEP = 0.015
+
+
+def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.003) -> np.ndarray:
+    """One step of a scripted Fetch pusher for agent ``index`` of a manipulator bar-push env.
+
+    The arm takes the bar end nearer to its base, moves above the bar to a point behind it (on the
+    side away from that end's goal), goes down, and pushes along the bar's normal, slowing down
+    near the goal, until the end is within ``stop_distance`` (m) of the goal end's line; then it
+    holds still. Returns the action (base frame, in ``[-1, 1]``).
+    """
+    from coopskill_envs.robots.fetch import FETCH_ACTION_SCALE, Fetch
+
+    robot = env.robots[index]
+    if not isinstance(robot, Fetch):
+        raise TypeError(f"agent {robot.name!r} is a {type(robot).__name__}, expected a Fetch arm")
+    bar, goal = env.bar_ends(), env.goal_ends()
+    end = int(np.argmin(np.linalg.norm(bar - robot.base_pos[:2], axis=1)))
+    centre = bar.mean(axis=0)
+    inward = (centre - bar[end]) / np.linalg.norm(centre - bar[end])
+    normal = np.array([-inward[1], inward[0]])
+    remaining = float((goal[end] - bar[end]) @ normal)
+    if remaining < 0.0:
+        normal, remaining = -normal, -remaining
+    contact = bar[end] + ARM_PUSH_INSET * inward
+    face_offset = env.bar.width / 2.0 + _FINGER_HALF_THICKNESS
+    gripper = env.data.xpos[robot._gripper_body].copy()
+    offset = gripper[:2] - contact
+    behind = float(offset @ normal) <= -face_offset + 0.005
+    aligned = abs(float(offset @ inward)) <= 0.02
+    low = gripper[2] <= _ARM_PUSH_HEIGHT + 0.01
+
+    if remaining <= stop_distance:
+        target = gripper
+    elif behind and aligned and low:
+        # Advance along the normal only: following the contact point sideways would drag the bar
+        # along its own axis (the fingers hold it by friction).
+        step = min(_ARM_PUSH_STEP, remaining)
+        advance = (step - face_offset) - float(offset @ normal)
+        target = np.append(gripper[:2] + advance * normal, _ARM_PUSH_HEIGHT)
+    elif behind and aligned:
+        target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_PUSH_HEIGHT)
+    elif gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
+        target = np.append(gripper[:2] - 0.02 * normal, _ARM_TRAVEL_HEIGHT)
+    else:
+        target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_TRAVEL_HEIGHT)
+    delta = robot.target_in_base_frame(target) - robot.target_in_base_frame(gripper)
+    return np.clip(delta / FETCH_ACTION_SCALE, -1.0, 1.0)
+
+
+def arm_pushers(active: Sequence[bool]) -> Callable[[BarPushEnv], dict[str, np.ndarray]]:
+    """Actions for every arm: the scripted pusher where ``active[i]``, zero (idle) elsewhere."""
+
+    def actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+        return {
+            agent: arm_pusher_action(env, i) if active[i] else np.zeros(3)
+            for i, agent in enumerate(env.possible_agents)
+        }
+
+    return actions

@@ -1,0 +1,471 @@
+"""The bar that the bar-push tasks move: its model, goal pose, success rule and contact bookkeeping.
+
+Both bar-push tasks (:mod:`~coopskill_envs.tasks.two_ant_bar_push`,
+:mod:`~coopskill_envs.tasks.two_manipulator_bar_push`) subclass :class:`BarPushEnv`; they differ in
+the arena, the robots and the numbers, not in the rules.
+
+## The bar's heading and the goal view
+A bar is a box whose long axis is its local x axis. Its *heading* is the angle of that axis in the
+world x-y plane. A bar turned by pi is the same bar in the same place, so headings are only defined
+modulo pi, and the goal view encodes the heading by its **doubled angle**:
+
+    goal = (x, y, cos 2*heading, sin 2*heading)
+
+which is continuous, the same for ``heading`` and ``heading + pi``, and lets HER relabel goals
+without a seam at +-pi/2. The heading error between two goals is half the angle between their
+doubled-angle vectors, in ``[0, pi/2]``.
+
+## Contact impulse
+Each robot's push on the bar is measured by a MuJoCo ``contact`` sensor (robot subtree against the
+bar body, ``reduce="netforce"``): the net contact force (normal plus friction) that the robot
+exerts on the bar, computed in C at every physics step. The sensor keeps its last ``frame_skip``
+values in MuJoCo's sensor history buffer, so after each env step the impulse of that step is
+``sum(|force|) * timestep`` over every physics step, exact at the physics rate, without a Python
+loop over substeps (brief kicks of a few milliseconds count in full).
+``contact_impulse_share`` is each robot's fraction of the team's impulse so far (0 before any
+contact): a share near 1 for one robot means that robot moved the bar alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from coopskill_envs.core.checks import check_non_negative, check_positive
+from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
+
+#: Length of the goal view: bar centre x-y, then cos and sin of twice the heading.
+BAR_GOAL_SIZE = 4
+#: Length of the task part of each agent's observation (see :meth:`BarPushEnv._task_observation`).
+BAR_OBSERVATION_SIZE = 17
+# Layout of BarPushEnv._bar_features: centre, axis, velocity, yaw rate, doubled-angle heading,
+# then the local -x end (A) and +x end (B).
+(_F_X, _F_Y, _F_UX, _F_UY, _F_VX, _F_VY, _F_YAW_RATE, _F_COS2, _F_SIN2,
+ _F_AX, _F_AY, _F_BX, _F_BY) = range(13)
+_NFEATURES = 13
+_GOAL_FEATURES = np.array([_F_X, _F_Y, _F_COS2, _F_SIN2])
+_ZERO1 = np.zeros(1)
+_BAR_COLOR = [0.85, 0.55, 0.2, 1.0]
+_GOAL_COLOR = [0.2, 0.8, 0.3, 0.35]
+#: Contact sensor settings: data = force only (bit 1), reduce = netforce (3), one slot.
+_CONTACT_DATA_FORCE = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
+_CONTACT_REDUCE_NETFORCE = 3
+
+
+@dataclass(frozen=True)
+class BarConfig:
+    """The bar's physical knobs."""
+
+    length: float
+    """Length of the bar along its long axis, metres."""
+    width: float
+    """Extent across the long axis, horizontal, metres."""
+    height: float
+    """Vertical extent, metres."""
+    mass: float
+    """Mass, kg (uniform density)."""
+    friction: float
+    """Sliding friction coefficient of the bar against everything it touches (the bar's geom has
+    contact priority, so this value is used rather than the other geom's)."""
+
+    def __post_init__(self) -> None:
+        for name in ("length", "width", "height", "mass"):
+            check_positive(f"bar_{name}", getattr(self, name))
+        check_non_negative("bar_friction", self.friction)
+        if self.length <= max(self.width, self.height):
+            raise ValueError(
+                f"bar_length ({self.length} m) must exceed bar_width ({self.width} m) and "
+                f"bar_height ({self.height} m), so that the bar has a long axis"
+            )
+
+    @property
+    def half_size(self) -> list[float]:
+        return [self.length / 2.0, self.width / 2.0, self.height / 2.0]
+
+
+def heading_features(heading: np.ndarray | float) -> np.ndarray:
+    """``(..., 2)`` = cos and sin of twice ``heading`` (radians): the modulo-pi heading code."""
+    heading = np.asarray(heading, dtype=np.float64)
+    return np.stack((np.cos(2.0 * heading), np.sin(2.0 * heading)), axis=-1)
+
+
+def heading_error(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+    """Heading difference modulo pi, in ``[0, pi/2]`` radians, of two ``(..., 4)`` goal views."""
+    a = np.asarray(achieved_goal, dtype=np.float64)
+    d = np.asarray(desired_goal, dtype=np.float64)
+    cross = a[..., 3] * d[..., 2] - a[..., 2] * d[..., 3]
+    dot = a[..., 2] * d[..., 2] + a[..., 3] * d[..., 3]
+    return 0.5 * np.abs(np.arctan2(cross, dot))
+
+
+def centre_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+    """Distance between the bar centres of two ``(..., 4)`` goal views, metres."""
+    a = np.asarray(achieved_goal, dtype=np.float64)
+    d = np.asarray(desired_goal, dtype=np.float64)
+    return np.hypot(a[..., 0] - d[..., 0], a[..., 1] - d[..., 1])
+
+
+def pose_reached(
+    ax, ay, ac, as_, dx, dy, dc, ds, *, squared_tolerance: float, cos_double_tolerance: float
+):
+    """The success test on the components of an achieved and a desired goal view.
+
+    Only ``+ - * sqrt <=`` on float64, each correctly rounded, so Python floats and numpy arrays
+    give the same answer bit for bit (the env tests floats, :meth:`BarPushEnv.compute_reward`
+    arrays). The heading error is <= ``tol`` exactly when the doubled-angle vectors are at most
+    ``2 tol`` apart, i.e. when their cosine is >= ``cos(2 tol)``.
+    """
+    ex, ey = ax - dx, ay - dy
+    close = ex * ex + ey * ey <= squared_tolerance
+    dot = ac * dc + as_ * ds
+    aligned = dot >= cos_double_tolerance * np.sqrt((ac * ac + as_ * as_) * (dc * dc + ds * ds))
+    return close & aligned
+
+
+def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None:
+    """A free ``bar`` body and a same-sized translucent ``bar_goal`` site (render only).
+
+    Args:
+        scene: the scene to add to.
+        bar: the bar's dimensions and material.
+        rest_height: height of the surface the bar rests on, metres.
+    """
+    body = scene.worldbody.add_body(name="bar", pos=[0.0, 0.0, rest_height + bar.height / 2.0])
+    body.add_freejoint(name="bar_joint")
+    body.add_geom(
+        name="bar", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size, mass=bar.mass,
+        friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3, rgba=_BAR_COLOR,
+        contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
+    )
+    scene.worldbody.add_site(
+        name="bar_goal", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size,
+        pos=[0.0, 0.0, rest_height + bar.height / 2.0], rgba=_GOAL_COLOR, group=0,
+    )
+
+
+def add_contact_sensor(
+    scene: mujoco.MjSpec, name: str, robot_root_body: str, *, history: int
+) -> None:
+    """The net contact force that the subtree of ``robot_root_body`` exerts on the bar (3 numbers).
+
+    ``history`` is the number of physics steps whose values MuJoCo keeps in ``data.history``
+    (one env step's worth), so that the impulse is summed over every physics step without a
+    Python loop over substeps.
+    """
+    sensor = scene.add_sensor(
+        name=name, type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY, objname=robot_root_body,
+        reftype=mujoco.mjtObj.mjOBJ_BODY, refname="bar",
+    )
+    sensor.intprm[0] = _CONTACT_DATA_FORCE
+    sensor.intprm[1] = _CONTACT_REDUCE_NETFORCE
+    sensor.intprm[2] = 1
+    sensor.nsample = history
+
+
+def _yaw_quat(yaw: float) -> list[float]:
+    return [math.cos(yaw / 2.0), 0.0, 0.0, math.sin(yaw / 2.0)]
+
+
+def _check_pose(name: str, value: Any) -> np.ndarray:
+    pose = np.asarray(value, dtype=np.float64)
+    if pose.shape != (3,) or not np.isfinite(pose).all():
+        raise ValueError(
+            f"{name} must be a finite (x, y, heading) triple, metres and radians, got {value!r}"
+        )
+    return pose
+
+
+def check_range(name: str, value: Any) -> tuple[float, float]:
+    """A ``(min, max)`` pair of finite numbers with ``0 <= min <= max``."""
+    try:
+        low, high = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a (min, max) pair of numbers, got {value!r}") from None
+    if not (np.isfinite(low) and np.isfinite(high) and 0.0 <= low <= high):
+        raise ValueError(f"{name} must satisfy 0 <= min <= max, finite, got {value!r}")
+    return low, high
+
+
+class BarPushEnv(MultiRobotEnv):
+    """Shared rules of the bar-push tasks; a subclass builds the arena and places the robots.
+
+    Args:
+        robots: the robots, one per agent (two).
+        robot_root_bodies: full name of each robot's root body, whose subtree is the robot for
+            the contact bookkeeping.
+        bar: the bar.
+        bar_rest_height: height of the surface the bar lies on, metres.
+        bar_start: nominal start pose of the bar ``(x, y, heading)``, metres and radians.
+        bar_start_noise: half-widths of the uniform noise on the start pose ``(xy, heading)``.
+        push_direction: direction in which goals lie from the start centre, relative to the
+            bar's start heading, radians (pi/2: straight ahead of the bar's +y side).
+        goal_distance: ``(min, max)`` distance of the goal centre from the start centre, metres.
+        goal_heading_range: largest goal heading change from the start heading, radians.
+        position_tolerance: success radius around the goal centre, metres.
+        heading_tolerance: success bound on the heading error (modulo pi), radians.
+        terminate_on_success: end the episode at the first success step.
+        **base_kwargs: the :class:`MultiRobotEnv` arguments.
+    """
+
+    def __init__(
+        self,
+        *,
+        robots: Sequence[Robot],
+        robot_root_bodies: Sequence[str],
+        bar: BarConfig,
+        bar_rest_height: float,
+        bar_start: Sequence[float],
+        bar_start_noise: tuple[float, float],
+        push_direction: float,
+        goal_distance: tuple[float, float],
+        goal_heading_range: float,
+        position_tolerance: float,
+        heading_tolerance: float,
+        terminate_on_success: bool,
+        **base_kwargs: Any,
+    ) -> None:
+        self.bar = bar
+        self.bar_rest_height = float(bar_rest_height)
+        self.bar_start = _check_pose("bar_start", bar_start)
+        xy_noise, heading_noise = bar_start_noise
+        self.bar_start_noise = (
+            check_non_negative("bar_start_noise[0] (position, m)", xy_noise),
+            check_non_negative("bar_start_noise[1] (heading, rad)", heading_noise),
+        )
+        self.push_direction = float(push_direction)
+        self.goal_distance = check_range("goal_distance", goal_distance)
+        self.goal_heading_range = check_non_negative("goal_heading_range", goal_heading_range)
+        self.position_tolerance = check_positive("position_tolerance", position_tolerance)
+        self.heading_tolerance = check_positive("heading_tolerance", heading_tolerance)
+        if self.heading_tolerance >= math.pi / 2:
+            raise ValueError(
+                f"heading_tolerance must be below pi/2 (headings are modulo pi), got "
+                f"{heading_tolerance}"
+            )
+        self._squared_tolerance = self.position_tolerance**2
+        self._cos_tolerance = math.cos(2.0 * self.heading_tolerance)
+        self.terminate_on_success = bool(terminate_on_success)
+        self._robot_root_bodies = tuple(robot_root_bodies)
+        self._half_length = bar.length / 2.0
+        self.goal_pose = self.bar_start.copy()
+        self._goal_view = np.zeros(BAR_GOAL_SIZE)
+        self._impulse = np.zeros(len(robots))
+        super().__init__(robots=robots, **base_kwargs)
+
+    # --- scene ----------------------------------------------------------------------------
+    def _add_bar(self, scene: mujoco.MjSpec) -> None:
+        """Add the bar, its goal marker and one contact sensor per robot; call in `_build_scene`."""
+        add_bar(scene, self.bar, rest_height=self.bar_rest_height)
+        for i, root in enumerate(self._robot_root_bodies):
+            add_contact_sensor(scene, f"bar_contact_{i}", root, history=self.frame_skip)
+
+    def _bind_task(self) -> None:
+        model = self.model
+        self._bar_body = model.body("bar").id
+        joint = model.joint("bar_joint")
+        qpos, qvel = int(joint.qposadr[0]), int(joint.dofadr[0])
+        self._bar_qpos = slice(qpos, qpos + 7)
+        self._bar_qvel = slice(qvel, qvel + 6)
+        self._goal_site = model.site("bar_goal").id
+        # The marker turns every episode: MuJoCo must not take its frame for its body's (the
+        # compiler marks a site compiled with identity orientation as sharing the world's frame).
+        model.site_sameframe[self._goal_site] = mujoco.mjtSameFrame.mjSAMEFRAME_NONE
+        # A sensor's history buffer is [time of last sample, cursor, n times, n values of 3]; the
+        # values are a ring, and only their sum over the n = frame_skip samples is needed.
+        n = self.frame_skip
+        starts = [
+            int(model.sensor_historyadr[model.sensor(f"bar_contact_{i}").id]) + 2 + n
+            for i in range(len(self.robots))
+        ]
+        self._contact_history = np.concatenate([np.arange(a, a + 3 * n) for a in starts])
+        # Sums each robot's n force magnitudes and scales by the timestep: impulse of this step.
+        self._impulse_matrix = np.kron(np.eye(len(self.robots)), np.ones((n, 1))) * model.opt.timestep
+        self._build_observation_gather()
+
+    @property
+    def task_observation_size(self) -> int:
+        return BAR_OBSERVATION_SIZE
+
+    @property
+    def task_state_size(self) -> int:
+        return BAR_GOAL_SIZE
+
+    # --- episode ----------------------------------------------------------------------------
+    def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
+        if "bar" in options:
+            start = _check_pose("options['bar']", options["bar"])
+        else:
+            xy_noise, heading_noise = self.bar_start_noise
+            start = self.bar_start + np.array([
+                rng.uniform(-xy_noise, xy_noise), rng.uniform(-xy_noise, xy_noise),
+                rng.uniform(-heading_noise, heading_noise),
+            ])
+        if "goal" in options:
+            self.goal_pose = _check_pose("options['goal']", options["goal"])
+        else:
+            distance = rng.uniform(*self.goal_distance)
+            turn = rng.uniform(-self.goal_heading_range, self.goal_heading_range)
+            # Straight ahead of the bar's mean heading over the push: the chord of the arc that a
+            # bar pushed along its normal while turning by `turn` follows.
+            direction = start[2] + self.push_direction + 0.5 * turn
+            self.goal_pose = start + np.array([
+                distance * math.cos(direction), distance * math.sin(direction), turn,
+            ])
+        self._set_bar_pose(start)
+        x, y, heading = self.goal_pose
+        self._goal_view = np.array([x, y, math.cos(2 * heading), math.sin(2 * heading)])
+        self._goal_list = self._goal_view.tolist()
+        self.model.site_pos[self._goal_site, :2] = (x, y)
+        self.model.site_quat[self._goal_site] = _yaw_quat(heading)
+        self._impulse[:] = 0.0
+        self._place_robots(rng, start)
+
+    def _set_bar_pose(self, pose: np.ndarray) -> None:
+        qpos = self.data.qpos[self._bar_qpos]
+        qpos[:3] = (pose[0], pose[1], self.bar_rest_height + self.bar.height / 2.0)
+        qpos[3:] = _yaw_quat(float(pose[2]))
+        self.data.qvel[self._bar_qvel] = 0.0
+
+    def _place_robots(self, rng: np.random.Generator, bar_start: np.ndarray) -> None:
+        """Move the robots relative to the bar's start pose, after their own reset (optional)."""
+
+    def _after_physics_step(self) -> None:
+        forces = self.data.history.take(self._contact_history)
+        if not forces.any():
+            return
+        forces = forces.reshape(-1, 3)
+        magnitudes = np.sqrt(np.einsum("ij,ij->i", forces, forces))
+        self._impulse += magnitudes @ self._impulse_matrix
+
+    # --- the bar's state ----------------------------------------------------------------------
+    def _bar_features(self) -> list[float]:
+        """The bar's state now, indexed by the ``_F_*`` constants (position, axis, velocity, ends).
+
+        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``);
+        ``(ux, uy)`` is the unit direction of the bar's long axis projected on the floor.
+        """
+        px, py, _, w, x, y, z = self.data.qpos[self._bar_qpos].tolist()
+        vx, vy, _, wx, wy, wz = self.data.qvel[self._bar_qvel].tolist()
+        ux, uy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
+        norm = math.hypot(ux, uy) or 1.0
+        ux, uy = ux / norm, uy / norm
+        # Yaw rate: world z component of the body-frame angular velocity (third row of R).
+        yaw_rate = (2.0 * (x * z - w * y) * wx + 2.0 * (y * z + w * x) * wy
+                    + (1.0 - 2.0 * (x * x + y * y)) * wz)
+        hx, hy = self._half_length * ux, self._half_length * uy
+        return [
+            px, py, ux, uy, vx, vy, yaw_rate, ux * ux - uy * uy, 2.0 * ux * uy,
+            px - hx, py - hy, px + hx, py + hy,
+        ]
+
+    def bar_pose(self) -> np.ndarray:
+        """The bar's ``(x, y, heading)`` now, heading in ``(-pi, pi]`` (meaningful modulo pi)."""
+        f = self._bar_features()
+        return np.array([f[_F_X], f[_F_Y], math.atan2(f[_F_UY], f[_F_UX])])
+
+    def bar_yaw_rate(self) -> float:
+        """The bar's rate of turn about the world z axis now, rad/s."""
+        return self._bar_features()[_F_YAW_RATE]
+
+    def bar_ends(self) -> np.ndarray:
+        """``(2, 2)``: x-y of the bar's two ends (local -x end first), metres."""
+        return np.array(self._bar_features()[_F_AX:_F_BY + 1]).reshape(2, 2)
+
+    def goal_ends(self) -> np.ndarray:
+        """``(2, 2)``: x-y of the goal pose's two ends, each matched to the nearer bar end."""
+        x, y, heading = self.goal_pose
+        half = 0.5 * self.bar.length * np.array([math.cos(heading), math.sin(heading)])
+        ends = np.array([[x, y] - half, [x, y] + half])
+        bar = self.bar_ends()
+        straight = np.linalg.norm(bar - ends, axis=1).sum()
+        crossed = np.linalg.norm(bar - ends[::-1], axis=1).sum()
+        return ends if straight <= crossed else ends[::-1]
+
+    def _evaluate_success(self) -> bool:
+        # compute_reward's own test on the same numbers (as floats), so the same answer bit for
+        # bit; the bar's features are kept for this step's observations and infos.
+        f = self._bar_features()
+        self._features = np.array(f)
+        x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
+        gx, gy, gc, gs = self._goal_list
+        return bool(pose_reached(
+            x, y, c, s, gx, gy, gc, gs,
+            squared_tolerance=self._squared_tolerance, cos_double_tolerance=self._cos_tolerance,
+        ))
+
+    # --- observations -----------------------------------------------------------------------
+    def _task_observations(self) -> np.ndarray:
+        # Every entry is a difference of two entries of [bar features, goal, robots' x-y, 0]
+        # (see _build_observation_gather): one concatenation, two gathers, one subtraction.
+        source = np.concatenate((
+            self._features, self._goal_view,
+            *[robot.position(self.data) for robot in self.robots], _ZERO1,
+        ))
+        return source[self._gather_plus] - source[self._gather_minus]
+
+    def _build_observation_gather(self) -> None:
+        """Index arrays such that ``source[plus] - source[minus]`` is the task observation."""
+        n = len(self.robots)
+        goal = _NFEATURES + np.arange(BAR_GOAL_SIZE)
+        robot_xy = [_NFEATURES + BAR_GOAL_SIZE + 2 * i + np.arange(2) for i in range(n)]
+        zero = _NFEATURES + BAR_GOAL_SIZE + 2 * n
+        world = np.concatenate((
+            [_F_X, _F_Y, _F_COS2, _F_SIN2, _F_AX, _F_AY, _F_BX, _F_BY], goal,
+            [_F_VX, _F_VY, _F_YAW_RATE],
+        ))
+        relative = np.zeros(len(world), dtype=bool)
+        relative[[0, 1, 4, 5, 6, 7, 8, 9]] = True
+        plus, minus = [], []
+        for i in range(n):
+            own = robot_xy[i]
+            mate = robot_xy[(i + 1) % n]
+            own_slots = np.where(relative, np.tile(own, len(world) // 2 + 1)[: len(world)], zero)
+            plus.append(np.concatenate((world, mate)))
+            minus.append(np.concatenate((own_slots, own)))
+        self._gather_plus, self._gather_minus = np.stack(plus), np.stack(minus)
+
+    def _task_state(self) -> np.ndarray:
+        return self._goal_view.copy()
+
+    # --- goal view ----------------------------------------------------------------------------
+    def achieved_goal(self) -> np.ndarray:
+        return np.array(self._bar_features())[_GOAL_FEATURES]
+
+    def desired_goal(self) -> np.ndarray:
+        return self._goal_view.copy()
+
+    def compute_reward(
+        self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any
+    ) -> np.ndarray | float:
+        a = np.asarray(achieved_goal, dtype=np.float64)
+        d = np.asarray(desired_goal, dtype=np.float64)
+        reward = np.asarray(pose_reached(
+            a[..., 0], a[..., 1], a[..., 2], a[..., 3], d[..., 0], d[..., 1], d[..., 2], d[..., 3],
+            squared_tolerance=self._squared_tolerance, cos_double_tolerance=self._cos_tolerance,
+        ), dtype=np.float64)
+        return reward if reward.ndim else float(reward)
+
+    # --- info -----------------------------------------------------------------------------------
+    def _task_info(self) -> dict[str, Any]:
+        x, y, c, s = self._features[_GOAL_FEATURES].tolist()
+        gx, gy, gc, gs = self._goal_list
+        cross = s * gc - c * gs
+        dot = c * gc + s * gs
+        return {
+            "bar_distance": math.hypot(x - gx, y - gy),
+            "heading_error": 0.5 * abs(math.atan2(cross, dot)),
+        }
+
+    def _agent_infos(self) -> list[dict[str, Any]]:
+        impulse = self._impulse.tolist()
+        total = sum(impulse) or 1.0  # no contact yet: every share is 0
+        return [
+            {"contact_impulse": value, "contact_impulse_share": value / total} for value in impulse
+        ]

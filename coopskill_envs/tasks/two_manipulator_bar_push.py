@@ -1,0 +1,217 @@
+"""Two Fetch arms at one table push a long bar to a goal pose, position *and* heading.
+
+![two_manipulator_bar_push_v0](../images/two_manipulator_bar_push.png)
+
+*Left: the start, seen from across the table: the bar (orange) and its goal pose (green). Right:
+the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.py images`).*
+
+## Description
+Two Fetch arms from Gymnasium-Robotics (`coopskill_envs.robots.fetch`, the arm of `FetchPush`)
+stand side by side at the near edge of a long table, both facing +x. A bar lies across the table
+in front of them, one end in front of each arm. Each episode samples a goal pose further across
+the table: its centre `goal_distance` away and its heading within `goal_heading_range` of the
+start heading. The team succeeds when the bar's centre is within `position_tolerance` of the goal
+centre **and** its heading within `heading_tolerance` of the goal heading, modulo pi. The reward
+is sparse and shared, as in `FetchPush`.
+
+Why one arm is not enough: each arm's gripper target is clipped to its workspace, 0.2 m to either
+side of its base, so an arm reaches only its own half of the bar and no nearer than about 0.2 m
+to its centre. The bar rests on its four bottom corners, so pushing it at a distance r from its
+centre turns it by about `r / (L/2)^2` rad per metre of travel: about 1.25 rad/m at the nearest
+point an arm reaches and 2.5 rad/m at the end. The shortest goal distance (0.15 m) then turns the
+bar by about 0.19 rad or more, beyond `goal_heading_range` plus `heading_tolerance` (0.16 rad).
+Two arms pushing their two ends move it straight. (An arm could still push its end and then pull
+it back from the far side, walking the bar alone; `contact_impulse_share` shows that in the logs.)
+
+## Agents
+`arm_0` (base at y = -0.4 m, behind the bar's local -x end) and `arm_1` (y = +0.4 m).
+
+## Action space
+`Box(-1, 1, (3,), float32)` per agent: the gripper's position change over one step in the arm's
+base frame (x forward, y left, z up), times 0.05 m (`FetchPush`'s scaling), applied through a
+mocap weld; the gripper is blocked closed and points down, as in `FetchPush`. Clipping and errors
+as in every coopskill task.
+
+## Observation space
+`Box(-inf, inf, (23,), float64)` per agent; "own" is the observing arm's grip site x-y, world frame.
+
+| index | quantity | unit |
+|---|---|---|
+| 0-5 | own proprioception, the layout of `coopskill_envs.robots.fetch` (grip position from the base, grip velocity, base frame) | m, m/s |
+| 6-7 | bar centre minus own x-y | m |
+| 8-9 | bar heading as (cos 2h, sin 2h) | |
+| 10-11 | bar's local -x end minus own x-y | m |
+| 12-13 | bar's local +x end minus own x-y | m |
+| 14-15 | goal centre minus own x-y | m |
+| 16-17 | goal heading as (cos 2h, sin 2h) | |
+| 18-19 | bar centre x-y velocity | m/s |
+| 20 | bar yaw rate | rad/s |
+| 21-22 | teammate grip x-y minus own x-y | m |
+
+`state()`: `Box(-inf, inf, (45,), float64)`: `qpos` (21: `arm_0`'s 7 joints, `arm_1`'s 7, the bar's
+free joint), `qvel` (20), then the goal view (4). The mocap targets are not state: each step sets
+them from the gripper's position.
+
+## Goal view (for HER)
+As in `two_ant_bar_push_v0`: `(x, y, cos 2h, sin 2h)` of the bar and of the goal pose, and a
+vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.tasks.bar`).
+
+## Rewards
+1.0 for both agents on every step at which the success condition holds, else 0.0.
+
+## Starting state
+Both arms at their home pose, gripper 0.55 m ahead of the base and 0.2 m above the table, pointing
+down, without noise. The bar lies on the table at `(0.52, 0)` with heading pi/2 (along y), plus
+uniform noise `bar_start_noise` (m, rad). The goal centre lies straight ahead of the bar (+x, away
+from the arms), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
+heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
+
+## Episode end
+* Terminated when the success condition holds and `terminate_on_success` is true.
+* Truncated after `max_cycles` steps, or at once if the physics becomes unstable.
+
+## Info
+Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad, modulo pi),
+`contact_impulse` (this arm's contact impulse on the bar since reset, N s), `contact_impulse_share`,
+`grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
+
+## Measurements behind the defaults
+`python benchmarks/bar_push_calibration.py arm` (seeded; mujoco 4.0.1, x86_64), with the scripted
+pushers of `coopskill_envs.scripted.arm_pushers` (each arm moves above the bar to a point behind
+its end and pushes along the bar's normal toward its end's goal line). `tests/test_bar_push.py`
+checks the same on 20 seeds.
+
+| controller, 100 seeded episodes | successes | `arm_0`'s impulse share |
+|---|---|---|
+| both arms push their ends | 100 / 100 | 0.50 |
+| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 |
+| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 |
+
+## Arguments
+`parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
+
+| argument | default | meaning |
+|---|---|---|
+| `max_cycles` | 100 | steps per episode before truncation (4 s) |
+| `bar_length` | 0.8 | bar length, m |
+| `bar_mass` | 1.0 | bar mass, kg |
+| `bar_friction` | 0.5 | bar's sliding friction against the table and the grippers |
+| `goal_distance` | (0.15, 0.25) | range of the goal centre's distance from the start centre, m |
+| `goal_heading_range` | 0.08 | largest goal heading change, rad |
+| `position_tolerance` | 0.04 | success radius of the bar centre, m |
+| `heading_tolerance` | 0.08 | success bound of the heading error, rad |
+| `bar_start_noise` | (0.02, 0.05) | uniform start noise on the bar's x-y (m) and heading (rad) |
+| `arm_spacing` | 0.8 | distance between the two arm bases along y, m |
+| `terminate_on_success` | True | end the episode at the first success step |
+| `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
+| `render_mode` | None | `"rgb_array"` or `"human"` |
+| `width`, `height` | 480 | rendered image size, pixels |
+
+The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `FetchPush`'s,
+widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the bases.
+
+## Version history
+* v0: first release.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+
+from coopskill_envs.arenas import table_arena
+from coopskill_envs.robots.fetch import (
+    FETCH_FRAME_SKIP,
+    FETCH_TABLE_TOP,
+    FETCH_WORKSPACE,
+    Fetch,
+    fetch_table_layout,
+)
+from coopskill_envs.tasks.bar import BarConfig, BarPushEnv
+
+#: Cross-section of the bar, metres (``FetchPush``'s block is 0.05 m).
+BAR_WIDTH = 0.05
+BAR_HEIGHT = 0.05
+#: Table depth along x, metres, and its half-length along y beyond the outer arm, metres.
+TABLE_DEPTH = 0.6
+TABLE_MARGIN = 0.5
+#: Nominal start of the bar's centre along x (the arms' bases are at x = 0), metres.
+BAR_START_X = 0.52
+
+
+class TwoManipulatorBarPushEnv(BarPushEnv):
+    """Two Fetch arms push a long bar on a table to a goal pose; see the module docstring."""
+
+    metadata = {
+        "name": "two_manipulator_bar_push_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 25,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        *,
+        max_cycles: int = 100,
+        bar_length: float = 0.8,
+        bar_mass: float = 1.0,
+        bar_friction: float = 0.5,
+        goal_distance: tuple[float, float] = (0.15, 0.25),
+        goal_heading_range: float = 0.08,
+        position_tolerance: float = 0.04,
+        heading_tolerance: float = 0.08,
+        bar_start_noise: tuple[float, float] = (0.02, 0.05),
+        arm_spacing: float = 0.8,
+        terminate_on_success: bool = True,
+        frame_skip: int = FETCH_FRAME_SKIP,
+        render_mode: str | None = None,
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        kwargs = dict(locals())
+        kwargs.pop("self")
+        kwargs.pop("__class__", None)
+        bar = BarConfig(
+            length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
+            friction=bar_friction,
+        )
+        if not (isinstance(arm_spacing, (int, float)) and math.isfinite(arm_spacing)
+                and arm_spacing >= 0.7):
+            raise ValueError(
+                f"arm_spacing must be a finite number >= 0.7 m (the Fetch bases are 0.7 m wide), "
+                f"got {arm_spacing!r}"
+            )
+        self.arm_spacing = float(arm_spacing)
+        half = self.arm_spacing / 2.0
+        robots = [
+            Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=FETCH_WORKSPACE)
+            for i, y in enumerate((-half, half))
+        ]
+        self._table_center, _ = fetch_table_layout((0.0, 0.0), 0.0, table_depth=TABLE_DEPTH)
+        self._table_half_size = (TABLE_DEPTH / 2.0, half + TABLE_MARGIN, FETCH_TABLE_TOP / 2.0)
+        super().__init__(
+            robots=robots,
+            robot_root_bodies=[f"arm_{i}/robot0:base_link" for i in range(2)],
+            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(BAR_START_X, 0.0, math.pi / 2),
+            bar_start_noise=bar_start_noise, push_direction=-math.pi / 2,
+            goal_distance=goal_distance, goal_heading_range=goal_heading_range,
+            position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
+            terminate_on_success=terminate_on_success,
+            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
+            width=width, height=height, camera_name="overview", ezpickle_kwargs=kwargs,
+        )
+
+    def _build_scene(self) -> mujoco.MjSpec:
+        scene = table_arena(
+            table_center=self._table_center, table_half_size=self._table_half_size,
+            view_distance=2.2,
+        )
+        self._add_bar(scene)
+        return scene
+
+    def _agent_infos(self) -> list[dict]:
+        infos = super()._agent_infos()
+        for info, robot in zip(infos, self.robots):
+            info["grip_pos"] = robot.grip_position(self.data).copy()
+        return infos

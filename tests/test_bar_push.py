@@ -1,0 +1,269 @@
+"""The bar-push tasks: the measured claims of their env cards, the goal view, the contact
+bookkeeping and the Fetch robot on its own. (The API contract is in test_env_contract.py.)"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v0
+from coopskill_envs.arenas import table_arena
+from coopskill_envs.robots.fetch import (
+    FETCH_ACTION_SCALE,
+    FETCH_FRAME_SKIP,
+    FETCH_HOME,
+    FETCH_TABLE_TOP,
+    Fetch,
+    fetch_table_layout,
+)
+from coopskill_envs.scripted import (
+    ANT_MAX_PUSH,
+    ANT_PUSH_GAIT,
+    ant_gait,
+    arm_pushers,
+    push_bar_ends,
+    ram_bar,
+    run_episode,
+    wall_push_force,
+    wall_push_scene,
+)
+from coopskill_envs.tasks.bar import heading_error, heading_features
+
+GRAVITY = 9.81
+
+
+@pytest.fixture(scope="module")
+def ant_env():
+    env = two_ant_bar_push_v0.parallel_env()
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def arm_env():
+    env = two_manipulator_bar_push_v0.parallel_env()
+    yield env
+    env.close()
+
+
+# --- two ants: the defaults, by measurement ----------------------------------------------------
+def test_stored_gait_still_pushes_as_hard_as_measured(ant_env):
+    mean, _, flipped = wall_push_force(*wall_push_scene(0.4, ant_env.bar.friction), ANT_PUSH_GAIT)
+    assert mean == pytest.approx(ANT_MAX_PUSH, abs=0.1) and not flipped
+
+
+def test_one_ant_cannot_slide_the_default_bar_but_two_can(ant_env):
+    friction = ant_env.bar.friction * ant_env.bar.mass * GRAVITY
+    ant_weight = 0.911 * GRAVITY  # a horizontal push beyond this makes the feet slip (friction 1)
+    assert ANT_MAX_PUSH < ant_weight < friction < 2 * ANT_MAX_PUSH
+
+
+@pytest.mark.parametrize("speed", [1.0, 3.0])
+def test_an_ant_running_into_the_default_bar_neither_launches_it_nor_flips(ant_env, speed):
+    for seed in range(2):
+        result = ram_bar(ant_env, seed=seed, speed=speed)
+        assert result["shift"] < ant_env.position_tolerance, result
+        assert result["speed"] < 1.0, result
+        assert not result["flipped"], result
+
+
+def test_the_same_run_launches_a_light_bar():
+    env = two_ant_bar_push_v0.parallel_env(bar_mass=0.1, terminate_on_success=False)
+    assert ram_bar(env, seed=0, speed=3.0)["shift"] > 1.0
+
+
+def test_pushing_both_ends_succeeds_and_one_end_alone_does_not(ant_env):
+    both = lambda env: push_bar_ends(env, ends=(0, 1), max_force=ANT_MAX_PUSH)
+    for seed in range(6):
+        assert run_episode(ant_env, seed=seed, before_step=both)["is_success"], seed
+    for seed, end in [(0, 0), (1, 1), (2, 0)]:
+        one = lambda env, end=end: push_bar_ends(env, ends=(end,), max_force=ANT_MAX_PUSH)
+        result = run_episode(ant_env, seed=seed, before_step=one)
+        assert not result["is_success"] and result["steps"] == ant_env.max_cycles, (seed, end)
+        # The pushed end got where it was going; the bar turned instead of translating.
+        assert result["heading_error"] > ant_env.heading_tolerance
+
+
+# --- two arms: scripted pushers ---------------------------------------------------------------
+def test_two_scripted_arms_succeed_and_one_alone_does_not(arm_env):
+    seeds = range(20)
+    both = [run_episode(arm_env, seed=s, actions=arm_pushers((True, True))) for s in seeds]
+    assert sum(r["is_success"] for r in both) >= 0.8 * len(seeds)
+    for active in [(True, False), (False, True)]:
+        alone = [run_episode(arm_env, seed=s, actions=arm_pushers(active)) for s in range(10)]
+        assert sum(r["is_success"] for r in alone) <= 0.1 * len(alone), active
+        pusher = active.index(True)
+        assert all(r["contact_impulse_share"] == (1.0 if pusher == 0 else 0.0) for r in alone)
+    shares = [r["contact_impulse_share"] for r in both]
+    assert 0.3 < np.mean(shares) < 0.7
+
+
+# --- goal view: headings modulo pi --------------------------------------------------------------
+@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v0.parallel_env])
+def test_heading_is_defined_modulo_pi(make):
+    env = make()
+    env.reset(seed=0)
+    x, y, h = env.bar_pose()
+    _, infos = env.reset(seed=0, options={"goal": (x, y, h + math.pi)})
+    assert infos[env.possible_agents[0]]["heading_error"] == pytest.approx(0.0, abs=1e-6)
+    assert np.allclose(env.desired_goal()[2:], env.achieved_goal()[2:], atol=1e-6)
+    assert env.compute_reward(env.achieved_goal(), env.desired_goal(), None) == 1.0
+    env.close()
+
+
+def test_heading_features_and_error():
+    headings = np.array([0.0, 0.3, -1.2, 1.5])
+    assert np.allclose(heading_features(headings), heading_features(headings + math.pi))
+    views = np.column_stack((np.zeros((4, 2)), heading_features(headings)))
+    turned = np.column_stack((np.zeros((4, 2)), heading_features(headings + 0.2 + math.pi)))
+    assert np.allclose(heading_error(views, turned), 0.2)
+    # The error is at most pi/2: a bar a quarter turn off is the farthest it can be.
+    quarter = np.column_stack((np.zeros((4, 2)), heading_features(headings + 0.5 * math.pi + 0.1)))
+    assert np.allclose(heading_error(views, quarter), 0.5 * math.pi - 0.1)
+
+
+def test_compute_reward_is_vectorised_and_uses_both_tolerances(ant_env):
+    ant_env.reset(seed=1)
+    desired = ant_env.desired_goal()
+    x, y, h = ant_env.goal_pose
+    tol_p, tol_h = ant_env.position_tolerance, ant_env.heading_tolerance
+    cases = [
+        ((x, y, h), 1.0),
+        ((x + 0.9 * tol_p, y, h + 0.9 * tol_h), 1.0),
+        ((x + 1.1 * tol_p, y, h), 0.0),
+        ((x, y, h + 1.1 * tol_h), 0.0),
+        ((x, y - 0.5 * tol_p, h - 0.9 * tol_h + math.pi), 1.0),
+    ]
+    achieved = np.array([[px, py, *heading_features(ph)] for (px, py, ph), _ in cases])
+    rewards = ant_env.compute_reward(achieved, np.broadcast_to(desired, achieved.shape), None)
+    assert rewards.shape == (len(cases),)
+    assert rewards.tolist() == [expected for _, expected in cases]
+    batch = ant_env.compute_reward(achieved.reshape(1, -1, 4), desired, None)
+    assert batch.shape == (1, len(cases))
+
+
+# --- observations, options and arguments ------------------------------------------------------
+@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v0.parallel_env])
+def test_task_observation_layout(make):
+    env = make()
+    observations, _ = env.reset(seed=4)
+    env.step({a: env.action_space(a).sample() for a in env.agents})
+    observations, *_ = env.step({a: env.action_space(a).sample() for a in env.agents})
+    ends, (x, y, h) = env.bar_ends(), env.bar_pose()
+    goal_x, goal_y, _ = env.goal_pose
+    for i, robot in enumerate(env.robots):
+        own = robot.position(env.data)
+        mate = env.robots[1 - i].position(env.data)
+        obs = observations[robot.name]
+        p = robot.proprioception_size
+        assert np.allclose(obs[:p], robot.proprioception(env.data))
+        task = obs[p:]
+        assert np.allclose(task[0:2], [x - own[0], y - own[1]])
+        assert np.allclose(task[2:4], heading_features(h))
+        assert np.allclose(task[4:8], (ends - own).ravel())
+        assert np.allclose(task[8:10], [goal_x - own[0], goal_y - own[1]])
+        assert np.allclose(task[10:12], env.desired_goal()[2:])
+        assert np.allclose(task[12:14], env.data.qvel[env._bar_qvel][:2])
+        assert np.allclose(task[15:17], mate - own)
+    env.close()
+
+
+def test_fixed_layout_options(ant_env):
+    ant_env.reset(seed=0, options={"bar": (0.5, -0.2, 0.1), "goal": (0.5, 1.5, -0.2)})
+    assert np.allclose(ant_env.bar_pose(), (0.5, -0.2, 0.1))
+    assert np.allclose(ant_env.goal_pose, (0.5, 1.5, -0.2))
+    with pytest.raises(ValueError, match="options\\['goal'\\]"):
+        ant_env.reset(seed=0, options={"goal": (1.0, 2.0)})
+
+
+@pytest.mark.parametrize(("argument", "value"), [
+    ("bar_length", 0.0), ("bar_mass", -1.0), ("bar_friction", float("nan")),
+    ("goal_distance", (2.0, 1.0)), ("goal_heading_range", -0.1), ("position_tolerance", 0.0),
+    ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
+])
+@pytest.mark.parametrize("module", [two_ant_bar_push_v0, two_manipulator_bar_push_v0])
+def test_bad_task_arguments_raise(module, argument, value):
+    with pytest.raises(ValueError, match=argument):
+        module.parallel_env(**{argument: value})
+
+
+def test_bad_layout_arguments_raise():
+    with pytest.raises(ValueError, match="ant_start_offsets"):
+        two_ant_bar_push_v0.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
+    with pytest.raises(ValueError, match="arm_spacing"):
+        two_manipulator_bar_push_v0.parallel_env(arm_spacing=0.3)
+
+
+# --- contact impulse --------------------------------------------------------------------------
+def test_contact_impulse_counts_every_physics_step(ant_env):
+    """The history-buffer sum equals a per-substep sum of the contact sensor."""
+    ram_bar(ant_env, seed=0, speed=3.0, duration=0.2)  # the ant is at the bar, pushing
+    model, data = ant_env.model, ant_env.data
+    shadow = mujoco.MjData(model)
+    mujoco.mj_copyData(shadow, model, data)
+    sensors = [model.sensor(f"bar_contact_{i}") for i in range(2)]
+    expected = np.zeros(2)
+    before = ant_env._impulse.copy()
+    for k in range(40):
+        ant_env.step({"ant_0": ant_gait(ANT_PUSH_GAIT, 0.2 + k * ant_env.dt), "ant_1": np.zeros(8)})
+        shadow.ctrl[:] = data.ctrl
+        for _ in range(ant_env.frame_skip):
+            mujoco.mj_step(model, shadow)
+            for i, sensor in enumerate(sensors):
+                force = shadow.sensordata[sensor.adr[0]:sensor.adr[0] + 3]
+                expected[i] += np.linalg.norm(force) * model.opt.timestep
+    assert expected[0] > 0.0 and expected[1] == 0.0
+    assert np.allclose(ant_env._impulse - before, expected, rtol=1e-9, atol=1e-12)
+
+
+def test_impulse_share_shows_who_pushed(ant_env):
+    ram_bar(ant_env, seed=1, speed=2.0)
+    infos = ant_env._infos(success=False, physics_unstable=False)
+    assert infos["ant_0"]["contact_impulse"] > 0.0
+    assert infos["ant_0"]["contact_impulse_share"] == 1.0
+    assert infos["ant_1"]["contact_impulse_share"] == 0.0
+
+
+# --- the Fetch robot on its own ---------------------------------------------------------------
+def _single_fetch(base_pos, base_yaw):
+    centre, _ = fetch_table_layout(base_pos, base_yaw)
+    scene = table_arena(table_center=centre, table_half_size=(0.3, 0.5, FETCH_TABLE_TOP / 2),
+                        view_distance=2.0)
+    robot = Fetch("arm_0", index=0, base_pos=base_pos, base_yaw=base_yaw)
+    robot.attach(scene)
+    model = scene.compile()
+    data = mujoco.MjData(model)
+    robot.bind(model)
+    robot.reset(model, data, np.random.default_rng(0))
+    mujoco.mj_forward(model, data)
+    return robot, model, data
+
+
+def test_fetch_alone_moves_in_its_base_frame_wherever_it_stands():
+    runs = []
+    for base_pos, base_yaw in [((0.0, 0.0), 0.0), ((1.0, -2.0), 0.5 * math.pi)]:
+        robot, model, data = _single_fetch(base_pos, base_yaw)
+        start = robot.proprioception(data)
+        assert np.allclose(start[:3], np.asarray(FETCH_HOME) - (0.0, 0.0, 0.02), atol=2e-3)
+        trace = []
+        for action in [(1.0, 0.0, 0.0)] * 3 + [(0.0, 1.0, -1.0)] * 3:
+            robot.apply_action(data, np.asarray(action))
+            mujoco.mj_step(model, data, nstep=FETCH_FRAME_SKIP)
+            trace.append(robot.proprioception(data))
+        runs.append(np.array(trace))
+        moved = trace[2][:3] - start[:3]
+        assert moved[0] > 1.5 * FETCH_ACTION_SCALE and abs(moved[1]) < 0.01
+    assert np.allclose(runs[0], runs[1], atol=1e-6)
+
+
+def test_fetch_workspace_clips_the_target():
+    robot, model, data = _single_fetch((0.0, 0.0), 0.0)
+    for _ in range(40):
+        robot.apply_action(data, np.array([0.0, 1.0, -1.0]))
+        mujoco.mj_step(model, data, nstep=FETCH_FRAME_SKIP)
+    target = data.mocap_pos[0]
+    assert target[1] == pytest.approx(robot.workspace_high[1])
+    assert target[2] == pytest.approx(robot.workspace_low[2])
