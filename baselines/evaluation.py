@@ -74,6 +74,48 @@ def evaluate(
     )
 
 
+class StackedAgentsEnv:
+    """A PettingZoo ``ParallelEnv`` seen as one env by a parameter-shared policy, for `evaluate`.
+
+    The observation is the agents' observations stacked, ``(n_agents, obs_size)`` (one batch for
+    SB3's ``predict``); the action is ``(n_agents, action_size)``, row ``i`` for
+    ``possible_agents[i]``. Reward and info are the first agent's (the coopskill tasks share reward
+    and success across the team); ``terminated``/``truncated`` say how the episode ended.
+
+    Args:
+        env: the parallel env; all its agents must be present until the episode ends.
+    """
+
+    def __init__(self, env) -> None:
+        self.env = env
+        self.agents = list(env.possible_agents)
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+        observations, infos = self.env.reset(seed=seed, options=options)
+        return self._stack(observations), infos[self.agents[0]]
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        actions = np.asarray(actions)
+        if actions.ndim < 1 or actions.shape[0] != len(self.agents):
+            raise ValueError(
+                f"actions must have one row per agent {self.agents}, got shape {actions.shape}"
+            )
+        observations, rewards, terminations, _, infos = self.env.step(dict(zip(self.agents, actions)))
+        first = self.agents[0]
+        terminated = all(terminations.values())
+        truncated = not self.env.agents and not terminated
+        return self._stack(observations), float(rewards[first]), terminated, truncated, infos[first]
+
+    def render(self):
+        return self.env.render()
+
+    def close(self) -> None:
+        self.env.close()
+
+    def _stack(self, observations: dict[str, np.ndarray]) -> np.ndarray:
+        return np.stack([observations[agent] for agent in self.agents])
+
+
 def _cooperation_share(info: dict) -> float | None:
     task_info = info.get("task_info", info)
     shares = task_info.get("contact_impulse_share") if isinstance(task_info, dict) else None

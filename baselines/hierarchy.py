@@ -91,6 +91,11 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
 
+    @property
+    def skill_dims(self) -> list[int]:
+        """Skill size of each agent, in agent order (the action is their concatenation)."""
+        return list(self._skill_dims)
+
     # --- set-up ---------------------------------------------------------------------------------
     def _resolve_primitives(self, primitives: Any) -> dict[str, Any]:
         agents = self.task.possible_agents

@@ -4,8 +4,9 @@ For each task (and for Gymnasium's ``Ant-v5`` as a peer) this measures, in the s
 interleaved in rounds so machine noise hits both alike:
 
 * **env**: ``env.step(actions)`` with pre-drawn uniform random actions (drawing is not timed);
-* **raw**: ``data.ctrl[:] = u; mujoco.mj_step(model, data, nstep=frame_skip)`` on a fresh
-  `MjData` of the *same* compiled model, with the same actions.
+* **raw**: the same control inputs written straight into a fresh `MjData` of the *same*
+  compiled model (``ctrl`` and, for mocap-driven arms, ``mocap_pos``/``mocap_quat``, as the
+  robots' ``apply_action`` would write them), then ``mujoco.mj_step(model, data, nstep=frame_skip)``.
 
 and prints the median steps/s of each and their ratio (env / raw). Episodes are made long enough
 (``max_cycles``) that resets are not part of the timing; resets are timed separately.
@@ -44,12 +45,17 @@ def time_env(env, bank: list[dict]) -> float:
     return len(bank) / (time.perf_counter() - start)
 
 
-def time_raw(model: mujoco.MjModel, frame_skip: int, controls: np.ndarray) -> float:
+def time_raw(model: mujoco.MjModel, frame_skip: int, controls: np.ndarray,
+             mocap_pos: np.ndarray | None = None, mocap_quat: np.ndarray | None = None) -> float:
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
+    has_mocap = mocap_pos is not None and model.nmocap > 0
     start = time.perf_counter()
-    for u in controls:
+    for t, u in enumerate(controls):
         data.ctrl[:] = u
+        if has_mocap:
+            data.mocap_pos[:] = mocap_pos[t]
+            data.mocap_quat[:] = mocap_quat[t]
         mujoco.mj_step(model, data, nstep=frame_skip)
     return len(controls) / (time.perf_counter() - start)
 
@@ -67,17 +73,23 @@ def bench_task(name: str, steps: int, rounds: int) -> dict:
     env.reset(seed=0)
     spaces = {a: env.action_space(a) for a in env.possible_agents}
     bank = _random_action_bank(spaces, steps, np.random.default_rng(0))
+    # Record what the robots write for each action (ctrl, mocap targets) by replaying the actions
+    # on a copy of the env's data, so the raw loop feeds the physics the same inputs.
     controls = np.zeros((steps, env.model.nu))
+    mocap_pos = np.zeros((steps, env.model.nmocap, 3))
+    mocap_quat = np.zeros((steps, env.model.nmocap, 4))
+    data = mujoco.MjData(env.model)
+    mujoco.mj_copyData(data, env.model, env.data)
     for t, actions in enumerate(bank):
-        data = mujoco.MjData(env.model)
         for robot in env.robots:
             robot.apply_action(data, np.asarray(actions[robot.name], np.float64))
-        controls[t] = data.ctrl
+        controls[t], mocap_pos[t], mocap_quat[t] = data.ctrl, data.mocap_pos, data.mocap_quat
+        mujoco.mj_step(env.model, data, nstep=env.frame_skip)
     env_rates, raw_rates = [], []
     time_env(env, bank[: steps // 10])  # warm-up
     for _ in range(rounds):
         env_rates.append(time_env(env, bank))
-        raw_rates.append(time_raw(env.model, env.frame_skip, controls))
+        raw_rates.append(time_raw(env.model, env.frame_skip, controls, mocap_pos, mocap_quat))
     resets = time_reset(env, 50)
     env.close()
     return _row(name, env_rates, raw_rates, resets)

@@ -71,6 +71,10 @@ def _register_hierarchy_envs() -> None:
 _register_with_pettingzoo()
 _register_hierarchy_envs()
 
+from coopskill_envs.skill_envs import register_skill_envs  # noqa: E402
+
+register_skill_envs()
+
 for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name

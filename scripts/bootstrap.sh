@@ -4,14 +4,14 @@
 #
 #   bash scripts/bootstrap.sh            # envs only
 #   bash scripts/bootstrap.sh train      # + trainers (torch, SB3, tensorboard, ...)
-#   bash scripts/bootstrap.sh test       # + trainers + test tools
+#   bash scripts/bootstrap.sh test       # + trainers + test tools + RLlib + TorchRL (all CI tests)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 profile="${1:-core}"
 case "$profile" in
   core) extras="" ;;
   train) extras="[train]" ;;
-  test) extras="[train,test]" ;;
+  test) extras="[train,test,rllib,torchrl]" ;;
   *) echo "usage: bash scripts/bootstrap.sh [core|train|test], got '$profile'" >&2; exit 2 ;;
 esac
 

@@ -8,13 +8,17 @@ is the same for all tasks:
 * the model is composed and compiled once per env instance; ``reset`` resets the `MjData`;
 * ``step`` validates every action *before* touching the simulation, clips finite out-of-range
   values to the action space, writes all controls and advances ``frame_skip`` physics steps with
-  one `mj_step` call;
+  one `mj_step` call. It runs in three phases, ``_pre_physics(actions)``, ``_physics()`` and
+  ``_post_physics()``, so that `coopskill_envs.vector` can run the physics phase of many copies in
+  threads (MuJoCo releases the GIL in `mj_step`) and the Python phases around it;
 * per-agent observations are the robot's proprioception followed by the task part;
 * a physics blow-up (MuJoCo's bad qpos/qvel/qacc warnings) ends the episode as truncated with
   ``info[agent]["physics_unstable"] = True``; the next ``reset`` starts cleanly;
 * spaces are created once and the same objects are returned on every call;
 * ``state()`` / ``state_space`` give the global state for centralised critics;
-* ``render_mode`` ``"rgb_array"`` and ``"human"`` through Gymnasium's `MujocoRenderer`;
+* ``render_mode`` ``"rgb_array"`` and ``"human"`` through Gymnasium's `MujocoRenderer`, with a
+  ``render_preset``: ``"default"`` (MuJoCo's look) or ``"fast"`` (no shadows, reflections or
+  multisampling: about 10x the frame rate of software rendering, for videos of long runs);
 * instances pickle (`EzPickle`: the copy is rebuilt from the constructor arguments, as a fresh env).
 """
 
@@ -23,7 +27,7 @@ from __future__ import annotations
 import abc
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
 
 import gymnasium
 import mujoco
@@ -43,6 +47,12 @@ _INSTABILITY_WARNINGS = np.array(
 _CASTABLE_KINDS = frozenset("biuf")
 
 RENDER_MODES = ("human", "rgb_array")
+RENDER_PRESETS = ("default", "fast")
+RenderPreset = Literal["default", "fast"]
+#: Scene flags the ``fast`` preset switches off: the shadow-map and reflection passes, each one more
+#: rendering of the scene (with multisampling, about 90% of a software-rendered frame here; see
+#: docs/benchmarks.md).
+_FAST_PRESET_OFF = (mujoco.mjtRndFlag.mjRND_SHADOW, mujoco.mjtRndFlag.mjRND_REFLECTION)
 
 
 class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
@@ -57,6 +67,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         height: rendered image height, pixels.
         camera_name: the scene camera used for rendering.
         ezpickle_kwargs: the subclass's constructor arguments, so that pickling rebuilds it.
+        render_preset: ``"default"`` or ``"fast"`` (shadows, reflections and multisampling off);
+            can also be set later through the :attr:`render_preset` property.
     """
 
     metadata: ClassVar[dict[str, Any]] = {
@@ -77,6 +89,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         height: int,
         camera_name: str,
         ezpickle_kwargs: Mapping[str, Any],
+        render_preset: RenderPreset = "default",
     ) -> None:
         EzPickle.__init__(self, **ezpickle_kwargs)
         check_positive_int("frame_skip", frame_skip)
@@ -129,6 +142,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._np_random, self._np_random_seed = seeding.np_random(None)
         self._cycle = 0
         self._renderer = None
+        self.render_preset = render_preset
 
     # ------------------------------------------------------------------------------------------
     # What a task supplies
@@ -226,12 +240,25 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         return self._observations(), infos
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        self._pre_physics(actions)
+        self._physics()
+        return self._post_physics()
+
+    def _pre_physics(self, actions: Mapping[str, Any]) -> None:
+        """First phase of `step`: validate every action, then write the controls."""
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         self._validate_actions(actions)
         for robot, action in zip(self.robots, self._action_buffer):
             robot.apply_action(self.data, action)
+
+    def _physics(self) -> None:
+        """Second phase of `step`: ``frame_skip`` physics steps. Touches only :attr:`data`, and
+        MuJoCo releases the GIL meanwhile, so copies of an env may run this phase in threads."""
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
+
+    def _post_physics(self) -> tuple[dict, dict, dict, dict, dict]:
+        """Last phase of `step`: instability check, task bookkeeping, success and the results."""
         self._cycle += 1
 
         warnings = self._instability_warning_count()
@@ -264,17 +291,50 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
         if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
-            self._renderer = MujocoRenderer(
-                self.model,
-                self.data,
-                width=self._width,
-                height=self._height,
-                camera_name=self._camera_name,
-                max_geom=2000,
-            )
+            self._renderer = self._make_renderer()
+        # Gymnasium's renderer switches GL contexts only between its own viewers: after another
+        # env made its context, this env would draw with that one's buffers (a garbled frame).
+        self._renderer._get_viewer(self.render_mode).make_context_current()
         return self._renderer.render(self.render_mode)
+
+    @property
+    def render_preset(self) -> RenderPreset:
+        """``"default"`` or ``"fast"`` (no shadows, reflections or multisampling); settable."""
+        return self._render_preset
+
+    @render_preset.setter
+    def render_preset(self, preset: RenderPreset) -> None:
+        if preset not in RENDER_PRESETS:
+            raise ValueError(f"render_preset must be one of {RENDER_PRESETS}, got {preset!r}")
+        self._render_preset = preset
+        # Multisampling is fixed when the GL context is made, so a new preset needs a new renderer.
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def _make_renderer(self):
+        from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
+
+        renderer = MujocoRenderer(
+            self.model,
+            self.data,
+            width=self._width,
+            height=self._height,
+            camera_name=self._camera_name,
+            max_geom=2000,
+        )
+        if self._render_preset == "fast":
+            quality = self.model.vis.quality
+            samples = quality.offsamples
+            quality.offsamples = 0  # read once, when the viewer makes its MjrContext
+            try:
+                # MujocoRenderer makes its viewer lazily; make it now to reach the scene's flags.
+                viewer = renderer._get_viewer(self.render_mode)
+            finally:
+                quality.offsamples = samples
+            for flag in _FAST_PRESET_OFF:
+                viewer.scn.flags[flag] = 0
+        return renderer
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -1,0 +1,193 @@
+"""Run every method on every task under one low-level step budget; write the table and the plot.
+
+    python -m baselines.compare --tasks two_ant_reach_v0 --seeds 0 1 2 --low-level-steps 150000
+
+Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitives),
+``hier_her_diayn`` (the same over the shipped DIAYN primitives, where shipped), ``flat_her`` (SAC +
+HER on joint torques), ``random_skills`` (no learning). Each run's summary goes under ``--out``;
+the table (markdown) and the plot (success rate vs low-level env steps, mean over seeds) are
+written to ``--table`` and ``--plot``. Runs whose summary already exists are reused, so an
+interrupted comparison resumes.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+from collections import defaultdict
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import tyro
+
+from baselines import flat_her, hier_her, random_skills
+
+METHODS = ("hier_her", "hier_her_diayn", "flat_her", "random_skills")
+
+
+@dataclasses.dataclass
+class CompareConfig:
+    """Settings of a comparison."""
+
+    tasks: tuple[str, ...] = ("two_ant_reach_v0",)
+    """tasks to compare on"""
+    methods: tuple[str, ...] = METHODS
+    """methods to run (see the module docstring)"""
+    seeds: tuple[int, ...] = (0, 1, 2)
+    """training seeds per method and task"""
+    low_level_steps: int = 150_000
+    """training budget of every method, in low-level task steps"""
+    skill_interval: int = 10
+    """skill interval of the hierarchical methods"""
+    eval_episodes: int = 20
+    """evaluation episodes (fixed seeds)"""
+    evaluations: int = 10
+    """evaluations along each training run"""
+    out: Path = Path("runs/compare")
+    """where the runs go"""
+    table: Path = Path("runs/compare/results.md")
+    """markdown table written at the end"""
+    plot: Path = Path("runs/compare/results.png")
+    """learning-curve plot written at the end"""
+
+    def __post_init__(self) -> None:
+        unknown = sorted(set(self.methods) - set(METHODS))
+        if unknown:
+            raise ValueError(f"unknown methods {unknown}, expected some of {list(METHODS)}")
+        if self.low_level_steps < self.skill_interval * self.evaluations:
+            raise ValueError("low_level_steps must allow at least one skill choice per evaluation")
+
+
+def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callable[[], dict[str, Any]]:
+    meta_steps = config.low_level_steps // config.skill_interval
+    common = {"task": task, "seed": seed, "eval_episodes": config.eval_episodes, "out": config.out,
+              "progress_bar": False}
+    if method in ("hier_her", "hier_her_diayn"):
+        cfg = hier_her.HierHerConfig(
+            **common, timesteps=meta_steps, skill_interval=config.skill_interval,
+            eval_freq=max(1, meta_steps // config.evaluations),
+            learning_starts=min(1_000, meta_steps // 10),
+            primitives="shipped" if method == "hier_her" else _diayn_primitive(),
+        )
+        if method == "hier_her_diayn":
+            cfg = dataclasses.replace(cfg, out=config.out / "diayn")
+        return lambda: hier_her.train(cfg)
+    if method == "flat_her":
+        cfg = flat_her.FlatHerConfig(
+            **common, timesteps=config.low_level_steps,
+            eval_freq=max(1, config.low_level_steps // config.evaluations),
+            learning_starts=min(10_000, config.low_level_steps // 10),
+        )
+        return lambda: flat_her.train(cfg)
+    cfg = random_skills.RandomSkillsConfig(
+        task=task, seed=seed, skill_interval=config.skill_interval,
+        eval_episodes=config.eval_episodes, out=config.out,
+    )
+    return lambda: random_skills.run(cfg)
+
+
+def _diayn_primitive() -> str:
+    from primitives.policy import shipped_weights
+
+    path = shipped_weights("ant_diayn")
+    if not path.is_file():
+        raise ValueError(f"hier_her_diayn needs the shipped DIAYN primitive at {path}")
+    return str(path)
+
+
+def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:
+    root = config.out / "diayn" if method == "hier_her_diayn" else config.out
+    folder = "hier_her" if method == "hier_her_diayn" else method
+    return root / folder / f"{task}_s{seed}" / "summary.json"
+
+
+def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    results: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    for task in config.tasks:
+        for method in config.methods:
+            for seed in config.seeds:
+                path = _summary_path(config, method, task, seed)
+                summary = json.loads(path.read_text()) if path.is_file() else _runner(method, config, task, seed)()
+                results[(task, method)].append(summary)
+                final = summary["final_eval"]
+                print(f"{task} {method} seed {seed}: success {final['success_rate']:.2f}")
+    write_table(config, results)
+    write_plot(config, results)
+    return results
+
+
+def write_table(config: CompareConfig, results) -> None:
+    lines = [
+        f"Budget: {config.low_level_steps:,} low-level steps per run; evaluation: "
+        f"{config.eval_episodes} fixed-seed episodes, deterministic.",
+        "",
+        "| task | method | seeds | success rate (mean ± std) | at episode end | min contact share | wall time per run (s) |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for (task, method), summaries in results.items():
+        rates = np.array([s["final_eval"]["success_rate"] for s in summaries])
+        finals = np.array([s["final_eval"]["final_success_rate"] for s in summaries])
+        coop = [s["final_eval"].get("mean_cooperation") for s in summaries]
+        coop_text = "n/a" if any(c is None for c in coop) else f"{np.mean(coop):.2f}"
+        wall = np.mean([s["wall_time_s"] for s in summaries])
+        lines.append(
+            f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
+            f"{finals.mean():.2f} | {coop_text} | {wall:.0f} |"
+        )
+    config.table.parent.mkdir(parents=True, exist_ok=True)
+    config.table.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+def write_plot(config: CompareConfig, results) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tasks = list(dict.fromkeys(task for task, _ in results))
+    fig, axes = plt.subplots(1, len(tasks), figsize=(5 * len(tasks), 3.4), squeeze=False, dpi=100)
+    for ax, task in zip(axes[0], tasks):
+        for (t, method), summaries in results.items():
+            if t != task:
+                continue
+            curves = [_curve(config, method, task, s["seed"]) for s in summaries]
+            curves = [c for c in curves if c is not None]
+            if not curves:
+                rate = np.mean([s["final_eval"]["success_rate"] for s in summaries])
+                ax.axhline(rate, ls=":", label=method)
+                continue
+            length = min(len(c) for c in curves)
+            steps = curves[0][:length, 0]
+            mean = np.mean([c[:length, 1] for c in curves], axis=0)
+            ax.plot(steps, mean, marker="o", ms=3, label=method)
+        ax.set_title(task)
+        ax.set_xlabel("low-level env steps")
+        ax.set_ylabel("success rate")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    config.plot.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(config.plot)
+    plt.close(fig)
+
+
+def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarray | None:
+    path = _summary_path(config, method, task, seed).with_name("curve.csv")
+    if not path.is_file():
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return np.array([[float(r["low_level_steps"]), float(r["success_rate"])] for r in rows])
+
+
+def main() -> None:
+    run(tyro.cli(CompareConfig, description=__doc__))
+
+
+if __name__ == "__main__":
+    main()

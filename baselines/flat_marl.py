@@ -1,0 +1,270 @@
+"""Flat multi-agent RL: one parameter-shared SB3 policy for every robot, on the raw task.
+
+    python -m baselines.flat_marl                                  # PPO on two_ant_reach_v0
+    python -m baselines.flat_marl --task two_ant_reach_v0 --timesteps 150000 --algo sac
+    python -m baselines.flat_marl --vectorization batched --num-threads 2
+    python -m baselines.flat_marl --eval runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip
+    python -m coopskill_envs.play --env two_ant_reach_v0 --policy MODEL --video out.mp4
+
+The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own
+observation every env step with the same network (parameter sharing), learning from the sparse
+success reward alone. PettingZoo -> SuperSuit -> SB3: ``pettingzoo_env_to_vec_env_v1`` makes each
+agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies (in worker
+processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
+``--vectorization batched`` the copies are `coopskill_envs.vector_sb3.BatchedVecEnv` instead (one
+process, physics in threads), the same layout.
+
+``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
+of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
+under ``--out``: tensorboard logs, ``curve.csv`` (success rate vs env steps, deterministic
+evaluations on the fixed seeds of `baselines.evaluation`), ``curve.png``, ``model.zip`` and
+``summary.json``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+import supersuit as ss
+import torch
+import tyro
+from stable_baselines3 import PPO, SAC
+from stable_baselines3.common.base_class import BaseAlgorithm
+from stable_baselines3.common.vec_env import VecEnv, VecMonitor
+from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
+
+import coopskill_envs
+from baselines.evaluation import (
+    StackedAgentsEnv,
+    SuccessEvalCallback,
+    atomic_save,
+    evaluate,
+    plot_curve,
+    write_video,
+)
+from coopskill_envs.play import load_sb3_model
+
+
+@dataclasses.dataclass
+class FlatMarlConfig:
+    """Settings of one parameter-shared flat MARL run."""
+
+    task: str = "two_ant_reach_v0"
+    """task name, one of coopskill_envs.list_envs()"""
+    algo: Literal["ppo", "sac"] = "ppo"
+    """SB3 algorithm of the shared policy"""
+    seed: int = 0
+    """seed of the networks, the exploration and the training episodes"""
+    timesteps: int = 150_000
+    """env steps of the team to train (each moves every robot once; hier_her's low-level steps)"""
+    num_copies: int = 8
+    """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
+    vectorization: Literal["supersuit", "batched"] = "supersuit"
+    """supersuit: concat_vec_envs_v1; batched: coopskill_envs.vector_sb3 (threads, one process)"""
+    num_cpus: int = 0
+    """supersuit: worker processes for the copies (0: all in this process)"""
+    num_threads: int = 1
+    """batched: threads that step the copies"""
+    max_cycles: int | None = None
+    """override the task's episode length, env steps (None: the task's default)"""
+    learning_rate: float = 3e-4
+    """Adam learning rate"""
+    gamma: float = 0.99
+    """discount per env step"""
+    batch_size: int = 256
+    """minibatch size of each gradient step, agent transitions"""
+    net_width: int = 256
+    """hidden units per layer of the policy and value networks (two layers)"""
+    n_steps: int = 256
+    """ppo: env steps per copy between updates (the rollout is n_steps * sub-envs transitions)"""
+    n_epochs: int = 10
+    """ppo: passes over each rollout"""
+    buffer_size: int = 1_000_000
+    """sac: replay capacity, agent transitions"""
+    learning_starts: int = 10_000
+    """sac: agent transitions of random actions before learning"""
+    eval_freq: int = 15_000
+    """env steps of the team between evaluations"""
+    eval_episodes: int = 20
+    """evaluation episodes (fixed seeds, deterministic actions)"""
+    out: Path = Path("runs/flat_marl")
+    """output folder; the run goes to out/<task>_<algo>_s<seed>"""
+    eval: Path | None = None
+    """evaluate this saved model instead of training"""
+    video: Path | None = None
+    """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
+    render_preset: Literal["default", "fast"] = "default"
+    """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
+    progress_bar: bool = True
+    """show SB3's progress bar"""
+    torch_threads: int = 1
+    """torch intra-op threads (1 is fastest for these small networks)"""
+
+    def __post_init__(self) -> None:
+        if self.task not in coopskill_envs.list_envs():
+            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        for name in ("timesteps", "num_copies", "num_threads", "batch_size", "net_width", "n_steps",
+                     "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "torch_threads"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if self.num_cpus < 0 or self.learning_starts < 0:
+            raise ValueError(
+                f"num_cpus and learning_starts must be >= 0, got {self.num_cpus} and {self.learning_starts}"
+            )
+        if not 0.0 < self.gamma <= 1.0:
+            raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
+        if self.max_cycles is not None and self.max_cycles <= 0:
+            raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
+        if self.video is not None and self.eval is None:
+            raise ValueError("--video needs --eval MODEL")
+
+    @property
+    def run_dir(self) -> Path:
+        return self.out / f"{self.task}_{self.algo}_s{self.seed}"
+
+    @property
+    def task_kwargs(self) -> dict:
+        return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
+
+
+class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
+    """SuperSuit's SB3 wrapper with the two things SB3 expects of a `VecEnv` and it lacks.
+
+    * ``seed(s)``: SB3 calls it when the algorithm gets a seed, and SuperSuit's vector envs have
+      none (PettingZoo seeds through ``reset``). The seed is kept for the next ``reset``, which
+      gives copy ``c`` the seed ``s + c`` (SuperSuit's `ConcatVecEnv`).
+    * ``info["TimeLimit.truncated"]``, so that SB3 bootstraps the value of an episode cut off by
+      ``max_cycles`` instead of treating it as a terminal state.
+    * ``get_attr("render_mode")``, which SB3's wrappers (`VecMonitor`) ask for.
+    """
+
+    def __init__(self, venv) -> None:
+        super().__init__(venv)
+        self._next_seed: int | None = None
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        self._next_seed = seed
+        return [seed for _ in range(self.num_envs)]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> np.ndarray:
+        seed, self._next_seed = (self._next_seed if seed is None else seed), None
+        observations, self.reset_infos = self.venv.reset(seed=seed, options=options)
+        return observations
+
+    def get_attr(self, attr_name: str, indices=None) -> list:
+        if attr_name == "render_mode":
+            return [self.render_mode for _ in self._get_indices(indices)]
+        return super().get_attr(attr_name, indices)
+
+    def step_wait(self):
+        observations, rewards, terminations, truncations, infos = self.venv.step_wait()
+        for info, terminated, truncated in zip(infos, terminations, truncations):
+            info["TimeLimit.truncated"] = bool(truncated and not terminated)
+        return observations, rewards, np.logical_or(terminations, truncations), infos
+
+
+def make_vec_env(config: FlatMarlConfig) -> VecEnv:
+    """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched."""
+    if config.vectorization == "batched":
+        from coopskill_envs.vector_sb3 import BatchedVecEnv
+
+        venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
+                             **config.task_kwargs)
+    else:
+        env = coopskill_envs.load_env_module(config.task).parallel_env(**config.task_kwargs)
+        venv = ss.pettingzoo_env_to_vec_env_v1(env)
+        venv = ss.concat_vec_envs_v1(venv, config.num_copies, num_cpus=config.num_cpus,
+                                     base_class="gymnasium")
+        venv = SeededSuperSuitVecEnv(venv)
+    return VecMonitor(venv)
+
+
+def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> StackedAgentsEnv:
+    """One copy of the task as the shared policy sees it (stacked agent observations)."""
+    env = coopskill_envs.load_env_module(config.task).parallel_env(render_mode=render_mode,
+                                                                    **config.task_kwargs)
+    return StackedAgentsEnv(env)
+
+
+def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
+    common = dict(
+        learning_rate=config.learning_rate, gamma=config.gamma, batch_size=config.batch_size,
+        policy_kwargs={"net_arch": [config.net_width, config.net_width]},
+        tensorboard_log=str(config.run_dir / "tb"), seed=config.seed, device="cpu", verbose=0,
+    )
+    if config.algo == "ppo":
+        return PPO("MlpPolicy", venv, n_steps=config.n_steps, n_epochs=config.n_epochs, **common)
+    return SAC("MlpPolicy", venv, buffer_size=config.buffer_size,
+               learning_starts=config.learning_starts, **common)
+
+
+def train(config: FlatMarlConfig) -> dict:
+    """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
+    torch.set_num_threads(config.torch_threads)
+    run_dir = config.run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    venv = make_vec_env(config)
+    n_agents = venv.num_envs // config.num_copies
+    eval_env = make_eval_env(config)
+    model = build_model(config, venv)
+    # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
+    callback = SuccessEvalCallback(
+        eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
+        steps_per_env_step=lambda: int(model.num_timesteps // n_agents),
+        curve_path=run_dir / "curve.csv",
+    )
+    start = time.perf_counter()
+    model.learn(config.timesteps * n_agents, callback=callback, progress_bar=config.progress_bar,
+                tb_log_name=config.algo)
+    wall = time.perf_counter() - start
+    atomic_save(model, run_dir / "model.zip")
+    plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
+               title=f"flat_marl ({config.algo}) on {config.task}")
+    summary = {
+        "method": f"flat_marl_{config.algo}", "task": config.task, "seed": config.seed,
+        "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
+        "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+    }
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    venv.close()
+    eval_env.close()
+    return summary
+
+
+def evaluate_saved(config: FlatMarlConfig) -> dict:
+    """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
+    model = load_sb3_model(Path(config.eval))
+    env = make_eval_env(config, render_mode="rgb_array" if config.video else None)
+    env.env.render_preset = config.render_preset
+    predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    if config.video is not None:
+        frames: list[np.ndarray] = []
+        evaluate(predict, env, episodes=1, render=lambda: frames.append(env.render()))
+        write_video(frames, config.video, fps=env.env.metadata["render_fps"])
+    result = evaluate(predict, env, episodes=config.eval_episodes)
+    env.close()
+    return dataclasses.asdict(result)
+
+
+def main() -> None:
+    config = tyro.cli(FlatMarlConfig, description=__doc__)
+    if config.eval is not None:
+        print(json.dumps(evaluate_saved(config), indent=2))
+        return
+    summary = train(config)
+    final = summary["final_eval"]
+    print(
+        f"{config.task} {config.algo} seed {config.seed}: success rate {final['success_rate']:.2f} "
+        f"(at episode end {final['final_success_rate']:.2f}) after {summary['low_level_steps']} "
+        f"env steps in {summary['wall_time_s']:.0f} s; outputs in {config.run_dir}"
+    )
+
+
+if __name__ == "__main__":
+    main()

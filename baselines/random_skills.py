@@ -1,0 +1,86 @@
+"""Random skills, no meta-level learning: what the primitives achieve by chance.
+
+    python -m baselines.random_skills --task two_ant_reach_v0 --eval-episodes 50
+
+Every skill interval each robot gets a fresh skill drawn uniformly on the unit sphere (from a
+generator seeded with ``--seed``), on the same fixed evaluation seeds as the trained methods.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any, ClassVar
+
+import numpy as np
+import tyro
+
+import coopskill_envs
+from baselines.evaluation import evaluate
+from baselines.hierarchy import SkillHierarchyEnv
+
+
+@dataclasses.dataclass
+class RandomSkillsConfig:
+    """Settings of a random-skills evaluation."""
+
+    task: str = "two_ant_reach_v0"
+    """task name, one of coopskill_envs.list_envs()"""
+    seed: int = 0
+    """seed of the random skills"""
+    primitives: str = "shipped"
+    """'shipped' for the package's primitive per robot kind, or a policy.pt path"""
+    skill_interval: int = 10
+    """low-level env steps per skill choice"""
+    eval_episodes: int = 20
+    """episodes, on the fixed evaluation seeds"""
+    max_cycles: int | None = None
+    """override the task's episode length, low-level steps"""
+    out: Path = Path("runs")
+    """output folder; the summary goes to out/random_skills/<task>_s<seed>/summary.json"""
+
+    method: ClassVar[str] = "random_skills"
+
+    def __post_init__(self) -> None:
+        if self.task not in coopskill_envs.list_envs():
+            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        if self.skill_interval <= 0 or self.eval_episodes <= 0:
+            raise ValueError("skill_interval and eval_episodes must be positive")
+
+
+def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]:
+    if primitives is None and config.primitives != "shipped":
+        primitives = config.primitives
+    env = SkillHierarchyEnv(
+        config.task, primitives=primitives, skill_interval=config.skill_interval,
+        task_kwargs={} if config.max_cycles is None else {"max_cycles": config.max_cycles},
+    )
+    rng = np.random.default_rng(config.seed)
+    sizes = env.skill_dims
+
+    def random_skills(_observation) -> np.ndarray:
+        parts = [rng.standard_normal(d) for d in sizes]
+        return np.concatenate([z / np.linalg.norm(z) for z in parts]).astype(np.float32)
+
+    result = evaluate(random_skills, env, episodes=config.eval_episodes)
+    env.close()
+    summary = {
+        "method": config.method, "task": config.task, "seed": config.seed, "env_steps": 0,
+        "low_level_steps": 0, "wall_time_s": 0.0,
+        "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
+    }
+    run_dir = config.out / config.method / f"{config.task}_s{config.seed}"
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary
+
+
+def main() -> None:
+    config = tyro.cli(RandomSkillsConfig, description=__doc__)
+    summary = run(config)
+    print(json.dumps(summary["final_eval"], indent=2))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,100 @@
+"""Frames per second of ``env.render()`` with the ``default`` and ``fast`` render presets.
+
+For each task, in the same process and interleaved in rounds, two envs (one per preset) at the
+same size render after every env step of the same seeded random actions; only ``render()`` is
+timed. Prints the median fps of each preset and their ratio (fast / default), with the OpenGL
+renderer that did the work (``llvmpipe`` is Mesa's software rasteriser).
+
+    MUJOCO_GL=egl python benchmarks/render_speed.py [--size 480] [--frames 20] [--rounds 3]
+
+``fast`` switches off MuJoCo's shadow map (4096x4096 by default), the reflection pass and
+multisampling; see `MultiRobotEnv.render_preset`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import mujoco
+import numpy as np
+
+import coopskill_envs
+from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
+
+
+def gl_renderer() -> str:
+    """The current OpenGL context's renderer string, or why it could not be read."""
+    try:
+        from OpenGL import GL
+
+        return GL.glGetString(GL.GL_RENDERER).decode()
+    except Exception as error:  # PyOpenGL missing, or no current context
+        return f"unknown ({type(error).__name__})"
+
+
+def time_render(env, actions: list[dict]) -> float:
+    elapsed = 0.0
+    for step_actions in actions:
+        env.step(step_actions)
+        if not env.agents:
+            env.reset()
+        start = time.perf_counter()
+        env.render()
+        elapsed += time.perf_counter() - start
+    return len(actions) / elapsed
+
+
+def bench_task(name: str, *, size: int, frames: int, rounds: int) -> tuple[dict, str]:
+    module = coopskill_envs.load_env_module(name)
+    envs = {}
+    for preset in RENDER_PRESETS:
+        env = module.parallel_env(render_mode="rgb_array", width=size, height=size, max_cycles=10**6)
+        env.render_preset = preset
+        env.reset(seed=0)
+        env.render()  # make the GL context and upload the model before timing
+        envs[preset] = env
+    renderer = gl_renderer()
+    rng = np.random.default_rng(0)
+    spaces = {a: envs["default"].action_space(a) for a in envs["default"].possible_agents}
+    actions = [{a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()}
+               for _ in range(frames)]
+    rates = {preset: [] for preset in RENDER_PRESETS}
+    for _ in range(rounds):
+        for preset, env in envs.items():
+            rates[preset].append(time_render(env, actions))
+    for env in envs.values():
+        env.close()
+    return {preset: statistics.median(values) for preset, values in rates.items()}, renderer
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--size", type=int, default=480, help="frame width and height, pixels")
+    parser.add_argument("--frames", type=int, default=20, help="frames per preset per round")
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
+    parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
+    args = parser.parse_args()
+
+    print(
+        f"machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()} "
+        f"mujoco={mujoco.__version__} MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset)')}; "
+        f"{args.size}x{args.size}, frames/round={args.frames} rounds={args.rounds} (medians)"
+    )
+    print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
+    rows = [(name, *bench_task(name, size=args.size, frames=args.frames, rounds=args.rounds))
+            for name in args.envs]
+    print("load average (1, 5, 15 min) after: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
+    print(f"OpenGL renderer: {rows[0][2]}")
+    print("| task | default fps | fast fps | ratio fast/default |")
+    print("|---|---:|---:|---:|")
+    for name, rates, _ in rows:
+        ratio = rates["fast"] / rates["default"]
+        print(f"| {name} | {rates['default']:.1f} | {rates['fast']:.1f} | {ratio:.1f} |")
+
+
+if __name__ == "__main__":
+    main()

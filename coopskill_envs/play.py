@@ -1,0 +1,177 @@
+"""Watch a policy play a task: write a video, or a strip of frames side by side.
+
+    python -m coopskill_envs.play --env two_ant_reach_v0 --policy random --video out.mp4
+    python -m coopskill_envs.play --env two_ant_bar_push_v0 --policy MODEL.zip --video out.mp4
+    python -m coopskill_envs.play --policy random --strip docs/images/two_ant_reach_strip.png
+    python -m coopskill_envs.play --policy random --video long.mp4 --episodes 5 --render-preset fast
+
+``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``), ``zero``, or
+the path of a Stable-Baselines3 model (PPO or SAC) whose observation and action spaces are one
+agent's, used for every agent (a parameter-shared policy, what ``baselines.flat_marl`` saves in
+``runs/flat_marl/<task>_<algo>_s<seed>/model.zip``). Episodes are reset with ``--seed + episode``.
+``.mp4`` needs ``imageio-ffmpeg``, ``.gif`` only ``imageio`` (both in the ``train`` extra). On a headless machine set ``MUJOCO_GL=egl`` (or ``osmesa``).
+
+``--render-preset fast`` switches shadows, reflections and multisampling off, for videos of long
+runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+import coopskill_envs
+from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
+
+Policy = Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]
+#: Frames kept per episode for a strip (a strip needs few; a kept 480x480 frame is 0.7 MB).
+_STRIP_CANDIDATES = 50
+
+
+def load_sb3_model(path: Path):
+    """A PPO or SAC model saved by Stable-Baselines3 (the algorithm is read from the file)."""
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.save_util import load_from_zip_file
+    from stable_baselines3.sac.policies import SACPolicy
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no saved model at {path}")
+    try:
+        data, _, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
+        algorithm = SAC if issubclass(data["policy_class"], SACPolicy) else PPO
+        return algorithm.load(path, device="cpu")
+    except Exception as error:  # SB3 raises zipfile/pickle/key errors of many kinds for a bad file
+        raise ValueError(f"{path} is not a readable SB3 PPO or SAC model ({error})") from error
+
+
+def make_policy(spec: str, env, *, seed: int) -> Policy:
+    """``random``, ``zero`` or an SB3 model path -> ``policy(observations) -> actions`` dicts."""
+    agents = list(env.possible_agents)
+    spaces = {agent: env.action_space(agent) for agent in agents}
+    if spec == "random":
+        rng = np.random.default_rng(seed)
+        return lambda obs: {a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()}
+    if spec == "zero":
+        return lambda obs: {a: np.zeros(s.shape, s.dtype) for a, s in spaces.items()}
+    if not Path(spec).is_file():
+        raise ValueError(f"--policy must be 'random', 'zero' or the path of an SB3 model, got {spec!r}")
+    model = load_sb3_model(Path(spec))
+    expected = (env.observation_space(agents[0]).shape, spaces[agents[0]].shape)
+    given = (model.observation_space.shape, model.action_space.shape)
+    if given != expected:
+        raise ValueError(
+            f"{spec}: the model's observation and action shapes are {given}, expected one agent's "
+            f"{expected} of {env.metadata['name']}"
+        )
+
+    def shared(observations: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        actions, _ = model.predict(np.stack([observations[a] for a in agents]), deterministic=True)
+        return dict(zip(agents, actions))
+
+    return shared
+
+
+def play(env, policy: Policy, *, episodes: int, seed: int,
+         on_frame: Callable[[int, np.ndarray], None]) -> list[bool]:
+    """Run ``episodes`` episodes of ``env`` (made with ``render_mode="rgb_array"``), reset with
+    ``seed + episode``; ``on_frame(step, frame)`` gets every frame, ``step`` counting from 0 at each
+    reset. Returns whether each episode reached success at some step."""
+    if episodes <= 0:
+        raise ValueError(f"episodes must be a positive integer, got {episodes}")
+    successes = []
+    for episode in range(episodes):
+        observations, _ = env.reset(seed=seed + episode)
+        on_frame(0, env.render())
+        success, step = False, 0
+        while env.agents:
+            observations, _, _, _, infos = env.step(policy(observations))
+            success |= bool(next(iter(infos.values()))["is_success"])
+            step += 1
+            on_frame(step, env.render())
+        successes.append(success)
+    return successes
+
+
+def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: int = 4) -> None:
+    """``count`` frames spread evenly over ``frames``, side by side with a white gap, as a PNG."""
+    import imageio.v2 as imageio
+
+    picks = [frames[int(i)] for i in np.linspace(0, len(frames) - 1, count).round()]
+    spacer = np.full((picks[0].shape[0], gap, 3), 255, dtype=np.uint8)
+    tiles = [part for frame in picks for part in (frame, spacer)][:-1]
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    imageio.imwrite(path, np.concatenate(tiles, axis=1))
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
+    parser.add_argument("--policy", default="random", help="'random', 'zero' or an SB3 model path")
+    parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")
+    parser.add_argument("--strip", type=Path, help="write a PNG strip of the first episode's frames")
+    parser.add_argument("--strip-frames", type=int, default=4, help="frames in the strip")
+    parser.add_argument("--episodes", type=int, default=1, help="episodes to play (> 0)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the resets and of 'random'")
+    parser.add_argument("--max-cycles", type=int, help="episode length, env steps (default: the task's)")
+    parser.add_argument("--render-preset", choices=RENDER_PRESETS, default="default",
+                        help="'fast': no shadows, reflections or multisampling")
+    parser.add_argument("--width", type=int, default=480, help="frame width, pixels")
+    parser.add_argument("--height", type=int, default=480, help="frame height, pixels")
+    args = parser.parse_args(argv)
+    if args.video is None and args.strip is None:
+        parser.error("give --video PATH and/or --strip PATH")
+    if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
+        parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
+    if args.strip_frames <= 0:
+        parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
+
+    import imageio.v2 as imageio
+
+    env_kwargs = {"render_mode": "rgb_array", "width": args.width, "height": args.height}
+    if args.max_cycles is not None:
+        env_kwargs["max_cycles"] = args.max_cycles
+    env = coopskill_envs.load_env_module(args.env).parallel_env(**env_kwargs)
+    env.render_preset = args.render_preset
+    fps = env.metadata["render_fps"]
+    policy = make_policy(args.policy, env, seed=args.seed)
+    writer = None
+    if args.video is not None:
+        args.video.parent.mkdir(parents=True, exist_ok=True)
+        if args.video.suffix.lower() == ".gif":
+            writer = imageio.get_writer(args.video, duration=1.0 / fps)
+        else:
+            writer = imageio.get_writer(args.video, fps=fps, macro_block_size=1)
+    strip: list[np.ndarray] = []
+    stride = max(1, env.max_cycles // _STRIP_CANDIDATES)
+    frames_written, episodes_seen = 0, 0
+
+    def on_frame(step: int, frame: np.ndarray) -> None:
+        nonlocal frames_written, episodes_seen
+        if writer is not None:
+            writer.append_data(frame)
+            frames_written += 1
+        episodes_seen += step == 0
+        if episodes_seen == 1 and step % stride == 0:  # the strip shows the first episode
+            strip.append(frame)
+
+    try:
+        successes = play(env, policy, episodes=args.episodes, seed=args.seed, on_frame=on_frame)
+    finally:
+        if writer is not None:
+            writer.close()
+        env.close()
+    if writer is not None:
+        print(f"wrote {args.video} ({frames_written} frames at {fps} fps)")
+    if args.strip is not None:
+        write_strip(strip, args.strip, count=args.strip_frames)
+        print(f"wrote {args.strip} ({args.strip_frames} frames)")
+    print(f"{args.env}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
+
+
+if __name__ == "__main__":
+    main()

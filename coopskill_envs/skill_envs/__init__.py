@@ -1,0 +1,29 @@
+"""Single-robot, reward-free envs in which each robot's skill primitives are learnt.
+
+Each is a `gymnasium.Env` whose observation is exactly its robot's proprioception (the first part
+of that robot's per-agent observation in the multi-agent tasks) and which says what skill
+discovery should look at through ``skill_input()`` / ``info["skill_input"]``.
+"""
+
+from __future__ import annotations
+
+import gymnasium
+
+from coopskill_envs.skill_envs.ant_skill import AntSkillEnv
+from coopskill_envs.skill_envs.arm_skill import ArmSkillEnv
+
+#: Registered ids -> (entry point, time limit in env steps).
+SKILL_ENVS = {
+    "coopskill/AntSkill-v0": ("coopskill_envs.skill_envs.ant_skill:AntSkillEnv", 200),
+    "coopskill/ArmSkill-v0": ("coopskill_envs.skill_envs.arm_skill:ArmSkillEnv", 200),
+}
+
+
+def register_skill_envs() -> None:
+    """Register every skill env with Gymnasium (idempotent)."""
+    for env_id, (entry_point, max_episode_steps) in SKILL_ENVS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
+
+
+__all__ = ["SKILL_ENVS", "AntSkillEnv", "ArmSkillEnv", "register_skill_envs"]

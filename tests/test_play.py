@@ -1,0 +1,63 @@
+"""`python -m coopskill_envs.play`: videos and strips of every task, and the render presets."""
+
+from __future__ import annotations
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+
+from coopskill_envs import play, two_ant_reach_v0
+
+
+def test_random_video_and_strip_of_every_task(env_module, tmp_path):
+    name = env_module.__name__.rpartition(".")[2]
+    video, strip = tmp_path / "out.gif", tmp_path / "strip.png"
+    play.main(["--env", name, "--policy", "random", "--video", str(video), "--strip", str(strip),
+               "--max-cycles", "6", "--width", "64", "--height", "48", "--render-preset", "fast"])
+    assert len(imageio.mimread(video)) == 7  # the reset frame and one per step
+    image = imageio.imread(strip)
+    assert image.shape == (48, 4 * 64 + 3 * 4, 3)
+    assert image.std() > 1.0
+
+
+def test_sb3_policy_must_fit_the_task(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    model = PPO("MlpPolicy", make_vec_env("Pendulum-v1"), n_steps=8, batch_size=8, device="cpu")
+    model.save(tmp_path / "pendulum.zip")
+    env = two_ant_reach_v0.parallel_env()
+    with pytest.raises(ValueError, match=r"expected one agent's \(\(35,\), \(8,\)\)"):
+        play.make_policy(str(tmp_path / "pendulum.zip"), env, seed=0)
+    with pytest.raises(ValueError, match="'random', 'zero' or the path"):
+        play.make_policy("greedy", env, seed=0)
+
+
+def test_fast_preset_renders_the_same_scene():
+    frames = {}
+    for preset in ("default", "fast"):
+        env = two_ant_reach_v0.parallel_env(render_mode="rgb_array", width=64, height=64)
+        env.render_preset = preset
+        env.reset(seed=0)
+        frames[preset] = env.render().astype(float)
+        env.close()
+    assert frames["fast"].std() > 1.0
+    # Same camera and objects, lit alike: close on average, but not identical (no shadows).
+    assert 0.0 < np.abs(frames["fast"] - frames["default"]).mean() < 60.0
+    with pytest.raises(ValueError, match="render_preset must be one of"):
+        env.render_preset = "cinematic"
+
+
+def test_envs_rendering_in_turn_each_draw_their_own_frame():
+    # Gymnasium's MujocoRenderer does not switch GL contexts between renderers; the env does.
+    first = two_ant_reach_v0.parallel_env(render_mode="rgb_array", width=64, height=48)
+    first.reset(seed=0)
+    frame = first.render().copy()
+    second = two_ant_reach_v0.parallel_env(render_mode="rgb_array", width=32, height=32)
+    second.render_preset = "fast"
+    second.reset(seed=1)
+    second.render()
+    assert np.array_equal(first.render(), frame)
+    first.close()
+    second.close()

@@ -1,0 +1,122 @@
+"""The single-robot skill envs: Gymnasium's checker, and the layout contract with the tasks."""
+
+from __future__ import annotations
+
+import gymnasium
+import mujoco
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import coopskill_envs  # noqa: F401  (registers the skill envs)
+from coopskill_envs.skill_envs import SKILL_ENVS, AntSkillEnv
+from coopskill_envs.tasks.two_ant_reach import TwoAntReachEnv
+
+pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")
+
+
+@pytest.fixture(params=sorted(SKILL_ENVS))
+def env_id(request):
+    return request.param
+
+
+def test_gymnasium_check_env(env_id):
+    env = gymnasium.make(env_id)
+    # Render modes are checked in test_rgb_array_render; "human" needs a display.
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_time_limit_and_reward_free(env_id):
+    env = gymnasium.make(env_id)
+    env.reset(seed=0)
+    steps, truncated = 0, False
+    while not truncated:
+        _, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+        assert reward == 0.0 and not terminated
+        steps += 1
+    assert steps == SKILL_ENVS[env_id][1]
+
+
+def test_seeded_rollouts_are_identical(env_id):
+    def run(seed: int) -> np.ndarray:
+        env = gymnasium.make(env_id).unwrapped
+        rng = np.random.default_rng(1)
+        obs, info = env.reset(seed=seed)
+        out = [np.concatenate((obs, info["skill_input"]))]
+        for _ in range(20):
+            obs, _, _, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+            out.append(np.concatenate((obs, info["skill_input"])))
+        return np.stack(out)
+
+    np.testing.assert_array_equal(run(3), run(3))
+    assert not np.array_equal(run(3), run(4))
+
+
+def test_skill_input_is_exposed(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    _, info = env.reset(seed=0)
+    assert info["skill_input"].shape == env.skill_input_space.shape
+    np.testing.assert_array_equal(info["skill_input"], env.skill_input())
+    _, _, _, _, info = env.step(env.action_space.sample())
+    np.testing.assert_array_equal(info["skill_input"], env.skill_input())
+    assert info["skill_input"] is not env.skill_input(), "skill_input must be a new array"
+
+
+def test_observation_does_not_share_memory(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    obs, _ = env.reset(seed=0)
+    obs2, *_ = env.step(np.zeros(env.action_space.shape))
+    assert not np.shares_memory(obs, obs2)
+    assert not np.shares_memory(obs, env.data.qpos) and not np.shares_memory(obs, env.data.qvel)
+
+
+@pytest.mark.parametrize("action", [np.zeros(7), np.full(8, np.nan)])
+def test_bad_action_raises(action):
+    env = AntSkillEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="AntSkillEnv: action"):
+        env.step(action)
+
+
+def test_rgb_array_render(env_id):
+    env = gymnasium.make(env_id, render_mode="rgb_array", width=64, height=48)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (48, 64, 3) and frame.std() > 1.0
+    env.close()
+
+
+# --- the ant: observation layout equals its per-agent observation in the two-ant tasks ---------
+def test_ant_observation_is_the_task_proprioception():
+    """Put the lone ant in the exact joint state of ant_0 of two_ant_reach: the skill env's
+    observation must equal the first 27 entries of ant_0's per-agent task observation."""
+    task = TwoAntReachEnv()
+    skill = AntSkillEnv()
+    assert skill.observation_space.shape == (skill.robot.proprioception_size,)
+    task_obs, _ = task.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        actions = {a: rng.uniform(-1, 1, 8) for a in task.agents}
+        task_obs, *_ = task.step(actions)
+    skill.reset(seed=0)
+    for i, agent in enumerate(task.possible_agents):
+        ant = task.robots[i]
+        skill.data.qpos[skill.robot.qpos_index] = task.data.qpos[ant.qpos_index]
+        skill.data.qvel[skill.robot.qvel_index] = task.data.qvel[ant.qvel_index]
+        mujoco.mj_forward(skill.model, skill.data)
+        np.testing.assert_array_equal(skill.robot.proprioception(skill.data), task_obs[agent][:27])
+        np.testing.assert_array_equal(skill.skill_input(), ant.position(task.data))
+
+
+def test_ant_full_skill_input():
+    env = AntSkillEnv(skill_input="full")
+    obs, info = env.reset(seed=0)
+    assert info["skill_input"].shape == (29,)
+    np.testing.assert_array_equal(info["skill_input"][2:], obs)
+    np.testing.assert_array_equal(info["skill_input"][:2], info["torso_xy"])
+
+
+def test_ant_bad_skill_input():
+    with pytest.raises(ValueError, match="skill_input must be one of"):
+        AntSkillEnv(skill_input="joints")
