@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 import tyro
 
+import coopskill_envs
 from baselines import flat_her, hier_her, random_skills
 
 METHODS = ("hier_her", "hier_her_diayn", "flat_her", "random_skills")
@@ -63,13 +64,16 @@ class CompareConfig:
 
 def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callable[[], dict[str, Any]]:
     meta_steps = config.low_level_steps // config.skill_interval
+    # HER samples only from finished episodes, so learning starts after the first one at least.
+    episode_low_level = coopskill_envs.load_env_module(task).raw_env().max_cycles
+    episode_meta = -(-episode_low_level // config.skill_interval)
     common = {"task": task, "seed": seed, "eval_episodes": config.eval_episodes, "out": config.out,
               "progress_bar": False}
     if method in ("hier_her", "hier_her_diayn"):
         cfg = hier_her.HierHerConfig(
             **common, timesteps=meta_steps, skill_interval=config.skill_interval,
             eval_freq=max(1, meta_steps // config.evaluations),
-            learning_starts=min(1_000, meta_steps // 10),
+            learning_starts=min(1_000, max(meta_steps // 10, episode_meta + 1)),
             primitives="shipped" if method == "hier_her" else _diayn_primitive(),
         )
         if method == "hier_her_diayn":
@@ -79,7 +83,7 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
         cfg = flat_her.FlatHerConfig(
             **common, timesteps=config.low_level_steps,
             eval_freq=max(1, config.low_level_steps // config.evaluations),
-            learning_starts=min(10_000, config.low_level_steps // 10),
+            learning_starts=min(10_000, max(config.low_level_steps // 10, episode_low_level + 1)),
         )
         return lambda: flat_her.train(cfg)
     cfg = random_skills.RandomSkillsConfig(

@@ -60,3 +60,27 @@ def test_flat_her_smoke(tmp_path):
     assert (config.run_dir / "model.zip").is_file()
     assert summary["low_level_steps"] == 300
     assert config.run_dir.parent.name == "flat_her"
+
+
+def test_compare_smoke_writes_table_and_plot(tmp_path):
+    from baselines import compare
+
+    config = compare.CompareConfig(
+        methods=("hier_her", "random_skills"), seeds=(0,), low_level_steps=1200, evaluations=2,
+        eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",
+    )
+    results = compare.run(config)
+    assert set(results) == {("two_ant_reach_v0", "hier_her"), ("two_ant_reach_v0", "random_skills")}
+    table = (tmp_path / "results.md").read_text()
+    assert "| two_ant_reach_v0 | hier_her | 1 |" in table
+    assert (tmp_path / "results.png").stat().st_size > 1000
+    # a second run reuses the summaries instead of training again
+    assert compare.run(config)[("two_ant_reach_v0", "hier_her")][0]["final_eval"] == \
+        results[("two_ant_reach_v0", "hier_her")][0]["final_eval"]
+
+
+def test_compare_rejects_unknown_method():
+    from baselines import compare
+
+    with pytest.raises(ValueError, match="unknown methods"):
+        compare.CompareConfig(methods=("hier_her", "magic"))

@@ -71,6 +71,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             can also be set later through the :attr:`render_preset` property.
     """
 
+    #: End the episode at the first success step; tasks take it as a constructor argument.
+    terminate_on_success: bool = True
+
     metadata: ClassVar[dict[str, Any]] = {
         "name": "multi_robot_env",
         "render_modes": list(RENDER_MODES),
@@ -198,7 +201,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """Diagnostics shared by all agents, added to every ``info[agent]``."""
 
     def _agent_infos(self) -> list[dict[str, Any]]:
-        """Diagnostics of each agent (one dict per agent, in agent order), added to its info."""
+        """Diagnostics of each agent: a new dict per agent, in agent order, that becomes its info."""
         return [{} for _ in self.robots]
 
     # ------------------------------------------------------------------------------------------
@@ -268,7 +271,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             self._after_physics_step()
         success = self._evaluate_success() and not physics_unstable
         reward = 1.0 if success else 0.0
-        terminated = success and self._terminates_on_success()
+        terminated = success and self.terminate_on_success
         truncated = physics_unstable or (self._cycle >= self.max_cycles and not terminated)
 
         agents = self.possible_agents
@@ -344,9 +347,6 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     # ------------------------------------------------------------------------------------------
     # Internals
     # ------------------------------------------------------------------------------------------
-    def _terminates_on_success(self) -> bool:
-        return bool(getattr(self, "terminate_on_success", True))
-
     def _evaluate_success(self) -> bool:
         """Whether the current state succeeds; called once per step, before observations and infos.
 
@@ -368,9 +368,11 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         shared["is_success"] = success
         shared["physics_unstable"] = physics_unstable
         shared["cycle"] = self._cycle
-        return {
-            agent: {**shared, **own} for agent, own in zip(self.possible_agents, self._agent_infos())
-        }
+        infos = {}
+        for agent, own in zip(self.possible_agents, self._agent_infos()):
+            own.update(shared)
+            infos[agent] = own
+        return infos
 
     def _instability_warning_count(self) -> bytes:
         # data.warning.number is a view into MjData, read without building Python objects.
@@ -382,7 +384,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         Raises before anything is written to the simulation, so a bad action leaves the state
         exactly as it was.
         """
-        if not isinstance(actions, Mapping):
+        if type(actions) is not dict and not isinstance(actions, Mapping):
             raise ActionError(
                 f"actions must be a dict mapping agent names to arrays, got {type(actions).__name__}"
             )
@@ -396,7 +398,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         buffer = self._action_buffer
         expected = (self._action_dim,)
         for i, agent in enumerate(self.possible_agents):
-            action = np.asarray(actions[agent])
+            action = actions[agent]
+            if type(action) is not np.ndarray:
+                action = np.asarray(action)
             if action.shape != expected:
                 raise ActionError(
                     f"agent {agent!r}: action has shape {action.shape}, expected {expected}"
