@@ -8,7 +8,11 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   METRA's and DIAYN's continuous skills were trained; a part of norm below 1e-6 is taken as-is.
 * **Step**: holds those skills for ``skill_interval`` low-level steps; at each, every robot acts with
   its primitive on the proprioceptive part of its own per-agent observation (robots that share a
-  primitive are evaluated in one batched call).
+  primitive are evaluated in one batched call). The default, 10 steps (0.5 s of simulated time on
+  the ant tasks), is where the shipped ant skills have settled into a direction: held for 100 steps,
+  one skill moved an ant 3-7 m (measured on two_ant_reach_v0, 8 skills x 2 ants, seed 0), so one
+  interval moves it about 0.3-0.7 m, under the reach task's 0.5 m goal tolerance. Other intervals
+  have not been compared by training yet (see docs/results.md).
 * **Observation**: ``Dict(observation=task.state(), achieved_goal, desired_goal)`` from the task's
   goal view, the contract of Stable-Baselines3's `HerReplayBuffer`.
 * **Reward**: ``compute_reward(achieved_goal, desired_goal, info)``, the task's own vectorised

@@ -144,3 +144,15 @@ def test_registered_with_gymnasium():
     env = gymnasium.make("coopskill/TwoAntReachSkills-v0", primitives=LinearPrimitive())
     assert isinstance(env.unwrapped, SkillHierarchyEnv)
     env.close()
+
+
+def test_default_primitives_are_the_shipped_ones():
+    import primitives
+
+    env = SkillHierarchyEnv("two_ant_reach_v0", skill_interval=2)
+    shipped = primitives.load("ant")
+    assert env.policies["ant_0"].robot == "ant" and env.policies["ant_0"] is env.policies["ant_1"]
+    assert env.skill_dims == [shipped.skill_dim] * 2
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(env.action_space.sample())
+    assert info["low_level_steps"] == 2

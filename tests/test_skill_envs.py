@@ -120,3 +120,52 @@ def test_ant_full_skill_input():
 def test_ant_bad_skill_input():
     with pytest.raises(ValueError, match="skill_input must be one of"):
         AntSkillEnv(skill_input="joints")
+
+
+# --- the arm ------------------------------------------------------------------------------------
+def test_arm_observation_is_the_fetch_proprioception():
+    from coopskill_envs.skill_envs import ArmSkillEnv
+
+    env = ArmSkillEnv()
+    obs, info = env.reset(seed=0)
+    assert obs.shape == (env.robot.proprioception_size,) == (6,)
+    np.testing.assert_array_equal(obs, env.robot.proprioception(env.data))
+    np.testing.assert_array_equal(info["skill_input"][:3], info["box_pos"])
+    np.testing.assert_array_equal(info["skill_input"][3:], info["grip_pos"])
+
+
+def test_arm_start_heights_and_a_push_moves_the_box():
+    from coopskill_envs.skill_envs import ArmSkillEnv
+
+    env = ArmSkillEnv(start_height=(0.46, 0.46), box_noise=0.0)
+    _, info = env.reset(seed=0)
+    start = info["box_xy"].copy()
+    for _ in range(15):
+        *_, info = env.step(np.array([1.0, 0.0, 0.0]))
+    assert info["box_xy"][0] - start[0] > 0.05, "pushing +x from a low start must move the box"
+    with pytest.raises(ValueError, match="start_height"):
+        ArmSkillEnv(start_height=(0.3, 0.5))
+
+
+def test_arm_observation_is_the_task_proprioception():
+    """The lone arm in the joint state of each arm of two_manipulator_bar_push reads the same
+    6 numbers as the first 6 entries of that arm's per-agent task observation."""
+    from coopskill_envs import two_manipulator_bar_push_v0
+    from coopskill_envs.skill_envs import ArmSkillEnv
+
+    task = two_manipulator_bar_push_v0.parallel_env()
+    skill = ArmSkillEnv()
+    task_obs, _ = task.reset(seed=3)
+    skill.reset(seed=0)
+    for i, agent in enumerate(task.possible_agents):
+        arm = task.robots[i]
+        skill.data.qpos[skill.robot.qpos_index] = task.data.qpos[arm.qpos_index]
+        skill.data.qvel[skill.robot.qvel_index] = task.data.qvel[arm.qvel_index]
+        mujoco.mj_forward(skill.model, skill.data)
+        np.testing.assert_allclose(skill.robot.proprioception(skill.data), task_obs[agent][:6],
+                                   atol=1e-12)
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        task_obs, *_ = task.step({a: rng.uniform(-1, 1, 3) for a in task.agents})
+    for i, agent in enumerate(task.possible_agents):
+        np.testing.assert_array_equal(task_obs[agent][:6], task.robots[i].proprioception(task.data))

@@ -57,7 +57,7 @@ argument              default meaning
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -75,7 +75,7 @@ SKILL_INPUTS = ("xy", "full")
 class AntSkillEnv(SingleRobotSkillEnv):
     """A lone ant for reward-free skill discovery; see the module docstring for the env card."""
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
 
     def __init__(
         self,

@@ -32,8 +32,13 @@ Returned by :meth:`ArmSkillEnv.skill_input`, carried in ``info["skill_input"]``,
 Always 0.0.
 
 ## Starting state
-The arm at ``FetchPush``'s home pose (gripper 0.2 m above the table); the box on the table
-``box_offset`` (base frame) ahead of the home grip point, plus uniform noise of half-width
+The arm starts at ``FetchPush``'s home pose, then its gripper is lowered straight down to a height
+drawn uniformly from ``start_height`` (gripper-link height, base frame) and settled there for
+0.2 s through the mocap weld. The default range, 0.46 to 0.5 m (the home height, where the
+manipulator tasks start, is 0.6 m), puts the closed fingertips at the box's height, so that a
+move towards the box pushes it: starting from the home height, or from anywhere in 0.46-0.6 m,
+the skills learnt here moved only the gripper (over or around the box) and the box never moved. The box rests on the
+table ``box_offset`` (base frame) ahead of the home grip point, plus uniform noise of half-width
 ``box_noise`` in x and y.
 
 ## Episode end
@@ -52,6 +57,7 @@ argument              default      meaning
 ``skill_input``       "objects"    what skill discovery sees: "objects", "box" or "gripper"
 ``box_offset``        (0.1, 0.0)   box start relative to the home grip point, base x-y, m
 ``box_noise``         0.03         half-width of the uniform noise on the box start, m
+``start_height``      (0.46, 0.5)  range of the gripper-link start height, base frame, m
 ``render_mode``       None         ``"rgb_array"`` or ``"human"``
 ``width``, ``height`` 480          rendered image size, pixels
 ===================== ============ =========================================================
@@ -63,7 +69,7 @@ argument              default      meaning
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import mujoco
 import numpy as np
@@ -76,6 +82,7 @@ from coopskill_envs.robots.fetch import (
     FETCH_HOME,
     FETCH_TABLE_TOP,
     FETCH_TIMESTEP,
+    FETCH_WORKSPACE,
     Fetch,
     fetch_table_layout,
 )
@@ -88,12 +95,14 @@ BOX_MASS = 2.0
 _TABLE_DEPTH, _TABLE_WIDTH = 0.6, 0.8
 
 SKILL_INPUTS = ("objects", "box", "gripper")
+#: Physics steps (2 ms each) that the lowered gripper is given to settle at reset.
+_SETTLE_STEPS = 100
 
 
 class ArmSkillEnv(SingleRobotSkillEnv):
     """A lone Fetch arm with a box for reward-free skill discovery; see the module docstring."""
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 25}
 
     def __init__(
         self,
@@ -101,6 +110,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
         skill_input: str = "objects",
         box_offset: Sequence[float] = (0.1, 0.0),
         box_noise: float = 0.03,
+        start_height: Sequence[float] = (0.46, 0.50),
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
@@ -110,6 +120,14 @@ class ArmSkillEnv(SingleRobotSkillEnv):
         offset = np.asarray(box_offset, dtype=np.float64)
         if offset.shape != (2,) or not np.isfinite(offset).all():
             raise ValueError(f"box_offset must be 2 finite numbers, got {box_offset!r}")
+        low, high = (float(h) for h in start_height)
+        workspace_z = (FETCH_WORKSPACE[0][2], FETCH_WORKSPACE[1][2])
+        if not workspace_z[0] <= low <= high <= workspace_z[1]:
+            raise ValueError(
+                f"start_height must be (low, high) within the workspace heights {workspace_z}, "
+                f"got {tuple(start_height)!r}"
+            )
+        self.start_height = (low, high)
         self.skill_input_name = skill_input
         self.box_noise = check_non_negative("box_noise", box_noise)
         self.box_start = np.array([FETCH_HOME[0] + offset[0], FETCH_HOME[1] + offset[1],
@@ -143,6 +161,12 @@ class ArmSkillEnv(SingleRobotSkillEnv):
         start = self.box_start.copy()
         start[:2] += rng.uniform(-self.box_noise, self.box_noise, 2)
         self.data.qpos[self._box_qpos] = [*start, 1.0, 0.0, 0.0, 0.0]
+        self.data.qvel[self._box_qvel] = 0.0
+        # Lower the gripper by moving the mocap target and letting the weld pull the arm there
+        # (the base stands at the origin facing +x, so base frame = world frame).
+        mocap = int(self.model.body_mocapid[self.model.body("arm/robot0:mocap").id])
+        self.data.mocap_pos[mocap, 2] = rng.uniform(*self.start_height)
+        mujoco.mj_step(self.model, self.data, nstep=_SETTLE_STEPS)
         self.data.qvel[self._box_qvel] = 0.0
 
     def box_position(self) -> np.ndarray:

@@ -9,7 +9,7 @@ A subclass names its robot and arena and says what skill discovery sees (:meth:`
 from __future__ import annotations
 
 import abc
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import mujoco
@@ -40,7 +40,7 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         camera_name: the scene camera used for rendering.
     """
 
-    metadata = {"render_modes": list(RENDER_MODES), "render_fps": 20}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
 
     def __init__(
         self,
@@ -67,7 +67,7 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         self._bind_task()
         self.frame_skip = int(frame_skip)
         self.dt = self.model.opt.timestep * self.frame_skip
-        self.metadata = {**type(self).metadata, "render_fps": int(round(1.0 / self.dt))}
+        self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.dt)}
         self.render_mode = render_mode
         self._width, self._height, self._camera_name = int(width), int(height), camera_name
         self._renderer = None

@@ -1,0 +1,120 @@
+"""Gradient steps per second: our fused METRA update next to Stable-Baselines3's SAC train step.
+
+Both learners get the same widths (two hidden layers of ``--width``), the same batch size, the
+same observation/action sizes (the ant's: 27 and 8) and the same torch thread count, and train
+on a replay buffer pre-filled with random transitions (environment stepping is not timed).
+Our METRA step updates strictly more than SB3's SAC step: the policy, the twin critics and the
+temperature *plus* phi (here also ``--width`` wide) and the dual variable lambda, with the skill
+reward recomputed from phi on every minibatch.
+
+Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
+[--threads 1] [--compile]``.
+Prints one line per learner (the median over repeats) and the ratio, plus the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import time
+
+import numpy as np
+import torch
+
+OBS, ACT, SKILL_DIM = 27, 8, 2
+OURS = "ours METRA (SAC + phi + lambda)"
+
+
+def sb3_sac(width: int, batch: int):
+    """An SB3 SAC on a stand-in env with a full replay buffer; returns ``step(n)``."""
+    import gymnasium
+    from stable_baselines3 import SAC
+    from stable_baselines3.common.logger import configure
+
+    class _Env(gymnasium.Env):
+        observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+        action_space = gymnasium.spaces.Box(-1.0, 1.0, (ACT,), np.float32)
+
+        def reset(self, *, seed=None, options=None):
+            return np.zeros(OBS, np.float32), {}
+
+        def step(self, action):
+            return np.zeros(OBS, np.float32), 0.0, False, False, {}
+
+    model = SAC("MlpPolicy", _Env(), batch_size=batch, buffer_size=20_000, learning_starts=0,
+                policy_kwargs={"net_arch": [width, width]}, device="cpu", seed=0)
+    model.set_logger(configure(None, []))
+    model._current_progress_remaining = 1.0
+    rng = np.random.default_rng(0)
+    buffer = model.replay_buffer
+    buffer.observations[:] = rng.standard_normal(buffer.observations.shape)
+    buffer.next_observations[:] = rng.standard_normal(buffer.next_observations.shape)
+    buffer.actions[:] = rng.uniform(-1, 1, buffer.actions.shape)
+    buffer.rewards[:] = rng.standard_normal(buffer.rewards.shape)
+    buffer.full, buffer.pos = True, 0
+    return lambda steps: model.train(gradient_steps=steps, batch_size=batch)
+
+
+def ours(width: int, batch: int, algo: str = "metra", compile: bool = False):
+    """Our SkillAgent with every network ``width`` wide; returns ``step(n)``."""
+    from primitives.agent import SkillAgent
+    from primitives.config import TrainConfig
+    from primitives.replay import ReplayBuffer
+
+    cfg = TrainConfig(algo=algo, hidden_size=width, skill_hidden_size=width, batch_size=batch,
+                      compile=compile)
+    generator = torch.Generator().manual_seed(0)
+    agent = SkillAgent(cfg, obs_size=OBS, action_size=ACT, skill_input_size=2, generator=generator)
+    sizes = {"obs": OBS, "action": ACT, "next_obs": OBS, "skill_input": 2,
+             "next_skill_input": 2, "z": SKILL_DIM}
+    replay = ReplayBuffer(20_000, sizes)
+    replay.add(torch.randn(20_000, sum(sizes.values()), generator=generator))
+
+    def step(steps: int) -> None:
+        for _ in range(steps):
+            agent.update(replay.sample(batch, generator))
+
+    return step
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--width", type=int, default=256, help="hidden width of every network")
+    parser.add_argument("--batch", type=int, default=256, help="minibatch size")
+    parser.add_argument("--steps", type=int, default=300, help="gradient steps per repeat")
+    parser.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads for all learners")
+    parser.add_argument("--compile", action="store_true",
+                        help="also time ours with torch.compile (compiling takes about a minute)")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
+          f"torch {torch.__version__}, {args.threads} threads; width {args.width}x2, batch "
+          f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved")
+    learners = {"SB3 SAC": sb3_sac(args.width, args.batch),
+                OURS: ours(args.width, args.batch)}
+    if args.compile:
+        learners[OURS + " compiled"] = ours(args.width, args.batch, compile=True)
+    results = {name: [] for name in learners}
+    # Interleave repeats so that load from other processes hits both learners alike.
+    for step in learners.values():
+        step(20)  # warm-up: allocator, lazy init, compilation
+    for _ in range(args.repeats):
+        for name, step in learners.items():
+            start = time.perf_counter()
+            step(args.steps)
+            results[name].append(args.steps / (time.perf_counter() - start))
+    medians = {name: statistics.median(r) for name, r in results.items()}
+    for name, r in results.items():
+        print(f"{name:34s} {medians[name]:8.1f} steps/s   (repeats: "
+              f"{', '.join(f'{x:.1f}' for x in r)})")
+    base = medians["SB3 SAC"]
+    for name in learners:
+        if name != "SB3 SAC":
+            print(f"ratio {name} / SB3 SAC: {medians[name] / base:.2f}x")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,181 @@
+"""The skill learner: SAC on the METRA / DIAYN skill reward, all networks updated in one step.
+
+One :meth:`SkillAgent.update` does a single forward pass over every network, sums the losses,
+calls ``backward`` once and takes one fused Adam step. Each loss reaches only its own network's
+parameters: the SAC actor sees the critics through detached weights, phi sees lambda detached,
+and the reward the critics regress on is computed (without gradient) from the *current* phi and
+discriminator, i.e. recomputed at sampling time as METRA does, never read from the buffer.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from torch import nn
+
+from primitives import objectives
+from primitives.config import TrainConfig
+from primitives.networks import MLP, EnsembleMLP, TanhGaussianPolicy
+
+#: Names of the scalars returned by :meth:`SkillAgent.update`, in order (tensorboard tags).
+STAT_NAMES = (
+    "losses/critic", "losses/actor", "losses/alpha", "losses/phi", "losses/dual_lambda",
+    "losses/discriminator", "charts/skill_reward", "charts/metra_reward", "charts/diayn_reward",
+    "charts/alpha", "charts/dual_lambda", "charts/dphi_norm", "charts/q_mean", "charts/entropy",
+)
+
+
+class SkillAgent(nn.Module):
+    """Policy pi(a | s, z), twin critics Q(s, z, a), phi(s_in), lambda, and q(z | s_in).
+
+    Args:
+        config: the run's configuration (algo, widths, learning rates, ...).
+        obs_size: length of the robot's observation.
+        action_size: length of the action.
+        skill_input_size: length of the skill-discovery input.
+        generator: the torch generator for initialisation and for every sample in ``update``.
+    """
+
+    def __init__(
+        self, config: TrainConfig, *, obs_size: int, action_size: int, skill_input_size: int,
+        generator: torch.Generator,
+    ) -> None:
+        super().__init__()
+        self.config = config
+        self.generator = generator
+        d, width, layers = config.skill_dim, config.hidden_size, config.hidden_layers
+        self.use_metra = config.algo in ("metra", "metra_diayn")
+        self.use_diayn = config.algo in ("diayn", "metra_diayn")
+        self.diayn_weight = 1.0 if config.algo == "diayn" else config.diayn_alpha
+
+        self.policy = TanhGaussianPolicy(obs_size + d, action_size, width, layers, generator)
+        self.critic = EnsembleMLP(2, obs_size + d + action_size, 1, width, layers, generator)
+        self.target_critic = EnsembleMLP(2, obs_size + d + action_size, 1, width, layers, generator)
+        self.target_critic.load_state_dict(self.critic.state_dict())
+        self.target_critic.requires_grad_(False)
+        self.log_alpha = nn.Parameter(torch.tensor(math.log(config.init_alpha)))
+        self.target_entropy = (
+            -float(action_size) if config.target_entropy is None else config.target_entropy
+        )
+        groups = [
+            {"params": [*self.policy.parameters(), *self.critic.parameters(), self.log_alpha],
+             "lr": config.lr},
+        ]
+        skill_params: list[nn.Parameter] = []
+        if self.use_metra:
+            self.phi = MLP(skill_input_size, d, config.skill_hidden_size, layers, generator)
+            self.log_dual_lambda = nn.Parameter(torch.tensor(math.log(config.dual_lambda_init)))
+            skill_params += [*self.phi.parameters(), self.log_dual_lambda]
+        if self.use_diayn:
+            self.discriminator = MLP(
+                skill_input_size, d, config.skill_hidden_size, layers, generator
+            )
+            skill_params += list(self.discriminator.parameters())
+        groups.append({"params": skill_params, "lr": config.phi_lr})
+        self.optimizer = _adam(groups)
+        self._target_params = list(self.target_critic.parameters())
+        self._online_params = list(self.critic.parameters())
+        self._zero = torch.zeros(())
+        # torch.compile traces the loss graph (forward and, through AOTAutograd, backward) into
+        # fused kernels; the optimizer step is already one fused Adam kernel.
+        self._losses = torch.compile(self.losses, dynamic=False) if config.compile else self.losses
+
+    # --- acting ------------------------------------------------------------------------------
+    @torch.no_grad()
+    def act(self, obs: torch.Tensor, z: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
+        x = torch.cat((obs, z), dim=-1)
+        if deterministic:
+            return self.policy.deterministic(x)
+        return self.policy.sample(x, self.generator)[0]
+
+    # --- learning ----------------------------------------------------------------------------
+    def skill_reward(
+        self, skill_input: torch.Tensor, next_skill_input: torch.Tensor, z: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The skill networks' loss, the SAC reward (no gradient), their stats and the mean reward."""
+        cfg = self.config
+        loss = self._zero
+        reward = torch.zeros(z.shape[0])
+        stats = []
+        if self.use_metra:
+            # phi(s) and phi(s') in one forward pass.
+            phi_s, phi_next = self.phi(torch.cat((skill_input, next_skill_input))).chunk(2)
+            dphi = phi_next - phi_s
+            r_metra = objectives.metra_reward(dphi, z)
+            penalty = objectives.temporal_distance_penalty(dphi, cfg.dual_slack)
+            dual_lambda = self.log_dual_lambda.exp()
+            loss_phi = objectives.phi_loss(r_metra, penalty, dual_lambda)
+            loss_lambda = objectives.dual_lambda_loss(self.log_dual_lambda, penalty)
+            loss = loss + loss_phi + loss_lambda
+            reward = reward + r_metra.detach()
+            stats += [loss_phi, loss_lambda, r_metra.mean(), dual_lambda, dphi.norm(dim=-1).mean()]
+        else:
+            stats += [self._zero] * 5
+        if self.use_diayn:
+            log_q = objectives.vmf_log_prob(self.discriminator(next_skill_input), z, cfg.diayn_kappa)
+            loss_disc = -log_q.mean()
+            r_diayn = objectives.diayn_reward(log_q.detach(), z.shape[-1])
+            loss = loss + loss_disc
+            reward = reward + self.diayn_weight * r_diayn
+            stats += [loss_disc, r_diayn.mean()]
+        else:
+            stats += [self._zero] * 2
+        return loss, reward, torch.stack(stats).detach(), reward.mean()
+
+    def losses(
+        self, batch: tuple[torch.Tensor, ...], next_noise: torch.Tensor, noise: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """The sum of every network's loss on ``batch`` and the stats of :data:`STAT_NAMES`.
+
+        ``next_noise`` and ``noise`` are the standard-normal draws of the policy at s' and s.
+        """
+        cfg = self.config
+        obs, action, next_obs, skill_input, next_skill_input, z = batch
+        loss_skill, reward, skill_stats, reward_mean = self.skill_reward(
+            skill_input, next_skill_input, z
+        )
+        x = torch.cat((obs, z), dim=1)
+        next_x = torch.cat((next_obs, z), dim=1)
+        alpha = self.log_alpha.exp()
+        with torch.no_grad():
+            next_action, next_log_prob = self.policy.sample(next_x, noise=next_noise)
+            next_q = self.target_critic(torch.cat((next_x, next_action), dim=1)).squeeze(-1)
+            # Episodes only end by the time limit, so every transition bootstraps.
+            target = reward + cfg.discount * (next_q.min(0).values - alpha.detach() * next_log_prob)
+        q = self.critic(torch.cat((x, action), dim=1)).squeeze(-1)
+        loss_critic = 0.5 * (q - target).square().mean(1).sum()
+
+        new_action, log_prob = self.policy.sample(x, noise=noise)
+        q_new = self.critic(torch.cat((x, new_action), dim=1), detach=True).squeeze(-1)
+        loss_actor = (alpha.detach() * log_prob - q_new.min(0).values).mean()
+        loss_alpha = -(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
+
+        p = skill_stats
+        stats = torch.stack((
+            loss_critic, loss_actor, loss_alpha, p[0], p[1], p[5], reward_mean, p[2], p[6], alpha,
+            p[3], p[4], q.mean(), -log_prob.mean(),
+        )).detach()
+        return loss_critic + loss_actor + loss_alpha + loss_skill, stats
+
+    def update(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """One gradient step of every network on ``batch``; returns the stats of :data:`STAT_NAMES`."""
+        shape = (batch[0].shape[0], self.policy.action_size)
+        next_noise = torch.randn(shape, generator=self.generator)
+        noise = torch.randn(shape, generator=self.generator)
+        loss, stats = self._losses(batch, next_noise, noise)
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._target_params, self._online_params, self.config.tau)
+        return stats
+
+
+def _adam(groups: list[dict]) -> torch.optim.Adam:
+    """Adam with the fused CPU kernel where this torch has it (one kernel for all parameters)."""
+    groups = [g for g in groups if g["params"]]
+    try:
+        return torch.optim.Adam(groups, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam(groups, foreach=True)

@@ -1,0 +1,118 @@
+"""The trainer's configuration: one dataclass, every field documented with its unit or range."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+ALGOS = ("metra", "metra_diayn", "diayn")
+
+
+@dataclass
+class TrainConfig:
+    """Everything a skill-discovery run depends on; saved in every checkpoint."""
+
+    robot: str = "ant"
+    """Which robot's skill env to train in: a key of `primitives.robots.ROBOTS` ("ant", "arm")."""
+    algo: str = "metra"
+    """Skill objective: "metra" (Eq. 4 of METRA), "metra_diayn" (METRA + diayn_alpha * DIAYN), "diayn"."""
+    seed: int = 0
+    """Seed of every generator of the run (envs, skills, network init, minibatches); any int >= 0."""
+    skill_dim: int = 2
+    """Dimension D of the continuous skill z, drawn uniformly on the unit sphere S^(D-1); >= 2."""
+    skill_input: str | None = None
+    """What phi / the discriminator see; None = the env's default ("xy" ant, "objects" arm)."""
+    num_envs: int = 8
+    """Episodes collected per epoch, one per env copy, each with its own z; >= 1."""
+    episode_length: int = 200
+    """Env steps per episode (the coverage metric's rollout length); >= 2."""
+    epochs: int = 1000
+    """Epochs to train; an epoch = num_envs episodes collected, then updates_per_epoch updates."""
+    updates_per_epoch: int = 400
+    """Gradient steps (all networks at once) per epoch; >= 0."""
+    batch_size: int = 256
+    """Transitions per gradient step; >= 1."""
+    hidden_size: int = 256
+    """Width of every hidden layer of the policy and the twin critics; >= 1."""
+    hidden_layers: int = 2
+    """Hidden layers per network; >= 1."""
+    skill_hidden_size: int = 128
+    """Hidden width of phi and the discriminator (their input is small: x-y, object positions); >= 1."""
+    buffer_size: int = 1_000_000
+    """Replay capacity in transitions (a ring buffer); >= batch_size."""
+    lr: float = 3e-4
+    """Adam learning rate of the policy, the critics and the SAC temperature; > 0."""
+    phi_lr: float = 1e-4
+    """Adam learning rate of phi, the dual variable lambda and the discriminator (METRA's 1e-4); > 0."""
+    discount: float = 0.99
+    """SAC discount gamma, in [0, 1)."""
+    tau: float = 0.005
+    """Polyak rate of the target critics per gradient step, in (0, 1]."""
+    init_alpha: float = 0.1
+    """Initial SAC temperature (entropy weight), > 0; tuned automatically afterwards."""
+    target_entropy: float | None = None
+    """SAC's target policy entropy in nats; None = -action_dim."""
+    dual_lambda_init: float = 30.0
+    """Initial dual variable lambda of the temporal-distance constraint (METRA's 30); > 0."""
+    dual_slack: float = 1e-3
+    """Slack epsilon of the constraint: the penalty min(1 - ||dphi||^2, epsilon) (METRA's 1e-3); > 0."""
+    diayn_alpha: float = 0.1
+    """Weight of alpha * (log q(z|s') - log p(z)) in the skill reward for "metra_diayn"; >= 0."""
+    diayn_kappa: float = 4.0
+    """Concentration of the von Mises-Fisher discriminator q(z|s') on the unit sphere; > 0."""
+    checkpoint_every: int = 20
+    """Epochs between atomic checkpoints (and at the last epoch); >= 1."""
+    eval_every: int = 25
+    """Epochs between coverage evaluations logged to tensorboard (0 = never)."""
+    checkpoint_buffer: bool = True
+    """Store the replay buffer in checkpoints, so that --resume continues exactly (else refilled)."""
+    compile: bool = False
+    """Run the loss computation through torch.compile (see docs/benchmarks.md for its effect)."""
+    threads: int = 1
+    """torch threads for the updates (acting uses 1); >= 1; on a busy 2-core box 2 was 2.4x slower."""
+    run_dir: str = ""
+    """Where checkpoints and tensorboard events go; "" = runs/<robot>_<algo>_s<seed>."""
+
+    def validate(self) -> None:
+        """Raise ValueError naming the first field that is out of range."""
+        from primitives.robots import ROBOTS
+
+        if self.robot not in ROBOTS:
+            raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {self.robot!r}")
+        if self.algo not in ALGOS:
+            raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
+        for name, low in (("skill_dim", 2), ("num_envs", 1), ("episode_length", 2), ("epochs", 0),
+                          ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
+                          ("hidden_layers", 1), ("skill_hidden_size", 1),
+                          ("checkpoint_every", 1), ("eval_every", 0),
+                          ("threads", 1), ("seed", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if self.buffer_size < self.batch_size:
+            raise ValueError(
+                f"buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})"
+            )
+        for name in ("lr", "phi_lr", "init_alpha", "dual_lambda_init", "dual_slack", "diayn_kappa"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+        if not 0 <= self.discount < 1:
+            raise ValueError(f"discount must be in [0, 1), got {self.discount!r}")
+        if not 0 < self.tau <= 1:
+            raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
+        if self.diayn_alpha < 0:
+            raise ValueError(f"diayn_alpha must be >= 0, got {self.diayn_alpha!r}")
+
+    def resolved_run_dir(self) -> str:
+        return self.run_dir or f"runs/{self.robot}_{self.algo}_s{self.seed}"
+
+    def to_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: dict) -> TrainConfig:
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown config fields {unknown}, expected a subset of {sorted(known)}")
+        return cls(**values)

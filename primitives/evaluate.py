@@ -1,0 +1,116 @@
+"""Coverage of skill primitives: ``python -m primitives.evaluate --robot ant [--policy PATH]``.
+
+Runs ``--rollouts`` deterministic episodes of ``--steps`` steps, each with a skill z drawn
+uniformly on the unit sphere, and counts the unique cells visited (METRA's "policy state
+coverage" for the ant: 1 m x 1 m cells of the torso's x-y; CSD's object coverage for the arm:
+0.1 m cells of the box's x-y). Writes a trajectory plot (colour = direction of z) and, with
+``--json``, the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from primitives import objectives
+from primitives.policy import SkillPolicy, load
+from primitives.robots import ROBOTS, robot_spec
+from primitives.rollout import PolicyFn, coverage, make_env, rollout
+
+
+def random_policy(action_size: int, rng: np.random.Generator) -> PolicyFn:
+    """Uniform random actions, the baseline the primitives are compared with."""
+    return lambda obs, z: rng.uniform(-1.0, 1.0, (len(obs), action_size))
+
+
+def evaluate(
+    robot: str, policy: SkillPolicy | None, *, rollouts: int = 48, steps: int = 200, seed: int = 0,
+    skill_dim: int = 2, parallel: int = 16,
+) -> dict:
+    """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths."""
+    spec = robot_spec(robot)
+    if policy is not None and policy.robot != robot:
+        raise ValueError(f"policy was trained for robot {policy.robot!r}, not {robot!r}")
+    torch.set_num_threads(1)
+    rng = np.random.default_rng(seed)
+    dim = policy.skill_dim if policy is not None else skill_dim
+    skills = objectives.sample_skills(rng, rollouts, dim)
+    seeds = rng.integers(0, 2**31, rollouts)
+    envs = [make_env(spec, None if policy is None else policy.skill_input)
+            for _ in range(min(parallel, rollouts))]
+    act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
+    start = time.perf_counter()
+    positions = rollout(envs, act, skills, steps, spec.coverage_key, seeds)
+    return {
+        "robot": robot, "coverage": coverage(positions, spec.coverage_cell),
+        "cell_m": spec.coverage_cell, "rollouts": rollouts, "steps": steps, "seed": seed,
+        "mean_final_displacement_m": float(np.linalg.norm(positions[:, -1] - positions[:, 0],
+                                                          axis=1).mean()),
+        "wall_time_s": round(time.perf_counter() - start, 1),
+        "positions": positions, "skills": skills,
+    }
+
+
+def plot(result: dict, path: str | Path, title: str) -> None:
+    """Trajectories of the binned x-y, coloured by the angle of z, over the visited cells."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    positions, skills, cell = result["positions"], result["skills"], result["cell_m"]
+    fig, ax = plt.subplots(figsize=(5.5, 5.5), dpi=110)
+    cells = np.unique(np.floor(positions.reshape(-1, 2) / cell).astype(int), axis=0)
+    for cx, cy in cells:
+        ax.add_patch(plt.Rectangle((cx * cell, cy * cell), cell, cell, color="0.88", lw=0))
+    hue = (np.arctan2(skills[:, 1], skills[:, 0]) + np.pi) / (2 * np.pi)
+    for path_xy, h in zip(positions, hue):
+        ax.plot(path_xy[:, 0], path_xy[:, 1], color=plt.cm.hsv(h), lw=1.2)
+        ax.plot(*path_xy[-1], "o", color=plt.cm.hsv(h), ms=3)
+    ax.set_aspect("equal")
+    ax.autoscale_view()
+    ax.set_xlabel(f"{ROBOTS[result['robot']].coverage_label.split()[0]} x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{title}\ncoverage {result['coverage']} cells of {cell:g} m")
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m primitives.evaluate", description=__doc__.split("\n")[0])
+    parser.add_argument("--robot", required=True, choices=sorted(ROBOTS), help="which robot")
+    parser.add_argument("--policy", default=None,
+                        help="a policy.pt; default: the shipped primitive; 'random' for random actions")
+    parser.add_argument("--rollouts", type=int, default=48, help="episodes, one skill each (48)")
+    parser.add_argument("--steps", type=int, default=200, help="env steps per episode (200)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the skills and resets")
+    parser.add_argument("--plot", default=None, help="trajectory plot PNG to write")
+    parser.add_argument("--json", default=None, help="JSON file for the figures")
+    parser.add_argument("--title", default=None, help="plot title")
+    args = parser.parse_args(argv)
+    if args.rollouts < 1 or args.steps < 1:
+        raise ValueError(f"--rollouts and --steps must be >= 1, got {args.rollouts}, {args.steps}")
+    policy = None if args.policy == "random" else load(args.policy or args.robot)
+    result = evaluate(args.robot, policy, rollouts=args.rollouts, steps=args.steps, seed=args.seed)
+    name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
+    summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}
+    if policy is not None:
+        summary["algo"], summary["trained"] = policy.algo, policy.trained
+    print(json.dumps(summary, indent=2))
+    if args.plot:
+        plot(result, args.plot, args.title or name)
+    if args.json:
+        Path(args.json).write_text(json.dumps(summary, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,59 @@
+"""Running skill policies in their envs: batched rollouts and the coverage metric."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import gymnasium
+import numpy as np
+
+from primitives.robots import RobotSpec
+
+#: ``policy(obs (n, obs_size), z (n, D)) -> actions (n, action_size)``.
+PolicyFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def make_env(spec: RobotSpec, skill_input: str | None = None) -> gymnasium.Env:
+    """The robot's skill env without Gymnasium's wrappers (the trainer keeps its own time limit)."""
+    import coopskill_envs  # noqa: F401  (registers the skill envs)
+
+    kwargs = {} if skill_input is None else {"skill_input": skill_input}
+    return gymnasium.make(spec.env_id, **kwargs).unwrapped
+
+
+def rollout(
+    envs: Sequence[gymnasium.Env], policy: PolicyFn, skills: np.ndarray, steps: int,
+    coverage_key: str, seeds: Sequence[int] | None = None,
+) -> np.ndarray:
+    """Run one episode per skill, ``len(envs)`` at a time; returns the binned x-y, ``(n, steps + 1, 2)``.
+
+    Args:
+        envs: env copies run side by side.
+        policy: maps a batch of observations and skills to actions.
+        skills: ``(n, D)``, one skill per episode.
+        steps: env steps per episode.
+        coverage_key: the ``info`` entry recorded at every step.
+        seeds: reset seed per episode (``None``: continue each env's own generator).
+    """
+    n = len(skills)
+    positions = np.zeros((n, steps + 1, 2))
+    for start in range(0, n, len(envs)):
+        chunk = range(start, min(n, start + len(envs)))
+        active = envs[: len(chunk)]
+        obs = np.zeros((len(chunk), active[0].observation_space.shape[0]))
+        for j, (env, k) in enumerate(zip(active, chunk)):
+            obs[j], info = env.reset(seed=None if seeds is None else int(seeds[k]))
+            positions[k, 0] = info[coverage_key]
+        z = skills[start:start + len(chunk)]
+        for t in range(steps):
+            actions = policy(obs, z)
+            for j, (env, k) in enumerate(zip(active, chunk)):
+                obs[j], _, _, _, info = env.step(actions[j])
+                positions[k, t + 1] = info[coverage_key]
+    return positions
+
+
+def coverage(positions: np.ndarray, cell: float) -> int:
+    """Number of unique ``cell`` x ``cell`` squares visited by any of the x-y ``positions``."""
+    cells = np.floor(positions.reshape(-1, 2) / cell).astype(np.int64)
+    return len(np.unique(cells, axis=0))

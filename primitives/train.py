@@ -1,0 +1,341 @@
+"""Train skill primitives: ``python -m primitives.train --robot ant --algo metra``.
+
+One epoch collects ``num_envs`` episodes of ``episode_length`` steps (each with its own skill z,
+uniform on the unit sphere, sampling the stochastic policy), then takes ``updates_per_epoch``
+gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_every`` epochs
+the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
+then `os.replace`), with the frozen policy alone in ``<run_dir>/policy.pt``.
+
+``--resume <checkpoint>`` continues exactly where the checkpoint stopped: network and Adam states,
+the replay buffer, the numpy and torch generators and every env's generator are restored, and
+epochs always end at episode boundaries, so no mid-episode simulator state is needed. (With
+``--no-checkpoint-buffer`` the buffer is not saved and a resumed run starts with an empty one.)
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import sys
+import time
+import typing
+from itertools import pairwise
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from primitives import objectives
+from primitives.agent import STAT_NAMES, SkillAgent
+from primitives.config import ALGOS, TrainConfig
+from primitives.policy import POLICY_FORMAT
+from primitives.replay import ReplayBuffer
+from primitives.robots import ROBOTS, robot_spec
+from primitives.rollout import coverage, make_env, rollout
+
+CHECKPOINT_FORMAT = "primitives-checkpoint-v1"
+#: Coverage evaluation during training: METRA's 48 deterministic rollouts with random z.
+EVAL_ROLLOUTS = 48
+#: Seed of the evaluation skills and resets, fixed so that logged coverages are comparable.
+EVAL_SEED = 12345
+
+
+class CheckpointError(ValueError):
+    """A checkpoint or policy file is missing, corrupt, or not one this trainer wrote."""
+
+
+class Trainer:
+    """Owns the envs, the agent, the replay buffer and every generator of one run."""
+
+    def __init__(self, config: TrainConfig) -> None:
+        config.validate()
+        self.config = config
+        self.spec = robot_spec(config.robot)
+        self.envs = [make_env(self.spec, config.skill_input) for _ in range(config.num_envs)]
+        env = self.envs[0]
+        self.obs_size = env.observation_space.shape[0]
+        self.action_size = env.action_space.shape[0]
+        self.skill_input_size = env.skill_input_space.shape[0]
+        seeds = np.random.SeedSequence(config.seed)
+        env_seed, torch_seed, numpy_seed = seeds.spawn(3)
+        self.rng = np.random.default_rng(numpy_seed)
+        self.generator = torch.Generator().manual_seed(int(torch_seed.generate_state(1)[0]))
+        for env, seed in zip(self.envs, env_seed.generate_state(config.num_envs)):
+            env.reset(seed=int(seed))
+        self.agent = SkillAgent(
+            config, obs_size=self.obs_size, action_size=self.action_size,
+            skill_input_size=self.skill_input_size, generator=self.generator,
+        )
+        d = config.skill_dim
+        self.replay = ReplayBuffer(config.buffer_size, {
+            "obs": self.obs_size, "action": self.action_size, "next_obs": self.obs_size,
+            "skill_input": self.skill_input_size, "next_skill_input": self.skill_input_size, "z": d,
+        })
+        self.epoch = 0
+        self.env_steps = 0
+        self.updates = 0
+        self.wall_time = 0.0
+        self.run_dir = Path(config.resolved_run_dir())
+        self._eval_envs: list | None = None
+
+    # --- one epoch ---------------------------------------------------------------------------
+    def collect(self) -> dict[str, float]:
+        """One episode per env with fresh skills; the transitions go to the replay buffer."""
+        cfg, n, steps = self.config, self.config.num_envs, self.config.episode_length
+        # Acting is a batch of num_envs rows: one thread avoids OpenMP's fork/join cost, which
+        # on a shared 2-core machine costs more than the matmul itself.
+        torch.set_num_threads(1)
+        z = objectives.sample_skills(self.rng, n, cfg.skill_dim)
+        z_t = torch.from_numpy(z)
+        obs = np.zeros((steps + 1, n, self.obs_size), dtype=np.float32)
+        skill_in = np.zeros((steps + 1, n, self.skill_input_size), dtype=np.float32)
+        actions = np.zeros((steps, n, self.action_size), dtype=np.float32)
+        xy = np.zeros((n, steps + 1, 2))
+        valid = np.ones((steps, n), dtype=bool)
+        for i, env in enumerate(self.envs):
+            obs[0, i], info = env.reset()
+            skill_in[0, i] = info["skill_input"]
+            xy[i, 0] = info[self.spec.coverage_key]
+        for t in range(steps):
+            actions[t] = self.agent.act(torch.from_numpy(obs[t]), z_t).numpy()
+            for i, env in enumerate(self.envs):
+                obs[t + 1, i], _, _, unstable, info = env.step(actions[t, i])
+                skill_in[t + 1, i] = info["skill_input"]
+                xy[i, t + 1] = info[self.spec.coverage_key]
+                if unstable:  # drop the broken transition and start this env afresh
+                    valid[t, i] = False
+                    obs[t + 1, i], info = env.reset()
+                    skill_in[t + 1, i] = info["skill_input"]
+        rows = np.concatenate((
+            obs[:-1], actions, obs[1:], skill_in[:-1], skill_in[1:],
+            np.broadcast_to(z, (steps, n, cfg.skill_dim)),
+        ), axis=2)[valid]
+        self.replay.add(torch.from_numpy(rows))
+        self.env_steps += steps * n
+        return {"charts/train_coverage": coverage(xy, self.spec.coverage_cell),
+                "charts/unstable_steps": float((~valid).sum())}
+
+    def train_epoch(self) -> torch.Tensor | None:
+        """``updates_per_epoch`` gradient steps; the mean of each stat, or None if no update ran."""
+        cfg = self.config
+        if self.replay.size < cfg.batch_size or cfg.updates_per_epoch == 0:
+            return None
+        torch.set_num_threads(self.config.threads)
+        total = torch.zeros(len(STAT_NAMES))
+        for _ in range(cfg.updates_per_epoch):
+            total += self.agent.update(self.replay.sample(cfg.batch_size, self.generator))
+        self.updates += cfg.updates_per_epoch
+        return total / cfg.updates_per_epoch
+
+    def evaluate_coverage(self) -> int:
+        """METRA's policy state coverage with the current deterministic policy."""
+        rng = np.random.default_rng(EVAL_SEED)
+        skills = objectives.sample_skills(rng, EVAL_ROLLOUTS, self.config.skill_dim)
+        seeds = rng.integers(0, 2**31, EVAL_ROLLOUTS)
+        torch.set_num_threads(1)
+        if self._eval_envs is None:  # made on first use: most unit-test runs never evaluate
+            self._eval_envs = [make_env(self.spec, self.config.skill_input) for _ in range(16)]
+
+        def policy(obs: np.ndarray, z: np.ndarray) -> np.ndarray:
+            x = torch.as_tensor(obs, dtype=torch.float32)
+            return self.agent.act(x, torch.as_tensor(z), deterministic=True).numpy()
+
+        positions = rollout(self._eval_envs, policy, skills, self.config.episode_length,
+                            self.spec.coverage_key, seeds)
+        return coverage(positions, self.spec.coverage_cell)
+
+    # --- the loop ----------------------------------------------------------------------------
+    def run(self, *, progress: bool = True) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+        from tqdm import tqdm
+
+        cfg = self.config
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        writer = SummaryWriter(str(self.run_dir), purge_step=self.epoch + 1)
+        bar = tqdm(total=cfg.epochs, initial=self.epoch, disable=not progress, unit="epoch",
+                   dynamic_ncols=True)
+        try:
+            while self.epoch < cfg.epochs:
+                start = time.perf_counter()
+                scalars: dict[str, float] = self.collect()
+                stats = self.train_epoch()
+                self.epoch += 1
+                if stats is not None:
+                    scalars.update(zip(STAT_NAMES, stats.tolist()))
+                if cfg.eval_every and self.epoch % cfg.eval_every == 0:
+                    scalars["charts/coverage"] = self.evaluate_coverage()
+                self.wall_time += time.perf_counter() - start
+                scalars["charts/env_steps"] = self.env_steps
+                scalars["charts/steps_per_second"] = self.env_steps / max(self.wall_time, 1e-9)
+                for tag, value in scalars.items():
+                    writer.add_scalar(tag, value, self.epoch)
+                if self.epoch % cfg.checkpoint_every == 0 or self.epoch == cfg.epochs:
+                    self.save_checkpoint()
+                    writer.flush()
+                bar.update(1)
+                bar.set_postfix(
+                    reward=f"{scalars.get('charts/skill_reward', 0.0):.3f}",
+                    lam=f"{scalars.get('charts/dual_lambda', 0.0):.1f}",
+                    cov=scalars.get("charts/coverage", "-"), refresh=False,
+                )
+        finally:
+            bar.close()
+            writer.close()
+
+    # --- checkpoints -------------------------------------------------------------------------
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "format": CHECKPOINT_FORMAT,
+            "config": self.config.to_dict(),
+            "epoch": self.epoch, "env_steps": self.env_steps, "updates": self.updates,
+            "wall_time": self.wall_time,
+            "agent": self.agent.state_dict(),
+            "optimizer": self.agent.optimizer.state_dict(),
+            "replay": self.replay.state_dict() if self.config.checkpoint_buffer else None,
+            "rng": {
+                "numpy": self.rng.bit_generator.state,
+                "torch": self.generator.get_state(),
+                "envs": [env.np_random.bit_generator.state for env in self.envs],
+            },
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.epoch, self.env_steps = int(state["epoch"]), int(state["env_steps"])
+        self.updates, self.wall_time = int(state["updates"]), float(state["wall_time"])
+        self.agent.load_state_dict(state["agent"])
+        self.agent.optimizer.load_state_dict(state["optimizer"])
+        if state["replay"] is not None:
+            self.replay.load_state_dict(state["replay"])
+        self.rng.bit_generator.state = state["rng"]["numpy"]
+        self.generator.set_state(state["rng"]["torch"])
+        for env, env_state in zip(self.envs, state["rng"]["envs"], strict=True):
+            env.np_random.bit_generator.state = env_state
+
+    def save_checkpoint(self) -> Path:
+        self.run_dir.mkdir(parents=True, exist_ok=True)
+        path = self.run_dir / "checkpoint.pt"
+        atomic_save(self.state_dict(), path)
+        atomic_save(policy_state(self), self.run_dir / "policy.pt")
+        return path
+
+    @classmethod
+    def from_checkpoint(cls, path: str | os.PathLike, **overrides: Any) -> Trainer:
+        """Rebuild a run from ``path``; ``overrides`` may only extend ``epochs``."""
+        state = load_checkpoint(path)
+        values = state["config"]
+        bad = sorted(set(overrides) - {"epochs"})
+        if bad:
+            raise ValueError(f"only 'epochs' can be changed on --resume, got {bad}")
+        values.update(overrides)
+        trainer = cls(TrainConfig.from_dict(values))
+        trainer.load_state_dict(state)
+        return trainer
+
+
+def atomic_save(obj: Any, path: Path) -> None:
+    """`torch.save` to a temporary file next to ``path``, then rename it over ``path``."""
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        torch.save(obj, tmp)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
+    """A training checkpoint; :class:`CheckpointError` if missing, corrupt or of another kind."""
+    state = _load(path)
+    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{path}: not a {CHECKPOINT_FORMAT} training checkpoint")
+    return state
+
+
+def _load(path: str | os.PathLike) -> Any:
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many kinds on truncated or foreign files
+        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt or unreadable: {err}") from err
+
+
+def policy_state(trainer: Trainer) -> dict[str, Any]:
+    """What :func:`primitives.load` needs: the policy weights and how they were trained."""
+    cfg = trainer.config
+    return {
+        "format": POLICY_FORMAT,
+        "robot": cfg.robot, "algo": cfg.algo, "skill_dim": cfg.skill_dim,
+        "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
+        "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
+        "hidden_layers": cfg.hidden_layers,
+        "policy": {k: v.detach().clone() for k, v in trainer.agent.policy.state_dict().items()},
+        "trained": {"epochs": trainer.epoch, "env_steps": trainer.env_steps,
+                    "updates": trainer.updates, "wall_time_s": round(trainer.wall_time, 1),
+                    "seed": cfg.seed},
+    }
+
+
+# --- CLI -------------------------------------------------------------------------------------
+def _field_docs() -> dict[str, str]:
+    """Each config field's docstring (the string literal under it in the class body)."""
+    import ast
+    import inspect
+
+    tree = ast.parse(inspect.getsource(TrainConfig))
+    body = tree.body[0].body
+    docs = {}
+    for node, after in pairwise(body):
+        if isinstance(node, ast.AnnAssign) and isinstance(after, ast.Expr):
+            docs[node.target.id] = str(after.value.value)
+    return docs
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m primitives.train",
+        description="Reward-free skill discovery (METRA, METRA+DIAYN, DIAYN) with SAC.",
+    )
+    docs = _field_docs()
+    hints = typing.get_type_hints(TrainConfig)
+    for field in dataclasses.fields(TrainConfig):
+        flag = "--" + field.name.replace("_", "-")
+        kind = hints[field.name]
+        help_text = docs.get(field.name, "").replace("%", "%%")
+        if kind is bool:
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None,
+                                help=f"{help_text} (default {field.default})")
+            continue
+        base = {int: int, float: float, str: str}.get(kind)
+        if base is None:  # Optional[...]
+            base = float if float in typing.get_args(kind) else str
+        choices = {"robot": sorted(ROBOTS), "algo": list(ALGOS)}.get(field.name)
+        parser.add_argument(flag, type=base, default=None, help=f"{help_text} (default {field.default!r})",
+                            metavar=field.name.upper() if choices is None else "{" + ",".join(choices) + "}")
+    parser.add_argument("--resume", metavar="CHECKPOINT", default=None,
+                        help="continue the run saved in CHECKPOINT (only --epochs may change)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    given = {k: v for k, v in vars(args).items()
+             if v is not None and k not in ("resume", "no_progress")}
+    if args.resume:
+        trainer = Trainer.from_checkpoint(args.resume, **given)
+        print(f"resuming {args.resume} at epoch {trainer.epoch}", file=sys.stderr)
+    else:
+        trainer = Trainer(TrainConfig(**given))
+    trainer.run(progress=not args.no_progress)
+    print(f"done: {trainer.epoch} epochs, {trainer.env_steps} env steps, {trainer.updates} "
+          f"updates, {trainer.wall_time:.0f} s; checkpoint {trainer.run_dir / 'checkpoint.pt'}",
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,209 @@
+"""The skill trainer (objective terms, update, checkpoints, CLI errors) and the shipped primitives."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium
+import numpy as np
+import pytest
+import torch
+
+import primitives
+from primitives import objectives
+from primitives.agent import STAT_NAMES, SkillAgent
+from primitives.config import TrainConfig
+from primitives.train import CheckpointError, Trainer, load_checkpoint, main
+
+
+def tiny_config(tmp_path, **overrides) -> TrainConfig:
+    values = {"num_envs": 2, "episode_length": 16, "epochs": 3, "updates_per_epoch": 4,
+              "batch_size": 16, "hidden_size": 16, "skill_hidden_size": 16, "buffer_size": 500,
+              "checkpoint_every": 1, "eval_every": 0, "threads": 1, "run_dir": str(tmp_path / "run")}
+    values.update(overrides)
+    return TrainConfig(**values)
+
+
+# --- objective terms --------------------------------------------------------------------------
+def test_metra_reward_and_penalty():
+    dphi = torch.tensor([[0.6, 0.8], [0.0, 0.1], [2.0, 0.0]])
+    z = torch.tensor([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    torch.testing.assert_close(objectives.metra_reward(dphi, z), torch.tensor([0.6, 0.1, 2.0]))
+    # ||dphi||^2 = 1 (on the boundary), 0.01 (inside: capped at the slack), 4 (violated: -3).
+    penalty = objectives.temporal_distance_penalty(dphi, slack=1e-3)
+    torch.testing.assert_close(penalty, torch.tensor([0.0, 1e-3, -3.0]))
+
+
+def test_dual_lambda_rises_when_the_constraint_is_violated():
+    log_lambda = torch.tensor(0.0, requires_grad=True)
+    objectives.dual_lambda_loss(log_lambda, torch.tensor([-3.0, 0.0])).backward()
+    assert log_lambda.grad < 0  # gradient descent increases lambda
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_vmf_density_integrates_to_one(dim):
+    rng = np.random.default_rng(0)
+    z = torch.from_numpy(objectives.sample_skills(rng, 200_000, dim))
+    mu = torch.zeros(1, dim)
+    mu[0, 0] = 1.0
+    log_q = objectives.vmf_log_prob(mu, z, kappa=4.0)
+    # E_uniform[q / p] = 1 for a density q on the sphere.
+    estimate = (log_q + objectives.log_sphere_area(dim)).exp().mean().item()
+    assert estimate == pytest.approx(1.0, rel=0.03)
+    assert objectives.log_sphere_area(2) == pytest.approx(math.log(2 * math.pi))
+
+
+def test_skills_are_unit_vectors():
+    z = objectives.sample_skills(np.random.default_rng(0), 100, 3)
+    np.testing.assert_allclose(np.linalg.norm(z, axis=1), 1.0, rtol=1e-6)
+
+
+# --- the update -------------------------------------------------------------------------------
+@pytest.mark.parametrize("algo", ["metra", "metra_diayn", "diayn"])
+def test_update_changes_every_network(algo, tmp_path):
+    cfg = tiny_config(tmp_path, algo=algo)
+    generator = torch.Generator().manual_seed(0)
+    agent = SkillAgent(cfg, obs_size=5, action_size=3, skill_input_size=2, generator=generator)
+    before = {k: v.clone() for k, v in agent.state_dict().items()}
+    batch = (torch.randn(16, 5), torch.rand(16, 3) * 2 - 1, torch.randn(16, 5), torch.randn(16, 2),
+             torch.randn(16, 2), torch.from_numpy(objectives.sample_skills(np.random.default_rng(0), 16, 2)))
+    stats = agent.update(batch)
+    assert stats.shape == (len(STAT_NAMES),) and torch.isfinite(stats).all()
+    assert not stats.requires_grad
+    changed = {k.split(".")[0] for k, v in agent.state_dict().items() if not torch.equal(v, before[k])}
+    expected = {"policy", "critic", "target_critic", "log_alpha"}
+    expected |= {"phi", "log_dual_lambda"} if algo != "diayn" else set()
+    expected |= {"discriminator"} if algo != "metra" else set()
+    assert changed == expected
+
+
+def test_actor_loss_does_not_train_the_critic(tmp_path):
+    """With the critic loss removed, one update must leave the critics' weights untouched."""
+    cfg = tiny_config(tmp_path)
+    agent = SkillAgent(cfg, obs_size=5, action_size=3, skill_input_size=2,
+                       generator=torch.Generator().manual_seed(0))
+    x = torch.cat((torch.randn(8, 5), torch.zeros(8, 2)), 1)
+    new_action, _ = agent.policy.sample(x, agent.generator)
+    q = agent.critic(torch.cat((x, new_action), 1), detach=True)
+    q.sum().backward()
+    assert all(p.grad is None for p in agent.critic.parameters())
+    assert all(p.grad is not None for p in agent.policy.parameters())
+
+
+# --- the training loop and checkpoints --------------------------------------------------------
+def test_resume_continues_exactly(tmp_path):
+    straight = Trainer(tiny_config(tmp_path / "a"))
+    straight.run(progress=False)
+
+    first = Trainer(tiny_config(tmp_path / "b", epochs=2))
+    first.run(progress=False)
+    resumed = Trainer.from_checkpoint(first.run_dir / "checkpoint.pt", epochs=3)
+    assert resumed.epoch == 2
+    resumed.run(progress=False)
+
+    assert resumed.env_steps == straight.env_steps and resumed.updates == straight.updates
+    for key, value in straight.agent.state_dict().items():
+        torch.testing.assert_close(resumed.agent.state_dict()[key], value, rtol=0, atol=0, msg=key)
+    torch.testing.assert_close(resumed.replay.storage, straight.replay.storage, rtol=0, atol=0)
+
+
+def test_checkpoint_round_trip_and_policy_file(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1))
+    trainer.run(progress=False)
+    state = load_checkpoint(trainer.run_dir / "checkpoint.pt")
+    assert state["epoch"] == 1 and state["config"]["robot"] == "ant"
+    assert not list(trainer.run_dir.glob(".*tmp*")), "temporary checkpoint file left behind"
+    policy = primitives.load(trainer.run_dir / "policy.pt")
+    obs = np.zeros(27)
+    assert policy(obs, np.array([1.0, 0.0])).shape == (8,)
+    batch = policy(np.zeros((5, 27)), objectives.sample_skills(np.random.default_rng(0), 5, 2))
+    assert batch.shape == (5, 8) and np.all(np.abs(batch) <= 1)
+    np.testing.assert_allclose(policy(np.zeros((5, 27)), np.array([1.0, 0.0]))[0],
+                               policy(obs, np.array([1.0, 0.0])), rtol=1e-6)
+    with pytest.raises(ValueError, match=r"observation has shape \(26,\)"):
+        policy(np.zeros(26), np.array([1.0, 0.0]))
+    with pytest.raises(ValueError, match=r"z has shape \(3,\)"):
+        policy(obs, np.zeros(3))
+    with pytest.raises(CheckpointError, match="not a primitives-policy"):
+        primitives.load(trainer.run_dir / "checkpoint.pt")
+    with pytest.raises(CheckpointError, match="not a primitives-checkpoint"):
+        load_checkpoint(trainer.run_dir / "policy.pt")
+
+
+def test_corrupt_and_missing_checkpoints(tmp_path):
+    bad = tmp_path / "checkpoint.pt"
+    bad.write_bytes(b"not a torch file")
+    with pytest.raises(ValueError, match="corrupt"):
+        Trainer.from_checkpoint(bad)
+    with pytest.raises(ValueError, match="does not exist"):
+        Trainer.from_checkpoint(tmp_path / "nope.pt")
+    with pytest.raises(ValueError, match="no primitive shipped for 'dog'"):
+        primitives.load("dog")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--robot", "dog"], "robot must be one of"),
+    (["--algo", "lsd"], "algo must be one of"),
+    (["--skill-dim", "1"], "skill_dim must be an integer >= 2"),
+    (["--discount", "1.0"], r"discount must be in \[0, 1\)"),
+])
+def test_cli_rejects_bad_values(argv, message):
+    with pytest.raises(ValueError, match=message):
+        main(argv)
+
+
+def test_cli_help(capsys):
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    out = capsys.readouterr().out
+    assert "--algo" in out and "--resume" in out and "unit sphere" in out
+
+
+def test_resume_refuses_other_changes(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1))
+    trainer.run(progress=False)
+    with pytest.raises(ValueError, match="only 'epochs'"):
+        Trainer.from_checkpoint(trainer.run_dir / "checkpoint.pt", lr=1.0)
+
+
+# --- the shipped primitives -------------------------------------------------------------------
+def _displacements(robot: str, env_id: str, key: str, skills: np.ndarray, steps: int) -> np.ndarray:
+    policy = primitives.load(robot)
+    env = gymnasium.make(env_id).unwrapped
+    out = []
+    for i, z in enumerate(skills):
+        obs, info = env.reset(seed=100 + i)
+        start = info[key].copy()
+        for _ in range(steps):
+            obs, _, _, _, info = env.step(policy(obs, z))
+        out.append(info[key] - start)
+    return np.array(out)
+
+
+def _directions(n: int) -> np.ndarray:
+    angles = 2 * np.pi * np.arange(n) / n
+    return np.stack((np.cos(angles), np.sin(angles)), axis=1)
+
+
+def test_shipped_ant_skills_go_different_ways():
+    skills = _directions(4)
+    moves = _displacements("ant", "coopskill/AntSkill-v0", "torso_xy", skills, steps=100)
+    distances = np.linalg.norm(moves, axis=1)
+    assert distances.min() > 1.0, f"ant skills barely move: {distances}"
+    unit = moves / distances[:, None]
+    # Opposite skills go opposite ways; every pair of skills leaves in clearly different directions.
+    for i in range(2):
+        assert unit[i] @ unit[i + 2] < 0.0, f"skills {i} and {i + 2}: {moves}"
+    cos = unit @ unit.T
+    assert cos[~np.eye(4, dtype=bool)].max() < np.cos(np.deg2rad(30)), f"displacements {moves}"
+
+
+def test_shipped_arm_skills_move_the_box():
+    skills = _directions(8)
+    box_moves = _displacements("arm", "coopskill/ArmSkill-v0", "box_xy", skills, steps=100)
+    grip_moves = _displacements("arm", "coopskill/ArmSkill-v0", "grip_pos", skills, steps=100)
+    box_distances = np.linalg.norm(box_moves, axis=1)
+    assert box_distances.max() > 0.05, f"no skill moves the box more than 5 cm: {box_distances}"
+    # Different skills leave the gripper in clearly different places.
+    spread = np.linalg.norm(grip_moves[:, None] - grip_moves[None], axis=-1).max()
+    assert spread > 0.1, f"gripper end points within {spread:.3f} m of each other"
