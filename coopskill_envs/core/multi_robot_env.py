@@ -81,6 +81,15 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         "is_parallelizable": True,
     }
 
+    def __init_subclass__(cls, *, name: str | None = None, render_fps: int | None = None, **kwargs):
+        """A public task names itself in its class statement:
+        ``class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20)``."""
+        super().__init_subclass__(**kwargs)
+        if name is not None:
+            cls.metadata = {**cls.metadata, "name": name}
+        if render_fps is not None:
+            cls.metadata = {**cls.metadata, "render_fps": render_fps}
+
     def __init__(
         self,
         *,

@@ -162,15 +162,8 @@ def default_ant_offsets(bar_length: float) -> tuple[tuple[float, float], tuple[f
     return ((-along, behind), (along, behind))
 
 
-class TwoAntBarPushEnv(BarPushEnv):
+class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
     """Two ants push a long bar to a goal pose; see the module docstring for the env card."""
-
-    metadata = {
-        "name": "two_ant_bar_push_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": 20,
-        "is_parallelizable": True,
-    }
 
     def __init__(
         self,

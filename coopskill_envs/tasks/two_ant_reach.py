@@ -141,15 +141,8 @@ def _squared_pairwise_from_goal_view(achieved_goal, desired_goal) -> np.ndarray:
     )
 
 
-class TwoAntReachEnv(MultiRobotEnv):
+class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
     """Two ants must cover two goals between them; see the module docstring for the env card."""
-
-    metadata = {
-        "name": "two_ant_reach_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": 20,
-        "is_parallelizable": True,
-    }
 
     def __init__(
         self,

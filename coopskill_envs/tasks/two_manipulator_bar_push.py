@@ -140,15 +140,10 @@ TABLE_MARGIN = 0.5
 BAR_START_X = 0.52
 
 
-class TwoManipulatorBarPushEnv(BarPushEnv):
+class TwoManipulatorBarPushEnv(
+    BarPushEnv, name="two_manipulator_bar_push_v0", render_fps=25
+):
     """Two Fetch arms push a long bar on a table to a goal pose; see the module docstring."""
-
-    metadata = {
-        "name": "two_manipulator_bar_push_v0",
-        "render_modes": ["human", "rgb_array"],
-        "render_fps": 25,
-        "is_parallelizable": True,
-    }
 
     def __init__(
         self,
