@@ -2,6 +2,10 @@
 
 ![two_ant_bar_push_v0](../images/two_ant_bar_push.png)
 
+A random-action rollout (`python -m coopskill_envs.play --env two_ant_bar_push_v0 --policy random --strip docs/images/two_ant_bar_push_strip.png`):
+
+![two_ant_bar_push_v0 rollout](../images/two_ant_bar_push_strip.png)
+
 *Left: the start, the bar (orange) and its goal pose (green). Right: the goal reached by two
 scripted pushes, one at each end (`benchmarks/bar_push_calibration.py images`).*
 

@@ -2,6 +2,10 @@
 
 ![two_ant_reach_v0](../images/two_ant_reach.png)
 
+A random-action rollout (`python -m coopskill_envs.play --env two_ant_reach_v0 --policy random --strip docs/images/two_ant_reach_strip.png`):
+
+![two_ant_reach_v0 rollout](../images/two_ant_reach_strip.png)
+
 ## Description
 Two Gymnasium ants stand on an open floor. Each episode samples two goal positions on the
 floor. The team succeeds when **each goal has its own ant** within `goal_tolerance` of it; which
