@@ -28,7 +28,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from importlib import resources
 
-import gymnasium
 import mujoco
 import numpy as np
 
@@ -64,6 +63,8 @@ class Ant(Robot):
     """
 
     kind = "ant"
+    action_size = ANT_ACTION_DIM
+    proprioception_size = ANT_PROPRIOCEPTION_SIZE
 
     def __init__(
         self,
@@ -78,7 +79,6 @@ class Ant(Robot):
         if not np.isfinite(reset_noise_scale) or reset_noise_scale < 0:
             raise ValueError(f"reset_noise_scale must be finite and >= 0, got {reset_noise_scale}")
         self.reset_noise_scale = float(reset_noise_scale)
-        self._action_space = gymnasium.spaces.Box(-1.0, 1.0, (ANT_ACTION_DIM,), np.float32)
 
     def attach(self, scene: mujoco.MjSpec) -> None:
         ant = _load_ant_spec()
@@ -121,14 +121,6 @@ class Ant(Robot):
         s = self.reset_noise_scale
         data.qpos[self.qpos_index] = model.qpos0[self.qpos_index] + rng.uniform(-s, s, 15)
         data.qvel[self.qvel_index] = s * rng.standard_normal(14)
-
-    @property
-    def action_space(self) -> gymnasium.spaces.Box:
-        return self._action_space
-
-    @property
-    def proprioception_size(self) -> int:
-        return ANT_PROPRIOCEPTION_SIZE
 
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
         data.ctrl[self.ctrl_index] = action

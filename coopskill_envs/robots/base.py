@@ -49,6 +49,10 @@ class Robot(abc.ABC):
 
     #: Which skill primitive fits this robot (``primitives.load(kind)``).
     kind: str = ""
+    #: Length of an action; every robot's actions are normalised to [-1, 1].
+    action_size: int = 0
+    #: Length of :meth:`proprioception`.
+    proprioception_size: int = 0
 
     def __init__(
         self, name: str, *, index: int, base_pos: Sequence[float], base_yaw: float = 0.0
@@ -58,6 +62,7 @@ class Robot(abc.ABC):
         self.base_pos = np.asarray(base_pos, dtype=np.float64)
         self.base_yaw = float(base_yaw)
         self._bound = False
+        self._action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.action_size,), np.float32)
 
     @property
     def prefix(self) -> str:
@@ -82,14 +87,9 @@ class Robot(abc.ABC):
 
     # --- per-step -----------------------------------------------------------------------------
     @property
-    @abc.abstractmethod
     def action_space(self) -> gymnasium.spaces.Box:
-        """The agent's action space; the same object on every call."""
-
-    @property
-    @abc.abstractmethod
-    def proprioception_size(self) -> int:
-        """Length of :meth:`proprioception`."""
+        """The agent's action space, ``Box(-1, 1, (action_size,), float32)``; the same object on every call."""
+        return self._action_space
 
     @abc.abstractmethod
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:

@@ -58,7 +58,6 @@ from collections.abc import Sequence
 from importlib.util import find_spec
 from pathlib import Path
 
-import gymnasium
 import mujoco
 import numpy as np
 
@@ -188,6 +187,8 @@ class Fetch(Robot):
     """
 
     kind = "fetch"
+    action_size = FETCH_ACTION_DIM
+    proprioception_size = FETCH_PROPRIOCEPTION_SIZE
 
     def __init__(
         self,
@@ -208,7 +209,6 @@ class Fetch(Robot):
         if not np.all((low <= home) & (home <= high)):
             raise ValueError(f"workspace {workspace!r} must contain the home target {FETCH_HOME}")
         self.workspace_low, self.workspace_high = low, high
-        self._action_space = gymnasium.spaces.Box(-1.0, 1.0, (FETCH_ACTION_DIM,), np.float32)
         cos, sin = np.cos(self.base_yaw), np.sin(self.base_yaw)
         # Base-to-world rotation R: world = R @ v_base, and v_base = v_world @ R.
         self._to_world = np.array([[cos, -sin, 0.0], [sin, cos, 0.0], [0.0, 0.0, 1.0]])
@@ -258,14 +258,6 @@ class Fetch(Robot):
         data.qvel[self.qvel_index] = 0.0
         data.mocap_pos[self._mocap] = self._home_target
         data.mocap_quat[self._mocap] = self._gripper_quat
-
-    @property
-    def action_space(self) -> gymnasium.spaces.Box:
-        return self._action_space
-
-    @property
-    def proprioception_size(self) -> int:
-        return FETCH_PROPRIOCEPTION_SIZE
 
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
         # Three numbers: plain float arithmetic is several times cheaper than numpy calls here.
