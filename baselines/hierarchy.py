@@ -83,7 +83,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
     ) -> None:
-        self.skill_interval = check_positive_int("skill_interval", skill_interval)
+        check_positive_int("skill_interval", skill_interval)
         super().__init__(
             task, steps_per_action=skill_interval, terminate_on_success=terminate_on_success,
             task_kwargs=task_kwargs, render_mode=render_mode,
@@ -94,6 +94,11 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
+
+    @property
+    def skill_interval(self) -> int:
+        """Low-level steps per skill choice (the paper's ``d``)."""
+        return self.steps_per_action
 
     @property
     def skill_dims(self) -> list[int]:

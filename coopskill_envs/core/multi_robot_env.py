@@ -46,6 +46,16 @@ _INSTABILITY_WARNINGS = np.array(
 )
 _CASTABLE_KINDS = frozenset("biuf")
 
+
+def instability_warning_count(warning_numbers: np.ndarray) -> bytes:
+    """The counts of MuJoCo's bad qpos/qvel/qacc warnings, comparable between steps.
+
+    Args:
+        warning_numbers: ``data.warning.number``, a view into the `MjData` kept by the caller so
+            that reading it builds no Python objects.
+    """
+    return warning_numbers.take(_INSTABILITY_WARNINGS).tobytes()
+
 RENDER_MODES = ("human", "rgb_array")
 RENDER_PRESETS = ("default", "fast")
 RenderPreset = Literal["default", "fast"]
@@ -384,8 +394,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         return infos
 
     def _instability_warning_count(self) -> bytes:
-        # data.warning.number is a view into MjData, read without building Python objects.
-        return self._warning_numbers.take(_INSTABILITY_WARNINGS).tobytes()
+        return instability_warning_count(self._warning_numbers)
 
     def _validate_actions(self, actions: Mapping[str, Any]) -> None:
         """Check every agent's action and copy it, clipped, into the action buffer.

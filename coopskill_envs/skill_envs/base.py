@@ -16,14 +16,8 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.multi_robot_env import RENDER_MODES, instability_warning_count
 from coopskill_envs.robots.base import Robot
-
-_INSTABILITY_WARNINGS = (
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-)
-RENDER_MODES = ("human", "rgb_array")
 
 
 class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
@@ -82,7 +76,8 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         )
         self._low = self.action_space.low.astype(np.float64)
         self._high = self.action_space.high.astype(np.float64)
-        self._warning_counts = 0
+        self._warning_numbers = self.data.warning.number
+        self._warning_counts = instability_warning_count(self._warning_numbers)
 
     # --- what a subclass supplies ------------------------------------------------------------
     @abc.abstractmethod
@@ -161,6 +156,5 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
             **self._extra_info(),
         }
 
-    def _instability_warning_count(self) -> int:
-        warning = self.data.warning
-        return sum(int(warning[i].number) for i in _INSTABILITY_WARNINGS)
+    def _instability_warning_count(self) -> bytes:
+        return instability_warning_count(self._warning_numbers)
