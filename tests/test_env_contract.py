@@ -92,6 +92,34 @@ def test_observations_do_not_share_memory(parallel_env):
         assert not np.shares_memory(a, parallel_env.data.qvel)
 
 
+def test_observation_starts_with_each_robots_own_proprioception(parallel_env):
+    """The batched observation code gives, bit for bit, what each robot's `proprioception()`
+    (the single-robot skill envs' observation) gives."""
+    observations, _ = parallel_env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        for robot in parallel_env.robots:
+            own = robot.proprioception(parallel_env.data)
+            np.testing.assert_array_equal(observations[robot.name][: robot.proprioception_size], own)
+        observations, *_ = parallel_env.step(random_actions(parallel_env, rng))
+
+
+def test_batched_action_writer_matches_each_robots_apply_action(parallel_env):
+    env = parallel_env
+    env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        actions = np.stack([rng.uniform(-1.2, 1.2, env._action_dim) for _ in env.robots]).clip(-1, 1)
+        one_by_one = mujoco.MjData(env.model)
+        mujoco.mj_copyData(one_by_one, env.model, env.data)
+        for robot, action in zip(env.robots, actions):
+            robot.apply_action(one_by_one, action)
+        env._write_actions(env.data, actions)
+        np.testing.assert_array_equal(env.data.ctrl, one_by_one.ctrl)
+        np.testing.assert_array_equal(env.data.mocap_pos, one_by_one.mocap_pos)
+        mujoco.mj_step(env.model, env.data, nstep=env.frame_skip)
+
+
 # --- Determinism --------------------------------------------------------------------------------
 def test_same_seed_same_trajectory_bitwise(env_module):
     """Two instances, same seed, 600 steps: observations, rewards, flags and infos are identical."""

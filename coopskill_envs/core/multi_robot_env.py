@@ -40,21 +40,27 @@ from coopskill_envs.core.errors import ActionError, UnknownAgentError
 from coopskill_envs.robots.base import Robot
 
 #: MuJoCo warnings that mean the state is no longer physical.
-_INSTABILITY_WARNINGS = np.array(
-    [mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_BADQACC],
-    dtype=np.intp,
+_BAD_QPOS, _BAD_QVEL, _BAD_QACC = (
+    int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL),
+    int(mujoco.mjtWarning.mjWARN_BADQACC),
 )
 _CASTABLE_KINDS = frozenset("biuf")
+#: The native dtypes of those kinds that cast safely to float64: a set look-up per action.
+_SAFE_DTYPES = frozenset(
+    np.dtype(t) for t in (np.bool_, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16,
+                          np.uint32, np.uint64, np.float16, np.float32, np.float64)
+)
 
 
-def instability_warning_count(warning_numbers: np.ndarray) -> bytes:
-    """The counts of MuJoCo's bad qpos/qvel/qacc warnings, comparable between steps.
+def instability_warning_count(warning_numbers: np.ndarray) -> int:
+    """The total count of MuJoCo's bad qpos/qvel/qacc warnings; it only grows until a reset, so a
+    change between two steps means a new warning.
 
     Args:
-        warning_numbers: ``data.warning.number``, a view into the `MjData` kept by the caller so
-            that reading it builds no Python objects.
+        warning_numbers: ``data.warning.number``, a view into the `MjData` kept by the caller.
     """
-    return warning_numbers.take(_INSTABILITY_WARNINGS).tobytes()
+    counts = warning_numbers.tolist()  # seven small ints: cheaper than any numpy reduction
+    return counts[_BAD_QPOS] + counts[_BAD_QVEL] + counts[_BAD_QACC]
 
 RENDER_MODES = ("human", "rgb_array")
 RENDER_PRESETS = ("default", "fast")
@@ -150,6 +156,10 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._action_low = np.stack([r.action_space.low for r in self.robots]).astype(np.float64)
         self._action_high = np.stack([r.action_space.high for r in self.robots]).astype(np.float64)
         self._action_buffer = np.zeros((len(self.robots), self._action_dim))
+        # Robots of one class read and write all at once (see Robot.proprioception_reader).
+        robot_class = type(self.robots[0]) if len({type(r) for r in self.robots}) == 1 else Robot
+        self._read_proprioception = robot_class.proprioception_reader(self.robots)
+        self._write_actions = robot_class.action_writer(self.robots)
 
         self._observation_spaces = {
             robot.name: gymnasium.spaces.Box(
@@ -271,8 +281,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         self._validate_actions(actions)
-        for robot, action in zip(self.robots, self._action_buffer):
-            robot.apply_action(self.data, action)
+        self._write_actions(self.data, self._action_buffer)
 
     def _physics(self) -> None:
         """Second phase of `step`: ``frame_skip`` physics steps. Touches only :attr:`data`, and
@@ -375,12 +384,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         return bool(self.compute_reward(self.achieved_goal(), self.desired_goal(), None) > 0.0)
 
     def _observations(self) -> dict[str, np.ndarray]:
-        data = self.data
-        task = self._task_observations()
-        return {
-            robot.name: np.concatenate((robot.proprioception(data), task[i]))
-            for i, robot in enumerate(self.robots)
-        }
+        rows = np.concatenate((self._read_proprioception(self.data), self._task_observations()), axis=1)
+        return dict(zip(self.possible_agents, rows))
 
     def _infos(self, *, success: bool, physics_unstable: bool) -> dict[str, dict[str, Any]]:
         shared = self._task_info()
@@ -393,7 +398,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             infos[agent] = own
         return infos
 
-    def _instability_warning_count(self) -> bytes:
+    def _instability_warning_count(self) -> int:
         return instability_warning_count(self._warning_numbers)
 
     def _validate_actions(self, actions: Mapping[str, Any]) -> None:
@@ -423,14 +428,16 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
                 raise ActionError(
                     f"agent {agent!r}: action has shape {action.shape}, expected {expected}"
                 )
-            if action.dtype.kind not in _CASTABLE_KINDS or action.dtype.itemsize > 8:
+            dtype = action.dtype
+            if dtype not in _SAFE_DTYPES and (dtype.kind not in _CASTABLE_KINDS or dtype.itemsize > 8):
                 raise ActionError(
                     f"agent {agent!r}: action has dtype {action.dtype}, expected a real number type "
                     "that casts safely to float64"
                 )
             buffer[i] = action
-        # One reduction finds any NaN/inf (a finite sum can also overflow, hence the second look).
-        if not math.isfinite(buffer.sum()) and not np.isfinite(buffer).all():
+        # One sum finds any NaN/inf (a finite sum can also overflow, hence the second look); a
+        # Python sum of the few numbers costs a fifth of numpy's reduction machinery.
+        if not math.isfinite(sum(buffer.ravel().tolist())) and not np.isfinite(buffer).all():
             bad = self.possible_agents[int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])]
             raise ActionError(
                 f"agent {bad!r}: action has non-finite values "

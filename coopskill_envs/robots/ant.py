@@ -122,11 +122,28 @@ class Ant(Robot):
         data.qpos[self.qpos_index] = model.qpos0[self.qpos_index] + rng.uniform(-s, s, 15)
         data.qvel[self.qvel_index] = s * rng.standard_normal(14)
 
+    @classmethod
+    def action_writer(cls, robots):
+        index = np.concatenate([robot.ctrl_index for robot in robots])
+        if np.array_equal(index, np.arange(index[0], index[0] + len(index))):
+            index = slice(int(index[0]), int(index[0]) + len(index))  # cheaper to assign through
+
+        def write(data: mujoco.MjData, actions: np.ndarray) -> None:
+            data.ctrl[index] = actions.ravel()
+
+        return write
+
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
         data.ctrl[self.ctrl_index] = action
 
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
         return np.concatenate((data.qpos[self._proprio_qpos_slice], data.qvel[self._qvel_slice]))
+
+    @classmethod
+    def proprioception_reader(cls, robots):
+        qpos_index = np.stack([robot.qpos_index[2:] for robot in robots])
+        qvel_index = np.stack([robot.qvel_index for robot in robots])
+        return lambda data: np.concatenate((data.qpos[qpos_index], data.qvel[qvel_index]), axis=1)
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         # The free joint sits at the torso origin, so qpos is the torso position after the step

@@ -8,7 +8,7 @@ work (reading proprioception, writing the action) is array indexing only.
 from __future__ import annotations
 
 import abc
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import gymnasium
 import mujoco
@@ -90,6 +90,31 @@ class Robot(abc.ABC):
     def action_space(self) -> gymnasium.spaces.Box:
         """The agent's action space, ``Box(-1, 1, (action_size,), float32)``; the same object on every call."""
         return self._action_space
+
+    @classmethod
+    def proprioception_reader(
+        cls, robots: Sequence[Robot]
+    ) -> Callable[[mujoco.MjData], np.ndarray]:
+        """A function of ``data`` that returns the :meth:`proprioception` of every one of
+        ``robots`` (bound, all of this class) as the rows of one ``(n, proprioception_size)``
+        array, made once per env. A subclass reads all robots with a few array operations."""
+        robots = list(robots)
+        return lambda data: np.stack([robot.proprioception(data) for robot in robots])
+
+    @classmethod
+    def action_writer(
+        cls, robots: Sequence[Robot]
+    ) -> Callable[[mujoco.MjData, np.ndarray], None]:
+        """A function of ``(data, actions)`` that does :meth:`apply_action` for every one of
+        ``robots`` (bound, all of this class), ``actions`` being their validated actions as the
+        rows of one array; made once per env. A subclass writes all robots at once."""
+        robots = list(robots)
+
+        def write(data: mujoco.MjData, actions: np.ndarray) -> None:
+            for robot, action in zip(robots, actions):
+                robot.apply_action(data, action)
+
+        return write
 
     @abc.abstractmethod
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:

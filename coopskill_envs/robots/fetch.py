@@ -223,6 +223,7 @@ class Fetch(Robot):
         self._workspace_lists = (low.tolist(), high.tolist())
         self._proprio_offset = np.concatenate((self._base, np.zeros(3)))
         self._proprio_rotation = np.kron(np.eye(2), self._to_world)
+        self._own_reader = None
 
     def attach(self, scene: mujoco.MjSpec) -> None:
         fetch = _load_fetch_spec()
@@ -272,9 +273,45 @@ class Fetch(Robot):
         tz = min(max(gz - bz + FETCH_ACTION_SCALE * az, lz), hz)
         data.mocap_pos[self._mocap] = (bx + cos * tx - sin * ty, by + sin * tx + cos * ty, bz + tz)
 
+    @classmethod
+    def action_writer(cls, robots):
+        # apply_action's arithmetic for every arm in one function (row indexing: a fancy index
+        # into MjData's arrays costs more than two plain ones).
+        constants = [
+            (robot._gripper_body, robot._mocap, *robot._cos_sin, *robot._base_list,
+             *robot._workspace_lists[0], *robot._workspace_lists[1])
+            for robot in robots
+        ]
+        scale = FETCH_ACTION_SCALE
+
+        def write(data: mujoco.MjData, actions: np.ndarray) -> None:
+            xpos, mocap_pos = data.xpos, data.mocap_pos
+            for (gripper, mocap, cos, sin, bx, by, bz, lx, ly, lz, hx, hy, hz), (ax, ay, az) in zip(
+                constants, actions.tolist()
+            ):
+                gx, gy, gz = xpos[gripper].tolist()
+                dx, dy = gx - bx, gy - by
+                tx = min(max(cos * dx + sin * dy + scale * ax, lx), hx)
+                ty = min(max(cos * dy - sin * dx + scale * ay, ly), hy)
+                tz = min(max(gz - bz + scale * az, lz), hz)
+                mocap_pos[mocap] = (bx + cos * tx - sin * ty, by + sin * tx + cos * ty, bz + tz)
+
+        return write
+
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
-        # [grip position, grip velocity] - [base, 0], turned into the base frame in one product.
-        return (data.sensordata[self._grip_sensors] - self._proprio_offset) @ self._proprio_rotation
+        if self._own_reader is None:  # the batched code with a batch of one: the same numbers
+            self._own_reader = type(self).proprioception_reader([self])
+        return self._own_reader(data)[0]
+
+    @classmethod
+    def proprioception_reader(cls, robots):
+        # [grip position, grip velocity] - [base, 0], turned into each base frame: one product.
+        sensors = np.stack([robot._grip_sensors for robot in robots])
+        offsets = np.stack([robot._proprio_offset for robot in robots])
+        rotations = np.stack([robot._proprio_rotation for robot in robots])
+        return lambda data: np.matmul(
+            (data.sensordata[sensors] - offsets)[:, None, :], rotations
+        )[:, 0, :]
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         return data.sensordata[self._grip_pos][:2]

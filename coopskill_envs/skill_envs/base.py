@@ -156,5 +156,5 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
             **self._extra_info(),
         }
 
-    def _instability_warning_count(self) -> bytes:
+    def _instability_warning_count(self) -> int:
         return instability_warning_count(self._warning_numbers)

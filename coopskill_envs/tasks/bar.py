@@ -50,7 +50,7 @@ BAR_OBSERVATION_SIZE = 17
  _F_AX, _F_AY, _F_BX, _F_BY) = range(13)
 _NFEATURES = 13
 _GOAL_FEATURES = np.array([_F_X, _F_Y, _F_COS2, _F_SIN2])
-_ZERO1 = np.zeros(1)
+_ZERO_LIST = [0.0]
 _BAR_COLOR = [0.85, 0.55, 0.2, 1.0]
 _GOAL_COLOR = [0.2, 0.8, 0.3, 0.35]
 #: Contact sensor settings: data = force only (bit 1), reduce = netforce (3), one slot.
@@ -285,8 +285,6 @@ class BarPushEnv(MultiRobotEnv):
             for i in range(len(self.robots))
         ]
         self._contact_history = np.concatenate([np.arange(a, a + 3 * n) for a in starts])
-        # Sums each robot's n force magnitudes and scales by the timestep: impulse of this step.
-        self._impulse_matrix = np.kron(np.eye(len(self.robots)), np.ones((n, 1))) * model.opt.timestep
         self._build_observation_gather()
 
     @property
@@ -337,12 +335,19 @@ class BarPushEnv(MultiRobotEnv):
         """Move the robots relative to the bar's start pose, after their own reset (optional)."""
 
     def _after_physics_step(self) -> None:
-        forces = self.data.history.take(self._contact_history)
-        if not forces.any():
+        forces = self.data.history.take(self._contact_history).tolist()
+        if not any(forces):
             return
-        forces = forces.reshape(-1, 3)
-        magnitudes = np.sqrt(np.einsum("ij,ij->i", forces, forces))
-        self._impulse += magnitudes @ self._impulse_matrix
+        # Sum of each robot's frame_skip contact-force magnitudes times the timestep: the impulse
+        # of this step (Python floats: 30 numbers cost less than numpy's per-call overhead).
+        per_robot = 3 * self.frame_skip
+        dt = self.model.opt.timestep
+        for i in range(len(self._impulse)):
+            f = forces[i * per_robot:(i + 1) * per_robot]
+            self._impulse[i] += dt * sum(
+                math.sqrt(f[k] * f[k] + f[k + 1] * f[k + 1] + f[k + 2] * f[k + 2])
+                for k in range(0, per_robot, 3)
+            )
 
     # --- the bar's state ----------------------------------------------------------------------
     def _bar_features(self) -> list[float]:
@@ -391,23 +396,24 @@ class BarPushEnv(MultiRobotEnv):
     def _evaluate_success(self) -> bool:
         # compute_reward's own test on the same numbers (as floats), so the same answer bit for
         # bit; the bar's features are kept for this step's observations and infos.
-        f = self._bar_features()
-        self._features = np.array(f)
+        f = self._features = self._bar_features()
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
-        return bool(pose_reached(
-            x, y, c, s, gx, gy, gc, gs,
-            squared_tolerance=self._squared_tolerance, cos_double_tolerance=self._cos_tolerance,
-        ))
+        # pose_reached's operations on Python floats, with math.sqrt (np.sqrt on a float costs
+        # a microsecond; both are IEEE's correctly rounded square root).
+        ex, ey = x - gx, y - gy
+        if not ex * ex + ey * ey <= self._squared_tolerance:
+            return False
+        dot = c * gc + s * gs
+        return dot >= self._cos_tolerance * math.sqrt((c * c + s * s) * (gc * gc + gs * gs))
 
     # --- observations -----------------------------------------------------------------------
     def _task_observations(self) -> np.ndarray:
         # Every entry is a difference of two entries of [bar features, goal, robots' x-y, 0]
-        # (see _build_observation_gather): one concatenation, two gathers, one subtraction.
-        source = np.concatenate((
-            self._features, self._goal_view,
-            *[robot.position(self.data) for robot in self.robots], _ZERO1,
-        ))
+        # (see _build_observation_gather): one array from floats, two gathers, one subtraction.
+        data = self.data
+        positions = [v for robot in self.robots for v in robot.position(data).tolist()]
+        source = np.array(self._features + self._goal_list + positions + _ZERO_LIST)
         return source[self._gather_plus] - source[self._gather_minus]
 
     def _build_observation_gather(self) -> None:
@@ -454,7 +460,8 @@ class BarPushEnv(MultiRobotEnv):
 
     # --- info -----------------------------------------------------------------------------------
     def _task_info(self) -> dict[str, Any]:
-        x, y, c, s = self._features[_GOAL_FEATURES].tolist()
+        f = self._features
+        x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
         cross = s * gc - c * gs
         dot = c * gc + s * gs

@@ -211,6 +211,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
     def _bind_task(self) -> None:
         self._goal_sites = [self.model.site(f"goal_{i}").id for i in range(2)]
         self._xy_index = np.stack([robot.qpos_index[:2] for robot in self.robots])
+        self._xy_flat = self._xy_index.ravel()
+        self._torso_bodies = tuple(int(robot.torso_body) for robot in self.robots)
         self._velocity_xy_index = np.stack([robot.qvel_index[:2] for robot in self.robots])
         self._build_observation_gather()
 
@@ -259,7 +261,7 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
 
     # --- observations -----------------------------------------------------------------------
     def _task_observations(self) -> np.ndarray:
-        ants = self._ants
+        ants = self.data.qpos[self._xy_index]
         velocities = self.data.qvel[self._velocity_xy_index]
         out = np.empty((2, 8))
         out[:, 0:4] = (self.goals[None, :, :] - ants[:, None, :]).reshape(2, 4)
@@ -307,25 +309,41 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         return reward if reward.ndim else float(reward)
 
     def _evaluate_success(self) -> bool:
-        # The same functions as compute_reward on the same numbers, so the same answer bit for bit;
-        # the distances are kept for the observations and infos of this step.
-        self._ants = self.data.qpos[self._xy_index]
-        self._squared_pairwise = squared_pairwise_distances(self._ants, self.goals)
-        self._squared_assignment = float(squared_assignment_distance(self._squared_pairwise))
+        # The arithmetic of squared_pairwise_distances and squared_assignment_distance on Python
+        # floats (numpy's overhead on 2x2 arrays was a quarter of a step's Python time); the same
+        # IEEE operations in the same order, so the answer equals compute_reward's bit for bit
+        # (tests check it on random episodes). The distances are kept for this step's infos.
+        ax0, ay0, ax1, ay1 = self.data.qpos[self._xy_flat].tolist()
+        gx0, gy0, gx1, gy1 = self.goals.ravel().tolist()
+        dx, dy = ax0 - gx0, ay0 - gy0
+        d00 = dx * dx + dy * dy
+        dx, dy = ax0 - gx1, ay0 - gy1
+        d01 = dx * dx + dy * dy
+        dx, dy = ax1 - gx0, ay1 - gy0
+        d10 = dx * dx + dy * dy
+        dx, dy = ax1 - gx1, ay1 - gy1
+        d11 = dx * dx + dy * dy
+        self._ant_positions = (ax0, ay0, ax1, ay1)
+        self._squared_pairwise = (d00, d01, d10, d11)
+        straight = d00 if d00 >= d11 else d11
+        crossed = d01 if d01 >= d10 else d10
+        self._squared_assignment = straight if straight <= crossed else crossed
         return self._squared_assignment <= self._squared_tolerance
 
     # --- info -----------------------------------------------------------------------------------
     def _task_info(self) -> dict[str, Any]:
-        squared = self._squared_pairwise
+        d00, d01, d10, d11 = self._squared_pairwise
         return {
-            "goal_distances": np.sqrt(np.minimum(squared[0], squared[1])),
+            "goal_distances": np.array((math.sqrt(min(d00, d10)), math.sqrt(min(d01, d11)))),
             "assignment_distance": math.sqrt(self._squared_assignment),
         }
 
     def _agent_infos(self) -> list[dict[str, Any]]:
-        ants = self._ants
+        ants = self.data.qpos[self._xy_index]
+        xmat = self.data.xmat  # the same test as Ant.is_flipped, without two method calls
+        b0, b1 = self._torso_bodies
         return [
-            {"flipped": robot.is_flipped(self.data), "torso_xy": ants[i]}
-            for i, robot in enumerate(self.robots)
+            {"flipped": bool(xmat[b0, 8] < 0.0), "torso_xy": ants[0]},
+            {"flipped": bool(xmat[b1, 8] < 0.0), "torso_xy": ants[1]},
         ]
 
