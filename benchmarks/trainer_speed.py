@@ -9,7 +9,10 @@ reward recomputed from phi on every minibatch.
 
 Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
 [--threads 1] [--compile]``.
-Prints one line per learner (the median over repeats) and the ratio, plus the machine.
+Prints one line per learner (the median over repeats) and the ratio, plus the machine, and the
+**compute ceiling**: the rate of a ``batch x width x width`` float32 matmul measured in the same
+run, divided into each update's multiply-adds (counted from the layer shapes below), i.e. the
+steps/s each learner would reach if it did nothing but its matrix products at that rate.
 """
 
 from __future__ import annotations
@@ -68,15 +71,52 @@ def ours(width: int, batch: int, algo: str = "metra", compile: bool = False):
     generator = torch.Generator().manual_seed(0)
     agent = SkillAgent(cfg, obs_size=OBS, action_size=ACT, skill_input_size=2, generator=generator)
     sizes = {"obs": OBS, "action": ACT, "next_obs": OBS, "skill_input": 2,
-             "next_skill_input": 2, "z": SKILL_DIM}
+             "next_skill_input": 2, "z": SKILL_DIM, "done": 1}
     replay = ReplayBuffer(20_000, sizes)
-    replay.add(torch.randn(20_000, sum(sizes.values()), generator=generator))
+    rows = torch.randn(20_000, sum(sizes.values()), generator=generator)
+    rows[:, -1] = 0.0  # done
+    replay.add(rows)
 
     def step(steps: int) -> None:
         for _ in range(steps):
             agent.update(replay.sample(batch, generator))
 
     return step
+
+
+def mlp_macs(inputs: int, width: int, outputs: int) -> int:
+    """Multiply-adds of one sample through a two-hidden-layer MLP."""
+    return inputs * width + width * width + width * outputs
+
+
+def update_macs(width: int, batch: int, with_phi: bool) -> int:
+    """Multiply-adds of one SAC (+ METRA phi) update; a backward pass counted as two forwards."""
+    policy = mlp_macs(OBS + SKILL_DIM, width, 2 * ACT)
+    critic = mlp_macs(OBS + SKILL_DIM + ACT, width, 1)
+    per_sample = (
+        policy            # next action at s' (no gradient)
+        + 2 * critic      # twin target critics at (s', a')
+        + 2 * 3 * critic  # twin critics at (s, a), forward and backward
+        + 3 * policy      # new action at s, forward and backward
+        + 2 * 2 * critic  # twin critics at (s, new a): forward, backward to the action only
+    )
+    if with_phi:
+        per_sample += 2 * 3 * mlp_macs(2, width, SKILL_DIM)  # phi(s), phi(s'), with backward
+    return batch * per_sample
+
+
+def matmul_rate(width: int, batch: int, seconds: float = 1.0) -> float:
+    """Multiply-adds per second of a (batch x width) @ (width x width) float32 matmul."""
+    a, b = torch.randn(batch, width), torch.randn(width, width)
+    out = torch.empty(batch, width)
+    for _ in range(20):
+        torch.mm(a, b, out=out)
+    n, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        for _ in range(50):
+            torch.mm(a, b, out=out)
+        n += 50
+    return n * batch * width * width / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -114,6 +154,14 @@ def main() -> None:
     for name in learners:
         if name != "SB3 SAC":
             print(f"ratio {name} / SB3 SAC: {medians[name] / base:.2f}x")
+    rate = matmul_rate(args.width, args.batch)
+    print(f"matmul {args.batch}x{args.width}x{args.width}: {2 * rate / 1e9:.1f} GFLOP/s")
+    for name, with_phi in (("SB3 SAC", False), (OURS, True)):
+        macs = update_macs(args.width, args.batch, with_phi)
+        ceiling = rate / macs
+        print(f"compute ceiling {name:34s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP per "
+              f"update; {ceiling / base:.2f}x SB3's measured rate; measured "
+              f"{medians[name] / ceiling:.0%} of it)")
 
 
 if __name__ == "__main__":

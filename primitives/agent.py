@@ -131,7 +131,7 @@ class SkillAgent(nn.Module):
         ``next_noise`` and ``noise`` are the standard-normal draws of the policy at s' and s.
         """
         cfg = self.config
-        obs, action, next_obs, skill_input, next_skill_input, z = batch
+        obs, action, next_obs, skill_input, next_skill_input, z, done = batch
         loss_skill, reward, skill_stats, reward_mean = self.skill_reward(
             skill_input, next_skill_input, z
         )
@@ -141,8 +141,10 @@ class SkillAgent(nn.Module):
         with torch.no_grad():
             next_action, next_log_prob = self.policy.sample(next_x, noise=next_noise)
             next_q = self.target_critic(torch.cat((next_x, next_action), dim=1)).squeeze(-1)
-            # Episodes only end by the time limit, so every transition bootstraps.
-            target = reward + cfg.discount * (next_q.min(0).values - alpha.detach() * next_log_prob)
+            # Time-limit ends bootstrap; only a terminal transition (a flip, with
+            # terminate_on_flip) has done = 1 and no future.
+            bootstrap = cfg.discount * (1.0 - done.squeeze(-1))
+            target = reward + bootstrap * (next_q.min(0).values - alpha.detach() * next_log_prob)
         q = self.critic(torch.cat((x, action), dim=1)).squeeze(-1)
         loss_critic = 0.5 * (q - target).square().mean(1).sum()
 

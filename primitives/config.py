@@ -21,11 +21,19 @@ class TrainConfig:
     skill_dim: int = 2
     """Dimension D of the continuous skill z, drawn uniformly on the unit sphere S^(D-1); >= 2."""
     skill_input: str | None = None
-    """What phi / the discriminator see; None = the env's default ("xy" ant, "objects" arm)."""
+    """What phi / the discriminator see; None = the env's default ("xy" ant, "box" arm)."""
     num_envs: int = 8
     """Episodes collected per epoch, one per env copy, each with its own z; >= 1."""
     episode_length: int = 200
     """Env steps per episode (the coverage metric's rollout length); >= 2."""
+    terminate_on_flip: bool = False
+    """End a robot's episode when it falls over (the ant on its back) as a terminal transition,
+    without bootstrapping, and start a fresh one, so that SAC learns to stay upright: without it
+    the first shipped METRA ant flipped in 10 of 16 rollouts of 500 steps. Ant only."""
+    skill_switch_every: int = 0
+    """Env steps between fresh skills inside an episode; 0 = one skill per episode (METRA's way).
+    The hierarchy switches skills every few steps, and primitives that never saw a switch tend to
+    flip the ant when asked to turn at speed; >= 0."""
     epochs: int = 1000
     """Epochs to train; an epoch = num_envs episodes collected, then updates_per_epoch updates."""
     updates_per_epoch: int = 400
@@ -81,7 +89,8 @@ class TrainConfig:
             raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {self.robot!r}")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
-        for name, low in (("skill_dim", 2), ("num_envs", 1), ("episode_length", 2), ("epochs", 0),
+        for name, low in (("skill_dim", 2), ("num_envs", 1), ("episode_length", 2),
+                          ("skill_switch_every", 0), ("epochs", 0),
                           ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
                           ("hidden_layers", 1), ("skill_hidden_size", 1),
                           ("checkpoint_every", 1), ("eval_every", 0),
@@ -89,6 +98,8 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
+            raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:
             raise ValueError(
                 f"buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})"

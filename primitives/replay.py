@@ -1,6 +1,7 @@
 """A ring replay buffer holding every field of a transition in one float32 matrix.
 
-One row per transition, columns ``[obs | action | next_obs | skill_input | next_skill_input | z]``;
+One row per transition, columns
+``[obs | action | next_obs | skill_input | next_skill_input | z | done]``;
 a minibatch is then one `index_select` plus views, with no per-field Python work.
 """
 
@@ -17,7 +18,7 @@ class ReplayBuffer:
         sizes: column widths, in the order of the fields.
     """
 
-    FIELDS = ("obs", "action", "next_obs", "skill_input", "next_skill_input", "z")
+    FIELDS = ("obs", "action", "next_obs", "skill_input", "next_skill_input", "z", "done")
 
     def __init__(self, capacity: int, sizes: dict[str, int]) -> None:
         if list(sizes) != list(self.FIELDS):
@@ -55,10 +56,14 @@ class ReplayBuffer:
                 "size": self.size, "capacity": self.capacity}
 
     def load_state_dict(self, state: dict) -> None:
-        if state["capacity"] != self.capacity or state["storage"].shape[1] != self.storage.shape[1]:
+        storage = state["storage"]
+        if storage.shape[1] == self.storage.shape[1] - self.sizes["done"]:
+            # Written before the done column existed, when no transition ended an episode.
+            storage = torch.cat((storage, storage.new_zeros((storage.shape[0], self.sizes["done"]))), 1)
+        if state["capacity"] != self.capacity or storage.shape[1] != self.storage.shape[1]:
             raise ValueError(
                 f"replay buffer in checkpoint has capacity {state['capacity']} and width "
                 f"{state['storage'].shape[1]}, expected {self.capacity} and {self.storage.shape[1]}"
             )
         self.size, self.pointer = int(state["size"]), int(state["pointer"])
-        self.storage[: self.size] = state["storage"]
+        self.storage[: self.size] = storage

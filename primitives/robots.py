@@ -17,11 +17,13 @@ class RobotSpec:
     """Side of a coverage cell, metres."""
     coverage_label: str
     """What is binned, for plots and logs."""
+    flip_key: str | None = None
+    """``info`` entry that is true when the robot has fallen over (None: it cannot fall)."""
 
 
 ROBOTS = {
     # METRA's "policy state coverage": unique 1 m x 1 m cells of the torso's x-y.
-    "ant": RobotSpec("coopskill/AntSkill-v0", "torso_xy", 1.0, "torso x-y"),
+    "ant": RobotSpec("coopskill/AntSkill-v0", "torso_xy", 1.0, "torso x-y", flip_key="flipped"),
     # CSD's object coverage: unique 0.1 m cells of the box's x-y.
     "arm": RobotSpec("coopskill/ArmSkill-v0", "box_xy", 0.1, "box x-y"),
 }

@@ -6,6 +6,11 @@ gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_
 the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
 then `os.replace`), with the frozen policy alone in ``<run_dir>/policy.pt``.
 
+``--init-from <checkpoint>`` starts a new run (its own run dir) from a checkpoint's networks,
+optimiser, dual variable and replay buffer, with the checkpoint's config updated by the flags
+given: fine-tuning, e.g. with ``--skill-switch-every``. Counters (epochs, env steps, updates)
+carry on from the checkpoint so that the policy file reports the whole training.
+
 ``--resume <checkpoint>`` continues exactly where the checkpoint stopped: network and Adam states,
 the replay buffer, the numpy and torch generators and every env's generator are restored, and
 epochs always end at episode boundaries, so no mid-episode simulator state is needed. (With
@@ -72,6 +77,7 @@ class Trainer:
         self.replay = ReplayBuffer(config.buffer_size, {
             "obs": self.obs_size, "action": self.action_size, "next_obs": self.obs_size,
             "skill_input": self.skill_input_size, "next_skill_input": self.skill_input_size, "z": d,
+            "done": 1,
         })
         self.epoch = 0
         self.env_steps = 0
@@ -82,39 +88,52 @@ class Trainer:
 
     # --- one epoch ---------------------------------------------------------------------------
     def collect(self) -> dict[str, float]:
-        """One episode per env with fresh skills; the transitions go to the replay buffer."""
+        """One episode per env with fresh skills (and fresh ones every ``skill_switch_every``
+        steps if set); the transitions go to the replay buffer."""
         cfg, n, steps = self.config, self.config.num_envs, self.config.episode_length
         # Acting is a batch of num_envs rows: one thread avoids OpenMP's fork/join cost, which
         # on a shared 2-core machine costs more than the matmul itself.
         torch.set_num_threads(1)
-        z = objectives.sample_skills(self.rng, n, cfg.skill_dim)
-        z_t = torch.from_numpy(z)
-        obs = np.zeros((steps + 1, n, self.obs_size), dtype=np.float32)
-        skill_in = np.zeros((steps + 1, n, self.skill_input_size), dtype=np.float32)
+        z = np.empty((steps, n, cfg.skill_dim), dtype=np.float32)
+        switch = cfg.skill_switch_every or steps
+        for start in range(0, steps, switch):
+            z[start:start + switch] = objectives.sample_skills(self.rng, n, cfg.skill_dim)
+        obs = np.zeros((steps, n, self.obs_size), dtype=np.float32)
+        next_obs = np.zeros_like(obs)
+        skill_in = np.zeros((steps, n, self.skill_input_size), dtype=np.float32)
+        next_skill_in = np.zeros_like(skill_in)
         actions = np.zeros((steps, n, self.action_size), dtype=np.float32)
+        done = np.zeros((steps, n, 1), dtype=np.float32)
         xy = np.zeros((n, steps + 1, 2))
         valid = np.ones((steps, n), dtype=bool)
+        current_obs = np.zeros((n, self.obs_size), dtype=np.float32)
+        current_skill_in = np.zeros((n, self.skill_input_size), dtype=np.float32)
         for i, env in enumerate(self.envs):
-            obs[0, i], info = env.reset()
-            skill_in[0, i] = info["skill_input"]
+            current_obs[i], info = env.reset()
+            current_skill_in[i] = info["skill_input"]
             xy[i, 0] = info[self.spec.coverage_key]
+        flip_key = self.spec.flip_key if cfg.terminate_on_flip else None
         for t in range(steps):
-            actions[t] = self.agent.act(torch.from_numpy(obs[t]), z_t).numpy()
+            obs[t], skill_in[t] = current_obs, current_skill_in
+            actions[t] = self.agent.act(torch.from_numpy(obs[t]), torch.from_numpy(z[t])).numpy()
             for i, env in enumerate(self.envs):
-                obs[t + 1, i], _, _, unstable, info = env.step(actions[t, i])
-                skill_in[t + 1, i] = info["skill_input"]
+                next_obs[t, i], _, _, unstable, info = env.step(actions[t, i])
+                next_skill_in[t, i] = info["skill_input"]
                 xy[i, t + 1] = info[self.spec.coverage_key]
-                if unstable:  # drop the broken transition and start this env afresh
+                fell = flip_key is not None and bool(info[flip_key])
+                if unstable:  # drop the broken transition
                     valid[t, i] = False
-                    obs[t + 1, i], info = env.reset()
-                    skill_in[t + 1, i] = info["skill_input"]
-        rows = np.concatenate((
-            obs[:-1], actions, obs[1:], skill_in[:-1], skill_in[1:],
-            np.broadcast_to(z, (steps, n, cfg.skill_dim)),
-        ), axis=2)[valid]
+                done[t, i] = fell and not unstable
+                if unstable or fell:  # start this env afresh
+                    current_obs[i], info = env.reset()
+                    current_skill_in[i] = info["skill_input"]
+                else:
+                    current_obs[i], current_skill_in[i] = next_obs[t, i], next_skill_in[t, i]
+        rows = np.concatenate((obs, actions, next_obs, skill_in, next_skill_in, z, done), axis=2)[valid]
         self.replay.add(torch.from_numpy(rows))
         self.env_steps += steps * n
         return {"charts/train_coverage": coverage(xy, self.spec.coverage_cell),
+                "charts/terminal_flips": float(done.sum()),
                 "charts/unstable_steps": float((~valid).sum())}
 
     def train_epoch(self) -> torch.Tensor | None:
@@ -234,6 +253,34 @@ class Trainer:
         return trainer
 
 
+    @classmethod
+    def fine_tune_from(cls, path: str | os.PathLike, **overrides: Any) -> Trainer:
+        """A new run that starts from the learnt state in ``path`` (see the module docstring)."""
+        state = load_checkpoint(path)
+        values = {**state["config"], **overrides}
+        config = TrainConfig.from_dict(values)
+        source_dir = Path(path).resolve().parent
+        if Path(config.resolved_run_dir()).resolve() == source_dir:
+            raise ValueError(
+                f"--init-from: the new run's dir {config.resolved_run_dir()!r} holds the checkpoint "
+                "it starts from; give another --run-dir"
+            )
+        trainer = cls(config)
+        try:
+            trainer.agent.load_state_dict(state["agent"])
+            trainer.agent.optimizer.load_state_dict(state["optimizer"])
+        except (RuntimeError, ValueError, KeyError) as err:
+            raise CheckpointError(
+                f"--init-from: {path} holds networks of another shape than this config's "
+                f"({err})"
+            ) from err
+        if state["replay"] is not None:
+            trainer.replay.load_state_dict(state["replay"])
+        trainer.epoch, trainer.env_steps = int(state["epoch"]), int(state["env_steps"])
+        trainer.updates, trainer.wall_time = int(state["updates"]), float(state["wall_time"])
+        return trainer
+
+
 def atomic_save(obj: Any, path: Path) -> None:
     """`torch.save` to a temporary file next to ``path``, then rename it over ``path``."""
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
@@ -317,6 +364,9 @@ def build_parser() -> argparse.ArgumentParser:
                             metavar=field.name.upper() if choices is None else "{" + ",".join(choices) + "}")
     parser.add_argument("--resume", metavar="CHECKPOINT", default=None,
                         help="continue the run saved in CHECKPOINT (only --epochs may change)")
+    parser.add_argument("--init-from", metavar="CHECKPOINT", default=None,
+                        help="start a new run from CHECKPOINT's learnt state, with its config "
+                             "updated by the flags given (fine-tuning)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     return parser
 
@@ -324,8 +374,13 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     given = {k: v for k, v in vars(args).items()
-             if v is not None and k not in ("resume", "no_progress")}
-    if args.resume:
+             if v is not None and k not in ("resume", "init_from", "no_progress")}
+    if args.resume and args.init_from:
+        raise SystemExit("give --resume or --init-from, not both")
+    if args.init_from:
+        trainer = Trainer.fine_tune_from(args.init_from, **given)
+        print(f"fine-tuning from {args.init_from} at epoch {trainer.epoch}", file=sys.stderr)
+    elif args.resume:
         trainer = Trainer.from_checkpoint(args.resume, **given)
         print(f"resuming {args.resume} at epoch {trainer.epoch}", file=sys.stderr)
     else:

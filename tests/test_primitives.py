@@ -66,7 +66,8 @@ def test_update_changes_every_network(algo, tmp_path):
     agent = SkillAgent(cfg, obs_size=5, action_size=3, skill_input_size=2, generator=generator)
     before = {k: v.clone() for k, v in agent.state_dict().items()}
     batch = (torch.randn(16, 5), torch.rand(16, 3) * 2 - 1, torch.randn(16, 5), torch.randn(16, 2),
-             torch.randn(16, 2), torch.from_numpy(objectives.sample_skills(np.random.default_rng(0), 16, 2)))
+             torch.randn(16, 2), torch.from_numpy(objectives.sample_skills(np.random.default_rng(0), 16, 2)),
+             (torch.rand(16, 1) < 0.2).float())
     stats = agent.update(batch)
     assert stats.shape == (len(STAT_NAMES),) and torch.isfinite(stats).all()
     assert not stats.requires_grad
@@ -164,6 +165,94 @@ def test_resume_refuses_other_changes(tmp_path):
     trainer.run(progress=False)
     with pytest.raises(ValueError, match="only 'epochs'"):
         Trainer.from_checkpoint(trainer.run_dir / "checkpoint.pt", lr=1.0)
+
+
+def test_skill_switching_gives_fresh_skills_inside_an_episode(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1, updates_per_epoch=0, skill_switch_every=4))
+    trainer.collect()
+    z = trainer.replay.storage[: trainer.replay.size, -3:-1].reshape(16, 2, 2)  # (step, env, dim)
+    torch.testing.assert_close(z[0:4], z[0:1].expand(4, 2, 2))
+    assert not torch.allclose(z[3], z[4]), "the skill did not change at the switch"
+    assert len(torch.unique(z[:, 0], dim=0)) == 4
+    torch.testing.assert_close(z.norm(dim=-1), torch.ones(16, 2))
+    with pytest.raises(ValueError, match="skill_switch_every must be an integer >= 0"):
+        tiny_config(tmp_path, skill_switch_every=-1).validate()
+
+
+def test_flips_end_the_episode_as_terminal_transitions(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1, updates_per_epoch=0, terminate_on_flip=True))
+    env = trainer.envs[0]
+    real_step, calls = env.step, []
+
+    def step_that_flips_at_the_fifth_call(action):
+        observation, reward, terminated, truncated, info = real_step(action)
+        calls.append(observation)
+        return observation, reward, terminated, truncated, {**info, "flipped": len(calls) == 5}
+
+    env.step = step_that_flips_at_the_fifth_call
+    trainer.collect()
+    rows = trainer.replay.storage[: trainer.replay.size].reshape(16, 2, -1)  # (step, env, row)
+    done = rows[..., -1]
+    assert done[:, 0].tolist() == [0.0] * 4 + [1.0] + [0.0] * 11 and done[:, 1].sum() == 0
+    o, a = trainer.obs_size, trainer.action_size
+    next_obs = rows[..., o + a:2 * o + a]
+    # The terminal transition keeps the state the robot fell into as its next state ...
+    torch.testing.assert_close(next_obs[4, 0], torch.from_numpy(calls[4]).float())
+    # ... the next one starts from a reset, and the others chain as usual.
+    assert not torch.equal(rows[5, 0, :o], next_obs[4, 0])
+    torch.testing.assert_close(rows[4, 0, :o], next_obs[3, 0])
+    torch.testing.assert_close(rows[5:, 1, :o], next_obs[4:-1, 1])
+    with pytest.raises(ValueError, match="cannot fall over"):
+        tiny_config(tmp_path, robot="arm", terminate_on_flip=True).validate()
+
+
+def test_terminal_transitions_do_not_bootstrap(tmp_path):
+    agent = SkillAgent(tiny_config(tmp_path), obs_size=5, action_size=3, skill_input_size=2,
+                       generator=torch.Generator().manual_seed(0))
+    generator = torch.Generator().manual_seed(1)
+    batch = [torch.randn(8, 5, generator=generator), torch.rand(8, 3, generator=generator) * 2 - 1,
+             torch.randn(8, 5, generator=generator), torch.randn(8, 2, generator=generator),
+             torch.randn(8, 2, generator=generator), torch.tensor([[1.0, 0.0]] * 8), torch.zeros(8, 1)]
+    noise = (torch.zeros(8, 3), torch.zeros(8, 3))
+    live, _ = agent.losses(tuple(batch), *noise)
+    far_next = list(batch)
+    far_next[2] = batch[2] + 100.0  # a very different next state changes the bootstrapped target
+    moved, _ = agent.losses(tuple(far_next), *noise)
+    assert not torch.isclose(live, moved)
+    batch[-1], far_next[-1] = torch.ones(8, 1), torch.ones(8, 1)
+    terminal, _ = agent.losses(tuple(batch), *noise)
+    terminal_far, _ = agent.losses(tuple(far_next), *noise)
+    torch.testing.assert_close(terminal, terminal_far)
+
+
+def test_buffers_written_before_the_done_column_load_as_never_done(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1, updates_per_epoch=0))
+    trainer.collect()
+    state = trainer.replay.state_dict()
+    old = {**state, "storage": state["storage"][:, :-1]}
+    fresh = Trainer(tiny_config(tmp_path / "b", epochs=1))
+    fresh.replay.load_state_dict(old)
+    torch.testing.assert_close(fresh.replay.storage[: fresh.replay.size], state["storage"])
+
+
+def test_fine_tune_starts_from_the_checkpoint_with_new_settings(tmp_path):
+    source = Trainer(tiny_config(tmp_path / "a", epochs=2))
+    source.run(progress=False)
+    checkpoint = source.run_dir / "checkpoint.pt"
+    tuned = Trainer.fine_tune_from(checkpoint, epochs=3, skill_switch_every=4,
+                                   run_dir=str(tmp_path / "tuned"))
+    assert tuned.config.skill_switch_every == 4 and tuned.config.hidden_size == 16
+    assert (tuned.epoch, tuned.env_steps, tuned.updates) == (2, source.env_steps, source.updates)
+    for key, value in source.agent.state_dict().items():
+        torch.testing.assert_close(tuned.agent.state_dict()[key], value, rtol=0, atol=0, msg=key)
+    assert tuned.replay.size == source.replay.size
+    tuned.run(progress=False)
+    assert tuned.epoch == 3 and (tmp_path / "tuned" / "policy.pt").is_file()
+    assert load_checkpoint(checkpoint)["epoch"] == 2, "the source checkpoint was touched"
+    with pytest.raises(ValueError, match="holds the checkpoint it starts from"):
+        Trainer.fine_tune_from(checkpoint, run_dir=str(source.run_dir))
+    with pytest.raises(CheckpointError, match="another shape"):
+        Trainer.fine_tune_from(checkpoint, hidden_size=8, run_dir=str(tmp_path / "wide"))
 
 
 # --- the shipped primitives -------------------------------------------------------------------

@@ -130,6 +130,9 @@ def test_arm_observation_is_the_fetch_proprioception():
     obs, info = env.reset(seed=0)
     assert obs.shape == (env.robot.proprioception_size,) == (6,)
     np.testing.assert_array_equal(obs, env.robot.proprioception(env.data))
+    np.testing.assert_array_equal(info["skill_input"], info["box_pos"][:2])  # default: "box"
+    objects = ArmSkillEnv(skill_input="objects")
+    _, info = objects.reset(seed=0)
     np.testing.assert_array_equal(info["skill_input"][:3], info["box_pos"])
     np.testing.assert_array_equal(info["skill_input"][3:], info["grip_pos"])
 

@@ -20,11 +20,12 @@ manipulator tasks. The box is deliberately *not* observed: the manipulator tasks
 observation starts with the proprioception only, and a primitive must act unchanged there.
 
 ## Skill input
-``skill_input="objects"`` (default): box x-y-z then grip-site x-y-z, base frame, metres, ``(6,)``.
-The box is there so that skills are about moving things, not only the gripper (with the gripper
-alone, METRA's easiest spread is waving the arm); the gripper stays in so that the first skills,
-before any contact, still have a signal to grow from. ``skill_input="box"``: box x-y only,
-``(2,)`` (object-centric, as CSD's object coverage). ``skill_input="gripper"``: grip-site x-y-z.
+``skill_input="box"`` (default): the box's x-y in the base frame, metres, ``(2,)``
+(object-centric, as CSD's object coverage), so that skills are about moving the box: with the
+gripper in the input, METRA's easiest spread is waving the arm over or around the box (measured:
+box coverage 2 after 70-75 epochs with ``"objects"``, see docs/skills.md); the shipped arm
+primitive was trained with it. ``skill_input="objects"``: box x-y-z then grip-site x-y-z,
+``(6,)``. ``skill_input="gripper"``: grip-site x-y-z.
 Returned by :meth:`ArmSkillEnv.skill_input`, carried in ``info["skill_input"]``, described by
 :attr:`ArmSkillEnv.skill_input_space`.
 
@@ -54,7 +55,7 @@ Truncated at once if the physics becomes unstable (``info["physics_unstable"]``)
 ===================== ============ =========================================================
 argument              default      meaning
 ===================== ============ =========================================================
-``skill_input``       "objects"    what skill discovery sees: "objects", "box" or "gripper"
+``skill_input``       "box"        what skill discovery sees: "box", "objects" or "gripper"
 ``box_offset``        (0.1, 0.0)   box start relative to the home grip point, base x-y, m
 ``box_noise``         0.03         half-width of the uniform noise on the box start, m
 ``start_height``      (0.46, 0.5)  range of the gripper-link start height, base frame, m
@@ -107,7 +108,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
     def __init__(
         self,
         *,
-        skill_input: str = "objects",
+        skill_input: str = "box",
         box_offset: Sequence[float] = (0.1, 0.0),
         box_noise: float = 0.03,
         start_height: Sequence[float] = (0.46, 0.50),
