@@ -9,10 +9,11 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
 * **Step**: holds those skills for ``skill_interval`` low-level steps; at each, every robot acts with
   its primitive on the proprioceptive part of its own per-agent observation (robots that share a
   primitive are evaluated in one batched call). The default, 10 steps (0.5 s of simulated time on
-  the ant tasks), is where the shipped ant skills have settled into a direction: held for 100 steps,
-  one skill moved an ant 3-7 m (measured on two_ant_reach_v0, 8 skills x 2 ants, seed 0), so one
-  interval moves it about 0.3-0.7 m, under the reach task's 0.5 m goal tolerance. Other intervals
-  have not been compared by training yet (see docs/results.md).
+  the ant tasks), was chosen by measurement on two_ant_reach_v0 with the shipped ant skills: held
+  for 100 steps, one skill moves an ant 5-11 m (8 skills x 2 ants, seed 0), so one interval at
+  speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance, fine enough to stop
+  near a goal; and a planner that tries 12 skills per choice by simulation reached 0.95 success
+  at d = 10 (``benchmarks/skill_oracle.py``), so the interval does not limit the task.
 * **Observation**: ``Dict(observation=task.state(), achieved_goal, desired_goal)`` from the task's
   goal view, the contract of Stable-Baselines3's `HerReplayBuffer`.
 * **Reward**: ``compute_reward(achieved_goal, desired_goal, info)``, the task's own vectorised

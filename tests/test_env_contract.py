@@ -92,15 +92,18 @@ def test_observations_do_not_share_memory(parallel_env):
         assert not np.shares_memory(a, parallel_env.data.qvel)
 
 
-def test_observation_starts_with_each_robots_own_proprioception(parallel_env):
-    """The batched observation code gives, bit for bit, what each robot's `proprioception()`
-    (the single-robot skill envs' observation) gives."""
+def test_observation_is_own_proprioception_then_task_part(parallel_env):
+    """The fused observation code gives, bit for bit, each robot's `proprioception()` (the
+    single-robot skill envs' observation) followed by its row of `_task_observations()`."""
     observations, _ = parallel_env.reset(seed=3)
     rng = np.random.default_rng(3)
     for _ in range(20):
-        for robot in parallel_env.robots:
+        task_part = parallel_env._task_observations()
+        for i, robot in enumerate(parallel_env.robots):
             own = robot.proprioception(parallel_env.data)
-            np.testing.assert_array_equal(observations[robot.name][: robot.proprioception_size], own)
+            np.testing.assert_array_equal(
+                observations[robot.name], np.concatenate((own, task_part[i]))
+            )
         observations, *_ = parallel_env.step(random_actions(parallel_env, rng))
 
 

@@ -409,12 +409,22 @@ class BarPushEnv(MultiRobotEnv):
 
     # --- observations -----------------------------------------------------------------------
     def _task_observations(self) -> np.ndarray:
-        # Every entry is a difference of two entries of [bar features, goal, robots' x-y, 0]
-        # (see _build_observation_gather): one array from floats, two gathers, one subtraction.
+        source = self._task_source()
+        return source[self._gather_plus] - source[self._gather_minus]
+
+    def _task_source(self) -> np.ndarray:
+        """``[bar features, goal view, robots' x-y, 0]``, of which every task-observation entry is
+        a difference of two entries (see `_build_observation_gather`)."""
         data = self.data
         positions = [v for robot in self.robots for v in robot.position(data).tolist()]
-        source = np.array(self._features + self._goal_list + positions + _ZERO_LIST)
-        return source[self._gather_plus] - source[self._gather_minus]
+        return np.array(self._features + self._goal_list + positions + _ZERO_LIST)
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        # One source [task source, every robot's proprioception], two gathers, one subtraction:
+        # the same numbers as the base class's concatenation (tests check it), in fewer calls.
+        source = np.concatenate((self._task_source(), self._read_proprioception(self.data).ravel()))
+        rows = source[self._full_gather_plus] - source[self._full_gather_minus]
+        return dict(zip(self.possible_agents, rows))
 
     def _build_observation_gather(self) -> None:
         """Index arrays such that ``source[plus] - source[minus]`` is the task observation."""
@@ -436,6 +446,12 @@ class BarPushEnv(MultiRobotEnv):
             plus.append(np.concatenate((world, mate)))
             minus.append(np.concatenate((own_slots, own)))
         self._gather_plus, self._gather_minus = np.stack(plus), np.stack(minus)
+        # The full observation: robot i's proprioception (after the task source) then its task part.
+        size = zero + 1
+        p = self.robots[0].proprioception_size
+        own = [size + i * p + np.arange(p) for i in range(n)]
+        self._full_gather_plus = np.stack([np.concatenate((own[i], plus[i])) for i in range(n)])
+        self._full_gather_minus = np.stack([np.concatenate((np.full(p, zero), minus[i])) for i in range(n)])
 
     def _task_state(self) -> np.ndarray:
         return self._goal_view.copy()
