@@ -179,6 +179,16 @@ def test_pickle_round_trip(parallel_env):
     clone.close()
 
 
+def test_render_preset_is_an_argument_that_survives_pickling(env_module):
+    env = env_module.parallel_env(render_preset="fast")
+    clone = pickle.loads(pickle.dumps(env))
+    assert env.render_preset == clone.render_preset == "fast"
+    with pytest.raises(ValueError, match="render_preset must be one of"):
+        env_module.parallel_env(render_preset="pretty")
+    env.close()
+    clone.close()
+
+
 # --- Goal view ----------------------------------------------------------------------------------
 def test_compute_reward_matches_env_reward(env_module):
     env = env_module.parallel_env()

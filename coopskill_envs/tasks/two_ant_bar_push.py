@@ -133,6 +133,7 @@ count). `tests/test_bar_push.py` checks these claims.
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 5 | physics steps (0.01 s each) per env step |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
+| `render_preset` | `"default"` | `"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame rate of software rendering) |
 | `width`, `height` | 480 | rendered image size, pixels |
 
 The bar's cross-section is fixed (`BAR_WIDTH` 0.3 m, `BAR_HEIGHT` 0.4 m).
@@ -186,6 +187,7 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
         terminate_on_success: bool = True,
         frame_skip: int = 5,
         render_mode: str | None = None,
+        render_preset: str = "default",
         width: int = 480,
         height: int = 480,
     ) -> None:
@@ -234,7 +236,8 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
             position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
             terminate_on_success=terminate_on_success,
             frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", ezpickle_kwargs=kwargs,
+            width=width, height=height, camera_name="overview", render_preset=render_preset,
+            ezpickle_kwargs=kwargs,
         )
 
     def _build_scene(self) -> mujoco.MjSpec:

@@ -87,6 +87,7 @@ and `cycle` (steps since reset).
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 5 | physics steps (0.01 s each) per env step |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
+| `render_preset` | `"default"` | `"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame rate of software rendering) |
 | `width`, `height` | 480 | rendered image size, pixels |
 
 ## Version history
@@ -161,6 +162,7 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         terminate_on_success: bool = True,
         frame_skip: int = 5,
         render_mode: str | None = None,
+        render_preset: str = "default",
         width: int = 480,
         height: int = 480,
     ) -> None:
@@ -198,7 +200,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         self.goals = np.zeros((2, 2))
         super().__init__(
             robots=robots, frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", ezpickle_kwargs=kwargs,
+            width=width, height=height, camera_name="overview", render_preset=render_preset,
+            ezpickle_kwargs=kwargs,
         )
 
     # --- scene ----------------------------------------------------------------------------

@@ -109,6 +109,7 @@ checks the same on 20 seeds.
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
+| `render_preset` | `"default"` | `"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame rate of software rendering) |
 | `width`, `height` | 480 | rendered image size, pixels |
 
 The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `FetchPush`'s,
@@ -165,6 +166,7 @@ class TwoManipulatorBarPushEnv(
         terminate_on_success: bool = True,
         frame_skip: int = FETCH_FRAME_SKIP,
         render_mode: str | None = None,
+        render_preset: str = "default",
         width: int = 480,
         height: int = 480,
     ) -> None:
@@ -198,7 +200,8 @@ class TwoManipulatorBarPushEnv(
             position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
             terminate_on_success=terminate_on_success,
             frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", ezpickle_kwargs=kwargs,
+            width=width, height=height, camera_name="overview", render_preset=render_preset,
+            ezpickle_kwargs=kwargs,
         )
 
     def _build_scene(self) -> mujoco.MjSpec:
