@@ -61,3 +61,21 @@ def test_envs_rendering_in_turn_each_draw_their_own_frame():
     assert np.array_equal(first.render(), frame)
     first.close()
     second.close()
+
+
+def test_a_skill_env_and_a_task_rendering_in_turn_each_draw_their_own_frame():
+    import gymnasium
+
+    import coopskill_envs
+
+    coopskill_envs.register_skill_envs()
+    skill = gymnasium.make("coopskill/AntSkill-v0", render_mode="rgb_array").unwrapped
+    skill.reset(seed=0)
+    frame = skill.render().copy()
+    task = two_ant_reach_v0.parallel_env(render_mode="rgb_array", width=32, height=32,
+                                         render_preset="fast")
+    task.reset(seed=1)
+    task.render()
+    assert np.array_equal(skill.render(), frame)
+    skill.close()
+    task.close()

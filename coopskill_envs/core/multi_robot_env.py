@@ -62,6 +62,16 @@ def instability_warning_count(warning_numbers: np.ndarray) -> int:
     counts = warning_numbers.tolist()  # seven small ints: cheaper than any numpy reduction
     return counts[_BAD_QPOS] + counts[_BAD_QVEL] + counts[_BAD_QACC]
 
+def render_in_own_context(renderer, render_mode: str) -> np.ndarray | None:
+    """``renderer.render(render_mode)`` for a Gymnasium `MujocoRenderer`, in its own GL context.
+
+    Gymnasium's renderer switches GL contexts only between its own viewers: after another env
+    made its context current, this one would draw with that one's buffers (a garbled frame).
+    """
+    renderer._get_viewer(render_mode).make_context_current()
+    return renderer.render(render_mode)
+
+
 RENDER_MODES = ("human", "rgb_array")
 RENDER_PRESETS = ("default", "fast")
 RenderPreset = Literal["default", "fast"]
@@ -323,10 +333,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             return None
         if self._renderer is None:
             self._renderer = self._make_renderer()
-        # Gymnasium's renderer switches GL contexts only between its own viewers: after another
-        # env made its context, this env would draw with that one's buffers (a garbled frame).
-        self._renderer._get_viewer(self.render_mode).make_context_current()
-        return self._renderer.render(self.render_mode)
+        return render_in_own_context(self._renderer, self.render_mode)
 
     @property
     def render_preset(self) -> RenderPreset:

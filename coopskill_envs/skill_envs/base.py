@@ -16,7 +16,11 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.core.checks import check_positive_int
-from coopskill_envs.core.multi_robot_env import RENDER_MODES, instability_warning_count
+from coopskill_envs.core.multi_robot_env import (
+    RENDER_MODES,
+    instability_warning_count,
+    render_in_own_context,
+)
 from coopskill_envs.robots.base import Robot
 
 
@@ -141,7 +145,7 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
                 self.model, self.data, width=self._width, height=self._height,
                 camera_name=self._camera_name, max_geom=2000,
             )
-        return self._renderer.render(self.render_mode)
+        return render_in_own_context(self._renderer, self.render_mode)
 
     def close(self) -> None:
         if self._renderer is not None:
