@@ -4,7 +4,8 @@
 
 Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitives),
 ``hier_her_diayn`` (the same over the shipped DIAYN primitives, where shipped), ``flat_her`` (SAC +
-HER on joint torques), ``random_skills`` (no learning). Each run's summary goes under ``--out``;
+HER on joint torques), ``flat_marl`` (one parameter-shared PPO policy for every robot through
+SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's summary goes under ``--out``;
 the table (markdown) and the plot (success rate vs low-level env steps, mean over seeds) are
 written to ``--table`` and ``--plot``. Runs whose summary already exists are reused, so an
 interrupted comparison resumes.
@@ -24,9 +25,9 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines import flat_her, hier_her, random_skills
+from baselines import flat_her, flat_marl, hier_her, random_skills
 
-METHODS = ("hier_her", "hier_her_diayn", "flat_her", "random_skills")
+METHODS = ("hier_her", "hier_her_diayn", "flat_her", "flat_marl", "random_skills")
 
 
 @dataclasses.dataclass
@@ -86,6 +87,12 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
             learning_starts=min(10_000, max(config.low_level_steps // 10, episode_low_level + 1)),
         )
         return lambda: flat_her.train(cfg)
+    if method == "flat_marl":
+        cfg = flat_marl.FlatMarlConfig(
+            **{**common, "out": config.out / "flat_marl"}, timesteps=config.low_level_steps,
+            eval_freq=max(1, config.low_level_steps // config.evaluations),
+        )
+        return lambda: flat_marl.train(cfg)
     cfg = random_skills.RandomSkillsConfig(
         task=task, seed=seed, skill_interval=config.skill_interval,
         eval_episodes=config.eval_episodes, out=config.out,
@@ -105,7 +112,8 @@ def _diayn_primitive() -> str:
 def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:
     root = config.out / "diayn" if method == "hier_her_diayn" else config.out
     folder = "hier_her" if method == "hier_her_diayn" else method
-    return root / folder / f"{task}_s{seed}" / "summary.json"
+    run = f"{task}_ppo_s{seed}" if method == "flat_marl" else f"{task}_s{seed}"
+    return root / folder / run / "summary.json"
 
 
 def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:

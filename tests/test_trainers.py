@@ -66,13 +66,15 @@ def test_compare_smoke_writes_table_and_plot(tmp_path):
     from baselines import compare
 
     config = compare.CompareConfig(
-        methods=("hier_her", "random_skills"), seeds=(0,), low_level_steps=1200, evaluations=2,
+        methods=("hier_her", "flat_marl", "random_skills"), seeds=(0,), low_level_steps=1200,
+        evaluations=2,
         eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",
     )
     results = compare.run(config)
-    assert set(results) == {("two_ant_reach_v0", "hier_her"), ("two_ant_reach_v0", "random_skills")}
+    assert set(results) == {("two_ant_reach_v0", m) for m in ("hier_her", "flat_marl", "random_skills")}
     table = (tmp_path / "results.md").read_text()
     assert "| two_ant_reach_v0 | hier_her | 1 |" in table
+    assert "| two_ant_reach_v0 | flat_marl | 1 |" in table
     assert (tmp_path / "results.png").stat().st_size > 1000
     # a second run reuses the summaries instead of training again
     assert compare.run(config)[("two_ant_reach_v0", "hier_her")][0]["final_eval"] == \
