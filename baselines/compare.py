@@ -136,18 +136,19 @@ def write_table(config: CompareConfig, results) -> None:
         f"Budget: {config.low_level_steps:,} low-level steps per run; evaluation: "
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
-        "| task | method | seeds | success rate (mean ± std) | at episode end | min contact share | wall time per run (s) |",
-        "|---|---|---:|---:|---:|---:|---:|",
+        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end | min contact share | wall time per run (s) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, method), summaries in results.items():
         rates = np.array([s["final_eval"]["success_rate"] for s in summaries])
         finals = np.array([s["final_eval"]["final_success_rate"] for s in summaries])
+        anys = np.array([s["final_eval"].get("any_step_success_rate", np.nan) for s in summaries])
         coop = [s["final_eval"].get("mean_cooperation") for s in summaries]
         coop_text = "n/a" if any(c is None for c in coop) else f"{np.mean(coop):.2f}"
         wall = np.mean([s["wall_time_s"] for s in summaries])
         lines.append(
             f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
-            f"{finals.mean():.2f} | {coop_text} | {wall:.0f} |"
+            f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {wall:.0f} |"
         )
     config.table.parent.mkdir(parents=True, exist_ok=True)
     config.table.write_text("\n".join(lines) + "\n")

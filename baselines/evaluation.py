@@ -3,7 +3,10 @@
 Evaluation is deterministic and on a fixed set of episode seeds, so that two methods (or two
 checkpoints) are compared on the same goal layouts. An episode counts as a success when the task's
 success condition held at the end of any step (for the hierarchy, of any skill interval); the
-fraction still successful at the last step is reported beside it.
+fraction still successful at the last step is reported beside it, and so is the fraction in
+which it held at any *low-level* step, inside a skill interval too (``any_step_success_rate``:
+the task's own notion of success, at which the task ends an episode by default). For flat
+methods, whose steps are the task's, the two rates are the same.
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ class EvalResult:
     """fraction of episodes in which the goal was reached at some step, in [0, 1]"""
     final_success_rate: float
     """fraction of episodes that ended in a successful state, in [0, 1]"""
+    any_step_success_rate: float
+    """fraction of episodes in which the goal was reached at some low-level task step, in [0, 1]"""
     mean_return: float
     """mean undiscounted return (sparse: steps spent in success)"""
     mean_cooperation: float | None
@@ -48,18 +53,20 @@ def evaluate(
     predict: Callable[[Any], np.ndarray], env, *, episodes: int, render: Callable | None = None
 ) -> EvalResult:
     """Run ``episodes`` episodes with ``predict(observation) -> action`` on the fixed seeds."""
-    reached, final, returns, cooperation = [], [], [], []
+    reached, reached_low_level, final, returns, cooperation = [], [], [], [], []
     for seed in eval_seeds(episodes):
         observation, _ = env.reset(seed=seed)
-        done, total, ever, info = False, 0.0, False, {}
+        done, total, ever, ever_low_level, info = False, 0.0, False, False, {}
         while not done:
             observation, reward, terminated, truncated, info = env.step(predict(observation))
             total += float(reward)
             ever |= bool(info.get("is_success", False))
+            ever_low_level |= bool(info.get("success_during_interval", info.get("is_success", False)))
             done = terminated or truncated
             if render is not None:
                 render()
         reached.append(ever)
+        reached_low_level.append(ever_low_level)
         final.append(bool(info.get("is_success", False)))
         returns.append(total)
         share = _cooperation_share(info)
@@ -68,6 +75,7 @@ def evaluate(
     return EvalResult(
         success_rate=float(np.mean(reached)),
         final_success_rate=float(np.mean(final)),
+        any_step_success_rate=float(np.mean(reached_low_level)),
         mean_return=float(np.mean(returns)),
         mean_cooperation=float(np.mean(cooperation)) if cooperation else None,
         episodes=episodes,
@@ -164,12 +172,14 @@ class SuccessEvalCallback(BaseCallback):
             "low_level_steps": self.low_level_steps(),
             "success_rate": result.success_rate,
             "final_success_rate": result.final_success_rate,
+            "any_step_success_rate": result.any_step_success_rate,
             "mean_return": result.mean_return,
             "mean_cooperation": result.mean_cooperation,
         }
         self.rows.append(row)
         self.logger.record("eval/success_rate", result.success_rate)
         self.logger.record("eval/final_success_rate", result.final_success_rate)
+        self.logger.record("eval/any_step_success_rate", result.any_step_success_rate)
         self.logger.record("eval/mean_return", result.mean_return)
         self.logger.record("eval/low_level_steps", row["low_level_steps"])
         if result.mean_cooperation is not None:
@@ -201,6 +211,9 @@ def plot_curve(curve_csv: Path, png: Path, *, title: str) -> None:
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=100)
     ax.plot(steps, [float(r["success_rate"]) for r in rows], marker="o", label="reached")
     ax.plot(steps, [float(r["final_success_rate"]) for r in rows], marker=".", ls="--", label="at episode end")
+    if "any_step_success_rate" in rows[0]:
+        ax.plot(steps, [float(r["any_step_success_rate"]) for r in rows], marker=".", ls=":",
+                label="at any low-level step")
     ax.set_xlabel("low-level env steps")
     ax.set_ylabel("success rate")
     ax.set_ylim(-0.02, 1.02)

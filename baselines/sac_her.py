@@ -191,7 +191,8 @@ def run_cli(config: SacHerConfig, make_env: EnvFactory) -> None:
     final = summary["final_eval"]
     print(
         f"{config.method} on {config.task} seed {config.seed}: success rate "
-        f"{final['success_rate']:.2f} (at episode end {final['final_success_rate']:.2f}) after "
+        f"{final['success_rate']:.2f} (at any low-level step {final['any_step_success_rate']:.2f}, "
+        f"at episode end {final['final_success_rate']:.2f}) after "
         f"{summary['low_level_steps']} low-level steps in {summary['wall_time_s']:.0f} s; "
         f"outputs in {config.run_dir}"
     )

@@ -11,6 +11,26 @@ from helpers import LinearPrimitive
 from baselines import flat_her, hier_her
 
 
+class _SuccessOnlyInsideIntervals:
+    """An env whose goal holds inside every interval of the second step, never at its end."""
+
+    def reset(self, seed=None, options=None):
+        self.t = 0
+        return 0, {}
+
+    def step(self, action):
+        self.t += 1
+        info = {"is_success": False, "success_during_interval": self.t == 2}
+        return 0, 0.0, False, self.t == 3, info
+
+
+def test_evaluation_counts_success_inside_skill_intervals_apart():
+    from baselines.evaluation import evaluate
+
+    result = evaluate(lambda observation: 0, _SuccessOnlyInsideIntervals(), episodes=3)
+    assert (result.success_rate, result.any_step_success_rate, result.final_success_rate) == (0, 1, 0)
+
+
 def test_hier_her_smoke(tmp_path):
     config = hier_her.HierHerConfig(
         timesteps=300, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
@@ -24,7 +44,7 @@ def test_hier_her_smoke(tmp_path):
         rows = list(csv.DictReader(f))
     assert [int(r["timesteps"]) for r in rows] == [0, 150, 300]
     assert int(rows[-1]["low_level_steps"]) == 300 * config.skill_interval
-    assert 0.0 <= float(rows[-1]["success_rate"]) <= 1.0
+    assert 0.0 <= float(rows[-1]["success_rate"]) <= float(rows[-1]["any_step_success_rate"]) <= 1.0
     assert json.loads((run / "summary.json").read_text())["env_steps"] == 300
     assert summary["final_eval"]["timesteps"] == 300
 
