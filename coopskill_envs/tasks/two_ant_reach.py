@@ -110,7 +110,6 @@ from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
 
 _GOAL_COLORS = ([0.95, 0.35, 0.2, 0.6], [0.2, 0.55, 0.95, 0.6])
 _MAX_GOAL_DRAWS = 10_000
-_ZERO = np.zeros(1)
 
 
 def squared_pairwise_distances(ants: np.ndarray, goals: np.ndarray) -> np.ndarray:
@@ -240,6 +239,7 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
             self.goals = self._sample_goals(rng)
         for site, goal in zip(self._goal_sites, self.goals):
             self.model.site_pos[site, :2] = goal
+        self._observation_source[self._goal_slots] = self.goals.ravel()
 
     def _sample_goals(self, rng: np.random.Generator) -> np.ndarray:
         goals = np.zeros((2, 2))
@@ -276,7 +276,9 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         # Every slot is a difference of two entries of [qpos, qvel, goals, 0], so both agents'
         # observations are two gathers and one subtraction (see _build_observation_gather);
         # tests check the result against proprioception() and _task_observations().
-        source = np.concatenate((self.data.qpos, self.data.qvel, self.goals.ravel(), _ZERO))
+        source = self._observation_source
+        source[self._qpos_slots] = self.data.qpos
+        source[self._qvel_slots] = self.data.qvel
         rows = source[self._gather_plus] - source[self._gather_minus]
         return {"ant_0": rows[0], "ant_1": rows[1]}
 
@@ -284,6 +286,10 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         nq, nv = self.model.nq, self.model.nv
         goal_slots = nq + nv + np.arange(4)
         zero = nq + nv + 4
+        # [qpos, qvel, goals, 0]: the goals are written at reset, the state at every step.
+        self._observation_source = np.zeros(nq + nv + 5)
+        self._qpos_slots, self._qvel_slots = slice(0, nq), slice(nq, nq + nv)
+        self._goal_slots = slice(nq + nv, nq + nv + 4)
         plus, minus = [], []
         for own, mate in zip(self.robots, self.robots[::-1]):
             own_xy, mate_xy = own.qpos_index[:2], mate.qpos_index[:2]
