@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env as gymnasium_check_env
 from helpers import LinearPrimitive
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+import coopskill_envs
 from baselines.hierarchy import PrimitiveMismatchError, SkillHierarchyEnv
 from coopskill_envs.core import ActionError
 
@@ -156,3 +157,18 @@ def test_default_primitives_are_the_shipped_ones():
     env.reset(seed=0)
     _, _, _, _, info = env.step(env.action_space.sample())
     assert info["low_level_steps"] == 2
+
+
+@pytest.mark.parametrize("task", coopskill_envs.list_envs())
+def test_every_task_builds_with_its_robots_shipped_primitives(task):
+    import primitives
+
+    env = SkillHierarchyEnv(task, skill_interval=2)
+    for robot in env.task.robots:
+        shipped = primitives.load(robot.kind)
+        assert env.policies[robot.name].robot == shipped.robot
+    gymnasium_check_env(env, skip_render_check=True)
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(env.action_space.sample())
+    assert info["low_level_steps"] == 2 and reward in (0.0, 1.0)
+    env.close()

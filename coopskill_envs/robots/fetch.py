@@ -186,7 +186,7 @@ class Fetch(Robot):
             target is clipped to, metres.
     """
 
-    kind = "fetch"
+    kind = "arm"
     action_size = FETCH_ACTION_DIM
     proprioception_size = FETCH_PROPRIOCEPTION_SIZE
 
