@@ -126,7 +126,7 @@ class StackedAgentsEnv:
 
 def _cooperation_share(info: dict) -> float | None:
     task_info = info.get("task_info", info)
-    shares = task_info.get("contact_impulse_share") if isinstance(task_info, dict) else None
+    shares = task_info.get("contact_impulse_shares") if isinstance(task_info, dict) else None
     if shares is None:
         return None
     return float(np.min(shares))

@@ -225,6 +225,13 @@ def test_impulse_share_shows_who_pushed(ant_env):
     assert infos["ant_0"]["contact_impulse"] > 0.0
     assert infos["ant_0"]["contact_impulse_share"] == 1.0
     assert infos["ant_1"]["contact_impulse_share"] == 0.0
+    # Every info carries the team's shares: the evaluation's cooperation figure is their minimum.
+    for info in infos.values():
+        np.testing.assert_array_equal(info["contact_impulse_shares"], [1.0, 0.0])
+    from baselines.evaluation import _cooperation_share
+
+    assert _cooperation_share(infos["ant_0"]) == 0.0
+    assert _cooperation_share({"task_info": infos["ant_1"]}) == 0.0
 
 
 # --- the Fetch robot on its own ---------------------------------------------------------------

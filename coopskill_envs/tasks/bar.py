@@ -23,7 +23,9 @@ values in MuJoCo's sensor history buffer, so after each env step the impulse of 
 ``sum(|force|) * timestep`` over every physics step, exact at the physics rate, without a Python
 loop over substeps (brief kicks of a few milliseconds count in full).
 ``contact_impulse_share`` is each robot's fraction of the team's impulse so far (0 before any
-contact): a share near 1 for one robot means that robot moved the bar alone.
+contact): a share near 1 for one robot means that robot moved the bar alone. Every agent's info
+also carries the whole team's, ``contact_impulse_shares`` (in agent order), so that a single
+info (a goal env's, or the first agent's) holds the cooperation diagnostic.
 """
 
 from __future__ import annotations
@@ -481,14 +483,18 @@ class BarPushEnv(MultiRobotEnv):
         gx, gy, gc, gs = self._goal_list
         cross = s * gc - c * gs
         dot = c * gc + s * gs
+        impulse = self._impulse.tolist()
+        total = sum(impulse) or 1.0  # no contact yet: every share is 0
+        self._shares = [value / total for value in impulse]
         return {
             "bar_distance": math.hypot(x - gx, y - gy),
             "heading_error": 0.5 * abs(math.atan2(cross, dot)),
+            "contact_impulse_shares": np.array(self._shares),
         }
 
     def _agent_infos(self) -> list[dict[str, Any]]:
-        impulse = self._impulse.tolist()
-        total = sum(impulse) or 1.0  # no contact yet: every share is 0
+        # After _task_info, which computed this step's shares.
         return [
-            {"contact_impulse": value, "contact_impulse_share": value / total} for value in impulse
+            {"contact_impulse": value, "contact_impulse_share": share}
+            for value, share in zip(self._impulse.tolist(), self._shares)
         ]

@@ -95,7 +95,7 @@ heading)})` fixes the goal pose and `reset(options={"bar": (x, y, heading)})` th
 Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad, modulo pi, in
 [0, pi/2]), `contact_impulse` (this ant's contact impulse on the bar since reset, N s, summed over
 every physics step), `contact_impulse_share` (its fraction of the team's; 0 before any contact),
-`flipped`, `torso_xy`, `physics_unstable` and `cycle`.
+`contact_impulse_shares` (every ant's share, in agent order), `flipped`, `torso_xy`, `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
 `python benchmarks/bar_push_calibration.py ant [--search]` (seeded; mujoco 4.0.1, x86_64, one

@@ -77,7 +77,7 @@ heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
 ## Info
 Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad, modulo pi),
 `contact_impulse` (this arm's contact impulse on the bar since reset, N s), `contact_impulse_share`,
-`grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
+`contact_impulse_shares` (every arm's share, in agent order), `grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
 `python benchmarks/bar_push_calibration.py arm` (seeded; mujoco 4.0.1, x86_64), with the scripted
