@@ -224,6 +224,7 @@ class Fetch(Robot):
         self._proprio_offset = np.concatenate((self._base, np.zeros(3)))
         self._proprio_rotation = np.kron(np.eye(2), self._to_world)
         self._own_reader = None
+        self._own_writer = None
 
     def attach(self, scene: mujoco.MjSpec) -> None:
         fetch = _load_fetch_spec()
@@ -261,22 +262,15 @@ class Fetch(Robot):
         data.mocap_quat[self._mocap] = self._gripper_quat
 
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
-        # Three numbers: plain float arithmetic is several times cheaper than numpy calls here.
-        cos, sin = self._cos_sin
-        bx, by, bz = self._base_list
-        (lx, ly, lz), (hx, hy, hz) = self._workspace_lists
-        gx, gy, gz = data.xpos[self._gripper_body].tolist()
-        ax, ay, az = action.tolist()
-        dx, dy = gx - bx, gy - by
-        tx = min(max(cos * dx + sin * dy + FETCH_ACTION_SCALE * ax, lx), hx)
-        ty = min(max(cos * dy - sin * dx + FETCH_ACTION_SCALE * ay, ly), hy)
-        tz = min(max(gz - bz + FETCH_ACTION_SCALE * az, lz), hz)
-        data.mocap_pos[self._mocap] = (bx + cos * tx - sin * ty, by + sin * tx + cos * ty, bz + tz)
+        if self._own_writer is None:  # the batched code with a batch of one: the same numbers
+            self._own_writer = type(self).action_writer([self])
+        self._own_writer(data, np.asarray(action)[None])
 
     @classmethod
     def action_writer(cls, robots):
-        # apply_action's arithmetic for every arm in one function (row indexing: a fancy index
-        # into MjData's arrays costs more than two plain ones).
+        # The gripper-link target moves by the scaled action from where the gripper is, in the
+        # base frame, clipped to the workspace. Three numbers per arm: plain float arithmetic is
+        # several times cheaper than numpy calls, and row indexing than a fancy index.
         constants = [
             (robot._gripper_body, robot._mocap, *robot._cos_sin, *robot._base_list,
              *robot._workspace_lists[0], *robot._workspace_lists[1])
