@@ -62,6 +62,7 @@ def instability_warning_count(warning_numbers: np.ndarray) -> int:
     counts = warning_numbers.tolist()  # seven small ints: cheaper than any numpy reduction
     return counts[_BAD_QPOS] + counts[_BAD_QVEL] + counts[_BAD_QACC]
 
+
 def render_in_own_context(renderer, render_mode: str) -> np.ndarray | None:
     """``renderer.render(render_mode)`` for a Gymnasium `MujocoRenderer`, in its own GL context.
 

@@ -114,19 +114,21 @@ def centre_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.n
 
 
 def pose_reached(
-    ax, ay, ac, as_, dx, dy, dc, ds, *, squared_tolerance: float, cos_double_tolerance: float
+    ax, ay, ac, as_, dx, dy, dc, ds, *, squared_tolerance: float, cos_double_tolerance: float,
+    sqrt=np.sqrt,
 ):
     """The success test on the components of an achieved and a desired goal view.
 
-    Only ``+ - * sqrt <=`` on float64, each correctly rounded, so Python floats and numpy arrays
-    give the same answer bit for bit (the env tests floats, :meth:`BarPushEnv.compute_reward`
-    arrays). The heading error is <= ``tol`` exactly when the doubled-angle vectors are at most
-    ``2 tol`` apart, i.e. when their cosine is >= ``cos(2 tol)``.
+    Only ``+ - * sqrt <=`` on float64, each correctly rounded, so Python floats (with
+    ``sqrt=math.sqrt``, which costs far less than numpy's on a float) and numpy arrays give the same
+    answer bit for bit (the env tests floats, :meth:`BarPushEnv.compute_reward` arrays). The heading
+    error is <= ``tol`` exactly when the doubled-angle vectors are at most ``2 tol`` apart, i.e.
+    when their cosine is >= ``cos(2 tol)``.
     """
     ex, ey = ax - dx, ay - dy
     close = ex * ex + ey * ey <= squared_tolerance
     dot = ac * dc + as_ * ds
-    aligned = dot >= cos_double_tolerance * np.sqrt((ac * ac + as_ * as_) * (dc * dc + ds * ds))
+    aligned = dot >= cos_double_tolerance * sqrt((ac * ac + as_ * as_) * (dc * dc + ds * ds))
     return close & aligned
 
 
@@ -401,13 +403,10 @@ class BarPushEnv(MultiRobotEnv):
         f = self._features = self._bar_features()
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
-        # pose_reached's operations on Python floats, with math.sqrt (np.sqrt on a float costs
-        # a microsecond; both are IEEE's correctly rounded square root).
-        ex, ey = x - gx, y - gy
-        if not ex * ex + ey * ey <= self._squared_tolerance:
-            return False
-        dot = c * gc + s * gs
-        return dot >= self._cos_tolerance * math.sqrt((c * c + s * s) * (gc * gc + gs * gs))
+        return pose_reached(
+            x, y, c, s, gx, gy, gc, gs, squared_tolerance=self._squared_tolerance,
+            cos_double_tolerance=self._cos_tolerance, sqrt=math.sqrt,
+        )
 
     # --- observations -----------------------------------------------------------------------
     def _task_observations(self) -> np.ndarray:
