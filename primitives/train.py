@@ -220,13 +220,17 @@ class Trainer:
             },
         }
 
-    def load_state_dict(self, state: dict[str, Any]) -> None:
+    def load_state_dict(self, state: dict[str, Any], *, generators: bool = True) -> None:
+        """Restore a checkpoint's state; without ``generators`` (fine-tuning) the run keeps the
+        generators its own seed made."""
         self.epoch, self.env_steps = int(state["epoch"]), int(state["env_steps"])
         self.updates, self.wall_time = int(state["updates"]), float(state["wall_time"])
         self.agent.load_state_dict(state["agent"])
         self.agent.optimizer.load_state_dict(state["optimizer"])
         if state["replay"] is not None:
             self.replay.load_state_dict(state["replay"])
+        if not generators:
+            return
         self.rng.bit_generator.state = state["rng"]["numpy"]
         self.generator.set_state(state["rng"]["torch"])
         for env, env_state in zip(self.envs, state["rng"]["envs"], strict=True):
@@ -267,17 +271,11 @@ class Trainer:
             )
         trainer = cls(config)
         try:
-            trainer.agent.load_state_dict(state["agent"])
-            trainer.agent.optimizer.load_state_dict(state["optimizer"])
+            trainer.load_state_dict(state, generators=False)
         except (RuntimeError, ValueError, KeyError) as err:
             raise CheckpointError(
-                f"--init-from: {path} holds networks of another shape than this config's "
-                f"({err})"
+                f"--init-from: {path} does not fit this config (network shapes, replay size): {err}"
             ) from err
-        if state["replay"] is not None:
-            trainer.replay.load_state_dict(state["replay"])
-        trainer.epoch, trainer.env_steps = int(state["epoch"]), int(state["env_steps"])
-        trainer.updates, trainer.wall_time = int(state["updates"]), float(state["wall_time"])
         return trainer
 
 

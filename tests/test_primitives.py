@@ -251,7 +251,7 @@ def test_fine_tune_starts_from_the_checkpoint_with_new_settings(tmp_path):
     assert load_checkpoint(checkpoint)["epoch"] == 2, "the source checkpoint was touched"
     with pytest.raises(ValueError, match="holds the checkpoint it starts from"):
         Trainer.fine_tune_from(checkpoint, run_dir=str(source.run_dir))
-    with pytest.raises(CheckpointError, match="another shape"):
+    with pytest.raises(CheckpointError, match="does not fit this config"):
         Trainer.fine_tune_from(checkpoint, hidden_size=8, run_dir=str(tmp_path / "wide"))
 
 
