@@ -11,9 +11,9 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   primitive are evaluated in one batched call). The default, 10 steps (0.5 s of simulated time on
   the ant tasks), was chosen by measurement on two_ant_reach_v0 with the shipped ant skills: held
   for 100 steps, one skill moves an ant 5-11 m (8 skills x 2 ants, seed 0), so one interval at
-  speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance, fine enough to stop
-  near a goal; and a planner that tries 12 skills per choice by simulation reached 0.95 success
-  at d = 10 (``benchmarks/skill_oracle.py``), so the interval does not limit the task.
+  speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance; a planner that tries
+  12 skills per choice by simulation reached 0.95 success at d = 10
+  (``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
 * **Observation**: ``Dict(observation=task.state(), achieved_goal, desired_goal)`` from the task's
   goal view, the contract of Stable-Baselines3's `HerReplayBuffer`.
 * **Reward**: ``compute_reward(achieved_goal, desired_goal, info)``, the task's own vectorised
