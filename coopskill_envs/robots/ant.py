@@ -109,8 +109,7 @@ class Ant(Robot):
             raise RuntimeError(f"{self.name}: found {len(actuators)} actuators, expected 8")
         self.ctrl_index = np.asarray(actuators)
         self._xy_slice = slice(qpos_start, qpos_start + 2)
-        self._proprio_qpos_slice = slice(qpos_start + 2, qpos_start + 15)
-        self._qvel_slice = slice(qvel_start, qvel_start + 14)
+        self._own_reader = type(self).proprioception_reader([self])
         self._bound = True
 
     def _subtree(self, model: mujoco.MjModel) -> set[int]:
@@ -137,7 +136,7 @@ class Ant(Robot):
         data.ctrl[self.ctrl_index] = action
 
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
-        return np.concatenate((data.qpos[self._proprio_qpos_slice], data.qvel[self._qvel_slice]))
+        return self._own_reader(data)[0]  # the batched gather with a batch of one: one layout
 
     @classmethod
     def proprioception_reader(cls, robots):
