@@ -111,9 +111,10 @@ def _diayn_primitive() -> str:
 
 def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:
     root = config.out / "diayn" if method == "hier_her_diayn" else config.out
+    if method == "flat_marl":  # its own run-dir rule, with the algorithm in the name
+        return flat_marl.FlatMarlConfig(task=task, seed=seed, out=root / "flat_marl").run_dir / "summary.json"
     folder = "hier_her" if method == "hier_her_diayn" else method
-    run = f"{task}_ppo_s{seed}" if method == "flat_marl" else f"{task}_s{seed}"
-    return root / folder / run / "summary.json"
+    return root / folder / f"{task}_s{seed}" / "summary.json"
 
 
 def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
