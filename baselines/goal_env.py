@@ -1,8 +1,8 @@
 """Coopskill tasks as single-agent, goal-conditioned Gymnasium envs for SB3's `HerReplayBuffer`.
 
 `TaskGoalEnv` holds what every such view shares: the task runs with ``terminate_on_success=False``
-(the goal env decides), the observation is ``Dict(observation=task.state(), achieved_goal,
-desired_goal)``, the reward is the task's own vectorised ``compute_reward`` at the end of the
+(the goal env decides), the observation is ``Dict(observation=task.physical_state(),
+achieved_goal, desired_goal)`` (the state without the goal, which HER relabels), the reward is the task's own vectorised ``compute_reward`` at the end of the
 env step, and episodes end by truncation unless ``terminate_on_success`` is set (see
 `baselines.hierarchy` for why that is the default).
 
@@ -63,7 +63,7 @@ class TaskGoalEnv(gymnasium.Env):
         goal_size = task.achieved_goal().shape[0]
         self.observation_space = gymnasium.spaces.Dict(
             {
-                "observation": task.state_space,
+                "observation": task.physical_state_space,
                 "achieved_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
                 "desired_goal": gymnasium.spaces.Box(-np.inf, np.inf, (goal_size,), np.float64),
             }
@@ -132,7 +132,7 @@ class TaskGoalEnv(gymnasium.Env):
 
     def _goal_observation(self) -> dict[str, np.ndarray]:
         return {
-            "observation": self.task.state(),
+            "observation": self.task.physical_state(),
             "achieved_goal": self.task.achieved_goal(),
             "desired_goal": self.task.desired_goal(),
         }

@@ -14,8 +14,10 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance; a planner that tries
   12 skills per choice by simulation reached 0.95 success at d = 10
   (``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
-* **Observation**: ``Dict(observation=task.state(), achieved_goal, desired_goal)`` from the task's
-  goal view, the contract of Stable-Baselines3's `HerReplayBuffer`.
+* **Observation**: ``Dict(observation=task.physical_state(), achieved_goal, desired_goal)`` from
+  the task's goal view, the contract of Stable-Baselines3's `HerReplayBuffer`. The observation
+  part leaves the goal out: HER relabels ``desired_goal`` on most training samples, and a second,
+  original copy of the goal in the observation would contradict it there.
 * **Reward**: ``compute_reward(achieved_goal, desired_goal, info)``, the task's own vectorised
   sparse reward evaluated at the end of the skill interval, so relabelled rewards are exact.
 * **Episode end**: truncated when the task truncates (its ``max_cycles`` of low-level steps, or a

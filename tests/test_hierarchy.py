@@ -37,8 +37,18 @@ def test_spaces():
     assert set(env.observation_space.spaces) == {"observation", "achieved_goal", "desired_goal"}
     observation, info = env.reset(seed=0)
     assert env.observation_space.contains(observation)
-    assert observation["observation"].shape == env.task.state_space.shape
+    assert observation["observation"].shape == env.task.physical_state_space.shape
     assert info["low_level_steps"] == 0
+
+
+def test_observation_part_carries_no_copy_of_the_goal():
+    # HER relabels desired_goal; a stale goal inside "observation" would contradict it.
+    env = make()
+    first, _ = env.reset(seed=0, options={"goals": np.array([[2.0, 2.0], [-2.0, -2.0]])})
+    second, _ = env.reset(seed=0, options={"goals": np.array([[3.0, -1.0], [-1.0, 3.0]])})
+    assert not np.array_equal(first["desired_goal"], second["desired_goal"])
+    np.testing.assert_array_equal(first["observation"], second["observation"])
+    env.close()
 
 
 def test_one_step_is_skill_interval_low_level_steps():

@@ -181,6 +181,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self.state_space = gymnasium.spaces.Box(
             -np.inf, np.inf, (self.model.nq + self.model.nv + self.task_state_size,), np.float64
         )
+        self.physical_state_space = gymnasium.spaces.Box(
+            -np.inf, np.inf, (self.model.nq + self.model.nv,), np.float64
+        )
 
         self._np_random, self._np_random_seed = seeding.np_random(None)
         self._cycle = 0
@@ -205,7 +208,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     @property
     @abc.abstractmethod
     def task_state_size(self) -> int:
-        """Length of the task part of :meth:`state` (after qpos and qvel)."""
+        """Length of the task part of :meth:`state` (after qpos and qvel): the desired goal."""
 
     @abc.abstractmethod
     def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
@@ -327,6 +330,15 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
 
     def state(self) -> np.ndarray:
         return np.concatenate((self.data.qpos, self.data.qvel, self._task_state()))
+
+    def physical_state(self) -> np.ndarray:
+        """``qpos`` and ``qvel``: :meth:`state` without its task part (the goals).
+
+        What a goal-conditioned learner observes beside the goal: Hindsight Experience Replay
+        relabels the desired goal of stored transitions, so an observation that also carried the
+        original goal would contradict the relabelled one on most training samples.
+        """
+        return np.concatenate((self.data.qpos, self.data.qvel))
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
