@@ -123,6 +123,16 @@ def test_batched_action_writer_matches_each_robots_apply_action(parallel_env):
         mujoco.mj_step(env.model, env.data, nstep=env.frame_skip)
 
 
+def test_batched_position_reader_matches_each_robots_position(parallel_env):
+    env = parallel_env
+    env.reset(seed=5)
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        expected = np.concatenate([robot.position(env.data) for robot in env.robots])
+        assert env._read_positions(env.data) == expected.tolist()
+        env.step(random_actions(env, rng))
+
+
 # --- Determinism --------------------------------------------------------------------------------
 def test_same_seed_same_trajectory_bitwise(env_module):
     """Two instances, same seed, 600 steps: observations, rewards, flags and infos are identical."""

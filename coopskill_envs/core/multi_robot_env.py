@@ -166,10 +166,14 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             raise ValueError("all robots of one task must share one action shape")
         self._action_low = np.stack([r.action_space.low for r in self.robots]).astype(np.float64)
         self._action_high = np.stack([r.action_space.high for r in self.robots]).astype(np.float64)
+        # The range every action component must be in to need no clipping (the tightest bounds).
+        self._action_floor = float(self._action_low.max())
+        self._action_ceiling = float(self._action_high.min())
         self._action_buffer = np.zeros((len(self.robots), self._action_dim))
         # Robots of one class read and write all at once (see Robot.proprioception_reader).
         robot_class = type(self.robots[0]) if len({type(r) for r in self.robots}) == 1 else Robot
         self._read_proprioception = robot_class.proprioception_reader(self.robots)
+        self._read_positions = robot_class.position_reader(self.robots)
         self._write_actions = robot_class.action_writer(self.robots)
 
         self._observation_spaces = {
@@ -457,12 +461,15 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             buffer[i] = action
         # One sum finds any NaN/inf (a finite sum can also overflow, hence the second look); a
         # Python sum of the few numbers costs a fifth of numpy's reduction machinery.
-        if not math.isfinite(sum(buffer.ravel().tolist())) and not np.isfinite(buffer).all():
+        values = buffer.ravel().tolist()
+        if not math.isfinite(sum(values)) and not np.isfinite(buffer).all():
             bad = self.possible_agents[int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])]
             raise ActionError(
                 f"agent {bad!r}: action has non-finite values "
                 f"{np.asarray(actions[bad]).tolist()}, expected finite numbers"
             )
-        np.minimum(buffer, self._action_high, out=buffer)
-        np.maximum(buffer, self._action_low, out=buffer)
+        # Learnt policies (tanh-squashed) stay in range: two comparisons skip two numpy calls.
+        if min(values) < self._action_floor or max(values) > self._action_ceiling:
+            np.minimum(buffer, self._action_high, out=buffer)
+            np.maximum(buffer, self._action_low, out=buffer)
 

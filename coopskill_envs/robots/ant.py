@@ -144,6 +144,11 @@ class Ant(Robot):
         qvel_index = np.stack([robot.qvel_index for robot in robots])
         return lambda data: np.concatenate((data.qpos[qpos_index], data.qvel[qvel_index]), axis=1)
 
+    @classmethod
+    def position_reader(cls, robots):
+        index = np.concatenate([np.arange(robot._xy_slice.start, robot._xy_slice.stop) for robot in robots])
+        return lambda data: data.qpos[index].tolist()
+
     def position(self, data: mujoco.MjData) -> np.ndarray:
         # The free joint sits at the torso origin, so qpos is the torso position after the step
         # (data.xpos would lag by one substep: mj_step computes kinematics before integrating).

@@ -102,6 +102,13 @@ class Robot(abc.ABC):
         return lambda data: np.stack([robot.proprioception(data) for robot in robots])
 
     @classmethod
+    def position_reader(cls, robots: Sequence[Robot]) -> Callable[[mujoco.MjData], list[float]]:
+        """A function of ``data`` that returns the :meth:`position` of every one of ``robots``
+        (bound, all of this class) as one flat list ``[x0, y0, x1, y1, ...]``, made once per env."""
+        robots = list(robots)
+        return lambda data: [v for robot in robots for v in robot.position(data).tolist()]
+
+    @classmethod
     def action_writer(
         cls, robots: Sequence[Robot]
     ) -> Callable[[mujoco.MjData, np.ndarray], None]:

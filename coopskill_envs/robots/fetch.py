@@ -299,13 +299,27 @@ class Fetch(Robot):
 
     @classmethod
     def proprioception_reader(cls, robots):
-        # [grip position, grip velocity] - [base, 0], turned into each base frame: one product.
-        sensors = np.stack([robot._grip_sensors for robot in robots])
-        offsets = np.stack([robot._proprio_offset for robot in robots])
-        rotations = np.stack([robot._proprio_rotation for robot in robots])
-        return lambda data: np.matmul(
-            (data.sensordata[sensors] - offsets)[:, None, :], rotations
-        )[:, 0, :]
+        # [grip position - base, grip velocity], each turned into its base frame by the yaw only:
+        # twelve numbers for two arms, where Python floats beat numpy's per-call overhead.
+        constants = [
+            (*robot._grip_sensors.tolist(), *robot._cos_sin, *robot._base_list) for robot in robots
+        ]
+
+        def read(data: mujoco.MjData) -> np.ndarray:
+            s = data.sensordata.tolist()
+            rows = []
+            for p0, p1, p2, v0, v1, v2, cos, sin, bx, by, bz in constants:
+                dx, dy, vx, vy = s[p0] - bx, s[p1] - by, s[v0], s[v1]
+                rows.append((cos * dx + sin * dy, cos * dy - sin * dx, s[p2] - bz,
+                             cos * vx + sin * vy, cos * vy - sin * vx, s[v2]))
+            return np.array(rows)
+
+        return read
+
+    @classmethod
+    def position_reader(cls, robots):
+        index = np.concatenate([np.arange(robot._grip_pos.start, robot._grip_pos.start + 2) for robot in robots])
+        return lambda data: data.sensordata[index].tolist()
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         return data.sensordata[self._grip_pos][:2]

@@ -416,9 +416,7 @@ class BarPushEnv(MultiRobotEnv):
     def _task_source(self) -> np.ndarray:
         """``[bar features, goal view, robots' x-y, 0]``, of which every task-observation entry is
         a difference of two entries (see `_build_observation_gather`)."""
-        data = self.data
-        positions = [v for robot in self.robots for v in robot.position(data).tolist()]
-        return np.array(self._features + self._goal_list + positions + _ZERO_LIST)
+        return np.array(self._features + self._goal_list + self._read_positions(self.data) + _ZERO_LIST)
 
     def _observations(self) -> dict[str, np.ndarray]:
         # One source [task source, every robot's proprioception], two gathers, one subtraction:
