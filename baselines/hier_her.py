@@ -32,6 +32,9 @@ class HierHerConfig(sac_her.SacHerConfig):
     """'shipped' for the package's primitive per robot kind, or a policy.pt path for all robots"""
     skill_interval: int = 10
     """low-level env steps per skill choice (the paper's d)"""
+    action_scale: float | None = None
+    """factor in (0, 1] on the primitives' low-level actions; None: each robot kind's measured
+    default (baselines.hierarchy.DEFAULT_ACTION_SCALES: 0.6 for the ant, 1.0 for the arm)"""
 
     method: ClassVar[str] = "hier_her"
 
@@ -39,6 +42,8 @@ class HierHerConfig(sac_her.SacHerConfig):
         super().__post_init__()
         if self.skill_interval <= 0:
             raise ValueError(f"skill_interval must be positive, got {self.skill_interval}")
+        if self.action_scale is not None and not 0.0 < self.action_scale <= 1.0:
+            raise ValueError(f"action_scale must be in (0, 1], got {self.action_scale}")
 
 
 def make_env(config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None) -> SkillHierarchyEnv:
@@ -47,6 +52,7 @@ def make_env(config: HierHerConfig, *, primitives: Any = None, render_mode: str 
         primitives = config.primitives
     return SkillHierarchyEnv(
         config.task, primitives=primitives, skill_interval=config.skill_interval,
+        action_scale=config.action_scale,
         terminate_on_success=config.terminate_on_success, render_mode=render_mode,
         task_kwargs=config.task_kwargs,
     )

@@ -12,8 +12,15 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   the ant tasks), was chosen by measurement on two_ant_reach_v0 with the shipped ant skills: held
   for 100 steps, one skill moves an ant 5-11 m (8 skills x 2 ants, seed 0), so one interval at
   speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance; a planner that tries
-  12 skills per choice by simulation reached 0.95 success at d = 10
-  (``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
+  12 skills per choice by simulation reached 0.95 success at d = 10 (1.00 with the action scale
+  below; ``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
+* **Action scale**: every low-level action a primitive outputs is multiplied by a factor in
+  (0, 1], by default :data:`DEFAULT_ACTION_SCALES` of the robot's kind: 0.6 for the ant, 1.0
+  (none) for the arm. Measured with the shipped ant, skills switched every 10 steps, 48 rollouts
+  of 500 steps (``benchmarks/skill_flips.py``): at full scale the ant fell on its back in 21
+  rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of 0.63 m; a flipped ant
+  was in every failed episode of the learnt reach policy at full scale. The planner of the
+  previous item reaches 1.00 (0.90 still at the goals at the episode's end) at 0.6, 0.95 (0.30) at 1.0.
 * **Observation**: ``Dict(observation=task.physical_state(), achieved_goal, desired_goal)`` from
   the task's goal view, the contract of Stable-Baselines3's `HerReplayBuffer`. The observation
   part leaves the goal out: HER relabels ``desired_goal`` on most training samples, and a second,
@@ -44,6 +51,9 @@ from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 
+#: Factor on each robot kind's primitive actions when none is given (see the module docstring).
+DEFAULT_ACTION_SCALES: dict[str, float] = {"ant": 0.6}
+
 #: Skill vectors shorter than this are not normalised (their direction is undefined).
 _MIN_SKILL_NORM = 1e-6
 
@@ -72,6 +82,9 @@ class SkillHierarchyEnv(TaskGoalEnv):
         skill_interval: low-level steps per skill choice (the paper's ``d``).
         terminate_on_success: end the episode at the first successful low-level step.
         normalize_skills: project each robot's skill onto the unit sphere.
+        action_scale: factor in (0, 1] on every low-level action the primitives output, or
+            ``None`` for each robot kind's measured default (:data:`DEFAULT_ACTION_SCALES`, 1.0
+            for kinds not listed); see the module docstring.
         task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
     """
 
@@ -83,6 +96,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
         skill_interval: int = 10,
         terminate_on_success: bool = False,
         normalize_skills: bool = True,
+        action_scale: float | None = None,
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
     ) -> None:
@@ -92,8 +106,18 @@ class SkillHierarchyEnv(TaskGoalEnv):
             task_kwargs=task_kwargs, render_mode=render_mode,
         )
         self.normalize_skills = bool(normalize_skills)
+        if action_scale is not None and not (
+            isinstance(action_scale, (int, float)) and 0.0 < action_scale <= 1.0
+        ):
+            raise ValueError(f"action_scale must be None or in (0, 1], got {action_scale!r}")
+        self.action_scales = {
+            robot.name: float(DEFAULT_ACTION_SCALES.get(robot.kind, 1.0) if action_scale is None
+                              else action_scale)
+            for robot in self.task.robots
+        }
         self.policies = self._resolve_primitives(primitives)
         self._groups = self._group_agents_by_policy()
+        self._group_scales = [self._group_scale(agents) for _, _, agents in self._groups]
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
@@ -138,6 +162,15 @@ class SkillHierarchyEnv(TaskGoalEnv):
             for policy, idx in groups.values()
         ]
 
+    def _group_scale(self, agents: Sequence[str]) -> float | None:
+        """What the actions of agents sharing a primitive are multiplied by (None: nothing). One
+        Python float: such agents are of one kind, and a float keeps the primitive's dtype."""
+        scales = {self.action_scales[a] for a in agents}
+        if len(scales) != 1:
+            raise ValueError(f"agents {agents} share a primitive but not an action scale: {scales}")
+        scale = scales.pop()
+        return None if scale == 1.0 else scale
+
     # --- internals ------------------------------------------------------------------------------
     def _prepare_action(self, action: Any) -> list[np.ndarray]:
         """Check the skill action and split it into one (normalised) skill per robot."""
@@ -157,10 +190,13 @@ class SkillHierarchyEnv(TaskGoalEnv):
 
     def _act_one_step(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
         actions = {}
-        for policy, indices, agents in self._groups:
+        for (policy, indices, agents), scales in zip(self._groups, self._group_scales):
             observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
             z = np.stack([skills[i] for i in indices])
-            for agent, act in zip(agents, policy(observations, z)):
+            low_level = policy(observations, z)
+            if scales is not None:
+                low_level = low_level * scales
+            for agent, act in zip(agents, low_level):
                 actions[agent] = act
         return actions
 

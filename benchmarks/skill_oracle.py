@@ -36,7 +36,7 @@ class OneIntervalPlanner:
         self.env = env
         self.scratch = SkillHierarchyEnv(
             env.task.metadata["name"], skill_interval=env.skill_interval,
-            primitives=dict(env.policies),
+            primitives=dict(env.policies), action_scale=env.action_scales["ant_0"],
         )
         angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
         self.skills = np.stack([np.cos(angles), np.sin(angles)], axis=1)
@@ -80,9 +80,11 @@ def main() -> None:
     parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
     parser.add_argument("--directions", type=int, default=12, help="skills tried per choice")
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
+    parser.add_argument("--action-scale", type=float, default=None,
+                        help="factor on the primitives' actions (default: the hierarchy's)")
     args = parser.parse_args()
     env = SkillHierarchyEnv("two_ant_reach_v0", primitives=args.primitives,
-                            skill_interval=args.skill_interval)
+                            skill_interval=args.skill_interval, action_scale=args.action_scale)
     planner = OneIntervalPlanner(env, args.directions)
     start = time.perf_counter()
     result = evaluate(planner, env, episodes=args.episodes)

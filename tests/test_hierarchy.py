@@ -151,6 +151,34 @@ def test_unknown_skill_interval_raises():
         make(skill_interval=0)
 
 
+@pytest.mark.parametrize("scale", [0.0, -0.5, 1.5, float("nan")])
+def test_bad_action_scale_raises(scale):
+    with pytest.raises(ValueError, match="action_scale"):
+        make(action_scale=scale)
+
+
+def test_action_scale_multiplies_every_primitive_action():
+    full, scaled = make(action_scale=1.0), make(action_scale=0.6)
+    skills = np.array([0.6, -0.8, 1.0, 0.0])
+    for env in (full, scaled):
+        env.reset(seed=2)
+    parts = full._prepare_action(skills)
+    unscaled, reduced = full._act_one_step(parts), scaled._act_one_step(parts)
+    for agent in full.task.possible_agents:
+        assert np.abs(unscaled[agent]).max() > 0.1
+        np.testing.assert_array_equal(reduced[agent], unscaled[agent] * 0.6)
+    full.close()
+    scaled.close()
+
+
+def test_default_action_scale_is_the_robot_kinds():
+    from baselines.hierarchy import DEFAULT_ACTION_SCALES
+
+    env = make()
+    assert env.action_scales == dict.fromkeys(env.task.possible_agents, DEFAULT_ACTION_SCALES["ant"])
+    env.close()
+
+
 def test_registered_with_gymnasium():
     env = gymnasium.make("coopskill/TwoAntReachSkills-v0", primitives=LinearPrimitive())
     assert isinstance(env.unwrapped, SkillHierarchyEnv)
