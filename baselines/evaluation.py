@@ -160,8 +160,12 @@ class SuccessEvalCallback(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        if not self.rows or self.rows[-1]["timesteps"] != self.num_timesteps:
-            self._evaluate()
+        # SB3 trains once more after the last step's callback, so an evaluation at the last step
+        # saw the policy one update before the saved one: replace it, so the curve's last row is
+        # what `--eval` of the saved model reports.
+        if self.rows and self.rows[-1]["timesteps"] == self.num_timesteps:
+            self.rows.pop()
+        self._evaluate()
 
     def _evaluate(self) -> None:
         result = evaluate(

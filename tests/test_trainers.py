@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 
+import numpy as np
 import pytest
 from helpers import LinearPrimitive
 
@@ -56,6 +57,34 @@ def test_hier_her_smoke(tmp_path):
     )
     assert set(evaluated) >= {"success_rate", "final_success_rate", "episodes"}
     assert video.stat().st_size > 1000
+
+
+def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
+    from stable_baselines3 import SAC
+
+    from baselines import evaluation
+
+    probe_actions = []
+    original = evaluation.evaluate
+
+    def spy(predict, env, *, episodes, render=None):
+        observation, _ = env.reset(seed=123)
+        probe_actions.append(np.asarray(predict(observation)).copy())
+        return original(predict, env, episodes=episodes, render=render)
+
+    monkeypatch.setattr(evaluation, "evaluate", spy)
+    config = hier_her.HierHerConfig(
+        timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+        out=tmp_path, progress_bar=False, max_cycles=50,
+    )
+    hier_her.train(config, primitives=LinearPrimitive())
+    with open(config.run_dir / "curve.csv") as f:
+        assert [int(r["timesteps"]) for r in csv.DictReader(f)] == [0, 100, 200]
+    env = hier_her.make_env(config, primitives=LinearPrimitive())
+    saved = SAC.load(config.run_dir / "model.zip", env=env, device="cpu")
+    observation, _ = env.reset(seed=123)
+    np.testing.assert_array_equal(saved.predict(observation, deterministic=True)[0], probe_actions[-1])
+    assert not np.array_equal(probe_actions[-2], probe_actions[-1])  # the policy did change
 
 
 def test_hier_her_bad_config_and_bad_model(tmp_path):
