@@ -33,6 +33,8 @@ class RandomSkillsConfig:
     """'shipped' for the package's primitive per robot kind, or a policy.pt path"""
     skill_interval: int = 10
     """low-level env steps per skill choice"""
+    action_scale: float | None = None
+    """factor in (0, 1] on the primitives' actions; None: each robot kind's default (as hier_her)"""
     eval_episodes: int = 20
     """episodes, on the fixed evaluation seeds"""
     max_cycles: int | None = None
@@ -54,6 +56,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         primitives = config.primitives
     env = SkillHierarchyEnv(
         config.task, primitives=primitives, skill_interval=config.skill_interval,
+        action_scale=config.action_scale,
         task_kwargs={} if config.max_cycles is None else {"max_cycles": config.max_cycles},
     )
     rng = np.random.default_rng(config.seed)
