@@ -2,9 +2,10 @@
 
 `TaskGoalEnv` holds what every such view shares: the task runs with ``terminate_on_success=False``
 (the goal env decides), the observation is ``Dict(observation=task.physical_state(),
-achieved_goal, desired_goal)`` (the state without the goal, which HER relabels), the reward is the task's own vectorised ``compute_reward`` at the end of the
-env step, and episodes end by truncation unless ``terminate_on_success`` is set (see
-`baselines.hierarchy` for why that is the default).
+achieved_goal, desired_goal)`` (the state without the goal, which HER relabels), the reward is
+the task's own vectorised ``compute_reward`` at the end of the env step, and episodes end by
+truncation unless ``terminate_on_success`` is set (see `baselines.hierarchy` for why that is
+the default).
 
 `JointActionGoalEnv` is the flat view: the action is every agent's low-level action,
 concatenated in agent order, applied for ``steps_per_action`` task steps (default 1).

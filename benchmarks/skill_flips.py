@@ -63,8 +63,8 @@ def main() -> None:
                         rollouts=args.rollouts, steps=args.steps, seed=args.seed,
                         action_scale=args.action_scale)
     flipped = [f for f in firsts if f is not None]
-    print(f"{args.policy} (actions x {args.action_scale}): skill switched every {args.switch_every} steps, flipped in "
-          f"{len(flipped)} of {args.rollouts} rollouts of {args.steps} steps "
+    print(f"{args.policy} (actions x {args.action_scale}): skill switched every {args.switch_every} "
+          f"steps, flipped in {len(flipped)} of {args.rollouts} rollouts of {args.steps} steps "
           f"(first flip at steps {sorted(flipped)}); mean move per skill while upright {move:.2f} m")
 
 

@@ -16,6 +16,8 @@ is the same for all tasks:
   ``info[agent]["physics_unstable"] = True``; the next ``reset`` starts cleanly;
 * spaces are created once and the same objects are returned on every call;
 * ``state()`` / ``state_space`` give the global state for centralised critics;
+* ``physical_state()`` / ``physical_state_space``: the same without its task part (the goal), for
+  goal-conditioned learners that are given the goal separately (HER relabels it);
 * ``render_mode`` ``"rgb_array"`` and ``"human"`` through Gymnasium's `MujocoRenderer`, with a
   ``render_preset``: ``"default"`` (MuJoCo's look) or ``"fast"`` (no shadows, reflections or
   multisampling: about 10x the frame rate of software rendering, for videos of long runs);

@@ -146,7 +146,7 @@ class Ant(Robot):
 
     @classmethod
     def position_reader(cls, robots):
-        index = np.concatenate([np.arange(robot._xy_slice.start, robot._xy_slice.stop) for robot in robots])
+        index = np.concatenate([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
         return lambda data: data.qpos[index].tolist()
 
     def position(self, data: mujoco.MjData) -> np.ndarray:

@@ -285,9 +285,13 @@ class Fetch(Robot):
             ):
                 gx, gy, gz = xpos[gripper].tolist()
                 dx, dy = gx - bx, gy - by
-                tx = min(max(cos * dx + sin * dy + scale * ax, lx), hx)
-                ty = min(max(cos * dy - sin * dx + scale * ay, ly), hy)
-                tz = min(max(gz - bz + scale * az, lz), hz)
+                tx = cos * dx + sin * dy + scale * ax
+                ty = cos * dy - sin * dx + scale * ay
+                tz = gz - bz + scale * az
+                # Clipped to the workspace; conditional expressions cost less than min/max calls.
+                tx = lx if tx < lx else (hx if tx > hx else tx)
+                ty = ly if ty < ly else (hy if ty > hy else ty)
+                tz = lz if tz < lz else (hz if tz > hz else tz)
                 mocap_pos[mocap] = (bx + cos * tx - sin * ty, by + sin * tx + cos * ty, bz + tz)
 
         return write
@@ -318,7 +322,7 @@ class Fetch(Robot):
 
     @classmethod
     def position_reader(cls, robots):
-        index = np.concatenate([np.arange(robot._grip_pos.start, robot._grip_pos.start + 2) for robot in robots])
+        index = np.concatenate([np.arange(r._grip_pos.start, r._grip_pos.start + 2) for r in robots])
         return lambda data: data.sensordata[index].tolist()
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
