@@ -18,9 +18,10 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   (0, 1], by default :data:`DEFAULT_ACTION_SCALES` of the robot's kind: 0.6 for the ant, 1.0
   (none) for the arm. Measured with the shipped ant, skills switched every 10 steps, 48 rollouts
   of 500 steps (``benchmarks/skill_flips.py``): at full scale the ant fell on its back in 21
-  rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of 0.63 m; a flipped ant
-  was in every failed episode of the learnt reach policy at full scale. The planner of the
-  previous item reaches 1.00 (0.90 still at the goals at the episode's end) at 0.6, 0.95 (0.30) at 1.0.
+  rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of 0.63 m. At full scale
+  a flipped ant was in all 6 failed episodes of 20 of a learnt reach policy
+  (``benchmarks/hierarchy_failures.py``); the planner of the previous item reaches 1.00 (0.90
+  still on the goals at the episode's end) at 0.6, against 0.95 (0.30) at 1.0.
 * **Observation**: ``Dict(observation=task.physical_state(), achieved_goal, desired_goal)`` from
   the task's goal view, the contract of Stable-Baselines3's `HerReplayBuffer`. The observation
   part leaves the goal out: HER relabels ``desired_goal`` on most training samples, and a second,
