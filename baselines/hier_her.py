@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 import tyro
 
 from baselines import sac_her
-from baselines.hierarchy import SkillHierarchyEnv
+from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 
 
 @dataclasses.dataclass
@@ -42,8 +42,7 @@ class HierHerConfig(sac_her.SacHerConfig):
         super().__post_init__()
         if self.skill_interval <= 0:
             raise ValueError(f"skill_interval must be positive, got {self.skill_interval}")
-        if self.action_scale is not None and not 0.0 < self.action_scale <= 1.0:
-            raise ValueError(f"action_scale must be in (0, 1], got {self.action_scale}")
+        check_action_scale(self.action_scale)
 
 
 def make_env(config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None) -> SkillHierarchyEnv:

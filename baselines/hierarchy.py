@@ -63,6 +63,15 @@ class PrimitiveMismatchError(ValueError):
     """A primitive that does not fit its robot (observation layout, action or skill size)."""
 
 
+def check_action_scale(action_scale: float | None) -> float | None:
+    """``action_scale`` itself if it is ``None`` or a number in (0, 1]; else a ValueError."""
+    if action_scale is not None and not (
+        isinstance(action_scale, (int, float)) and 0.0 < action_scale <= 1.0
+    ):
+        raise ValueError(f"action_scale must be None or in (0, 1], got {action_scale!r}")
+    return action_scale
+
+
 def default_primitive(robot_kind: str):
     """The primitive shipped for a kind of robot (``"ant"``, ``"arm"``)."""
     import primitives
@@ -107,10 +116,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
             task_kwargs=task_kwargs, render_mode=render_mode,
         )
         self.normalize_skills = bool(normalize_skills)
-        if action_scale is not None and not (
-            isinstance(action_scale, (int, float)) and 0.0 < action_scale <= 1.0
-        ):
-            raise ValueError(f"action_scale must be None or in (0, 1], got {action_scale!r}")
+        check_action_scale(action_scale)
         self.action_scales = {
             robot.name: float(DEFAULT_ACTION_SCALES.get(robot.kind, 1.0) if action_scale is None
                               else action_scale)

@@ -18,7 +18,7 @@ import tyro
 
 import coopskill_envs
 from baselines.evaluation import evaluate
-from baselines.hierarchy import SkillHierarchyEnv
+from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 
 
 @dataclasses.dataclass
@@ -49,6 +49,7 @@ class RandomSkillsConfig:
             raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
         if self.skill_interval <= 0 or self.eval_episodes <= 0:
             raise ValueError("skill_interval and eval_episodes must be positive")
+        check_action_scale(self.action_scale)
 
 
 def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]:

@@ -92,6 +92,8 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
         hier_her.HierHerConfig(task="three_ant_dance_v0")
     with pytest.raises(ValueError, match="skill_interval"):
         hier_her.HierHerConfig(skill_interval=0)
+    with pytest.raises(ValueError, match="action_scale"):
+        hier_her.HierHerConfig(action_scale=1.5)
     with pytest.raises(ValueError, match="no saved model"):
         hier_her.evaluate_saved(hier_her.HierHerConfig(eval=tmp_path / "missing.zip"))
     corrupt = tmp_path / "corrupt.zip"

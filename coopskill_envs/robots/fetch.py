@@ -221,8 +221,6 @@ class Fetch(Robot):
         self._cos_sin = (float(cos), float(sin))
         self._base_list = self._base.tolist()
         self._workspace_lists = (low.tolist(), high.tolist())
-        self._proprio_offset = np.concatenate((self._base, np.zeros(3)))
-        self._proprio_rotation = np.kron(np.eye(2), self._to_world)
         self._own_reader = None
         self._own_writer = None
 
