@@ -4,8 +4,8 @@ The hierarchy switches every ant's skill every ``skill_interval`` steps; a primi
 ever trained with one skill per episode may flip the ant when asked to turn at speed, and a
 flipped ant ends a reach episode in practice. This runs ``--rollouts`` episodes of ``--steps``
 steps in the single-ant skill env, drawing a fresh skill uniformly on the circle every
-``--switch-every`` steps (seeded), and prints in how many the ant flipped and when, and how far the torso moved per
-skill.
+``--switch-every`` steps (seeded), and prints in how many the ant flipped and when, and how far
+the torso moved per skill.
 
     python benchmarks/skill_flips.py [--policy PATH] [--switch-every 10] [--rollouts 16] [--steps 500]
         [--action-scale 1.0]
@@ -60,8 +60,8 @@ def main() -> None:
     parser.add_argument("--action-scale", type=float, default=1.0, help="factor on the policy's actions")
     args = parser.parse_args()
     firsts, move = flip_steps(primitives.load(args.policy), switch_every=args.switch_every,
-                        rollouts=args.rollouts, steps=args.steps, seed=args.seed,
-                        action_scale=args.action_scale)
+                              rollouts=args.rollouts, steps=args.steps, seed=args.seed,
+                              action_scale=args.action_scale)
     flipped = [f for f in firsts if f is not None]
     print(f"{args.policy} (actions x {args.action_scale}): skill switched every {args.switch_every} "
           f"steps, flipped in {len(flipped)} of {args.rollouts} rollouts of {args.steps} steps "

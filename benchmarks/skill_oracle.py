@@ -34,9 +34,10 @@ class OneIntervalPlanner:
 
     def __init__(self, env: SkillHierarchyEnv, directions: int) -> None:
         self.env = env
+        (scale,) = set(env.action_scales.values())  # both ants share one primitive and its scale
         self.scratch = SkillHierarchyEnv(
             env.task.metadata["name"], skill_interval=env.skill_interval,
-            primitives=dict(env.policies), action_scale=env.action_scales["ant_0"],
+            primitives=dict(env.policies), action_scale=scale,
         )
         angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
         self.skills = np.stack([np.cos(angles), np.sin(angles)], axis=1)
@@ -90,6 +91,7 @@ def main() -> None:
     result = evaluate(planner, env, episodes=args.episodes)
     print(
         f"planner over {args.primitives or 'the shipped ant primitive'}, d = {args.skill_interval}, "
+        f"action scale {env.action_scales[env.task.possible_agents[0]]}, "
         f"{args.directions} directions, {result.episodes} episodes: success {result.success_rate:.2f}, "
         f"at episode end {result.final_success_rate:.2f} ({time.perf_counter() - start:.0f} s)"
     )
