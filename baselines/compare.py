@@ -85,6 +85,7 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
             **common, timesteps=config.low_level_steps,
             eval_freq=max(1, config.low_level_steps // config.evaluations),
             learning_starts=min(10_000, max(config.low_level_steps // 10, episode_low_level + 1)),
+            train_freq=config.skill_interval,  # as many updates as the hierarchy's skill choices
         )
         return lambda: flat_her.train(cfg)
     if method == "flat_marl":
@@ -137,8 +138,8 @@ def write_table(config: CompareConfig, results) -> None:
         f"Budget: {config.low_level_steps:,} low-level steps per run; evaluation: "
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
-        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end | min contact share | wall time per run (s) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|",
+        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end | min contact share | gradient steps per run | wall time per run (s) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, method), summaries in results.items():
         rates = np.array([s["final_eval"]["success_rate"] for s in summaries])
@@ -147,9 +148,11 @@ def write_table(config: CompareConfig, results) -> None:
         coop = [s["final_eval"].get("mean_cooperation") for s in summaries]
         coop_text = "n/a" if any(c is None for c in coop) else f"{np.mean(coop):.2f}"
         wall = np.mean([s["wall_time_s"] for s in summaries])
+        updates = [s.get("gradient_steps") for s in summaries]
+        updates_text = "n/a" if any(u is None for u in updates) else f"{np.mean(updates):,.0f}"
         lines.append(
             f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
-            f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {wall:.0f} |"
+            f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {updates_text} | {wall:.0f} |"
         )
     config.table.parent.mkdir(parents=True, exist_ok=True)
     config.table.write_text("\n".join(lines) + "\n")

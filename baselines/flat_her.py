@@ -6,6 +6,12 @@ The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/fl
 policy outputs every robot's torques directly at every task step
 (`baselines.goal_env.JointActionGoalEnv`). For the same number of *low-level* env steps as a
 hierarchy run, pass ``--timesteps`` = hierarchy timesteps x skill_interval.
+
+By default it makes one gradient step every 10 task steps (``--train-freq 10``): at the same
+low-level budget that is as many updates as the hierarchy makes at ``skill_interval`` 10 (one per
+skill choice), so the two methods get the same data and the same compute. ``--train-freq 1`` is
+SB3's usual one update per step; it costs about 37 ms per task step on one core of the 2-core
+development machine, about 1.5 hours per 150,000-step run (docs/results.md).
 """
 
 from __future__ import annotations
@@ -33,6 +39,8 @@ class FlatHerConfig(sac_her.SacHerConfig):
     """replay capacity, task steps"""
     gamma: float = 0.99
     """discount per task step"""
+    train_freq: int = 10
+    """task steps between gradient updates (10: the hierarchy's update count at skill_interval 10)"""
 
     method: ClassVar[str] = "flat_her"
 

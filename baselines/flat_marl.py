@@ -203,6 +203,13 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
                learning_starts=config.learning_starts, **common)
 
 
+def gradient_steps(model: BaseAlgorithm) -> int:
+    """Optimizer steps made so far (SB3's PPO counts epochs in ``_n_updates``, not minibatches)."""
+    if isinstance(model, PPO):
+        return model._n_updates * -(-model.n_steps * model.n_envs // model.batch_size)
+    return model._n_updates
+
+
 def train(config: FlatMarlConfig) -> dict:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
     torch.set_num_threads(config.torch_threads)
@@ -228,6 +235,7 @@ def train(config: FlatMarlConfig) -> dict:
     summary = {
         "method": f"flat_marl_{config.algo}", "task": config.task, "seed": config.seed,
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
+        "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
     }

@@ -71,7 +71,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
     env.close()
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed, "env_steps": 0,
-        "low_level_steps": 0, "wall_time_s": 0.0,
+        "low_level_steps": 0, "gradient_steps": 0, "wall_time_s": 0.0,
         "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
     }
     run_dir = config.out / config.method / f"{config.task}_s{config.seed}"

@@ -51,8 +51,10 @@ class SacHerConfig:
     """discount per env step"""
     learning_starts: int = 1_000
     """env steps with random actions before learning"""
+    train_freq: int = 1
+    """env steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
     gradient_steps: int = 1
-    """gradient steps per env step"""
+    """gradient steps per update"""
     net_width: int = 256
     """hidden units per layer of actor and critics (two layers)"""
     eval_freq: int = 1_500
@@ -79,7 +81,7 @@ class SacHerConfig:
         if self.task not in coopskill_envs.list_envs():
             raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
         for name in ("timesteps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
-                     "gradient_steps", "net_width", "torch_threads"):
+                     "train_freq", "gradient_steps", "net_width", "torch_threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
@@ -117,6 +119,7 @@ def build_model(config: SacHerConfig, env) -> SAC:
         batch_size=config.batch_size,
         gamma=config.gamma,
         learning_starts=config.learning_starts,
+        train_freq=config.train_freq,
         gradient_steps=config.gradient_steps,
         policy_kwargs={"net_arch": [config.net_width, config.net_width]},
         tensorboard_log=str(config.run_dir / "tb"),
@@ -149,6 +152,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
         "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
+        "gradient_steps": model._n_updates,
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
     }

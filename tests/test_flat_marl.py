@@ -36,6 +36,9 @@ def test_supersuit_ppo_smoke_on_every_task(env_module, tmp_path):
     assert int(rows[-1]["low_level_steps"]) >= 300
     assert summary["low_level_steps"] >= 300
     assert 0.0 <= summary["final_eval"]["success_rate"] <= 1.0
+    # two copies x two robots = 4 sub-envs: a rollout of 200 transitions, 2 minibatches of 100
+    rollouts = summary["agent_transitions"] // (config.n_steps * 4)
+    assert summary["gradient_steps"] == rollouts * config.n_epochs * 2
     assert json.loads((run / "summary.json").read_text())["method"] == "flat_marl_ppo"
 
 

@@ -94,6 +94,8 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
         hier_her.HierHerConfig(skill_interval=0)
     with pytest.raises(ValueError, match="action_scale"):
         hier_her.HierHerConfig(action_scale=1.5)
+    with pytest.raises(ValueError, match="train_freq must be positive, got 0"):
+        flat_her.FlatHerConfig(train_freq=0)
     with pytest.raises(ValueError, match="no saved model"):
         hier_her.evaluate_saved(hier_her.HierHerConfig(eval=tmp_path / "missing.zip"))
     corrupt = tmp_path / "corrupt.zip"
@@ -110,6 +112,8 @@ def test_flat_her_smoke(tmp_path):
     summary = flat_her.train(config)
     assert (config.run_dir / "model.zip").is_file()
     assert summary["low_level_steps"] == 300
+    # one update per 10 task steps after learning_starts: the hierarchy's count at skill_interval 10
+    assert summary["gradient_steps"] == (300 - 100) // 10
     assert config.run_dir.parent.name == "flat_her"
 
 
