@@ -50,9 +50,14 @@ def eval_seeds(episodes: int) -> list[int]:
 
 
 def evaluate(
-    predict: Callable[[Any], np.ndarray], env, *, episodes: int, render: Callable | None = None
+    predict: Callable[[Any], np.ndarray], env, *, episodes: int,
+    on_step: Callable[[int, dict], None] | None = None,
 ) -> EvalResult:
-    """Run ``episodes`` episodes with ``predict(observation) -> action`` on the fixed seeds."""
+    """Run ``episodes`` episodes with ``predict(observation) -> action`` on the fixed seeds.
+
+    ``on_step(seed, info)``, if given, is called after every env step with the episode's seed and
+    the step's info (to render a frame, or to gather per-episode diagnostics).
+    """
     reached, reached_low_level, final, returns, cooperation = [], [], [], [], []
     for seed in eval_seeds(episodes):
         observation, _ = env.reset(seed=seed)
@@ -63,8 +68,8 @@ def evaluate(
             ever |= bool(info.get("is_success", False))
             ever_low_level |= bool(info.get("success_during_interval", info.get("is_success", False)))
             done = terminated or truncated
-            if render is not None:
-                render()
+            if on_step is not None:
+                on_step(seed, info)
         reached.append(ever)
         reached_low_level.append(ever_low_level)
         final.append(bool(info.get("is_success", False)))

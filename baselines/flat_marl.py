@@ -253,7 +253,7 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.video is not None:
         frames: list[np.ndarray] = []
-        evaluate(predict, env, episodes=1, render=lambda: frames.append(env.render()))
+        evaluate(predict, env, episodes=1, on_step=lambda _seed, _info: frames.append(env.render()))
         write_video(frames, config.video, fps=env.env.metadata["render_fps"])
     result = evaluate(predict, env, episodes=config.eval_episodes)
     env.close()

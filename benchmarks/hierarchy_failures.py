@@ -18,12 +18,31 @@ then how many failed episodes had a flip.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 from stable_baselines3 import SAC
 
-from baselines.evaluation import eval_seeds
+from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv
+
+
+@dataclasses.dataclass
+class EpisodeRecord:
+    """What one evaluation episode did, gathered step by step."""
+
+    flipped: dict[str, bool]
+    """per robot that can flip: whether it was ever on its back"""
+    reached: bool = False
+    """success at the end of some skill interval"""
+    reached_low_level: bool = False
+    """success at some low-level step"""
+    closest: float = np.inf
+    """smallest distance to the goal over the episode, m"""
+    where: str = ""
+    """what to print beside the closest approach"""
+    shares: list[float] | None = None
+    """the robots' contact-impulse shares at the episode's last step, where the task has them"""
 
 
 def closest_approach(task_info: dict) -> tuple[float, str]:
@@ -44,35 +63,32 @@ def main() -> None:
     env = SkillHierarchyEnv(args.task, action_scale=args.action_scale)
     model = SAC.load(args.model, env=env, device="cpu")
     can_flip = [robot for robot in env.task.robots if hasattr(robot, "is_flipped")]
-    failed_with_flip = failed = flipped_episodes = 0
-    for seed in eval_seeds(args.episodes):
-        observation, _ = env.reset(seed=seed)
-        done, reached, reached_low_level = False, False, False
-        flipped = dict.fromkeys((robot.name for robot in can_flip), False)
-        closest, where = np.inf, ""
-        while not done:
-            action = model.predict(observation, deterministic=True)[0]
-            observation, _, terminated, truncated, info = env.step(action)
-            done = terminated or truncated
-            reached |= bool(info["is_success"])
-            reached_low_level |= bool(info["success_during_interval"])
-            for robot in can_flip:
-                flipped[robot.name] |= robot.is_flipped(env.task.data)
-            distance, detail = closest_approach(info["task_info"])
-            if distance < closest:
-                closest, where = distance, detail
-        any_flip = any(flipped.values())
-        flipped_episodes += any_flip
-        failed += not reached
-        failed_with_flip += (not reached) and any_flip
-        ants = [name for name, f in flipped.items() if f]
-        shares = info["task_info"].get("contact_impulse_shares")
-        print(f"seed {seed}: {'success' if reached else 'failure'} (at a low-level step: "
-              f"{reached_low_level}), flipped {ants or 'none'}, closest approach {closest:.3f} m{where}"
-              + ("" if shares is None else f", contact shares {np.round(shares, 2).tolist()}"))
-    print(f"{args.episodes - failed}/{args.episodes} successes; {flipped_episodes} episodes with a flip; "
-          f"{failed_with_flip} of {failed} failures had a flip")
+    records: dict[int, EpisodeRecord] = {}
+
+    def record_step(seed: int, info: dict) -> None:
+        record = records.setdefault(seed, EpisodeRecord(dict.fromkeys((r.name for r in can_flip), False)))
+        record.reached |= bool(info["is_success"])
+        record.reached_low_level |= bool(info["success_during_interval"])
+        for robot in can_flip:
+            record.flipped[robot.name] |= robot.is_flipped(env.task.data)
+        distance, detail = closest_approach(info["task_info"])
+        if distance < record.closest:
+            record.closest, record.where = distance, detail
+        record.shares = info["task_info"].get("contact_impulse_shares")
+
+    evaluate(lambda obs: model.predict(obs, deterministic=True)[0], env, episodes=args.episodes,
+             on_step=record_step)
     env.close()
+    for seed, record in records.items():
+        ants = [name for name, flipped in record.flipped.items() if flipped]
+        print(f"seed {seed}: {'success' if record.reached else 'failure'} (at a low-level step: "
+              f"{record.reached_low_level}), flipped {ants or 'none'}, closest approach "
+              f"{record.closest:.3f} m{record.where}"
+              + ("" if record.shares is None else f", contact shares {np.round(record.shares, 2).tolist()}"))
+    failures = [r for r in records.values() if not r.reached]
+    with_flip = [r for r in records.values() if any(r.flipped.values())]
+    print(f"{len(records) - len(failures)}/{len(records)} successes; {len(with_flip)} episodes with a flip; "
+          f"{sum(any(r.flipped.values()) for r in failures)} of {len(failures)} failures had a flip")
 
 
 if __name__ == "__main__":

@@ -67,10 +67,10 @@ def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
     probe_actions = []
     original = evaluation.evaluate
 
-    def spy(predict, env, *, episodes, render=None):
+    def spy(predict, env, *, episodes, on_step=None):
         observation, _ = env.reset(seed=123)
         probe_actions.append(np.asarray(predict(observation)).copy())
-        return original(predict, env, episodes=episodes, render=render)
+        return original(predict, env, episodes=episodes, on_step=on_step)
 
     monkeypatch.setattr(evaluation, "evaluate", spy)
     config = hier_her.HierHerConfig(
