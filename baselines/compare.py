@@ -8,7 +8,8 @@ HER on joint torques), ``flat_marl`` (one parameter-shared PPO policy for every 
 SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's summary goes under ``--out``;
 the table (markdown) and the plot (success rate vs low-level env steps, mean over seeds) are
 written to ``--table`` and ``--plot``. Runs whose summary already exists are reused, so an
-interrupted comparison resumes.
+interrupted comparison resumes; ``--no-train-missing`` tabulates only the runs already there
+(for instance runs made one by one, linked under ``--out``) and lists the missing ones.
 """
 
 from __future__ import annotations
@@ -54,6 +55,8 @@ class CompareConfig:
     """markdown table written at the end"""
     plot: Path = Path("runs/compare/results.png")
     """learning-curve plot written at the end"""
+    train_missing: bool = True
+    """train the runs whose summary is missing (False: leave them out of the table and list them)"""
 
     def __post_init__(self) -> None:
         unknown = sorted(set(self.methods) - set(METHODS))
@@ -120,14 +123,23 @@ def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> P
 
 def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
     results: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
+    missing = []
     for task in config.tasks:
         for method in config.methods:
             for seed in config.seeds:
                 path = _summary_path(config, method, task, seed)
-                summary = json.loads(path.read_text()) if path.is_file() else _runner(method, config, task, seed)()
+                if path.is_file():
+                    summary = json.loads(path.read_text())
+                elif config.train_missing:
+                    summary = _runner(method, config, task, seed)()
+                else:
+                    missing.append(f"{task} {method} seed {seed}")
+                    continue
                 results[(task, method)].append(summary)
                 final = summary["final_eval"]
                 print(f"{task} {method} seed {seed}: success {final['success_rate']:.2f}")
+    if missing:
+        print(f"not run, left out of the table ({len(missing)}): " + "; ".join(missing))
     write_table(config, results)
     write_plot(config, results)
     return results

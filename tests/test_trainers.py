@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 
 import numpy as np
@@ -134,6 +135,10 @@ def test_compare_smoke_writes_table_and_plot(tmp_path):
     # a second run reuses the summaries instead of training again
     assert compare.run(config)[("two_ant_reach_v0", "hier_her")][0]["final_eval"] == \
         results[("two_ant_reach_v0", "hier_her")][0]["final_eval"]
+    # without training, the runs that are missing are left out (seed 1 never ran)
+    found = compare.run(dataclasses.replace(config, seeds=(0, 1), train_missing=False))
+    assert [len(summaries) for summaries in found.values()] == [1, 1, 1]
+    assert "| two_ant_reach_v0 | hier_her | 1 |" in (tmp_path / "results.md").read_text()
 
 
 def test_compare_rejects_unknown_method():
