@@ -150,7 +150,8 @@ def write_table(config: CompareConfig, results) -> None:
         f"Budget: {config.low_level_steps:,} low-level steps per run; evaluation: "
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
-        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end | min contact share | gradient steps per run | wall time per run (s) |",
+        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end "
+        "| min contact share | gradient steps per run | wall time per run (s) |",
         "|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, method), summaries in results.items():

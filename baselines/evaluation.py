@@ -219,7 +219,8 @@ def plot_curve(curve_csv: Path, png: Path, *, title: str) -> None:
     steps = [int(r["low_level_steps"]) for r in rows]
     fig, ax = plt.subplots(figsize=(5, 3.2), dpi=100)
     ax.plot(steps, [float(r["success_rate"]) for r in rows], marker="o", label="reached")
-    ax.plot(steps, [float(r["final_success_rate"]) for r in rows], marker=".", ls="--", label="at episode end")
+    ax.plot(steps, [float(r["final_success_rate"]) for r in rows], marker=".", ls="--",
+            label="at episode end")
     if "any_step_success_rate" in rows[0]:
         ax.plot(steps, [float(r["any_step_success_rate"]) for r in rows], marker=".", ls=":",
                 label="at any low-level step")

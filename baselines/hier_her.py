@@ -45,7 +45,9 @@ class HierHerConfig(sac_her.SacHerConfig):
         check_action_scale(self.action_scale)
 
 
-def make_env(config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None) -> SkillHierarchyEnv:
+def make_env(
+    config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None
+) -> SkillHierarchyEnv:
     """The run's hierarchy env; ``primitives`` (policy objects) overrides ``config.primitives``."""
     if primitives is None and config.primitives != "shipped":
         primitives = config.primitives

@@ -94,7 +94,9 @@ def bench_task(name: str, *, copies: int, threads: int, steps: int, rounds: int,
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--copies", type=int, default=16, help="copies of the task")
     parser.add_argument("--threads", type=int, default=2, help="threads of the batched env")
     parser.add_argument("--steps", type=int, default=200, help="batched steps per timed round")

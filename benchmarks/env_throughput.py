@@ -128,7 +128,9 @@ def _row(name, env_rates, raw_rates, resets) -> dict:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--steps", type=int, default=2000, help="env steps per timed round")
     parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds; medians are reported")
     parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
@@ -143,7 +145,7 @@ def main() -> None:
     rows = [bench_task(name, args.steps, args.rounds) for name in args.envs]
     if not args.no_peer:
         rows.append(bench_gymnasium_ant(args.steps, args.rounds))
-    print(f"| env | env steps/s | raw mj_step steps/s | ratio env/raw | resets/s |")
+    print("| env | env steps/s | raw mj_step steps/s | ratio env/raw | resets/s |")
     print("|---|---:|---:|---:|---:|")
     for row in rows:
         print(

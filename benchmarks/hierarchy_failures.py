@@ -53,7 +53,9 @@ def closest_approach(task_info: dict) -> tuple[float, str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("model", help="model.zip of a hier_her run")
     parser.add_argument("--task", default="two_ant_reach_v0", help="the task the model was trained on")
     parser.add_argument("--episodes", type=int, default=20)

@@ -72,7 +72,9 @@ def bench_task(name: str, *, size: int, frames: int, rounds: int) -> tuple[dict,
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--size", type=int, default=480, help="frame width and height, pixels")
     parser.add_argument("--frames", type=int, default=20, help="frames per preset per round")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")

@@ -51,7 +51,9 @@ def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: in
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--policy", default="ant", help="policy.pt, or 'ant' for the shipped one")
     parser.add_argument("--switch-every", type=int, default=10, help="steps between fresh skills")
     parser.add_argument("--rollouts", type=int, default=16)

@@ -76,7 +76,9 @@ class OneIntervalPlanner:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--primitives", default=None, help="ant policy.pt (default: the shipped one)")
     parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
     parser.add_argument("--directions", type=int, default=12, help="skills tried per choice")

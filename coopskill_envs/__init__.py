@@ -51,7 +51,8 @@ def _register_with_pettingzoo() -> None:
 
 
 def hierarchy_env_id(name: str) -> str:
-    """Gymnasium id of a task's skill-hierarchy env: ``two_ant_reach_v0`` -> ``coopskill/TwoAntReachSkills-v0``."""
+    """Gymnasium id of a task's skill-hierarchy env:
+    ``two_ant_reach_v0`` -> ``coopskill/TwoAntReachSkills-v0``."""
     base, _, version = name.rpartition("_v")
     return f"{NAMESPACE}/{''.join(part.capitalize() for part in base.split('_'))}Skills-v{version}"
 

@@ -9,7 +9,8 @@
 the path of a Stable-Baselines3 model (PPO or SAC) whose observation and action spaces are one
 agent's, used for every agent (a parameter-shared policy, what ``baselines.flat_marl`` saves in
 ``runs/flat_marl/<task>_<algo>_s<seed>/model.zip``). Episodes are reset with ``--seed + episode``.
-``.mp4`` needs ``imageio-ffmpeg``, ``.gif`` only ``imageio`` (both in the ``train`` extra). On a headless machine set ``MUJOCO_GL=egl`` (or ``osmesa``).
+``.mp4`` needs ``imageio-ffmpeg``, ``.gif`` only ``imageio`` (both in the ``train`` extra). On a
+headless machine set ``MUJOCO_GL=egl`` (or ``osmesa``).
 
 ``--render-preset fast`` switches shadows, reflections and multisampling off, for videos of long
 runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
@@ -109,7 +110,9 @@ def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: in
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
     parser.add_argument("--policy", default="random", help="'random', 'zero' or an SB3 model path")
     parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")

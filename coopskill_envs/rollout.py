@@ -54,7 +54,9 @@ def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> lis
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
     parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")

@@ -76,11 +76,15 @@ def test_the_same_run_launches_a_light_bar():
 
 
 def test_pushing_both_ends_succeeds_and_one_end_alone_does_not(ant_env):
-    both = lambda env: push_bar_ends(env, ends=(0, 1), max_force=ANT_MAX_PUSH)
+    def both(env):
+        return push_bar_ends(env, ends=(0, 1), max_force=ANT_MAX_PUSH)
+
     for seed in range(6):
         assert run_episode(ant_env, seed=seed, before_step=both)["is_success"], seed
     for seed, end in [(0, 0), (1, 1), (2, 0)]:
-        one = lambda env, end=end: push_bar_ends(env, ends=(end,), max_force=ANT_MAX_PUSH)
+        def one(env, end=end):
+            return push_bar_ends(env, ends=(end,), max_force=ANT_MAX_PUSH)
+
         result = run_episode(ant_env, seed=seed, before_step=one)
         assert not result["is_success"] and result["steps"] == ant_env.max_cycles, (seed, end)
         # The pushed end got where it was going; the bar turned instead of translating.

@@ -252,7 +252,8 @@ def test_wrong_shape_raises_and_leaves_state(parallel_env, data):
     actions[agent] = np.zeros(shape)
     before = _snapshot(parallel_env)
     with pytest.raises(
-        ActionError, match=rf"agent '{agent}'.*shape {re.escape(str(shape))}.*expected {re.escape(str(expected))}"
+        ActionError,
+        match=rf"agent '{agent}'.*shape {re.escape(str(shape))}.*expected {re.escape(str(expected))}",
     ):
         parallel_env.step(actions)
     assert _snapshot(parallel_env) == before
@@ -292,7 +293,9 @@ def test_missing_or_unknown_agent_raises(parallel_env, data):
     assert _snapshot(parallel_env) == before
 
 
-@pytest.mark.parametrize("dtype", [np.complex128, object, "U3", np.float128 if hasattr(np, "float128") else object])
+@pytest.mark.parametrize(
+    "dtype", [np.complex128, object, "U3", np.float128 if hasattr(np, "float128") else object]
+)
 def test_unsafe_dtype_raises(parallel_env, dtype):
     parallel_env.reset(seed=0)
     actions = _valid_actions(parallel_env)

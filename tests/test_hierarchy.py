@@ -115,7 +115,9 @@ def test_skills_are_normalised_per_robot():
     np.testing.assert_allclose(raw[0], [0.5, 0.0])
 
 
-@pytest.mark.parametrize("action", [np.zeros(3), np.zeros((2, 2)), np.array([0, np.nan, 0, 0]), np.array(["a"] * 4)])
+@pytest.mark.parametrize(
+    "action", [np.zeros(3), np.zeros((2, 2)), np.array([0, np.nan, 0, 0]), np.array(["a"] * 4)]
+)
 def test_bad_skill_actions_raise(action):
     env = make()
     env.reset(seed=0)
@@ -133,7 +135,9 @@ def test_primitive_that_does_not_fit_raises():
 
 
 def test_per_agent_primitives_with_different_skill_sizes():
-    env = make(primitives={"ant_0": LinearPrimitive(skill_dim=2), "ant_1": LinearPrimitive(skill_dim=3, seed=1)})
+    env = make(
+        primitives={"ant_0": LinearPrimitive(skill_dim=2), "ant_1": LinearPrimitive(skill_dim=3, seed=1)}
+    )
     assert env.action_space.shape == (5,)
     env.reset(seed=0)
     env.step(np.zeros(5, np.float32))

@@ -88,7 +88,8 @@ class Robot(abc.ABC):
     # --- per-step -----------------------------------------------------------------------------
     @property
     def action_space(self) -> gymnasium.spaces.Box:
-        """The agent's action space, ``Box(-1, 1, (action_size,), float32)``; the same object on every call."""
+        """The agent's action space, ``Box(-1, 1, (action_size,), float32)``; the same object on
+        every call."""
         return self._action_space
 
     @classmethod

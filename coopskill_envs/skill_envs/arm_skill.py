@@ -38,9 +38,9 @@ drawn uniformly from ``start_height`` (gripper-link height, base frame) and sett
 0.2 s through the mocap weld. The default range, 0.46 to 0.5 m (the home height, where the
 manipulator tasks start, is 0.6 m), puts the closed fingertips at the box's height, so that a
 move towards the box pushes it: starting from the home height, or from anywhere in 0.46-0.6 m,
-the skills learnt here moved only the gripper (over or around the box) and the box never moved. The box rests on the
-table ``box_offset`` (base frame) ahead of the home grip point, plus uniform noise of half-width
-``box_noise`` in x and y.
+the skills learnt here moved only the gripper (over or around the box) and the box never moved.
+The box rests on the table ``box_offset`` (base frame) ahead of the home grip point, plus uniform
+noise of half-width ``box_noise`` in x and y.
 
 ## Episode end
 Never terminated. Registered as ``coopskill/ArmSkill-v0`` with a 200-step time limit (8 s).

@@ -140,7 +140,7 @@ The bar's cross-section is fixed (`BAR_WIDTH` 0.3 m, `BAR_HEIGHT` 0.4 m).
 
 ## Version history
 * v0: first release.
-"""
+"""  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
 

@@ -92,7 +92,7 @@ and `cycle` (steps since reset).
 
 ## Version history
 * v0: first release.
-"""
+"""  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
 

@@ -117,7 +117,7 @@ widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the base
 
 ## Version history
 * v0: first release.
-"""
+"""  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
 
