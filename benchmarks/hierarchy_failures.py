@@ -1,10 +1,12 @@
 """Why does a trained meta policy fail? Per evaluation episode: success, flips, closest approach.
 
-Runs a saved `baselines.hier_her` model on its task on the trainers' fixed evaluation seeds
-(deterministic actions, as `--eval` does) and prints, for every episode:
+Runs a saved `baselines.hier_her` model (or, with ``--method flat_her``, a `baselines.flat_her`
+one) on its task on the trainers' fixed evaluation seeds (deterministic actions, as `--eval` does)
+and prints, for every episode:
 
 * whether it succeeded at the end of some skill interval, and at some low-level step;
-* which ants were ever on their backs (`Ant.is_flipped`, read after every skill interval);
+* which ants were ever on their backs (`Ant.is_flipped`, read after every skill interval, or
+  every step for the flat model);
 * the closest approach: on two_ant_reach_v0 the smallest ``assignment_distance`` (both goals,
   best assignment of ants to goals); on the bar pushes the smallest ``bar_distance``, with the
   ``heading_error`` there, and the robots' shares of the contact impulse at the episode's end;
@@ -12,7 +14,7 @@ Runs a saved `baselines.hier_her` model on its task on the trainers' fixed evalu
 then how many failed episodes had a flip.
 
     python benchmarks/hierarchy_failures.py runs/hier_her/two_ant_reach_v0_s0/model.zip
-        [--task two_ant_reach_v0] [--episodes 20] [--action-scale A]
+        [--task two_ant_reach_v0] [--episodes 20] [--action-scale A] [--method flat_her]
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 from stable_baselines3 import SAC
 
 from baselines.evaluation import evaluate
+from baselines.goal_env import JointActionGoalEnv
 from baselines.hierarchy import SkillHierarchyEnv
 
 
@@ -61,8 +64,15 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--action-scale", type=float, default=None,
                         help="factor on the primitives' actions (default: the hierarchy's)")
+    parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her",
+                        help="the trainer that saved the model")
     args = parser.parse_args()
-    env = SkillHierarchyEnv(args.task, action_scale=args.action_scale)
+    if args.method == "hier_her":
+        env = SkillHierarchyEnv(args.task, action_scale=args.action_scale)
+    elif args.action_scale is not None:
+        parser.error("--action-scale applies to the hierarchy's primitives only")
+    else:
+        env = JointActionGoalEnv(args.task)
     model = SAC.load(args.model, env=env, device="cpu")
     can_flip = [robot for robot in env.task.robots if hasattr(robot, "is_flipped")]
     records: dict[int, EpisodeRecord] = {}
