@@ -3,13 +3,15 @@
     python -m baselines.compare --tasks two_ant_reach_v0 --seeds 0 1 2 --low-level-steps 150000
 
 Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitives),
-``hier_her_diayn`` (the same over the shipped DIAYN primitives, where shipped), ``flat_her`` (SAC +
-HER on joint torques), ``flat_marl`` (one parameter-shared PPO policy for every robot through
-SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's summary goes under ``--out``;
-the table (markdown) and the plot (success rate vs low-level env steps, mean over seeds) are
-written to ``--table`` and ``--plot``. Runs whose summary already exists are reused, so an
-interrupted comparison resumes; ``--no-train-missing`` tabulates only the runs already there
-(for instance runs made one by one, linked under ``--out``) and lists the missing ones.
+``hier_her_diayn`` (the same over the shipped DIAYN primitives; skipped on tasks whose robots have
+none, the arm's), ``flat_her`` (SAC + HER on joint torques, one update per skill_interval task
+steps: the hierarchy's update count), ``flat_marl`` (one parameter-shared PPO policy for every
+robot through SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's
+summary goes under ``--out``; the table (markdown) and the plot (success rate vs low-level env
+steps, mean over seeds) are written to ``--table`` and ``--plot``. Runs whose summary already
+exists are reused, so an interrupted comparison resumes; ``--no-train-missing`` tabulates only
+the runs already there (for instance runs made one by one, linked under ``--out``) and lists the
+missing ones.
 """
 
 from __future__ import annotations
@@ -78,7 +80,7 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
             **common, timesteps=meta_steps, skill_interval=config.skill_interval,
             eval_freq=max(1, meta_steps // config.evaluations),
             learning_starts=min(1_000, max(meta_steps // 10, episode_meta + 1)),
-            primitives="shipped" if method == "hier_her" else _diayn_primitive(),
+            primitives="shipped" if method == "hier_her" else str(_diayn_primitive(task)),
         )
         if method == "hier_her_diayn":
             cfg = dataclasses.replace(cfg, out=config.out / "diayn")
@@ -104,13 +106,16 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
     return lambda: random_skills.run(cfg)
 
 
-def _diayn_primitive() -> str:
+def _diayn_primitive(task: str) -> Path | None:
+    """The shipped DIAYN primitive for the task's robots: one kind of robot, with ``<kind>_diayn``
+    shipped (only the ant has one), else None: ``hier_her_diayn`` does not apply to that task."""
     from primitives.policy import shipped_weights
 
-    path = shipped_weights("ant_diayn")
-    if not path.is_file():
-        raise ValueError(f"hier_her_diayn needs the shipped DIAYN primitive at {path}")
-    return str(path)
+    kinds = {robot.kind for robot in coopskill_envs.load_env_module(task).raw_env().robots}
+    if len(kinds) != 1:
+        return None
+    path = shipped_weights(f"{kinds.pop()}_diayn")
+    return path if path.is_file() else None
 
 
 def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:
@@ -126,6 +131,9 @@ def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
     missing = []
     for task in config.tasks:
         for method in config.methods:
+            if method == "hier_her_diayn" and _diayn_primitive(task) is None:
+                print(f"{task} hier_her_diayn: no DIAYN primitive is shipped for its robots, skipped")
+                continue
             for seed in config.seeds:
                 path = _summary_path(config, method, task, seed)
                 if path.is_file():
