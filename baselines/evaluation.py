@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from stable_baselines3 import PPO
+from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
 #: Episode seeds of evaluation: far from the training seeds (which count up from the run's seed).
@@ -135,6 +137,14 @@ def _cooperation_share(info: dict) -> float | None:
     if shares is None:
         return None
     return float(np.min(shares))
+
+
+def gradient_steps(model: BaseAlgorithm) -> int:
+    """Optimizer steps an SB3 model has made (its PPO counts epochs in ``_n_updates``, not
+    minibatches), for the run summaries."""
+    if isinstance(model, PPO):
+        return model._n_updates * -(-model.n_steps * model.n_envs // model.batch_size)
+    return model._n_updates
 
 
 class SuccessEvalCallback(BaseCallback):

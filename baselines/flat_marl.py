@@ -44,6 +44,7 @@ from baselines.evaluation import (
     SuccessEvalCallback,
     atomic_save,
     evaluate,
+    gradient_steps,
     plot_curve,
     write_video,
 )
@@ -201,13 +202,6 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
         return PPO("MlpPolicy", venv, n_steps=config.n_steps, n_epochs=config.n_epochs, **common)
     return SAC("MlpPolicy", venv, buffer_size=config.buffer_size,
                learning_starts=config.learning_starts, **common)
-
-
-def gradient_steps(model: BaseAlgorithm) -> int:
-    """Optimizer steps made so far (SB3's PPO counts epochs in ``_n_updates``, not minibatches)."""
-    if isinstance(model, PPO):
-        return model._n_updates * -(-model.n_steps * model.n_envs // model.batch_size)
-    return model._n_updates
 
 
 def train(config: FlatMarlConfig) -> dict:

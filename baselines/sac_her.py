@@ -21,7 +21,14 @@ from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
-from baselines.evaluation import SuccessEvalCallback, atomic_save, evaluate, plot_curve, write_video
+from baselines.evaluation import (
+    SuccessEvalCallback,
+    atomic_save,
+    evaluate,
+    gradient_steps,
+    plot_curve,
+    write_video,
+)
 from baselines.goal_env import TaskGoalEnv
 
 
@@ -152,7 +159,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
         "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
-        "gradient_steps": model._n_updates,
+        "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
     }
