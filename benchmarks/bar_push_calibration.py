@@ -4,6 +4,7 @@
     python benchmarks/bar_push_calibration.py ant --search   # also rerun the gait search (~5 min)
     python benchmarks/bar_push_calibration.py arm            # about 1.5 minutes
     MUJOCO_GL=egl python benchmarks/bar_push_calibration.py images   # the env-card pictures
+                                           (scripts/build_docs.py renders every doc image)
 
 Everything is seeded, so a rerun prints the same numbers on the same MuJoCo version.
 
@@ -21,6 +22,7 @@ from __future__ import annotations
 import argparse
 import platform
 import time
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -40,6 +42,7 @@ from coopskill_envs.scripted import (
 )
 
 _GRAVITY = 9.81
+DOC_IMAGES = Path(__file__).resolve().parent.parent / "docs" / "images"
 
 
 def _row(quantity: str, value: str) -> None:
@@ -96,16 +99,14 @@ def calibrate_arm(*, seeds: int) -> None:
         print(f"| {label} | {wins} / {seeds} | {share:.2f} |")
 
 
-def render_images() -> None:
-    """docs/images/<task>.png: the start (bar and its translucent goal) beside the end of a
-    scripted success (both ends pushed)."""
-    from pathlib import Path
-
+def render_images(images: Path = DOC_IMAGES) -> None:
+    """``images/<task>.png`` (docs/images by default): the start (bar and its translucent goal)
+    beside the end of a scripted success (both ends pushed)."""
     from PIL import Image
 
     from coopskill_envs.scripted import zero_actions
 
-    images = Path(__file__).resolve().parent.parent / "docs" / "images"
+    images.mkdir(parents=True, exist_ok=True)
     tasks = {
         "two_ant_bar_push": (two_ant_bar_push_v0, {
             "before_step": lambda e: push_bar_ends(e, ends=(0, 1), max_force=ANT_MAX_PUSH),
@@ -135,6 +136,7 @@ def main() -> None:
     parser.add_argument("task", choices=["ant", "arm", "images"])
     parser.add_argument("--search", action="store_true", help="rerun the ant gait search")
     parser.add_argument("--seeds", type=int, default=None, help="episodes per controller")
+    parser.add_argument("--out", type=Path, default=DOC_IMAGES, help="images: the folder to write to")
     args = parser.parse_args()
     start = time.perf_counter()
     if args.task == "ant":
@@ -142,7 +144,7 @@ def main() -> None:
     elif args.task == "arm":
         calibrate_arm(seeds=args.seeds or 100)
     else:
-        render_images()
+        render_images(args.out)
     print(f"({time.perf_counter() - start:.0f} s)")
 
 

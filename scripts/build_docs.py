@@ -1,0 +1,159 @@
+"""Render every generated image of docs/ with one command, or check the committed ones.
+
+    MUJOCO_GL=egl python scripts/build_docs.py                 # rewrite every image below
+    MUJOCO_GL=egl python scripts/build_docs.py --group envs    # only the env pictures and strips
+    MUJOCO_GL=egl python scripts/build_docs.py --check --group envs  # compare, write nothing
+
+Each image is made by the project's own public command (``coopskill_envs.play``, the bar-push
+calibration, ``primitives.evaluate``), run here as a subprocess exactly as the docs quote it, so
+the docs, this script and the pictures cannot drift apart. ``--check`` renders into a temporary
+folder and compares with the committed file: software rendering (EGL, OSMesa) differs slightly
+between machines, so a picture passes when its mean absolute difference is below
+:data:`MAX_MEAN_DIFFERENCE` grey levels and at most :data:`MAX_CHANGED_FRACTION` of its pixels
+differ by more than :data:`CHANGED_LEVEL` levels; a changed camera, goal or scene fails both.
+
+The figures made from training runs (``compare.png``, ``hier_her_reach.png``, ``arm_bar_450k.png``)
+are drawn by ``baselines.compare`` and the trainers from their run folders (docs/results.md), not
+here: they record runs, not the current code.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+IMAGES = ROOT / "docs" / "images"
+
+#: Tolerances of ``--check`` (8-bit levels; fractions of the picture's pixels).
+MAX_MEAN_DIFFERENCE = 2.0
+CHANGED_LEVEL = 32
+MAX_CHANGED_FRACTION = 0.005
+
+#: The tasks whose pictures the docs show, by the base name of their card.
+_STRIP_TASKS = ("two_ant_reach", "two_ant_bar_push", "two_manipulator_bar_push")
+
+
+@dataclasses.dataclass(frozen=True)
+class DocImage:
+    """One generated picture: its file name under docs/images and the command that writes it."""
+
+    name: str
+    """file name under docs/images"""
+    group: str
+    """'envs' (rendered scenes, a few seconds each) or 'skills' (primitive coverage plots)"""
+    argv: tuple[str, ...]
+    """the command after ``python``; ``{out}`` stands for the folder the image is written to"""
+
+
+def _env_version(task: str) -> str:
+    import coopskill_envs
+
+    versions = [name for name in coopskill_envs.list_envs() if name.rpartition("_v")[0] == task]
+    if len(versions) != 1:
+        raise ValueError(f"expected one registered version of {task!r}, found {versions}")
+    return versions[0]
+
+
+def doc_images() -> list[DocImage]:
+    """Every generated image of docs/, in the order it is written."""
+    images = [
+        DocImage(
+            f"{task}_strip.png", "envs",
+            ("-m", "coopskill_envs.play", "--env", _env_version(task), "--policy", "random",
+             "--seed", "1", "--max-cycles", "30", "--width", "320", "--height", "320",
+             "--strip", f"{{out}}/{task}_strip.png"),
+        )
+        for task in _STRIP_TASKS
+    ]
+    images.append(DocImage(
+        "two_ant_bar_push.png", "envs",
+        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"),
+    ))
+    images.append(DocImage(
+        "two_manipulator_bar_push.png", "envs",
+        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"),
+    ))
+    coverage = {
+        "ant_metra.png": ("--robot", "ant"),
+        "ant_random.png": ("--robot", "ant", "--policy", "random"),
+        "ant_diayn.png": ("--robot", "ant", "--policy", "primitives/weights/ant_diayn.pt"),
+        "arm_metra.png": ("--robot", "arm", "--steps", "100"),
+        "arm_random.png": ("--robot", "arm", "--policy", "random", "--steps", "100"),
+    }
+    images.extend(
+        DocImage(name, "skills", ("-m", "primitives.evaluate", *args, "--plot", f"{{out}}/{name}"))
+        for name, args in coverage.items()
+    )
+    return images
+
+
+def render(images: list[DocImage], out: Path) -> None:
+    """Run each image's command once (commands that write several images run once)."""
+    done: set[tuple[str, ...]] = set()
+    for image in images:
+        argv = tuple(part.replace("{out}", str(out)) for part in image.argv)
+        if argv in done:
+            continue
+        done.add(argv)
+        print("python " + " ".join(image.argv), flush=True)
+        subprocess.run([sys.executable, *argv], cwd=ROOT, check=True, stdout=subprocess.DEVNULL)
+
+
+def difference(committed: Path, rendered: Path) -> str | None:
+    """Why ``rendered`` is not ``committed`` within the tolerances, or None where it is."""
+    import imageio.v2 as imageio
+
+    if not committed.exists():
+        return "no committed image"
+    old = imageio.imread(committed).astype(np.int16)[..., :3]
+    new = imageio.imread(rendered).astype(np.int16)[..., :3]
+    if old.shape != new.shape:
+        return f"shape {new.shape}, committed {old.shape}"
+    gap = np.abs(old - new)
+    mean = float(gap.mean())
+    changed = float((gap.max(axis=-1) > CHANGED_LEVEL).mean())
+    if mean > MAX_MEAN_DIFFERENCE or changed > MAX_CHANGED_FRACTION:
+        return f"mean difference {mean:.2f} levels, {changed:.1%} of pixels changed"
+    return None
+
+
+def check(images: list[DocImage]) -> list[str]:
+    """The images that differ from what their commands render now, with the reason."""
+    with tempfile.TemporaryDirectory() as folder:
+        render(images, Path(folder))
+        return [
+            f"docs/images/{image.name}: {reason}"
+            for image in images
+            if (reason := difference(IMAGES / image.name, Path(folder) / image.name)) is not None
+        ]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--group", choices=("envs", "skills"), help="only this group (default: all)")
+    parser.add_argument("--check", action="store_true", help="compare with the committed images")
+    args = parser.parse_args(argv)
+    images = [image for image in doc_images() if args.group in (None, image.group)]
+    if args.check:
+        stale = check(images)
+        for line in stale:
+            print(f"stale: {line}")
+        if stale:
+            print("rerun: MUJOCO_GL=egl python scripts/build_docs.py")
+        return 1 if stale else 0
+    IMAGES.mkdir(parents=True, exist_ok=True)
+    render(images, IMAGES)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
