@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import os
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from primitives import checkpoint
+from primitives.checkpoint import POLICY_FORMAT, CheckpointError
 from primitives.networks import TanhGaussianPolicy
 
-POLICY_FORMAT = "primitives-policy-v1"
+__all__ = ["POLICY_FORMAT", "CheckpointError", "SkillPolicy", "load", "shipped_weights"]
 
 
 class SkillPolicy:
@@ -22,12 +23,16 @@ class SkillPolicy:
     the whole batch) to get ``(n, action_size)``. Inputs may be any real dtype; the output is
     float32 in [-1, 1]. Skills were trained on the unit sphere; others are passed through as given.
 
+    Args:
+        state: the content of a policy file (:func:`primitives.checkpoint.load`).
+        source: the file it came from, named in errors.
+
     Attributes:
         robot, algo, skill_dim, obs_size, action_size, skill_input: how it was trained.
         trained: epochs, env steps, updates, wall time and seed of the training run.
     """
 
-    def __init__(self, state: dict) -> None:
+    def __init__(self, state: dict, *, source: str | os.PathLike | None = None) -> None:
         self.robot: str = state["robot"]
         self.algo: str = state["algo"]
         self.skill_dim: int = int(state["skill_dim"])
@@ -39,7 +44,7 @@ class SkillPolicy:
             self.obs_size + self.skill_dim, self.action_size, int(state["hidden_size"]),
             int(state["hidden_layers"]), torch.Generator(),
         )
-        self._net.load_state_dict(state["policy"])
+        checkpoint.load_module_state(self._net, state["policy"], path=source, what="policy")
         self._net.requires_grad_(False)
         self._net.eval()
 
@@ -74,18 +79,19 @@ class SkillPolicy:
 
 def shipped_weights(robot: str) -> Path:
     """Path of the primitive shipped for ``robot`` inside the package."""
-    return Path(str(resources.files("primitives") / "weights" / f"{robot}.pt"))
+    return checkpoint.shipped_weights_dir() / f"{robot}.pt"
 
 
 def load(robot_or_path: str | os.PathLike) -> SkillPolicy:
     """The shipped primitive of a robot (``load("ant")``), or one from a ``policy.pt`` path.
 
-    Raises:
-        ValueError: no primitive is shipped for that name, or the file is missing, corrupt or not
-            a policy file (:class:`primitives.train.CheckpointError`).
-    """
-    from primitives.train import CheckpointError, _load
+    A shipped file is checked against the sha256 in ``primitives/weights/SHA256SUMS``; every file
+    against the checksum of its tensors written with it.
 
+    Raises:
+        ValueError: no primitive is shipped for that name, or the file is missing, corrupt, not a
+            policy file or of the wrong shapes (:class:`primitives.checkpoint.CheckpointError`).
+    """
     text = os.fspath(robot_or_path)
     looks_like_path = text.endswith(".pt") or os.sep in text
     if not looks_like_path:
@@ -95,8 +101,4 @@ def load(robot_or_path: str | os.PathLike) -> SkillPolicy:
             raise ValueError(f"no primitive shipped for {text!r}; shipped: {shipped}, or pass a path")
     else:
         path = Path(text)
-    state = _load(path)
-    if not isinstance(state, dict) or state.get("format") != POLICY_FORMAT:
-        raise CheckpointError(f"{path}: not a {POLICY_FORMAT} file (a training checkpoint? "
-                              "use its sibling policy.pt)")
-    return SkillPolicy(state)
+    return SkillPolicy(checkpoint.load(path, POLICY_FORMAT), source=path)

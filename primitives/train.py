@@ -4,7 +4,9 @@ One epoch collects ``num_envs`` episodes of ``episode_length`` steps (each with 
 uniform on the unit sphere, sampling the stochastic policy), then takes ``updates_per_epoch``
 gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_every`` epochs
 the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
-then `os.replace`), with the frozen policy alone in ``<run_dir>/policy.pt``.
+then `os.replace`, see :mod:`primitives.checkpoint`), with the frozen policy alone in
+``<run_dir>/policy.pt``; both carry a checksum checked when they are read. A run removes the
+temporary files that a killed run left in its run dir when it starts.
 
 ``--init-from <checkpoint>`` starts a new run (its own run dir) from a checkpoint's networks,
 optimiser, dual variable and replay buffer, with the checkpoint's config updated by the flags
@@ -32,23 +34,20 @@ from typing import Any
 import numpy as np
 import torch
 
-from primitives import objectives
+from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
+from primitives.checkpoint import CHECKPOINT_FORMAT, POLICY_FORMAT, CheckpointError
 from primitives.config import ALGOS, TrainConfig
-from primitives.policy import POLICY_FORMAT
 from primitives.replay import ReplayBuffer
 from primitives.robots import ROBOTS, robot_spec
 from primitives.rollout import coverage, make_env, rollout
 
-CHECKPOINT_FORMAT = "primitives-checkpoint-v1"
+#: What this trainer writes in a run dir (and so whose stale temporary files it removes).
+RUN_FILES = ("checkpoint.pt", "policy.pt")
 #: Coverage evaluation during training: METRA's 48 deterministic rollouts with random z.
 EVAL_ROLLOUTS = 48
 #: Seed of the evaluation skills and resets, fixed so that logged coverages are comparable.
 EVAL_SEED = 12345
-
-
-class CheckpointError(ValueError):
-    """A checkpoint or policy file is missing, corrupt, or not one this trainer wrote."""
 
 
 class Trainer:
@@ -172,6 +171,7 @@ class Trainer:
 
         cfg = self.config
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        checkpoint.remove_stale_temp_files(self.run_dir, RUN_FILES)
         writer = SummaryWriter(str(self.run_dir), purge_step=self.epoch + 1)
         bar = tqdm(total=cfg.epochs, initial=self.epoch, disable=not progress, unit="epoch",
                    dynamic_ncols=True)
@@ -225,7 +225,7 @@ class Trainer:
         generators its own seed made."""
         self.epoch, self.env_steps = int(state["epoch"]), int(state["env_steps"])
         self.updates, self.wall_time = int(state["updates"]), float(state["wall_time"])
-        self.agent.load_state_dict(state["agent"])
+        checkpoint.load_module_state(self.agent, state["agent"], path=None, what="agent")
         self.agent.optimizer.load_state_dict(state["optimizer"])
         if state["replay"] is not None:
             self.replay.load_state_dict(state["replay"])
@@ -239,8 +239,8 @@ class Trainer:
     def save_checkpoint(self) -> Path:
         self.run_dir.mkdir(parents=True, exist_ok=True)
         path = self.run_dir / "checkpoint.pt"
-        atomic_save(self.state_dict(), path)
-        atomic_save(policy_state(self), self.run_dir / "policy.pt")
+        checkpoint.save(self.state_dict(), path)
+        checkpoint.save(policy_state(self), self.run_dir / "policy.pt")
         return path
 
     @classmethod
@@ -253,7 +253,10 @@ class Trainer:
             raise ValueError(f"only 'epochs' can be changed on --resume, got {bad}")
         values.update(overrides)
         trainer = cls(TrainConfig.from_dict(values))
-        trainer.load_state_dict(state)
+        try:
+            trainer.load_state_dict(state)
+        except (RuntimeError, ValueError, KeyError, TypeError) as err:
+            raise CheckpointError(f"{path}: does not fit the config it records: {err}") from err
         return trainer
 
 
@@ -279,33 +282,9 @@ class Trainer:
         return trainer
 
 
-def atomic_save(obj: Any, path: Path) -> None:
-    """`torch.save` to a temporary file next to ``path``, then rename it over ``path``."""
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    try:
-        torch.save(obj, tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-
-
 def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:
     """A training checkpoint; :class:`CheckpointError` if missing, corrupt or of another kind."""
-    state = _load(path)
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{path}: not a {CHECKPOINT_FORMAT} training checkpoint")
-    return state
-
-
-def _load(path: str | os.PathLike) -> Any:
-    path = Path(path)
-    if not path.is_file():
-        raise CheckpointError(f"checkpoint {str(path)!r} does not exist")
-    try:
-        return torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # torch raises many kinds on truncated or foreign files
-        raise CheckpointError(f"checkpoint {str(path)!r} is corrupt or unreadable: {err}") from err
+    return checkpoint.load(path, CHECKPOINT_FORMAT)
 
 
 def policy_state(trainer: Trainer) -> dict[str, Any]:

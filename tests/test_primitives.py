@@ -142,6 +142,40 @@ def test_corrupt_and_missing_checkpoints(tmp_path):
         primitives.load("dog")
 
 
+def test_stale_temp_files_are_removed_on_start_and_on_resume(tmp_path):
+    """What a kill -9 mid-save leaves (``.checkpoint.pt.tmp<pid>`` from the writer before, and the
+    current ``.<name>.tmp-<pid>-<random>``) is removed; nothing else in the run dir is touched."""
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    stale = [".checkpoint.pt.tmp31337", ".policy.pt.tmp-31337-a1b2c3d4"]
+    keep = [".notes.tmp-1-00000000", "notes.txt"]
+    for name in stale + keep:
+        (run_dir / name).write_bytes(b"\0" * 1024)
+    first = Trainer(tiny_config(tmp_path, epochs=1, updates_per_epoch=0))
+    first.run(progress=False)
+    left = {p.name for p in run_dir.iterdir()}
+    assert not left & set(stale) and set(keep) <= left
+
+    (run_dir / ".checkpoint.pt.tmp-4242-deadbeef").write_bytes(b"PK\3\4 half a checkpoint")
+    assert load_checkpoint(run_dir / "checkpoint.pt")["epoch"] == 1, "the real checkpoint was touched"
+    main(["--resume", str(run_dir / "checkpoint.pt"), "--epochs", "2", "--no-progress"])
+    assert not (run_dir / ".checkpoint.pt.tmp-4242-deadbeef").exists()
+    assert load_checkpoint(run_dir / "checkpoint.pt")["epoch"] == 2
+    assert primitives.load(run_dir / "policy.pt").trained["epochs"] == 2
+    assert set(keep) <= {p.name for p in run_dir.iterdir()}
+
+
+def test_a_checkpoint_with_a_changed_tensor_is_refused(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=1))
+    trainer.run(progress=False)
+    path = trainer.run_dir / "checkpoint.pt"
+    state = torch.load(path, weights_only=True)
+    state["replay"]["storage"][3, 2] += 1.0  # one transition, the zip re-written whole
+    torch.save(state, path)
+    with pytest.raises(CheckpointError, match="checkpoint.pt: checksum mismatch"):
+        Trainer.from_checkpoint(path)
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--robot", "dog"], "robot must be one of"),
     (["--algo", "lsd"], "algo must be one of"),
