@@ -227,6 +227,11 @@ def _check_is_file(path: Path) -> None:
         raise CheckpointError(f"{path}: does not exist")
     if not path.is_file():
         raise CheckpointError(f"{path}: is not a regular file")
+    try:
+        with open(path, "rb"):
+            pass
+    except OSError as err:
+        raise CheckpointError(f"{path}: cannot be read: {err.strerror or err}") from err
     if path.stat().st_size == 0:
         raise CheckpointError(f"{path}: is empty (0 bytes): corrupt, e.g. a write that never finished")
 
