@@ -10,7 +10,7 @@ import pytest
 import torch
 
 import primitives
-from primitives import objectives
+from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.config import TrainConfig
 from primitives.train import CheckpointError, Trainer, load_checkpoint, main
@@ -165,14 +165,21 @@ def test_stale_temp_files_are_removed_on_start_and_on_resume(tmp_path):
     assert set(keep) <= {p.name for p in run_dir.iterdir()}
 
 
-def test_a_checkpoint_with_a_changed_tensor_is_refused(tmp_path):
+def test_a_checkpoint_with_a_changed_tensor_or_a_wrong_shape_is_refused(tmp_path):
     trainer = Trainer(tiny_config(tmp_path, epochs=1))
     trainer.run(progress=False)
     path = trainer.run_dir / "checkpoint.pt"
     state = torch.load(path, weights_only=True)
-    state["replay"]["storage"][3, 2] += 1.0  # one transition, the zip re-written whole
-    torch.save(state, path)
+    edited = {**state, "replay": {**state["replay"], "storage": state["replay"]["storage"].clone()}}
+    edited["replay"]["storage"][3, 2] += 1.0  # one transition, the zip re-written whole
+    torch.save(edited, path)
     with pytest.raises(CheckpointError, match="checkpoint.pt: checksum mismatch"):
+        Trainer.from_checkpoint(path)
+    wide = {**state, "agent": {**state["agent"], "phi.weights.0": torch.zeros(2, 32)}}
+    checkpoint.save(wide, path)  # a valid checksum: only the shape is wrong
+    with pytest.raises(CheckpointError, match=r"checkpoint.pt: does not fit the config it records: agent "
+                                              r"parameter 'phi.weights.0' has shape \(2, 32\), the "
+                                              r"network expects \(2, 16\)"):
         Trainer.from_checkpoint(path)
 
 
