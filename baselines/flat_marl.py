@@ -11,7 +11,7 @@ observation every env step with the same network (parameter sharing), learning f
 success reward alone. PettingZoo -> SuperSuit -> SB3: ``pettingzoo_env_to_vec_env_v1`` makes each
 agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies (in worker
 processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
-``--vectorization batched`` the copies are `coopskill_envs.vector_sb3.BatchedVecEnv` instead (one
+``--vectorization batched`` the copies are `baselines.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
 
 ``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
@@ -48,7 +48,7 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
-from coopskill_envs.play import load_sb3_model
+from baselines.play import load_sb3_model
 
 
 @dataclasses.dataclass
@@ -66,7 +66,7 @@ class FlatMarlConfig:
     num_copies: int = 8
     """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
     vectorization: Literal["supersuit", "batched"] = "supersuit"
-    """supersuit: concat_vec_envs_v1; batched: coopskill_envs.vector_sb3 (threads, one process)"""
+    """supersuit: concat_vec_envs_v1; batched: baselines.vector_sb3 (threads, one process)"""
     num_cpus: int = 0
     """supersuit: worker processes for the copies (0: all in this process)"""
     num_threads: int = 1
@@ -172,7 +172,7 @@ class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
 def make_vec_env(config: FlatMarlConfig) -> VecEnv:
     """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched."""
     if config.vectorization == "batched":
-        from coopskill_envs.vector_sb3 import BatchedVecEnv
+        from baselines.vector_sb3 import BatchedVecEnv
 
         venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
                              **config.task_kwargs)

@@ -3,6 +3,10 @@
 Every task is a PettingZoo `ParallelEnv` with a versioned module (``two_ant_reach_v0``) that
 exports ``parallel_env``, ``env`` (AEC) and ``raw_env``. :func:`list_envs` names them; where the
 installed PettingZoo has a registry, they are registered there as ``coopskill/<name>-v<N>``.
+
+This package depends on no trainer: importing it loads neither torch, Stable-Baselines3 nor
+:mod:`baselines`. The skill-hierarchy envs (``coopskill/<Task>Skills-v0``) and the SB3 adapters
+are registered and defined by :mod:`baselines`, which builds on this package.
 """
 
 from __future__ import annotations
@@ -50,27 +54,7 @@ def _register_with_pettingzoo() -> None:
             register("aec", env_id, entry_point=f"{module}:env")
 
 
-def hierarchy_env_id(name: str) -> str:
-    """Gymnasium id of a task's skill-hierarchy env:
-    ``two_ant_reach_v0`` -> ``coopskill/TwoAntReachSkills-v0``."""
-    base, _, version = name.rpartition("_v")
-    return f"{NAMESPACE}/{''.join(part.capitalize() for part in base.split('_'))}Skills-v{version}"
-
-
-def _register_hierarchy_envs() -> None:
-    import gymnasium
-
-    for name in _ENV_MODULES:
-        env_id = hierarchy_env_id(name)
-        if env_id not in gymnasium.registry:
-            # A string entry point: torch and the primitives load only when the env is made.
-            gymnasium.register(
-                env_id, entry_point="baselines.hierarchy:SkillHierarchyEnv", kwargs={"task": name}
-            )
-
-
 _register_with_pettingzoo()
-_register_hierarchy_envs()
 
 from coopskill_envs.skill_envs import register_skill_envs  # noqa: E402
 
@@ -80,4 +64,4 @@ for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name
 
-__all__ = ["NAMESPACE", "hierarchy_env_id", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]
+__all__ = ["NAMESPACE", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]

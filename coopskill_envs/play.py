@@ -1,14 +1,16 @@
 """Watch a policy play a task: write a video, or a strip of frames side by side.
 
     python -m coopskill_envs.play --env two_ant_reach_v0 --policy random --video out.mp4
-    python -m coopskill_envs.play --env two_ant_bar_push_v0 --policy MODEL.zip --video out.mp4
     python -m coopskill_envs.play --policy random --strip docs/images/two_ant_reach_strip.png
     python -m coopskill_envs.play --policy random --video long.mp4 --episodes 5 --render-preset fast
+    python -m baselines.play --env two_ant_bar_push_v0 --policy MODEL.zip --video out.mp4
 
-``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``), ``zero``, or
-the path of a Stable-Baselines3 model (PPO or SAC) whose observation and action spaces are one
-agent's, used for every agent (a parameter-shared policy, what ``baselines.flat_marl`` saves in
-``runs/flat_marl/<task>_<algo>_s<seed>/model.zip``). Episodes are reset with ``--seed + episode``.
+``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``) or ``zero``.
+A policy in code is any callable ``policy(observations) -> actions`` over the agents' dicts
+(:data:`Policy`), given to :func:`play`. Policy *files* are read by loaders that the caller of
+:func:`main` passes in, by file suffix (:data:`PolicyLoader`): this package depends on no
+trainer, so it reads none itself. ``python -m baselines.play`` is this command with the loader
+of Stable-Baselines3 models (``.zip``). Episodes are reset with ``--seed + episode``.
 ``.mp4`` needs ``imageio-ffmpeg``, ``.gif`` only ``imageio`` (both in the ``train`` extra). On a
 headless machine set ``MUJOCO_GL=egl`` (or ``osmesa``).
 
@@ -19,61 +21,40 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
+#: ``policy(observations) -> actions``, dicts keyed by agent.
 Policy = Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]
+#: ``loader(path, env, *, seed=...) -> Policy``: reads a policy file for ``env``'s agents.
+PolicyLoader = Callable[..., Policy]
 #: Frames kept per episode for a strip (a strip needs few; a kept 480x480 frame is 0.7 MB).
 _STRIP_CANDIDATES = 50
 
 
-def load_sb3_model(path: Path):
-    """A PPO or SAC model saved by Stable-Baselines3 (the algorithm is read from the file)."""
-    from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.save_util import load_from_zip_file
-    from stable_baselines3.sac.policies import SACPolicy
-
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"no saved model at {path}")
-    try:
-        data, _, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
-        algorithm = SAC if issubclass(data["policy_class"], SACPolicy) else PPO
-        return algorithm.load(path, device="cpu")
-    except Exception as error:  # SB3 raises zipfile/pickle/key errors of many kinds for a bad file
-        raise ValueError(f"{path} is not a readable SB3 PPO or SAC model ({error})") from error
-
-
-def make_policy(spec: str, env, *, seed: int) -> Policy:
-    """``random``, ``zero`` or an SB3 model path -> ``policy(observations) -> actions`` dicts."""
-    agents = list(env.possible_agents)
-    spaces = {agent: env.action_space(agent) for agent in agents}
+def make_policy(
+    spec: str, env, *, seed: int, loaders: Mapping[str, PolicyLoader] | None = None
+) -> Policy:
+    """``random``, ``zero``, or a file that one of ``loaders`` (by suffix) reads -> a `Policy`."""
+    spaces = {agent: env.action_space(agent) for agent in env.possible_agents}
     if spec == "random":
         rng = np.random.default_rng(seed)
         return lambda obs: {a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()}
     if spec == "zero":
         return lambda obs: {a: np.zeros(s.shape, s.dtype) for a, s in spaces.items()}
-    if not Path(spec).is_file():
-        raise ValueError(f"--policy must be 'random', 'zero' or the path of an SB3 model, got {spec!r}")
-    model = load_sb3_model(Path(spec))
-    expected = (env.observation_space(agents[0]).shape, spaces[agents[0]].shape)
-    given = (model.observation_space.shape, model.action_space.shape)
-    if given != expected:
-        raise ValueError(
-            f"{spec}: the model's observation and action shapes are {given}, expected one agent's "
-            f"{expected} of {env.metadata['name']}"
-        )
-
-    def shared(observations: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        actions, _ = model.predict(np.stack([observations[a] for a in agents]), deterministic=True)
-        return dict(zip(agents, actions))
-
-    return shared
+    loaders = dict(loaders or {})
+    loader = loaders.get(Path(spec).suffix.lower())
+    if loader is None:
+        files = f" or a {'/'.join(sorted(loaders))} file" if loaders else ""
+        hint = "" if loaders else " (SB3 models play through `python -m baselines.play`)"
+        raise PolicyError(f"--policy must be 'random', 'zero'{files}, got {spec!r}{hint}")
+    return loader(Path(spec), env, seed=seed)
 
 
 def play(env, policy: Policy, *, episodes: int, seed: int,
@@ -109,12 +90,17 @@ def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: in
     imageio.imwrite(path, np.concatenate(tiles, axis=1))
 
 
-def main(argv: Sequence[str] | None = None) -> None:
+def main(
+    argv: Sequence[str] | None = None, *, loaders: Mapping[str, PolicyLoader] | None = None,
+    description: str | None = None,
+) -> None:
+    """The command line; ``loaders`` read policy files by suffix (see the module docstring)."""
     parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+        description=description or __doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
-    parser.add_argument("--policy", default="random", help="'random', 'zero' or an SB3 model path")
+    parser.add_argument("--policy", default="random", help="'random', 'zero'"
+                        + "".join(f" or a {suffix} file" for suffix in sorted(loaders or {})))
     parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")
     parser.add_argument("--strip", type=Path, help="write a PNG strip of the first episode's frames")
     parser.add_argument("--strip-frames", type=int, default=4, help="frames in the strip")
@@ -141,7 +127,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     env = coopskill_envs.load_env_module(args.env).parallel_env(**env_kwargs)
     env.render_preset = args.render_preset
     fps = env.metadata["render_fps"]
-    policy = make_policy(args.policy, env, seed=args.seed)
+    policy = make_policy(args.policy, env, seed=args.seed, loaders=loaders)
     writer = None
     if args.video is not None:
         args.video.parent.mkdir(parents=True, exist_ok=True)

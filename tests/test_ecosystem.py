@@ -25,7 +25,9 @@ def test_pettingzoo_registry_holds_exactly_the_listed_tasks():
 
 
 def test_gymnasium_registry_holds_every_hierarchy_and_skill_env():
-    expected = {coopskill_envs.hierarchy_env_id(name) for name in coopskill_envs.list_envs()}
+    import baselines  # registers the hierarchy envs; coopskill_envs alone registers the skill envs
+
+    expected = {baselines.hierarchy_env_id(name) for name in coopskill_envs.list_envs()}
     expected |= set(SKILL_ENVS)
     assert _namespaced(gymnasium.registry) == expected
 

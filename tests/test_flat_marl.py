@@ -10,7 +10,7 @@ import pytest
 
 from baselines import flat_marl
 from baselines.evaluation import StackedAgentsEnv
-from coopskill_envs.play import load_sb3_model
+from baselines.play import load_sb3_model
 
 
 def _smoke_config(task: str, tmp_path, **overrides) -> flat_marl.FlatMarlConfig:

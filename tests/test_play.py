@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from coopskill_envs import play, two_ant_reach_v0
+from coopskill_envs.core.errors import PolicyError
 
 
 def test_random_video_and_strip_of_every_task(env_module, tmp_path):
@@ -25,13 +26,48 @@ def test_sb3_policy_must_fit_the_task(tmp_path):
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
+    from baselines.play import LOADERS
+
     model = PPO("MlpPolicy", make_vec_env("Pendulum-v1"), n_steps=8, batch_size=8, device="cpu")
     model.save(tmp_path / "pendulum.zip")
     env = two_ant_reach_v0.parallel_env()
-    with pytest.raises(ValueError, match=r"expected one agent's \(\(35,\), \(8,\)\)"):
-        play.make_policy(str(tmp_path / "pendulum.zip"), env, seed=0)
-    with pytest.raises(ValueError, match="'random', 'zero' or the path"):
-        play.make_policy("greedy", env, seed=0)
+    with pytest.raises(PolicyError, match=r"expected one agent's \(\(35,\), \(8,\)\)"):
+        play.make_policy(str(tmp_path / "pendulum.zip"), env, seed=0, loaders=LOADERS)
+    with pytest.raises(PolicyError, match=r"'random', 'zero' or a \.zip file, got 'greedy'$"):
+        play.make_policy("greedy", env, seed=0, loaders=LOADERS)
+
+
+def test_a_policy_file_needs_a_loader(tmp_path):
+    """The env layer reads no policy file itself; the caller of `main` passes the loaders."""
+    env = two_ant_reach_v0.parallel_env()
+    with pytest.raises(PolicyError, match="SB3 models play through `python -m baselines.play`"):
+        play.make_policy(str(tmp_path / "model.zip"), env, seed=0)
+    seen = []
+
+    def loader(path, env, *, seed):
+        seen.append((path.name, seed))
+        return play.make_policy("zero", env, seed=seed)
+
+    strip = tmp_path / "strip.png"
+    play.main(["--policy", str(tmp_path / "model.ctl"), "--strip", str(strip), "--max-cycles", "2",
+               "--width", "32", "--height", "32", "--render-preset", "fast"], loaders={".ctl": loader})
+    assert seen == [("model.ctl", 0)] and strip.is_file()
+
+
+def test_baselines_play_plays_an_sb3_model(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    from baselines import play as sb3_play
+    from baselines.vector_sb3 import BatchedVecEnv
+
+    venv = BatchedVecEnv("two_ant_reach_v0", 1, max_cycles=4)
+    PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
+    venv.close()
+    video = tmp_path / "out.gif"
+    sb3_play.main(["--policy", str(tmp_path / "model.zip"), "--video", str(video), "--max-cycles", "3",
+                   "--width", "32", "--height", "32", "--render-preset", "fast"])
+    assert len(imageio.mimread(video)) == 4
 
 
 def test_fast_preset_renders_the_same_scene():

@@ -17,3 +17,7 @@ class UnknownAgentError(ValueError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise print the message in quotes
         return str(self.args[0])
+
+
+class PolicyError(ValueError):
+    """A policy that cannot be made: an unknown name, or a file no loader reads or that does not fit."""

@@ -1,0 +1,148 @@
+"""The layers depend downward only: coopskill_envs <- primitives <- baselines, with no import cycle.
+
+The import graph is read from the source (`ast`), so it holds every import a module can make,
+at its top level or inside a function, whether or not a test happens to run that function.
+"""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from collections.abc import Collection
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+#: The project's packages, lowest layer first: each may import only those before it.
+LAYERS = ("coopskill_envs", "primitives", "baselines")
+#: Libraries of the trainers, which the env layer must not import anywhere.
+TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray", "tyro")
+
+
+def project_modules() -> dict[str, Path]:
+    """Dotted name -> source file of every module of the project's packages."""
+    modules = {}
+    for package in LAYERS:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            modules[".".join(parts)] = path
+    return modules
+
+
+def imported_names(module: str, path: Path, modules: Collection[str] = ()) -> set[str]:
+    """Every dotted name ``module`` imports, anywhere in its source. ``from a import b`` gives
+    ``a.b`` where that is one of ``modules``, else ``a``."""
+    is_package = path.name == "__init__.py"
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = module.split(".")[: len(module.split(".")) - node.level + is_package]
+                base = ".".join([*anchor, base] if base else anchor)
+            for alias in node.names:
+                names.add(f"{base}.{alias.name}" if f"{base}.{alias.name}" in modules else base)
+    return names
+
+
+def import_graph() -> dict[str, set[str]]:
+    """Project module -> the project modules it imports explicitly (a package's ``__init__``
+    that runs on the way to a submodule is not counted: every submodule would loop with it)."""
+    modules = project_modules()
+    graph = {}
+    for module, path in modules.items():
+        names = imported_names(module, path, modules)
+        graph[module] = {name for name in names if name in modules} - {module}
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: set[frozenset[str]] = set()
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        on_stack.add(node)
+        for successor in sorted(graph[node]):
+            if successor not in index:
+                visit(successor)
+                low[node] = min(low[node], low[successor])
+            elif successor in on_stack:
+                low[node] = min(low[node], index[successor])
+        if low[node] == index[node]:
+            component = set()
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.add(member)
+                if member == node:
+                    break
+            if len(component) > 1:
+                found.add(frozenset(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def test_the_graph_sees_imports_inside_functions():
+    """The graph reader itself: a function-level import is an edge, and a cycle is found."""
+    graph = import_graph()
+    assert "primitives" in graph["baselines.hierarchy"]  # `import primitives` inside a function
+    assert "primitives.objectives" in graph["primitives.agent"]  # `from primitives import objectives`
+    assert "primitives" not in graph["primitives.agent"]
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == {frozenset("abc")}
+
+
+def test_no_import_cycle():
+    assert cycles(import_graph()) == set()
+
+
+def test_layers_import_only_the_layers_below():
+    upward = sorted(
+        (module, name)
+        for module, names in import_graph().items()
+        for name in names
+        if LAYERS.index(name.split(".")[0]) > LAYERS.index(module.split(".")[0])
+    )
+    assert upward == []
+
+
+def test_the_env_layer_imports_no_trainer_library_anywhere():
+    modules = project_modules()
+    found = sorted(
+        (module, name)
+        for module, path in modules.items() if module.split(".")[0] == "coopskill_envs"
+        for name in imported_names(module, path) if name.split(".")[0] in TRAINER_LIBRARIES
+    )
+    assert found == []
+
+
+@pytest.mark.parametrize("code", [
+    "import coopskill_envs",
+    # Every module of the env layer, and a skill env made through Gymnasium's registry.
+    "import pkgutil, coopskill_envs, importlib\n"
+    "for m in pkgutil.walk_packages(coopskill_envs.__path__, 'coopskill_envs.'):\n"
+    "    importlib.import_module(m.name)\n"
+    "import gymnasium\n"
+    "env = gymnasium.make('coopskill/AntSkill-v0'); env.reset(seed=0); env.step(env.action_space.sample())",
+])
+def test_importing_the_env_layer_loads_no_trainer(code):
+    check = "\nimport sys\nprint(sorted({m.split('.')[0] for m in sys.modules} & set(%r)))" % (
+        (*TRAINER_LIBRARIES, "primitives", "baselines"),
+    )
+    result = subprocess.run([sys.executable, "-c", code + check], capture_output=True, text=True,
+                            cwd=ROOT, check=True)
+    assert result.stdout.strip().splitlines()[-1] == "[]"
