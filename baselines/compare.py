@@ -107,15 +107,15 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
 
 
 def _diayn_primitive(task: str) -> Path | None:
-    """The shipped DIAYN primitive for the task's robots: one kind of robot, with ``<kind>_diayn``
-    shipped (only the ant has one), else None: ``hier_her_diayn`` does not apply to that task."""
-    from primitives.policy import shipped_weights
+    """The shipped DIAYN primitive for the task's robots: one kind of robot whose spec lists a
+    ``"diayn"`` primitive (only the ant), else None: ``hier_her_diayn`` does not apply to that task."""
+    from primitives.robots import shipped_primitive
 
     kinds = {robot.kind for robot in coopskill_envs.load_env_module(task).raw_env().robots}
     if len(kinds) != 1:
         return None
-    path = shipped_weights(f"{kinds.pop()}_diayn")
-    return path if path.is_file() else None
+    path = shipped_primitive(kinds.pop(), "diayn")
+    return path if path is not None and path.is_file() else None
 
 
 def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:

@@ -34,7 +34,7 @@ class HierHerConfig(sac_her.SacHerConfig):
     """low-level env steps per skill choice (the paper's d)"""
     action_scale: float | None = None
     """factor in (0, 1] on the primitives' low-level actions; None: each robot kind's measured
-    default (baselines.hierarchy.DEFAULT_ACTION_SCALES: 0.6 for the ant, 1.0 for the arm)"""
+    default (its robot spec's action_scale: 0.6 for the ant, 1.0 for the arm)"""
 
     method: ClassVar[str] = "hier_her"
 

@@ -15,11 +15,11 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   12 skills per choice by simulation reached 0.95 success at d = 10 (1.00 with the action scale
   below; ``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
 * **Action scale**: every low-level action a primitive outputs is multiplied by a factor in
-  (0, 1], by default :data:`DEFAULT_ACTION_SCALES` of the robot's kind: 0.6 for the ant, 1.0
-  (none) for the arm. Measured with the shipped ant, skills switched every 10 steps, 48 rollouts
-  of 500 steps (``benchmarks/skill_flips.py``): at full scale the ant fell on its back in 21
-  rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of 0.63 m. At full scale
-  a flipped ant was in all 6 failed episodes of 20 of a learnt reach policy
+  (0, 1], by default the ``action_scale`` of the robot's spec (`coopskill_envs.robots.RobotSpec`):
+  0.6 for the ant, 1.0 (none) for the arm. Measured with the shipped ant, skills switched every
+  10 steps, 48 rollouts of 500 steps (``benchmarks/skill_flips.py``): at full scale the ant fell
+  on its back in 21 rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of
+  0.63 m. At full scale a flipped ant was in all 6 failed episodes of 20 of a learnt reach policy
   (``benchmarks/hierarchy_failures.py``); the planner of the previous item reaches 1.00 (0.90
   still on the goals at the episode's end) at 0.6, against 0.95 (0.30) at 1.0.
 * **Observation**: ``Dict(observation=task.physical_state(), achieved_goal, desired_goal)`` from
@@ -51,9 +51,6 @@ from baselines.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
-
-#: Factor on each robot kind's primitive actions when none is given (see the module docstring).
-DEFAULT_ACTION_SCALES: dict[str, float] = {"ant": 0.6}
 
 #: Skill vectors shorter than this are not normalised (their direction is undefined).
 _MIN_SKILL_NORM = 1e-6
@@ -93,8 +90,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
         terminate_on_success: end the episode at the first successful low-level step.
         normalize_skills: project each robot's skill onto the unit sphere.
         action_scale: factor in (0, 1] on every low-level action the primitives output, or
-            ``None`` for each robot kind's measured default (:data:`DEFAULT_ACTION_SCALES`, 1.0
-            for kinds not listed); see the module docstring.
+            ``None`` for each robot kind's measured default (its spec's ``action_scale``); see
+            the module docstring.
         task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
     """
 
@@ -118,8 +115,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self.normalize_skills = bool(normalize_skills)
         check_action_scale(action_scale)
         self.action_scales = {
-            robot.name: float(DEFAULT_ACTION_SCALES.get(robot.kind, 1.0) if action_scale is None
-                              else action_scale)
+            robot.name: float(robot.spec.action_scale if action_scale is None else action_scale)
             for robot in self.task.robots
         }
         self.policies = self._resolve_primitives(primitives)

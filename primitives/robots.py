@@ -1,37 +1,32 @@
-"""Which skill env each robot trains in, and what its coverage metric bins."""
+"""The robots skills are learnt for: their specs, read from the env layer, and their shipped weights.
+
+A robot kind is defined once, by the ``SPEC`` beside its class (`coopskill_envs.robots.spec`):
+which skill env it trains in, what its coverage metric bins, which primitives are shipped for it.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+
+from coopskill_envs.robots import RobotSpec, robot_spec, robot_specs
+
+#: Every robot kind's spec, by kind: the trainer's ``--robot`` choices.
+ROBOTS: dict[str, RobotSpec] = robot_specs()
 
 
-@dataclass(frozen=True)
-class RobotSpec:
-    """How the trainer and the evaluation use one robot's skill env."""
-
-    env_id: str
-    """Gymnasium id of the robot's skill env."""
-    coverage_key: str
-    """``info`` entry whose x-y the coverage metric bins (metres)."""
-    coverage_cell: float
-    """Side of a coverage cell, metres."""
-    coverage_label: str
-    """What is binned, for plots and logs."""
-    flip_key: str | None = None
-    """``info`` entry that is true when the robot has fallen over (None: it cannot fall)."""
+def weights_dir() -> Path:
+    """The folder of the shipped weight files inside the package."""
+    return Path(str(resources.files("primitives") / "weights"))
 
 
-ROBOTS = {
-    # METRA's "policy state coverage": unique 1 m x 1 m cells of the torso's x-y.
-    "ant": RobotSpec("coopskill/AntSkill-v0", "torso_xy", 1.0, "torso x-y", flip_key="flipped"),
-    # CSD's object coverage: unique 0.1 m cells of the box's x-y.
-    "arm": RobotSpec("coopskill/ArmSkill-v0", "box_xy", 0.1, "box x-y"),
-}
+def shipped_primitive(kind: str, objective: str | None = None) -> Path | None:
+    """The shipped primitive of robot ``kind`` learnt with ``objective`` (None: the kind's default,
+    the first its spec lists), or None where none is shipped; a ValueError for an unknown kind."""
+    shipped = robot_spec(kind).primitives
+    if objective is None:
+        objective = next(iter(shipped), None)
+    return weights_dir() / shipped[objective] if objective in shipped else None
 
 
-def robot_spec(robot: str) -> RobotSpec:
-    """The spec of ``robot``; ValueError naming the known robots otherwise."""
-    try:
-        return ROBOTS[robot]
-    except KeyError:
-        raise ValueError(f"unknown robot {robot!r}, expected one of {sorted(ROBOTS)}") from None
+__all__ = ["ROBOTS", "RobotSpec", "robot_spec", "shipped_primitive", "weights_dir"]

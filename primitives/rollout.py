@@ -18,7 +18,7 @@ def make_env(spec: RobotSpec, skill_input: str | None = None) -> gymnasium.Env:
     import coopskill_envs  # noqa: F401  (registers the skill envs)
 
     kwargs = {} if skill_input is None else {"skill_input": skill_input}
-    return gymnasium.make(spec.env_id, **kwargs).unwrapped
+    return gymnasium.make(spec.skill_env_id, **kwargs).unwrapped
 
 
 def rollout(

@@ -176,10 +176,11 @@ def test_action_scale_multiplies_every_primitive_action():
 
 
 def test_default_action_scale_is_the_robot_kinds():
-    from baselines.hierarchy import DEFAULT_ACTION_SCALES
+    from coopskill_envs.robots import Ant
 
     env = make()
-    assert env.action_scales == dict.fromkeys(env.task.possible_agents, DEFAULT_ACTION_SCALES["ant"])
+    assert Ant.spec.action_scale == 0.6
+    assert env.action_scales == dict.fromkeys(env.task.possible_agents, Ant.spec.action_scale)
     env.close()
 
 

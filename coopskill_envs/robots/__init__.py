@@ -1,6 +1,44 @@
-"""Robot models, composed into scenes with `mujoco.MjSpec` under a per-agent name prefix."""
+"""Robot models, composed into scenes with `mujoco.MjSpec` under a per-agent name prefix.
+
+Each module of this package that defines a robot kind defines its ``SPEC`` (a `RobotSpec`)
+beside the class; :func:`robot_specs` finds them, so a new robot kind is one module here (plus
+its skill env and its shipped weights) and nothing else lists it.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import pkgutil
 
 from coopskill_envs.robots.ant import Ant
 from coopskill_envs.robots.base import Robot
+from coopskill_envs.robots.spec import RobotSpec
 
-__all__ = ["Ant", "Robot"]
+
+@functools.cache
+def _specs() -> dict[str, RobotSpec]:
+    specs: dict[str, RobotSpec] = {}
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        spec = getattr(importlib.import_module(f"{__name__}.{info.name}"), "SPEC", None)
+        if isinstance(spec, RobotSpec):
+            if spec.kind in specs:
+                raise ValueError(f"robot kind {spec.kind!r} is defined twice (module {info.name!r})")
+            specs[spec.kind] = spec
+    return specs
+
+
+def robot_specs() -> dict[str, RobotSpec]:
+    """Every robot kind's spec, by kind (``{"ant": ..., "arm": ...}``), from the modules' ``SPEC``."""
+    return dict(_specs())
+
+
+def robot_spec(kind: str) -> RobotSpec:
+    """The spec of the robot kind ``kind``; a ValueError naming the known kinds otherwise."""
+    specs = _specs()
+    if kind not in specs:
+        raise ValueError(f"unknown robot {kind!r}, expected one of {sorted(specs)}")
+    return specs[kind]
+
+
+__all__ = ["Ant", "Robot", "RobotSpec", "robot_spec", "robot_specs"]

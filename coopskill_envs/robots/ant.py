@@ -32,6 +32,7 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.robots.base import Robot, robot_collision_bits
+from coopskill_envs.robots.spec import RobotSpec
 
 ANT_XML = resources.files("gymnasium.envs.mujoco") / "assets" / "ant.xml"
 ANT_ACTION_DIM = 8
@@ -40,6 +41,24 @@ ANT_PROPRIOCEPTION_SIZE = 27
 ANT_TORSO_HEIGHT = 0.75
 #: Furthest reach of a leg tip from the torso centre in the rest pose, metres (hip + thigh + shin).
 ANT_LEG_REACH = float(np.hypot(0.8, 0.8))
+
+
+SPEC = RobotSpec(
+    kind="ant",
+    skill_env_id="coopskill/AntSkill-v0",
+    skill_env_entry_point="coopskill_envs.skill_envs.ant_skill:AntSkillEnv",
+    skill_env_max_steps=200,
+    # METRA's "policy state coverage": unique 1 m x 1 m cells of the torso's x-y.
+    coverage_key="torso_xy",
+    coverage_cell=1.0,
+    coverage_label="torso x-y",
+    primitives={"metra": "ant.pt", "diayn": "ant_diayn.pt"},
+    flip_key="flipped",
+    # Measured with the shipped ant, skills switched every 10 steps, 48 rollouts of 500 steps
+    # (benchmarks/skill_flips.py): at full scale the ant fell on its back in 21 rollouts, at 0.6
+    # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.hierarchy).
+    action_scale=0.6,
+)
 
 
 def _load_ant_spec() -> mujoco.MjSpec:
@@ -62,7 +81,7 @@ class Ant(Robot):
             scale of the Gaussian noise on the velocities at reset (``Ant-v5``'s default 0.1).
     """
 
-    kind = "ant"
+    spec = SPEC
     action_size = ANT_ACTION_DIM
     proprioception_size = ANT_PROPRIOCEPTION_SIZE
 

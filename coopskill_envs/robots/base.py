@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable, Sequence
+from typing import ClassVar
 
 import gymnasium
 import mujoco
 import numpy as np
+
+from coopskill_envs.robots.spec import RobotSpec
 
 #: Collision bit shared by the floor, the table and the objects; every robot touches it.
 WORLD_COLLISION_BIT = 1
@@ -47,8 +50,8 @@ class Robot(abc.ABC):
         base_yaw: rotation of the base frame about the world z axis, radians.
     """
 
-    #: Which skill primitive fits this robot (``primitives.load(kind)``).
-    kind: str = ""
+    #: What the layers above know of this kind of robot (skill env, coverage, primitives, ...).
+    spec: ClassVar[RobotSpec]
     #: Length of an action; every robot's actions are normalised to [-1, 1].
     action_size: int = 0
     #: Length of :meth:`proprioception`.
@@ -63,6 +66,11 @@ class Robot(abc.ABC):
         self.base_yaw = float(base_yaw)
         self._bound = False
         self._action_space = gymnasium.spaces.Box(-1.0, 1.0, (self.action_size,), np.float32)
+
+    @property
+    def kind(self) -> str:
+        """The robot's kind, ``spec.kind``: which skill primitive fits it (``primitives.load(kind)``)."""
+        return self.spec.kind
 
     @property
     def prefix(self) -> str:

@@ -62,6 +62,7 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.robots.base import Robot, robot_collision_bits
+from coopskill_envs.robots.spec import RobotSpec
 
 #: Physics timestep the Fetch model is tuned for, seconds (`FetchPush`'s).
 FETCH_TIMESTEP = 0.002
@@ -83,6 +84,18 @@ FETCH_HOME = (0.55, 0.0, 0.6)
 FETCH_WORKSPACE = ((0.45, -0.2, 0.44), (0.85, 0.2, 0.75))
 #: Gripper orientation of `FetchPush` (pointing down), before the base yaw; normalised.
 _GRIPPER_DOWN = np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2.0)
+
+SPEC = RobotSpec(
+    kind="arm",
+    skill_env_id="coopskill/ArmSkill-v0",
+    skill_env_entry_point="coopskill_envs.skill_envs.arm_skill:ArmSkillEnv",
+    skill_env_max_steps=200,
+    # CSD's object coverage: unique 0.1 m cells of the box's x-y.
+    coverage_key="box_xy",
+    coverage_cell=0.1,
+    coverage_label="box x-y",
+    primitives={"metra": "arm.pt"},
+)
 
 _FROZEN_JOINTS = (
     "robot0:slide0", "robot0:slide1", "robot0:slide2",
@@ -186,7 +199,7 @@ class Fetch(Robot):
             target is clipped to, metres.
     """
 
-    kind = "arm"
+    spec = SPEC
     action_size = FETCH_ACTION_DIM
     proprioception_size = FETCH_PROPRIOCEPTION_SIZE
 

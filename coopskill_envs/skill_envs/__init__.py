@@ -2,20 +2,22 @@
 
 Each is a `gymnasium.Env` whose observation is exactly its robot's proprioception (the first part
 of that robot's per-agent observation in the multi-agent tasks) and which says what skill
-discovery should look at through ``skill_input()`` / ``info["skill_input"]``.
+discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Their ids, entry
+points and time limits are read from the robot specs (`coopskill_envs.robots.robot_specs`).
 """
 
 from __future__ import annotations
 
 import gymnasium
 
+from coopskill_envs.robots import robot_specs
 from coopskill_envs.skill_envs.ant_skill import AntSkillEnv
 from coopskill_envs.skill_envs.arm_skill import ArmSkillEnv
 
-#: Registered ids -> (entry point, time limit in env steps).
+#: Registered ids -> (entry point, time limit in env steps), one per robot kind.
 SKILL_ENVS = {
-    "coopskill/AntSkill-v0": ("coopskill_envs.skill_envs.ant_skill:AntSkillEnv", 200),
-    "coopskill/ArmSkill-v0": ("coopskill_envs.skill_envs.arm_skill:ArmSkillEnv", 200),
+    spec.skill_env_id: (spec.skill_env_entry_point, spec.skill_env_max_steps)
+    for spec in robot_specs().values()
 }
 
 

@@ -1,0 +1,49 @@
+"""`RobotSpec`: what the layers above the env know of one kind of robot, as plain data.
+
+Each robot module defines its kind's ``SPEC`` beside its class, and the class carries it
+(``Ant.spec``). The skill envs are registered from the specs, the skill trainer (`primitives`)
+reads which env to train in and what coverage bins, and the hierarchy (`baselines`) reads which
+primitive a robot acts with and how its actions are scaled. Names, strings and numbers only, so
+that the env layer stays free of any trainer library.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """One kind of robot, as the skill envs, the primitives and the hierarchy see it."""
+
+    kind: str
+    """The kind's name: the key of ``primitives.load(kind)`` and of ``--robot`` in the trainer."""
+    skill_env_id: str
+    """Gymnasium id of the kind's single-robot, reward-free skill env (``coopskill/AntSkill-v0``)."""
+    skill_env_entry_point: str
+    """``module:Class`` of that env, imported only when the env is made."""
+    skill_env_max_steps: int
+    """Time limit of the registered skill env, env steps (the coverage metric's rollout length)."""
+    coverage_key: str
+    """``info`` entry of the skill env whose x-y the coverage metric bins, metres."""
+    coverage_cell: float
+    """Side of a coverage cell, metres."""
+    coverage_label: str
+    """What is binned, for plots and logs (``"torso x-y"``)."""
+    primitives: Mapping[str, str]
+    """Shipped primitives: skill objective (``"metra"``, ``"diayn"``) -> weight file name in
+    ``primitives/weights``. The first is the default, ``primitives.load(kind)``; may be empty."""
+    flip_key: str | None = None
+    """``info`` entry of the skill env that is true when the robot has fallen over (None: it cannot)."""
+    action_scale: float = 1.0
+    """Factor in (0, 1] on the primitive's actions in the skill hierarchy when none is given."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.action_scale <= 1.0:
+            raise ValueError(
+                f"robot {self.kind!r}: action_scale must be in (0, 1], got {self.action_scale!r}"
+            )
+        if ":" not in self.skill_env_entry_point:
+            raise ValueError(f"robot {self.kind!r}: skill_env_entry_point must be 'module:Class', "
+                             f"got {self.skill_env_entry_point!r}")
