@@ -1,10 +1,12 @@
-"""The skill learner: SAC on the METRA / DIAYN skill reward, all networks updated in one step.
+"""The skill learner: SAC on a skill objective's reward, all networks updated in one step.
 
 One :meth:`SkillAgent.update` does a single forward pass over every network, sums the losses,
 calls ``backward`` once and takes one fused Adam step. Each loss reaches only its own network's
 parameters: the SAC actor sees the critics through detached weights, phi sees lambda detached,
 and the reward the critics regress on is computed (without gradient) from the *current* phi and
-discriminator, i.e. recomputed at sampling time as METRA does, never read from the buffer.
+discriminator, i.e. recomputed at sampling time as METRA does, never read from the buffer. The
+objective (METRA, DIAYN, ...) is an :class:`~primitives.objectives.Objective` chosen by
+``config.algo``; this module knows none of them by name.
 """
 
 from __future__ import annotations
@@ -14,20 +16,22 @@ import math
 import torch
 from torch import nn
 
-from primitives import objectives
 from primitives.config import TrainConfig
-from primitives.networks import MLP, EnsembleMLP, TanhGaussianPolicy
+from primitives.networks import EnsembleMLP, TanhGaussianPolicy
+from primitives.objectives import OBJECTIVES
 
-#: Names of the scalars returned by :meth:`SkillAgent.update`, in order (tensorboard tags).
-STAT_NAMES = (
-    "losses/critic", "losses/actor", "losses/alpha", "losses/phi", "losses/dual_lambda",
-    "losses/discriminator", "charts/skill_reward", "charts/metra_reward", "charts/diayn_reward",
-    "charts/alpha", "charts/dual_lambda", "charts/dphi_norm", "charts/q_mean", "charts/entropy",
+#: The SAC learner's own stats (``charts/skill_reward`` is the mean reward the critics regress on).
+SAC_STAT_NAMES = ("losses/critic", "losses/actor", "losses/alpha", "charts/skill_reward",
+                   "charts/alpha", "charts/q_mean", "charts/entropy")
+#: Names of the scalars returned by :meth:`SkillAgent.update`, in order (tensorboard tags): SAC's,
+#: then every objective's; those of objectives other than the run's are 0.
+STAT_NAMES = SAC_STAT_NAMES + tuple(
+    dict.fromkeys(name for objective in OBJECTIVES.values() for name in objective.stat_names)
 )
 
 
 class SkillAgent(nn.Module):
-    """Policy pi(a | s, z), twin critics Q(s, z, a), phi(s_in), lambda, and q(z | s_in).
+    """Policy pi(a | s, z), twin critics Q(s, z, a), and the objective's networks (phi, lambda, q(z | s_in)).
 
     Args:
         config: the run's configuration (algo, widths, learning rates, ...).
@@ -45,9 +49,6 @@ class SkillAgent(nn.Module):
         self.config = config
         self.generator = generator
         d, width, layers = config.skill_dim, config.hidden_size, config.hidden_layers
-        self.use_metra = config.algo in ("metra", "metra_diayn")
-        self.use_diayn = config.algo in ("diayn", "metra_diayn")
-        self.diayn_weight = 1.0 if config.algo == "diayn" else config.diayn_alpha
 
         self.policy = TanhGaussianPolicy(obs_size + d, action_size, width, layers, generator)
         self.critic = EnsembleMLP(2, obs_size + d + action_size, 1, width, layers, generator)
@@ -62,16 +63,15 @@ class SkillAgent(nn.Module):
             {"params": [*self.policy.parameters(), *self.critic.parameters(), self.log_alpha],
              "lr": config.lr},
         ]
+        # Built after the SAC networks: the generator's draws, and so the weights, stay those of
+        # every earlier run. The networks are held under their own names (the checkpoint's keys).
+        self.objective = OBJECTIVES[config.algo](
+            config, skill_input_size=skill_input_size, generator=generator
+        )
         skill_params: list[nn.Parameter] = []
-        if self.use_metra:
-            self.phi = MLP(skill_input_size, d, config.skill_hidden_size, layers, generator)
-            self.log_dual_lambda = nn.Parameter(torch.tensor(math.log(config.dual_lambda_init)))
-            skill_params += [*self.phi.parameters(), self.log_dual_lambda]
-        if self.use_diayn:
-            self.discriminator = MLP(
-                skill_input_size, d, config.skill_hidden_size, layers, generator
-            )
-            skill_params += list(self.discriminator.parameters())
+        for name, network in self.objective.networks().items():
+            setattr(self, name, network)
+            skill_params += [network] if isinstance(network, nn.Parameter) else list(network.parameters())
         groups.append({"params": skill_params, "lr": config.phi_lr})
         self.optimizer = _adam(groups)
         self._target_params = list(self.target_critic.parameters())
@@ -90,39 +90,6 @@ class SkillAgent(nn.Module):
         return self.policy.sample(x, self.generator)[0]
 
     # --- learning ----------------------------------------------------------------------------
-    def skill_reward(
-        self, skill_input: torch.Tensor, next_skill_input: torch.Tensor, z: torch.Tensor
-    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-        """The skill networks' loss, the SAC reward (no gradient), their stats and the mean reward."""
-        cfg = self.config
-        loss = self._zero
-        reward = torch.zeros(z.shape[0])
-        stats = []
-        if self.use_metra:
-            # phi(s) and phi(s') in one forward pass.
-            phi_s, phi_next = self.phi(torch.cat((skill_input, next_skill_input))).chunk(2)
-            dphi = phi_next - phi_s
-            r_metra = objectives.metra_reward(dphi, z)
-            penalty = objectives.temporal_distance_penalty(dphi, cfg.dual_slack)
-            dual_lambda = self.log_dual_lambda.exp()
-            loss_phi = objectives.phi_loss(r_metra, penalty, dual_lambda)
-            loss_lambda = objectives.dual_lambda_loss(self.log_dual_lambda, penalty)
-            loss = loss + loss_phi + loss_lambda
-            reward = reward + r_metra.detach()
-            stats += [loss_phi, loss_lambda, r_metra.mean(), dual_lambda, dphi.norm(dim=-1).mean()]
-        else:
-            stats += [self._zero] * 5
-        if self.use_diayn:
-            log_q = objectives.vmf_log_prob(self.discriminator(next_skill_input), z, cfg.diayn_kappa)
-            loss_disc = -log_q.mean()
-            r_diayn = objectives.diayn_reward(log_q.detach(), z.shape[-1])
-            loss = loss + loss_disc
-            reward = reward + self.diayn_weight * r_diayn
-            stats += [loss_disc, r_diayn.mean()]
-        else:
-            stats += [self._zero] * 2
-        return loss, reward, torch.stack(stats).detach(), reward.mean()
-
     def losses(
         self, batch: tuple[torch.Tensor, ...], next_noise: torch.Tensor, noise: torch.Tensor
     ) -> tuple[torch.Tensor, torch.Tensor]:
@@ -132,9 +99,8 @@ class SkillAgent(nn.Module):
         """
         cfg = self.config
         obs, action, next_obs, skill_input, next_skill_input, z, done = batch
-        loss_skill, reward, skill_stats, reward_mean = self.skill_reward(
-            skill_input, next_skill_input, z
-        )
+        skill = self.objective(skill_input, next_skill_input, z)
+        reward = skill.reward
         x = torch.cat((obs, z), dim=1)
         next_x = torch.cat((next_obs, z), dim=1)
         alpha = self.log_alpha.exp()
@@ -153,12 +119,13 @@ class SkillAgent(nn.Module):
         loss_actor = (alpha.detach() * log_prob - q_new.min(0).values).mean()
         loss_alpha = -(self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
 
-        p = skill_stats
-        stats = torch.stack((
-            loss_critic, loss_actor, loss_alpha, p[0], p[1], p[5], reward_mean, p[2], p[6], alpha,
-            p[3], p[4], q.mean(), -log_prob.mean(),
-        )).detach()
-        return loss_critic + loss_actor + loss_alpha + loss_skill, stats
+        named = {
+            "losses/critic": loss_critic, "losses/actor": loss_actor, "losses/alpha": loss_alpha,
+            "charts/skill_reward": reward.mean(), "charts/alpha": alpha, "charts/q_mean": q.mean(),
+            "charts/entropy": -log_prob.mean(), **skill.stats,
+        }
+        stats = torch.stack([named.get(name, self._zero) for name in STAT_NAMES]).detach()
+        return loss_critic + loss_actor + loss_alpha + skill.loss, stats
 
     def update(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
         """One gradient step of every network on ``batch``; returns the stats of :data:`STAT_NAMES`."""

@@ -5,7 +5,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-ALGOS = ("metra", "metra_diayn", "diayn")
+from primitives.objectives import OBJECTIVES
+
+#: The skill objectives, one module each in `primitives.objectives`.
+ALGOS = tuple(OBJECTIVES)
 
 
 @dataclass

@@ -34,11 +34,20 @@ def project_modules() -> dict[str, Path]:
 
 
 def imported_names(module: str, path: Path, modules: Collection[str] = ()) -> set[str]:
-    """Every dotted name ``module`` imports, anywhere in its source. ``from a import b`` gives
-    ``a.b`` where that is one of ``modules``, else ``a``."""
+    """Every dotted name ``module`` imports, anywhere in its source but under ``if TYPE_CHECKING``.
+    ``from a import b`` gives ``a.b`` where that is one of ``modules``, else ``a``."""
     is_package = path.name == "__init__.py"
     names = set()
-    for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    # Imports under `if TYPE_CHECKING:` are for type checkers only and never run.
+    type_only = {
+        id(inner) for node in ast.walk(tree)
+        if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING")
+        for inner in ast.walk(node)
+    }
+    for node in ast.walk(tree):
+        if id(node) in type_only:
+            continue
         if isinstance(node, ast.Import):
             names.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -103,6 +112,7 @@ def test_the_graph_sees_imports_inside_functions():
     assert "primitives" in graph["baselines.hierarchy"]  # `import primitives` inside a function
     assert "primitives.objectives" in graph["primitives.agent"]  # `from primitives import objectives`
     assert "primitives" not in graph["primitives.agent"]
+    assert "primitives.config" not in graph["primitives.objectives.base"]  # under TYPE_CHECKING
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == {frozenset("abc")}
 
 

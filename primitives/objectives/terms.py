@@ -1,4 +1,4 @@
-"""The objective terms of METRA and DIAYN, one small function each.
+"""The objective terms of METRA and DIAYN, one small pure function each.
 
 Notation: ``dphi = phi(s') - phi(s)`` of shape ``(batch, D)``; ``z`` the skills ``(batch, D)``,
 unit vectors drawn uniformly on the sphere S^(D-1).

@@ -1,0 +1,50 @@
+"""Skill objectives, one module each, behind one interface (:class:`Objective`).
+
+* :mod:`~primitives.objectives.terms`: the objective terms, one small pure function per equation
+  (re-exported here: ``objectives.metra_reward``, ``objectives.sample_skills``, ...).
+* :mod:`~primitives.objectives.metra`, :mod:`~primitives.objectives.diayn`,
+  :mod:`~primitives.objectives.metra_diayn`: the objectives, each an :class:`Objective` that
+  builds its networks and returns its loss, its SAC reward and its stats by name.
+
+A module of this package that sets ``OBJECTIVE = TheClass`` is found by :data:`OBJECTIVES`, and
+``TheClass.name`` becomes a value of ``--algo``: a new objective is one module.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+
+from primitives.objectives.base import Objective, SkillReward
+from primitives.objectives.terms import (
+    diayn_reward,
+    dual_lambda_loss,
+    log_sphere_area,
+    metra_reward,
+    phi_loss,
+    sample_skills,
+    temporal_distance_penalty,
+    vmf_log_normalizer,
+    vmf_log_prob,
+)
+
+
+def _find_objectives() -> dict[str, type[Objective]]:
+    found: dict[str, type[Objective]] = {}
+    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
+        objective = getattr(importlib.import_module(f"{__name__}.{info.name}"), "OBJECTIVE", None)
+        if objective is not None:
+            if objective.name in found:
+                raise ValueError(f"objective {objective.name!r} is defined twice (module {info.name!r})")
+            found[objective.name] = objective
+    return found
+
+
+#: Every objective, by name (the values of ``--algo``).
+OBJECTIVES: dict[str, type[Objective]] = _find_objectives()
+
+__all__ = [
+    "OBJECTIVES", "Objective", "SkillReward", "diayn_reward", "dual_lambda_loss", "log_sphere_area",
+    "metra_reward", "phi_loss", "sample_skills", "temporal_distance_penalty", "vmf_log_normalizer",
+    "vmf_log_prob",
+]
