@@ -107,8 +107,7 @@ class FlatMarlConfig:
     """torch intra-op threads (1 is fastest for these small networks)"""
 
     def __post_init__(self) -> None:
-        if self.task not in coopskill_envs.list_envs():
-            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        coopskill_envs.check_env_name(self.task)
         for name in ("timesteps", "num_copies", "num_threads", "batch_size", "net_width", "n_steps",
                      "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "torch_threads"):
             if getattr(self, name) <= 0:

@@ -45,8 +45,7 @@ class RandomSkillsConfig:
     method: ClassVar[str] = "random_skills"
 
     def __post_init__(self) -> None:
-        if self.task not in coopskill_envs.list_envs():
-            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        coopskill_envs.check_env_name(self.task)
         if self.skill_interval <= 0 or self.eval_episodes <= 0:
             raise ValueError("skill_interval and eval_episodes must be positive")
         check_action_scale(self.action_scale)

@@ -85,8 +85,7 @@ class RllibPpoConfig:
     """output folder; the run goes to out/<task>_s<seed>"""
 
     def __post_init__(self) -> None:
-        if self.task not in coopskill_envs.list_envs():
-            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        coopskill_envs.check_env_name(self.task)
         for name in ("iterations", "train_batch_size", "minibatch_size", "num_epochs", "net_width",
                      "num_envs_per_env_runner", "eval_every", "eval_episodes"):
             if getattr(self, name) <= 0:

@@ -85,8 +85,7 @@ class SacHerConfig:
     method: ClassVar[str] = "sac_her"
 
     def __post_init__(self) -> None:
-        if self.task not in coopskill_envs.list_envs():
-            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        coopskill_envs.check_env_name(self.task)
         for name in ("timesteps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
                      "train_freq", "gradient_steps", "net_width", "torch_threads"):
             if getattr(self, name) <= 0:

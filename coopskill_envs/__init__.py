@@ -14,6 +14,8 @@ from __future__ import annotations
 import importlib
 from types import ModuleType
 
+from coopskill_envs.core.errors import UnknownEnvError
+
 __version__ = "0.1.0"
 
 #: Public tasks, by versioned module name. A new task joins the test suite by being listed here.
@@ -28,11 +30,16 @@ def list_envs() -> list[str]:
     return list(_ENV_MODULES)
 
 
+def check_env_name(name: str) -> str:
+    """``name`` itself if it names a public task; else an `UnknownEnvError` (a ValueError) listing them."""
+    if name not in _ENV_MODULES:
+        raise UnknownEnvError(name, _ENV_MODULES)
+    return name
+
+
 def load_env_module(name: str) -> ModuleType:
     """The versioned module of a task (``parallel_env``, ``env``, ``raw_env``)."""
-    if name not in _ENV_MODULES:
-        raise ValueError(f"unknown env {name!r}, expected one of {list(_ENV_MODULES)}")
-    return importlib.import_module(f"{__name__}.{name}")
+    return importlib.import_module(f"{__name__}.{check_env_name(name)}")
 
 
 def registry_id(name: str) -> str:
@@ -64,4 +71,4 @@ for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name
 
-__all__ = ["NAMESPACE", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]
+__all__ = ["NAMESPACE", "check_env_name", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]

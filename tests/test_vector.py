@@ -90,7 +90,7 @@ def test_batched_arguments_are_checked():
         BatchedParallelEnv("two_ant_reach_v0", 0)
     with pytest.raises(ValueError, match="num_threads must be a positive integer"):
         BatchedParallelEnv("two_ant_reach_v0", 2, num_threads=0)
-    with pytest.raises(ValueError, match="unknown env"):
+    with pytest.raises(ValueError, match=r"task must be one of \[.*\], got"):
         BatchedParallelEnv("three_ant_dance_v0", 2)
     batch = BatchedParallelEnv("two_ant_reach_v0", 2, autoreset=False, max_cycles=1)
     with pytest.raises(RuntimeError, match="before reset"):

@@ -9,6 +9,13 @@ class ActionError(ValueError):
     """An action that is missing, of the wrong shape or dtype, or not finite."""
 
 
+class UnknownEnvError(ValueError):
+    """A task name that is not one of `coopskill_envs.list_envs()`."""
+
+    def __init__(self, name: object, names: Sequence[str]) -> None:
+        super().__init__(f"task must be one of {list(names)}, got {name!r}")
+
+
 class UnknownAgentError(ValueError, KeyError):
     """An agent name that the env does not have."""
 
