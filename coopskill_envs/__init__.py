@@ -12,14 +12,21 @@ are registered and defined by :mod:`baselines`, which builds on this package.
 from __future__ import annotations
 
 import importlib
+import pkgutil
+import re
 from types import ModuleType
 
 from coopskill_envs.core.errors import UnknownEnvError
 
 __version__ = "0.1.0"
 
-#: Public tasks, by versioned module name. A new task joins the test suite by being listed here.
-_ENV_MODULES = ("two_ant_reach_v0", "two_ant_bar_push_v0", "two_manipulator_bar_push_v0")
+#: Public tasks: every versioned module ``<task>_v<N>`` of this package, by name. A new task is
+#: its module in `coopskill_envs.tasks` plus its versioned module here; it then joins the
+#: registries, the test suite and the env cards without being listed anywhere else.
+_ENV_MODULES = tuple(sorted(
+    info.name for info in pkgutil.iter_modules(__path__)
+    if not info.ispkg and re.fullmatch(r"[a-z0-9_]+_v\d+", info.name)
+))
 
 #: Registry namespace used with PettingZoo's (and Gymnasium's) registries.
 NAMESPACE = "coopskill"
