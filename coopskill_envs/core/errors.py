@@ -16,6 +16,10 @@ class UnknownEnvError(ValueError):
         super().__init__(f"task must be one of {list(names)}, got {name!r}")
 
 
+class PolicyError(ValueError):
+    """A policy that cannot be made: an unknown name, or a file no loader reads or that does not fit."""
+
+
 class UnknownAgentError(ValueError, KeyError):
     """An agent name that the env does not have."""
 
@@ -24,7 +28,3 @@ class UnknownAgentError(ValueError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise print the message in quotes
         return str(self.args[0])
-
-
-class PolicyError(ValueError):
-    """A policy that cannot be made: an unknown name, or a file no loader reads or that does not fit."""
