@@ -70,10 +70,15 @@ def check_action_scale(action_scale: float | None) -> float | None:
 
 
 def default_primitive(robot_kind: str):
-    """The primitive shipped for a kind of robot (``"ant"``, ``"arm"``)."""
+    """The primitive shipped for a kind of robot (``"ant"``, ``"arm"``): its spec's default."""
     import primitives
+    from primitives.robots import shipped_primitive
 
-    return primitives.load(robot_kind)
+    path = shipped_primitive(robot_kind)
+    if path is None:
+        raise PrimitiveMismatchError(f"no primitive is shipped for robot kind {robot_kind!r} (its "
+                                     "RobotSpec lists none); pass primitives=")
+    return primitives.load(path)
 
 
 class SkillHierarchyEnv(TaskGoalEnv):

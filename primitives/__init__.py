@@ -2,9 +2,8 @@
 
 ``primitives.load("ant")`` returns the shipped, frozen primitive (a :class:`SkillPolicy`);
 ``python -m primitives.train`` trains new ones and ``python -m primitives.evaluate`` measures
-their coverage. The objectives (one module each) and their terms live in
-:mod:`primitives.objectives`, the fused update in :mod:`primitives.agent`, the configuration in
-:mod:`primitives.config`.
+their coverage. The objective terms live in :mod:`primitives.objectives`, the fused update in
+:mod:`primitives.agent`, the configuration in :mod:`primitives.config`.
 """
 
 from primitives.policy import SkillPolicy, load, shipped_weights

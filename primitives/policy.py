@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -71,13 +72,9 @@ class SkillPolicy:
                 f"obs_size={self.obs_size}, action_size={self.action_size})")
 
 
-def shipped_weights(name: str) -> Path:
-    """Path of a primitive shipped inside the package: a robot kind's default (its spec's first,
-    ``"ant"`` -> ``ant.pt``), else the weight file named ``<name>.pt`` (``"ant_diayn"``)."""
-    from primitives.robots import ROBOTS, shipped_primitive, weights_dir
-
-    default = shipped_primitive(name) if name in ROBOTS else None
-    return default if default is not None else weights_dir() / f"{name}.pt"
+def shipped_weights(robot: str) -> Path:
+    """Path of the primitive shipped for ``robot`` inside the package."""
+    return Path(str(resources.files("primitives") / "weights" / f"{robot}.pt"))
 
 
 def load(robot_or_path: str | os.PathLike) -> SkillPolicy:
