@@ -20,17 +20,21 @@ import csv
 import dataclasses
 import json
 from collections import defaultdict
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import tyro
 
-import coopskill_envs
-from baselines import flat_her, flat_marl, hier_her, random_skills
+from baselines import flat_her, flat_marl, hier_her, hier_her_diayn, random_skills
+from baselines.method import Budget, Method
 
-METHODS = ("hier_her", "hier_her_diayn", "flat_her", "flat_marl", "random_skills")
+#: The methods, by name: each module's `METHOD` (`baselines.method`). A new method is added here.
+METHODS: dict[str, Method] = {
+    method.name: method
+    for method in (hier_her.METHOD, hier_her_diayn.METHOD, flat_her.METHOD, flat_marl.METHOD,
+                   random_skills.METHOD)
+}
 
 
 @dataclasses.dataclass
@@ -39,7 +43,7 @@ class CompareConfig:
 
     tasks: tuple[str, ...] = ("two_ant_reach_v0",)
     """tasks to compare on"""
-    methods: tuple[str, ...] = METHODS
+    methods: tuple[str, ...] = tuple(METHODS)
     """methods to run (see the module docstring)"""
     seeds: tuple[int, ...] = (0, 1, 2)
     """training seeds per method and task"""
@@ -67,63 +71,13 @@ class CompareConfig:
         if self.low_level_steps < self.skill_interval * self.evaluations:
             raise ValueError("low_level_steps must allow at least one skill choice per evaluation")
 
-
-def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callable[[], dict[str, Any]]:
-    meta_steps = config.low_level_steps // config.skill_interval
-    # HER samples only from finished episodes, so learning starts after the first one at least.
-    episode_low_level = coopskill_envs.load_env_module(task).raw_env().max_cycles
-    episode_meta = -(-episode_low_level // config.skill_interval)
-    common = {"task": task, "seed": seed, "eval_episodes": config.eval_episodes, "out": config.out,
-              "progress_bar": False}
-    if method in ("hier_her", "hier_her_diayn"):
-        cfg = hier_her.HierHerConfig(
-            **common, timesteps=meta_steps, skill_interval=config.skill_interval,
-            eval_freq=max(1, meta_steps // config.evaluations),
-            learning_starts=min(1_000, max(meta_steps // 10, episode_meta + 1)),
-            primitives="shipped" if method == "hier_her" else str(_diayn_primitive(task)),
-        )
-        if method == "hier_her_diayn":
-            cfg = dataclasses.replace(cfg, out=config.out / "diayn")
-        return lambda: hier_her.train(cfg)
-    if method == "flat_her":
-        cfg = flat_her.FlatHerConfig(
-            **common, timesteps=config.low_level_steps,
-            eval_freq=max(1, config.low_level_steps // config.evaluations),
-            learning_starts=min(10_000, max(config.low_level_steps // 10, episode_low_level + 1)),
-            train_freq=config.skill_interval,  # as many updates as the hierarchy's skill choices
-        )
-        return lambda: flat_her.train(cfg)
-    if method == "flat_marl":
-        cfg = flat_marl.FlatMarlConfig(
-            **{**common, "out": config.out / "flat_marl"}, timesteps=config.low_level_steps,
-            eval_freq=max(1, config.low_level_steps // config.evaluations),
-        )
-        return lambda: flat_marl.train(cfg)
-    cfg = random_skills.RandomSkillsConfig(
-        task=task, seed=seed, skill_interval=config.skill_interval,
-        eval_episodes=config.eval_episodes, out=config.out,
-    )
-    return lambda: random_skills.run(cfg)
+    @property
+    def budget(self) -> Budget:
+        return Budget(self.low_level_steps, self.skill_interval, self.evaluations, self.eval_episodes)
 
 
-def _diayn_primitive(task: str) -> Path | None:
-    """The shipped DIAYN primitive for the task's robots: one kind of robot whose spec lists a
-    ``"diayn"`` primitive (only the ant), else None: ``hier_her_diayn`` does not apply to that task."""
-    from primitives.robots import shipped_primitive
-
-    kinds = {robot.kind for robot in coopskill_envs.load_env_module(task).raw_env().robots}
-    if len(kinds) != 1:
-        return None
-    path = shipped_primitive(kinds.pop(), "diayn")
-    return path if path is not None and path.is_file() else None
-
-
-def _summary_path(config: CompareConfig, method: str, task: str, seed: int) -> Path:
-    root = config.out / "diayn" if method == "hier_her_diayn" else config.out
-    if method == "flat_marl":  # its own run-dir rule, with the algorithm in the name
-        return flat_marl.FlatMarlConfig(task=task, seed=seed, out=root / "flat_marl").run_dir / "summary.json"
-    folder = "hier_her" if method == "hier_her_diayn" else method
-    return root / folder / f"{task}_s{seed}" / "summary.json"
+def _run_dir(config: CompareConfig, method: str, task: str, seed: int) -> Path:
+    return METHODS[method].make_config(task, seed, config.budget, config.out).run_dir
 
 
 def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
@@ -131,15 +85,17 @@ def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
     missing = []
     for task in config.tasks:
         for method in config.methods:
-            if method == "hier_her_diayn" and _diayn_primitive(task) is None:
-                print(f"{task} hier_her_diayn: no DIAYN primitive is shipped for its robots, skipped")
+            reason = METHODS[method].skip_reason(task)
+            if reason is not None:
+                print(f"{task} {method}: {reason}, skipped")
                 continue
             for seed in config.seeds:
-                path = _summary_path(config, method, task, seed)
+                method_config = METHODS[method].make_config(task, seed, config.budget, config.out)
+                path = method_config.run_dir / "summary.json"
                 if path.is_file():
                     summary = json.loads(path.read_text())
                 elif config.train_missing:
-                    summary = _runner(method, config, task, seed)()
+                    summary = METHODS[method].train(method_config)
                 else:
                     missing.append(f"{task} {method} seed {seed}")
                     continue
@@ -215,7 +171,7 @@ def write_plot(config: CompareConfig, results) -> None:
 
 
 def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarray | None:
-    path = _summary_path(config, method, task, seed).with_name("curve.csv")
+    path = _run_dir(config, method, task, seed) / "curve.csv"
     if not path.is_file():
         return None
     with open(path) as f:

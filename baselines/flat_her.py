@@ -17,12 +17,14 @@ development machine, about 1.5 hours per 150,000-step run (docs/results.md).
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any, ClassVar
 
 import tyro
 
 from baselines import sac_her
 from baselines.goal_env import JointActionGoalEnv
+from baselines.method import Budget, Method
 
 
 @dataclasses.dataclass
@@ -54,6 +56,22 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
     return sac_her.train(config, lambda **kw: make_env(config, **kw))
+
+
+def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatHerConfig:
+    """The comparison's run: the budget in task steps, one update per ``skill_interval`` of them
+    (the hierarchy's update count), learning from the first finished episode on at the latest."""
+    steps = budget.low_level_steps
+    return FlatHerConfig(
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress_bar=False,
+        timesteps=steps, eval_freq=max(1, steps // budget.evaluations),
+        learning_starts=min(10_000, max(steps // 10, budget.episode_steps(task) + 1)),
+        train_freq=budget.skill_interval,
+    )
+
+
+METHOD = Method("flat_her", compare_config, train)
+
 
 
 def main() -> None:

@@ -48,6 +48,7 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
+from baselines.method import Budget, Method
 from baselines.play import load_sb3_model
 
 
@@ -251,6 +252,19 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     result = evaluate(predict, env, episodes=config.eval_episodes)
     env.close()
     return dataclasses.asdict(result)
+
+
+def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlConfig:
+    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl``."""
+    steps = budget.low_level_steps
+    return FlatMarlConfig(
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out / "flat_marl",
+        progress_bar=False, timesteps=steps, eval_freq=max(1, steps // budget.evaluations),
+    )
+
+
+METHOD = Method("flat_marl", compare_config, train)
+
 
 
 def main() -> None:

@@ -16,12 +16,14 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 from typing import Any, ClassVar
 
 import tyro
 
 from baselines import sac_her
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
+from baselines.method import Budget, Method
 
 
 @dataclasses.dataclass
@@ -65,6 +67,23 @@ def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
 
 def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
     return sac_her.evaluate_saved(config, lambda **kw: make_env(config, primitives=primitives, **kw))
+
+
+def compare_config(task: str, seed: int, budget: Budget, out: Path) -> HierHerConfig:
+    """The comparison's run: the budget in skill choices, learning from the first finished episode
+    on at the latest (HER samples only from finished episodes)."""
+    choices = budget.low_level_steps // budget.skill_interval
+    episode = -(-budget.episode_steps(task) // budget.skill_interval)
+    return HierHerConfig(
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress_bar=False,
+        timesteps=choices, skill_interval=budget.skill_interval,
+        eval_freq=max(1, choices // budget.evaluations),
+        learning_starts=min(1_000, max(choices // 10, episode + 1)),
+    )
+
+
+METHOD = Method("hier_her", compare_config, train)
+
 
 
 def main() -> None:

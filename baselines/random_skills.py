@@ -19,6 +19,7 @@ import tyro
 import coopskill_envs
 from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
+from baselines.method import Budget, Method
 
 
 @dataclasses.dataclass
@@ -50,6 +51,10 @@ class RandomSkillsConfig:
             raise ValueError("skill_interval and eval_episodes must be positive")
         check_action_scale(self.action_scale)
 
+    @property
+    def run_dir(self) -> Path:
+        return self.out / self.method / f"{self.task}_s{self.seed}"
+
 
 def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]:
     if primitives is None and config.primitives != "shipped":
@@ -73,10 +78,20 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         "low_level_steps": 0, "gradient_steps": 0, "wall_time_s": 0.0,
         "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
     }
-    run_dir = config.out / config.method / f"{config.task}_s{config.seed}"
+    run_dir = config.run_dir
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
     return summary
+
+
+def compare_config(task: str, seed: int, budget: Budget, out: Path) -> RandomSkillsConfig:
+    """The comparison's evaluation: no training, the hierarchy's skill interval."""
+    return RandomSkillsConfig(task=task, seed=seed, skill_interval=budget.skill_interval,
+                              eval_episodes=budget.eval_episodes, out=out)
+
+
+METHOD = Method("random_skills", compare_config, run)
+
 
 
 def main() -> None:

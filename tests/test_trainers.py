@@ -150,9 +150,10 @@ def test_compare_rejects_unknown_method():
 
 def test_compare_skips_the_diayn_hierarchy_where_no_diayn_primitive_is_shipped(tmp_path):
     from baselines import compare
+    from baselines.hier_her_diayn import diayn_primitive
 
-    assert compare._diayn_primitive("two_ant_reach_v0").name == "ant_diayn.pt"
-    assert compare._diayn_primitive("two_manipulator_bar_push_v0") is None
+    assert diayn_primitive("two_ant_reach_v0").name == "ant_diayn.pt"
+    assert diayn_primitive("two_manipulator_bar_push_v0") is None
     config = compare.CompareConfig(
         tasks=("two_manipulator_bar_push_v0",), methods=("hier_her_diayn", "random_skills"), seeds=(0,),
         eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",

@@ -1,0 +1,45 @@
+"""Each method module exports one `METHOD` that `baselines.compare` iterates."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+
+from baselines import compare
+from baselines.method import Budget, Method
+
+BUDGET = Budget(low_level_steps=20_000, skill_interval=10, evaluations=4, eval_episodes=3)
+
+
+def test_every_method_has_its_own_run_folder(tmp_path):
+    folders = {}
+    for name, method in compare.METHODS.items():
+        assert isinstance(method, Method) and method.name == name
+        config = method.make_config("two_ant_reach_v0", 1, BUDGET, tmp_path)
+        assert config.task == "two_ant_reach_v0" and config.seed == 1
+        assert Path(config.run_dir).is_relative_to(tmp_path)
+        folders[name] = config.run_dir
+    assert len(set(folders.values())) == len(folders), folders
+
+
+def test_the_hierarchy_and_the_flat_baseline_get_the_same_budget(tmp_path):
+    hier = compare.METHODS["hier_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
+    flat = compare.METHODS["flat_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
+    assert hier.timesteps * hier.skill_interval == flat.timesteps == BUDGET.low_level_steps
+    # As many gradient steps: one per skill choice, one per skill_interval task steps.
+    assert hier.timesteps // hier.train_freq == flat.timesteps // flat.train_freq
+
+
+def test_a_method_that_does_not_apply_is_skipped_with_its_reason(tmp_path, capsys):
+    calls = []
+    method = Method("never", lambda task, seed, budget, out: calls.append(task),
+                    train=lambda config: {}, skip_reason=lambda task: "not for this task")
+    config = compare.CompareConfig(methods=("random_skills",), seeds=(0,), eval_episodes=1, out=tmp_path,
+                                   table=tmp_path / "t.md", plot=tmp_path / "p.png")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setitem(compare.METHODS, "never", method)
+        results = compare.run(dataclasses.replace(config, methods=("never", "random_skills")))
+    assert set(results) == {("two_ant_reach_v0", "random_skills")} and calls == []
+    assert "two_ant_reach_v0 never: not for this task, skipped" in capsys.readouterr().out
