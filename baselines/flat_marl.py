@@ -11,7 +11,7 @@ observation every env step with the same network (parameter sharing), learning f
 success reward alone. PettingZoo -> SuperSuit -> SB3: ``pettingzoo_env_to_vec_env_v1`` makes each
 agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies (in worker
 processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
-``--vectorization batched`` the copies are `coopskill_envs.vector_sb3.BatchedVecEnv` instead (one
+``--vectorization batched`` the copies are `baselines.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
 
 ``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
@@ -48,7 +48,8 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
-from coopskill_envs.play import load_sb3_model
+from baselines.method import Budget, Method
+from baselines.play import load_sb3_model
 
 
 @dataclasses.dataclass
@@ -66,7 +67,7 @@ class FlatMarlConfig:
     num_copies: int = 8
     """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
     vectorization: Literal["supersuit", "batched"] = "supersuit"
-    """supersuit: concat_vec_envs_v1; batched: coopskill_envs.vector_sb3 (threads, one process)"""
+    """supersuit: concat_vec_envs_v1; batched: baselines.vector_sb3 (threads, one process)"""
     num_cpus: int = 0
     """supersuit: worker processes for the copies (0: all in this process)"""
     num_threads: int = 1
@@ -107,8 +108,7 @@ class FlatMarlConfig:
     """torch intra-op threads (1 is fastest for these small networks)"""
 
     def __post_init__(self) -> None:
-        if self.task not in coopskill_envs.list_envs():
-            raise ValueError(f"task must be one of {coopskill_envs.list_envs()}, got {self.task!r}")
+        coopskill_envs.check_env_name(self.task)
         for name in ("timesteps", "num_copies", "num_threads", "batch_size", "net_width", "n_steps",
                      "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "torch_threads"):
             if getattr(self, name) <= 0:
@@ -172,7 +172,7 @@ class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
 def make_vec_env(config: FlatMarlConfig) -> VecEnv:
     """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched."""
     if config.vectorization == "batched":
-        from coopskill_envs.vector_sb3 import BatchedVecEnv
+        from baselines.vector_sb3 import BatchedVecEnv
 
         venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
                              **config.task_kwargs)
@@ -252,6 +252,19 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     result = evaluate(predict, env, episodes=config.eval_episodes)
     env.close()
     return dataclasses.asdict(result)
+
+
+def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlConfig:
+    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl``."""
+    steps = budget.low_level_steps
+    return FlatMarlConfig(
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out / "flat_marl",
+        progress_bar=False, timesteps=steps, eval_freq=max(1, steps // budget.evaluations),
+    )
+
+
+METHOD = Method("flat_marl", compare_config, train)
+
 
 
 def main() -> None:

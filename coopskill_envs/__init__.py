@@ -3,17 +3,30 @@
 Every task is a PettingZoo `ParallelEnv` with a versioned module (``two_ant_reach_v0``) that
 exports ``parallel_env``, ``env`` (AEC) and ``raw_env``. :func:`list_envs` names them; where the
 installed PettingZoo has a registry, they are registered there as ``coopskill/<name>-v<N>``.
+
+This package depends on no trainer: importing it loads neither torch, Stable-Baselines3 nor
+:mod:`baselines`. The skill-hierarchy envs (``coopskill/<Task>Skills-v0``) and the SB3 adapters
+are registered and defined by :mod:`baselines`, which builds on this package.
 """
 
 from __future__ import annotations
 
 import importlib
+import pkgutil
+import re
 from types import ModuleType
+
+from coopskill_envs.core.errors import UnknownEnvError
 
 __version__ = "0.1.0"
 
-#: Public tasks, by versioned module name. A new task joins the test suite by being listed here.
-_ENV_MODULES = ("two_ant_reach_v0", "two_ant_bar_push_v0", "two_manipulator_bar_push_v0")
+#: Public tasks: every versioned module ``<task>_v<N>`` of this package, by name. A new task is
+#: its module in `coopskill_envs.tasks` plus its versioned module here; it then joins the
+#: registries, the test suite and the env cards without being listed anywhere else.
+_ENV_MODULES = tuple(sorted(
+    info.name for info in pkgutil.iter_modules(__path__)
+    if not info.ispkg and re.fullmatch(r"[a-z0-9_]+_v\d+", info.name)
+))
 
 #: Registry namespace used with PettingZoo's (and Gymnasium's) registries.
 NAMESPACE = "coopskill"
@@ -24,11 +37,16 @@ def list_envs() -> list[str]:
     return list(_ENV_MODULES)
 
 
+def check_env_name(name: str) -> str:
+    """``name`` itself if it names a public task; else an `UnknownEnvError` (a ValueError) listing them."""
+    if name not in _ENV_MODULES:
+        raise UnknownEnvError(name, _ENV_MODULES)
+    return name
+
+
 def load_env_module(name: str) -> ModuleType:
     """The versioned module of a task (``parallel_env``, ``env``, ``raw_env``)."""
-    if name not in _ENV_MODULES:
-        raise ValueError(f"unknown env {name!r}, expected one of {list(_ENV_MODULES)}")
-    return importlib.import_module(f"{__name__}.{name}")
+    return importlib.import_module(f"{__name__}.{check_env_name(name)}")
 
 
 def registry_id(name: str) -> str:
@@ -50,27 +68,7 @@ def _register_with_pettingzoo() -> None:
             register("aec", env_id, entry_point=f"{module}:env")
 
 
-def hierarchy_env_id(name: str) -> str:
-    """Gymnasium id of a task's skill-hierarchy env:
-    ``two_ant_reach_v0`` -> ``coopskill/TwoAntReachSkills-v0``."""
-    base, _, version = name.rpartition("_v")
-    return f"{NAMESPACE}/{''.join(part.capitalize() for part in base.split('_'))}Skills-v{version}"
-
-
-def _register_hierarchy_envs() -> None:
-    import gymnasium
-
-    for name in _ENV_MODULES:
-        env_id = hierarchy_env_id(name)
-        if env_id not in gymnasium.registry:
-            # A string entry point: torch and the primitives load only when the env is made.
-            gymnasium.register(
-                env_id, entry_point="baselines.hierarchy:SkillHierarchyEnv", kwargs={"task": name}
-            )
-
-
 _register_with_pettingzoo()
-_register_hierarchy_envs()
 
 from coopskill_envs.skill_envs import register_skill_envs  # noqa: E402
 
@@ -80,4 +78,4 @@ for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name
 
-__all__ = ["NAMESPACE", "hierarchy_env_id", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]
+__all__ = ["NAMESPACE", "check_env_name", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]

@@ -90,7 +90,7 @@ def test_batched_arguments_are_checked():
         BatchedParallelEnv("two_ant_reach_v0", 0)
     with pytest.raises(ValueError, match="num_threads must be a positive integer"):
         BatchedParallelEnv("two_ant_reach_v0", 2, num_threads=0)
-    with pytest.raises(ValueError, match="unknown env"):
+    with pytest.raises(ValueError, match=r"task must be one of \[.*\], got"):
         BatchedParallelEnv("three_ant_dance_v0", 2)
     batch = BatchedParallelEnv("two_ant_reach_v0", 2, autoreset=False, max_cycles=1)
     with pytest.raises(RuntimeError, match="before reset"):
@@ -109,7 +109,7 @@ def test_sb3_vec_env_over_copies_and_agents():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecEnv
 
-    from coopskill_envs.vector_sb3 import BatchedVecEnv
+    from baselines.vector_sb3 import BatchedVecEnv
 
     venv = BatchedVecEnv("two_ant_reach_v0", 3, num_threads=2, max_cycles=10)
     assert isinstance(venv, VecEnv) and venv.num_envs == 6
