@@ -6,18 +6,18 @@ which skill env it trains in, what its coverage metric bins, which primitives ar
 
 from __future__ import annotations
 
-from importlib import resources
 from pathlib import Path
 
 from coopskill_envs.robots import RobotSpec, robot_spec, robot_specs
+from primitives import checkpoint
 
 #: Every robot kind's spec, by kind: the trainer's ``--robot`` choices.
 ROBOTS: dict[str, RobotSpec] = robot_specs()
 
 
 def weights_dir() -> Path:
-    """The folder of the shipped weight files inside the package."""
-    return Path(str(resources.files("primitives") / "weights"))
+    """The folder of the shipped weight files inside the package (the manifest's folder)."""
+    return checkpoint.shipped_weights_dir()
 
 
 def shipped_primitive(kind: str, objective: str | None = None) -> Path | None:
