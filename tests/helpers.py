@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 from typing import Any
 
+import mujoco
 import numpy as np
 
 
@@ -16,6 +17,17 @@ def random_actions(env, rng: np.random.Generator) -> dict[str, np.ndarray]:
         )
         for agent in env.agents
     }
+
+
+def move_robots_to(env, positions) -> None:
+    """Put each robot's base x-y at ``positions`` (agent order), as if it had walked there.
+
+    A reset cannot start an episode solved (goals on the start are refused), so the tests of what
+    success does put the team on the goals this way.
+    """
+    for robot, xy in zip(env.robots, positions):
+        env.data.qpos[robot.qpos_index[:2]] = xy
+    mujoco.mj_forward(env.model, env.data)
 
 
 def info_fingerprint(info: dict[str, Any]) -> list:

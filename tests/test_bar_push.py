@@ -111,10 +111,16 @@ def test_heading_is_defined_modulo_pi(make):
     env = make()
     env.reset(seed=0)
     x, y, h = env.bar_pose()
-    _, infos = env.reset(seed=0, options={"goal": (x, y, h + math.pi)})
+    # A goal on the start itself is refused (the episode would start solved), so the goal turned
+    # by pi lies ahead of the bar; the heading is what is under test.
+    ahead = h + env.push_direction
+    distance = env.goal_distance[0]
+    goal = (x + distance * math.cos(ahead), y + distance * math.sin(ahead), h + math.pi)
+    _, infos = env.reset(seed=0, options={"goal": goal})
     assert infos[env.possible_agents[0]]["heading_error"] == pytest.approx(0.0, abs=1e-6)
     assert np.allclose(env.desired_goal()[2:], env.achieved_goal()[2:], atol=1e-6)
-    assert env.compute_reward(env.achieved_goal(), env.desired_goal(), None) == 1.0
+    achieved = np.concatenate((env.desired_goal()[:2], env.achieved_goal()[2:]))
+    assert env.compute_reward(achieved, env.desired_goal(), None) == 1.0
     env.close()
 
 

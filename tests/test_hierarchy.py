@@ -6,7 +6,7 @@ import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gymnasium_check_env
-from helpers import LinearPrimitive
+from helpers import LinearPrimitive, move_robots_to
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import coopskill_envs
@@ -80,8 +80,9 @@ def test_reward_equals_compute_reward_and_truncates_at_task_limit():
 def test_success_gives_reward_and_optionally_terminates():
     for terminate in (False, True):
         env = make(terminate_on_success=terminate)
-        starts = env.task.start_positions.copy()
-        env.reset(seed=0, options={"goals": starts})
+        goals = np.array([[2.0, 2.0], [-2.0, -2.0]])
+        env.reset(seed=0, options={"goals": goals})
+        move_robots_to(env.task, goals)
         _, reward, terminated, truncated, info = env.step(np.zeros(4, np.float32))
         assert info["success_during_interval"]
         if terminate:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import move_robots_to
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -31,9 +32,10 @@ def test_goals_respect_the_sampling_constraints():
 @pytest.mark.parametrize("swap", [False, True])
 def test_success_when_each_goal_has_its_own_ant(swap):
     env = two_ant_reach_v0.parallel_env()
-    starts = env.start_positions[::-1] if swap else env.start_positions
-    _, infos = env.reset(seed=0, options={"goals": starts.copy()})
-    assert infos["ant_0"]["is_success"]
+    goals = np.array([[2.0, 2.0], [-2.0, -2.0]])
+    _, infos = env.reset(seed=0, options={"goals": goals})
+    assert not infos["ant_0"]["is_success"]
+    move_robots_to(env, goals[::-1] if swap else goals)
     _, rewards, terminations, truncations, infos = env.step(_zero_actions(env))
     assert rewards == {"ant_0": 1.0, "ant_1": 1.0}
     assert all(terminations.values()) and not any(truncations.values())
@@ -55,7 +57,9 @@ def test_one_ant_on_both_goals_is_not_success():
 
 def test_without_termination_reward_repeats_every_step():
     env = two_ant_reach_v0.parallel_env(terminate_on_success=False, max_cycles=5)
-    env.reset(seed=0, options={"goals": env.start_positions.copy()})
+    goals = np.array([[2.0, 2.0], [-2.0, -2.0]])
+    env.reset(seed=0, options={"goals": goals})
+    move_robots_to(env, goals)
     total = 0.0
     while env.agents:
         _, rewards, terminations, _, _ = env.step(_zero_actions(env))

@@ -1,4 +1,8 @@
-"""Exceptions raised for bad input; all are `ValueError` subclasses so callers can catch either."""
+"""Exceptions raised for bad input; all are `ValueError` subclasses so callers can catch either.
+
+The reset errors that are about a *type* (an ``options`` that is not a mapping, a goal given as a
+string) are also `TypeError` subclasses, so ``except TypeError`` catches them too.
+"""
 
 from __future__ import annotations
 
@@ -6,7 +10,7 @@ from collections.abc import Sequence
 
 
 class ActionError(ValueError):
-    """An action that is missing, of the wrong shape or dtype, or not finite."""
+    """An action that is missing, of the wrong type, shape or dtype, or not finite."""
 
 
 class UnknownAgentError(ValueError, KeyError):
@@ -17,3 +21,22 @@ class UnknownAgentError(ValueError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise print the message in quotes
         return str(self.args[0])
+
+
+class ResetError(ValueError):
+    """A ``reset`` argument that the env refuses; raised before the env changes in any way, so the
+    episode that was running goes on as if ``reset`` had not been called."""
+
+
+class ResetTypeError(ResetError, TypeError):
+    """A ``seed`` or ``options`` of the wrong type (``options`` must be ``None`` or a mapping)."""
+
+
+class ResetOptionError(ResetError):
+    """A known ``options`` key whose value is refused: its shape, a non-finite number, a pose
+    outside the arena, or a goal that the start state already reaches."""
+
+
+class ResetOptionTypeError(ResetOptionError, ResetTypeError):
+    """A known ``options`` key whose value is not made of real numbers (a string, a mapping,
+    complex numbers, booleans, ``None``, ...)."""

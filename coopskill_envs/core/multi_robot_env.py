@@ -6,6 +6,10 @@ sparse reward and for Hindsight Experience Replay, and its diagnostics. This bas
 is the same for all tasks:
 
 * the model is composed and compiled once per env instance; ``reset`` resets the `MjData`;
+* ``reset`` checks ``seed`` (``None`` or an int >= 0), ``options`` (``None`` or a mapping; keys
+  the task does not know are ignored, Gymnasium's convention) and the task's known keys
+  (``_parse_options``) before it changes anything: a refused reset raises a
+  `~coopskill_envs.core.errors.ResetError` and leaves the env, its RNG and its episode as they were;
 * ``step`` validates every action *before* touching the simulation, clips finite out-of-range
   values to the action space, writes all controls and advances ``frame_skip`` physics steps with
   one `mj_step` call. It runs in three phases, ``_pre_physics(actions)``, ``_physics()`` and
@@ -39,6 +43,7 @@ from pettingzoo import ParallelEnv
 
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError, UnknownAgentError
+from coopskill_envs.core.reset_checks import check_options, check_seed, describe, tensor_to_numpy
 from coopskill_envs.robots.base import Robot
 
 #: MuJoCo warnings that mean the state is no longer physical.
@@ -63,6 +68,29 @@ def instability_warning_count(warning_numbers: np.ndarray) -> int:
     """
     counts = warning_numbers.tolist()  # seven small ints: cheaper than any numpy reduction
     return counts[_BAD_QPOS] + counts[_BAD_QVEL] + counts[_BAD_QACC]
+
+
+def action_array(agent: str, action: Any, expected: tuple[int, ...]) -> np.ndarray:
+    """An action that is not a numpy array, as one: torch tensors (also those that require grad,
+    on any device, or bfloat16), numpy scalars, lists and other array-likes.
+
+    Raises `ActionError` naming ``agent`` for a string, ``None``, a mapping, a ragged nesting of
+    sequences or anything else numpy cannot make a plain array of; dtypes are checked by the caller.
+    """
+    if action is None or isinstance(action, (str, bytes, Mapping)):
+        raise ActionError(
+            f"agent {agent!r}: action is {describe(action)}, expected an array of shape {expected} "
+            "of real numbers"
+        )
+    try:
+        array = tensor_to_numpy(action)
+        return np.asarray(action) if array is None else array
+    except (ValueError, TypeError, RuntimeError, NotImplementedError) as error:
+        # numpy's own words ("inhomogeneous shape after 1 dimensions") say what is wrong.
+        raise ActionError(
+            f"agent {agent!r}: action {describe(action)} is not an array of shape {expected} "
+            f"of real numbers ({error})"
+        ) from None
 
 
 def render_in_own_context(renderer, render_mode: str) -> np.ndarray | None:
@@ -216,9 +244,22 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     def task_state_size(self) -> int:
         """Length of the task part of :meth:`state` (after qpos and qvel): the desired goal."""
 
+    def _parse_options(self, options: Mapping[str, Any]) -> Any:
+        """Check the task's known ``reset`` option keys and return them in the form that
+        `_initialize_episode` takes; other keys are ignored.
+
+        Called before anything is reset, so it must only read: a bad value raises a
+        `~coopskill_envs.core.errors.ResetOptionError` (or its `TypeError` flavour) while the env
+        is still as it was. A task without options keeps this default, which returns ``None``.
+        """
+        return None
+
     @abc.abstractmethod
-    def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
-        """Sample goals and object poses, and write non-robot initial state into :attr:`data`."""
+    def _initialize_episode(self, rng: np.random.Generator, parsed_options: Any) -> None:
+        """Sample goals and object poses, and write non-robot initial state into :attr:`data`.
+
+        ``parsed_options`` is what `_parse_options` returned; this hook must not raise for it.
+        """
 
     @abc.abstractmethod
     def _task_observations(self) -> np.ndarray:
@@ -276,12 +317,15 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     def reset(
         self, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        # Everything that can be refused is checked before the RNG, the data or the model change.
+        seed = check_seed(seed)
+        parsed_options = self._parse_options(check_options(options))
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         mujoco.mj_resetData(self.model, self.data)
         for robot in self.robots:
             robot.reset(self.model, self.data, self._np_random)
-        self._initialize_episode(self._np_random, options or {})
+        self._initialize_episode(self._np_random, parsed_options)
         mujoco.mj_forward(self.model, self.data)
         self._warning_counts = self._instability_warning_count()
         self._cycle = 0
@@ -449,7 +493,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         for i, agent in enumerate(self.possible_agents):
             action = actions[agent]
             if type(action) is not np.ndarray:
-                action = np.asarray(action)
+                action = action_array(agent, action, expected)
             if action.shape != expected:
                 raise ActionError(
                     f"agent {agent!r}: action has shape {action.shape}, expected {expected}"
@@ -465,10 +509,10 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         # Python sum of the few numbers costs a fifth of numpy's reduction machinery.
         values = buffer.ravel().tolist()
         if not math.isfinite(sum(values)) and not np.isfinite(buffer).all():
-            bad = self.possible_agents[int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])]
+            bad = int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])
             raise ActionError(
-                f"agent {bad!r}: action has non-finite values "
-                f"{np.asarray(actions[bad]).tolist()}, expected finite numbers"
+                f"agent {self.possible_agents[bad]!r}: action has non-finite values "
+                f"{buffer[bad].tolist()}, expected finite numbers"
             )
         # Learnt policies (tanh-squashed) stay in range: two comparisons skip two numpy calls.
         if min(values) < self._action_floor or max(values) > self._action_ceiling:

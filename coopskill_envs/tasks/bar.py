@@ -30,16 +30,19 @@ info (a goal env's, or the first agent's) holds the cooperation diagnostic.
 
 from __future__ import annotations
 
+import abc
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import mujoco
 import numpy as np
 
 from coopskill_envs.core.checks import check_non_negative, check_positive
+from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.core.reset_checks import real_array
 from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
 
 #: Length of the goal view: bar centre x-y, then cos and sin of twice the heading.
@@ -58,6 +61,8 @@ _GOAL_COLOR = [0.2, 0.8, 0.3, 0.35]
 #: Contact sensor settings: data = force only (bit 1), reduce = netforce (3), one slot.
 _CONTACT_DATA_FORCE = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
 _CONTACT_REDUCE_NETFORCE = 3
+#: Rounding allowance of the start-solved check of a given goal (the pose goes through a quaternion).
+_SOLVED_SLACK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -197,6 +202,49 @@ def check_range(name: str, value: Any) -> tuple[float, float]:
     return low, high
 
 
+@dataclass(frozen=True)
+class DiscRegion:
+    """A disc of the floor: where the bar of a pose given in ``reset``'s options must lie."""
+
+    radius: float
+    """Radius around the origin, metres."""
+
+    def contains(self, points: np.ndarray) -> bool:
+        """Whether every ``(..., 2)`` x-y point is in the disc."""
+        return bool((np.hypot(points[..., 0], points[..., 1]) <= self.radius).all())
+
+    def __str__(self) -> str:
+        return f"within {self.radius:.4g} m of the origin"
+
+
+@dataclass(frozen=True)
+class RectangleRegion:
+    """An axis-aligned rectangle (a table top): where the bar of a pose given in ``reset``'s
+    options must lie."""
+
+    low: tuple[float, float]
+    """Smallest x and y, metres."""
+    high: tuple[float, float]
+    """Largest x and y, metres."""
+
+    def contains(self, points: np.ndarray) -> bool:
+        """Whether every ``(..., 2)`` x-y point is in the rectangle."""
+        return bool(((points >= self.low) & (points <= self.high)).all())
+
+    def __str__(self) -> str:
+        return (f"on the table (x in [{self.low[0]:.4g}, {self.high[0]:.4g}] m, y in "
+                f"[{self.low[1]:.4g}, {self.high[1]:.4g}] m)")
+
+
+class BarOptions(NamedTuple):
+    """The bar tasks' ``reset`` options, checked: each pose ``(x, y, heading)`` or ``None``."""
+
+    bar: np.ndarray | None
+    """The bar's start pose (else the nominal one plus noise)."""
+    goal: np.ndarray | None
+    """The goal pose (else sampled ahead of the start)."""
+
+
 class BarPushEnv(MultiRobotEnv):
     """Shared rules of the bar-push tasks; a subclass builds the arena and places the robots.
 
@@ -263,6 +311,12 @@ class BarPushEnv(MultiRobotEnv):
         self._impulse = np.zeros(len(robots))
         super().__init__(robots=robots, **base_kwargs)
 
+    @property
+    @abc.abstractmethod
+    def pose_region(self) -> DiscRegion | RectangleRegion:
+        """Where the whole bar of a pose given in ``reset``'s options must lie: the region that
+        the task's own start and goal poses are drawn in."""
+
     # --- scene ----------------------------------------------------------------------------
     def _add_bar(self, scene: mujoco.MjSpec) -> None:
         """Add the bar, its goal marker and one contact sensor per robot; call in `_build_scene`."""
@@ -300,17 +354,68 @@ class BarPushEnv(MultiRobotEnv):
         return BAR_GOAL_SIZE
 
     # --- episode ----------------------------------------------------------------------------
-    def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
-        if "bar" in options:
-            start = _check_pose("options['bar']", options["bar"])
+    def _parse_options(self, options: Mapping[str, Any]) -> BarOptions:
+        """``options["bar"]`` and ``options["goal"]``, checked; see :class:`BarOptions`."""
+        bar = self._parse_pose(options, "bar")
+        goal = self._parse_pose(options, "goal")
+        if goal is not None:
+            # The start pose is exact when given, else the nominal one plus noise of at most
+            # bar_start_noise (in x and in y, and in heading).
+            start, (xy_noise, heading_noise) = (
+                (self.bar_start, self.bar_start_noise) if bar is None else (bar, (0.0, 0.0))
+            )
+            reach = self.position_tolerance + math.sqrt(2.0) * xy_noise + _SOLVED_SLACK
+            turn = self.heading_tolerance + heading_noise + _SOLVED_SLACK
+            start_view = np.concatenate((start[:2], heading_features(start[2])))
+            goal_view = np.concatenate((goal[:2], heading_features(goal[2])))
+            close = centre_distance(start_view, goal_view) <= reach
+            if close and heading_error(start_view, goal_view) <= turn:
+                given = "options['bar']" if bar is not None else "pose"
+                raise ResetOptionError(
+                    f"options['goal']: expected a goal pose that the bar's start {given} "
+                    f"{np.round(start, 6).tolist()} does not already reach (its centre more than "
+                    f"{reach:.4g} m away or its heading more than {turn:.4g} rad off, modulo pi: the "
+                    f"tolerances plus the start noise), got {goal.tolist()}: the episode would start solved"
+                )
+        return BarOptions(bar=bar, goal=goal)
+
+    def _parse_pose(self, options: Mapping[str, Any], key: str) -> np.ndarray | None:
+        if key not in options:
+            return None
+        expected = (
+            f"an (x, y, heading) triple of finite real numbers (metres, radians, |heading| <= 2 pi) "
+            f"with the whole bar {self.pose_region}"
+        )
+        pose = real_array(key, options[key], (3,), expected)
+        if abs(pose[2]) > 2.0 * math.pi:
+            raise ResetOptionError(
+                f"options[{key!r}]: expected {expected}, got {pose.tolist()}, a heading beyond 2 pi"
+            )
+        if not self.pose_region.contains(self.footprint(pose)):
+            raise ResetOptionError(
+                f"options[{key!r}]: expected {expected}, got {pose.tolist()}, a bar with corners at "
+                f"{np.round(self.footprint(pose), 3).tolist()}"
+            )
+        return pose
+
+    def footprint(self, pose: np.ndarray) -> np.ndarray:
+        """``(4, 2)``: x-y of the corners of the bar's footprint at ``pose`` ``(x, y, heading)``."""
+        x, y, heading = (float(v) for v in pose)
+        along = 0.5 * self.bar.length * np.array([math.cos(heading), math.sin(heading)])
+        across = 0.5 * self.bar.width * np.array([-math.sin(heading), math.cos(heading)])
+        return np.array([x, y]) + np.array([along + across, along - across, -along - across, -along + across])
+
+    def _initialize_episode(self, rng: np.random.Generator, options: BarOptions) -> None:
+        if options.bar is not None:
+            start = options.bar
         else:
             xy_noise, heading_noise = self.bar_start_noise
             start = self.bar_start + np.array([
                 rng.uniform(-xy_noise, xy_noise), rng.uniform(-xy_noise, xy_noise),
                 rng.uniform(-heading_noise, heading_noise),
             ])
-        if "goal" in options:
-            self.goal_pose = _check_pose("options['goal']", options["goal"])
+        if options.goal is not None:
+            self.goal_pose = options.goal
         else:
             distance = rng.uniform(*self.goal_distance)
             turn = rng.uniform(-self.goal_heading_range, self.goal_heading_range)

@@ -85,6 +85,22 @@ facing the bar, with `Ant-v5`'s reset noise; by default each ant is 0.3 m in fro
 away from the ants), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
 heading)})` fixes the goal pose and `reset(options={"bar": (x, y, heading)})` the start pose.
 
+## Reset options
+`reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
+mapping. Keys other than the ones below are ignored (Gymnasium's convention).
+
+| key | value |
+|---|---|
+| `bar` | the bar's start pose `(x, y, heading)`, real numbers (a list, tuple or array; torch tensors too), metres and radians, with `abs(heading) <= 2 pi` and the whole bar (all four corners of its footprint) within `goal_distance[1]` + sqrt 2 `bar_start_noise[0]` + the bar's half diagonal of the origin (3.65 m at the defaults: every pose the task draws lies there). The start noise is then not applied. |
+| `goal` | the goal pose `(x, y, heading)`, the same rules. A goal that the start already reaches is refused: its centre within `position_tolerance` and its heading within `heading_tolerance` (modulo pi) of the start pose, each widened by the start noise when `bar` is not given (`bar_start_noise`, sqrt 2 times its x-y part). |
+
+Everything is checked before anything changes. A refused reset raises
+`coopskill_envs.core.ResetError` (a `ValueError`; `ResetTypeError`, also a `TypeError`, for a
+value of the wrong type, e.g. a string pose or an `options` that is not a mapping) naming the
+argument or key, what was expected and what came; the env, its random generator (a refused
+reset with a seed does not reseed) and the running episode are then exactly as before, and
+`step` carries on with that episode.
+
 ## Episode end
 * Terminated when the success condition holds and `terminate_on_success` is true.
 * Truncated after `max_cycles` steps, or at once if the physics becomes unstable; then
@@ -152,7 +168,7 @@ import numpy as np
 
 from coopskill_envs.arenas import floor_arena
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
-from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, check_range
+from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, DiscRegion, check_range
 
 #: Depth of the bar across its long axis, metres (a 0.2 m deep bar tipped over under random kicks).
 BAR_WIDTH = 0.3
@@ -239,6 +255,13 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
             width=width, height=height, camera_name="overview", render_preset=render_preset,
             ezpickle_kwargs=kwargs,
         )
+
+    @property
+    def pose_region(self) -> DiscRegion:
+        # Every corner of every pose the task draws: the farthest goal centre, its start noise,
+        # then the bar's half diagonal.
+        reach = self.goal_distance[1] + math.sqrt(2.0) * self.bar_start_noise[0]
+        return DiscRegion(reach + math.hypot(self.bar.length / 2.0, self.bar.width / 2.0))
 
     def _build_scene(self) -> mujoco.MjSpec:
         scene = floor_arena(view_radius=self._view_radius)

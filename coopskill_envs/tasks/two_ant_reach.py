@@ -57,6 +57,21 @@ hinges, then `ant_1`'s), `qvel` (28, same order), then goal 0 x-y and goal 1 x-y
 `min_goal_separation` to the other goal. `reset(options={"goals": [[x0, y0], [x1, y1]]})` sets the
 goals instead (evaluation on fixed layouts).
 
+## Reset options
+`reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
+mapping. Keys other than the ones below are ignored (Gymnasium's convention).
+
+| key | value |
+|---|---|
+| `goals` | `(2, 2)` real numbers (a nested list, tuple or array; torch tensors too), goal 0 x-y and goal 1 x-y in metres, each within `arena_radius` of the origin. They skip the sampler's `min_start_distance` and `min_goal_separation` rules, but goals that the start already reaches are refused: with each ant at its start, under the better assignment, both goals within `goal_tolerance` plus the reset noise's largest x-y shift (`reset_noise_scale` times sqrt 2). |
+
+Everything is checked before anything changes. A refused reset raises
+`coopskill_envs.core.ResetError` (a `ValueError`; `ResetTypeError`, also a `TypeError`, for a
+value of the wrong type, e.g. a string goal or an `options` that is not a mapping) naming the
+argument or key, what was expected and what came; the env, its random generator (a refused
+reset with a seed does not reseed) and the running episode are then exactly as before, and
+`step` carries on with that episode.
+
 ## Episode end
 * Terminated when the success condition holds and `terminate_on_success` is true.
 * Truncated after `max_cycles` steps, or at once if the physics becomes unstable (MuJoCo's bad
@@ -105,7 +120,9 @@ import numpy as np
 
 from coopskill_envs.arenas import add_goal_marker, floor_arena
 from coopskill_envs.core.checks import check_non_negative, check_positive
+from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.core.reset_checks import real_array
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
 
 _GOAL_COLORS = ([0.95, 0.35, 0.2, 0.6], [0.2, 0.55, 0.95, 0.6])
@@ -227,16 +244,35 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         return 4
 
     # --- episode --------------------------------------------------------------------------
-    def _initialize_episode(self, rng: np.random.Generator, options: Mapping[str, Any]) -> None:
-        if "goals" in options:
-            goals = np.asarray(options["goals"], dtype=np.float64)
-            if goals.shape != (2, 2) or not np.isfinite(goals).all():
-                raise ValueError(
-                    f"options['goals'] must be finite with shape (2, 2), got {goals.tolist()}"
-                )
-            self.goals = goals.copy()
-        else:
-            self.goals = self._sample_goals(rng)
+    def _parse_options(self, options: Mapping[str, Any]) -> np.ndarray | None:
+        """``options["goals"]`` as a checked ``(2, 2)`` array, or ``None`` to sample the goals."""
+        if "goals" not in options:
+            return None
+        expected = (
+            "a (2, 2) array of finite real numbers (x, y in metres, within arena_radius "
+            f"{self.arena_radius:g} m of the origin)"
+        )
+        goals = real_array("goals", options["goals"], (2, 2), expected)
+        radii = np.hypot(goals[:, 0], goals[:, 1])
+        if (radii > self.arena_radius).any():
+            raise ResetOptionError(
+                f"options['goals']: expected {expected}, got {goals.tolist()}, "
+                f"{radii.max():.4g} m from the origin"
+            )
+        # Reset noise moves each torso by up to reset_noise_scale in x and in y from its start.
+        reach = self.goal_tolerance + math.sqrt(2.0) * max(r.reset_noise_scale for r in self.robots)
+        squared = squared_assignment_distance(squared_pairwise_distances(self.start_positions, goals))
+        if squared <= reach * reach:
+            raise ResetOptionError(
+                f"options['goals']: expected goals that the ants' start does not already reach "
+                f"(under the better assignment, some goal more than {reach:.4g} m, goal_tolerance plus "
+                f"the reset noise, from its ant's start {self.start_positions.tolist()}), got "
+                f"{goals.tolist()}: the episode would start solved"
+            )
+        return goals
+
+    def _initialize_episode(self, rng: np.random.Generator, goals: np.ndarray | None) -> None:
+        self.goals = self._sample_goals(rng) if goals is None else goals
         for site, goal in zip(self._goal_sites, self.goals):
             self.model.site_pos[site, :2] = goal
         self._observation_source[self._goal_slots] = self.goals.ravel()

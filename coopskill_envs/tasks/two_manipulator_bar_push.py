@@ -70,6 +70,22 @@ uniform noise `bar_start_noise` (m, rad). The goal centre lies straight ahead of
 from the arms), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
 heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
 
+## Reset options
+`reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
+mapping. Keys other than the ones below are ignored (Gymnasium's convention).
+
+| key | value |
+|---|---|
+| `bar` | the bar's start pose `(x, y, heading)`, real numbers (a list, tuple or array; torch tensors too), metres and radians, with `abs(heading) <= 2 pi` and the whole bar (all four corners of its footprint) on the table top (x in [0.358, 0.958] m, y within `arm_spacing / 2` + 0.5 m of 0 at the defaults). The start noise is then not applied. |
+| `goal` | the goal pose `(x, y, heading)`, the same rules. A goal that the start already reaches is refused: its centre within `position_tolerance` and its heading within `heading_tolerance` (modulo pi) of the start pose, each widened by the start noise when `bar` is not given (`bar_start_noise`, sqrt 2 times its x-y part). |
+
+Everything is checked before anything changes. A refused reset raises
+`coopskill_envs.core.ResetError` (a `ValueError`; `ResetTypeError`, also a `TypeError`, for a
+value of the wrong type, e.g. a string pose or an `options` that is not a mapping) naming the
+argument or key, what was expected and what came; the env, its random generator (a refused
+reset with a seed does not reseed) and the running episode are then exactly as before, and
+`step` carries on with that episode.
+
 ## Episode end
 * Terminated when the success condition holds and `terminate_on_success` is true.
 * Truncated after `max_cycles` steps, or at once if the physics becomes unstable.
@@ -133,7 +149,7 @@ from coopskill_envs.robots.fetch import (
     Fetch,
     fetch_table_layout,
 )
-from coopskill_envs.tasks.bar import BarConfig, BarPushEnv
+from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, RectangleRegion
 
 #: Cross-section of the bar, metres (``FetchPush``'s block is 0.05 m).
 BAR_WIDTH = 0.05
@@ -203,6 +219,11 @@ class TwoManipulatorBarPushEnv(
             width=width, height=height, camera_name="overview", render_preset=render_preset,
             ezpickle_kwargs=kwargs,
         )
+
+    @property
+    def pose_region(self) -> RectangleRegion:
+        (x, y), (half_x, half_y, _) = self._table_center, self._table_half_size
+        return RectangleRegion(low=(x - half_x, y - half_y), high=(x + half_x, y + half_y))
 
     def _build_scene(self) -> mujoco.MjSpec:
         scene = table_arena(
