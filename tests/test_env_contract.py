@@ -410,3 +410,94 @@ def test_metadata(parallel_env):
     assert metadata["render_fps"] == round(1.0 / (parallel_env.model.opt.timestep * parallel_env.frame_skip))
     assert isinstance(parallel_env.model, mujoco.MjModel)
     assert isinstance(parallel_env.state_space, gymnasium.spaces.Box)
+
+
+# --- actions that are not numpy arrays ----------------------------------------------------------
+def _not_arrays(size: int):
+    """Actions that are no array of ``size`` real numbers: ragged, strings, None, mappings, sets,
+    object arrays, lists holding non-numbers."""
+    numbers = st.lists(st.floats(-1, 1), min_size=size, max_size=size)
+    return st.one_of(
+        numbers.map(lambda v: [v[:-1], v]),
+        numbers.map(lambda v: [*v[:-1], [v[-1], v[-1]]]),
+        numbers.map(lambda v: [v[: size // 2], [*v[size // 2:], 0.0]]),
+        st.text(max_size=size), st.none(), st.dictionaries(st.text(max_size=2), st.floats(), max_size=2),
+        st.sets(st.integers(), max_size=size),
+        numbers.map(lambda v: np.array(v, dtype=object)),
+        numbers.map(lambda v: [*v[:-1], None]),
+        numbers.map(lambda v: [*v[:-1], "0.5"]),
+    )
+
+
+@_bad_input_settings
+@given(data=st.data())
+def test_non_array_actions_raise_naming_the_agent_and_leave_state(parallel_env, data):
+    parallel_env.reset(seed=0)
+    parallel_env.step(_valid_actions(parallel_env))
+    agent = data.draw(st.sampled_from(parallel_env.possible_agents))
+    size = parallel_env.action_space(agent).shape[0]
+    actions = _valid_actions(parallel_env)
+    actions[agent] = data.draw(_not_arrays(size))
+    before = _snapshot(parallel_env)
+    with pytest.raises(ActionError, match=rf"^agent '{agent}': action"):
+        parallel_env.step(actions)
+    assert _snapshot(parallel_env) == before
+
+
+def test_ragged_action_error_says_ragged_and_the_expected_shape(parallel_env):
+    parallel_env.reset(seed=0)
+    agent = parallel_env.possible_agents[0]
+    shape = parallel_env.action_space(agent).shape
+    actions = _valid_actions(parallel_env)
+    actions[agent] = [[0.0] * (shape[0] - 1), [0.0] * shape[0]]
+    pattern = rf"agent '{agent}'.*ragged.*expected an array of shape {re.escape(str(shape))}"
+    with pytest.raises(ActionError, match=pattern):
+        parallel_env.step(actions)
+
+
+@pytest.mark.parametrize("kind", ["float32", "float64", "requires_grad", "bfloat16", "int64", "bool"])
+def test_torch_tensor_actions_act_as_their_numpy_values(env_module, kind):
+    """A tensor (also one that requires grad, or bfloat16) steps exactly as its numpy copy."""
+    torch = pytest.importorskip("torch")
+    envs = [env_module.parallel_env(), env_module.parallel_env()]
+    for env in envs:
+        env.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        values = random_actions(envs[0], rng)
+        if kind in ("int64", "bool"):
+            values = {a: (v > 0).astype(kind) for a, v in values.items()}
+        dtype = {"float64": torch.float64, "bfloat16": torch.bfloat16, "int64": torch.int64,
+                 "bool": torch.bool}.get(kind, torch.float32)
+        tensors = {
+            a: torch.tensor(v, dtype=dtype, requires_grad=kind == "requires_grad") for a, v in values.items()
+        }
+        if kind == "requires_grad":
+            tensors = {a: t * 1.0 for a, t in tensors.items()}  # a non-leaf tensor in a graph
+        arrays_ = {a: t.detach().float().numpy() if kind == "bfloat16" else t.detach().numpy()
+                   for a, t in tensors.items()}
+        from_tensors, *_ = envs[0].step(tensors)
+        from_arrays, *_ = envs[1].step(arrays_)
+        for agent in from_tensors:
+            assert from_tensors[agent].tobytes() == from_arrays[agent].tobytes()
+    for env in envs:
+        env.close()
+
+
+def test_torch_tensor_with_a_bad_value_is_refused_naming_the_agent(parallel_env):
+    torch = pytest.importorskip("torch")
+    parallel_env.reset(seed=0)
+    agent = parallel_env.possible_agents[-1]
+    shape = parallel_env.action_space(agent).shape
+    for bad, pattern in [
+        (torch.full(shape, float("nan"), requires_grad=True), "non-finite"),
+        (torch.zeros(shape, dtype=torch.complex64), "dtype"),
+        (torch.zeros((shape[0] + 1,)), "shape"),
+        (torch.zeros(shape, device="meta"), "cannot be made an array"),
+    ]:
+        actions = _valid_actions(parallel_env)
+        actions[agent] = bad
+        before = _snapshot(parallel_env)
+        with pytest.raises(ActionError, match=rf"agent '{agent}'.*{pattern}"):
+            parallel_env.step(actions)
+        assert _snapshot(parallel_env) == before

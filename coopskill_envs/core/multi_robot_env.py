@@ -33,6 +33,7 @@ from __future__ import annotations
 import abc
 import math
 from collections.abc import Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from typing import Any, ClassVar, Literal
 
 import gymnasium
@@ -77,20 +78,16 @@ def action_array(agent: str, action: Any, expected: tuple[int, ...]) -> np.ndarr
     Raises `ActionError` naming ``agent`` for a string, ``None``, a mapping, a ragged nesting of
     sequences or anything else numpy cannot make a plain array of; dtypes are checked by the caller.
     """
-    if action is None or isinstance(action, (str, bytes, Mapping)):
-        raise ActionError(
-            f"agent {agent!r}: action is {describe(action)}, expected an array of shape {expected} "
-            "of real numbers"
-        )
+    wanted = f"expected an array of shape {expected} of real numbers"
+    if action is None or isinstance(action, (str, bytes, Mapping, AbstractSet)):
+        raise ActionError(f"agent {agent!r}: action is {describe(action)}, {wanted}")
     try:
         array = tensor_to_numpy(action)
         return np.asarray(action) if array is None else array
     except (ValueError, TypeError, RuntimeError, NotImplementedError) as error:
-        # numpy's own words ("inhomogeneous shape after 1 dimensions") say what is wrong.
-        raise ActionError(
-            f"agent {agent!r}: action {describe(action)} is not an array of shape {expected} "
-            f"of real numbers ({error})"
-        ) from None
+        ragged = "inhomogeneous" in str(error)
+        why = "is ragged (its sequences differ in length)" if ragged else f"cannot be made an array ({error})"
+        raise ActionError(f"agent {agent!r}: action {describe(action)} {why}, {wanted}") from None
 
 
 def render_in_own_context(renderer, render_mode: str) -> np.ndarray | None:

@@ -41,9 +41,11 @@ episode ends.
 
 ## Action space
 `Box(-1, 1, (8,), float32)` per agent: the torques of `Ant-v5`, as in `two_ant_reach_v0`. Finite
-values outside `[-1, 1]` are clipped; a missing or unknown agent key, a wrong shape, a dtype that
-is not a real number type, or a NaN/inf raises `coopskill_envs.core.ActionError` (a `ValueError`)
-naming the agent, and the simulation is left as it was.
+values outside `[-1, 1]` are clipped. An action may be a numpy array, a list or a torch tensor
+(taken as its values: detached, on the CPU, bfloat16 as float32). A missing or unknown agent key,
+a string, `None`, a mapping, a ragged nesting of lists, a wrong shape, a dtype that is not a real
+number type, or a NaN/inf raises `coopskill_envs.core.ActionError` (a `ValueError`) naming the
+agent, and the simulation is left as it was.
 
 ## Observation space
 `Box(-inf, inf, (44,), float64)` per agent, world frame; "own" is the observing ant's torso x-y.

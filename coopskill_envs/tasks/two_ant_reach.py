@@ -20,9 +20,11 @@ The ants collide with each other (each ant's own limbs ignore one another, as in
 ## Action space
 `Box(-1, 1, (8,), float32)` per agent: torques (times the gear, 150) on hip_4, ankle_4, hip_1,
 ankle_1, hip_2, ankle_2, hip_3, ankle_3, the order of `Ant-v5`. Finite values outside `[-1, 1]`
-are clipped. A missing or unknown agent key, a wrong shape, a dtype that is not a real number
-type, or a NaN/inf raises `coopskill_envs.core.ActionError` (a `ValueError`) naming the agent,
-and the simulation is left as it was.
+are clipped. An action may be a numpy array, a list or a torch tensor (taken as its values:
+detached, on the CPU, bfloat16 as float32). A missing or unknown agent key, a string, `None`, a
+mapping, a ragged nesting of lists, a wrong shape, a dtype that is not a real number type, or a
+NaN/inf raises `coopskill_envs.core.ActionError` (a `ValueError`) naming the agent, and the
+simulation is left as it was.
 
 ## Observation space
 `Box(-inf, inf, (35,), float64)` per agent. Positions are in metres in the world frame (the
