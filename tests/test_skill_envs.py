@@ -9,6 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import coopskill_envs  # noqa: F401  (registers the skill envs)
+from coopskill_envs.core import ActionError, ResetError
 from coopskill_envs.skill_envs import SKILL_ENVS, AntSkillEnv
 from coopskill_envs.tasks.two_ant_reach import TwoAntReachEnv
 
@@ -172,3 +173,45 @@ def test_arm_observation_is_the_task_proprioception():
         task_obs, *_ = task.step({a: rng.uniform(-1, 1, 3) for a in task.agents})
     for i, agent in enumerate(task.possible_agents):
         np.testing.assert_array_equal(task_obs[agent][:6], task.robots[i].proprioception(task.data))
+
+
+@pytest.mark.parametrize(("seed", "options"), [
+    (-1, None), (True, None), (1.5, None), ("0", None), (3, "options"), (3, [1]), (None, 5),
+])
+def test_bad_reset_is_refused_before_anything_changes(env_id, seed, options):
+    env = gymnasium.make(env_id).unwrapped
+    env.reset(seed=0)
+    env.step(np.zeros(env.action_space.shape))
+    before = (env.data.qpos.tobytes(), env.data.qvel.tobytes(), env.data.time,
+              repr(env.np_random.bit_generator.state))
+    with pytest.raises(ResetError, match="seed" if options is None else "options"):
+        env.reset(seed=seed, options=options)
+    assert (env.data.qpos.tobytes(), env.data.qvel.tobytes(), env.data.time,
+            repr(env.np_random.bit_generator.state)) == before
+    # Unknown option keys are ignored.
+    first, _ = env.reset(seed=2)
+    again, _ = env.reset(seed=np.int64(2), options={"goals": "ignored"})
+    np.testing.assert_array_equal(first, again)
+
+
+@pytest.mark.parametrize("action", [[[0.0] * 4, [0.0] * 5], "action", None, {"a": 0.0},
+                                    np.zeros(8, dtype=complex), np.zeros(8, dtype=object)])
+def test_non_array_action_raises_action_error(action):
+    env = AntSkillEnv()
+    env.reset(seed=0)
+    with pytest.raises(ActionError, match="AntSkillEnv: action"):
+        env.step(action)
+
+
+def test_torch_action_steps_as_its_values():
+    torch = pytest.importorskip("torch")
+    envs = [AntSkillEnv(), AntSkillEnv()]
+    for env in envs:
+        env.reset(seed=0)
+    action = torch.linspace(-1, 1, 8, requires_grad=True) * 0.5
+    obs, *_ = envs[0].step(action)
+    expected, *_ = envs[1].step(action.detach().numpy())
+    np.testing.assert_array_equal(obs, expected)
+    obs, *_ = envs[0].step(action.to(torch.bfloat16))
+    expected, *_ = envs[1].step(action.detach().to(torch.bfloat16).float().numpy())
+    np.testing.assert_array_equal(obs, expected)

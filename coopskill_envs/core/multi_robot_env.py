@@ -71,23 +71,24 @@ def instability_warning_count(warning_numbers: np.ndarray) -> int:
     return counts[_BAD_QPOS] + counts[_BAD_QVEL] + counts[_BAD_QACC]
 
 
-def action_array(agent: str, action: Any, expected: tuple[int, ...]) -> np.ndarray:
+def action_array(owner: str, action: Any, expected: tuple[int, ...]) -> np.ndarray:
     """An action that is not a numpy array, as one: torch tensors (also those that require grad,
     on any device, or bfloat16), numpy scalars, lists and other array-likes.
 
-    Raises `ActionError` naming ``agent`` for a string, ``None``, a mapping, a ragged nesting of
-    sequences or anything else numpy cannot make a plain array of; dtypes are checked by the caller.
+    Raises `ActionError` whose message starts with ``owner`` (``"agent 'ant_0'"``) for a string,
+    ``None``, a mapping, a set, a ragged nesting of sequences or anything else numpy cannot make an
+    array of; shape and dtype are the caller's to check.
     """
     wanted = f"expected an array of shape {expected} of real numbers"
     if action is None or isinstance(action, (str, bytes, Mapping, AbstractSet)):
-        raise ActionError(f"agent {agent!r}: action is {describe(action)}, {wanted}")
+        raise ActionError(f"{owner}: action is {describe(action)}, {wanted}")
     try:
         array = tensor_to_numpy(action)
         return np.asarray(action) if array is None else array
     except (ValueError, TypeError, RuntimeError, NotImplementedError) as error:
         ragged = "inhomogeneous" in str(error)
         why = "is ragged (its sequences differ in length)" if ragged else f"cannot be made an array ({error})"
-        raise ActionError(f"agent {agent!r}: action {describe(action)} {why}, {wanted}") from None
+        raise ActionError(f"{owner}: action {describe(action)} {why}, {wanted}") from None
 
 
 def render_in_own_context(renderer, render_mode: str) -> np.ndarray | None:
@@ -490,7 +491,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         for i, agent in enumerate(self.possible_agents):
             action = actions[agent]
             if type(action) is not np.ndarray:
-                action = action_array(agent, action, expected)
+                action = action_array(f"agent {agent!r}", action, expected)
             if action.shape != expected:
                 raise ActionError(
                     f"agent {agent!r}: action has shape {action.shape}, expected {expected}"

@@ -9,6 +9,7 @@ A subclass names its robot and arena and says what skill discovery sees (:meth:`
 from __future__ import annotations
 
 import abc
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium
@@ -16,11 +17,14 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import (
     RENDER_MODES,
+    action_array,
     instability_warning_count,
     render_in_own_context,
 )
+from coopskill_envs.core.reset_checks import check_options, check_seed
 from coopskill_envs.robots.base import Robot
 
 
@@ -100,8 +104,14 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
 
     # --- Gymnasium API -----------------------------------------------------------------------
     def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+        self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode. ``seed`` is ``None`` or an int >= 0; ``options`` is ``None`` or a
+        mapping, whose keys are all ignored (the skill envs have none; Gymnasium's convention).
+        Both are checked before anything changes: a refused reset raises a
+        `~coopskill_envs.core.errors.ResetError` and leaves the env and its RNG as they were."""
+        seed = check_seed(seed)
+        check_options(options)
         super().reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         self.robot.reset(self.model, self.data, self.np_random)
@@ -113,14 +123,21 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         return self.robot.proprioception(self.data), self._info(physics_unstable=False)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        action = np.asarray(action, dtype=np.float64)
+        name = type(self).__name__
+        if type(action) is not np.ndarray:
+            action = action_array(name, action, self.action_space.shape)
+        if action.dtype.kind not in "biuf":
+            raise ActionError(
+                f"{name}: action has dtype {action.dtype}, expected a real number type"
+            )
+        action = action.astype(np.float64, copy=False)
         if action.shape != self.action_space.shape:
-            raise ValueError(
+            raise ActionError(
                 f"{type(self).__name__}: action has shape {action.shape}, "
                 f"expected {self.action_space.shape}"
             )
         if not np.isfinite(action).all():
-            raise ValueError(
+            raise ActionError(
                 f"{type(self).__name__}: action has non-finite values {action.tolist()}, "
                 "expected finite numbers"
             )
