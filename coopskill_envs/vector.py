@@ -39,8 +39,9 @@ import numpy as np
 
 import coopskill_envs
 from coopskill_envs.core.checks import check_positive_int
-from coopskill_envs.core.errors import ActionError
+from coopskill_envs.core.errors import ActionError, ResetError, ResetTypeError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.core.reset_checks import check_options, check_seed, describe
 
 StepResult = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[dict[str, dict[str, Any]]]]
 
@@ -125,6 +126,11 @@ class BatchedParallelEnv:
             observations ``(num_copies, num_agents, obs_size)`` and one info dict per copy.
         """
         seeds = self._copy_seeds(seed)
+        # Every copy checks the options before any copy resets, so a refused batch reset leaves
+        # all copies in their episodes (each copy's own reset checks them again; it costs little).
+        options = check_options(options)
+        for env in self.envs:
+            env._parse_options(options)
         observations = np.empty(self.observation_shape)
         infos: list[dict[str, dict[str, Any]]] = [{} for _ in range(self.num_copies)]
 
@@ -217,11 +223,17 @@ class BatchedParallelEnv:
     def _copy_seeds(self, seed: int | Sequence[int | None] | None) -> list[int | None]:
         if seed is None:
             return [None] * self.num_copies
-        if isinstance(seed, (int, np.integer)):
-            return [int(seed) + c for c in range(self.num_copies)]
-        seeds = list(seed)
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            first = check_seed(seed)
+            return [first + c for c in range(self.num_copies)]
+        if not isinstance(seed, (Sequence, np.ndarray)) or isinstance(seed, str):
+            raise ResetTypeError(
+                f"reset(seed=...): expected None, an int >= 0 or {self.num_copies} of them, got "
+                f"{describe(seed)}"
+            )
+        seeds = [check_seed(s) for s in seed]
         if len(seeds) != self.num_copies:
-            raise ValueError(f"seed must be an int or {self.num_copies} seeds, got {len(seeds)} seeds")
+            raise ResetError(f"seed must be an int or {self.num_copies} seeds, got {len(seeds)} seeds")
         return seeds
 
     def _check_actions(self, actions: Any) -> np.ndarray:

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from coopskill_envs import two_ant_reach_v0
-from coopskill_envs.core.errors import ActionError
+from coopskill_envs.core.errors import ActionError, ResetError, ResetOptionError, ResetTypeError
 from coopskill_envs.vector import BatchedParallelEnv
 
 COPIES = 4
@@ -128,3 +128,22 @@ def test_sb3_vec_env_over_copies_and_agents():
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=48, n_epochs=1, device="cpu", seed=0)
     model.learn(96)
     venv.close()
+
+
+@pytest.mark.parametrize(("seed", "options", "error"), [
+    (0, {"goals": [[np.nan, 0.0], [3.0, 3.0]]}, ResetOptionError),
+    (0, "goals", ResetTypeError),
+    ([0, 1, -2, 3], None, ResetError),
+    (True, None, ResetTypeError),
+    ("0123", None, ResetTypeError),
+])
+def test_refused_batched_reset_leaves_every_copy_unchanged(seed, options, error):
+    with BatchedParallelEnv("two_ant_reach_v0", COPIES, num_threads=2) as batch:
+        batch.reset(seed=0)
+        batch.step(np.zeros(batch.action_shape))
+        before = [(env.state().tobytes(), env._cycle, repr(env.np_random.bit_generator.state))
+                  for env in batch.envs]
+        with pytest.raises(error):
+            batch.reset(seed=seed, options=options)
+        assert [(env.state().tobytes(), env._cycle, repr(env.np_random.bit_generator.state))
+                for env in batch.envs] == before
