@@ -122,10 +122,16 @@ def _outside(env):
             env.bar_start[1] + t[0] * env.position_tolerance * math.sin(t[1]),
             env.bar_start[2] + t[2] * env.heading_tolerance + t[3],
         ))
-        return st.one_of(
+        cases = [
             far.map(lambda pose: {"goal": pose}), far.map(lambda pose: {"bar": pose}),
             turned.map(lambda pose: {"goal": pose}), near.map(lambda pose: {"goal": pose}),
-        )
+        ]
+        keep_out = env._start_keep_out()
+        if keep_out:  # a bar on a robot's start
+            cases.append(st.tuples(st.sampled_from(keep_out), st.floats(-0.3, 0.3), st.floats(-1.0, 1.0)).map(
+                lambda t: {"bar": (t[0][0][0] + t[1], t[0][0][1], t[2])}
+            ))
+        return st.one_of(cases)
     far = st.tuples(st.floats(env.arena_radius * 1.001, 1e9), st.floats(0.0, 2 * math.pi)).map(
         lambda t: [[t[0] * math.cos(t[1]), t[0] * math.sin(t[1])], [0.0, 3.0]]
     )
@@ -263,11 +269,16 @@ def test_bar_goal_on_the_start_is_refused_and_region_kept(name):
         env.reset(seed=0, options={"bar": bar, "goal": bar})
     with pytest.raises(ResetOptionError, match=r"options\['bar'\].*whole bar.*corners"):
         env.reset(seed=0, options={"bar": env.bar_start + [100.0, 0.0, 0.0]})
+    for xy, _ in env._start_keep_out():
+        with pytest.raises(ResetOptionError, match=r"options\['bar'\].*from each robot's start"):
+            env.reset(seed=0, options={"bar": (*xy, 0.0)})
     # Every pose the task draws itself lies in the region that given poses must keep to.
     for seed in range(30):
         env.reset(seed=seed)
         assert env.pose_region.contains(env.footprint(env.bar_pose()))
         assert env.pose_region.contains(env.footprint(env.goal_pose))
+        for xy, clearance in env._start_keep_out():
+            assert env.footprint_distance(env.bar_pose(), xy) >= clearance
         start, goal = env.bar_pose(), env.goal_pose.copy()
         env.reset(seed=seed, options={"bar": start, "goal": goal})
         np.testing.assert_allclose(env.bar_pose(), start, atol=1e-9)

@@ -357,6 +357,15 @@ class BarPushEnv(MultiRobotEnv):
     def _parse_options(self, options: Mapping[str, Any]) -> BarOptions:
         """``options["bar"]`` and ``options["goal"]``, checked; see :class:`BarOptions`."""
         bar = self._parse_pose(options, "bar")
+        if bar is not None:
+            for xy, clearance in self._start_keep_out():
+                distance = self.footprint_distance(bar, xy)
+                if distance < clearance:
+                    raise ResetOptionError(
+                        f"options['bar']: expected a start pose whose bar is at least {clearance:.4g} m "
+                        f"from each robot's start, got {bar.tolist()}, {distance:.4g} m from the robot "
+                        f"at {np.round(xy, 6).tolist()}"
+                    )
         goal = self._parse_pose(options, "goal")
         if goal is not None:
             # The start pose is exact when given, else the nominal one plus noise of at most
@@ -404,6 +413,20 @@ class BarPushEnv(MultiRobotEnv):
         along = 0.5 * self.bar.length * np.array([math.cos(heading), math.sin(heading)])
         across = 0.5 * self.bar.width * np.array([-math.sin(heading), math.cos(heading)])
         return np.array([x, y]) + np.array([along + across, along - across, -along - across, -along + across])
+
+    def footprint_distance(self, pose: np.ndarray, point: np.ndarray) -> float:
+        """Distance from the x-y ``point`` to the bar's footprint at ``pose``, metres (0 inside)."""
+        x, y, heading = (float(v) for v in pose)
+        dx, dy = float(point[0]) - x, float(point[1]) - y
+        c, s = math.cos(heading), math.sin(heading)
+        along = max(abs(c * dx + s * dy) - 0.5 * self.bar.length, 0.0)
+        across = max(abs(-s * dx + c * dy) - 0.5 * self.bar.width, 0.0)
+        return math.hypot(along, across)
+
+    def _start_keep_out(self) -> list[tuple[np.ndarray, float]]:
+        """``(x-y, clearance)`` pairs: a start pose given in the options must keep the bar at least
+        ``clearance`` metres from each ``x-y`` (where the robots start); none by default."""
+        return []
 
     def _initialize_episode(self, rng: np.random.Generator, options: BarOptions) -> None:
         if options.bar is not None:

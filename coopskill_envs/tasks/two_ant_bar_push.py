@@ -93,7 +93,7 @@ mapping. Keys other than the ones below are ignored (Gymnasium's convention).
 
 | key | value |
 |---|---|
-| `bar` | the bar's start pose `(x, y, heading)`, real numbers (a list, tuple or array; torch tensors too), metres and radians, with `abs(heading) <= 2 pi` and the whole bar (all four corners of its footprint) within `goal_distance[1]` + sqrt 2 `bar_start_noise[0]` + the bar's half diagonal of the origin (3.65 m at the defaults: every pose the task draws lies there). The start noise is then not applied. |
+| `bar` | the bar's start pose `(x, y, heading)`, real numbers (a list, tuple or array; torch tensors too), metres and radians, with `abs(heading) <= 2 pi` and the whole bar (all four corners of its footprint) within `goal_distance[1]` + sqrt 2 `bar_start_noise[0]` + the bar's half diagonal of the origin (3.65 m at the defaults: every pose the task draws lies there), and at least 0.8 m (a leg's reach along x or y) from each ant's start x-y. The start noise is then not applied. |
 | `goal` | the goal pose `(x, y, heading)`, the same rules. A goal that the start already reaches is refused: its centre within `position_tolerance` and its heading within `heading_tolerance` (modulo pi) of the start pose, each widened by the start noise when `bar` is not given (`bar_start_noise`, sqrt 2 times its x-y part). |
 
 Everything is checked before anything changes. A refused reset raises
@@ -264,6 +264,11 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
         # then the bar's half diagonal.
         reach = self.goal_distance[1] + math.sqrt(2.0) * self.bar_start_noise[0]
         return DiscRegion(reach + math.hypot(self.bar.length / 2.0, self.bar.width / 2.0))
+
+    def _start_keep_out(self) -> list[tuple[np.ndarray, float]]:
+        # A leg's reach along x or y (its tip is 0.8 m out along both): a bar given closer to an
+        # ant's start would start inside its legs. Every start the task draws keeps farther away.
+        return [(robot.base_pos[:2], ANT_LEG_REACH / math.sqrt(2.0)) for robot in self.robots]
 
     def _build_scene(self) -> mujoco.MjSpec:
         scene = floor_arena(view_radius=self._view_radius)
