@@ -82,25 +82,34 @@ def real_array(key: str, value: Any, shape: tuple[int, ...], expected: str) -> n
     ragged nesting of sequences and a non-finite or too large number. ``expected`` says in words
     what the key takes; the message reads ``options['goals']: expected <expected>, got <value>``.
     """
+    def refused(error: type[ResetOptionError]) -> ResetOptionError:
+        return error(f"options[{key!r}]: expected {expected}, got {describe(value)}")
+
     try:
-        tensor = tensor_to_numpy(value)
-    except (RuntimeError, TypeError, ValueError, NotImplementedError):  # a tensor numpy cannot hold
-        raise ResetOptionTypeError(f"options[{key!r}]: expected {expected}, got {describe(value)}") from None
-    data = value if tensor is None else tensor
-    if tensor is None and not isinstance(value, (np.ndarray, Sequence, numbers.Number, np.generic)):
-        if hasattr(value, "__array__") and not isinstance(value, Mapping):
-            data = np.asarray(value)
+        data = _array_like(value)
+    except (RuntimeError, TypeError, ValueError, NotImplementedError):  # e.g. a tensor on no device
+        raise refused(ResetOptionTypeError) from None
     problem = _structure_problem(data, shape)
-    if problem is None:
-        try:
-            array = np.array(data, dtype=np.float64)
-        except (OverflowError, ValueError, TypeError):  # e.g. a Python int beyond float64's range
-            problem = ResetOptionError
-        else:
-            if np.isfinite(array).all():
-                return array
-            problem = ResetOptionError
-    raise problem(f"options[{key!r}]: expected {expected}, got {describe(value)}")
+    if problem is not None:
+        raise refused(problem)
+    try:
+        array = np.array(data, dtype=np.float64)
+    except (OverflowError, ValueError, TypeError):  # e.g. a Python int beyond float64's range
+        raise refused(ResetOptionError) from None
+    if not np.isfinite(array).all():
+        raise refused(ResetOptionError)
+    return array
+
+
+def _array_like(value: Any) -> Any:
+    """Torch tensors and other objects that numpy reads (``__array__``) as numpy arrays; the rest
+    (numbers, sequences, numpy's own types) as they are."""
+    tensor = tensor_to_numpy(value)
+    if tensor is not None:
+        return tensor
+    if hasattr(value, "__array__") and not isinstance(value, (np.ndarray, np.generic, Mapping)):
+        return np.asarray(value)
+    return value
 
 
 def _structure_problem(value: Any, shape: tuple[int, ...]) -> type[ResetOptionError] | None:
