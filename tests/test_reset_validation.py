@@ -167,15 +167,15 @@ def bad_resets(draw, env):
     options so that a refused reset is also shown not to reseed."""
     kind = draw(st.sampled_from(["seed", "not_a_mapping", "value", "outside"]))
     if kind == "seed":
-        return draw(bad_seeds), draw(st.sampled_from([None, {}, {"unknown key": "ignored"}]))
+        return ResetError, draw(bad_seeds), draw(st.sampled_from([None, {}, {"unknown key": "ignored"}]))
     seed = draw(st.one_of(st.none(), st.integers(0, 2**40)))
     if kind == "not_a_mapping":
-        return seed, draw(non_mappings)
+        return ResetTypeError, seed, draw(non_mappings)
     if kind == "outside":
-        return seed, draw(_outside(env))
+        return ResetOptionError, seed, draw(_outside(env))
     key = draw(st.sampled_from(_keys(env)))
     options = {key: draw(_bad_values(_shape(key))), "unknown key": object()}
-    return seed, options
+    return ResetOptionError, seed, options
 
 
 @pytest.fixture(params=coopskill_envs.list_envs())
@@ -202,11 +202,13 @@ def test_refused_reset_changes_nothing(twins, data):
     before = state_digest(env)
     assert before == state_digest(twin)
 
-    bad_seed, bad_options = data.draw(bad_resets(env), label="bad reset")
-    with pytest.raises(ResetError) as raised:
+    error, bad_seed, bad_options = data.draw(bad_resets(env), label="bad reset")
+    with pytest.raises(error) as raised:
         env.reset(seed=bad_seed, options=bad_options)
     message = str(raised.value)
     assert "seed" in message or "options" in message
+    if isinstance(bad_options, dict) and not isinstance(raised.value, TypeError):
+        assert "expected" in message and "got" in message
     assert state_digest(env) == before
 
     # The old episode goes on, the same as in the twin that never saw the bad reset.
