@@ -29,6 +29,7 @@ import tyro
 
 import coopskill_envs
 from baselines import flat_her, flat_marl, hier_her, random_skills
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 METHODS = ("hier_her", "hier_her_diayn", "flat_her", "flat_marl", "random_skills")
 
@@ -224,8 +225,10 @@ def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarr
 
 
 def main() -> None:
-    run(tyro.cli(CompareConfig, description=__doc__))
+    with usage_errors_on_one_line():
+        config = tyro.cli(CompareConfig, description=__doc__)
+    run(config)
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

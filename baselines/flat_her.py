@@ -23,6 +23,7 @@ import tyro
 
 from baselines import sac_her
 from baselines.goal_env import JointActionGoalEnv
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -57,9 +58,10 @@ def train(config: FlatHerConfig) -> dict[str, Any]:
 
 
 def main() -> None:
-    config = tyro.cli(FlatHerConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(FlatHerConfig, description=__doc__)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

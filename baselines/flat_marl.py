@@ -48,6 +48,7 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.play import load_sb3_model
 
 
@@ -255,7 +256,8 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 
 def main() -> None:
-    config = tyro.cli(FlatMarlConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(FlatMarlConfig, description=__doc__)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return
@@ -269,4 +271,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

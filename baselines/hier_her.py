@@ -22,6 +22,7 @@ import tyro
 
 from baselines import sac_her
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -68,9 +69,10 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 
 
 def main() -> None:
-    config = tyro.cli(HierHerConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(HierHerConfig, description=__doc__)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -19,6 +19,7 @@ import tyro
 import coopskill_envs
 from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -81,10 +82,11 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
 
 
 def main() -> None:
-    config = tyro.cli(RandomSkillsConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(RandomSkillsConfig, description=__doc__)
     summary = run(config)
     print(json.dumps(summary["final_eval"], indent=2))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

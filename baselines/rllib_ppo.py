@@ -38,6 +38,7 @@ import tyro
 
 import coopskill_envs
 from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, write_curve
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
 SHARED_POLICY = "shared"
@@ -230,7 +231,8 @@ def train(config: RllibPpoConfig) -> dict:
 
 
 def main() -> None:
-    config = tyro.cli(RllibPpoConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(RllibPpoConfig, description=__doc__)
     summary = train(config)
     final = summary["final_eval"]
     print(
@@ -241,4 +243,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

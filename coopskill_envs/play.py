@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
 Policy = Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]
@@ -58,8 +59,12 @@ def make_policy(spec: str, env, *, seed: int) -> Policy:
         return lambda obs: {a: rng.uniform(s.low, s.high).astype(s.dtype) for a, s in spaces.items()}
     if spec == "zero":
         return lambda obs: {a: np.zeros(s.shape, s.dtype) for a, s in spaces.items()}
+    if not Path(spec).exists():
+        raise ValueError(
+            f"--policy: no file at {spec} (expected 'random', 'zero' or the path of an SB3 model)"
+        )
     if not Path(spec).is_file():
-        raise ValueError(f"--policy must be 'random', 'zero' or the path of an SB3 model, got {spec!r}")
+        raise ValueError(f"--policy: {spec} is a folder, expected the path of an SB3 model file")
     model = load_sb3_model(Path(spec))
     expected = (env.observation_space(agents[0]).shape, spaces[agents[0]].shape)
     given = (model.observation_space.shape, model.action_space.shape)
@@ -125,13 +130,14 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="'fast': no shadows, reflections or multisampling")
     parser.add_argument("--width", type=int, default=480, help="frame width, pixels")
     parser.add_argument("--height", type=int, default=480, help="frame height, pixels")
-    args = parser.parse_args(argv)
-    if args.video is None and args.strip is None:
-        parser.error("give --video PATH and/or --strip PATH")
-    if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
-        parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
-    if args.strip_frames <= 0:
-        parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
+    with usage_errors_on_one_line():
+        args = parser.parse_args(argv)
+        if args.video is None and args.strip is None:
+            parser.error("give --video PATH and/or --strip PATH")
+        if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
+            parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
+        if args.strip_frames <= 0:
+            parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
 
     import imageio.v2 as imageio
 
@@ -176,5 +182,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"{args.env}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
 
 
+def cli() -> None:
+    """The ``coopskill-play`` command: `main` with one-line errors (`coopskill_envs.core.cli`)."""
+    run_main(main)
+
+
 if __name__ == "__main__":
-    main()
+    cli()

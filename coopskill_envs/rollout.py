@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> list[dict]:
@@ -61,7 +62,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")
     parser.add_argument("--max-cycles", type=int, default=None, help="override the task's episode length")
-    args = parser.parse_args(argv)
+    with usage_errors_on_one_line():
+        args = parser.parse_args(argv)
     kwargs = {} if args.max_cycles is None else {"max_cycles": args.max_cycles}
     stats = random_rollouts(args.env, episodes=args.episodes, seed=args.seed, **kwargs)
     np.set_printoptions(precision=3, suppress=True)
@@ -78,5 +80,10 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 _BASIC = {"episode", "steps", "return", "success", "truncated", "physics_unstable", "steps_per_s"}
 
+def cli() -> None:
+    """The ``coopskill-rollout`` command: `main` with one-line errors (`coopskill_envs.core.cli`)."""
+    run_main(main)
+
+
 if __name__ == "__main__":
-    main()
+    cli()

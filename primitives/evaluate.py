@@ -11,13 +11,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
 from primitives.robots import ROBOTS, robot_spec
@@ -95,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--plot", default=None, help="trajectory plot PNG to write")
     parser.add_argument("--json", default=None, help="JSON file for the figures")
     parser.add_argument("--title", default=None, help="plot title")
-    args = parser.parse_args(argv)
+    with usage_errors_on_one_line():
+        args = parser.parse_args(argv)
     if args.rollouts < 1 or args.steps < 1:
         raise ValueError(f"--rollouts and --steps must be >= 1, got {args.rollouts}, {args.steps}")
     policy = None if args.policy == "random" else load(args.policy or args.robot)
@@ -113,4 +114,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_main(main)

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from primitives import objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.config import ALGOS, TrainConfig
@@ -370,7 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    with usage_errors_on_one_line():
+        args = build_parser().parse_args(argv)
     given = {k: v for k, v in vars(args).items()
              if v is not None and k not in ("resume", "init_from", "no_progress")}
     if args.resume and args.init_from:
@@ -391,4 +393,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    run_main(main)
