@@ -12,8 +12,6 @@ methods, whose steps are the task's, the two rates are the same.
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +21,8 @@ import numpy as np
 from stable_baselines3 import PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
+
+from baselines.run import atomic_path
 
 #: Episode seeds of evaluation: far from the training seeds (which count up from the run's seed).
 EVAL_SEED_BASE = 1_000_000
@@ -167,7 +167,8 @@ class SuccessEvalCallback(BaseCallback):
         self.rows: list[dict[str, Any]] = []
 
     def _on_training_start(self) -> None:
-        self._evaluate()
+        if not self.rows:  # a resumed run has its curve so far, its start included
+            self._evaluate()
 
     def _on_step(self) -> bool:
         if self.n_calls % self.eval_freq == 0:
@@ -209,12 +210,10 @@ class SuccessEvalCallback(BaseCallback):
 
 def write_curve(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """Write the learning curve as CSV, atomically (a temp file, then rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile("w", dir=path.parent, delete=False, suffix=".tmp", newline="") as f:
+    with atomic_path(path) as temp, open(temp, "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    os.replace(f.name, path)
 
 
 def plot_curve(curve_csv: Path, png: Path, *, title: str) -> None:
@@ -241,17 +240,15 @@ def plot_curve(curve_csv: Path, png: Path, *, title: str) -> None:
     ax.grid(alpha=0.3)
     ax.legend(loc="lower right")
     fig.tight_layout()
-    fig.savefig(png)
+    with atomic_path(png) as temp:
+        fig.savefig(temp, format="png")
     plt.close(fig)
 
 
 def atomic_save(model, path: Path) -> None:
     """`model.save` to a temp file in the same folder, then rename, so a crash never leaves half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp.zip")
-    model.save(tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as temp, open(temp, "wb") as f:
+        model.save(f)  # a file object: given a path, SB3 would append ".zip" to the temp name
 
 
 def write_video(frames: Sequence[np.ndarray], path: Path, *, fps: int) -> None:

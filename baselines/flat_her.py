@@ -21,7 +21,7 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import sac_her
+from baselines import run, sac_her
 from baselines.goal_env import JointActionGoalEnv
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
@@ -59,7 +59,7 @@ def train(config: FlatHerConfig) -> dict[str, Any]:
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(FlatHerConfig, description=__doc__)
+        config = run.resumed_config(tyro.cli(FlatHerConfig, description=__doc__))
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 

@@ -20,7 +20,7 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import sac_her
+from baselines import run, sac_her
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
@@ -70,7 +70,7 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(HierHerConfig, description=__doc__)
+        config = run.resumed_config(tyro.cli(HierHerConfig, description=__doc__))
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 

@@ -3,7 +3,8 @@
 A trainer module supplies a config (a subclass of :class:`SacHerConfig`) and a function that
 builds its env (a `baselines.goal_env.TaskGoalEnv`); this module trains, evaluates on fixed seeds
 along the way, and writes the run folder: tensorboard logs, ``curve.csv``, ``curve.png``,
-``model.zip`` and ``summary.json``.
+``model.zip`` and ``summary.json``, and a ``checkpoint.zip`` along the way that ``--resume RUN_DIR``
+continues from, to the same final model bit for bit (`baselines.run`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
+from baselines import run
 from baselines.evaluation import (
     SuccessEvalCallback,
     atomic_save,
@@ -72,6 +74,10 @@ class SacHerConfig:
     """end episodes at success (biases HER's relabelled targets; see baselines.hierarchy)"""
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
+    checkpoint_every: int | None = None
+    """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
+    resume: Path | None = None
+    """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
     """evaluate this saved model instead of training"""
     video: Path | None = None
@@ -99,9 +105,16 @@ class SacHerConfig:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if self.video is not None and self.eval is None:
             raise ValueError("--video needs --eval MODEL")
+        if self.checkpoint_every is not None and self.checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
+        if self.resume is not None and self.eval is not None:
+            raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
 
     @property
     def run_dir(self) -> Path:
+        """The run folder: ``resume`` when resuming, else out/<method>/<task>_s<seed>."""
+        if self.resume is not None:
+            return Path(self.resume)
         return self.out / self.method / f"{self.task}_s{self.seed}"
 
     @property
@@ -137,22 +150,41 @@ def build_model(config: SacHerConfig, env) -> SAC:
 
 
 def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
-    """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
+    """Train, evaluate along the way, save; returns the run summary (also in summary.json).
+
+    With ``config.resume`` (a config from `baselines.run.resumed_config`) the run continues from
+    the checkpoint in that folder; ``wall_time_s`` then counts this process's training only.
+    """
     torch.set_num_threads(config.torch_threads)
     run_dir = config.run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
-    env = Monitor(make_env())
-    env.reset(seed=config.seed)
+    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    recorder = run.EpisodeRecorder(make_env())
+    env = Monitor(recorder)
     eval_env = make_env()
     steps_per_action = eval_env.steps_per_action
-    model = build_model(config, env)
+    if config.resume is None:
+        checkpoint = None
+        env.reset(seed=config.seed)
+        model = build_model(config, env)
+    else:
+        checkpoint = run.read_checkpoint(run_dir)
+        model = run.load_model(SAC, checkpoint, env, device="cpu", tensorboard_log=run_dir / "tb")
     callback = SuccessEvalCallback(
         eval_env, eval_freq=config.eval_freq, episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
         curve_path=run_dir / "curve.csv",
     )
+    checkpointer = run.Checkpointer(
+        run_dir, every=config.eval_freq if config.checkpoint_every is None else config.checkpoint_every,
+        config=config, eval_callback=callback, recorder=recorder, monitor=env,
+    )
+    if checkpoint is not None:
+        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                          recorder=recorder, monitor=env)
     start = time.perf_counter()
-    model.learn(config.timesteps, callback=callback, progress_bar=config.progress_bar, tb_log_name="sac_her")
+    model.learn(config.timesteps - model.num_timesteps, callback=[callback, checkpointer],
+                progress_bar=config.progress_bar, tb_log_name="sac_her",
+                reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
@@ -161,9 +193,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
-        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+        "config": run.config_values(config),
     }
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    run.finish_run(run_dir, summary)
     env.close()
     eval_env.close()
     return summary
