@@ -14,6 +14,10 @@ processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-env
 ``--vectorization batched`` the copies are `coopskill_envs.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
 
+``--checkpoint-every`` writes ``checkpoint.zip`` in the run folder and ``--resume RUN_DIR``
+continues from it (`baselines.run`; the copies' episodes in progress restart there, so a resumed
+run is not the uninterrupted one bit for bit, unlike ``hier_her``'s).
+
 ``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
 of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
 under ``--out``: tensorboard logs, ``curve.csv`` (success rate vs env steps, deterministic
@@ -39,6 +43,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 
 import coopskill_envs
+from baselines import run
 from baselines.evaluation import (
     StackedAgentsEnv,
     SuccessEvalCallback,
@@ -96,6 +101,10 @@ class FlatMarlConfig:
     """evaluation episodes (fixed seeds, deterministic actions)"""
     out: Path = Path("runs/flat_marl")
     """output folder; the run goes to out/<task>_<algo>_s<seed>"""
+    checkpoint_every: int | None = None
+    """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
+    resume: Path | None = None
+    """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
     """evaluate this saved model instead of training"""
     video: Path | None = None
@@ -124,9 +133,16 @@ class FlatMarlConfig:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
         if self.video is not None and self.eval is None:
             raise ValueError("--video needs --eval MODEL")
+        if self.checkpoint_every is not None and self.checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
+        if self.resume is not None and self.eval is not None:
+            raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
 
     @property
     def run_dir(self) -> Path:
+        """The run folder: ``resume`` when resuming, else out/<task>_<algo>_s<seed>."""
+        if self.resume is not None:
+            return Path(self.resume)
         return self.out / f"{self.task}_{self.algo}_s{self.seed}"
 
     @property
@@ -209,20 +225,32 @@ def train(config: FlatMarlConfig) -> dict:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
     torch.set_num_threads(config.torch_threads)
     run_dir = config.run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
+    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
     venv = make_vec_env(config)
     n_agents = venv.num_envs // config.num_copies
     eval_env = make_eval_env(config)
-    model = build_model(config, venv)
+    if config.resume is None:
+        checkpoint = None
+        model = build_model(config, venv)
+    else:
+        checkpoint = run.read_checkpoint(run_dir)
+        model = run.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv, device="cpu",
+                               tensorboard_log=run_dir / "tb")
     # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
     callback = SuccessEvalCallback(
         eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps // n_agents),
         curve_path=run_dir / "curve.csv",
     )
+    every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
+    checkpointer = run.Checkpointer(run_dir, every=every * n_agents, config=config, eval_callback=callback)
+    if checkpoint is not None:
+        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                          fresh_reset_seed=config.seed + model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.timesteps * n_agents, callback=callback, progress_bar=config.progress_bar,
-                tb_log_name=config.algo)
+    model.learn(config.timesteps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
+                progress_bar=config.progress_bar, tb_log_name=config.algo,
+                reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
@@ -232,9 +260,9 @@ def train(config: FlatMarlConfig) -> dict:
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
-        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+        "config": run.config_values(config),
     }
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    run.finish_run(run_dir, summary)
     venv.close()
     eval_env.close()
     return summary
@@ -257,7 +285,7 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(FlatMarlConfig, description=__doc__)
+        config = run.resumed_config(tyro.cli(FlatMarlConfig, description=__doc__))
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return

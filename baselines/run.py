@@ -290,12 +290,48 @@ class Checkpointer(BaseCallback):
             buffer = getattr(model, "replay_buffer", None)
             if buffer is not None:
                 with archive.open("replay_buffer.pkl", "w", force_zip64=True) as stream:
-                    pickle.dump(buffer, stream, protocol=pickle.HIGHEST_PROTOCOL)
+                    pickle.dump(_filled_part(buffer), stream, protocol=pickle.HIGHEST_PROTOCOL)
             archive.writestr("meta.json", json.dumps({
                 "format": CHECKPOINT_FORMAT, "num_timesteps": model.num_timesteps,
                 "config": config_values(self.config),
             }, indent=2))
         return path
+
+
+def _filled_part(buffer: Any) -> tuple[Any, list[str]]:
+    """A shallow copy of a replay buffer whose per-slot arrays are cut to the filled slots, and
+    the names of those arrays: SB3 allocates all ``buffer_size`` slots at once, so pickling the
+    buffer as it is would write the whole capacity (1 GB for flat_her's) at every checkpoint."""
+    part = copy.copy(buffer)
+    cut = []
+    if not buffer.full:
+        for name, value in vars(buffer).items():
+            if isinstance(value, np.ndarray) and value.ndim and value.shape[0] == buffer.buffer_size:
+                setattr(part, name, value[: buffer.pos])
+                cut.append(name)
+            elif isinstance(value, dict) and value and all(
+                isinstance(v, np.ndarray) and v.ndim and v.shape[0] == buffer.buffer_size
+                for v in value.values()
+            ):
+                setattr(part, name, {k: v[: buffer.pos] for k, v in value.items()})
+                cut.append(name)
+    return part, cut
+
+
+def _full_size(buffer: Any, cut: list[str]) -> Any:
+    """The inverse of `_filled_part`: the cut arrays back at full capacity, zeros after the
+    filled slots as SB3 allocates them."""
+
+    def grow(array: np.ndarray) -> np.ndarray:
+        full = np.zeros((buffer.buffer_size, *array.shape[1:]), dtype=array.dtype)
+        full[: len(array)] = array
+        return full
+
+    for name in cut:
+        value = getattr(buffer, name)
+        grown = {k: grow(v) for k, v in value.items()} if isinstance(value, dict) else grow(value)
+        setattr(buffer, name, grown)
+    return buffer
 
 
 @dataclasses.dataclass
@@ -317,7 +353,7 @@ class Checkpoint:
             if "replay_buffer.pkl" not in archive.namelist():
                 return None
             with archive.open("replay_buffer.pkl") as stream:
-                return pickle.load(stream)
+                return _full_size(*pickle.load(stream))
 
 
 def read_checkpoint(run_dir: Path) -> Checkpoint:

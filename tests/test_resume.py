@@ -1,0 +1,211 @@
+"""Checkpoints and --resume of the SB3 trainers (baselines.run), and the run folder's files."""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import pytest
+import torch
+from helpers import LinearPrimitive
+
+from baselines import flat_her, flat_marl, hier_her, run
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+class _Interrupted(Exception):
+    """Stands for a kill right after the first checkpoint was written."""
+
+
+@contextlib.contextmanager
+def _killed_after_first_checkpoint():
+    """The block's training stops right after its first checkpoint is written, as if killed."""
+    original = run.Checkpointer.save
+
+    def save_then_stop(self):
+        original(self)
+        raise _Interrupted
+
+    run.Checkpointer.save = save_then_stop
+    try:
+        with pytest.raises(_Interrupted):
+            yield
+    finally:
+        run.Checkpointer.save = original
+
+
+def _policy_tensors(model_zip: Path) -> dict[str, torch.Tensor]:
+    with zipfile.ZipFile(model_zip) as archive:
+        return torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
+
+
+def _curve(run_dir: Path) -> list[dict[str, str]]:
+    with open(run_dir / "curve.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def _summary(run_dir: Path) -> dict:
+    summary = json.loads((run_dir / "summary.json").read_text())
+    summary.pop("wall_time_s")
+    summary["config"].pop("out")
+    summary["config"].pop("resume")
+    return summary
+
+
+def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
+    a, b = _policy_tensors(uninterrupted / "model.zip"), _policy_tensors(resumed / "model.zip")
+    assert a.keys() == b.keys()
+    different = [name for name in a if not torch.equal(a[name], b[name])]
+    assert not different, different
+    assert _curve(uninterrupted) == _curve(resumed)
+    assert _summary(uninterrupted) == _summary(resumed)
+
+
+def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):
+    # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
+    settings = dict(timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+                    max_cycles=50, net_width=32, checkpoint_every=73, progress_bar=False)
+    whole = hier_her.HierHerConfig(out=tmp_path / "whole", **settings)
+    hier_her.train(whole, primitives=LinearPrimitive())
+    cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
+    with _killed_after_first_checkpoint():
+        hier_her.train(cut, primitives=LinearPrimitive())
+    state = run.read_checkpoint(cut.run_dir).state
+    assert state["num_timesteps"] == 73 and len(state["episode"].actions) == 73 % 5
+    assert not (cut.run_dir / "model.zip").exists()
+    resumed = run.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress_bar=False))
+    hier_her.train(resumed, primitives=LinearPrimitive())
+    assert not (cut.run_dir / run.CHECKPOINT).exists()  # a finished run drops its checkpoint
+    _assert_same_run(whole.run_dir, cut.run_dir)
+
+
+def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit(tmp_path):
+    settings = dict(timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+                    max_cycles=60, net_width=32, checkpoint_every=73, progress_bar=False)
+    whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **settings)
+    flat_her.train(whole)
+    cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
+    with _killed_after_first_checkpoint():
+        flat_her.train(cut)
+    # train_freq 10: the checkpoint waits for the rollout boundary after step 73
+    assert run.read_checkpoint(cut.run_dir).state["num_timesteps"] == 80
+    flat_her.train(run.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress_bar=False)))
+    _assert_same_run(whole.run_dir, cut.run_dir)
+
+
+def test_flat_marl_resumed_continues_to_the_budget_with_the_same_curve_before_the_checkpoint(tmp_path):
+    settings = dict(timesteps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
+                    eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress_bar=False)
+    whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **settings)
+    flat_marl.train(whole)
+    cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
+    with _killed_after_first_checkpoint():
+        flat_marl.train(cut)
+    at = run.read_checkpoint(cut.run_dir).state["num_timesteps"] // 2  # team steps of two robots
+    assert at == 100
+    summary = flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir,
+                                                                          progress_bar=False)))
+    whole_curve, cut_curve = _curve(whole.run_dir), _curve(cut.run_dir)
+    # Not bit for bit past the checkpoint (the copies restart their episodes, see baselines.run),
+    # but the same evaluations at the same steps, identical up to the checkpoint.
+    assert [r["timesteps"] for r in whole_curve] == [r["timesteps"] for r in cut_curve]
+    assert [r for r in whole_curve if int(r["low_level_steps"]) <= at] == \
+        [r for r in cut_curve if int(r["low_level_steps"]) <= at]
+    assert summary["low_level_steps"] == _summary(whole.run_dir)["low_level_steps"]
+    assert summary["gradient_steps"] == _summary(whole.run_dir)["gradient_steps"]
+    assert flat_marl.load_sb3_model(cut.run_dir / "model.zip").num_timesteps == 2 * 300
+
+
+def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
+    from stable_baselines3 import SAC
+
+    out = tmp_path / "runs"
+    run_dir = out / "hier_her" / "two_ant_reach_v0_s0"
+    command = [sys.executable, "-m", "baselines.hier_her", "--timesteps", "400", "--learning-starts", "50",
+               "--eval-freq", "200", "--eval-episodes", "1", "--checkpoint-every", "50",
+               "--max-cycles", "50", "--batch-size", "32", "--net-width", "32", "--no-progress-bar",
+               "--out", str(out)]
+    environment = {**os.environ, "PYTHONPATH": str(REPO)}
+    process = subprocess.Popen(command, cwd=tmp_path, env=environment, stdout=subprocess.DEVNULL,
+                               stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 120
+    while not (run_dir / run.CHECKPOINT).is_file():
+        assert process.poll() is None, process.stderr.read().decode()
+        assert time.monotonic() < deadline, "no checkpoint after 120 s"
+        time.sleep(0.01)
+    os.kill(process.pid, signal.SIGKILL)
+    assert process.wait() == -signal.SIGKILL
+    assert not (run_dir / "summary.json").exists()  # killed before the end
+    (run_dir / "curve.csv.tmp-stale").write_text("left by a killed writer")
+
+    resumed = subprocess.run([sys.executable, "-m", "baselines.hier_her", "--resume", str(run_dir),
+                              "--no-progress-bar"], cwd=tmp_path, env=environment, capture_output=True,
+                             text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert not list(run_dir.glob("*.tmp*")) and not (run_dir / run.CHECKPOINT).exists()
+    assert [int(r["timesteps"]) for r in _curve(run_dir)] == [0, 200, 400]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["env_steps"] == 400 and summary["config"]["seed"] == 0
+    config = hier_her.HierHerConfig(max_cycles=50)
+    model = SAC.load(run_dir / "model.zip", env=hier_her.make_env(config), device="cpu")
+    assert model.num_timesteps == 400
+
+
+def test_run_folder_rules(tmp_path):
+    config = hier_her.HierHerConfig(out=tmp_path)
+    with pytest.raises(run.RunError, match="no checkpoint.zip in"):
+        run.resumed_config(hier_her.HierHerConfig(resume=tmp_path / "nowhere"))
+    config.run_dir.mkdir(parents=True)
+    (config.run_dir / run.CHECKPOINT).write_bytes(b"not a zip")
+    with pytest.raises(run.RunError, match="--resume"):  # a new run does not overwrite an unfinished one
+        run.prepare_run_dir(config.run_dir, resuming=False)
+    with pytest.raises(run.RunError, match="not a readable checkpoint"):
+        run.read_checkpoint(config.run_dir)
+    with pytest.raises(ValueError, match="not both"):
+        hier_her.HierHerConfig(resume=tmp_path, eval=tmp_path / "model.zip")
+    with pytest.raises(ValueError, match="checkpoint_every"):
+        flat_marl.FlatMarlConfig(checkpoint_every=-1)
+
+
+def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
+    config = flat_her.FlatHerConfig(timesteps=100, learning_starts=20, eval_freq=50, eval_episodes=1,
+                                    batch_size=16, max_cycles=20, net_width=16, out=tmp_path,
+                                    progress_bar=False)
+    with _killed_after_first_checkpoint():
+        flat_her.train(config)
+    with pytest.raises(run.RunError, match=r"--learning-rate \(given 0.5, the run has 0.001\)"):
+        run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, learning_rate=0.5))
+    with pytest.raises(run.RunError, match="a FlatHerConfig run, not HierHerConfig"):
+        run.resumed_config(hier_her.HierHerConfig(resume=config.run_dir))
+    same = run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, timesteps=100))
+    assert same.timesteps == 100 and same.resume == config.run_dir and same.progress_bar  # a runtime flag
+
+
+def test_atomic_path_replaces_whole_files_only(tmp_path):
+    target = tmp_path / "curve.csv"
+    run.atomic_write_text(target, "old")
+    with pytest.raises(RuntimeError):
+        with run.atomic_path(target) as temp:
+            temp.write_text("half")
+            raise RuntimeError("killed mid-write")
+    assert target.read_text() == "old" and sorted(tmp_path.iterdir()) == [target]
+    (tmp_path / "model.zip.tmp-123").write_text("stale")
+    (tmp_path / "checkpoint.zip.tmp-x").mkdir()
+    assert len(run.remove_stale_temp_files(tmp_path)) == 2 and sorted(tmp_path.iterdir()) == [target]
+
+
+def test_summary_keeps_config_types():
+    values = run.config_values(hier_her.HierHerConfig(max_cycles=50))
+    assert values["seed"] == 0 and values["max_cycles"] == 50 and values["gamma"] == 0.95
+    assert values["progress_bar"] is True and values["action_scale"] is None and values["out"] == "runs"
+    json.dumps(values)
