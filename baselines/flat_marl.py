@@ -272,6 +272,14 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
     model = load_sb3_model(Path(config.eval))
     env = make_eval_env(config, render_mode="rgb_array" if config.video else None)
+    task = env.env
+    expected = (task.observation_space(task.possible_agents[0]).shape,
+                task.action_space(task.possible_agents[0]).shape)
+    given = (model.observation_space.shape, model.action_space.shape)
+    if given != expected:
+        env.close()
+        raise ValueError(f"--eval: {config.eval} has observation and action shapes {given}, expected one "
+                         f"agent's {expected} of {config.task} (a model of another task?)")
     env.env.render_preset = config.render_preset
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.video is not None:

@@ -212,6 +212,8 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
         model = SAC.load(path, env=env, device="cpu")
     except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
         env.close()
+        if "spaces do not match" in str(error):  # SB3's check_for_correct_spaces
+            raise ValueError(f"--eval: {path} was trained on another task or setting ({error})") from error
         raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.video is not None:

@@ -1,0 +1,95 @@
+"""Every command line reports a user's mistake as one line and exit status 2 (coopskill_envs.core.cli)."""
+
+from __future__ import annotations
+
+import importlib
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import tomllib
+
+from coopskill_envs.core.cli import usage_message
+
+REPO = Path(__file__).resolve().parents[1]
+
+#: (module, arguments, what the line must name): a missing file where the command reads one.
+USER_ERRORS = [
+    ("coopskill_envs.play", ["--policy", "missing.zip", "--video", "out.mp4"], "missing.zip"),
+    ("coopskill_envs.rollout", ["--episodes", "0"], "episodes"),
+    ("baselines.hier_her", ["--eval", "missing.zip"], "missing.zip"),
+    ("baselines.hier_her", ["--resume", "missing_run"], "missing_run"),
+    ("baselines.hier_her", ["--primitives", "missing.pt", "--timesteps", "10"], "missing.pt"),
+    ("baselines.flat_her", ["--eval", "missing.zip"], "missing.zip"),
+    ("baselines.flat_marl", ["--eval", "missing.zip"], "missing.zip"),
+    ("baselines.flat_marl", ["--resume", "missing_run"], "missing_run"),
+    ("baselines.random_skills", ["--primitives", "missing.pt"], "missing.pt"),
+    ("baselines.compare", ["--methods", "magic"], "magic"),
+    ("baselines.rllib_ppo", ["--task", "three_ant_dance_v0"], "three_ant_dance_v0"),
+    ("primitives.train", ["--resume", "missing.pt"], "missing.pt"),
+    ("primitives.evaluate", ["--robot", "ant", "--policy", "missing.pt"], "missing.pt"),
+    ("baselines.hier_her", ["--timesteps", "many"], "many"),  # tyro's own parse error
+    ("coopskill_envs.play", ["--env", "three_ant_dance_v0", "--video", "out.mp4"], "three_ant_dance_v0"),
+]
+
+
+def _run(tmp_path, module, arguments, **environment):
+    return subprocess.run(
+        [sys.executable, "-m", module, *arguments], cwd=tmp_path, capture_output=True, text=True,
+        env={**os.environ, "PYTHONPATH": str(REPO), **environment}, timeout=120,
+    )
+
+
+@pytest.mark.parametrize("module, arguments, named", USER_ERRORS,
+                         ids=[f"{m}:{' '.join(a)}" for m, a, _ in USER_ERRORS])
+def test_user_error_is_one_line_and_status_2(tmp_path, module, arguments, named):
+    result = _run(tmp_path, module, arguments)
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and named in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_debug_flag_and_variable_show_the_traceback(tmp_path):
+    flagged = _run(tmp_path, "baselines.flat_her", ["--eval", "missing.zip", "--debug"])
+    assert "Traceback" in flagged.stderr and "no saved model at missing.zip" in flagged.stderr
+    variable = _run(tmp_path, "primitives.evaluate", ["--robot", "ant", "--policy", "missing.pt"],
+                    COOPSKILL_DEBUG="1")
+    assert "Traceback" in variable.stderr and variable.returncode != 0
+
+
+def test_a_model_of_another_task_is_one_line(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_util import make_vec_env
+
+    PPO("MlpPolicy", make_vec_env("Pendulum-v1"), n_steps=8, batch_size=8, device="cpu").save(
+        tmp_path / "pendulum.zip")
+    result = _run(tmp_path, "coopskill_envs.play", ["--policy", "pendulum.zip", "--video", "out.mp4"])
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert result.stderr.count("\n") == 1 and "pendulum.zip" in result.stderr
+
+
+def test_parser_messages_become_one_line():
+    argparse_text = "usage: play [-h] [--env {a,b}]\nplay: error: argument --env: invalid choice: 'c'\n"
+    assert usage_message(argparse_text) == "argument --env: invalid choice: 'c'"
+    tyro_box = (
+        "\u256d\u2500 Value error \u2500\u2500\u2500\u256e\n"
+        "\u2502 Error parsing --timesteps: invalid literal for  \u2502\n"
+        "\u2502 int() with base 10: 'many'                     \u2502\n"
+        "\u2502 \u2500\u2500\u2500\u2500\u2500\u2500\u2500\u2500 \u2502\n"
+        "\u2502 Argument helptext:                             \u2502\n"
+        "\u2570\u2500\u2500\u2500\u2500\u2500\u2500\u2500\u2500\u256f\n"
+    )
+    expected = "Error parsing --timesteps: invalid literal for int() with base 10: 'many'"
+    assert usage_message(tyro_box) == expected
+
+
+def test_installed_scripts_report_errors_the_same_way():
+    scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+    for target in scripts.values():
+        module, _, function = target.partition(":")
+        entry = getattr(importlib.import_module(module), function)
+        assert entry.__name__ == "cli" and "run_main" in entry.__code__.co_names, target
