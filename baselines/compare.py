@@ -11,7 +11,8 @@ summary goes under ``--out``; the table (markdown) and the plot (success rate vs
 steps, mean over seeds) are written to ``--table`` and ``--plot``. Runs whose summary already
 exists are reused, so an interrupted comparison resumes; ``--no-train-missing`` tabulates only
 the runs already there (for instance runs made one by one, linked under ``--out``) and lists the
-missing ones.
+missing ones. A training run that was interrupted after a checkpoint continues from it
+(`baselines.run`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import tyro
 
 import coopskill_envs
 from baselines import flat_her, flat_marl, hier_her, random_skills
+from baselines import run as run_layer
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 METHODS = ("hier_her", "hier_her_diayn", "flat_her", "flat_marl", "random_skills")
@@ -85,7 +87,7 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
         )
         if method == "hier_her_diayn":
             cfg = dataclasses.replace(cfg, out=config.out / "diayn")
-        return lambda: hier_her.train(cfg)
+        return lambda: hier_her.train(_continuing(cfg))
     if method == "flat_her":
         cfg = flat_her.FlatHerConfig(
             **common, timesteps=config.low_level_steps,
@@ -93,18 +95,25 @@ def _runner(method: str, config: CompareConfig, task: str, seed: int) -> Callabl
             learning_starts=min(10_000, max(config.low_level_steps // 10, episode_low_level + 1)),
             train_freq=config.skill_interval,  # as many updates as the hierarchy's skill choices
         )
-        return lambda: flat_her.train(cfg)
+        return lambda: flat_her.train(_continuing(cfg))
     if method == "flat_marl":
         cfg = flat_marl.FlatMarlConfig(
             **{**common, "out": config.out / "flat_marl"}, timesteps=config.low_level_steps,
             eval_freq=max(1, config.low_level_steps // config.evaluations),
         )
-        return lambda: flat_marl.train(cfg)
+        return lambda: flat_marl.train(_continuing(cfg))
     cfg = random_skills.RandomSkillsConfig(
         task=task, seed=seed, skill_interval=config.skill_interval,
         eval_episodes=config.eval_episodes, out=config.out,
     )
     return lambda: random_skills.run(cfg)
+
+
+def _continuing(config: Any) -> Any:
+    """``config``, or the resume of its run where an interrupted one left a checkpoint."""
+    if (config.run_dir / run_layer.CHECKPOINT).is_file():
+        return run_layer.resumed_config(dataclasses.replace(config, resume=config.run_dir))
+    return config
 
 
 def _diayn_primitive(task: str) -> Path | None:
@@ -176,8 +185,7 @@ def write_table(config: CompareConfig, results) -> None:
             f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
             f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {updates_text} | {wall:.0f} |"
         )
-    config.table.parent.mkdir(parents=True, exist_ok=True)
-    config.table.write_text("\n".join(lines) + "\n")
+    run_layer.atomic_write_text(config.table, "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -210,8 +218,8 @@ def write_plot(config: CompareConfig, results) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    config.plot.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(config.plot)
+    with run_layer.atomic_path(config.plot) as temp:
+        fig.savefig(temp, format="png")
     plt.close(fig)
 
 

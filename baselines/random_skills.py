@@ -19,6 +19,7 @@ import tyro
 import coopskill_envs
 from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
+from baselines.run import write_summary
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
@@ -75,9 +76,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         "low_level_steps": 0, "gradient_steps": 0, "wall_time_s": 0.0,
         "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
     }
-    run_dir = config.out / config.method / f"{config.task}_s{config.seed}"
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_summary(config.out / config.method / f"{config.task}_s{config.seed}", summary)
     return summary
 
 

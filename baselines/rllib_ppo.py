@@ -29,7 +29,6 @@ RLlib checkpoint in ``checkpoint/``.
 from __future__ import annotations
 
 import dataclasses
-import json
 import time
 from pathlib import Path
 
@@ -38,6 +37,7 @@ import tyro
 
 import coopskill_envs
 from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, write_curve
+from baselines.run import config_values, write_summary
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
@@ -224,9 +224,9 @@ def train(config: RllibPpoConfig) -> dict:
         "method": "rllib_ppo", "task": config.task, "seed": config.seed,
         "low_level_steps": env_steps, "wall_time_s": round(wall, 1), "final_eval": rows[-1],
         "checkpoint": str(checkpoint),
-        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+        "config": config_values(config),
     }
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_summary(run_dir, summary)
     return summary
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import io
 import json
 import os
@@ -18,7 +19,7 @@ import pytest
 import torch
 from helpers import LinearPrimitive
 
-from baselines import flat_her, flat_marl, hier_her, run
+from baselines import compare, flat_her, flat_marl, hier_her, run
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -188,6 +189,8 @@ def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
     with pytest.raises(run.RunError, match="a FlatHerConfig run, not HierHerConfig"):
         run.resumed_config(hier_her.HierHerConfig(resume=config.run_dir))
     same = run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, timesteps=100))
+    # compare picks an interrupted run up again
+    assert compare._continuing(config) == dataclasses.replace(same, progress_bar=False)
     assert same.timesteps == 100 and same.resume == config.run_dir and same.progress_bar  # a runtime flag
 
 
