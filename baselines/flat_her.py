@@ -1,6 +1,7 @@
 """SAC + HER on the joint low-level action, no skills: the flat baseline of the comparison.
 
     python -m baselines.flat_her --task two_ant_reach_v0 --timesteps 150000
+    python -m baselines.flat_her --resume runs/flat_her/two_ant_reach_v0_s0   # after a kill
 
 The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/flat_her/``), but the
 policy outputs every robot's torques directly at every task step

@@ -4,6 +4,7 @@
     python -m baselines.flat_marl --task two_ant_reach_v0 --timesteps 150000 --algo sac
     python -m baselines.flat_marl --vectorization batched --num-threads 2
     python -m baselines.flat_marl --eval runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip
+    python -m baselines.flat_marl --resume runs/flat_marl/two_ant_reach_v0_ppo_s0   # after a kill
     python -m coopskill_envs.play --env two_ant_reach_v0 --policy MODEL --video out.mp4
 
 The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own

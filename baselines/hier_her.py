@@ -3,6 +3,7 @@
     python -m baselines.hier_her                          # two_ant_reach_v0, shipped primitives
     python -m baselines.hier_her --task two_ant_reach_v0 --timesteps 30000 --seed 1
     python -m baselines.hier_her --eval runs/hier_her/two_ant_reach_v0_s0/model.zip
+    python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
 
 Every ``skill_interval`` low-level steps the meta policy picks one skill per robot for

@@ -51,8 +51,8 @@ import json
 import os
 import pickle
 import random
+import secrets
 import shutil
-import tempfile
 import time
 import zipfile
 from collections.abc import Iterator
@@ -88,9 +88,9 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     an exception, deleted otherwise."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    handle, name = tempfile.mkstemp(dir=path.parent, prefix=f"{path.name}{TEMP_MARK}-")
-    os.close(handle)
-    temp = Path(name)
+    # Named, not created (as mkstemp would, with mode 0600): the writer creates it with the
+    # permissions any new file gets.
+    temp = path.with_name(f"{path.name}{TEMP_MARK}-{secrets.token_hex(6)}")
     try:
         yield temp
         os.replace(temp, path)

@@ -202,6 +202,10 @@ def test_atomic_path_replaces_whole_files_only(tmp_path):
             temp.write_text("half")
             raise RuntimeError("killed mid-write")
     assert target.read_text() == "old" and sorted(tmp_path.iterdir()) == [target]
+    plain = tmp_path / "plain"
+    plain.write_text("")
+    assert target.stat().st_mode == plain.stat().st_mode  # a temp file's 0600 is not carried over
+    plain.unlink()
     (tmp_path / "model.zip.tmp-123").write_text("stale")
     (tmp_path / "checkpoint.zip.tmp-x").mkdir()
     assert len(run.remove_stale_temp_files(tmp_path)) == 2 and sorted(tmp_path.iterdir()) == [target]
