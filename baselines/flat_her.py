@@ -60,7 +60,8 @@ def train(config: FlatHerConfig) -> dict[str, Any]:
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = run.resumed_config(tyro.cli(FlatHerConfig, description=__doc__))
+        config = tyro.cli(FlatHerConfig, description=__doc__)
+    config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 

@@ -294,7 +294,8 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = run.resumed_config(tyro.cli(FlatMarlConfig, description=__doc__))
+        config = tyro.cli(FlatMarlConfig, description=__doc__)
+    config = run.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return

@@ -71,7 +71,8 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = run.resumed_config(tyro.cli(HierHerConfig, description=__doc__))
+        config = tyro.cli(HierHerConfig, description=__doc__)
+    config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 

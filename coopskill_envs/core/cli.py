@@ -113,4 +113,7 @@ def usage_errors_on_one_line() -> Iterator[None]:
         else:
             sys.stderr.write(text)
         raise
+    except BaseException:
+        sys.stderr.write(captured.getvalue())
+        raise
     sys.stderr.write(captured.getvalue())
