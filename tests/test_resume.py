@@ -90,9 +90,12 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
-def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit(tmp_path):
-    settings = dict(timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
-                    max_cycles=60, net_width=32, checkpoint_every=73, progress_bar=False)
+def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp_path, env_module):
+    # The replayed episode is the second one after the seeded reset: on every task, an episode
+    # rebuilt in a fresh env from the generator state before its reset is the one that was cut.
+    settings = dict(task=env_module.__name__.rpartition(".")[2], timesteps=200, learning_starts=50,
+                    eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, net_width=32,
+                    checkpoint_every=73, progress_bar=False)
     whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **settings)
     flat_her.train(whole)
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
