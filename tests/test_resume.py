@@ -60,6 +60,7 @@ def _summary(run_dir: Path) -> dict:
     summary.pop("wall_time_s")
     summary["config"].pop("out")
     summary["config"].pop("resume")
+    summary["config"].pop("checkpoint_every")
     return summary
 
 
@@ -76,7 +77,8 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
     # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
     settings = dict(timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
                     max_cycles=50, net_width=32, checkpoint_every=73, progress_bar=False)
-    whole = hier_her.HierHerConfig(out=tmp_path / "whole", **settings)
+    # The uninterrupted run writes no checkpoint: writing them changes nothing in the training.
+    whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
@@ -96,7 +98,7 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     settings = dict(task=env_module.__name__.rpartition(".")[2], timesteps=200, learning_starts=50,
                     eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, net_width=32,
                     checkpoint_every=73, progress_bar=False)
-    whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **settings)
+    whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_her.train(whole)
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
