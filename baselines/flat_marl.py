@@ -16,8 +16,9 @@ processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-env
 process, physics in threads), the same layout.
 
 ``--checkpoint-every`` writes ``checkpoint.zip`` in the run folder and ``--resume RUN_DIR``
-continues from it (`baselines.run`; the copies' episodes in progress restart there, so a resumed
-run is not the uninterrupted one bit for bit, unlike ``hier_her``'s).
+continues from it to the uninterrupted run's model, bit for bit (`baselines.run`); with
+``--num-cpus`` > 0 the copies' episodes in progress, in SuperSuit's worker processes, restart
+there instead.
 
 ``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
 of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
@@ -188,19 +189,24 @@ class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
 
 
 def make_vec_env(config: FlatMarlConfig) -> VecEnv:
-    """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched."""
+    """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched, under
+    SB3's `VecMonitor`; copies in this process are recorded for checkpoints
+    (`baselines.run.VecEpisodeRecorder`)."""
     if config.vectorization == "batched":
         from coopskill_envs.vector_sb3 import BatchedVecEnv
 
         venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
                              **config.task_kwargs)
+        copies = list(venv.batch.envs)
     else:
         env = coopskill_envs.load_env_module(config.task).parallel_env(**config.task_kwargs)
         venv = ss.pettingzoo_env_to_vec_env_v1(env)
         venv = ss.concat_vec_envs_v1(venv, config.num_copies, num_cpus=config.num_cpus,
                                      base_class="gymnasium")
+        # SuperSuit's ConcatVecEnv keeps its copies here; its worker processes (num_cpus > 0) do not
+        copies = [vec_env.par_env for vec_env in venv.vec_envs] if config.num_cpus == 0 else None
         venv = SeededSuperSuitVecEnv(venv)
-    return VecMonitor(venv)
+    return VecMonitor(venv if copies is None else run.VecEpisodeRecorder(venv, copies))
 
 
 def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> StackedAgentsEnv:
@@ -244,10 +250,12 @@ def train(config: FlatMarlConfig) -> dict:
         curve_path=run_dir / "curve.csv",
     )
     every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
-    checkpointer = run.Checkpointer(run_dir, every=every * n_agents, config=config, eval_callback=callback)
+    recorder = venv.venv if isinstance(venv.venv, run.VecEpisodeRecorder) else None
+    checkpointer = run.Checkpointer(run_dir, every=every * n_agents, config=config, eval_callback=callback,
+                                    recorder=recorder, monitor=venv)
     if checkpoint is not None:
         run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
-                          fresh_reset_seed=config.seed + model.num_timesteps)
+                          recorder=recorder, monitor=venv, fresh_reset_seed=config.seed + model.num_timesteps)
     start = time.perf_counter()
     model.learn(config.timesteps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
                 progress_bar=config.progress_bar, tb_log_name=config.algo,

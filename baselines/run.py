@@ -29,16 +29,17 @@ checkpoint.
 
 **The episode in progress.** A checkpoint may fall inside a training episode. The single env of
 `baselines.sac_her` is wrapped in an `EpisodeRecorder`, which keeps the env's generator states
-from just before the episode's reset and every action since. Since an episode is a deterministic
-function of those (the tasks' seeded rollouts are pinned bit for bit), replaying them on a fresh
-env rebuilds the simulator, the goals, the step count and the hierarchy's state exactly; the
-replayed observation is checked against the model's saved ``_last_obs``. So a resumed
-``hier_her``/``flat_her`` run ends with the same ``model.zip`` parameters, bit for bit, as an
-uninterrupted one with the same seed (tests/test_resume.py). The vectorised envs of
-`baselines.flat_marl` (SuperSuit copies, possibly in worker processes, or the batched env's
-threads) give no access to each copy's generator, so its resumed run restarts the copies'
-episodes with a fresh reset seeded by ``seed + num_timesteps``: from the checkpoint on it is a
-different, equally valid continuation, not the uninterrupted run's.
+from just before the episode's reset and every action since; the task copies of
+`baselines.flat_marl` are recorded the same way, one record per copy, by a `VecEpisodeRecorder`.
+Since an episode is a deterministic function of those (the tasks' seeded rollouts are pinned bit
+for bit), replaying them on a fresh env rebuilds the simulator, the goals, the step count and the
+hierarchy's state exactly; the replayed observation is checked against the model's saved
+``_last_obs``. So a resumed ``hier_her``, ``flat_her`` or ``flat_marl`` run ends with the same
+``model.zip`` parameters, bit for bit, as an uninterrupted one with the same seed
+(tests/test_resume.py). One exception: ``flat_marl --num-cpus N`` (N > 0) steps its copies in
+SuperSuit's worker processes, out of reach; its resumed run restarts the copies' episodes with a
+reset seeded ``seed + num_timesteps``, a different, equally valid continuation from the
+checkpoint on.
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 
 #: The checkpoint file in a run folder.
 CHECKPOINT = "checkpoint.zip"
@@ -210,8 +212,87 @@ class EpisodeRecorder(gymnasium.Wrapper):
         return observation
 
 
-_MONITOR_FIELDS = ("rewards", "needs_reset", "episode_returns", "episode_lengths", "episode_times",
-                   "total_steps", "current_reset_info")
+class VecEpisodeRecorder(VecEnvWrapper):
+    """`EpisodeRecorder` for a `VecEnv` of task copies in this process: one `EpisodeRecord` per
+    copy (its agents are consecutive sub-envs), for `replay` to rebuild every copy's episode.
+
+    Args:
+        venv: the vectorised env.
+        copies: its task copies (`MultiRobotEnv`), in sub-env order.
+    """
+
+    def __init__(self, venv: VecEnv, copies: list) -> None:
+        super().__init__(venv)
+        self.copies = list(copies)
+        self.agents_per_copy = venv.num_envs // len(self.copies)
+        self.records: list[EpisodeRecord | None] = [None] * len(self.copies)
+        self._seeded = False
+        self._states_before_step: list[dict] = []
+        self._actions: np.ndarray | None = None
+
+    @property
+    def record(self) -> list[EpisodeRecord | None]:
+        return self.records
+
+    def seed(self, seed: int | None = None):
+        self._seeded = seed is not None
+        return self.venv.seed(seed)
+
+    def reset(self):
+        states = self._generator_states()
+        observations = self.venv.reset()
+        # A seeded reset leaves each copy's seed in the copy (how the vec env spreads the seed
+        # over copies is its own rule).
+        self.records = [
+            EpisodeRecord(task._np_random_seed if self._seeded else None, None, state, [])
+            for task, state in zip(self.copies, states)
+        ]
+        self._seeded = False
+        return observations
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.array(actions, copy=True)
+        # The tasks draw randomness only when they reset (auto-reset inside this step included),
+        # so the states before the step are the states before such a reset.
+        self._states_before_step = self._generator_states()
+        self.venv.step_async(actions)
+
+    def step_wait(self):
+        observations, rewards, dones, infos = self.venv.step_wait()
+        n = self.agents_per_copy
+        for c, state in enumerate(self._states_before_step):
+            if dones[c * n:(c + 1) * n].all():
+                self.records[c] = EpisodeRecord(None, None, state, [])
+            else:
+                self.records[c].actions.append(self._actions[c * n:(c + 1) * n].copy())
+        return observations, rewards, dones, infos
+
+    def replay(self, records: list[EpisodeRecord]) -> np.ndarray:
+        """Rebuild every copy's recorded episode on its task; returns the stacked observation."""
+        # A reset of the whole vec env first, so that its own bookkeeping (a pending seed, a
+        # batch's "needs reset") is that of a started episode; each copy is then reset again.
+        self.venv.seed(0)
+        self.venv.reset()
+        rows = []
+        for task, record in zip(self.copies, records):
+            task.np_random.bit_generator.state = copy.deepcopy(record.generator_states["task"])
+            observations, _ = task.reset(seed=record.seed, options=copy.deepcopy(record.options))
+            for actions in record.actions:
+                observations, *_ = task.step(dict(zip(task.possible_agents, actions)))
+            rows.extend(observations[agent] for agent in task.possible_agents)
+        self.records = copy.deepcopy(records)
+        return np.stack(rows)
+
+    def _generator_states(self) -> list[dict]:
+        return [{"task": copy.deepcopy(task.np_random.bit_generator.state)} for task in self.copies]
+
+
+#: The episode counters of SB3's monitors, saved in a checkpoint.
+_MONITOR_FIELDS = {
+    Monitor: ("rewards", "needs_reset", "episode_returns", "episode_lengths", "episode_times",
+              "total_steps", "current_reset_info"),
+    VecMonitor: ("episode_returns", "episode_lengths", "episode_count"),
+}
 
 
 # --- checkpoints -----------------------------------------------------------------------------------
@@ -244,13 +325,14 @@ class Checkpointer(BaseCallback):
         config: the run's config (a dataclass), saved for ``--resume``.
         eval_callback: the run's `baselines.evaluation.SuccessEvalCallback` (its curve rows and
             call count are saved).
-        recorder: the training env's `EpisodeRecorder`, or None (the episode in progress is then
-            not saved, and a resumed run starts new episodes).
-        monitor: the training env's `Monitor`, or None.
+        recorder: the training env's `EpisodeRecorder` or `VecEpisodeRecorder`, or None (the
+            episodes in progress are then not saved, and a resumed run starts new ones).
+        monitor: the training env's `Monitor` or `VecMonitor`, or None.
     """
 
     def __init__(self, run_dir: Path, *, every: int, config: Any, eval_callback: BaseCallback,
-                 recorder: EpisodeRecorder | None = None, monitor: Monitor | None = None) -> None:
+                 recorder: EpisodeRecorder | VecEpisodeRecorder | None = None,
+                 monitor: Monitor | VecMonitor | None = None) -> None:
         super().__init__(0)
         self.run_dir, self.every, self.config = Path(run_dir), int(every), config
         self.eval_callback, self.recorder, self.monitor = eval_callback, recorder, monitor
@@ -276,7 +358,8 @@ class Checkpointer(BaseCallback):
             "eval_calls": self.eval_callback.n_calls,
             "next_due": self.next_due,
             "monitor": None if self.monitor is None else {
-                "fields": copy.deepcopy({k: getattr(self.monitor, k) for k in _MONITOR_FIELDS}),
+                "fields": copy.deepcopy({k: getattr(self.monitor, k)
+                                         for k in _MONITOR_FIELDS[type(self.monitor)]}),
                 "elapsed_s": time.time() - self.monitor.t_start,
             },
             "episode": None if self.recorder is None else copy.deepcopy(self.recorder.record),
@@ -416,8 +499,8 @@ def load_model(algorithm: type[BaseAlgorithm], checkpoint: Checkpoint, env, *, d
 
 
 def restore_state(model: BaseAlgorithm, checkpoint: Checkpoint, *, eval_callback: BaseCallback,
-                  checkpointer: Checkpointer, recorder: EpisodeRecorder | None = None,
-                  monitor: Monitor | None = None, fresh_reset_seed: int | None = None) -> None:
+                  checkpointer: Checkpointer, recorder: EpisodeRecorder | VecEpisodeRecorder | None = None,
+                  monitor: Monitor | VecMonitor | None = None, fresh_reset_seed: int | None = None) -> None:
     """Put the training env, the callbacks and every generator back where the checkpoint was.
 
     With a ``recorder`` the episode in progress is replayed and checked against the model's

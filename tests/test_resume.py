@@ -109,16 +109,39 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
-def test_flat_marl_resumed_continues_to_the_budget_with_the_same_curve_before_the_checkpoint(tmp_path):
-    settings = dict(timesteps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
-                    eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress_bar=False)
+_MARL_SETTINGS = dict(timesteps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
+                      eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress_bar=False)
+
+
+@pytest.mark.parametrize("variant", [
+    dict(algo="ppo", vectorization="supersuit"),
+    dict(algo="sac", vectorization="batched", num_threads=2, timesteps=200, learning_starts=100,
+         batch_size=32),
+], ids=["ppo-supersuit", "sac-batched"])
+def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path, variant):
+    settings = {**_MARL_SETTINGS, **variant}
+    whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
+    flat_marl.train(whole)
+    cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
+    with _killed_after_first_checkpoint():
+        flat_marl.train(cut)
+    state = run.read_checkpoint(cut.run_dir).state
+    # 100 team steps, 50 of each copy, in episodes of 40: both copies 10 steps into their second
+    assert state["num_timesteps"] == 2 * 100 and [len(r.actions) for r in state["episode"]] == [10, 10]
+    flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir, progress_bar=False)))
+    _assert_same_run(whole.run_dir, cut.run_dir)
+
+
+def test_flat_marl_with_worker_processes_resumes_to_the_budget_with_the_same_curve_before_the_checkpoint(
+        tmp_path):
+    settings = {**_MARL_SETTINGS, "num_cpus": 1}
     whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **settings)
     flat_marl.train(whole)
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
         flat_marl.train(cut)
-    at = run.read_checkpoint(cut.run_dir).state["num_timesteps"] // 2  # team steps of two robots
-    assert at == 100
+    assert run.read_checkpoint(cut.run_dir).state["episode"] is None  # the copies are out of reach
+    at = 100
     summary = flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir,
                                                                           progress_bar=False)))
     whole_curve, cut_curve = _curve(whole.run_dir), _curve(cut.run_dir)
