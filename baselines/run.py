@@ -284,7 +284,7 @@ class VecEpisodeRecorder(VecEnvWrapper):
         return np.stack(rows)
 
     def _generator_states(self) -> list[dict]:
-        return [{"task": copy.deepcopy(task.np_random.bit_generator.state)} for task in self.copies]
+        return [{"task": task.np_random.bit_generator.state} for task in self.copies]  # a new dict each
 
 
 #: The episode counters of SB3's monitors, saved in a checkpoint.
