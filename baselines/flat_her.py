@@ -55,6 +55,8 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
+    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
+    config = run.resumed_config(config)
     return sac_her.train(config, lambda **kw: make_env(config, **kw))
 
 

@@ -229,7 +229,9 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
 
 
 def train(config: FlatMarlConfig) -> dict:
-    """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
+    """Train, evaluate along the way, save; returns the run summary (also in summary.json).
+    With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
+    config = run.resumed_config(config)
     torch.set_num_threads(config.torch_threads)
     run_dir = config.run_dir
     run.prepare_run_dir(run_dir, resuming=config.resume is not None)

@@ -62,6 +62,8 @@ def make_env(
 
 
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
+    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
+    config = run.resumed_config(config)
     return sac_her.train(config, lambda **kw: make_env(config, primitives=primitives, **kw))
 
 
