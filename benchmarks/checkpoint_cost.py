@@ -1,6 +1,11 @@
 """What a checkpoint of `baselines.run` costs: the size of checkpoint.zip and the time to write it.
 
-Usage: ``python benchmarks/checkpoint_cost.py [--method hier_her|flat_her] [--checkpoints 2]``.
+Usage: ``python benchmarks/checkpoint_cost.py [--method hier_her|flat_her] [--checkpoints 2]``,
+or ``python benchmarks/checkpoint_cost.py --recording-overhead`` for what recording the episodes in
+progress costs `baselines.flat_marl` (`baselines.run.VecEpisodeRecorder`): the time per step of
+its 8-copy SuperSuit `VecEnv` with and without the recorder, median of 5 alternating repeats of
+500 steps, and their ratio.
+
 Trains with the method's default settings (buffer size, networks, ``eval_freq``, the default
 checkpoint interval) on two_ant_reach_v0 for ``--checkpoints`` intervals, with no gradient steps
 (``learning_starts`` = the budget), so that the run is as fast as collection allows and the
@@ -14,18 +19,49 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
-from baselines import flat_her, hier_her, run
+import numpy as np
+
+from baselines import flat_her, flat_marl, hier_her, run
+
+
+def recording_overhead(*, steps: int = 500, repeats: int = 5) -> None:
+    config = flat_marl.FlatMarlConfig(num_copies=8, max_cycles=1000)
+    actions = np.random.default_rng(0).uniform(-1, 1, (16, 8)).astype(np.float32)
+    times: dict[str, list[float]] = {"recorded": [], "not recorded": []}
+    for _ in range(repeats):
+        for name in times:
+            venv = flat_marl.make_vec_env(config)
+            if name == "not recorded":
+                venv.venv = venv.venv.venv  # the VecMonitor straight over the SuperSuit env
+            venv.seed(0)
+            venv.reset()
+            start = time.perf_counter()
+            for _ in range(steps):
+                venv.step(actions)
+            times[name].append((time.perf_counter() - start) / steps)
+            venv.close()
+    medians = {name: statistics.median(values) for name, values in times.items()}
+    for name, median in medians.items():
+        print(f"{name}: {median * 1e3:.2f} ms per step of 8 copies (median of {repeats} x {steps})")
+    print(f"recorded / not recorded: {medians['recorded'] / medians['not recorded']:.3f}")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her")
     parser.add_argument("--checkpoints", type=int, default=2, help="checkpoint intervals to run")
+    parser.add_argument("--recording-overhead", action="store_true",
+                        help="measure flat_marl's episode recording instead")
     args = parser.parse_args()
+    if args.recording_overhead:
+        recording_overhead()
+        print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs")
+        return
     module, config_class = {"hier_her": (hier_her, hier_her.HierHerConfig),
                             "flat_her": (flat_her, flat_her.FlatHerConfig)}[args.method]
     interval = config_class().eval_freq
