@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import importlib
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
-import tomllib
 
 from coopskill_envs.core.cli import usage_message
 
@@ -88,7 +88,10 @@ def test_parser_messages_become_one_line():
 
 
 def test_installed_scripts_report_errors_the_same_way():
-    scripts = tomllib.loads((REPO / "pyproject.toml").read_text())["project"]["scripts"]
+    # tomllib is Python 3.11+; the package supports 3.10
+    section = (REPO / "pyproject.toml").read_text().split("[project.scripts]\n")[1].split("\n[")[0]
+    scripts = dict(re.findall(r'^([\w-]+) = "([\w.:]+)"$', section, re.M))
+    assert set(scripts) == {"coopskill-rollout", "coopskill-play"}
     for target in scripts.values():
         module, _, function = target.partition(":")
         entry = getattr(importlib.import_module(module), function)
