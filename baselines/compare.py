@@ -11,7 +11,8 @@ summary goes under ``--out``; the table (markdown) and the plot (success rate vs
 steps, mean over seeds) are written to ``--table`` and ``--plot``. Runs whose summary already
 exists are reused, so an interrupted comparison resumes; ``--no-train-missing`` tabulates only
 the runs already there (for instance runs made one by one, linked under ``--out``) and lists the
-missing ones.
+missing ones. A training run that was interrupted after a checkpoint continues from it
+(`baselines.run`).
 """
 
 from __future__ import annotations
@@ -27,7 +28,9 @@ import numpy as np
 import tyro
 
 from baselines import flat_her, flat_marl, hier_her, hier_her_diayn, random_skills
+from baselines import run as run_layer
 from baselines.method import Budget, Method
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 #: The methods, by name: each module's `METHOD` (`baselines.method`). A new method is added here.
 METHODS: dict[str, Method] = {
@@ -80,6 +83,13 @@ def _run_dir(config: CompareConfig, method: str, task: str, seed: int) -> Path:
     return METHODS[method].make_config(task, seed, config.budget, config.out).run_dir
 
 
+def _continuing(config: Any) -> Any:
+    """``config``, or the resume of its run where an interrupted one left a checkpoint."""
+    if (config.run_dir / run_layer.CHECKPOINT).is_file():
+        return run_layer.resumed_config(dataclasses.replace(config, resume=config.run_dir))
+    return config
+
+
 def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
     results: dict[tuple[str, str], list[dict[str, Any]]] = defaultdict(list)
     missing = []
@@ -95,7 +105,7 @@ def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
                 if path.is_file():
                     summary = json.loads(path.read_text())
                 elif config.train_missing:
-                    summary = METHODS[method].train(method_config)
+                    summary = METHODS[method].train(_continuing(method_config))
                 else:
                     missing.append(f"{task} {method} seed {seed}")
                     continue
@@ -131,8 +141,7 @@ def write_table(config: CompareConfig, results) -> None:
             f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
             f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {updates_text} | {wall:.0f} |"
         )
-    config.table.parent.mkdir(parents=True, exist_ok=True)
-    config.table.write_text("\n".join(lines) + "\n")
+    run_layer.atomic_write_text(config.table, "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -165,8 +174,8 @@ def write_plot(config: CompareConfig, results) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    config.plot.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(config.plot)
+    with run_layer.atomic_path(config.plot) as temp:
+        fig.savefig(temp, format="png")
     plt.close(fig)
 
 
@@ -180,8 +189,10 @@ def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarr
 
 
 def main() -> None:
-    run(tyro.cli(CompareConfig, description=__doc__))
+    with usage_errors_on_one_line():
+        config = tyro.cli(CompareConfig, description=__doc__)
+    run(config)
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

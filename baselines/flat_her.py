@@ -1,6 +1,7 @@
 """SAC + HER on the joint low-level action, no skills: the flat baseline of the comparison.
 
     python -m baselines.flat_her --task two_ant_reach_v0 --timesteps 150000
+    python -m baselines.flat_her --resume runs/flat_her/two_ant_reach_v0_s0   # after a kill
 
 The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/flat_her/``), but the
 policy outputs every robot's torques directly at every task step
@@ -22,9 +23,10 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import sac_her
+from baselines import run, sac_her
 from baselines.goal_env import JointActionGoalEnv
 from baselines.method import Budget, Method
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -55,6 +57,8 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
+    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
+    config = run.resumed_config(config)
     return sac_her.train(config, lambda **kw: make_env(config, **kw))
 
 
@@ -75,9 +79,11 @@ METHOD = Method("flat_her", compare_config, train)
 
 
 def main() -> None:
-    config = tyro.cli(FlatHerConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(FlatHerConfig, description=__doc__)
+    config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

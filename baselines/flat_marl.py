@@ -4,6 +4,7 @@
     python -m baselines.flat_marl --task two_ant_reach_v0 --timesteps 150000 --algo sac
     python -m baselines.flat_marl --vectorization batched --num-threads 2
     python -m baselines.flat_marl --eval runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip
+    python -m baselines.flat_marl --resume runs/flat_marl/two_ant_reach_v0_ppo_s0   # after a kill
     python -m coopskill_envs.play --env two_ant_reach_v0 --policy MODEL --video out.mp4
 
 The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own
@@ -13,6 +14,11 @@ agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies
 processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
 ``--vectorization batched`` the copies are `baselines.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
+
+``--checkpoint-every`` writes ``checkpoint.zip`` in the run folder and ``--resume RUN_DIR``
+continues from it to the uninterrupted run's model, bit for bit (`baselines.run`); with
+``--num-cpus`` > 0 the copies' episodes in progress, in SuperSuit's worker processes, restart
+there instead.
 
 ``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
 of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
@@ -39,6 +45,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 
 import coopskill_envs
+from baselines import run
 from baselines.evaluation import (
     StackedAgentsEnv,
     SuccessEvalCallback,
@@ -50,6 +57,7 @@ from baselines.evaluation import (
 )
 from baselines.method import Budget, Method
 from baselines.play import load_sb3_model
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -96,6 +104,10 @@ class FlatMarlConfig:
     """evaluation episodes (fixed seeds, deterministic actions)"""
     out: Path = Path("runs/flat_marl")
     """output folder; the run goes to out/<task>_<algo>_s<seed>"""
+    checkpoint_every: int | None = None
+    """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
+    resume: Path | None = None
+    """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
     """evaluate this saved model instead of training"""
     video: Path | None = None
@@ -123,9 +135,16 @@ class FlatMarlConfig:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
         if self.video is not None and self.eval is None:
             raise ValueError("--video needs --eval MODEL")
+        if self.checkpoint_every is not None and self.checkpoint_every < 0:
+            raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
+        if self.resume is not None and self.eval is not None:
+            raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
 
     @property
     def run_dir(self) -> Path:
+        """The run folder: ``resume`` when resuming, else out/<task>_<algo>_s<seed>."""
+        if self.resume is not None:
+            return Path(self.resume)
         return self.out / f"{self.task}_{self.algo}_s{self.seed}"
 
     @property
@@ -170,19 +189,24 @@ class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
 
 
 def make_vec_env(config: FlatMarlConfig) -> VecEnv:
-    """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched."""
+    """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched, under
+    SB3's `VecMonitor`; copies in this process are recorded for checkpoints
+    (`baselines.run.VecEpisodeRecorder`)."""
     if config.vectorization == "batched":
         from baselines.vector_sb3 import BatchedVecEnv
 
         venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
                              **config.task_kwargs)
+        copies = list(venv.batch.envs)
     else:
         env = coopskill_envs.load_env_module(config.task).parallel_env(**config.task_kwargs)
         venv = ss.pettingzoo_env_to_vec_env_v1(env)
         venv = ss.concat_vec_envs_v1(venv, config.num_copies, num_cpus=config.num_cpus,
                                      base_class="gymnasium")
+        # SuperSuit's ConcatVecEnv keeps its copies here; its worker processes (num_cpus > 0) do not
+        copies = [vec_env.par_env for vec_env in venv.vec_envs] if config.num_cpus == 0 else None
         venv = SeededSuperSuitVecEnv(venv)
-    return VecMonitor(venv)
+    return VecMonitor(venv if copies is None else run.VecEpisodeRecorder(venv, copies))
 
 
 def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> StackedAgentsEnv:
@@ -205,23 +229,39 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
 
 
 def train(config: FlatMarlConfig) -> dict:
-    """Train, evaluate along the way, save; returns the run summary (also in summary.json)."""
+    """Train, evaluate along the way, save; returns the run summary (also in summary.json).
+    With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
+    config = run.resumed_config(config)
     torch.set_num_threads(config.torch_threads)
     run_dir = config.run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
+    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
     venv = make_vec_env(config)
     n_agents = venv.num_envs // config.num_copies
     eval_env = make_eval_env(config)
-    model = build_model(config, venv)
+    if config.resume is None:
+        checkpoint = None
+        model = build_model(config, venv)
+    else:
+        checkpoint = run.read_checkpoint(run_dir)
+        model = run.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv, device="cpu",
+                               tensorboard_log=run_dir / "tb")
     # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
     callback = SuccessEvalCallback(
         eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps // n_agents),
         curve_path=run_dir / "curve.csv",
     )
+    every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
+    recorder = venv.venv if isinstance(venv.venv, run.VecEpisodeRecorder) else None
+    checkpointer = run.Checkpointer(run_dir, every=every * n_agents, config=config, eval_callback=callback,
+                                    recorder=recorder, monitor=venv)
+    if checkpoint is not None:
+        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                          recorder=recorder, monitor=venv, fresh_reset_seed=config.seed + model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.timesteps * n_agents, callback=callback, progress_bar=config.progress_bar,
-                tb_log_name=config.algo)
+    model.learn(config.timesteps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
+                progress_bar=config.progress_bar, tb_log_name=config.algo,
+                reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
@@ -231,9 +271,9 @@ def train(config: FlatMarlConfig) -> dict:
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
-        "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
+        "config": run.config_values(config),
     }
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    run.finish_run(run_dir, summary)
     venv.close()
     eval_env.close()
     return summary
@@ -243,6 +283,14 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
     model = load_sb3_model(Path(config.eval))
     env = make_eval_env(config, render_mode="rgb_array" if config.video else None)
+    task = env.env
+    expected = (task.observation_space(task.possible_agents[0]).shape,
+                task.action_space(task.possible_agents[0]).shape)
+    given = (model.observation_space.shape, model.action_space.shape)
+    if given != expected:
+        env.close()
+        raise ValueError(f"--eval: {config.eval} has observation and action shapes {given}, expected one "
+                         f"agent's {expected} of {config.task} (a model of another task?)")
     env.env.render_preset = config.render_preset
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.video is not None:
@@ -268,7 +316,9 @@ METHOD = Method("flat_marl", compare_config, train)
 
 
 def main() -> None:
-    config = tyro.cli(FlatMarlConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(FlatMarlConfig, description=__doc__)
+    config = run.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return
@@ -282,4 +332,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -3,6 +3,7 @@
     python -m baselines.hier_her                          # two_ant_reach_v0, shipped primitives
     python -m baselines.hier_her --task two_ant_reach_v0 --timesteps 30000 --seed 1
     python -m baselines.hier_her --eval runs/hier_her/two_ant_reach_v0_s0/model.zip
+    python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
 
 Every ``skill_interval`` low-level steps the meta policy picks one skill per robot for
@@ -21,9 +22,10 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import sac_her
+from baselines import run, sac_her
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.method import Budget, Method
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -62,6 +64,8 @@ def make_env(
 
 
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
+    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
+    config = run.resumed_config(config)
     return sac_her.train(config, lambda **kw: make_env(config, primitives=primitives, **kw))
 
 
@@ -87,9 +91,11 @@ METHOD = Method("hier_her", compare_config, train)
 
 
 def main() -> None:
-    config = tyro.cli(HierHerConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(HierHerConfig, description=__doc__)
+    config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

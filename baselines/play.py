@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from coopskill_envs import play
+from coopskill_envs.core.cli import run_main
 from coopskill_envs.core.errors import PolicyError
 
 
@@ -68,4 +69,4 @@ def main(argv: Sequence[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

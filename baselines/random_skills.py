@@ -20,6 +20,8 @@ import coopskill_envs
 from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.method import Budget, Method
+from baselines.run import write_summary
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -78,9 +80,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         "low_level_steps": 0, "gradient_steps": 0, "wall_time_s": 0.0,
         "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
     }
-    run_dir = config.run_dir
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_summary(config.run_dir, summary)
     return summary
 
 
@@ -95,10 +95,11 @@ METHOD = Method("random_skills", compare_config, run)
 
 
 def main() -> None:
-    config = tyro.cli(RandomSkillsConfig, description=__doc__)
+    with usage_errors_on_one_line():
+        config = tyro.cli(RandomSkillsConfig, description=__doc__)
     summary = run(config)
     print(json.dumps(summary["final_eval"], indent=2))
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -21,12 +21,14 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
@@ -49,12 +51,17 @@ def make_policy(
     if spec == "zero":
         return lambda obs: {a: np.zeros(s.shape, s.dtype) for a, s in spaces.items()}
     loaders = dict(loaders or {})
-    loader = loaders.get(Path(spec).suffix.lower())
+    path = Path(spec)
+    files = f"a {'/'.join(sorted(loaders))} file" if loaders else "a policy file"
+    if not path.exists() and (path.suffix or os.sep in spec):
+        raise PolicyError(f"--policy: no file at {spec} (expected 'random', 'zero' or {files})")
+    if path.is_dir():
+        raise PolicyError(f"--policy: {spec} is a folder, expected 'random', 'zero' or {files}")
+    loader = loaders.get(path.suffix.lower())
     if loader is None:
-        files = f" or a {'/'.join(sorted(loaders))} file" if loaders else ""
         hint = "" if loaders else " (SB3 models play through `python -m baselines.play`)"
-        raise PolicyError(f"--policy must be 'random', 'zero'{files}, got {spec!r}{hint}")
-    return loader(Path(spec), env, seed=seed)
+        raise PolicyError(f"--policy must be 'random', 'zero' or {files}, got {spec!r}{hint}")
+    return loader(path, env, seed=seed)
 
 
 def play(env, policy: Policy, *, episodes: int, seed: int,
@@ -111,13 +118,14 @@ def main(
                         help="'fast': no shadows, reflections or multisampling")
     parser.add_argument("--width", type=int, default=480, help="frame width, pixels")
     parser.add_argument("--height", type=int, default=480, help="frame height, pixels")
-    args = parser.parse_args(argv)
-    if args.video is None and args.strip is None:
-        parser.error("give --video PATH and/or --strip PATH")
-    if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
-        parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
-    if args.strip_frames <= 0:
-        parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
+    with usage_errors_on_one_line():
+        args = parser.parse_args(argv)
+        if args.video is None and args.strip is None:
+            parser.error("give --video PATH and/or --strip PATH")
+        if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
+            parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
+        if args.strip_frames <= 0:
+            parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
 
     import imageio.v2 as imageio
 
@@ -162,5 +170,10 @@ def main(
     print(f"{args.env}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
 
 
+def cli() -> None:
+    """The ``coopskill-play`` command: `main` with one-line errors (`coopskill_envs.core.cli`)."""
+    run_main(main)
+
+
 if __name__ == "__main__":
-    main()
+    cli()
