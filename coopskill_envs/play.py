@@ -21,7 +21,6 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
-import os
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
@@ -53,14 +52,14 @@ def make_policy(
     loaders = dict(loaders or {})
     path = Path(spec)
     files = f"a {'/'.join(sorted(loaders))} file" if loaders else "a policy file"
-    if not path.exists() and (path.suffix or os.sep in spec):
-        raise PolicyError(f"--policy: no file at {spec} (expected 'random', 'zero' or {files})")
-    if path.is_dir():
-        raise PolicyError(f"--policy: {spec} is a folder, expected 'random', 'zero' or {files}")
     loader = loaders.get(path.suffix.lower())
     if loader is None:
         hint = "" if loaders else " (SB3 models play through `python -m baselines.play`)"
         raise PolicyError(f"--policy must be 'random', 'zero' or {files}, got {spec!r}{hint}")
+    if not path.exists():
+        raise PolicyError(f"--policy: no file at {spec} (expected 'random', 'zero' or {files})")
+    if not path.is_file():
+        raise PolicyError(f"--policy: {spec} is a folder, expected 'random', 'zero' or {files}")
     return loader(path, env, seed=seed)
 
 

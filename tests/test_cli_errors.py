@@ -18,6 +18,7 @@ REPO = Path(__file__).resolve().parents[1]
 #: (module, arguments, what the line must name): a missing file where the command reads one.
 USER_ERRORS = [
     ("coopskill_envs.play", ["--policy", "missing.zip", "--video", "out.mp4"], "missing.zip"),
+    ("baselines.play", ["--policy", "missing.zip", "--video", "out.mp4"], "no file at missing.zip"),
     ("coopskill_envs.rollout", ["--episodes", "0"], "episodes"),
     ("baselines.hier_her", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.hier_her", ["--resume", "missing_run"], "missing_run"),

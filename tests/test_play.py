@@ -48,6 +48,9 @@ def test_a_policy_file_needs_a_loader(tmp_path):
         seen.append((path.name, seed))
         return play.make_policy("zero", env, seed=seed)
 
+    (tmp_path / "model.ctl").write_text("a controller file the loader reads")
+    with pytest.raises(PolicyError, match="no file at"):
+        play.make_policy(str(tmp_path / "missing.ctl"), env, seed=0, loaders={".ctl": loader})
     strip = tmp_path / "strip.png"
     play.main(["--policy", str(tmp_path / "model.ctl"), "--strip", str(strip), "--max-cycles", "2",
                "--width", "32", "--height", "32", "--render-preset", "fast"], loaders={".ctl": loader})
