@@ -61,6 +61,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.robots.base import Robot, robot_collision_bits
 from coopskill_envs.robots.spec import RobotSpec
 
@@ -307,6 +308,13 @@ class Fetch(Robot):
 
         return write
 
+    def _plain_proprioception(self, data: mujoco.MjData) -> np.ndarray:
+        """The definition: grip-site position from the base and grip-site velocity, base frame."""
+        position, velocity = data.sensordata[self._grip_sensors].reshape(2, 3)
+        return np.concatenate(((position - self._base) @ self._to_world, velocity @ self._to_world))
+
+    # A matrix product may round differently (FMA in BLAS) from the same formula on Python floats.
+    @fast_path_of("_plain_proprioception", exact=False)
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
         if self._own_reader is None:  # the batched code with a batch of one: the same numbers
             self._own_reader = type(self).proprioception_reader([self])

@@ -41,6 +41,7 @@ import numpy as np
 
 from coopskill_envs.core.checks import check_non_negative, check_positive
 from coopskill_envs.core.errors import ResetOptionError
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
 from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
@@ -537,6 +538,24 @@ class BarPushEnv(MultiRobotEnv):
         )
 
     # --- observations -----------------------------------------------------------------------
+    def _plain_task_observations(self) -> np.ndarray:
+        """The definition of each robot's task part (the table of the env card): the bar's centre,
+        doubled-angle heading and two ends, the goal's centre and doubled-angle heading, the bar's
+        velocity and yaw rate, the next robot's x-y; every position relative to the robot's own x-y.
+        """
+        f, goal = np.array(self._features), np.array(self._goal_list)
+        rows = []
+        for i, robot in enumerate(self.robots):
+            own = robot.position(self.data)
+            mate = self.robots[(i + 1) % len(self.robots)].position(self.data)
+            rows.append(np.concatenate((
+                f[[_F_X, _F_Y]] - own, f[[_F_COS2, _F_SIN2]], f[[_F_AX, _F_AY]] - own,
+                f[[_F_BX, _F_BY]] - own, goal[:2] - own, goal[2:], f[[_F_VX, _F_VY, _F_YAW_RATE]],
+                mate - own,
+            )))
+        return np.stack(rows)
+
+    @fast_path_of("_plain_task_observations")
     def _task_observations(self) -> np.ndarray:
         source = self._task_source()
         return source[self._gather_plus] - source[self._gather_minus]
@@ -548,7 +567,7 @@ class BarPushEnv(MultiRobotEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         # One source [task source, every robot's proprioception], two gathers, one subtraction:
-        # the same numbers as the base class's concatenation (tests check it), in fewer calls.
+        # the same numbers as the base class's _plain_observations (a fast path of it), in fewer calls.
         source = np.concatenate((self._task_source(), self._read_proprioception(self.data).ravel()))
         rows = source[self._full_gather_plus] - source[self._full_gather_minus]
         return dict(zip(self.possible_agents, rows))

@@ -312,8 +312,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
 
     def _observations(self) -> dict[str, np.ndarray]:
         # Every slot is a difference of two entries of [qpos, qvel, goals, 0], so both agents'
-        # observations are two gathers and one subtraction (see _build_observation_gather);
-        # tests check the result against proprioception() and _task_observations().
+        # observations are two gathers and one subtraction (see _build_observation_gather): a fast
+        # path of the base class's _plain_observations, checked against it (core.fast_paths).
         source = self._observation_source
         source[self._qpos_slots] = self.data.qpos
         source[self._qvel_slots] = self.data.qvel
@@ -358,8 +358,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
     def _evaluate_success(self) -> bool:
         # The arithmetic of squared_pairwise_distances and squared_assignment_distance on Python
         # floats (numpy's overhead on 2x2 arrays was a quarter of a step's Python time); the same
-        # IEEE operations in the same order, so the answer equals compute_reward's bit for bit
-        # (tests check it on random episodes). The distances are kept for this step's infos.
+        # IEEE operations in the same order, so the answer equals compute_reward's bit for bit (a
+        # fast path of _plain_success, checked against it). The distances are kept for the infos.
         ax0, ay0, ax1, ay1 = self.data.qpos[self._xy_flat].tolist()
         gx0, gy0, gx1, gy1 = self.goals.ravel().tolist()
         dx, dy = ax0 - gx0, ay0 - gy0

@@ -1,0 +1,80 @@
+"""Every fast path agrees with the plain definition it is marked as (`coopskill_envs.core.fast_paths`),
+on random states of every task, skill env and robot."""
+
+from __future__ import annotations
+
+import gymnasium
+import mujoco
+import numpy as np
+import pytest
+from helpers import move_robots_to, random_actions
+
+import coopskill_envs
+from coopskill_envs.core.fast_paths import fast_path_mismatches, fast_paths
+from coopskill_envs.skill_envs import SKILL_ENVS
+from coopskill_envs.tasks.bar import BarPushEnv
+
+#: Marked methods each task must have: the ones a task's per-step work goes through.
+EXPECTED = {
+    "two_ant_reach_v0": {"_evaluate_success", "_observations"},
+    "two_ant_bar_push_v0": {"_evaluate_success", "_observations", "_task_observations"},
+    "two_manipulator_bar_push_v0": {"_evaluate_success", "_observations", "_task_observations"},
+}
+
+
+def mismatches(env) -> list[str]:
+    return fast_path_mismatches(env) + [
+        problem for robot in env.robots for problem in fast_path_mismatches(robot, env.data)
+    ]
+
+
+def test_every_task_is_listed():
+    assert set(coopskill_envs.list_envs()) <= set(EXPECTED)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_task_fast_paths_match_their_definitions(name):
+    env = coopskill_envs.load_env_module(name).parallel_env()
+    assert EXPECTED[name] <= {path.name for path in fast_paths(type(env))}
+    rng = np.random.default_rng(7)
+    env.reset(seed=11)
+    assert mismatches(env) == []
+    for t in range(60):
+        if not env.agents:
+            env.reset(seed=100 + t)
+        env.step(random_actions(env, rng))
+        assert mismatches(env) == [], f"step {t}"
+    # The success test on a solved state too: the team on its goals, the bar on its goal pose.
+    env.reset(seed=12)
+    if isinstance(env, BarPushEnv):
+        env._set_bar_pose(env.goal_pose)
+        mujoco.mj_forward(env.model, env.data)
+    else:
+        move_robots_to(env, env.goals)
+    assert env._plain_success()
+    assert mismatches(env) == []
+
+
+def test_fetch_proprioception_is_checked():
+    env = coopskill_envs.load_env_module("two_manipulator_bar_push_v0").parallel_env()
+    assert {path.name for path in fast_paths(type(env.robots[0]))} == {"proprioception"}
+
+
+@pytest.mark.parametrize("env_id", sorted(SKILL_ENVS))
+def test_skill_env_fast_paths_match_their_definitions(env_id):
+    env = gymnasium.make(env_id).unwrapped
+    rng = np.random.default_rng(3)
+    env.reset(seed=5)
+    for _ in range(20):
+        env.step(rng.uniform(-1, 1, env.action_space.shape))
+        assert mismatches(env.task) == []
+
+
+def test_a_drifted_fast_path_is_reported(monkeypatch):
+    env = coopskill_envs.load_env_module("two_ant_reach_v0").parallel_env()
+    env.reset(seed=0)
+    plain = env._plain_observations
+    monkeypatch.setattr(env, "_observations", lambda: {a: o + 1e-9 for a, o in plain().items()})
+    assert [p.split(":")[0] for p in mismatches(env)] == [
+        "TwoAntReachEnv._observations differs from _plain_observations"
+    ]
