@@ -12,10 +12,14 @@ is the same for all tasks:
   `~coopskill_envs.core.errors.ResetError` and leaves the env, its RNG and its episode as they were;
 * ``step`` validates every action *before* touching the simulation, clips finite out-of-range
   values to the action space, writes all controls and advances ``frame_skip`` physics steps with
-  one `mj_step` call. It runs in three phases, ``_pre_physics(actions)``, ``_physics()`` and
-  ``_post_physics()``, so that `coopskill_envs.vector` can run the physics phase of many copies in
-  threads (MuJoCo releases the GIL in `mj_step`) and the Python phases around it;
-* per-agent observations are the robot's proprioception followed by the task part;
+  one `mj_step` call. It runs in three public phases, the *stepping protocol*:
+  ``step(actions)`` is exactly ``begin_step(actions)``, ``step_physics()``, then
+  ``return end_step()``. `coopskill_envs.vector` drives the phases itself, to run the physics
+  phase of many copies in threads (MuJoCo releases the GIL in `mj_step`) and the Python phases
+  around it; a task customises the step through its hooks, never by overriding the phases;
+* per-agent observations are the robot's proprioception followed by the task part
+  (`_plain_observations`; success is `_plain_success`); a task's faster versions of these are
+  marked with `~coopskill_envs.core.fast_paths.fast_path_of` and checked against them;
 * a physics blow-up (MuJoCo's bad qpos/qvel/qacc warnings) ends the episode as truncated with
   ``info[agent]["physics_unstable"] = True``; the next ``reset`` starts cleanly;
 * spaces are created once and the same objects are returned on every call;
@@ -44,6 +48,7 @@ from pettingzoo import ParallelEnv
 
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError, UnknownAgentError
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.reset_checks import check_options, check_seed, describe, tensor_to_numpy
 from coopskill_envs.robots.base import Robot
 
@@ -116,7 +121,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     Args:
         robots: the robots, one per agent, in agent order; their names are the agent names.
         frame_skip: physics steps per env step.
-        max_cycles: env steps after which the episode is truncated.
+        max_cycles: env steps after which the episode is truncated; ``None``: never (the
+            single-robot skill envs leave their time limit to Gymnasium's ``TimeLimit``).
         render_mode: ``None``, ``"rgb_array"`` or ``"human"``.
         width: rendered image width, pixels.
         height: rendered image height, pixels.
@@ -150,7 +156,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         *,
         robots: Sequence[Robot],
         frame_skip: int,
-        max_cycles: int,
+        max_cycles: int | None,
         render_mode: str | None,
         width: int,
         height: int,
@@ -160,13 +166,15 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     ) -> None:
         EzPickle.__init__(self, **ezpickle_kwargs)
         check_positive_int("frame_skip", frame_skip)
-        check_positive_int("max_cycles", max_cycles)
+        if max_cycles is not None:
+            check_positive_int("max_cycles", max_cycles)
         check_positive_int("width", width)
         check_positive_int("height", height)
         if render_mode is not None and render_mode not in RENDER_MODES:
             raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, got {render_mode!r}")
         self.frame_skip = int(frame_skip)
-        self.max_cycles = int(max_cycles)
+        self.max_cycles = None if max_cycles is None else int(max_cycles)
+        self._cycle_limit = math.inf if max_cycles is None else self.max_cycles
         self.render_mode = render_mode
         self._width, self._height, self._camera_name = int(width), int(height), camera_name
 
@@ -292,6 +300,10 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """Diagnostics of each agent: a new dict per agent, in agent order, that becomes its info."""
         return [{} for _ in self.robots]
 
+    def _agent_label(self, agent: str) -> str:
+        """How an error message names ``agent``'s action (``"agent 'ant_0'"``)."""
+        return f"agent {agent!r}"
+
     # ------------------------------------------------------------------------------------------
     # PettingZoo API
     # ------------------------------------------------------------------------------------------
@@ -334,24 +346,27 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         return self._observations(), infos
 
     def step(self, actions: Mapping[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
-        self._pre_physics(actions)
-        self._physics()
-        return self._post_physics()
+        self.begin_step(actions)
+        self.step_physics()
+        return self.end_step()
 
-    def _pre_physics(self, actions: Mapping[str, Any]) -> None:
-        """First phase of `step`: validate every action, then write the controls."""
+    def begin_step(self, actions: Mapping[str, Any]) -> None:
+        """First phase of `step`: validate every action, then write the controls. Raises
+        (`ActionError`, or `RuntimeError` on a finished episode) before anything changes."""
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         self._validate_actions(actions)
         self._write_actions(self.data, self._action_buffer)
 
-    def _physics(self) -> None:
-        """Second phase of `step`: ``frame_skip`` physics steps. Touches only :attr:`data`, and
-        MuJoCo releases the GIL meanwhile, so copies of an env may run this phase in threads."""
+    def step_physics(self) -> None:
+        """Second phase of `step`, after `begin_step`: ``frame_skip`` physics steps. Touches only
+        :attr:`data`, and MuJoCo releases the GIL meanwhile, so copies of an env may run this phase
+        in threads."""
         mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
 
-    def _post_physics(self) -> tuple[dict, dict, dict, dict, dict]:
-        """Last phase of `step`: instability check, task bookkeeping, success and the results."""
+    def end_step(self) -> tuple[dict, dict, dict, dict, dict]:
+        """Last phase of `step`, after `step_physics`: instability check, task bookkeeping,
+        success, and what `step` returns."""
         self._cycle += 1
 
         warnings = self._instability_warning_count()
@@ -362,7 +377,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         success = self._evaluate_success() and not physics_unstable
         reward = 1.0 if success else 0.0
         terminated = success and self.terminate_on_success
-        truncated = physics_unstable or (self._cycle >= self.max_cycles and not terminated)
+        truncated = physics_unstable or (self._cycle >= self._cycle_limit and not terminated)
 
         agents = self.possible_agents
         observations = self._observations()
@@ -443,15 +458,30 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     # ------------------------------------------------------------------------------------------
     # Internals
     # ------------------------------------------------------------------------------------------
+    def _plain_success(self) -> bool:
+        """The definition of success: the sparse reward of the current goal view is positive."""
+        return bool(self.compute_reward(self.achieved_goal(), self.desired_goal(), None) > 0.0)
+
+    @fast_path_of("_plain_success")
     def _evaluate_success(self) -> bool:
         """Whether the current state succeeds; called once per step, before observations and infos.
 
-        A task may override it to compute (and keep for `_task_info`) intermediate quantities,
-        provided the answer is exactly ``compute_reward(achieved_goal(), desired_goal()) > 0``.
+        A task may override it to compute (and keep for `_task_info`) intermediate quantities;
+        the override is checked against `_plain_success` (`coopskill_envs.core.fast_paths`).
         """
-        return bool(self.compute_reward(self.achieved_goal(), self.desired_goal(), None) > 0.0)
+        return self._plain_success()
 
+    def _plain_observations(self) -> dict[str, np.ndarray]:
+        """The definition of the observations: each robot's proprioception, then its task part."""
+        task = self._task_observations()
+        return {
+            robot.name: np.concatenate((robot.proprioception(self.data), task[i]))
+            for i, robot in enumerate(self.robots)
+        }
+
+    @fast_path_of("_plain_observations")
     def _observations(self) -> dict[str, np.ndarray]:
+        # All robots' proprioception in one read (Robot.proprioception_reader), one concatenation.
         rows = np.concatenate((self._read_proprioception(self.data), self._task_observations()), axis=1)
         return dict(zip(self.possible_agents, rows))
 
@@ -491,16 +521,16 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         for i, agent in enumerate(self.possible_agents):
             action = actions[agent]
             if type(action) is not np.ndarray:
-                action = action_array(f"agent {agent!r}", action, expected)
+                action = action_array(self._agent_label(agent), action, expected)
             if action.shape != expected:
                 raise ActionError(
-                    f"agent {agent!r}: action has shape {action.shape}, expected {expected}"
+                    f"{self._agent_label(agent)}: action has shape {action.shape}, expected {expected}"
                 )
             dtype = action.dtype
             if dtype not in _SAFE_DTYPES and (dtype.kind not in _CASTABLE_KINDS or dtype.itemsize > 8):
                 raise ActionError(
-                    f"agent {agent!r}: action has dtype {action.dtype}, expected a real number type "
-                    "that casts safely to float64"
+                    f"{self._agent_label(agent)}: action has dtype {action.dtype}, expected a real number "
+                    "type that casts safely to float64"
                 )
             buffer[i] = action
         # One sum finds any NaN/inf (a finite sum can also overflow, hence the second look); a
@@ -509,7 +539,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         if not math.isfinite(sum(values)) and not np.isfinite(buffer).all():
             bad = int(np.flatnonzero(~np.isfinite(buffer).all(axis=1))[0])
             raise ActionError(
-                f"agent {self.possible_agents[bad]!r}: action has non-finite values "
+                f"{self._agent_label(self.possible_agents[bad])}: action has non-finite values "
                 f"{buffer[bad].tolist()}, expected finite numbers"
             )
         # Learnt policies (tanh-squashed) stay in range: two comparisons skip two numpy calls.

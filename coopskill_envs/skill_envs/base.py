@@ -1,8 +1,17 @@
 """What every single-robot skill env shares: one robot in an arena, reward-free, Gymnasium API.
 
+A skill env runs on the same loop as every task. :class:`NullTask` is a
+`~coopskill_envs.core.multi_robot_env.MultiRobotEnv` with one robot, no goal and no reward (as
+dm_control's composer ``NullTask`` wraps one entity): reset, the validated step, the instability
+check, rendering and the reset checks are the task layer's own code, not a copy.
+:class:`SingleRobotSkillEnv` adapts it to the Gymnasium API (one observation, one action, reward
+0.0, never terminated) and holds the hooks a skill env supplies.
+
 The robot is one of the same :class:`~coopskill_envs.robots.base.Robot` classes the multi-agent
-tasks attach, so the observation here (``robot.proprioception``) is by construction the first
-``proprioception_size`` entries of that robot's per-agent observation in every task.
+tasks attach, and the observation is the loop's per-agent observation (the robot's
+proprioception followed by the task part, which a skill env leaves empty unless it observes
+objects), so it is by construction the first ``proprioception_size`` entries of that robot's
+per-agent observation in every task.
 A subclass names its robot and arena and says what skill discovery sees (:meth:`skill_input`).
 """
 
@@ -16,20 +25,107 @@ import gymnasium
 import mujoco
 import numpy as np
 
-from coopskill_envs.core.checks import check_positive_int
-from coopskill_envs.core.errors import ActionError
-from coopskill_envs.core.multi_robot_env import (
-    RENDER_MODES,
-    action_array,
-    instability_warning_count,
-    render_in_own_context,
-)
-from coopskill_envs.core.reset_checks import check_options, check_seed
+from coopskill_envs.core.multi_robot_env import RENDER_MODES, MultiRobotEnv
 from coopskill_envs.robots.base import Robot
 
 
+class NullTask(MultiRobotEnv, name="null_task"):
+    """One robot in a scene with no goal and no reward: the `MultiRobotEnv` loop with nothing on top.
+
+    Never terminated and never truncated by time; a physics blow-up truncates the episode as in
+    every task. The episode start, the task part of the observation and the info come from
+    ``skill_env``, the :class:`SingleRobotSkillEnv` this task runs for; error messages name the
+    action after it (``"AntSkillEnv: action has shape ..."``).
+
+    Args:
+        robot: the robot, not yet attached.
+        scene: the arena (and any objects), before the robot is attached.
+        skill_env: the skill env whose hooks this task calls.
+        frame_skip, render_mode, width, height, camera_name: as in `MultiRobotEnv`.
+    """
+
+    terminate_on_success = False
+
+    def __init__(
+        self,
+        *,
+        robot: Robot,
+        scene: mujoco.MjSpec,
+        skill_env: SingleRobotSkillEnv,
+        frame_skip: int,
+        render_mode: str | None,
+        width: int,
+        height: int,
+        camera_name: str,
+    ) -> None:
+        self._scene = scene
+        self._skill_env = skill_env
+        self._task_observation_size = skill_env.task_observation_size
+        kwargs = {"robot": robot, "scene": scene, "skill_env": skill_env, "frame_skip": frame_skip,
+                  "render_mode": render_mode, "width": width, "height": height,
+                  "camera_name": camera_name}
+        super().__init__(
+            robots=(robot,), frame_skip=frame_skip, max_cycles=None, render_mode=render_mode,
+            width=width, height=height, camera_name=camera_name, ezpickle_kwargs=kwargs,
+        )
+        self._no_goal = np.zeros(0)
+
+    def _build_scene(self) -> mujoco.MjSpec:
+        return self._scene
+
+    def _bind_task(self) -> None:
+        self._skill_env.model, self._skill_env.data = self.model, self.data
+        self._skill_env._bind_task()
+
+    @property
+    def task_observation_size(self) -> int:
+        return self._task_observation_size
+
+    @property
+    def task_state_size(self) -> int:
+        return 0
+
+    def _initialize_episode(self, rng: np.random.Generator, parsed_options: None) -> None:
+        self._skill_env._initialize_episode(rng)
+
+    def _task_observations(self) -> np.ndarray:
+        return self._skill_env._task_observation()[None]
+
+    def _task_state(self) -> np.ndarray:
+        return self._no_goal
+
+    def achieved_goal(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def desired_goal(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any) -> np.ndarray:
+        """Always 0: there is no goal."""
+        return np.zeros(np.shape(achieved_goal)[:-1])
+
+    def _evaluate_success(self) -> bool:
+        return False
+
+    def _task_info(self) -> dict[str, Any]:
+        return {}
+
+    def _infos(self, *, success: bool, physics_unstable: bool) -> dict[str, dict[str, Any]]:
+        # The skill envs' info is their own (no success, no cycle count): see SingleRobotSkillEnv.
+        return {self.possible_agents[0]: self._skill_env._info(physics_unstable=physics_unstable)}
+
+    def _agent_label(self, agent: str) -> str:
+        return type(self._skill_env).__name__
+
+
 class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
-    """Base class of the skill envs.
+    """Base class of the skill envs: the Gymnasium face of a :class:`NullTask` (:attr:`task`).
+
+    ``model``, ``data`` and the generator (``np_random``) are the task's. Bad actions raise the
+    task layer's `~coopskill_envs.core.errors.ActionError`, refused resets its
+    `~coopskill_envs.core.errors.ResetError`; ``info`` holds ``skill_input``,
+    ``physics_unstable`` and :meth:`_extra_info`. Stepping after a truncated step (a physics
+    blow-up) needs a ``reset`` first, as in every task.
 
     Args:
         robot: the robot, not yet attached.
@@ -43,6 +139,8 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": list(RENDER_MODES), "render_fps": 20}
+    #: Length of :meth:`_task_observation`, the part of the observation after the proprioception.
+    task_observation_size: int = 0
 
     def __init__(
         self,
@@ -56,36 +154,24 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         height: int,
         camera_name: str = "overview",
     ) -> None:
-        check_positive_int("frame_skip", frame_skip)
-        check_positive_int("width", width)
-        check_positive_int("height", height)
-        if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be one of {RENDER_MODES} or None, got {render_mode!r}")
         self.robot = robot
-        robot.attach(scene)
-        self.model = scene.compile()
-        self.data = mujoco.MjData(self.model)
-        robot.bind(self.model)
-        self._bind_task()
-        self.frame_skip = int(frame_skip)
-        self.dt = self.model.opt.timestep * self.frame_skip
+        self._agent = robot.name
+        #: The one-robot, reward-free task this env runs on; it sets :attr:`model` and :attr:`data`.
+        self.task = NullTask(
+            robot=robot, scene=scene, skill_env=self, frame_skip=frame_skip, render_mode=render_mode,
+            width=width, height=height, camera_name=camera_name,
+        )
+        self.frame_skip = self.task.frame_skip
+        self.dt = self.task.dt
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / self.dt)}
         self.render_mode = render_mode
-        self._width, self._height, self._camera_name = int(width), int(height), camera_name
-        self._renderer = None
 
         self.action_space = robot.action_space
-        self.observation_space = gymnasium.spaces.Box(
-            -np.inf, np.inf, (robot.proprioception_size,), np.float64
-        )
+        self.observation_space = self.task.observation_space(self._agent)
         #: Space of :meth:`skill_input`.
         self.skill_input_space = gymnasium.spaces.Box(
             -np.inf, np.inf, (skill_input_size,), np.float64
         )
-        self._low = self.action_space.low.astype(np.float64)
-        self._high = self.action_space.high.astype(np.float64)
-        self._warning_numbers = self.data.warning.number
-        self._warning_counts = instability_warning_count(self._warning_numbers)
 
     # --- what a subclass supplies ------------------------------------------------------------
     @abc.abstractmethod
@@ -98,11 +184,33 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
     def _initialize_episode(self, rng: np.random.Generator) -> None:
         """Write the initial state of non-robot objects into :attr:`data`."""
 
+    def _task_observation(self) -> np.ndarray:
+        """What the observation holds after the proprioception, ``(task_observation_size,)``."""
+        return np.zeros(self.task_observation_size)
+
     def _extra_info(self) -> dict[str, Any]:
         """Diagnostics added to ``info``."""
         return {}
 
     # --- Gymnasium API -----------------------------------------------------------------------
+    # Gymnasium (its np_random property, check_env) reads the generator as ``_np_random``; the
+    # task owns it, so that the robot's and the objects' start noise come from one generator.
+    @property
+    def _np_random(self) -> np.random.Generator:
+        return self.task._np_random
+
+    @_np_random.setter
+    def _np_random(self, generator: np.random.Generator) -> None:
+        self.task._np_random = generator
+
+    @property
+    def _np_random_seed(self) -> int | None:
+        return self.task._np_random_seed
+
+    @_np_random_seed.setter
+    def _np_random_seed(self, seed: int | None) -> None:
+        self.task._np_random_seed = seed
+
     def reset(
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -110,64 +218,19 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         mapping, whose keys are all ignored (the skill envs have none; Gymnasium's convention).
         Both are checked before anything changes: a refused reset raises a
         `~coopskill_envs.core.errors.ResetError` and leaves the env and its RNG as they were."""
-        seed = check_seed(seed)
-        check_options(options)
-        super().reset(seed=seed)
-        mujoco.mj_resetData(self.model, self.data)
-        self.robot.reset(self.model, self.data, self.np_random)
-        self._initialize_episode(self.np_random)
-        mujoco.mj_forward(self.model, self.data)
-        self._warning_counts = self._instability_warning_count()
-        if self.render_mode == "human":
-            self.render()
-        return self.robot.proprioception(self.data), self._info(physics_unstable=False)
+        observations, infos = self.task.reset(seed=seed, options=options)
+        return observations[self._agent], infos[self._agent]
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        name = type(self).__name__
-        if type(action) is not np.ndarray:
-            action = action_array(name, action, self.action_space.shape)
-        if action.dtype.kind not in "biuf":
-            raise ActionError(
-                f"{name}: action has dtype {action.dtype}, expected a real number type"
-            )
-        action = action.astype(np.float64, copy=False)
-        if action.shape != self.action_space.shape:
-            raise ActionError(
-                f"{type(self).__name__}: action has shape {action.shape}, "
-                f"expected {self.action_space.shape}"
-            )
-        if not np.isfinite(action).all():
-            raise ActionError(
-                f"{type(self).__name__}: action has non-finite values {action.tolist()}, "
-                "expected finite numbers"
-            )
-        self.robot.apply_action(self.data, np.clip(action, self._low, self._high))
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        warnings = self._instability_warning_count()
-        physics_unstable = warnings != self._warning_counts
-        self._warning_counts = warnings
-        if self.render_mode == "human":
-            self.render()
-        obs = self.robot.proprioception(self.data)
-        return obs, 0.0, False, physics_unstable, self._info(physics_unstable=physics_unstable)
+        agent = self._agent
+        observations, _, _, truncations, infos = self.task.step({agent: action})
+        return observations[agent], 0.0, False, truncations[agent], infos[agent]
 
     def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
-            return None
-        if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
-            self._renderer = MujocoRenderer(
-                self.model, self.data, width=self._width, height=self._height,
-                camera_name=self._camera_name, max_geom=2000,
-            )
-        return render_in_own_context(self._renderer, self.render_mode)
+        return self.task.render()
 
     def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
+        self.task.close()
 
     # --- internals ---------------------------------------------------------------------------
     def _info(self, *, physics_unstable: bool) -> dict[str, Any]:
@@ -176,6 +239,3 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
             "physics_unstable": physics_unstable,
             **self._extra_info(),
         }
-
-    def _instability_warning_count(self) -> int:
-        return instability_warning_count(self._warning_numbers)
