@@ -8,13 +8,13 @@
         observations, rewards, terminations, truncations, infos = batch.step(actions)
 
 Each copy is an ordinary task instance with its own `MjData`. A step runs the three phases of
-`MultiRobotEnv.step` for every copy (``_pre_physics``, ``_physics``, ``_post_physics``); the
-copies are split into ``num_threads`` contiguous chunks, one per thread (the calling thread takes
-the first). MuJoCo releases the GIL in `mj_step`, so while one thread integrates its copy, another
-runs the Python part (validation, observations, infos) of the next: the Python work of one chunk
-overlaps the physics of the other. The copies share nothing, so the results are bit for bit those
-of stepping the copies one after another with ``env.step`` (``tests/test_vector.py`` checks it);
-``num_threads=1`` is exactly that sequential loop.
+`MultiRobotEnv.step` for every copy (its stepping protocol: ``begin_step``, ``step_physics``,
+``end_step``); the copies are split into ``num_threads`` contiguous chunks, one per thread (the
+calling thread takes the first). MuJoCo releases the GIL in `mj_step`, so while one thread
+integrates its copy, another runs the Python part (validation, observations, infos) of the next:
+the Python work of one chunk overlaps the physics of the other. The copies share nothing, so the
+results are bit for bit those of stepping the copies one after another with ``env.step``
+(``tests/test_vector.py`` checks it); ``num_threads=1`` is exactly that sequential loop.
 
 Why not `mujoco.rollout`: it integrates states, but every step of a task also reads the `MjData`
 it leaves (contacts, warnings, site positions) in Python, so each step would copy the state back
@@ -175,9 +175,9 @@ class BatchedParallelEnv:
         def step_chunk(copies: range) -> None:
             for c in copies:
                 env = self.envs[c]
-                env._pre_physics(dict(zip(agents, actions[c])))
-                env._physics()  # releases the GIL: another thread runs its Python phase meanwhile
-                obs, reward, terminated, truncated, infos[c] = env._post_physics()
+                env.begin_step(dict(zip(agents, actions[c])))
+                env.step_physics()  # releases the GIL: another thread runs its Python phase meanwhile
+                obs, reward, terminated, truncated, infos[c] = env.end_step()
                 for i, agent in enumerate(agents):
                     rewards[c, i] = reward[agent]
                     terminations[c, i] = terminated[agent]
