@@ -14,11 +14,12 @@ from coopskill_envs.core.fast_paths import fast_path_mismatches, fast_paths
 from coopskill_envs.skill_envs import SKILL_ENVS
 from coopskill_envs.tasks.bar import BarPushEnv
 
-#: Marked methods each task must have: the ones a task's per-step work goes through.
+#: Marked methods each task must have: the fast ones its per-step work goes through.
+_BAR = {"_bar_features", "_evaluate_success", "_observations", "_task_info", "_task_observations"}
 EXPECTED = {
-    "two_ant_reach_v0": {"_evaluate_success", "_observations"},
-    "two_ant_bar_push_v0": {"_evaluate_success", "_observations", "_task_observations"},
-    "two_manipulator_bar_push_v0": {"_evaluate_success", "_observations", "_task_observations"},
+    "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_observations", "_task_info"},
+    "two_ant_bar_push_v0": _BAR,
+    "two_manipulator_bar_push_v0": _BAR,
 }
 
 

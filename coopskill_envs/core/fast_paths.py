@@ -86,6 +86,9 @@ def _equal(a: Any, b: Any, *, exact: bool) -> bool:
     if isinstance(a, Mapping) or isinstance(b, Mapping):
         return (isinstance(a, Mapping) and isinstance(b, Mapping) and list(a) == list(b)
                 and all(_equal(a[key], b[key], exact=exact) for key in a))
+    if isinstance(a, (list, tuple)) and any(isinstance(x, (Mapping, list, tuple, np.ndarray)) for x in a):
+        return (isinstance(b, (list, tuple)) and len(a) == len(b)
+                and all(_equal(x, y, exact=exact) for x, y in zip(a, b)))
     a, b = np.asarray(a), np.asarray(b)
     if a.shape != b.shape or a.dtype.kind != b.dtype.kind:
         return False

@@ -483,12 +483,30 @@ class BarPushEnv(MultiRobotEnv):
             )
 
     # --- the bar's state ----------------------------------------------------------------------
-    def _bar_features(self) -> list[float]:
-        """The bar's state now, indexed by the ``_F_*`` constants (position, axis, velocity, ends).
+    def _plain_bar_features(self) -> list[float]:
+        """The definition of the bar's state now, indexed by the ``_F_*`` constants: the centre, the
+        unit direction of the long (local x) axis projected on the floor, the centre's velocity,
+        the yaw rate (world z of the angular velocity, which a free joint gives in the body frame),
+        the doubled-angle heading, and the two ends.
 
-        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``);
-        ``(ux, uy)`` is the unit direction of the bar's long axis projected on the floor.
+        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``).
         """
+        qpos, qvel = self.data.qpos[self._bar_qpos], self.data.qvel[self._bar_qvel]
+        rotation = np.empty(9)
+        mujoco.mju_quat2Mat(rotation, qpos[3:])
+        rotation = rotation.reshape(3, 3)
+        axis = rotation[:2, 0] / np.linalg.norm(rotation[:2, 0])
+        yaw_rate = rotation[2] @ qvel[3:]
+        half = self._half_length * axis
+        heading = heading_features(math.atan2(axis[1], axis[0]))
+        return np.concatenate((
+            qpos[:2], axis, qvel[:2], [yaw_rate], heading, qpos[:2] - half, qpos[:2] + half
+        )).tolist()
+
+    # Python floats: numpy's per-call overhead on these 13 numbers was most of the cost.
+    @fast_path_of("_plain_bar_features", exact=False)
+    def _bar_features(self) -> list[float]:
+        """The bar's state now (see `_plain_bar_features`), on Python floats."""
         px, py, _, w, x, y, z = self.data.qpos[self._bar_qpos].tolist()
         vx, vy, _, wx, wy, wz = self.data.qvel[self._bar_qvel].tolist()
         ux, uy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
@@ -621,6 +639,19 @@ class BarPushEnv(MultiRobotEnv):
         return reward if reward.ndim else float(reward)
 
     # --- info -----------------------------------------------------------------------------------
+    def _plain_task_info(self) -> dict[str, Any]:
+        """The definition of the shared info: the bar centre's distance to the goal centre (m), the
+        heading error modulo pi (rad), and each robot's share of the contact impulse so far."""
+        achieved, desired = self.achieved_goal(), self.desired_goal()
+        total = self._impulse.sum()
+        return {
+            "bar_distance": float(centre_distance(achieved, desired)),
+            "heading_error": float(heading_error(achieved, desired)),
+            "contact_impulse_shares": self._impulse / total if total else np.zeros_like(self._impulse),
+        }
+
+    # From the features that _evaluate_success kept for this step, on Python floats.
+    @fast_path_of("_plain_task_info", exact=False)
     def _task_info(self) -> dict[str, Any]:
         f = self._features
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]

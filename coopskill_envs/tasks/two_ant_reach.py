@@ -123,6 +123,7 @@ import numpy as np
 from coopskill_envs.arenas import add_goal_marker, floor_arena
 from coopskill_envs.core.checks import check_non_negative, check_positive
 from coopskill_envs.core.errors import ResetOptionError
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
@@ -378,13 +379,32 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
         return self._squared_assignment <= self._squared_tolerance
 
     # --- info -----------------------------------------------------------------------------------
+    def _plain_task_info(self) -> dict[str, Any]:
+        """The definition of the shared info: each goal's distance to its nearer ant, and the
+        assignment distance that success compares with ``goal_tolerance``, metres."""
+        ants, goals = self.data.qpos[self._xy_index], self.goals
+        return {
+            "goal_distances": np.sqrt(squared_pairwise_distances(ants, goals).min(axis=0)),
+            "assignment_distance": float(assignment_distance(self.achieved_goal(), self.desired_goal())),
+        }
+
+    @fast_path_of("_plain_task_info")
     def _task_info(self) -> dict[str, Any]:
+        # From the distances that _evaluate_success kept for this step.
         d00, d01, d10, d11 = self._squared_pairwise
         return {
             "goal_distances": np.array((math.sqrt(min(d00, d10)), math.sqrt(min(d01, d11)))),
             "assignment_distance": math.sqrt(self._squared_assignment),
         }
 
+    def _plain_agent_infos(self) -> list[dict[str, Any]]:
+        """The definition of each ant's own info: whether it is on its back, and its torso x-y."""
+        return [
+            {"flipped": robot.is_flipped(self.data), "torso_xy": robot.position(self.data).copy()}
+            for robot in self.robots
+        ]
+
+    @fast_path_of("_plain_agent_infos")
     def _agent_infos(self) -> list[dict[str, Any]]:
         ants = self.data.qpos[self._xy_index]
         xmat = self.data.xmat  # the same test as Ant.is_flipped, without two method calls
