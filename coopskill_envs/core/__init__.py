@@ -1,4 +1,5 @@
-"""The env layer shared by every task: the PettingZoo base class and its errors."""
+"""The env layer shared by every task: the PettingZoo base class, its errors, and the marks that
+tie each fast path to its plain definition (`coopskill_envs.core.fast_paths`)."""
 
 from coopskill_envs.core.errors import (
     ActionError,

@@ -2,8 +2,11 @@
 
 Each is a `gymnasium.Env` whose observation is exactly its robot's proprioception (the first part
 of that robot's per-agent observation in the multi-agent tasks) and which says what skill
-discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Their ids, entry
-points and time limits are read from the robot specs (`coopskill_envs.robots.robot_specs`).
+discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Each runs on the
+task loop: its ``task`` is a one-robot, reward-free `MultiRobotEnv`
+(`coopskill_envs.skill_envs.base.NullTask`), so reset, action validation, the instability check
+and rendering are those of every task. Their ids, entry points and time limits are read from the
+robot specs (`coopskill_envs.robots.robot_specs`).
 """
 
 from __future__ import annotations
