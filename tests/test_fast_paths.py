@@ -23,9 +23,13 @@ EXPECTED = {
 }
 
 
-def mismatches(env) -> list[str]:
+def mismatches(env, rng: np.random.Generator | None = None) -> list[str]:
+    """Of the env and of each robot, on its state and a random valid action."""
+    rng = rng or np.random.default_rng(0)
     return fast_path_mismatches(env) + [
-        problem for robot in env.robots for problem in fast_path_mismatches(robot, env.data)
+        problem for robot in env.robots for problem in fast_path_mismatches(
+            robot, data=env.data, action=rng.uniform(-1, 1, robot.action_size)
+        )
     ]
 
 
@@ -44,7 +48,7 @@ def test_task_fast_paths_match_their_definitions(name):
         if not env.agents:
             env.reset(seed=100 + t)
         env.step(random_actions(env, rng))
-        assert mismatches(env) == [], f"step {t}"
+        assert mismatches(env, rng) == [], f"step {t}"
     # The success test on a solved state too: the team on its goals, the bar on its goal pose.
     env.reset(seed=12)
     if isinstance(env, BarPushEnv):
@@ -56,9 +60,11 @@ def test_task_fast_paths_match_their_definitions(name):
     assert mismatches(env) == []
 
 
-def test_fetch_proprioception_is_checked():
+def test_fetch_proprioception_and_action_writer_are_checked():
     env = coopskill_envs.load_env_module("two_manipulator_bar_push_v0").parallel_env()
-    assert {path.name for path in fast_paths(type(env.robots[0]))} == {"proprioception"}
+    assert {path.name for path in fast_paths(type(env.robots[0]))} == {
+        "_written_mocap_target", "proprioception"
+    }
 
 
 @pytest.mark.parametrize("env_id", sorted(SKILL_ENVS))

@@ -21,6 +21,7 @@ attribute on the function.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple, TypeVar
 
@@ -64,17 +65,25 @@ def fast_paths(cls: type) -> tuple[FastPath, ...]:
     return tuple(found[name] for name in sorted(found))
 
 
-def fast_path_mismatches(obj: Any, *args: Any) -> list[str]:
-    """Each marked method of ``obj`` whose result on ``args`` differs from its reference's, as a
-    message naming the class, both methods and the two results; empty when all agree.
+def fast_path_mismatches(obj: Any, **values: Any) -> list[str]:
+    """Each marked method of ``obj`` whose result differs from its reference's, as a message naming
+    the class, both methods and the two results; empty when all agree.
 
-    Call it where the object's per-step caches are current (right after ``reset`` or ``step``):
-    a fast path may read what the step computed.
+    Each method is called with those of ``values`` that its parameters name (a task's take none,
+    a robot's ``data`` and, for its action writer, ``action``). Call it where the object's
+    per-step caches are current (right after ``reset`` or ``step``): a fast path may read what the
+    step computed.
     """
     problems = []
     for path in fast_paths(type(obj)):
-        fast = getattr(obj, path.name)(*args)
-        plain = getattr(obj, path.reference)(*args)
+        fast_method = getattr(obj, path.name)
+        wanted = inspect.signature(fast_method).parameters
+        missing = sorted(set(wanted) - set(values))
+        if missing:
+            raise TypeError(f"{type(obj).__name__}.{path.name} needs {missing}, got {sorted(values)}")
+        arguments = {name: values[name] for name in wanted}
+        fast = fast_method(**arguments)
+        plain = getattr(obj, path.reference)(**arguments)
         if not _equal(fast, plain, exact=path.exact):
             problems.append(
                 f"{type(obj).__name__}.{path.name} differs from {path.reference}: {fast!r} != {plain!r}"

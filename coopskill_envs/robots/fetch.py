@@ -308,6 +308,24 @@ class Fetch(Robot):
 
         return write
 
+    def _plain_mocap_target(self, data: mujoco.MjData, action: np.ndarray) -> np.ndarray:
+        """The definition of an action: the gripper-link target moves by ``FETCH_ACTION_SCALE *
+        action`` from where the gripper link is, in the base frame, clipped to the workspace;
+        returned in the world frame, metres."""
+        here = (data.xpos[self._gripper_body] - self._base) @ self._to_world
+        target = np.clip(here + FETCH_ACTION_SCALE * action, self.workspace_low, self.workspace_high)
+        return self._base + self._to_world @ target
+
+    @fast_path_of("_plain_mocap_target", exact=False)
+    def _written_mocap_target(self, data: mujoco.MjData, action: np.ndarray) -> np.ndarray:
+        """The mocap target that `action_writer`'s code writes for ``action``; ``data`` is left
+        as it was. It exists so that the writer is checked against `_plain_mocap_target`."""
+        saved = data.mocap_pos[self._mocap].copy()
+        self.apply_action(data, action)
+        target = data.mocap_pos[self._mocap].copy()
+        data.mocap_pos[self._mocap] = saved
+        return target
+
     def _plain_proprioception(self, data: mujoco.MjData) -> np.ndarray:
         """The definition: grip-site position from the base and grip-site velocity, base frame."""
         position, velocity = data.sensordata[self._grip_sensors].reshape(2, 3)
