@@ -61,6 +61,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.robots.base import Robot, robot_collision_bits
 from coopskill_envs.robots.spec import RobotSpec
 
@@ -307,6 +308,31 @@ class Fetch(Robot):
 
         return write
 
+    def _plain_mocap_target(self, data: mujoco.MjData, action: np.ndarray) -> np.ndarray:
+        """The definition of an action: the gripper-link target moves by ``FETCH_ACTION_SCALE *
+        action`` from where the gripper link is, in the base frame, clipped to the workspace;
+        returned in the world frame, metres."""
+        here = (data.xpos[self._gripper_body] - self._base) @ self._to_world
+        target = np.clip(here + FETCH_ACTION_SCALE * action, self.workspace_low, self.workspace_high)
+        return self._base + self._to_world @ target
+
+    @fast_path_of("_plain_mocap_target", exact=False)
+    def _written_mocap_target(self, data: mujoco.MjData, action: np.ndarray) -> np.ndarray:
+        """The mocap target that `action_writer`'s code writes for ``action``; ``data`` is left
+        as it was. It exists so that the writer is checked against `_plain_mocap_target`."""
+        saved = data.mocap_pos[self._mocap].copy()
+        self.apply_action(data, action)
+        target = data.mocap_pos[self._mocap].copy()
+        data.mocap_pos[self._mocap] = saved
+        return target
+
+    def _plain_proprioception(self, data: mujoco.MjData) -> np.ndarray:
+        """The definition: grip-site position from the base and grip-site velocity, base frame."""
+        position, velocity = data.sensordata[self._grip_sensors].reshape(2, 3)
+        return np.concatenate(((position - self._base) @ self._to_world, velocity @ self._to_world))
+
+    # A matrix product may round differently (FMA in BLAS) from the same formula on Python floats.
+    @fast_path_of("_plain_proprioception", exact=False)
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
         if self._own_reader is None:  # the batched code with a batch of one: the same numbers
             self._own_reader = type(self).proprioception_reader([self])

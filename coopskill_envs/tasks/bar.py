@@ -41,6 +41,7 @@ import numpy as np
 
 from coopskill_envs.core.checks import check_non_negative, check_positive
 from coopskill_envs.core.errors import ResetOptionError
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
 from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
@@ -482,12 +483,30 @@ class BarPushEnv(MultiRobotEnv):
             )
 
     # --- the bar's state ----------------------------------------------------------------------
-    def _bar_features(self) -> list[float]:
-        """The bar's state now, indexed by the ``_F_*`` constants (position, axis, velocity, ends).
+    def _plain_bar_features(self) -> list[float]:
+        """The definition of the bar's state now, indexed by the ``_F_*`` constants: the centre, the
+        unit direction of the long (local x) axis projected on the floor, the centre's velocity,
+        the yaw rate (world z of the angular velocity, which a free joint gives in the body frame),
+        the doubled-angle heading, and the two ends.
 
-        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``);
-        ``(ux, uy)`` is the unit direction of the bar's long axis projected on the floor.
+        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``).
         """
+        qpos, qvel = self.data.qpos[self._bar_qpos], self.data.qvel[self._bar_qvel]
+        rotation = np.empty(9)
+        mujoco.mju_quat2Mat(rotation, qpos[3:])
+        rotation = rotation.reshape(3, 3)
+        axis = rotation[:2, 0] / np.linalg.norm(rotation[:2, 0])
+        yaw_rate = rotation[2] @ qvel[3:]
+        half = self._half_length * axis
+        heading = heading_features(math.atan2(axis[1], axis[0]))
+        return np.concatenate((
+            qpos[:2], axis, qvel[:2], [yaw_rate], heading, qpos[:2] - half, qpos[:2] + half
+        )).tolist()
+
+    # Python floats: numpy's per-call overhead on these 13 numbers was most of the cost.
+    @fast_path_of("_plain_bar_features", exact=False)
+    def _bar_features(self) -> list[float]:
+        """The bar's state now (see `_plain_bar_features`), on Python floats."""
         px, py, _, w, x, y, z = self.data.qpos[self._bar_qpos].tolist()
         vx, vy, _, wx, wy, wz = self.data.qvel[self._bar_qvel].tolist()
         ux, uy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
@@ -537,6 +556,24 @@ class BarPushEnv(MultiRobotEnv):
         )
 
     # --- observations -----------------------------------------------------------------------
+    def _plain_task_observations(self) -> np.ndarray:
+        """The definition of each robot's task part (the table of the env card): the bar's centre,
+        doubled-angle heading and two ends, the goal's centre and doubled-angle heading, the bar's
+        velocity and yaw rate, the next robot's x-y; every position relative to the robot's own x-y.
+        """
+        f, goal = np.array(self._features), np.array(self._goal_list)
+        rows = []
+        for i, robot in enumerate(self.robots):
+            own = robot.position(self.data)
+            mate = self.robots[(i + 1) % len(self.robots)].position(self.data)
+            rows.append(np.concatenate((
+                f[[_F_X, _F_Y]] - own, f[[_F_COS2, _F_SIN2]], f[[_F_AX, _F_AY]] - own,
+                f[[_F_BX, _F_BY]] - own, goal[:2] - own, goal[2:], f[[_F_VX, _F_VY, _F_YAW_RATE]],
+                mate - own,
+            )))
+        return np.stack(rows)
+
+    @fast_path_of("_plain_task_observations")
     def _task_observations(self) -> np.ndarray:
         source = self._task_source()
         return source[self._gather_plus] - source[self._gather_minus]
@@ -548,7 +585,7 @@ class BarPushEnv(MultiRobotEnv):
 
     def _observations(self) -> dict[str, np.ndarray]:
         # One source [task source, every robot's proprioception], two gathers, one subtraction:
-        # the same numbers as the base class's concatenation (tests check it), in fewer calls.
+        # the same numbers as the base class's _plain_observations (a fast path of it), in fewer calls.
         source = np.concatenate((self._task_source(), self._read_proprioception(self.data).ravel()))
         rows = source[self._full_gather_plus] - source[self._full_gather_minus]
         return dict(zip(self.possible_agents, rows))
@@ -602,6 +639,19 @@ class BarPushEnv(MultiRobotEnv):
         return reward if reward.ndim else float(reward)
 
     # --- info -----------------------------------------------------------------------------------
+    def _plain_task_info(self) -> dict[str, Any]:
+        """The definition of the shared info: the bar centre's distance to the goal centre (m), the
+        heading error modulo pi (rad), and each robot's share of the contact impulse so far."""
+        achieved, desired = self.achieved_goal(), self.desired_goal()
+        total = self._impulse.sum()
+        return {
+            "bar_distance": float(centre_distance(achieved, desired)),
+            "heading_error": float(heading_error(achieved, desired)),
+            "contact_impulse_shares": self._impulse / total if total else np.zeros_like(self._impulse),
+        }
+
+    # From the features that _evaluate_success kept for this step, on Python floats.
+    @fast_path_of("_plain_task_info", exact=False)
     def _task_info(self) -> dict[str, Any]:
         f = self._features
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
