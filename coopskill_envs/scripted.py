@@ -14,8 +14,10 @@ None of this is used by the envs themselves.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -247,6 +249,9 @@ _FINGER_HALF_THICKNESS = 0.0135
 _ARM_PUSH_HEIGHT = 0.445
 #: Height of the gripper link while moving over the bar, metres.
 _ARM_TRAVEL_HEIGHT = 0.53
+#: Height of the gripper link for a push near the bar's top edge (fingertips 4 cm above the
+#: table, the bar's top at 5 cm), metres.
+_ARM_PUSH_HEIGHT_HIGH = 0.48
 #: Largest commanded move per step while pushing, metres (0.3 of the action scale).
 _ARM_PUSH_STEP = 0.015
 
@@ -308,3 +313,358 @@ def arm_pushers(active: Sequence[bool]) -> Callable[[BarPushEnv], dict[str, np.n
         }
 
     return actions
+
+
+# ----------------------------------------------------------------------------------------------
+# Planning over pushes on copies of the simulator state
+# ----------------------------------------------------------------------------------------------
+#: Steps one macro may last at most, env steps (1.6 s on the arm task).
+MACRO_STEP_LIMIT = 40
+
+
+@dataclass(frozen=True)
+class ArmPush:
+    """One push of one Fetch arm on the bar, the unit that :class:`PushPlanner` searches over."""
+
+    along: float
+    """Contact point's distance from the bar centre along the bar, toward the arm's own end (the
+    end nearer its base), metres; negative values lie on the other arm's half."""
+    side: int
+    """+1: from the bar's side away from the goal, pushing toward it; -1: from the goal side,
+    pulling the bar back."""
+    distance: float | None
+    """Travel of the contact point along the push, metres; ``None``: until the arm's end reaches
+    the goal end's line (the scripted pusher's rule, :func:`arm_pusher_action`)."""
+    axial: bool = False
+    """Push the face of the arm's own end along the bar's axis, toward the other end (``along``
+    and ``side`` unused), instead of the bar's side along its normal."""
+    high: bool = False
+    """Push with the fingertips near the bar's top edge (tipping it) instead of near the table."""
+    fast: bool = False
+    """Strike at the arm's full speed (one action scale per step) instead of pushing at 0.3 of it."""
+    press: float | None = None
+    """Press down on the bar's top this far across its centre line (toward the push), metres, and
+    drag it at full speed, instead of pushing its side (``None``)."""
+
+
+class _ArmPushRunner:
+    """Closed-loop execution of one :class:`ArmPush`: over the bar to behind its contact point,
+    down, then along the bar's normal; every step reads the bar's pose anew."""
+
+    def __init__(self, env: BarPushEnv, index: int, push: ArmPush) -> None:
+        self.index, self.push = index, push
+        self.start: float | None = None
+        self.done = False
+
+    def _frame(self, env: BarPushEnv):
+        robot = env.robots[self.index]
+        bar = env.bar_ends()
+        own = int(np.argmin(np.linalg.norm(bar - robot.base_pos[:2], axis=1)))
+        centre = bar.mean(axis=0)
+        toward_end = (bar[own] - centre) / np.linalg.norm(bar[own] - centre)
+        normal = np.array([-toward_end[1], toward_end[0]])
+        if float((env.goal_pose[:2] - centre) @ normal) < 0.0:
+            normal = -normal
+        return robot, bar, own, centre, toward_end, normal
+
+    def _geometry(self, env: BarPushEnv, centre, toward_end, toward_goal):
+        """(push direction, contact point, the direction across the push, the distance from the
+        contact point at which the gripper link's centre touches the bar)."""
+        push = self.push
+        if push.axial:
+            contact = centre + 0.5 * env.bar.length * toward_end
+            return -toward_end, contact, toward_goal, _FINGER_HALF_THICKNESS
+        normal = push.side * toward_goal
+        contact = centre + push.along * toward_end
+        return normal, contact, toward_end, env.bar.width / 2.0 + _FINGER_HALF_THICKNESS
+
+    def action(self, env: BarPushEnv) -> np.ndarray:
+        from coopskill_envs.robots.fetch import FETCH_ACTION_SCALE
+
+        if self.done:
+            return np.zeros(3)
+        robot, bar, own, centre, toward_end, toward_goal = self._frame(env)
+        push = self.push
+        normal, contact, lateral, face_offset = self._geometry(env, centre, toward_end, toward_goal)
+        height = _ARM_PUSH_HEIGHT_HIGH if push.high else _ARM_PUSH_HEIGHT
+        gripper = env.data.xpos[robot._gripper_body].copy()
+        offset = gripper[:2] - contact
+        behind = float(offset @ normal) <= -face_offset + 0.005
+        aligned = abs(float(offset @ lateral)) <= 0.02
+        low = gripper[2] <= height + 0.01
+        progress = float(contact @ normal)
+        if self.start is not None:
+            if push.distance is None:
+                remaining = float((env.goal_ends()[own] - bar[own]) @ normal)
+                self.done = remaining <= 0.003
+            else:
+                remaining = push.distance - (progress - self.start)
+                self.done = remaining <= 0.0
+            if self.done:
+                return np.zeros(3)
+            step = min(FETCH_ACTION_SCALE if push.fast else _ARM_PUSH_STEP, remaining)
+            advance = (step - face_offset) - float(offset @ normal)
+            target = np.append(gripper[:2] + advance * normal, height)
+        elif behind and aligned and low:
+            self.start = progress
+            return self.action(env)
+        elif behind and aligned:
+            target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), height)
+        elif gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
+            # Up, and off the bar on the side the fingers are on: never through it.
+            side = offset @ normal if push.axial else offset @ toward_goal
+            away = math.copysign(1.0, float(side)) * (normal if push.axial else toward_goal)
+            target = np.append(gripper[:2] + 0.02 * away, _ARM_TRAVEL_HEIGHT)
+        else:
+            target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_TRAVEL_HEIGHT)
+        delta = robot.target_in_base_frame(target) - robot.target_in_base_frame(gripper)
+        return np.clip(delta / FETCH_ACTION_SCALE, -1.0, 1.0)
+
+
+class _ArmPressRunner(_ArmPushRunner):
+    """Closed-loop execution of an :class:`ArmPush` with ``press``: over the bar's top at the contact
+    point (``press`` metres across the bar's centre line, toward the push), down onto it as far as
+    the workspace lets the gripper go, then along the push direction while pressing (dragging,
+    tipping or rolling the bar)."""
+
+    def action(self, env: BarPushEnv) -> np.ndarray:
+        from coopskill_envs.robots.fetch import FETCH_ACTION_SCALE
+
+        if self.done:
+            return np.zeros(3)
+        robot, bar, own, centre, toward_end, toward_goal = self._frame(env)
+        push = self.push
+        normal = push.side * toward_goal
+        point = centre + push.along * toward_end + push.press * normal
+        gripper = env.data.xpos[robot._gripper_body].copy()
+        floor = robot._base[2] + robot.workspace_low[2]
+        if self.start is None:
+            over = np.linalg.norm(gripper[:2] - point) <= 0.01
+            if over and gripper[2] <= env.bar_rest_height + env.bar.height + 0.03:
+                self.start = 0
+            target = np.append(point, floor if over else _ARM_TRAVEL_HEIGHT)
+            if not over and gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
+                target = np.append(gripper[:2], _ARM_TRAVEL_HEIGHT)
+        else:
+            self.start += 1
+            self.done = self.start * FETCH_ACTION_SCALE > push.distance + 1e-9
+            target = np.append(gripper[:2] + FETCH_ACTION_SCALE * normal, floor)
+        delta = robot.target_in_base_frame(target) - robot.target_in_base_frame(gripper)
+        return np.clip(delta / FETCH_ACTION_SCALE, -1.0, 1.0)
+
+
+def arm_push_reachable(env: BarPushEnv, index: int, push: ArmPush, *, margin: float = 0.01) -> bool:
+    """Whether the gripper target behind ``push``'s contact point (bar as it is now) lies within
+    the arm's workspace in x-y, up to ``margin`` (m): pushes the arm cannot get behind are not
+    worth simulating."""
+    runner = _ArmPushRunner(env, index, push)
+    robot, _, _, centre, toward_end, toward_goal = runner._frame(env)
+    normal, contact, _, face = runner._geometry(env, centre, toward_end, toward_goal)
+    if push.press is not None:
+        face, contact = -_ARM_CLEARANCE - push.press, contact
+    point = np.append(contact - (face + _ARM_CLEARANCE) * normal, 0.0)
+    local = robot.target_in_base_frame(point)[:2]
+    low, high = robot.workspace_low[:2] - margin, robot.workspace_high[:2] + margin
+    return bool(np.all((low <= local) & (local <= high)))
+
+
+class ArmMacro:
+    """Every arm's push at once (``None``: that arm holds still, zero action), until all are done."""
+
+    def __init__(self, pushes: Sequence[ArmPush | None]) -> None:
+        self.pushes = tuple(pushes)
+
+    def runner(self, env: BarPushEnv):
+        runners = [
+            None if p is None else (_ArmPushRunner if p.press is None else _ArmPressRunner)(env, i, p)
+            for i, p in enumerate(self.pushes)
+        ]
+
+        def act(env: BarPushEnv) -> tuple[dict[str, np.ndarray], bool]:
+            actions = {
+                agent: np.zeros(3) if r is None else r.action(env)
+                for agent, r in zip(env.possible_agents, runners)
+            }
+            return actions, all(r is None or r.done for r in runners)
+
+        return act
+
+    def __repr__(self) -> str:
+        return f"ArmMacro({self.pushes})"
+
+
+def arm_macros(env: BarPushEnv, arms: Sequence[int], *, press: bool = True) -> list[ArmMacro]:
+    """The candidate macros of :class:`PushPlanner` for the arms ``arms`` (the others idle).
+
+    One arm: every reachable push among contact points from its end to the other end, from either
+    side (pivoting about an end, pulling back from the far side, pushing nearest the centre), low
+    or near the top edge, of several lengths; pushes of its end face along the axis; and, with
+    ``press``, presses on the bar's top dragged toward or away from the goal. Both arms: both push
+    from the near side at once, each by its own length (0: idle), 0.08 m in from its end.
+    """
+    half = env.bar.length / 2.0
+    lengths = (0.01, 0.03, 0.06, 0.12, None)
+    if len(arms) == 1:
+        (arm,) = arms
+        alongs = np.round(np.linspace(half - 0.02, -half + 0.02, 9), 4)
+        pushes = [
+            ArmPush(float(along), side, distance, high=high)
+            for along in alongs for side in (1, -1) for distance in lengths for high in (False, True)
+            if not (side < 0 and distance is None)
+        ]
+        pushes += [ArmPush(half, 1, d, axial=True, high=high) for d in lengths[:-1] for high in (False, True)]
+        if press:
+            pushes += [
+                ArmPush(float(along), side, distance, press=across)
+                for along in alongs for side in (1, -1) for distance in (0.05, 0.1, 0.2)
+                for across in (0.0, 0.02)
+            ]
+        macros = []
+        for push in pushes:
+            if arm_push_reachable(env, arm, push):
+                joint = [None] * len(env.robots)
+                joint[arm] = push
+                macros.append(ArmMacro(joint))
+        return macros
+    along = half - ARM_PUSH_INSET
+    options = [None, *(ArmPush(along, 1, d) for d in lengths)]
+    return [ArmMacro(pair) for pair in itertools.product(options, repeat=2) if pair != (None, None)]
+
+
+@dataclass
+class PlanResult:
+    """One planned episode."""
+
+    success: bool
+    """The task's success at some step."""
+    info: dict
+    """The first agent's final info."""
+    steps: int
+    """Env steps of the episode."""
+    simulated_steps: int
+    """Env steps simulated on the scratch copy while planning."""
+    macros: list
+    """The macros executed, in order."""
+
+
+class PushPlanner:
+    """Receding-horizon search over macros on a scratch copy of the env's simulator state.
+
+    At each decision it copies the real env's `MjData` into a scratch env of the same task (no
+    termination, no truncation), runs every candidate macro there to its end (at most
+    :data:`MACRO_STEP_LIMIT` steps and never past the episode's end), scores the outcome by
+    ``bar distance / position tolerance + heading error / heading tolerance`` (a success on any
+    step wins outright), and with ``beam > 0`` also runs every candidate after each of the
+    ``beam`` best, scoring a first macro by the best of its continuations. The chosen macro then
+    runs closed-loop on the real env. The robots act only through ``env.step`` actions.
+
+    Args:
+        env: the task env to plan for (the real one).
+        candidates: ``candidates(env) -> macros``, each with ``runner(env) -> act``, where
+            ``act(env) -> (actions, done)``.
+        beam: number of first macros whose continuations are searched (0: one macro ahead).
+    """
+
+    def __init__(self, env: BarPushEnv, candidates, *, beam: int = 0) -> None:
+        self.env = env
+        self.candidates = candidates
+        self.beam = int(beam)
+        kwargs = dict(env._ezpickle_kwargs)
+        kwargs.update(terminate_on_success=False, max_cycles=10**9, render_mode=None)
+        self.scratch = type(env)(**kwargs)
+        self.simulated_steps = 0
+
+    def _copy_into_scratch(self, data: mujoco.MjData, cycle: int, impulse: np.ndarray) -> None:
+        s = self.scratch
+        mujoco.mj_copyData(s.data, s.model, data)
+        s._cycle, s._impulse[:] = cycle, impulse
+        s._warning_counts = s._instability_warning_count()
+        s.agents = list(s.possible_agents)
+
+    def _simulate(self, macro, steps_left: int) -> tuple[float, int]:
+        """Run ``macro`` on the scratch env from its state; (score, steps), -inf on a success."""
+        s = self.scratch
+        act = macro.runner(s)
+        info, steps = None, 0
+        while steps < min(MACRO_STEP_LIMIT, steps_left):
+            actions, done = act(s)
+            if done:
+                break
+            *_, infos = s.step(actions)
+            info = infos[s.possible_agents[0]]
+            steps += 1
+            self.simulated_steps += 1
+            if info["is_success"]:
+                return -math.inf, steps
+            if info["physics_unstable"]:
+                return math.inf, steps
+        if info is None:
+            return math.inf, steps
+        return self._score(info), steps
+
+    def _score(self, info: dict) -> float:
+        return (info["bar_distance"] / self.env.position_tolerance
+                + info["heading_error"] / self.env.heading_tolerance)
+
+    def choose(self):
+        env = self.env
+        steps_left = env.max_cycles - env._cycle
+        macros = self.candidates(env)
+        state = (mujoco.MjData(env.model), env._cycle, env._impulse.copy())
+        mujoco.mj_copyData(state[0], env.model, env.data)
+        first = []
+        for macro in macros:
+            self._copy_into_scratch(*state)
+            score, steps = self._simulate(macro, steps_left)
+            if score == -math.inf:
+                return macro
+            after = None
+            if self.beam and steps:
+                after = (mujoco.MjData(env.model), self.scratch._cycle, self.scratch._impulse.copy())
+                mujoco.mj_copyData(after[0], env.model, self.scratch.data)
+            first.append((score, steps, macro, after))
+        if not first:
+            return None
+        first.sort(key=lambda item: item[0])
+        best_score, best = first[0][0], first[0][2]
+        for score, steps, macro, after in first[: self.beam]:
+            if after is None or steps_left - steps <= 0:
+                continue
+            self._copy_into_scratch(*after)
+            for follow in self.candidates(self.scratch):
+                self._copy_into_scratch(*after)
+                value, _ = self._simulate(follow, steps_left - steps)
+                if value < best_score:
+                    best_score, best = value, macro
+        return best
+
+    def run_episode(self, *, seed: int) -> PlanResult:
+        env = self.env
+        env.reset(seed=seed)
+        self.scratch.reset(options={"bar": env.bar_pose(), "goal": env.goal_pose})
+        self.simulated_steps = 0
+        info, steps, executed = {}, 0, []
+        while env.agents:
+            macro = self.choose()
+            if macro is None:
+                break
+            executed.append(macro)
+            act = macro.runner(env)
+            moved = 0
+            while env.agents and moved < MACRO_STEP_LIMIT:
+                actions, done = act(env)
+                if done:
+                    break
+                *_, infos = env.step(actions)
+                info = infos[env.possible_agents[0]]
+                steps += 1
+                moved += 1
+            if not moved:  # the chosen macro does nothing from here: hold still to the end
+                while env.agents:
+                    *_, infos = env.step(zero_actions(env))
+                    info = infos[env.possible_agents[0]]
+                    steps += 1
+        return PlanResult(
+            success=bool(info.get("is_success", False)), info=info, steps=steps,
+            simulated_steps=self.simulated_steps, macros=executed,
+        )
