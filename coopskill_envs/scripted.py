@@ -340,8 +340,6 @@ class ArmPush:
     and ``side`` unused), instead of the bar's side along its normal."""
     high: bool = False
     """Push with the fingertips near the bar's top edge (tipping it) instead of near the table."""
-    fast: bool = False
-    """Strike at the arm's full speed (one action scale per step) instead of pushing at 0.3 of it."""
     press: float | None = None
     """Press down on the bar's top this far across its centre line (toward the push), metres, and
     drag it at full speed, instead of pushing its side (``None``)."""
@@ -402,7 +400,7 @@ class _ArmPushRunner:
                 self.done = remaining <= 0.0
             if self.done:
                 return np.zeros(3)
-            step = min(FETCH_ACTION_SCALE if push.fast else _ARM_PUSH_STEP, remaining)
+            step = min(_ARM_PUSH_STEP, remaining)
             advance = (step - face_offset) - float(offset @ normal)
             target = np.append(gripper[:2] + advance * normal, height)
         elif behind and aligned and low:
@@ -627,7 +625,7 @@ class PushPlanner:
             return None
         first.sort(key=lambda item: item[0])
         best_score, best = first[0][0], first[0][2]
-        for score, steps, macro, after in first[: self.beam]:
+        for _, steps, macro, after in first[: self.beam]:
             if after is None or steps_left - steps <= 0:
                 continue
             self._copy_into_scratch(*after)
