@@ -14,10 +14,10 @@ by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, one ma
 try: pushes of its side at 9 points from its end to the other end (those it can reach: pivoting
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
 side), low or near the top edge; pushes of its end face along the axis; and presses on the bar's
-top, dragging it at full speed. About 130 candidates, and ``--beam 3`` continuations after the 3
-best: several times the two-arm search per decision.
+top, dragging it at full speed. About 130 candidates, and ``--beam 1``: every candidate again
+after the best one; several times the two-arm search per decision.
 
-    python benchmarks/bar_planner.py --task two_manipulator_bar_push_v0 --robots both|0|1
+    python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
         [--episodes 20] [--beam B] [--no-press]
 
 Prints every episode (success, final bar distance and heading error, contact shares, steps,
@@ -28,6 +28,7 @@ machine.
 from __future__ import annotations
 
 import argparse
+import itertools
 import os
 import platform
 import time
@@ -40,6 +41,60 @@ from baselines.evaluation import eval_seeds
 from coopskill_envs.scripted import PushPlanner, arm_macros
 
 
+class SkillMacro:
+    """Every robot holds its skill for one skill interval, its action from its shipped primitive
+    at the hierarchy's action scale as `baselines.hierarchy.SkillHierarchyEnv` computes it (the
+    primitive reads the robot's proprioception); a robot without a skill (``None``) is inert."""
+
+    def __init__(self, skills, policies, scales, interval: int) -> None:
+        self.skills, self.policies, self.scales, self.interval = skills, policies, scales, interval
+
+    def runner(self, env):
+        count = [0]
+
+        def act(env):
+            if count[0] >= self.interval:
+                return {}, True
+            count[0] += 1
+            observations = env._observations()
+            actions = {}
+            for agent, z, policy, scale in zip(env.possible_agents, self.skills, self.policies, self.scales):
+                if z is None:
+                    actions[agent] = np.zeros(env.action_space(agent).shape)
+                else:
+                    obs = observations[agent][None, : policy.obs_size]
+                    actions[agent] = scale * np.asarray(policy(obs, z[None])[0], dtype=np.float64)
+            return actions, False
+
+        return act
+
+    def __repr__(self) -> str:
+        return f"SkillMacro({[None if z is None else np.round(z, 2).tolist() for z in self.skills]})"
+
+
+def skill_macros(env, robots: list[int], *, directions: int, interval: int):
+    """Candidates over the shipped primitives' skills: ``directions`` unit skills evenly spread on
+    the circle per robot, every combination for two robots."""
+    import torch
+
+    import primitives
+    from baselines.hierarchy import DEFAULT_ACTION_SCALES
+
+    torch.set_num_threads(1)  # one small network per step: threads cost more than they give
+
+    cache: dict[str, object] = {}
+    policies = [cache.setdefault(r.kind, primitives.load(r.kind)) for r in env.robots]
+    if any(p.skill_dim != 2 for p in policies):
+        raise ValueError("the skill planner spreads skills on a circle: 2-dimensional skills only")
+    scales = [DEFAULT_ACTION_SCALES.get(r.kind, 1.0) for r in env.robots]
+    angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
+    circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
+    options = [[z if i in robots else None for z in circle] if i in robots else [None]
+               for i in range(len(env.robots))]
+    macros = [SkillMacro(list(combo), policies, scales, interval) for combo in itertools.product(*options)]
+    return lambda _env: macros
+
+
 def machine() -> str:
     flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
     return (f"{platform.machine()}, {os.cpu_count()} cores{' (amx_tile)' if 'amx_tile' in flags else ''}, "
@@ -50,20 +105,33 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v0", choices=coopskill_envs.list_envs())
+    parser.add_argument("--task", default="two_manipulator_bar_push_v1", choices=coopskill_envs.list_envs())
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
     parser.add_argument("--beam", type=int, default=None,
-                        help="first macros whose continuations are searched (default: 0 for both, 3 alone)")
+                        help="first macros whose continuations are searched (default: 0 for both, 1 alone)")
     parser.add_argument("--no-press", action="store_true",
                         help="leave the presses on the bar's top out of a lone arm's candidates")
+    parser.add_argument("--over", choices=("pushes", "skills"), default="pushes",
+                        help="macros: closed-loop arm pushes, or the shipped primitives' skills")
+    parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
+    parser.add_argument("--directions", type=int, default=None,
+                        help="skills per robot per choice (default: 8 for both, 16 alone)")
     args = parser.parse_args()
     env = coopskill_envs.load_env_module(args.task).parallel_env()
-    if not all(robot.kind == "arm" for robot in env.robots):
-        parser.error(f"{args.task}: the planner's macros are the Fetch arms' (the ants' are not built)")
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
-    beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
-    planner = PushPlanner(env, lambda e: arm_macros(e, arms, press=not args.no_press), beam=beam)
+    if args.over == "skills":
+        # A lone robot gets twice the directions and the best 3's continuations: 16 + 3 x 16 = 64
+        # simulated skills per choice, the two robots' 8 x 8.
+        directions = args.directions or (8 if len(arms) == 2 else 16)
+        beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
+        candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval)
+    elif not all(robot.kind == "arm" for robot in env.robots):
+        parser.error(f"{args.task}: the push macros are the Fetch arms' (use --over skills)")
+    else:
+        beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
+        candidates = lambda e: arm_macros(e, arms, press=not args.no_press)  # noqa: E731
+    planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
     results = []
     for seed in eval_seeds(args.episodes):
@@ -78,7 +146,8 @@ def main() -> None:
     successes = [r.success for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
     print(
-        f"{args.task}, robots {args.robots}, beam {beam}{', no presses' if args.no_press else ''}: "
+        f"{args.task}, robots {args.robots}, over {args.over}, beam {beam}"
+        f"{', no presses' if args.no_press else ''}: "
         f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "

@@ -13,7 +13,10 @@ from types import ModuleType
 __version__ = "0.1.0"
 
 #: Public tasks, by versioned module name. A new task joins the test suite by being listed here.
-_ENV_MODULES = ("two_ant_reach_v0", "two_ant_bar_push_v0", "two_manipulator_bar_push_v0")
+_ENV_MODULES = ("two_ant_reach_v0", "two_ant_bar_push_v0", "two_manipulator_bar_push_v1")
+
+#: Retired task versions and their successors: their modules' entry points raise an error naming it.
+_RETIRED_ENV_MODULES = {"two_manipulator_bar_push_v0": "two_manipulator_bar_push_v1"}
 
 #: Registry namespace used with PettingZoo's (and Gymnasium's) registries.
 NAMESPACE = "coopskill"
@@ -26,6 +29,10 @@ def list_envs() -> list[str]:
 
 def load_env_module(name: str) -> ModuleType:
     """The versioned module of a task (``parallel_env``, ``env``, ``raw_env``)."""
+    if name in _RETIRED_ENV_MODULES:
+        from coopskill_envs.core.errors import RetiredEnvError
+
+        raise RetiredEnvError(name, _RETIRED_ENV_MODULES[name])
     if name not in _ENV_MODULES:
         raise ValueError(f"unknown env {name!r}, expected one of {list(_ENV_MODULES)}")
     return importlib.import_module(f"{__name__}.{name}")

@@ -256,6 +256,12 @@ _ARM_PUSH_HEIGHT_HIGH = 0.48
 _ARM_PUSH_STEP = 0.015
 
 
+def _travel_height(robot) -> float:
+    """Height of the gripper link while moving to a contact point: over the bar where the arm's
+    workspace reaches that high, else as high as it reaches (v1's arms stay below the bar's top)."""
+    return min(_ARM_TRAVEL_HEIGHT, float(robot._base[2] + robot.workspace_high[2]))
+
+
 def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.003) -> np.ndarray:
     """One step of a scripted Fetch pusher for agent ``index`` of a manipulator bar-push env.
 
@@ -295,10 +301,10 @@ def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.0
         target = np.append(gripper[:2] + advance * normal, _ARM_PUSH_HEIGHT)
     elif behind and aligned:
         target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_PUSH_HEIGHT)
-    elif gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
-        target = np.append(gripper[:2] - 0.02 * normal, _ARM_TRAVEL_HEIGHT)
+    elif gripper[2] < _travel_height(robot) - 0.01:
+        target = np.append(gripper[:2] - 0.02 * normal, _travel_height(robot))
     else:
-        target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_TRAVEL_HEIGHT)
+        target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _travel_height(robot))
     delta = robot.target_in_base_frame(target) - robot.target_in_base_frame(gripper)
     return np.clip(delta / FETCH_ACTION_SCALE, -1.0, 1.0)
 
@@ -408,13 +414,13 @@ class _ArmPushRunner:
             return self.action(env)
         elif behind and aligned:
             target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), height)
-        elif gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
+        elif gripper[2] < _travel_height(robot) - 0.01:
             # Up, and off the bar on the side the fingers are on: never through it.
             side = offset @ normal if push.axial else offset @ toward_goal
             away = math.copysign(1.0, float(side)) * (normal if push.axial else toward_goal)
-            target = np.append(gripper[:2] + 0.02 * away, _ARM_TRAVEL_HEIGHT)
+            target = np.append(gripper[:2] + 0.02 * away, _travel_height(robot))
         else:
-            target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_TRAVEL_HEIGHT)
+            target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _travel_height(robot))
         delta = robot.target_in_base_frame(target) - robot.target_in_base_frame(gripper)
         return np.clip(delta / FETCH_ACTION_SCALE, -1.0, 1.0)
 
@@ -440,9 +446,10 @@ class _ArmPressRunner(_ArmPushRunner):
             over = np.linalg.norm(gripper[:2] - point) <= 0.01
             if over and gripper[2] <= env.bar_rest_height + env.bar.height + 0.03:
                 self.start = 0
-            target = np.append(point, floor if over else _ARM_TRAVEL_HEIGHT)
-            if not over and gripper[2] < _ARM_TRAVEL_HEIGHT - 0.01:
-                target = np.append(gripper[:2], _ARM_TRAVEL_HEIGHT)
+            travel = _travel_height(robot)
+            target = np.append(point, floor if over else travel)
+            if not over and gripper[2] < travel - 0.01:
+                target = np.append(gripper[:2], travel)
         else:
             self.start += 1
             self.done = self.start * FETCH_ACTION_SCALE > push.distance + 1e-9

@@ -1,4 +1,5 @@
-"""Exceptions raised for bad input; all are `ValueError` subclasses so callers can catch either."""
+"""Exceptions raised for bad input (`ValueError` subclasses, so callers can catch either), and for
+a retired task version (`RetiredEnvError`)."""
 
 from __future__ import annotations
 
@@ -17,3 +18,12 @@ class UnknownAgentError(ValueError, KeyError):
 
     def __str__(self) -> str:  # KeyError would otherwise print the message in quotes
         return str(self.args[0])
+
+
+class RetiredEnvError(ImportError):
+    """A retired task version was used; the message names its successor (PettingZoo's
+    ``DeprecatedEnv`` for its retired versions is an `ImportError` too)."""
+
+    def __init__(self, name: str, successor: str) -> None:
+        super().__init__(f"{name} is retired, use {successor} instead (its version history is in "
+                         f"the env card, docs/envs/)")

@@ -143,9 +143,9 @@ def _yaw_quat(yaw: float) -> np.ndarray:
     return np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
 
 
-@functools.lru_cache(maxsize=1)
-def _home_arm_qpos() -> tuple[float, ...]:
-    """Arm joint angles that put the gripper link at :data:`FETCH_HOME`, pointing down.
+@functools.lru_cache(maxsize=4)
+def _home_arm_qpos(home: tuple[float, ...] = FETCH_HOME) -> tuple[float, ...]:
+    """Arm joint angles that put the gripper link at ``home`` (base frame), pointing down.
 
     Found once per process the way `FetchPush` finds its start pose, by letting the mocap weld
     pull the arm there, here in a model of the robot alone (the angles do not depend on where the
@@ -154,7 +154,7 @@ def _home_arm_qpos() -> tuple[float, ...]:
     spec = _load_fetch_spec()
     model = spec.compile()
     data = mujoco.MjData(model)
-    data.mocap_pos[0] = FETCH_HOME
+    data.mocap_pos[0] = home
     data.mocap_quat[0] = _GRIPPER_DOWN
     mujoco.mj_step(model, data, nstep=round(_SETTLE_TIME / model.opt.timestep))
     return tuple(float(data.qpos[model.joint(name).qposadr[0]]) for name in _ARM_JOINTS)
@@ -184,6 +184,7 @@ class Fetch(Robot):
         base_yaw: heading of the base, radians; the arm reaches along the base's x axis.
         workspace: `(low, high)` corners of the box, in the base frame, that the gripper-link
             target is clipped to, metres.
+        home: the gripper-link target at reset, base frame, metres; inside ``workspace``.
     """
 
     kind = "arm"
@@ -198,6 +199,7 @@ class Fetch(Robot):
         base_pos: Sequence[float],
         base_yaw: float = 0.0,
         workspace: tuple[Sequence[float], Sequence[float]] = FETCH_WORKSPACE,
+        home: Sequence[float] = FETCH_HOME,
     ) -> None:
         super().__init__(name, index=index, base_pos=base_pos, base_yaw=base_yaw)
         low, high = (np.asarray(corner, dtype=np.float64) for corner in workspace)
@@ -205,9 +207,10 @@ class Fetch(Robot):
             raise ValueError(
                 f"workspace must be two 3-vectors (low, high) with low < high, got {workspace!r}"
             )
-        home = np.asarray(FETCH_HOME)
-        if not np.all((low <= home) & (home <= high)):
-            raise ValueError(f"workspace {workspace!r} must contain the home target {FETCH_HOME}")
+        home = np.asarray(home, dtype=np.float64)
+        if home.shape != (3,) or not np.all((low <= home) & (home <= high)):
+            raise ValueError(f"workspace {workspace!r} must contain the home target {tuple(home)}")
+        self._home = tuple(float(v) for v in home)
         self.workspace_low, self.workspace_high = low, high
         cos, sin = np.cos(self.base_yaw), np.sin(self.base_yaw)
         # Base-to-world rotation R: world = R @ v_base, and v_base = v_world @ R.
@@ -217,7 +220,7 @@ class Fetch(Robot):
         quat = np.empty(4)
         mujoco.mju_mulQuat(quat, _yaw_quat(self.base_yaw), _GRIPPER_DOWN)
         self._gripper_quat = quat
-        self._home_target = self._base + self._to_world @ np.asarray(FETCH_HOME)
+        self._home_target = self._base + self._to_world @ home
         self._cos_sin = (float(cos), float(sin))
         self._base_list = self._base.tolist()
         self._workspace_lists = (low.tolist(), high.tolist())
@@ -249,7 +252,7 @@ class Fetch(Robot):
         self._grip_sensors = np.concatenate((
             np.arange(pos.adr[0], pos.adr[0] + 3), np.arange(vel.adr[0], vel.adr[0] + 3)
         ))
-        self._home_qpos = np.asarray(_home_arm_qpos())
+        self._home_qpos = np.asarray(_home_arm_qpos(self._home))
         self._bound = True
 
     def reset(self, model: mujoco.MjModel, data: mujoco.MjData, rng: np.random.Generator) -> None:

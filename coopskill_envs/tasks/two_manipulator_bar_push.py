@@ -128,6 +128,7 @@ import mujoco
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_FRAME_SKIP,
+    FETCH_HOME,
     FETCH_TABLE_TOP,
     FETCH_WORKSPACE,
     Fetch,
@@ -141,12 +142,20 @@ BAR_HEIGHT = 0.05
 #: Table depth along x, metres, and its half-length along y beyond the outer arm, metres.
 TABLE_DEPTH = 0.6
 TABLE_MARGIN = 0.5
-#: Nominal start of the bar's centre along x (the arms' bases are at x = 0), metres.
-BAR_START_X = 0.52
+#: Nominal start of the bar's centre along x (the arms' bases are at x = 0), metres (v0: 0.52).
+BAR_START_X = 0.56
+#: Each arm's gripper-link workspace, base frame, metres: a slab whose top (0.48 m) keeps the
+#: closed fingertips (0.0385 m below the link) under the bar's top (0.45 m), so that an arm pushes
+#: the bar's side and can neither press on its top nor reach over it (v0: `FETCH_WORKSPACE`).
+ARM_WORKSPACE = ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48))
+#: Gripper-link target at reset, base frame, metres: in the slab, behind the bar (v0: `FETCH_HOME`).
+ARM_HOME = (0.45, 0.0, 0.47)
+#: The v0 defaults that v1 changed (`TwoManipulatorBarPushV0Env` keeps them).
+V0_DEFAULTS = {"arm_workspace": FETCH_WORKSPACE, "arm_home": FETCH_HOME, "bar_start_x": 0.52}
 
 
 class TwoManipulatorBarPushEnv(
-    BarPushEnv, name="two_manipulator_bar_push_v0", render_fps=25
+    BarPushEnv, name="two_manipulator_bar_push_v1", render_fps=25
 ):
     """Two Fetch arms push a long bar on a table to a goal pose; see the module docstring."""
 
@@ -163,6 +172,9 @@ class TwoManipulatorBarPushEnv(
         heading_tolerance: float = 0.08,
         bar_start_noise: tuple[float, float] = (0.02, 0.05),
         arm_spacing: float = 0.8,
+        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
+        arm_home: tuple[float, float, float] = ARM_HOME,
+        bar_start_x: float = BAR_START_X,
         terminate_on_success: bool = True,
         frame_skip: int = FETCH_FRAME_SKIP,
         render_mode: str | None = None,
@@ -186,15 +198,17 @@ class TwoManipulatorBarPushEnv(
         self.arm_spacing = float(arm_spacing)
         half = self.arm_spacing / 2.0
         robots = [
-            Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=FETCH_WORKSPACE)
+            Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=arm_workspace, home=arm_home)
             for i, y in enumerate((-half, half))
         ]
+        if not (isinstance(bar_start_x, (int, float)) and math.isfinite(bar_start_x)):
+            raise ValueError(f"bar_start_x must be a finite number of metres, got {bar_start_x!r}")
         self._table_center, _ = fetch_table_layout((0.0, 0.0), 0.0, table_depth=TABLE_DEPTH)
         self._table_half_size = (TABLE_DEPTH / 2.0, half + TABLE_MARGIN, FETCH_TABLE_TOP / 2.0)
         super().__init__(
             robots=robots,
             robot_root_bodies=[f"arm_{i}/robot0:base_link" for i in range(2)],
-            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(BAR_START_X, 0.0, math.pi / 2),
+            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(float(bar_start_x), 0.0, math.pi / 2),
             bar_start_noise=bar_start_noise, push_direction=-math.pi / 2,
             goal_distance=goal_distance, goal_heading_range=goal_heading_range,
             position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
@@ -217,3 +231,11 @@ class TwoManipulatorBarPushEnv(
         for info, robot in zip(infos, self.robots):
             info["grip_pos"] = robot.grip_position(self.data).copy()
         return infos
+
+
+class TwoManipulatorBarPushV0Env(TwoManipulatorBarPushEnv, name="two_manipulator_bar_push_v0"):
+    """The retired v0 of the task (:data:`V0_DEFAULTS`): its public module raises, this class keeps
+    its dynamics reproducible (its pinned rollout digest, its measurements in docs/results.md)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**{**V0_DEFAULTS, **kwargs})
