@@ -13,8 +13,8 @@ by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, one ma
 ``--robots 0`` / ``1``: that arm alone, the other inert (zero action), given what a lone arm would
 try: pushes of its side at 9 points from its end to the other end (those it can reach: pivoting
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
-side), low or near the top edge; pushes of its end face along the axis; and presses on the bar's
-top, dragging it at full speed. About 130 candidates, and ``--beam 1``: every candidate again
+side); pushes of its end face along the axis; and presses on the bar's
+top, dragging it at full speed. About 90 candidates, and ``--beam 1``: every candidate again
 after the best one; several times the two-arm search per decision.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1

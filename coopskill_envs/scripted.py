@@ -249,9 +249,6 @@ _FINGER_HALF_THICKNESS = 0.0135
 _ARM_PUSH_HEIGHT = 0.445
 #: Height of the gripper link while moving over the bar, metres.
 _ARM_TRAVEL_HEIGHT = 0.53
-#: Height of the gripper link for a push near the bar's top edge (fingertips 4 cm above the
-#: table, the bar's top at 5 cm), metres.
-_ARM_PUSH_HEIGHT_HIGH = 0.48
 #: Largest commanded move per step while pushing, metres (0.3 of the action scale).
 _ARM_PUSH_STEP = 0.015
 
@@ -344,8 +341,6 @@ class ArmPush:
     axial: bool = False
     """Push the face of the arm's own end along the bar's axis, toward the other end (``along``
     and ``side`` unused), instead of the bar's side along its normal."""
-    high: bool = False
-    """Push with the fingertips near the bar's top edge (tipping it) instead of near the table."""
     press: float | None = None
     """Press down on the bar's top this far across its centre line (toward the push), metres, and
     drag it at full speed, instead of pushing its side (``None``)."""
@@ -390,7 +385,7 @@ class _ArmPushRunner:
         robot, bar, own, centre, toward_end, toward_goal = self._frame(env)
         push = self.push
         normal, contact, lateral, face_offset = self._geometry(env, centre, toward_end, toward_goal)
-        height = _ARM_PUSH_HEIGHT_HIGH if push.high else _ARM_PUSH_HEIGHT
+        height = _ARM_PUSH_HEIGHT
         gripper = env.data.xpos[robot._gripper_body].copy()
         offset = gripper[:2] - contact
         behind = float(offset @ normal) <= -face_offset + 0.005
@@ -502,8 +497,8 @@ def arm_macros(env: BarPushEnv, arms: Sequence[int], *, press: bool = True) -> l
     """The candidate macros of :class:`PushPlanner` for the arms ``arms`` (the others idle).
 
     One arm: every reachable push among contact points from its end to the other end, from either
-    side (pivoting about an end, pulling back from the far side, pushing nearest the centre), low
-    or near the top edge, of several lengths; pushes of its end face along the axis; and, with
+    side (pivoting about an end, pulling back from the far side, pushing nearest the centre), of
+    several lengths; pushes of its end face along the axis; and, with
     ``press``, presses on the bar's top dragged toward or away from the goal. Both arms: both push
     from the near side at once, each by its own length (0: idle), 0.08 m in from its end.
     """
@@ -512,12 +507,13 @@ def arm_macros(env: BarPushEnv, arms: Sequence[int], *, press: bool = True) -> l
     if len(arms) == 1:
         (arm,) = arms
         alongs = np.round(np.linspace(half - 0.02, -half + 0.02, 9), 4)
+        # (Pushes near the bar's top edge, tried on v0, moved it as these do, within 1 %.)
         pushes = [
-            ArmPush(float(along), side, distance, high=high)
-            for along in alongs for side in (1, -1) for distance in lengths for high in (False, True)
+            ArmPush(float(along), side, distance)
+            for along in alongs for side in (1, -1) for distance in lengths
             if not (side < 0 and distance is None)
         ]
-        pushes += [ArmPush(half, 1, d, axial=True, high=high) for d in lengths[:-1] for high in (False, True)]
+        pushes += [ArmPush(half, 1, d, axial=True) for d in lengths[:-1]]
         if press:
             pushes += [
                 ArmPush(float(along), side, distance, press=across)

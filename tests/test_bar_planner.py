@@ -30,11 +30,7 @@ def test_two_arms_succeed_through_their_actuators(arm_env):
 
 
 def test_a_lone_arm_pushing_the_side_fails_on_the_same_seeds(arm_env):
-    # The low pushes only (the ones near the top edge move the bar the same way), to stay short.
-    def low_pushes(env):
-        return [m for m in arm_macros(env, [0], press=False) if not m.pushes[0].high]
-
-    planner = PushPlanner(arm_env, low_pushes)
+    planner = PushPlanner(arm_env, lambda e: arm_macros(e, [0], press=False))
     for seed in SEEDS[:1]:
         result = planner.run_episode(seed=seed)
         assert not result.success, (seed, result.macros)
