@@ -25,7 +25,7 @@ import time
 import mujoco
 import numpy as np
 
-from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v0
+from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v1
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
     ANT_MAX_PUSH,
@@ -86,7 +86,7 @@ def calibrate_ant(*, search: bool, seeds: int) -> None:
 def calibrate_arm(*, seeds: int) -> None:
     print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
     print("| controller | successes | arm_0's impulse share |\n|---|---|---|")
-    env = two_manipulator_bar_push_v0.parallel_env()
+    env = two_manipulator_bar_push_v1.parallel_env()
     for active, label in (((True, True), "both arms push their ends"),
                           ((True, False), "`arm_0` pushes, `arm_1` idle"),
                           ((False, True), "`arm_1` pushes, `arm_0` idle")):
@@ -111,7 +111,7 @@ def render_images() -> None:
             "before_step": lambda e: push_bar_ends(e, ends=(0, 1), max_force=ANT_MAX_PUSH),
             "actions": zero_actions,
         }),
-        "two_manipulator_bar_push": (two_manipulator_bar_push_v0, {
+        "two_manipulator_bar_push": (two_manipulator_bar_push_v1, {
             "before_step": None, "actions": arm_pushers((True, True)),
         }),
     }

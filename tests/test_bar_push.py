@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v0
+from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v1
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_ACTION_SCALE,
@@ -44,7 +44,7 @@ def ant_env():
 
 @pytest.fixture(scope="module")
 def arm_env():
-    env = two_manipulator_bar_push_v0.parallel_env()
+    env = two_manipulator_bar_push_v1.parallel_env()
     yield env
     env.close()
 
@@ -106,7 +106,7 @@ def test_two_scripted_arms_succeed_and_one_alone_does_not(arm_env):
 
 
 # --- goal view: headings modulo pi --------------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v0.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v1.parallel_env])
 def test_heading_is_defined_modulo_pi(make):
     env = make()
     env.reset(seed=0)
@@ -150,7 +150,7 @@ def test_compute_reward_is_vectorised_and_uses_both_tolerances(ant_env):
 
 
 # --- observations, options and arguments ------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v0.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v1.parallel_env])
 def test_task_observation_layout(make):
     env = make()
     observations, _ = env.reset(seed=4)
@@ -188,7 +188,7 @@ def test_fixed_layout_options(ant_env):
     ("goal_distance", (2.0, 1.0)), ("goal_heading_range", -0.1), ("position_tolerance", 0.0),
     ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
 ])
-@pytest.mark.parametrize("module", [two_ant_bar_push_v0, two_manipulator_bar_push_v0])
+@pytest.mark.parametrize("module", [two_ant_bar_push_v0, two_manipulator_bar_push_v1])
 def test_bad_task_arguments_raise(module, argument, value):
     with pytest.raises(ValueError, match=argument):
         module.parallel_env(**{argument: value})
@@ -198,7 +198,7 @@ def test_bad_layout_arguments_raise():
     with pytest.raises(ValueError, match="ant_start_offsets"):
         two_ant_bar_push_v0.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
     with pytest.raises(ValueError, match="arm_spacing"):
-        two_manipulator_bar_push_v0.parallel_env(arm_spacing=0.3)
+        two_manipulator_bar_push_v1.parallel_env(arm_spacing=0.3)
 
 
 # --- contact impulse --------------------------------------------------------------------------

@@ -153,10 +153,10 @@ def test_arm_start_heights_and_a_push_moves_the_box():
 def test_arm_observation_is_the_task_proprioception():
     """The lone arm in the joint state of each arm of two_manipulator_bar_push reads the same
     6 numbers as the first 6 entries of that arm's per-agent task observation."""
-    from coopskill_envs import two_manipulator_bar_push_v0
+    from coopskill_envs import two_manipulator_bar_push_v1
     from coopskill_envs.skill_envs import ArmSkillEnv
 
-    task = two_manipulator_bar_push_v0.parallel_env()
+    task = two_manipulator_bar_push_v1.parallel_env()
     skill = ArmSkillEnv()
     task_obs, _ = task.reset(seed=3)
     skill.reset(seed=0)

@@ -1,10 +1,10 @@
 """Two Fetch arms at one table push a long bar to a goal pose, position *and* heading.
 
-![two_manipulator_bar_push_v0](../images/two_manipulator_bar_push.png)
+![two_manipulator_bar_push_v1](../images/two_manipulator_bar_push.png)
 
-A random-action rollout (`python -m coopskill_envs.play --env two_manipulator_bar_push_v0 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --env two_manipulator_bar_push_v1 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
 
-![two_manipulator_bar_push_v0 rollout](../images/two_manipulator_bar_push_strip.png)
+![two_manipulator_bar_push_v1 rollout](../images/two_manipulator_bar_push_strip.png)
 
 *Left: the start, seen from across the table: the bar (orange) and its goal pose (green). Right:
 the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.py images`).*
