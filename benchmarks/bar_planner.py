@@ -18,7 +18,12 @@ top, dragging it at full speed. About 90 candidates, and ``--beam 1``: every can
 after the best one; several times the two-arm search per decision.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
-        [--episodes 20] [--beam B] [--no-press]
+        [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
+
+``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
+the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
+hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 16 and
+continuations after the best 3 for a lone one (64 per choice).
 
 Prints every episode (success, final bar distance and heading error, contact shares, steps,
 macros) and the summary with the search budget (env steps simulated on the scratch copy) and the
@@ -39,6 +44,10 @@ import numpy as np
 import coopskill_envs
 from baselines.evaluation import eval_seeds
 from coopskill_envs.scripted import PushPlanner, arm_macros
+from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
+
+#: Retired versions the planner still runs on, through their task classes (their modules raise).
+RETIRED_TASKS = {"two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env}
 
 
 class SkillMacro:
@@ -105,7 +114,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v1", choices=coopskill_envs.list_envs())
+    parser.add_argument("--task", default="two_manipulator_bar_push_v1",
+                        choices=[*coopskill_envs.list_envs(), *RETIRED_TASKS])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
     parser.add_argument("--beam", type=int, default=None,
@@ -118,7 +128,8 @@ def main() -> None:
     parser.add_argument("--directions", type=int, default=None,
                         help="skills per robot per choice (default: 8 for both, 16 alone)")
     args = parser.parse_args()
-    env = coopskill_envs.load_env_module(args.task).parallel_env()
+    env = (RETIRED_TASKS[args.task] if args.task in RETIRED_TASKS
+           else coopskill_envs.load_env_module(args.task).parallel_env)()
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
     if args.over == "skills":
         # A lone robot gets twice the directions and the best 3's continuations: 16 + 3 x 16 = 64

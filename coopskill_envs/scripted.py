@@ -323,6 +323,9 @@ def arm_pushers(active: Sequence[bool]) -> Callable[[BarPushEnv], dict[str, np.n
 # ----------------------------------------------------------------------------------------------
 #: Steps one macro may last at most, env steps (1.6 s on the arm task).
 MACRO_STEP_LIMIT = 40
+#: Steps an arm may take to get to its contact point before its push is given up, env steps: from
+#: anywhere in the workspace it gets there in under 10.
+ARM_APPROACH_LIMIT = 15
 
 
 @dataclass(frozen=True)
@@ -354,6 +357,13 @@ class _ArmPushRunner:
         self.index, self.push = index, push
         self.start: float | None = None
         self.done = False
+        self.approach_steps = 0
+
+    def _give_up(self) -> bool:
+        """Count one approach step; True (and done) once the contact point is out of reach."""
+        self.approach_steps += 1
+        self.done = self.approach_steps > ARM_APPROACH_LIMIT
+        return self.done
 
     def _frame(self, env: BarPushEnv):
         robot = env.robots[self.index]
@@ -407,6 +417,8 @@ class _ArmPushRunner:
         elif behind and aligned and low:
             self.start = progress
             return self.action(env)
+        elif self._give_up():
+            return np.zeros(3)
         elif behind and aligned:
             target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), height)
         elif gripper[2] < _travel_height(robot) - 0.01:
@@ -438,6 +450,8 @@ class _ArmPressRunner(_ArmPushRunner):
         gripper = env.data.xpos[robot._gripper_body].copy()
         floor = robot._base[2] + robot.workspace_low[2]
         if self.start is None:
+            if self._give_up():
+                return np.zeros(3)
             over = np.linalg.norm(gripper[:2] - point) <= 0.01
             if over and gripper[2] <= env.bar_rest_height + env.bar.height + 0.03:
                 self.start = 0

@@ -1,6 +1,7 @@
 """The bar-push planner of `coopskill_envs.scripted` (the figures of `benchmarks/bar_planner.py`):
-two arms solve the arm push through their own actuators, a lone arm pushing the bar's side does
-not, and a lone arm pressing on the bar's top does (the hole of two_manipulator_bar_push_v0)."""
+two arms solve two_manipulator_bar_push_v1 through their own actuators, a lone arm does not,
+pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
+and the same presses fail on v1."""
 
 from __future__ import annotations
 
@@ -8,15 +9,32 @@ import numpy as np
 import pytest
 
 from baselines.evaluation import eval_seeds
-from coopskill_envs import two_manipulator_bar_push_v0
-from coopskill_envs.scripted import ArmMacro, ArmPush, PushPlanner, arm_macros
+from coopskill_envs import two_manipulator_bar_push_v1
+from coopskill_envs.scripted import MACRO_STEP_LIMIT, ArmMacro, ArmPush, PushPlanner, arm_macros
+from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
 
 SEEDS = eval_seeds(2)
 
 
 @pytest.fixture(scope="module")
 def arm_env():
-    return two_manipulator_bar_push_v0.parallel_env()
+    return two_manipulator_bar_push_v1.parallel_env()
+
+
+def run_macros(env, seed: int, pushes: list[ArmPush]) -> dict:
+    """Arm 0 runs ``pushes`` one after the other, cycling, until the episode ends; arm 1 is inert."""
+    env.reset(seed=seed)
+    info, k = {}, 0
+    while env.agents:
+        act = ArmMacro([pushes[k % len(pushes)], None]).runner(env)
+        k += 1
+        for _ in range(MACRO_STEP_LIMIT):
+            actions, done = act(env)
+            if done or not env.agents:
+                break
+            *_, infos = env.step(actions)
+            info = infos["arm_0"]
+    return {**info, "macros": k}
 
 
 def test_two_arms_succeed_through_their_actuators(arm_env):
@@ -29,36 +47,39 @@ def test_two_arms_succeed_through_their_actuators(arm_env):
     assert not arm_env.data.xfrc_applied.any()
 
 
-def test_a_lone_arm_pushing_the_side_fails_on_the_same_seeds(arm_env):
-    planner = PushPlanner(arm_env, lambda e: arm_macros(e, [0], press=False))
-    for seed in SEEDS[:1]:
-        result = planner.run_episode(seed=seed)
-        assert not result.success, (seed, result.macros)
-        assert result.info["contact_impulse_shares"].tolist() == [1.0, 0.0]
+def test_a_lone_arm_planner_fails_on_the_same_seeds(arm_env):
+    planner = PushPlanner(arm_env, lambda e: arm_macros(e, [1], press=False))
+    result = planner.run_episode(seed=SEEDS[0])
+    assert not result.success, result.macros
+    assert result.info["contact_impulse_shares"].tolist() == [0.0, 1.0]
 
 
 def test_a_lone_arm_walking_the_bar_fails(arm_env):
     """Push the end forward, pull back nearest the centre from the goal side, again and again."""
-    walk = [ArmPush(0.38, 1, 0.03), ArmPush(0.2, -1, 0.01)]
-    arm_env.reset(seed=SEEDS[0])
-    info, k = {}, 0
-    while arm_env.agents:
-        act = ArmMacro([walk[k % 2], None]).runner(arm_env)
-        k += 1
-        for _ in range(40):
-            actions, done = act(arm_env)
-            if done or not arm_env.agents:
-                break
-            *_, infos = arm_env.step(actions)
-            info = infos["arm_0"]
-    assert k > 4 and not info["is_success"]
-    assert info["bar_distance"] > 0.1
+    info = run_macros(arm_env, SEEDS[0], [ArmPush(0.38, 1, 0.03), ArmPush(0.2, -1, 0.01)])
+    assert info["macros"] >= 3 and not info["is_success"]
+    assert info["bar_distance"] > 0.05
 
 
-def test_a_lone_arm_pressing_on_the_top_solves_v0(arm_env):
-    """The measured hole of v0: one arm presses on its end of the bar and drags it."""
-    planner = PushPlanner(arm_env, lambda e: arm_macros(e, [0]))
+def test_pressing_on_the_top_solved_v0_with_one_arm_and_fails_on_v1(arm_env):
+    """v0's hole: one arm pressed on its end of the bar and dragged it there; v1's arms work
+    under the bar's top."""
+    v0 = TwoManipulatorBarPushV0Env()
+    planner = PushPlanner(v0, lambda e: arm_macros(e, [0]))
     result = planner.run_episode(seed=SEEDS[1])
     assert result.success
     assert any(m.pushes[0].press is not None for m in result.macros)
     np.testing.assert_array_equal(result.info["contact_impulse_shares"], [1.0, 0.0])
+    presses = [m.pushes[0] for m in result.macros]
+    assert not run_macros(arm_env, SEEDS[1], presses)["is_success"]
+
+
+def test_the_retired_v0_names_its_successor():
+    from coopskill_envs import load_env_module, two_manipulator_bar_push_v0
+    from coopskill_envs.core.errors import RetiredEnvError
+
+    for make in (two_manipulator_bar_push_v0.parallel_env, two_manipulator_bar_push_v0.env):
+        with pytest.raises(RetiredEnvError, match="two_manipulator_bar_push_v1"):
+            make()
+    with pytest.raises(ImportError, match="use two_manipulator_bar_push_v1"):
+        load_env_module("two_manipulator_bar_push_v0")
