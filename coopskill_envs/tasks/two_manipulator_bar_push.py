@@ -18,14 +18,16 @@ start heading. The team succeeds when the bar's centre is within `position_toler
 centre **and** its heading within `heading_tolerance` of the goal heading, modulo pi. The reward
 is sparse and shared, as in `FetchPush`.
 
-Why one arm is not enough: each arm's gripper target is clipped to its workspace, 0.2 m to either
-side of its base, so an arm reaches only its own half of the bar and no nearer than about 0.2 m
-to its centre. The bar rests on its four bottom corners, so pushing it at a distance r from its
-centre turns it by about `r / (L/2)^2` rad per metre of travel: about 1.25 rad/m at the nearest
-point an arm reaches and 2.5 rad/m at the end. The shortest goal distance (0.15 m) then turns the
-bar by about 0.19 rad or more, beyond `goal_heading_range` plus `heading_tolerance` (0.16 rad).
-Two arms pushing their two ends move it straight. (An arm could still push its end and then pull
-it back from the far side, walking the bar alone; `contact_impulse_share` shows that in the logs.)
+Why one arm is not enough, measured (`benchmarks/bar_planner.py`, table below): each arm's
+gripper target is clipped to its workspace (`arm_workspace`), 0.2 m to either side of its base, so
+an arm reaches only its own half of the bar, and in height a slab from 0.44 to 0.48 m, so that
+its closed fingertips stay under the bar's top (0.45 m): an arm pushes the bar's side and can
+neither press on its top nor reach over it. A push anywhere on one half turns the bar about its
+far end (it rests on its four bottom corners): about 2.7 rad per metre that its centre moves,
+wherever the arm pushes, so the shortest goal distance (0.15 m) turns it far beyond
+`goal_heading_range` plus `heading_tolerance` (0.16 rad). Two arms pushing their two ends move it
+straight. In v0 the gripper could go down onto the bar's top: one arm pressing on its end dragged
+the bar to the goal in 20 of 20 episodes, which is why v1 exists.
 
 ## Agents
 `arm_0` (base at y = -0.4 m, behind the bar's local -x end) and `arm_1` (y = +0.4 m).
@@ -33,8 +35,8 @@ it back from the far side, walking the bar alone; `contact_impulse_share` shows 
 ## Action space
 `Box(-1, 1, (3,), float32)` per agent: the gripper's position change over one step in the arm's
 base frame (x forward, y left, z up), times 0.05 m (`FetchPush`'s scaling), applied through a
-mocap weld; the gripper is blocked closed and points down, as in `FetchPush`. Clipping and errors
-as in every coopskill task.
+mocap weld and clipped to `arm_workspace`; the gripper is blocked closed and points down, as in
+`FetchPush`. Clipping and errors as in every coopskill task.
 
 ## Observation space
 `Box(-inf, inf, (23,), float64)` per agent; "own" is the observing arm's grip site x-y, world frame.
@@ -64,8 +66,9 @@ vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.ta
 1.0 for both agents on every step at which the success condition holds, else 0.0.
 
 ## Starting state
-Both arms at their home pose, gripper 0.55 m ahead of the base and 0.2 m above the table, pointing
-down, without noise. The bar lies on the table at `(0.52, 0)` with heading pi/2 (along y), plus
+Both arms at their home pose (`arm_home`), gripper link 0.45 m ahead of the base and 0.07 m above
+the table (fingertips 3 cm above it), pointing down, without noise. The bar lies on the table at
+`(bar_start_x, 0) = (0.56, 0)` with heading pi/2 (along y), plus
 uniform noise `bar_start_noise` (m, rad). The goal centre lies straight ahead of the bar (+x, away
 from the arms), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
 heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
@@ -106,6 +109,9 @@ checks the same on 20 seeds.
 | `heading_tolerance` | 0.08 | success bound of the heading error, rad |
 | `bar_start_noise` | (0.02, 0.05) | uniform start noise on the bar's x-y (m) and heading (rad) |
 | `arm_spacing` | 0.8 | distance between the two arm bases along y, m |
+| `arm_workspace` | ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48)) | each arm's gripper-link target box `(low, high)`, base frame, m |
+| `arm_home` | (0.45, 0.0, 0.47) | each arm's gripper-link target at reset, base frame, m |
+| `bar_start_x` | 0.56 | nominal x of the bar's centre at the start (the bases are at x = 0), m |
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
@@ -116,7 +122,14 @@ The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `
 widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the bases.
 
 ## Version history
-* v0: first release.
+* v1: each arm's workspace is a slab under the bar's top (`arm_workspace` z 0.44-0.48 m, v0:
+  0.44-0.75 m), its home pose in that slab behind the bar (`arm_home` (0.45, 0, 0.47), v0:
+  (0.55, 0, 0.6)), and the bar starts further out to make room for it (`bar_start_x` 0.56 m, v0:
+  0.52 m). Reason: in v0 one arm alone solved the task by pressing on the bar's top and dragging
+  it (20/20 and 19/20 planned episodes, `flat_her` 6 of its 12 successes at 450,000 steps). Rules,
+  rewards, observations and the other defaults are unchanged.
+* v0 (retired: `two_manipulator_bar_push_v0`'s entry points raise an error naming v1;
+  `TwoManipulatorBarPushV0Env` keeps its dynamics): first release.
 """  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
