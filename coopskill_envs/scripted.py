@@ -8,6 +8,9 @@
 * :func:`arm_pusher_action`: a Fetch arm that moves behind its end of the bar and pushes it toward
   the goal, the scripted pusher of the manipulator task.
 * :func:`run_episode`: one episode of a bar-push env under such controllers.
+* :class:`PushPlanner`: a planner with simulator access that searches over closed-loop macros
+  (:func:`arm_macros`: pushes and presses of the Fetch arms, :class:`ArmPush`) on a scratch copy
+  of the env's `MjData`, the robots acting only through ``env.step`` (``benchmarks/bar_planner.py``).
 
 None of this is used by the envs themselves.
 """
@@ -622,6 +625,7 @@ class PushPlanner:
                 + info["heading_error"] / self.env.heading_tolerance)
 
     def choose(self):
+        """The macro to run next from the real env's state (``None``: no candidate)."""
         env = self.env
         steps_left = env.max_cycles - env._cycle
         macros = self.candidates(env)

@@ -114,6 +114,17 @@ count). `tests/test_bar_push.py` checks these claims.
 | end 0 alone, same pushes: successes / mean steps / mean final heading error | 0 / 1000 / 0.45 rad |
 | end 1 alone: successes / mean steps / mean final heading error | 0 / 1000 / 0.45 rad |
 
+Planners with simulator access over the shipped ant primitive's skills (held 10 steps at the
+hierarchy's action scale 0.6), each skill choice simulated on a scratch copy of `MjData`, the ants
+acting only through their own actuators (`benchmarks/bar_planner.py`, evaluation seeds; 5 episodes,
+shared 2-core machine). No low-level ant planner exists yet, so neither bound of the cooperation
+claim is measured on 20 episodes: one ant alone succeeded as often as two (both on seed 1000001).
+
+| planner, 5 evaluation episodes | command | successes | contact shares | simulated steps per episode |
+|---|---|---|---|---|
+| both ants, 4 skill directions each (16 pairs per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v0 --over skills --robots both --directions 4 --episodes 5` | 1 / 5 | 0.52 / 0.48 | 14,113 |
+| `ant_0` alone, 8 directions and the best one's continuations (16 per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v0 --over skills --robots 0 --directions 8 --beam 1 --episodes 5` | 1 / 5 | 1.00 / 0.00 | 13,531 |
+
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
 

@@ -83,16 +83,40 @@ Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad
 `contact_impulse_shares` (every arm's share, in agent order), `grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-`python benchmarks/bar_push_calibration.py arm` (seeded; mujoco 4.0.1, x86_64), with the scripted
-pushers of `coopskill_envs.scripted.arm_pushers` (each arm moves above the bar to a point behind
-its end and pushes along the bar's normal toward its end's goal line). `tests/test_bar_push.py`
-checks the same on 20 seeds.
+A planner with simulator access, `benchmarks/bar_planner.py` (`coopskill_envs.scripted.PushPlanner`):
+it runs candidate closed-loop macros on a scratch copy of the env's `MjData`, executes the best
+and plans again, the arms acting only through their own actions; a lone arm's partner is inert
+(zero action). 20 episodes on the evaluation seeds (`baselines.evaluation.eval_seeds(20)`);
+"budget": env steps simulated per episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1,
+shared with other jobs. Candidates, for two arms: both push their end from the near side, each
+by its own length (35); for a lone arm: side pushes at 9 points along the bar in its reach, from
+either side, end-face pushes along the axis, presses on the bar's top dragged toward or away from
+the goal (46-67 in reach), with the continuations of the best first one (`--beam 1`).
 
-| controller, 100 seeded episodes | successes | `arm_0`'s impulse share |
-|---|---|---|
-| both arms push their ends | 100 / 100 | 0.50 |
-| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 |
-| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 |
+| planner, 20 episodes | command | v1 successes | v0 successes | contact shares (v1) | budget per episode (v1) |
+|---|---|---|---|---|---|
+| both arms, pushes | `python benchmarks/bar_planner.py --robots both` | 19 / 20 | 20 / 20 | 0.49 / 0.51 | 822 |
+| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0` | CARD_V1_0 |
+| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1` | CARD_V1_1 |
+| both arms, shipped arm skills (d = 10) | `python benchmarks/bar_planner.py --over skills --robots both` | 15 / 20 | not run | 0.53 / 0.47 | 2,035 |
+| `arm_0` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 0` | 0 / 20 | not run | 1.00 / 0.00 | 5,920 |
+| `arm_1` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 1` | 0 / 20 | not run | 0.00 / 0.90 | 5,920 |
+
+(v0 with `--task two_manipulator_bar_push_v0`; the v0 lone-arm figures at commit f9f09ce, with
+`--beam 3`.) On v0 the lone arm pressed on its end of the bar and dragged it to the goal in two or
+three macros; v1's slab under the bar's top leaves it side pushes only, which turn the bar about
+its far end.
+
+`python benchmarks/bar_push_calibration.py arm` (seeded), with the scripted pushers of
+`coopskill_envs.scripted.arm_pushers` (each arm moves to a point behind its end and pushes along
+the bar's normal toward its end's goal line). `tests/test_bar_push.py` checks the same on 20
+seeds, `tests/test_bar_planner.py` the planners on 2.
+
+| controller, 100 seeded episodes | successes (v1) | `arm_0`'s impulse share (v1) | successes (v0) |
+|---|---|---|---|
+| both arms push their ends | 98 / 100 | 0.49 | 100 / 100 |
+| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 | 0 / 100 |
+| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 | 0 / 100 |
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
