@@ -199,6 +199,12 @@ def test_bad_layout_arguments_raise():
         two_ant_bar_push_v0.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
     with pytest.raises(ValueError, match="arm_spacing"):
         two_manipulator_bar_push_v1.parallel_env(arm_spacing=0.3)
+    with pytest.raises(ValueError, match="arm_workspace"):
+        two_manipulator_bar_push_v1.parallel_env(arm_workspace=((0.45, -0.2, 0.5), (0.85, 0.2, 0.48)))
+    with pytest.raises(ValueError, match="arm_home"):
+        two_manipulator_bar_push_v1.parallel_env(arm_home=(0.3, 0.0, 0.47))
+    with pytest.raises(ValueError, match="bar_start_x"):
+        two_manipulator_bar_push_v1.parallel_env(bar_start_x=float("nan"))
 
 
 # --- contact impulse --------------------------------------------------------------------------

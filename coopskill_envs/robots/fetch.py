@@ -209,7 +209,7 @@ class Fetch(Robot):
             )
         home = np.asarray(home, dtype=np.float64)
         if home.shape != (3,) or not np.all((low <= home) & (home <= high)):
-            raise ValueError(f"workspace {workspace!r} must contain the home target {tuple(home)}")
+            raise ValueError(f"workspace {workspace!r} must contain the home target {home.tolist()}")
         self._home = tuple(float(v) for v in home)
         self.workspace_low, self.workspace_high = low, high
         cos, sin = np.cos(self.base_yaw), np.sin(self.base_yaw)

@@ -234,10 +234,13 @@ class TwoManipulatorBarPushEnv(
             )
         self.arm_spacing = float(arm_spacing)
         half = self.arm_spacing / 2.0
-        robots = [
-            Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=arm_workspace, home=arm_home)
-            for i, y in enumerate((-half, half))
-        ]
+        try:
+            robots = [
+                Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=arm_workspace, home=arm_home)
+                for i, y in enumerate((-half, half))
+            ]
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"arm_workspace / arm_home: {error}") from None
         if not (isinstance(bar_start_x, (int, float)) and math.isfinite(bar_start_x)):
             raise ValueError(f"bar_start_x must be a finite number of metres, got {bar_start_x!r}")
         self._table_center, _ = fetch_table_layout((0.0, 0.0), 0.0, table_depth=TABLE_DEPTH)
