@@ -13,9 +13,10 @@ by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, one ma
 ``--robots 0`` / ``1``: that arm alone, the other inert (zero action), given what a lone arm would
 try: pushes of its side at 9 points from its end to the other end (those it can reach: pivoting
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
-side); pushes of its end face along the axis; and presses on the bar's
-top, dragging it at full speed. About 90 candidates, and ``--beam 1``: every candidate again
-after the best one; several times the two-arm search per decision.
+side); pushes of its end face along the axis; and presses on the bar's top, dragging it at full
+speed (46-67 candidates in reach), and ``--beam 1``: every candidate again after the best one;
+about 30 times the two arms' simulated steps per episode. A push an arm cannot get behind is
+given up after 15 steps.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
@@ -23,7 +24,8 @@ after the best one; several times the two-arm search per decision.
 ``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
 hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 16 and
-continuations after the best 3 for a lone one (64 per choice).
+continuations after the best 3 for a lone one (64 per choice); they run on the ant task too (the
+push macros are the arms' only).
 
 Prints every episode (success, final bar distance and heading error, contact shares, steps,
 macros) and the summary with the search budget (env steps simulated on the scratch copy) and the
