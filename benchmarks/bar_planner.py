@@ -15,7 +15,7 @@ try: pushes of its side at 9 points from its end to the other end (those it can 
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
 side); pushes of its end face along the axis; and presses on the bar's top, dragging it at full
 speed (46-67 candidates in reach), and ``--beam 1``: every candidate again after the best one;
-about 30 times the two arms' simulated steps per episode. A push an arm cannot get behind is
+about 27 times the two arms' simulated steps per episode. A push an arm cannot get behind is
 given up after 15 steps.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1

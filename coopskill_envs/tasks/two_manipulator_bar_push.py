@@ -96,8 +96,8 @@ the goal (46-67 in reach), with the continuations of the best first one (`--beam
 | planner, 20 episodes | command | v1 successes | v0 successes | contact shares (v1) | budget per episode (v1) |
 |---|---|---|---|---|---|
 | both arms, pushes | `python benchmarks/bar_planner.py --robots both` | 19 / 20 | 20 / 20 | 0.49 / 0.51 | 822 |
-| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0` | CARD_V1_0 |
-| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1` | CARD_V1_1 |
+| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0` | 0 / 20 | 20 / 20 | 1.00 / 0.00 | 22,470 |
+| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1` | 0 / 20 | 19 / 20 | 0.00 / 1.00 | 22,969 |
 | both arms, shipped arm skills (d = 10) | `python benchmarks/bar_planner.py --over skills --robots both` | 15 / 20 | not run | 0.53 / 0.47 | 2,035 |
 | `arm_0` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 0` | 0 / 20 | not run | 1.00 / 0.00 | 5,920 |
 | `arm_1` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 1` | 0 / 20 | not run | 0.00 / 0.90 | 5,920 |
