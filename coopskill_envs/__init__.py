@@ -16,16 +16,21 @@ import pkgutil
 import re
 from types import ModuleType
 
-from coopskill_envs.core.errors import UnknownEnvError
+from coopskill_envs.core.errors import RetiredEnvError, UnknownEnvError
 
 __version__ = "0.1.0"
+
+#: Retired task versions and their successors: their modules' entry points raise an error naming
+#: the successor, and they are left out of the public tasks.
+_RETIRED_ENV_MODULES = {"two_manipulator_bar_push_v0": "two_manipulator_bar_push_v1"}
 
 #: Public tasks: every versioned module ``<task>_v<N>`` of this package, by name. A new task is
 #: its module in `coopskill_envs.tasks` plus its versioned module here; it then joins the
 #: registries, the test suite and the env cards without being listed anywhere else.
 _ENV_MODULES = tuple(sorted(
     info.name for info in pkgutil.iter_modules(__path__)
-    if not info.ispkg and re.fullmatch(r"[a-z0-9_]+_v\d+", info.name)
+    if not info.ispkg and info.name not in _RETIRED_ENV_MODULES
+    and re.fullmatch(r"[a-z0-9_]+_v\d+", info.name)
 ))
 
 #: Registry namespace used with PettingZoo's (and Gymnasium's) registries.
@@ -39,6 +44,8 @@ def list_envs() -> list[str]:
 
 def check_env_name(name: str) -> str:
     """``name`` itself if it names a public task; else an `UnknownEnvError` (a ValueError) listing them."""
+    if name in _RETIRED_ENV_MODULES:
+        raise RetiredEnvError(name, _RETIRED_ENV_MODULES[name])
     if name not in _ENV_MODULES:
         raise UnknownEnvError(name, _ENV_MODULES)
     return name

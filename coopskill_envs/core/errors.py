@@ -1,4 +1,5 @@
 """Exceptions raised for bad input; all are `ValueError` subclasses so callers can catch either.
+A retired task version raises `RetiredEnvError`, also an `ImportError` as PettingZoo's `DeprecatedEnv` is.
 
 The reset errors that are about a *type* (an ``options`` that is not a mapping, a goal given as a
 string) are also `TypeError` subclasses, so ``except TypeError`` catches them too.
@@ -51,3 +52,13 @@ class ResetOptionError(ResetError):
 class ResetOptionTypeError(ResetOptionError, ResetTypeError):
     """A known ``options`` key whose value is not made of real numbers (a string, a mapping,
     complex numbers, booleans, ``None``, ...)."""
+
+
+class RetiredEnvError(ImportError, ValueError):
+    """A retired task version was used; the message names its successor. An `ImportError`, as
+    PettingZoo's ``DeprecatedEnv`` for its retired versions is, and a `ValueError`, as every other
+    bad name given to this package is (so the command lines print it as one line)."""
+
+    def __init__(self, name: str, successor: str) -> None:
+        super().__init__(f"{name} is retired, use {successor} instead (its version history is in "
+                         f"the env card, docs/envs/)")

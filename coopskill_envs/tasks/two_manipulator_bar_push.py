@@ -1,10 +1,10 @@
 """Two Fetch arms at one table push a long bar to a goal pose, position *and* heading.
 
-![two_manipulator_bar_push_v0](../images/two_manipulator_bar_push.png)
+![two_manipulator_bar_push_v1](../images/two_manipulator_bar_push.png)
 
-A random-action rollout (`python -m coopskill_envs.play --env two_manipulator_bar_push_v0 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --env two_manipulator_bar_push_v1 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
 
-![two_manipulator_bar_push_v0 rollout](../images/two_manipulator_bar_push_strip.png)
+![two_manipulator_bar_push_v1 rollout](../images/two_manipulator_bar_push_strip.png)
 
 *Left: the start, seen from across the table: the bar (orange) and its goal pose (green). Right:
 the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.py images`).*
@@ -18,14 +18,16 @@ start heading. The team succeeds when the bar's centre is within `position_toler
 centre **and** its heading within `heading_tolerance` of the goal heading, modulo pi. The reward
 is sparse and shared, as in `FetchPush`.
 
-Why one arm is not enough: each arm's gripper target is clipped to its workspace, 0.2 m to either
-side of its base, so an arm reaches only its own half of the bar and no nearer than about 0.2 m
-to its centre. The bar rests on its four bottom corners, so pushing it at a distance r from its
-centre turns it by about `r / (L/2)^2` rad per metre of travel: about 1.25 rad/m at the nearest
-point an arm reaches and 2.5 rad/m at the end. The shortest goal distance (0.15 m) then turns the
-bar by about 0.19 rad or more, beyond `goal_heading_range` plus `heading_tolerance` (0.16 rad).
-Two arms pushing their two ends move it straight. (An arm could still push its end and then pull
-it back from the far side, walking the bar alone; `contact_impulse_share` shows that in the logs.)
+Why one arm is not enough, measured (`benchmarks/bar_planner.py`, table below): each arm's
+gripper target is clipped to its workspace (`arm_workspace`), 0.2 m to either side of its base, so
+an arm reaches only its own half of the bar, and in height a slab from 0.44 to 0.48 m, so that
+its closed fingertips stay under the bar's top (0.45 m): an arm pushes the bar's side and can
+neither press on its top nor reach over it. A push anywhere on one half turns the bar about its
+far end (it rests on its four bottom corners): about 2.7 rad per metre that its centre moves,
+wherever the arm pushes, so the shortest goal distance (0.15 m) turns it far beyond
+`goal_heading_range` plus `heading_tolerance` (0.16 rad). Two arms pushing their two ends move it
+straight. In v0 the gripper could go down onto the bar's top: one arm pressing on its end dragged
+the bar to the goal in 20 of 20 episodes, which is why v1 exists.
 
 ## Agents
 `arm_0` (base at y = -0.4 m, behind the bar's local -x end) and `arm_1` (y = +0.4 m).
@@ -33,8 +35,8 @@ it back from the far side, walking the bar alone; `contact_impulse_share` shows 
 ## Action space
 `Box(-1, 1, (3,), float32)` per agent: the gripper's position change over one step in the arm's
 base frame (x forward, y left, z up), times 0.05 m (`FetchPush`'s scaling), applied through a
-mocap weld; the gripper is blocked closed and points down, as in `FetchPush`. Clipping and errors
-as in every coopskill task.
+mocap weld and clipped to `arm_workspace`; the gripper is blocked closed and points down, as in
+`FetchPush`. Clipping and errors as in every coopskill task.
 
 ## Observation space
 `Box(-inf, inf, (23,), float64)` per agent; "own" is the observing arm's grip site x-y, world frame.
@@ -64,8 +66,9 @@ vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.ta
 1.0 for both agents on every step at which the success condition holds, else 0.0.
 
 ## Starting state
-Both arms at their home pose, gripper 0.55 m ahead of the base and 0.2 m above the table, pointing
-down, without noise. The bar lies on the table at `(0.52, 0)` with heading pi/2 (along y), plus
+Both arms at their home pose (`arm_home`), gripper link 0.45 m ahead of the base and 0.07 m above
+the table (fingertips 3 cm above it), pointing down, without noise. The bar lies on the table at
+`(bar_start_x, 0) = (0.56, 0)` with heading pi/2 (along y), plus
 uniform noise `bar_start_noise` (m, rad). The goal centre lies straight ahead of the bar (+x, away
 from the arms), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
 heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
@@ -96,16 +99,40 @@ Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad
 `contact_impulse_shares` (every arm's share, in agent order), `grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-`python benchmarks/bar_push_calibration.py arm` (seeded; mujoco 4.0.1, x86_64), with the scripted
-pushers of `coopskill_envs.scripted.arm_pushers` (each arm moves above the bar to a point behind
-its end and pushes along the bar's normal toward its end's goal line). `tests/test_bar_push.py`
-checks the same on 20 seeds.
+A planner with simulator access, `benchmarks/bar_planner.py` (`coopskill_envs.scripted.PushPlanner`):
+it runs candidate closed-loop macros on a scratch copy of the env's `MjData`, executes the best
+and plans again, the arms acting only through their own actions; a lone arm's partner is inert
+(zero action). 20 episodes on the evaluation seeds (`baselines.evaluation.eval_seeds(20)`);
+"budget": env steps simulated per episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1,
+shared with other jobs. Candidates, for two arms: both push their end from the near side, each
+by its own length (35); for a lone arm: side pushes at 9 points along the bar in its reach, from
+either side, end-face pushes along the axis, presses on the bar's top dragged toward or away from
+the goal (46-67 in reach), with the continuations of the best first one (`--beam 1`).
 
-| controller, 100 seeded episodes | successes | `arm_0`'s impulse share |
-|---|---|---|
-| both arms push their ends | 100 / 100 | 0.50 |
-| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 |
-| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 |
+| planner, 20 episodes | command | v1 successes | v0 successes | contact shares (v1) | budget per episode (v1) |
+|---|---|---|---|---|---|
+| both arms, pushes | `python benchmarks/bar_planner.py --robots both` | 19 / 20 | 20 / 20 | 0.49 / 0.51 | 822 |
+| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0` | 0 / 20 | 20 / 20 | 1.00 / 0.00 | 22,470 |
+| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1` | 0 / 20 | 19 / 20 | 0.00 / 1.00 | 22,969 |
+| both arms, shipped arm skills (d = 10) | `python benchmarks/bar_planner.py --over skills --robots both` | 15 / 20 | not run | 0.53 / 0.47 | 2,035 |
+| `arm_0` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 0` | 0 / 20 | not run | 1.00 / 0.00 | 5,920 |
+| `arm_1` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 1` | 0 / 20 | not run | 0.00 / 0.90 | 5,920 |
+
+(v0 with `--task two_manipulator_bar_push_v0`; the v0 lone-arm figures at commit f9f09ce, with
+`--beam 3`.) On v0 the lone arm pressed on its end of the bar and dragged it to the goal in two or
+three macros; v1's slab under the bar's top leaves it side pushes only, which turn the bar about
+its far end.
+
+`python benchmarks/bar_push_calibration.py arm` (seeded), with the scripted pushers of
+`coopskill_envs.scripted.arm_pushers` (each arm moves to a point behind its end and pushes along
+the bar's normal toward its end's goal line). `tests/test_bar_push.py` checks the same on 20
+seeds, `tests/test_bar_planner.py` the planners on 2.
+
+| controller, 100 seeded episodes | successes (v1) | `arm_0`'s impulse share (v1) | successes (v0) |
+|---|---|---|---|
+| both arms push their ends | 98 / 100 | 0.49 | 100 / 100 |
+| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 | 0 / 100 |
+| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 | 0 / 100 |
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
@@ -122,6 +149,9 @@ checks the same on 20 seeds.
 | `heading_tolerance` | 0.08 | success bound of the heading error, rad |
 | `bar_start_noise` | (0.02, 0.05) | uniform start noise on the bar's x-y (m) and heading (rad) |
 | `arm_spacing` | 0.8 | distance between the two arm bases along y, m |
+| `arm_workspace` | ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48)) | each arm's gripper-link target box `(low, high)`, base frame, m |
+| `arm_home` | (0.45, 0.0, 0.47) | each arm's gripper-link target at reset, base frame, m |
+| `bar_start_x` | 0.56 | nominal x of the bar's centre at the start (the bases are at x = 0), m |
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
@@ -132,7 +162,14 @@ The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `
 widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the bases.
 
 ## Version history
-* v0: first release.
+* v1: each arm's workspace is a slab under the bar's top (`arm_workspace` z 0.44-0.48 m, v0:
+  0.44-0.75 m), its home pose in that slab behind the bar (`arm_home` (0.45, 0, 0.47), v0:
+  (0.55, 0, 0.6)), and the bar starts further out to make room for it (`bar_start_x` 0.56 m, v0:
+  0.52 m). Reason: in v0 one arm alone solved the task by pressing on the bar's top and dragging
+  it (20/20 and 19/20 planned episodes, `flat_her` 6 of its 12 successes at 450,000 steps). Rules,
+  rewards, observations and the other defaults are unchanged.
+* v0 (retired: `two_manipulator_bar_push_v0`'s entry points raise an error naming v1;
+  `TwoManipulatorBarPushV0Env` keeps its dynamics): first release.
 """  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
@@ -144,6 +181,7 @@ import mujoco
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_FRAME_SKIP,
+    FETCH_HOME,
     FETCH_TABLE_TOP,
     FETCH_WORKSPACE,
     Fetch,
@@ -157,12 +195,20 @@ BAR_HEIGHT = 0.05
 #: Table depth along x, metres, and its half-length along y beyond the outer arm, metres.
 TABLE_DEPTH = 0.6
 TABLE_MARGIN = 0.5
-#: Nominal start of the bar's centre along x (the arms' bases are at x = 0), metres.
-BAR_START_X = 0.52
+#: Nominal start of the bar's centre along x (the arms' bases are at x = 0), metres (v0: 0.52).
+BAR_START_X = 0.56
+#: Each arm's gripper-link workspace, base frame, metres: a slab whose top (0.48 m) keeps the
+#: closed fingertips (0.0385 m below the link) under the bar's top (0.45 m), so that an arm pushes
+#: the bar's side and can neither press on its top nor reach over it (v0: `FETCH_WORKSPACE`).
+ARM_WORKSPACE = ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48))
+#: Gripper-link target at reset, base frame, metres: in the slab, behind the bar (v0: `FETCH_HOME`).
+ARM_HOME = (0.45, 0.0, 0.47)
+#: The v0 defaults that v1 changed (`TwoManipulatorBarPushV0Env` keeps them).
+V0_DEFAULTS = {"arm_workspace": FETCH_WORKSPACE, "arm_home": FETCH_HOME, "bar_start_x": 0.52}
 
 
 class TwoManipulatorBarPushEnv(
-    BarPushEnv, name="two_manipulator_bar_push_v0", render_fps=25
+    BarPushEnv, name="two_manipulator_bar_push_v1", render_fps=25
 ):
     """Two Fetch arms push a long bar on a table to a goal pose; see the module docstring."""
 
@@ -179,6 +225,9 @@ class TwoManipulatorBarPushEnv(
         heading_tolerance: float = 0.08,
         bar_start_noise: tuple[float, float] = (0.02, 0.05),
         arm_spacing: float = 0.8,
+        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
+        arm_home: tuple[float, float, float] = ARM_HOME,
+        bar_start_x: float = BAR_START_X,
         terminate_on_success: bool = True,
         frame_skip: int = FETCH_FRAME_SKIP,
         render_mode: str | None = None,
@@ -201,16 +250,21 @@ class TwoManipulatorBarPushEnv(
             )
         self.arm_spacing = float(arm_spacing)
         half = self.arm_spacing / 2.0
-        robots = [
-            Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=FETCH_WORKSPACE)
-            for i, y in enumerate((-half, half))
-        ]
+        try:
+            robots = [
+                Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=arm_workspace, home=arm_home)
+                for i, y in enumerate((-half, half))
+            ]
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"arm_workspace / arm_home: {error}") from None
+        if not (isinstance(bar_start_x, (int, float)) and math.isfinite(bar_start_x)):
+            raise ValueError(f"bar_start_x must be a finite number of metres, got {bar_start_x!r}")
         self._table_center, _ = fetch_table_layout((0.0, 0.0), 0.0, table_depth=TABLE_DEPTH)
         self._table_half_size = (TABLE_DEPTH / 2.0, half + TABLE_MARGIN, FETCH_TABLE_TOP / 2.0)
         super().__init__(
             robots=robots,
             robot_root_bodies=[f"arm_{i}/robot0:base_link" for i in range(2)],
-            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(BAR_START_X, 0.0, math.pi / 2),
+            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(float(bar_start_x), 0.0, math.pi / 2),
             bar_start_noise=bar_start_noise, push_direction=-math.pi / 2,
             goal_distance=goal_distance, goal_heading_range=goal_heading_range,
             position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
@@ -238,3 +292,11 @@ class TwoManipulatorBarPushEnv(
         for info, robot in zip(infos, self.robots):
             info["grip_pos"] = robot.grip_position(self.data).copy()
         return infos
+
+
+class TwoManipulatorBarPushV0Env(TwoManipulatorBarPushEnv, name="two_manipulator_bar_push_v0"):
+    """The retired v0 of the task (:data:`V0_DEFAULTS`): its public module raises, this class keeps
+    its dynamics reproducible (its pinned rollout digest, its measurements in docs/results.md)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**{**V0_DEFAULTS, **kwargs})
