@@ -7,34 +7,41 @@ Our METRA step updates strictly more than SB3's SAC step: the policy, the twin c
 temperature *plus* phi (here also ``--width`` wide) and the dual variable lambda, with the skill
 reward recomputed from phi on every minibatch.
 
+Each learner runs in fp32 and with its gradient steps under bf16 autocast (`primitives.precision`:
+SB3's SAC as `baselines.precision.BF16SAC`, ours with ``bf16="on"``), which uses the matrix units
+of CPUs with AMX; the machine line says whether this one has them.
+
 Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
-[--threads 1] [--compile]``.
-Prints one line per learner (the median over repeats) and the ratio, plus the machine, and the
-**compute ceiling**: the rate of a ``batch x width x width`` float32 matmul measured in the same
-run, divided into each update's multiply-adds (counted from the layer shapes below), i.e. the
-steps/s each learner would reach if it did nothing but its matrix products at that rate.
+[--threads 1] [--compile] [--no-bf16]``.
+Prints one line per learner (the median over repeats) and its ratio to SB3's fp32 SAC, plus the
+machine (CPU model, cores, AMX, avx512_bf16), and the **compute ceiling**: the rate of a
+``batch x width x width`` fp32 (and bf16) matmul measured in the same run, divided into each
+update's multiply-adds (counted from the layer shapes below), i.e. the steps/s each learner would
+reach if it did nothing but its matrix products at that rate.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
 
 import numpy as np
 import torch
 
+from primitives.precision import machine_line
+
 OBS, ACT, SKILL_DIM = 27, 8, 2
 OURS = "ours METRA (SAC + phi + lambda)"
 
 
-def sb3_sac(width: int, batch: int):
-    """An SB3 SAC on a stand-in env with a full replay buffer; returns ``step(n)``."""
+def sb3_sac(width: int, batch: int, bf16: bool = False):
+    """An SB3 SAC (bf16: `BF16SAC`) on a stand-in env with a full replay buffer; returns ``step(n)``."""
     import gymnasium
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
+
+    from baselines.precision import BF16SAC
 
     class _Env(gymnasium.Env):
         observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
@@ -46,7 +53,8 @@ def sb3_sac(width: int, batch: int):
         def step(self, action):
             return np.zeros(OBS, np.float32), 0.0, False, False, {}
 
-    model = SAC("MlpPolicy", _Env(), batch_size=batch, buffer_size=20_000, learning_starts=0,
+    model = (BF16SAC if bf16 else SAC)(
+                "MlpPolicy", _Env(), batch_size=batch, buffer_size=20_000, learning_starts=0,
                 policy_kwargs={"net_arch": [width, width]}, device="cpu", seed=0)
     model.set_logger(configure(None, []))
     model._current_progress_remaining = 1.0
@@ -60,14 +68,14 @@ def sb3_sac(width: int, batch: int):
     return lambda steps: model.train(gradient_steps=steps, batch_size=batch)
 
 
-def ours(width: int, batch: int, algo: str = "metra", compile: bool = False):
+def ours(width: int, batch: int, algo: str = "metra", compile: bool = False, bf16: bool = False):
     """Our SkillAgent with every network ``width`` wide; returns ``step(n)``."""
     from primitives.agent import SkillAgent
     from primitives.config import TrainConfig
     from primitives.replay import ReplayBuffer
 
     cfg = TrainConfig(algo=algo, hidden_size=width, skill_hidden_size=width, batch_size=batch,
-                      compile=compile)
+                      compile=compile, bf16="on" if bf16 else "off", device="cpu")
     generator = torch.Generator().manual_seed(0)
     agent = SkillAgent(cfg, obs_size=OBS, action_size=ACT, skill_input_size=2, generator=generator)
     sizes = {"obs": OBS, "action": ACT, "next_obs": OBS, "skill_input": 2,
@@ -105,10 +113,10 @@ def update_macs(width: int, batch: int, with_phi: bool) -> int:
     return batch * per_sample
 
 
-def matmul_rate(width: int, batch: int, seconds: float = 1.0) -> float:
-    """Multiply-adds per second of a (batch x width) @ (width x width) float32 matmul."""
-    a, b = torch.randn(batch, width), torch.randn(width, width)
-    out = torch.empty(batch, width)
+def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype = torch.float32) -> float:
+    """Multiply-adds per second of a (batch x width) @ (width x width) matmul in ``dtype``."""
+    a, b = torch.randn(batch, width, dtype=dtype), torch.randn(width, width, dtype=dtype)
+    out = torch.empty(batch, width, dtype=dtype)
     for _ in range(20):
         torch.mm(a, b, out=out)
     n, start = 0, time.perf_counter()
@@ -128,15 +136,20 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=1, help="torch threads for all learners")
     parser.add_argument("--compile", action="store_true",
                         help="also time ours with torch.compile (compiling takes about a minute)")
+    parser.add_argument("--no-bf16", dest="bf16", action="store_false",
+                        help="time the fp32 learners only")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, "
-          f"torch {torch.__version__}, {args.threads} threads; width {args.width}x2, batch "
+    print(f"machine: {machine_line()}; {args.threads} threads; width {args.width}x2, batch "
           f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved")
-    learners = {"SB3 SAC": sb3_sac(args.width, args.batch),
-                OURS: ours(args.width, args.batch)}
+    learners = {"SB3 SAC": sb3_sac(args.width, args.batch), OURS: ours(args.width, args.batch)}
+    if args.bf16:
+        learners["SB3 SAC bf16"] = sb3_sac(args.width, args.batch, bf16=True)
+        learners[OURS + " bf16"] = ours(args.width, args.batch, bf16=True)
     if args.compile:
         learners[OURS + " compiled"] = ours(args.width, args.batch, compile=True)
+        if args.bf16:
+            learners[OURS + " compiled bf16"] = ours(args.width, args.batch, compile=True, bf16=True)
     results = {name: [] for name in learners}
     # Interleave repeats so that load from other processes hits both learners alike.
     for step in learners.values():
@@ -148,20 +161,23 @@ def main() -> None:
             results[name].append(args.steps / (time.perf_counter() - start))
     medians = {name: statistics.median(r) for name, r in results.items()}
     for name, r in results.items():
-        print(f"{name:34s} {medians[name]:8.1f} steps/s   (repeats: "
+        print(f"{name:43s} {medians[name]:8.1f} steps/s   (repeats: "
               f"{', '.join(f'{x:.1f}' for x in r)})")
     base = medians["SB3 SAC"]
     for name in learners:
         if name != "SB3 SAC":
-            print(f"ratio {name} / SB3 SAC: {medians[name] / base:.2f}x")
-    rate = matmul_rate(args.width, args.batch)
-    print(f"matmul {args.batch}x{args.width}x{args.width}: {2 * rate / 1e9:.1f} GFLOP/s")
-    for name, with_phi in (("SB3 SAC", False), (OURS, True)):
-        macs = update_macs(args.width, args.batch, with_phi)
-        ceiling = rate / macs
-        print(f"compute ceiling {name:34s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP per "
-              f"update; {ceiling / base:.2f}x SB3's measured rate; measured "
-              f"{medians[name] / ceiling:.0%} of it)")
+            print(f"ratio {name} / SB3 SAC (fp32): {medians[name] / base:.2f}x")
+    precisions = {"fp32": torch.float32, **({"bf16": torch.bfloat16} if args.bf16 else {})}
+    for precision, dtype in precisions.items():
+        rate = matmul_rate(args.width, args.batch, dtype=dtype)
+        print(f"matmul {args.batch}x{args.width}x{args.width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
+        for name, with_phi in (("SB3 SAC", False), (OURS, True)):
+            learner = name if precision == "fp32" else f"{name} bf16"
+            macs = update_macs(args.width, args.batch, with_phi)
+            ceiling = rate / macs
+            print(f"compute ceiling {learner:43s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP "
+                  f"per update; {ceiling / base:.2f}x SB3's measured fp32 rate; measured "
+                  f"{medians[learner] / ceiling:.0%} of it)")
 
 
 if __name__ == "__main__":

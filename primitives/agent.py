@@ -5,6 +5,9 @@ calls ``backward`` once and takes one fused Adam step. Each loss reaches only it
 parameters: the SAC actor sees the critics through detached weights, phi sees lambda detached,
 and the reward the critics regress on is computed (without gradient) from the *current* phi and
 discriminator, i.e. recomputed at sampling time as METRA does, never read from the buffer.
+
+The networks live on ``config.device``; with ``config.bf16`` (`primitives.precision`) the loss
+computation runs under bf16 autocast, its output layers and every loss staying fp32.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ from torch import nn
 from primitives import objectives
 from primitives.config import TrainConfig
 from primitives.networks import MLP, EnsembleMLP, TanhGaussianPolicy
+from primitives.precision import autocast, resolve_bf16, resolve_device
 
 #: Names of the scalars returned by :meth:`SkillAgent.update`, in order (tensorboard tags).
 STAT_NAMES = (
@@ -34,7 +38,8 @@ class SkillAgent(nn.Module):
         obs_size: length of the robot's observation.
         action_size: length of the action.
         skill_input_size: length of the skill-discovery input.
-        generator: the torch generator for initialisation and for every sample in ``update``.
+        generator: the torch generator (a CPU one) for initialisation and for every sample in
+            ``update``; its draws are moved to the device, so a run's numbers do not depend on it.
     """
 
     def __init__(
@@ -73,10 +78,13 @@ class SkillAgent(nn.Module):
             )
             skill_params += list(self.discriminator.parameters())
         groups.append({"params": skill_params, "lr": config.phi_lr})
+        self.device = resolve_device(config.device)
+        self.bf16 = resolve_bf16(config.bf16, self.device)
+        self.to(self.device)  # before the optimizer: Adam's fused kernel wants its state there
         self.optimizer = _adam(groups)
         self._target_params = list(self.target_critic.parameters())
         self._online_params = list(self.critic.parameters())
-        self._zero = torch.zeros(())
+        self._zero = torch.zeros((), device=self.device)
         # torch.compile traces the loss graph (forward and, through AOTAutograd, backward) into
         # fused kernels; the optimizer step is already one fused Adam kernel.
         self._losses = torch.compile(self.losses, dynamic=False) if config.compile else self.losses
@@ -84,10 +92,11 @@ class SkillAgent(nn.Module):
     # --- acting ------------------------------------------------------------------------------
     @torch.no_grad()
     def act(self, obs: torch.Tensor, z: torch.Tensor, deterministic: bool = False) -> torch.Tensor:
-        x = torch.cat((obs, z), dim=-1)
+        """Actions for a batch of (CPU or device) observations and skills, as a CPU tensor."""
+        x = torch.cat((obs, z), dim=-1).to(self.device)
         if deterministic:
-            return self.policy.deterministic(x)
-        return self.policy.sample(x, self.generator)[0]
+            return self.policy.deterministic(x).cpu()
+        return self.policy.sample(x, self.generator)[0].cpu()
 
     # --- learning ----------------------------------------------------------------------------
     def skill_reward(
@@ -96,7 +105,7 @@ class SkillAgent(nn.Module):
         """The skill networks' loss, the SAC reward (no gradient), their stats and the mean reward."""
         cfg = self.config
         loss = self._zero
-        reward = torch.zeros(z.shape[0])
+        reward = torch.zeros(z.shape[0], device=z.device)
         stats = []
         if self.use_metra:
             # phi(s) and phi(s') in one forward pass.
@@ -163,9 +172,11 @@ class SkillAgent(nn.Module):
     def update(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
         """One gradient step of every network on ``batch``; returns the stats of :data:`STAT_NAMES`."""
         shape = (batch[0].shape[0], self.policy.action_size)
-        next_noise = torch.randn(shape, generator=self.generator)
-        noise = torch.randn(shape, generator=self.generator)
-        loss, stats = self._losses(batch, next_noise, noise)
+        next_noise = torch.randn(shape, generator=self.generator).to(self.device)
+        noise = torch.randn(shape, generator=self.generator).to(self.device)
+        batch = tuple(part.to(self.device) for part in batch)
+        with autocast(self.bf16, self.device):
+            loss, stats = self._losses(batch, next_noise, noise)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()

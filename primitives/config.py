@@ -76,6 +76,11 @@ class TrainConfig:
     """Store the replay buffer in checkpoints, so that --resume continues exactly (else refilled)."""
     compile: bool = False
     """Run the loss computation through torch.compile (see docs/benchmarks.md for its effect)."""
+    bf16: str = "auto"
+    """Gradient steps in bf16 autocast: "auto" (on where the CPU has AMX), "on", "off" (see
+    primitives.precision; fp32 weights and losses either way)."""
+    device: str = "auto"
+    """Where the networks and updates run: "auto" (cuda if torch sees a GPU), "cpu", "cuda"."""
     threads: int = 1
     """torch threads for the updates (acting uses 1); >= 1; on a busy 2-core box 2 was 2.4x slower."""
     run_dir: str = ""
@@ -98,6 +103,12 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        from primitives.precision import BF16_MODES, DEVICES
+
+        if self.bf16 not in BF16_MODES:
+            raise ValueError(f"bf16 must be one of {list(BF16_MODES)}, got {self.bf16!r}")
+        if self.device not in DEVICES:
+            raise ValueError(f"device must be one of {list(DEVICES)}, got {self.device!r}")
         if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
             raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:

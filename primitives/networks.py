@@ -13,6 +13,8 @@ from itertools import pairwise
 import torch
 from torch import nn
 
+from primitives.precision import output_layer
+
 
 def _uniform(shape: tuple[int, ...], bound: float, generator: torch.Generator) -> nn.Parameter:
     return nn.Parameter(torch.empty(shape).uniform_(-bound, bound, generator=generator))
@@ -39,9 +41,10 @@ class MLP(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases)):
             if detach:
                 w, b = w.detach(), b.detach()
-            x = torch.addmm(b, x, w)
             if i < last:
-                x = torch.relu(x)
+                x = torch.relu(torch.addmm(b, x, w))
+            else:
+                x = output_layer(torch.addmm, b, x, w)
         return x
 
 
@@ -72,11 +75,9 @@ class EnsembleMLP(nn.Module):
         h = (x @ w0.permute(1, 0, 2).reshape(w0.shape[1], -1)).view(x.shape[0], self.n, -1)
         h = torch.relu(h.transpose(0, 1) + biases[0])
         last = len(weights) - 1
-        for i in range(1, len(weights)):
-            h = torch.baddbmm(biases[i], h, weights[i])
-            if i < last:
-                h = torch.relu(h)
-        return h
+        for i in range(1, last):
+            h = torch.relu(torch.baddbmm(biases[i], h, weights[i]))
+        return output_layer(torch.baddbmm, biases[last], h, weights[last])
 
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
@@ -108,7 +109,7 @@ class TanhGaussianPolicy(nn.Module):
         """
         mean, log_std = self.mean_log_std(x)
         if noise is None:
-            noise = torch.randn(mean.shape, generator=generator)
+            noise = torch.randn(mean.shape, generator=generator).to(mean.device)
         u = mean + log_std.exp() * noise
         # log N(u) - sum log(1 - tanh(u)^2), the latter in softplus form for stability.
         log_prob = (

@@ -36,6 +36,7 @@ from primitives import objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.config import ALGOS, TrainConfig
 from primitives.policy import POLICY_FORMAT
+from primitives.precision import BF16_MODES, DEVICES
 from primitives.replay import ReplayBuffer
 from primitives.robots import ROBOTS, robot_spec
 from primitives.rollout import coverage, make_env, rollout
@@ -142,7 +143,7 @@ class Trainer:
         if self.replay.size < cfg.batch_size or cfg.updates_per_epoch == 0:
             return None
         torch.set_num_threads(self.config.threads)
-        total = torch.zeros(len(STAT_NAMES))
+        total = torch.zeros(len(STAT_NAMES), device=self.agent.device)
         for _ in range(cfg.updates_per_epoch):
             total += self.agent.update(self.replay.sample(cfg.batch_size, self.generator))
         self.updates += cfg.updates_per_epoch
@@ -317,7 +318,7 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
         "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
         "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
         "hidden_layers": cfg.hidden_layers,
-        "policy": {k: v.detach().clone() for k, v in trainer.agent.policy.state_dict().items()},
+        "policy": {k: v.detach().cpu().clone() for k, v in trainer.agent.policy.state_dict().items()},
         "trained": {"epochs": trainer.epoch, "env_steps": trainer.env_steps,
                     "updates": trainer.updates, "wall_time_s": round(trainer.wall_time, 1),
                     "seed": cfg.seed},
@@ -357,7 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
         base = {int: int, float: float, str: str}.get(kind)
         if base is None:  # Optional[...]
             base = float if float in typing.get_args(kind) else str
-        choices = {"robot": sorted(ROBOTS), "algo": list(ALGOS)}.get(field.name)
+        choices = {"robot": sorted(ROBOTS), "algo": list(ALGOS), "bf16": list(BF16_MODES),
+                   "device": list(DEVICES)}.get(field.name)
         parser.add_argument(flag, type=base, default=None, help=f"{help_text} (default {field.default!r})",
                             metavar=field.name.upper() if choices is None else "{" + ",".join(choices) + "}")
     parser.add_argument("--resume", metavar="CHECKPOINT", default=None,
