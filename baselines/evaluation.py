@@ -186,9 +186,13 @@ class SuccessEvalCallback(BaseCallback):
         result = evaluate(
             lambda obs: self.model.predict(obs, deterministic=True)[0], self.eval_env, episodes=self.episodes
         )
+        self._record(self.num_timesteps, self.low_level_steps(), result)
+
+    def _record(self, timesteps: int, low_level_steps: int, result: EvalResult) -> None:
+        """Add the evaluation of the policy as it was at ``timesteps`` to the curve and the logs."""
         row = {
-            "timesteps": self.num_timesteps,
-            "low_level_steps": self.low_level_steps(),
+            "timesteps": timesteps,
+            "low_level_steps": low_level_steps,
             "success_rate": result.success_rate,
             "final_success_rate": result.final_success_rate,
             "any_step_success_rate": result.any_step_success_rate,
@@ -203,7 +207,7 @@ class SuccessEvalCallback(BaseCallback):
         self.logger.record("eval/low_level_steps", row["low_level_steps"])
         if result.mean_cooperation is not None:
             self.logger.record("eval/min_contact_share", result.mean_cooperation)
-        self.logger.dump(self.num_timesteps)
+        self.logger.dump(timesteps)
         write_curve(self.curve_path, self.rows)
 
 

@@ -17,6 +17,7 @@ development machine, about 1.5 hours per 150,000-step run (docs/results.md).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any, ClassVar
 
 import tyro
@@ -53,12 +54,13 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
-    return sac_her.train(config, lambda **kw: make_env(config, **kw))
+    # A partial, not a lambda: the evaluation process gets the factory pickled.
+    return sac_her.train(config, functools.partial(make_env, config))
 
 
 def main() -> None:
     config = tyro.cli(FlatHerConfig, description=__doc__)
-    sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
+    sac_her.run_cli(config, functools.partial(make_env, config))
 
 
 if __name__ == "__main__":

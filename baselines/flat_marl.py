@@ -48,7 +48,9 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
+from baselines.progress import TrainingProgress
 from coopskill_envs.play import load_sb3_model
+from primitives.precision import resolve_device
 
 
 @dataclasses.dataclass
@@ -102,9 +104,14 @@ class FlatMarlConfig:
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
     progress_bar: bool = True
-    """show SB3's progress bar"""
+    """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
+    after each evaluation when stdout is not a terminal (a log file)"""
+    log_every_s: float = 60.0
+    """seconds between plain progress lines when stdout is not a terminal"""
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    """where the networks run: auto = cuda if torch sees a GPU, else cpu"""
 
     def __post_init__(self) -> None:
         if self.task not in coopskill_envs.list_envs():
@@ -123,6 +130,10 @@ class FlatMarlConfig:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
         if self.video is not None and self.eval is None:
             raise ValueError("--video needs --eval MODEL")
+        if not self.log_every_s > 0:
+            raise ValueError(f"log_every_s must be positive, got {self.log_every_s}")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
 
     @property
     def run_dir(self) -> Path:
@@ -196,7 +207,8 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
     common = dict(
         learning_rate=config.learning_rate, gamma=config.gamma, batch_size=config.batch_size,
         policy_kwargs={"net_arch": [config.net_width, config.net_width]},
-        tensorboard_log=str(config.run_dir / "tb"), seed=config.seed, device="cpu", verbose=0,
+        tensorboard_log=str(config.run_dir / "tb"), seed=config.seed,
+        device=resolve_device(config.device), verbose=0,
     )
     if config.algo == "ppo":
         return PPO("MlpPolicy", venv, n_steps=config.n_steps, n_epochs=config.n_epochs, **common)
@@ -219,10 +231,17 @@ def train(config: FlatMarlConfig) -> dict:
         steps_per_env_step=lambda: int(model.num_timesteps // n_agents),
         curve_path=run_dir / "curve.csv",
     )
+    # Counted in team steps, the unit of --timesteps: SB3's own bar counts agent transitions.
+    progress = TrainingProgress(
+        f"flat_marl ({config.algo})", total=config.timesteps, units_per_call=config.num_copies,
+        rows=callback.rows, row_step="low_level_steps", enabled=config.progress_bar,
+        log_every_s=config.log_every_s,
+    )
     start = time.perf_counter()
-    model.learn(config.timesteps * n_agents, callback=callback, progress_bar=config.progress_bar,
+    model.learn(config.timesteps * n_agents, callback=[progress, callback], progress_bar=False,
                 tb_log_name=config.algo)
     wall = time.perf_counter() - start
+    progress.close()
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
                title=f"flat_marl ({config.algo}) on {config.task}")

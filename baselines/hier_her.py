@@ -16,6 +16,7 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any, ClassVar
 
 import tyro
@@ -60,7 +61,8 @@ def make_env(
 
 
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
-    return sac_her.train(config, lambda **kw: make_env(config, primitives=primitives, **kw))
+    # A partial, not a lambda: the evaluation process gets the factory pickled.
+    return sac_her.train(config, functools.partial(make_env, config, primitives=primitives))
 
 
 def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
@@ -69,7 +71,7 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 
 def main() -> None:
     config = tyro.cli(HierHerConfig, description=__doc__)
-    sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
+    sac_her.run_cli(config, functools.partial(make_env, config))
 
 
 if __name__ == "__main__":

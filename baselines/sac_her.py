@@ -21,6 +21,7 @@ from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
+from baselines.eval_worker import ConcurrentSuccessEvalCallback
 from baselines.evaluation import (
     SuccessEvalCallback,
     atomic_save,
@@ -30,6 +31,9 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
+from baselines.precision import BF16SAC
+from baselines.progress import TrainingProgress
+from primitives.precision import resolve_bf16, resolve_device
 
 
 @dataclasses.dataclass
@@ -77,9 +81,20 @@ class SacHerConfig:
     video: Path | None = None
     """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
     progress_bar: bool = True
-    """show SB3's progress bar"""
+    """show progress: a bar in a terminal, a plain line every log_every_s seconds and after each
+    evaluation when stdout is not a terminal (a log file)"""
+    log_every_s: float = 60.0
+    """seconds between plain progress lines when stdout is not a terminal"""
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
+    bf16: Literal["auto", "on", "off"] = "auto"
+    """SAC's gradient steps in bf16 autocast (baselines.precision.BF16SAC): auto = on where the CPU
+    has AMX; weights, optimiser and losses stay fp32"""
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    """where SAC's networks run: auto = cuda if torch sees a GPU, else cpu"""
+    eval_process: bool = True
+    """run the evaluations (all but the final one) in a second process on snapshots of the policy,
+    concurrently with training (baselines.eval_worker); the curve is the same either way"""
 
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
@@ -99,6 +114,11 @@ class SacHerConfig:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if self.video is not None and self.eval is None:
             raise ValueError("--video needs --eval MODEL")
+        if not self.log_every_s > 0:
+            raise ValueError(f"log_every_s must be positive, got {self.log_every_s}")
+        resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
 
     @property
     def run_dir(self) -> Path:
@@ -113,7 +133,10 @@ EnvFactory = Callable[..., TaskGoalEnv]
 
 
 def build_model(config: SacHerConfig, env) -> SAC:
-    return SAC(
+    """SAC + HER as configured: `BF16SAC` where ``config.bf16`` resolves to on, on ``config.device``."""
+    device = resolve_device(config.device)
+    algorithm = BF16SAC if resolve_bf16(config.bf16, device) else SAC
+    return algorithm(
         "MultiInputPolicy",
         env,
         replay_buffer_class=HerReplayBuffer,
@@ -131,7 +154,7 @@ def build_model(config: SacHerConfig, env) -> SAC:
         policy_kwargs={"net_arch": [config.net_width, config.net_width]},
         tensorboard_log=str(config.run_dir / "tb"),
         seed=config.seed,
-        device="cpu",
+        device=device,
         verbose=0,
     )
 
@@ -146,14 +169,19 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     eval_env = make_env()
     steps_per_action = eval_env.steps_per_action
     model = build_model(config, env)
-    callback = SuccessEvalCallback(
-        eval_env, eval_freq=config.eval_freq, episodes=config.eval_episodes,
+    eval_kwargs = dict(
+        eval_freq=config.eval_freq, episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
         curve_path=run_dir / "curve.csv",
     )
+    callback = (ConcurrentSuccessEvalCallback(eval_env, make_env=make_env, **eval_kwargs)
+                if config.eval_process else SuccessEvalCallback(eval_env, **eval_kwargs))
+    progress = TrainingProgress(config.method, total=config.timesteps, rows=callback.rows,
+                                enabled=config.progress_bar, log_every_s=config.log_every_s)
     start = time.perf_counter()
-    model.learn(config.timesteps, callback=callback, progress_bar=config.progress_bar, tb_log_name="sac_her")
+    model.learn(config.timesteps, callback=[progress, callback], progress_bar=False, tb_log_name="sac_her")
     wall = time.perf_counter() - start
+    progress.close()
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
     summary = {
@@ -177,7 +205,7 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     env = make_env(render_mode="rgb_array" if config.video else None)
     try:
         # HerReplayBuffer needs the env to rebuild itself, even for prediction only.
-        model = SAC.load(path, env=env, device="cpu")
+        model = SAC.load(path, env=env, device=resolve_device(config.device))
     except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
         env.close()
         raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error

@@ -109,6 +109,16 @@ def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: in
     imageio.imwrite(path, np.concatenate(tiles, axis=1))
 
 
+def _frame_bar(total: int):
+    """A tqdm bar of rendered frames on stderr (at most ``total``: an episode can end early),
+    where tqdm is installed (it is not a core dependency) and stderr is a terminal; else None."""
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="frame", desc="rendering", disable=None, dynamic_ncols=True)
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -152,9 +162,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     strip: list[np.ndarray] = []
     stride = max(1, env.max_cycles // _STRIP_CANDIDATES)
     frames_written, episodes_seen = 0, 0
+    bar = _frame_bar(args.episodes * (env.max_cycles + 1))
 
     def on_frame(step: int, frame: np.ndarray) -> None:
         nonlocal frames_written, episodes_seen
+        if bar is not None:
+            bar.update(1)
         if writer is not None:
             writer.append_data(frame)
             frames_written += 1
@@ -165,6 +178,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     try:
         successes = play(env, policy, episodes=args.episodes, seed=args.seed, on_frame=on_frame)
     finally:
+        if bar is not None:
+            bar.close()
         if writer is not None:
             writer.close()
         env.close()

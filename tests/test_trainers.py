@@ -76,7 +76,7 @@ def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
     monkeypatch.setattr(evaluation, "evaluate", spy)
     config = hier_her.HierHerConfig(
         timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
-        out=tmp_path, progress_bar=False, max_cycles=50,
+        out=tmp_path, progress_bar=False, max_cycles=50, eval_process=False,  # the spy is in-process
     )
     hier_her.train(config, primitives=LinearPrimitive())
     with open(config.run_dir / "curve.csv") as f:

@@ -1,0 +1,174 @@
+"""Evaluation in a second process, on snapshots of the policy, while training goes on.
+
+The main job trains on one core; its evaluations (20 episodes of 500 low-level steps every 1,500
+skill choices, about 15% of its time) can run on the other. `ConcurrentSuccessEvalCallback` is
+`baselines.evaluation.SuccessEvalCallback` with each evaluation but the last handed to an
+`EvalWorker`: at the evaluation's step the actor's weights are copied (a ``state_dict`` snapshot)
+and sent to the worker, which evaluates them with its own env on the same fixed seeds, while
+training continues. Results come back in order and are recorded at the step they were taken at,
+so ``curve.csv`` lists the same rows as an in-process run. The final evaluation waits for the
+pending ones and then runs in process, so the curve's last row is the saved model.
+
+Deterministic evaluation draws no random numbers in the training process, so moving it to
+another process changes nothing in training: the same seed gives the same curve, bit for bit
+(tests/test_speed.py checks it).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import pickle
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+import torch
+from stable_baselines3.common.base_class import BaseAlgorithm
+
+from baselines.evaluation import EvalResult, SuccessEvalCallback, evaluate
+
+
+class EvalWorkerError(RuntimeError):
+    """The evaluation process failed; the message holds its traceback."""
+
+
+class EvalWorker:
+    """A process that evaluates snapshots of an SB3 model's actor on ``episodes`` fixed seeds.
+
+    The process is started with ``spawn``, so it imports the ``__main__`` module of the trainer:
+    a script that trains must do so under ``if __name__ == "__main__":``.
+
+    Args:
+        make_env: builds the evaluation env in the worker; must pickle (a module-level function
+            or a `functools.partial` of one), since the worker is started with ``spawn``.
+        model: the model being trained; the worker builds a policy of the same class and spaces.
+        episodes: evaluation episodes per snapshot.
+    """
+
+    def __init__(self, make_env: Callable[[], Any], model: BaseAlgorithm, *, episodes: int) -> None:
+        try:
+            pickle.dumps(make_env)
+        except (pickle.PicklingError, AttributeError, TypeError) as error:
+            raise ValueError(
+                f"evaluation in a second process needs a picklable env factory (a module-level "
+                f"function or functools.partial), got {make_env!r} ({error}); or turn eval_process off"
+            ) from error
+        policy_spec = {
+            "policy_class": model.policy_class, "observation_space": model.observation_space,
+            "action_space": model.action_space, "lr_schedule": model.lr_schedule,
+            "policy_kwargs": model.policy_kwargs,
+        }
+        # spawn, not fork: a forked copy of a process that has started OpenMP or EGL can hang.
+        context = multiprocessing.get_context("spawn")
+        self._conn, child = context.Pipe()
+        self._process = context.Process(
+            target=_serve, args=(child, make_env, policy_spec, episodes), daemon=True,
+            name="coopskill-eval",
+        )
+        self._process.start()
+        child.close()
+        self.pending: list[Any] = []
+
+    def submit(self, key: Any, actor_state: dict[str, torch.Tensor]) -> None:
+        """Queue an evaluation of ``actor_state``; its result comes back with ``key``."""
+        self._conn.send((key, actor_state))
+        self.pending.append(key)
+
+    def results(self, *, wait: bool = False) -> list[tuple[Any, EvalResult]]:
+        """The finished evaluations, in submission order; with ``wait``, all pending ones."""
+        done = []
+        while self.pending and (wait or self._conn.poll()):
+            try:
+                key, result = self._conn.recv()
+            except (EOFError, OSError) as error:
+                self._process.join(timeout=5)
+                raise EvalWorkerError(
+                    f"the evaluation process exited (code {self._process.exitcode}); a script that "
+                    "trains must start under `if __name__ == '__main__':` (the process is spawned "
+                    "and imports it), or set eval_process=False"
+                ) from error
+            if key == "error":
+                raise EvalWorkerError(f"evaluation in the worker process failed:\n{result}")
+            if key != self.pending[0]:
+                raise EvalWorkerError(
+                    f"evaluation results out of order: {key!r}, expected {self.pending[0]!r}"
+                )
+            self.pending.pop(0)
+            done.append((key, result))
+        return done
+
+    def close(self) -> None:
+        """Stop the worker (pending evaluations are dropped)."""
+        if self._process.is_alive():
+            try:
+                self._conn.send(None)
+            except (BrokenPipeError, OSError):
+                pass
+            self._process.join(timeout=10)
+            if self._process.is_alive():
+                self._process.terminate()
+                self._process.join()
+        self._conn.close()
+
+
+def _serve(conn, make_env: Callable[[], Any], policy_spec: dict[str, Any], episodes: int) -> None:
+    """The worker's loop: build env and policy once, then evaluate each snapshot sent."""
+    torch.set_num_threads(1)
+    try:
+        env = make_env()
+        spec = dict(policy_spec)
+        policy = spec.pop("policy_class")(
+            spec["observation_space"], spec["action_space"], spec["lr_schedule"], **spec["policy_kwargs"]
+        )
+        policy.set_training_mode(False)
+        predict = lambda obs: policy.predict(obs, deterministic=True)[0]  # noqa: E731
+        while (message := conn.recv()) is not None:
+            key, actor_state = message
+            policy.actor.load_state_dict(actor_state)
+            conn.send((key, evaluate(predict, env, episodes=episodes)))
+        env.close()
+    except EOFError:  # the trainer exited
+        pass
+    except Exception:  # any failure goes back to the trainer, which raises it
+        conn.send(("error", traceback.format_exc()))
+    finally:
+        conn.close()
+
+
+class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
+    """`SuccessEvalCallback` whose evaluations (all but the final one) run in an `EvalWorker`.
+
+    Args:
+        make_env: the evaluation env's factory for the worker (see `EvalWorker`).
+        eval_env, eval_freq, episodes, steps_per_env_step, curve_path: as `SuccessEvalCallback`;
+            ``eval_env`` is used for the final, in-process evaluation.
+    """
+
+    def __init__(self, eval_env, *, make_env: Callable[[], Any], **kwargs: Any) -> None:
+        super().__init__(eval_env, **kwargs)
+        self.make_env = make_env
+        self.worker: EvalWorker | None = None
+
+    def _init_callback(self) -> None:
+        self.worker = EvalWorker(self.make_env, self.model, episodes=self.episodes)
+
+    def _on_step(self) -> bool:
+        keep_going = super()._on_step()
+        self._record_finished(wait=False)
+        return keep_going
+
+    def _evaluate(self) -> None:
+        # On the CPU whatever the device: the worker evaluates there.
+        state = {k: v.detach().cpu().clone() for k, v in self.model.actor.state_dict().items()}
+        self.worker.submit((self.num_timesteps, self.low_level_steps()), state)
+
+    def _on_training_end(self) -> None:
+        self._record_finished(wait=True)
+        self.worker.close()
+        if self.rows and self.rows[-1]["timesteps"] == self.num_timesteps:
+            self.rows.pop()  # see SuccessEvalCallback._on_training_end
+        SuccessEvalCallback._evaluate(self)
+
+    def _record_finished(self, *, wait: bool) -> None:
+        for (timesteps, low_level_steps), result in self.worker.results(wait=wait):
+            self._record(timesteps, low_level_steps, result)

@@ -1,0 +1,98 @@
+"""Wall time of the main job (``python -m baselines.hier_her``) with the speedups off and on.
+
+Runs the default hierarchical SAC + HER training for ``--skill-choices`` skill choices (the main
+job makes 15,000), with the evaluation schedule and the random-action warm-up scaled to that
+length (the main job: 10 evaluations of 20 episodes, 1,000 warm-up choices), once per variant
+per repeat, the variants interleaved (A B A B ...) so that load from other processes hits each
+alike. Each run is a whole ``baselines.hier_her.train`` call: env and primitive loading, the
+evaluation process's start-up, training, evaluations, saving.
+
+Variants (``--variants``; the first is the baseline of the ratios):
+
+* ``today``: the path before issue 15: fp32 updates, evaluation in the training process;
+* ``fast``: the defaults: bf16 updates where the CPU has AMX (``--bf16 auto``), evaluations in
+  a second process;
+* ``bf16``, ``eval-process``: one speedup each; ``fast-2threads``: ``fast`` with 2 torch threads.
+
+Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
+[--task two_ant_reach_v0] [--variants today fast] [--seed 0]``.
+Prints the machine (CPU model, usable cores, AMX, avx512_bf16), each run's wall time and final
+success rate, and each variant's median wall time as a ratio to the first's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from primitives.precision import machine_line
+
+#: The main job's schedule, in skill choices (baselines.hier_her's defaults).
+MAIN_JOB = {"timesteps": 15_000, "eval_freq": 1_500, "learning_starts": 1_000}
+
+VARIANTS = {
+    "today": {"bf16": "off", "eval_process": False},
+    "fast": {"bf16": "auto", "eval_process": True},
+    "bf16": {"bf16": "auto", "eval_process": False},
+    "eval-process": {"bf16": "off", "eval_process": True},
+    "fast-2threads": {"bf16": "auto", "eval_process": True, "torch_threads": 2},
+}
+
+
+def run_once(task: str, skill_choices: int, seed: int, out: Path, overrides: dict) -> tuple[float, float]:
+    """One training; returns its wall time (s) and final success rate."""
+    from baselines import hier_her
+
+    scale = skill_choices / MAIN_JOB["timesteps"]
+    config = hier_her.HierHerConfig(
+        task=task, seed=seed, timesteps=skill_choices,
+        eval_freq=max(1, round(MAIN_JOB["eval_freq"] * scale)),
+        learning_starts=round(MAIN_JOB["learning_starts"] * scale),
+        out=out, progress_bar=False, **overrides,
+    )
+    start = time.perf_counter()
+    summary = hier_her.train(config)
+    return time.perf_counter() - start, summary["final_eval"]["success_rate"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--skill-choices", type=int, default=3000, help="skill choices per run")
+    parser.add_argument("--repeats", type=int, default=2, help="runs per variant (median reported)")
+    parser.add_argument("--task", default="two_ant_reach_v0",
+                        help="a hierarchy task, e.g. two_ant_bar_push_v0")
+    parser.add_argument("--variants", nargs="+", default=["today", "fast"], choices=list(VARIANTS),
+                        help="configurations to time; the first is the baseline of the ratios")
+    parser.add_argument("--seed", type=int, default=0, help="seed of every run")
+    args = parser.parse_args()
+    if args.skill_choices <= 0 or args.repeats <= 0:
+        parser.error("--skill-choices and --repeats must be positive")
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    print(f"machine: {machine_line()}; load average {load:.2f} at start")
+    print(f"task {args.task}, {args.skill_choices} skill choices per run (eval every "
+          f"{round(MAIN_JOB['eval_freq'] * args.skill_choices / MAIN_JOB['timesteps'])}, 20 episodes), "
+          f"seed {args.seed}, {args.repeats} repeats, variants interleaved: {', '.join(args.variants)}",
+          flush=True)
+    walls: dict[str, list[float]] = {name: [] for name in args.variants}
+    with tempfile.TemporaryDirectory(prefix="main_job_speed_") as tmp:
+        for repeat in range(args.repeats):
+            for name in args.variants:
+                wall, success = run_once(args.task, args.skill_choices, args.seed,
+                                         Path(tmp) / f"{name}_{repeat}", VARIANTS[name])
+                walls[name].append(wall)
+                print(f"repeat {repeat} {name:14s} {wall:7.1f} s   final success rate {success:.2f}",
+                      flush=True)
+    base = statistics.median(walls[args.variants[0]])
+    for name, values in walls.items():
+        median = statistics.median(values)
+        print(f"{name:14s} median {median:7.1f} s  ratio to {args.variants[0]}: {median / base:.2f}x "
+              f"(runs: {', '.join(f'{v:.1f}' for v in values)})")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
