@@ -1,11 +1,12 @@
 """Wall time of the main job (``python -m baselines.hier_her``) with the speedups off and on.
 
 Runs the default hierarchical SAC + HER training for ``--skill-choices`` skill choices (the main
-job makes 15,000), with the evaluation schedule and the random-action warm-up scaled to that
-length (the main job: 10 evaluations of 20 episodes, 1,000 warm-up choices), once per variant
-per repeat, the variants interleaved (A B A B ...) so that load from other processes hits each
-alike. Each run is a whole ``baselines.hier_her.train`` call: env and primitive loading, the
-evaluation process's start-up, training, evaluations, saving.
+job makes 15,000) with the main job's evaluations (every 1,500 choices, 20 episodes of 500
+steps, plus one at the start) and its random-action warm-up scaled to that length (the main job:
+1,000 of 15,000 choices), so that training, updates and evaluation keep about their shares of
+the main job's time, once per variant per repeat, the variants interleaved (A B A B ...) so
+that load from other processes hits each alike. Each run is a whole ``baselines.hier_her.train``
+call: env and primitive loading, the evaluation process's start-up, training, evaluations, saving.
 
 Variants (``--variants``; the first is the baseline of the ratios):
 
@@ -15,7 +16,7 @@ Variants (``--variants``; the first is the baseline of the ratios):
 * ``bf16``, ``eval-process``: one speedup each; ``fast-2threads``: ``fast`` with 2 torch threads.
 
 Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
-[--task two_ant_reach_v0] [--variants today fast] [--seed 0]``.
+[--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 1500]``.
 Prints the machine (CPU model, usable cores, AMX, avx512_bf16), each run's wall time and final
 success rate, and each variant's median wall time as a ratio to the first's.
 """
@@ -44,15 +45,14 @@ VARIANTS = {
 }
 
 
-def run_once(task: str, skill_choices: int, seed: int, out: Path, overrides: dict) -> tuple[float, float]:
+def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path,
+             overrides: dict) -> tuple[float, float]:
     """One training; returns its wall time (s) and final success rate."""
     from baselines import hier_her
 
-    scale = skill_choices / MAIN_JOB["timesteps"]
     config = hier_her.HierHerConfig(
-        task=task, seed=seed, timesteps=skill_choices,
-        eval_freq=max(1, round(MAIN_JOB["eval_freq"] * scale)),
-        learning_starts=round(MAIN_JOB["learning_starts"] * scale),
+        task=task, seed=seed, timesteps=skill_choices, eval_freq=eval_freq,
+        learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]),
         out=out, progress_bar=False, **overrides,
     )
     start = time.perf_counter()
@@ -69,20 +69,22 @@ def main() -> None:
     parser.add_argument("--variants", nargs="+", default=["today", "fast"], choices=list(VARIANTS),
                         help="configurations to time; the first is the baseline of the ratios")
     parser.add_argument("--seed", type=int, default=0, help="seed of every run")
+    parser.add_argument("--eval-freq", type=int, default=MAIN_JOB["eval_freq"],
+                        help="skill choices between evaluations (the main job's 1500)")
     args = parser.parse_args()
-    if args.skill_choices <= 0 or args.repeats <= 0:
-        parser.error("--skill-choices and --repeats must be positive")
+    if min(args.skill_choices, args.repeats, args.eval_freq) <= 0:
+        parser.error("--skill-choices, --repeats and --eval-freq must be positive")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {machine_line()}; load average {load:.2f} at start")
     print(f"task {args.task}, {args.skill_choices} skill choices per run (eval every "
-          f"{round(MAIN_JOB['eval_freq'] * args.skill_choices / MAIN_JOB['timesteps'])}, 20 episodes), "
+          f"{args.eval_freq}, 20 episodes), "
           f"seed {args.seed}, {args.repeats} repeats, variants interleaved: {', '.join(args.variants)}",
           flush=True)
     walls: dict[str, list[float]] = {name: [] for name in args.variants}
     with tempfile.TemporaryDirectory(prefix="main_job_speed_") as tmp:
         for repeat in range(args.repeats):
             for name in args.variants:
-                wall, success = run_once(args.task, args.skill_choices, args.seed,
+                wall, success = run_once(args.task, args.skill_choices, args.eval_freq, args.seed,
                                          Path(tmp) / f"{name}_{repeat}", VARIANTS[name])
                 walls[name].append(wall)
                 print(f"repeat {repeat} {name:14s} {wall:7.1f} s   final success rate {success:.2f}",
