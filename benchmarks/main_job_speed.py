@@ -17,14 +17,18 @@ Variants (``--variants``; the first is the baseline of the ratios):
 
 Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
 [--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 1500]``.
-Prints the machine (CPU model, usable cores, AMX, avx512_bf16), each run's wall time and final
-success rate, and each variant's median wall time as a ratio to the first's.
+Prints the machine (CPU model, usable cores, AMX, avx512_bf16), each run's wall time, CPU time
+of the training process and of the evaluation process, and final success rate, and each
+variant's median wall time as a ratio to the first's. On a machine shared with other jobs the
+training process's CPU time is the better guide to the wall time on idle cores: the
+evaluation process then runs on the other core, and the training process never waits for it.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -46,8 +50,8 @@ VARIANTS = {
 
 
 def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path,
-             overrides: dict) -> tuple[float, float]:
-    """One training; returns its wall time (s) and final success rate."""
+             overrides: dict) -> dict[str, float]:
+    """One training; returns its wall time, CPU times (s) and final success rate."""
     from baselines import hier_her
 
     config = hier_her.HierHerConfig(
@@ -55,9 +59,19 @@ def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path
         learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]),
         out=out, progress_bar=False, **overrides,
     )
+    own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     summary = hier_her.train(config)
-    return time.perf_counter() - start, summary["final_eval"]["success_rate"]
+    wall = time.perf_counter() - start
+    own_end, children_end = (resource.getrusage(resource.RUSAGE_SELF),
+                             resource.getrusage(resource.RUSAGE_CHILDREN))
+    return {
+        "wall": wall,
+        "cpu": own_end.ru_utime + own_end.ru_stime - own.ru_utime - own.ru_stime,
+        "eval_cpu": (children_end.ru_utime + children_end.ru_stime
+                     - children.ru_utime - children.ru_stime),
+        "success": summary["final_eval"]["success_rate"],
+    }
 
 
 def main() -> None:
@@ -81,19 +95,24 @@ def main() -> None:
           f"seed {args.seed}, {args.repeats} repeats, variants interleaved: {', '.join(args.variants)}",
           flush=True)
     walls: dict[str, list[float]] = {name: [] for name in args.variants}
+    cpus: dict[str, list[float]] = {name: [] for name in args.variants}
     with tempfile.TemporaryDirectory(prefix="main_job_speed_") as tmp:
         for repeat in range(args.repeats):
             for name in args.variants:
-                wall, success = run_once(args.task, args.skill_choices, args.eval_freq, args.seed,
-                                         Path(tmp) / f"{name}_{repeat}", VARIANTS[name])
-                walls[name].append(wall)
-                print(f"repeat {repeat} {name:14s} {wall:7.1f} s   final success rate {success:.2f}",
-                      flush=True)
+                run = run_once(args.task, args.skill_choices, args.eval_freq, args.seed,
+                               Path(tmp) / f"{name}_{repeat}", VARIANTS[name])
+                walls[name].append(run["wall"])
+                cpus[name].append(run["cpu"])
+                print(f"repeat {repeat} {name:14s} wall {run['wall']:7.1f} s, CPU {run['cpu']:7.1f} s "
+                      f"(evaluation process {run['eval_cpu']:5.1f} s), final success rate "
+                      f"{run['success']:.2f}", flush=True)
     base = statistics.median(walls[args.variants[0]])
+    base_cpu = statistics.median(cpus[args.variants[0]])
     for name, values in walls.items():
-        median = statistics.median(values)
-        print(f"{name:14s} median {median:7.1f} s  ratio to {args.variants[0]}: {median / base:.2f}x "
-              f"(runs: {', '.join(f'{v:.1f}' for v in values)})")
+        median, cpu = statistics.median(values), statistics.median(cpus[name])
+        print(f"{name:14s} wall median {median:7.1f} s, ratio to {args.variants[0]} {median / base:.2f}x "
+              f"(runs: {', '.join(f'{v:.1f}' for v in values)}); training-process CPU {cpu:.1f} s, "
+              f"ratio {cpu / base_cpu:.2f}x")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,9 @@ SB3's SAC as `baselines.precision.BF16SAC`, ours with ``bf16="on"``), which uses
 of CPUs with AMX; the machine line says whether this one has them.
 
 Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
-[--threads 1] [--compile] [--no-bf16]``.
+[--threads 1] [--compile] [--no-bf16] [--clock wall|cpu]``. ``--clock cpu`` times each repeat in
+this process's CPU time, which on cores shared with other jobs is the better guide to the rate
+on idle ones (with one thread).
 Prints one line per learner (the median over repeats) and its ratio to SB3's fp32 SAC, plus the
 machine (CPU model, cores, AMX, avx512_bf16), and the **compute ceiling**: the rate of a
 ``batch x width x width`` fp32 (and bf16) matmul measured in the same run, divided into each
@@ -113,18 +115,19 @@ def update_macs(width: int, batch: int, with_phi: bool) -> int:
     return batch * per_sample
 
 
-def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype = torch.float32) -> float:
-    """Multiply-adds per second of a (batch x width) @ (width x width) matmul in ``dtype``."""
+def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype = torch.float32,
+                clock=time.perf_counter) -> float:
+    """Multiply-adds per second (by ``clock``) of a (batch x width) @ (width x width) matmul in ``dtype``."""
     a, b = torch.randn(batch, width, dtype=dtype), torch.randn(width, width, dtype=dtype)
     out = torch.empty(batch, width, dtype=dtype)
     for _ in range(20):
         torch.mm(a, b, out=out)
-    n, start = 0, time.perf_counter()
-    while time.perf_counter() - start < seconds:
+    n, start = 0, clock()
+    while clock() - start < seconds:
         for _ in range(50):
             torch.mm(a, b, out=out)
         n += 50
-    return n * batch * width * width / (time.perf_counter() - start)
+    return n * batch * width * width / (clock() - start)
 
 
 def main() -> None:
@@ -138,10 +141,14 @@ def main() -> None:
                         help="also time ours with torch.compile (compiling takes about a minute)")
     parser.add_argument("--no-bf16", dest="bf16", action="store_false",
                         help="time the fp32 learners only")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                        help="time repeats by the wall clock or by this process's CPU time")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
+    clock = time.perf_counter if args.clock == "wall" else time.process_time
     print(f"machine: {machine_line()}; {args.threads} threads; width {args.width}x2, batch "
-          f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved")
+          f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved, "
+          f"{args.clock} clock")
     learners = {"SB3 SAC": sb3_sac(args.width, args.batch), OURS: ours(args.width, args.batch)}
     if args.bf16:
         learners["SB3 SAC bf16"] = sb3_sac(args.width, args.batch, bf16=True)
@@ -156,9 +163,9 @@ def main() -> None:
         step(20)  # warm-up: allocator, lazy init, compilation
     for _ in range(args.repeats):
         for name, step in learners.items():
-            start = time.perf_counter()
+            start = clock()
             step(args.steps)
-            results[name].append(args.steps / (time.perf_counter() - start))
+            results[name].append(args.steps / (clock() - start))
     medians = {name: statistics.median(r) for name, r in results.items()}
     for name, r in results.items():
         print(f"{name:43s} {medians[name]:8.1f} steps/s   (repeats: "
@@ -169,7 +176,7 @@ def main() -> None:
             print(f"ratio {name} / SB3 SAC (fp32): {medians[name] / base:.2f}x")
     precisions = {"fp32": torch.float32, **({"bf16": torch.bfloat16} if args.bf16 else {})}
     for precision, dtype in precisions.items():
-        rate = matmul_rate(args.width, args.batch, dtype=dtype)
+        rate = matmul_rate(args.width, args.batch, dtype=dtype, clock=clock)
         print(f"matmul {args.batch}x{args.width}x{args.width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
         for name, with_phi in (("SB3 SAC", False), (OURS, True)):
             learner = name if precision == "fp32" else f"{name} bf16"
