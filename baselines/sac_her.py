@@ -33,7 +33,7 @@ from baselines.evaluation import (
 from baselines.goal_env import TaskGoalEnv
 from baselines.precision import BF16SAC
 from baselines.progress import TrainingProgress
-from primitives.precision import resolve_bf16, resolve_device
+from primitives.precision import machine_line, resolve_bf16, resolve_device
 
 
 @dataclasses.dataclass
@@ -189,6 +189,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        # What "auto" resolved to here: bf16 updates and the device change the run's numbers.
+        "bf16": isinstance(model, BF16SAC), "device": str(model.device), "machine": machine_line(),
         "config": {k: str(v) for k, v in dataclasses.asdict(config).items()},
     }
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2))

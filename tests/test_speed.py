@@ -241,14 +241,16 @@ def _curve(config) -> list[dict[str, str]]:
 
 
 def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
+    """Also trains end to end with bf16 updates (BF16SAC with HER's Dict observations)."""
     curves = {}
     for eval_process in (False, True):
         config = hier_her.HierHerConfig(
             timesteps=200, learning_starts=50, eval_freq=50, eval_episodes=2, batch_size=32,
-            out=tmp_path / str(eval_process), progress_bar=False, max_cycles=60, bf16="off",
+            out=tmp_path / str(eval_process), progress_bar=False, max_cycles=60, bf16="on",
             eval_process=eval_process,
         )
-        hier_her.train(config, primitives=LinearPrimitive())
+        summary = hier_her.train(config, primitives=LinearPrimitive())
+        assert summary["bf16"] is True and summary["device"] == "cpu"
         curves[eval_process] = _curve(config)
     assert [int(r["timesteps"]) for r in curves[True]] == [0, 50, 100, 150, 200]
     assert curves[True] == curves[False]
