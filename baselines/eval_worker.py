@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import multiprocessing
 import pickle
+import queue
+import threading
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -98,7 +100,7 @@ class EvalWorker:
         return done
 
     def close(self) -> None:
-        """Stop the worker (pending evaluations are dropped)."""
+        """Stop the worker once it has evaluated what was sent (after 10 s it is terminated)."""
         if self._process.is_alive():
             try:
                 self._conn.send(None)
@@ -111,9 +113,22 @@ class EvalWorker:
         self._conn.close()
 
 
+def _receive_all(conn, inbox: queue.Queue) -> None:
+    """Move every message from the pipe into ``inbox`` (None at the end), so that a snapshot sent
+    while an evaluation runs never waits in the pipe, which would block the trainer's send."""
+    try:
+        while (message := conn.recv()) is not None:
+            inbox.put(message)
+    except (EOFError, OSError):  # the trainer exited
+        pass
+    inbox.put(None)
+
+
 def _serve(conn, make_env: Callable[[], Any], policy_spec: dict[str, Any], episodes: int) -> None:
     """The worker's loop: build env and policy once, then evaluate each snapshot sent."""
     torch.set_num_threads(1)
+    inbox: queue.Queue = queue.Queue()
+    threading.Thread(target=_receive_all, args=(conn, inbox), daemon=True).start()
     try:
         env = make_env()
         spec = dict(policy_spec)
@@ -122,12 +137,12 @@ def _serve(conn, make_env: Callable[[], Any], policy_spec: dict[str, Any], episo
         )
         policy.set_training_mode(False)
         predict = lambda obs: policy.predict(obs, deterministic=True)[0]  # noqa: E731
-        while (message := conn.recv()) is not None:
+        while (message := inbox.get()) is not None:
             key, actor_state = message
             policy.actor.load_state_dict(actor_state)
             conn.send((key, evaluate(predict, env, episodes=episodes)))
         env.close()
-    except EOFError:  # the trainer exited
+    except (BrokenPipeError, EOFError):  # the trainer exited
         pass
     except Exception:  # any failure goes back to the trainer, which raises it
         conn.send(("error", traceback.format_exc()))

@@ -303,3 +303,20 @@ def test_flat_marl_progress_counts_team_steps(tmp_path, capsys):
     flat_marl.train(config)
     progress = [line for line in capsys.readouterr().out.splitlines() if " steps (" in line]
     assert progress[-1].startswith("flat_marl (ppo): 64/64 steps (100%)")
+
+
+def test_a_failure_in_the_evaluation_process_is_raised_in_the_trainer():
+    from stable_baselines3 import SAC
+
+    from baselines.eval_worker import EvalWorker, EvalWorkerError
+    from baselines.hierarchy import SkillHierarchyEnv
+
+    model = SAC("MultiInputPolicy", _easy_reach_env(), policy_kwargs={"net_arch": [8, 8]}, device="cpu",
+                buffer_size=100)
+    worker = EvalWorker(functools.partial(SkillHierarchyEnv, "no_such_task_v0"), model, episodes=1)
+    try:
+        worker.submit(0, model.actor.state_dict())
+        with pytest.raises(EvalWorkerError, match="no_such_task_v0"):
+            worker.results(wait=True)
+    finally:
+        worker.close()
