@@ -78,8 +78,8 @@ class TrainConfig:
     """Run the loss computation through torch.compile (see docs/benchmarks.md for its effect)."""
     bf16: str = "off"
     """Gradient steps in bf16 autocast: "auto" (on where the CPU has AMX), "on", "off" (see
-    primitives.precision; fp32 weights and losses either way). Off by default: METRA's coverage
-    under bf16 is not yet compared with fp32's, and a run's numbers then do not depend on the CPU."""
+    primitives.precision; fp32 weights and losses either way). Off by default: in two seeds of 20
+    epochs bf16 reached a lower coverage (docs/benchmarks.md), and fp32 runs do not depend on the CPU."""
     device: str = "auto"
     """Where the networks and updates run: "auto" (cuda if torch sees a GPU), "cpu", "cuda"."""
     threads: int = 1
