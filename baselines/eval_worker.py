@@ -173,6 +173,8 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
         return keep_going
 
     def _evaluate(self) -> None:
+        if self.num_timesteps >= self.model._total_timesteps:
+            return  # the last step's evaluation is replaced by the final one: do not wait for it
         # On the CPU whatever the device: the worker evaluates there.
         state = {k: v.detach().cpu().clone() for k, v in self.model.actor.state_dict().items()}
         self.worker.submit((self.num_timesteps, self.low_level_steps()), state)
