@@ -18,6 +18,7 @@ development machine, about 1.5 hours per 150,000-step run (docs/results.md).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -59,7 +60,8 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 def train(config: FlatHerConfig) -> dict[str, Any]:
     """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
     config = run.resumed_config(config)
-    return sac_her.train(config, lambda **kw: make_env(config, **kw))
+    # A partial, not a lambda: the evaluation process gets the factory pickled.
+    return sac_her.train(config, functools.partial(make_env, config))
 
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatHerConfig:
@@ -82,7 +84,7 @@ def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(FlatHerConfig, description=__doc__)
     config = run.resumed_config(config)
-    sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
+    sac_her.run_cli(config, functools.partial(make_env, config))
 
 
 if __name__ == "__main__":

@@ -57,7 +57,9 @@ from baselines.evaluation import (
 )
 from baselines.method import Budget, Method
 from baselines.play import load_sb3_model
+from baselines.progress import TrainingProgress
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from primitives.precision import resolve_device
 
 
 @dataclasses.dataclass
@@ -115,9 +117,14 @@ class FlatMarlConfig:
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
     progress_bar: bool = True
-    """show SB3's progress bar"""
+    """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
+    after each evaluation when stdout is not a terminal (a log file)"""
+    log_every_s: float = 60.0
+    """seconds between plain progress lines when stdout is not a terminal"""
     torch_threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
+    device: Literal["auto", "cpu", "cuda"] = "auto"
+    """where the networks run: auto = cuda if torch sees a GPU, else cpu"""
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
@@ -139,6 +146,10 @@ class FlatMarlConfig:
             raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
         if self.resume is not None and self.eval is not None:
             raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
+        if not self.log_every_s > 0:
+            raise ValueError(f"log_every_s must be positive, got {self.log_every_s}")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
 
     @property
     def run_dir(self) -> Path:
@@ -220,7 +231,8 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
     common = dict(
         learning_rate=config.learning_rate, gamma=config.gamma, batch_size=config.batch_size,
         policy_kwargs={"net_arch": [config.net_width, config.net_width]},
-        tensorboard_log=str(config.run_dir / "tb"), seed=config.seed, device="cpu", verbose=0,
+        tensorboard_log=str(config.run_dir / "tb"), seed=config.seed,
+        device=resolve_device(config.device), verbose=0,
     )
     if config.algo == "ppo":
         return PPO("MlpPolicy", venv, n_steps=config.n_steps, n_epochs=config.n_epochs, **common)
@@ -243,7 +255,8 @@ def train(config: FlatMarlConfig) -> dict:
         model = build_model(config, venv)
     else:
         checkpoint = run.read_checkpoint(run_dir)
-        model = run.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv, device="cpu",
+        model = run.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv,
+                               device=resolve_device(config.device),
                                tensorboard_log=run_dir / "tb")
     # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
     callback = SuccessEvalCallback(
@@ -258,11 +271,18 @@ def train(config: FlatMarlConfig) -> dict:
     if checkpoint is not None:
         run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
                           recorder=recorder, monitor=venv, fresh_reset_seed=config.seed + model.num_timesteps)
+    # Counted in team steps, the unit of --timesteps: SB3's own bar counts agent transitions.
+    progress = TrainingProgress(
+        f"flat_marl ({config.algo})", total=config.timesteps, units_per_call=config.num_copies,
+        rows=callback.rows, row_step="low_level_steps", enabled=config.progress_bar,
+        log_every_s=config.log_every_s, done=model.num_timesteps // n_agents,
+    )
     start = time.perf_counter()
-    model.learn(config.timesteps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
-                progress_bar=config.progress_bar, tb_log_name=config.algo,
-                reset_num_timesteps=checkpoint is None)
+    model.learn(config.timesteps * n_agents - model.num_timesteps,
+                callback=[progress, callback, checkpointer], progress_bar=False,
+                tb_log_name=config.algo, reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
+    progress.close()
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
                title=f"flat_marl ({config.algo}) on {config.task}")

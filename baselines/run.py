@@ -356,6 +356,9 @@ class Checkpointer(BaseCallback):
             "rng": _rng_states(model),
             "curve_rows": copy.deepcopy(self.eval_callback.rows),
             "eval_calls": self.eval_callback.n_calls,
+            # Snapshots still being evaluated in a second process (`baselines.eval_worker`): the
+            # resumed run evaluates them again, so its curve is the uninterrupted run's.
+            "evaluations_in_flight": list(getattr(self.eval_callback, "in_flight", [])),
             "next_due": self.next_due,
             "monitor": None if self.monitor is None else {
                 "fields": copy.deepcopy({k: getattr(self.monitor, k)
@@ -522,6 +525,12 @@ def restore_state(model: BaseAlgorithm, checkpoint: Checkpoint, *, eval_callback
         monitor.t_start = time.time() - state["monitor"]["elapsed_s"]
     eval_callback.rows[:] = copy.deepcopy(state["curve_rows"])
     eval_callback.n_calls = state["eval_calls"]
+    in_flight = state.get("evaluations_in_flight", [])
+    if in_flight and not hasattr(eval_callback, "in_flight"):
+        raise RunError(f"{checkpoint.path}: its run evaluated in a second process, and "
+                       f"{len(in_flight)} evaluation(s) were in flight; resume it with eval_process on")
+    if in_flight:
+        eval_callback.in_flight[:] = in_flight
     checkpointer.next_due = state["next_due"]
     _set_rng_states(model, state["rng"])
 
