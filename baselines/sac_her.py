@@ -194,24 +194,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         model = build_model(config, env)
     else:
         checkpoint = run.read_checkpoint(run_dir)
-        model = run.load_model(SAC, checkpoint, env, device="cpu", tensorboard_log=run_dir / "tb")
-    callback = SuccessEvalCallback(
-        eval_env, eval_freq=config.eval_freq, episodes=config.eval_episodes,
-        steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
-        curve_path=run_dir / "curve.csv",
-    )
-    checkpointer = run.Checkpointer(
-        run_dir, every=config.eval_freq if config.checkpoint_every is None else config.checkpoint_every,
-        config=config, eval_callback=callback, recorder=recorder, monitor=env,
-    )
-    if checkpoint is not None:
-        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
-                          recorder=recorder, monitor=env)
-    start = time.perf_counter()
-    model.learn(config.timesteps - model.num_timesteps, callback=[callback, checkpointer],
-                progress_bar=config.progress_bar, tb_log_name="sac_her",
-                reset_num_timesteps=checkpoint is None)
-    model = build_model(config, env)
+        model = run.load_model(sac_class(config), checkpoint, env, device=resolve_device(config.device),
+                               tensorboard_log=run_dir / "tb")
     eval_kwargs = dict(
         eval_freq=config.eval_freq, episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
@@ -219,10 +203,19 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     )
     callback = (ConcurrentSuccessEvalCallback(eval_env, make_env=make_env, **eval_kwargs)
                 if config.eval_process else SuccessEvalCallback(eval_env, **eval_kwargs))
+    checkpointer = run.Checkpointer(
+        run_dir, every=config.eval_freq if config.checkpoint_every is None else config.checkpoint_every,
+        config=config, eval_callback=callback, recorder=recorder, monitor=env,
+    )
+    if checkpoint is not None:
+        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                          recorder=recorder, monitor=env)
     progress = TrainingProgress(config.method, total=config.timesteps, rows=callback.rows,
-                                enabled=config.progress_bar, log_every_s=config.log_every_s)
+                                enabled=config.progress_bar, log_every_s=config.log_every_s,
+                                done=model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.timesteps, callback=[progress, callback], progress_bar=False, tb_log_name="sac_her")
+    model.learn(config.timesteps - model.num_timesteps, callback=[progress, callback, checkpointer],
+                progress_bar=False, tb_log_name="sac_her", reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     progress.close()
     atomic_save(model, run_dir / "model.zip")

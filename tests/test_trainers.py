@@ -49,6 +49,10 @@ def test_hier_her_smoke(tmp_path):
     assert 0.0 <= float(rows[-1]["success_rate"]) <= float(rows[-1]["any_step_success_rate"]) <= 1.0
     assert json.loads((run / "summary.json").read_text())["env_steps"] == 300
     assert summary["final_eval"]["timesteps"] == 300
+    # One SAC update after each step past learning_starts (train_freq 1), in one learning loop of
+    # one model: a second loop would start a second tensorboard run.
+    assert summary["gradient_steps"] == 300 - config.learning_starts
+    assert sorted(path.name for path in (run / "tb").iterdir()) == ["sac_her_1"]
 
     video = tmp_path / "rollout.gif"
     evaluated = hier_her.evaluate_saved(
