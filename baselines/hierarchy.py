@@ -14,6 +14,10 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance; a planner that tries
   12 skills per choice by simulation reached 0.95 success at d = 10 (1.00 with the action scale
   below; ``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
+* **Object features**: a primitive whose ``observation`` is ``"proprioception+object"`` (an
+  object-aware arm primitive) gets, after the proprioception, the 6 features of the task's
+  ``pushed_object`` (the bar), computed from the task's state by
+  `coopskill_envs.robots.object_features.task_object_features`, the definition its skill env uses.
 * **Action scale**: every low-level action a primitive outputs is multiplied by a factor in
   (0, 1], by default the ``action_scale`` of the robot's spec (`coopskill_envs.robots.RobotSpec`):
   0.6 for the ant, 1.0 (none) for the arm. Measured with the shipped ant, skills switched every
@@ -51,6 +55,12 @@ from baselines.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.robots.object_features import (
+    OBJECT_FEATURES_SIZE,
+    OBJECT_OBSERVATION,
+    PROPRIOCEPTION,
+    task_object_features,
+)
 
 #: Skill vectors shorter than this are not normalised (their direction is undefined).
 _MIN_SKILL_NORM = 1e-6
@@ -125,6 +135,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
         }
         self.policies = self._resolve_primitives(primitives)
         self._groups = self._group_agents_by_policy()
+        self._group_objects = [self._object_robots(policy, agents) for policy, _, agents in self._groups]
         self._group_scales = [self._group_scale(agents) for _, _, agents in self._groups]
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
@@ -170,6 +181,13 @@ class SkillHierarchyEnv(TaskGoalEnv):
             for policy, idx in groups.values()
         ]
 
+    def _object_robots(self, policy: Any, agents: Sequence[str]) -> list | None:
+        """The robots whose object features a primitive needs (None: it sees proprioception only)."""
+        if getattr(policy, "observation", PROPRIOCEPTION) != OBJECT_OBSERVATION:
+            return None
+        robots = {robot.name: robot for robot in self.task.robots}
+        return [robots[a] for a in agents]
+
     def _group_scale(self, agents: Sequence[str]) -> float | None:
         """What the actions of agents sharing a primitive are multiplied by (None: nothing). One
         Python float: such agents are of one kind, and a float keeps the primitive's dtype."""
@@ -198,8 +216,17 @@ class SkillHierarchyEnv(TaskGoalEnv):
 
     def _act_one_step(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
         actions = {}
-        for (policy, indices, agents), scales in zip(self._groups, self._group_scales):
-            observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
+        for (policy, indices, agents), scales, objects in zip(
+            self._groups, self._group_scales, self._group_objects
+        ):
+            if objects is None:
+                observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
+            else:
+                observations = np.stack([
+                    np.concatenate((self._observations[r.name][: r.proprioception_size],
+                                    task_object_features(self.task, r)))
+                    for r in objects
+                ])
             z = np.stack([skills[i] for i in indices])
             low_level = policy(observations, z)
             if scales is not None:
@@ -223,10 +250,20 @@ def _check_fits(robot, policy) -> None:
     for attribute in ("skill_dim", "obs_size", "action_size"):
         if not hasattr(policy, attribute):
             raise PrimitiveMismatchError(f"agent {robot.name!r}: primitive {policy!r} has no {attribute}")
+    if getattr(policy, "observation", PROPRIOCEPTION) == OBJECT_OBSERVATION:
+        if not robot.spec.object_observation:
+            raise PrimitiveMismatchError(
+                f"agent {robot.name!r}: primitive observes an object, which robot kind "
+                f"{robot.kind!r} has none of (no object features in its spec)"
+            )
+        expected_obs += OBJECT_FEATURES_SIZE
     if policy.obs_size != expected_obs:
         raise PrimitiveMismatchError(
             f"agent {robot.name!r}: primitive expects observations of size {policy.obs_size}, "
-            f"the robot's proprioception has size {expected_obs} (a primitive of another robot?)"
+            f"the robot's proprioception has size {expected_obs}"
+            + (f" with the object's {OBJECT_FEATURES_SIZE} features"
+               if expected_obs != robot.proprioception_size else "")
+            + " (a primitive of another robot?)"
         )
     if policy.action_size != expected_action:
         raise PrimitiveMismatchError(

@@ -25,6 +25,9 @@ class TrainConfig:
     """Dimension D of the continuous skill z, drawn uniformly on the unit sphere S^(D-1); >= 2."""
     skill_input: str | None = None
     """What phi / the discriminator see; None = the env's default ("xy" ant, "box" arm)."""
+    observe_object: bool = False
+    """Give the policy the object's 6 features after the proprioception (the skill env's
+    ``observe_object``; robots whose spec has ``object_observation``, the arm)."""
     num_envs: int = 8
     """Episodes collected per epoch, one per env copy, each with its own z; >= 1."""
     episode_length: int = 200
@@ -101,6 +104,8 @@ class TrainConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        if self.observe_object and not ROBOTS[self.robot].object_observation:
+            raise ValueError(f"observe_object: the {self.robot}'s skill env has no object features")
         if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
             raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:

@@ -42,7 +42,8 @@ def evaluate(
     dim = policy.skill_dim if policy is not None else skill_dim
     skills = objectives.sample_skills(rng, rollouts, dim)
     seeds = rng.integers(0, 2**31, rollouts)
-    envs = [make_env(spec, None if policy is None else policy.skill_input)
+    envs = [make_env(spec, None if policy is None else policy.skill_input,
+                     policy is not None and policy.observes_object)
             for _ in range(min(parallel, rollouts))]
     act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
     start = time.perf_counter()

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint
 from primitives.checkpoint import POLICY_FORMAT, CheckpointError
 from primitives.networks import TanhGaussianPolicy
@@ -29,6 +30,9 @@ class SkillPolicy:
 
     Attributes:
         robot, algo, skill_dim, obs_size, action_size, skill_input: how it was trained.
+        observation: what its observation holds, ``"proprioception"`` or
+            ``"proprioception+object"`` (then ``obs_size`` counts the object's features, see
+            `coopskill_envs.robots.object_features`).
         trained: epochs, env steps, updates, wall time and seed of the training run.
     """
 
@@ -39,6 +43,8 @@ class SkillPolicy:
         self.obs_size: int = int(state["obs_size"])
         self.action_size: int = int(state["action_size"])
         self.skill_input: str | None = state["skill_input"]
+        # Files written before object-aware primitives existed see the proprioception only.
+        self.observation: str = state.get("observation", PROPRIOCEPTION)
         self.trained: dict = dict(state.get("trained", {}))
         self._net = TanhGaussianPolicy(
             self.obs_size + self.skill_dim, self.action_size, int(state["hidden_size"]),
@@ -71,6 +77,11 @@ class SkillPolicy:
             x = torch.from_numpy(np.concatenate((obs2, skill2), axis=1))
             action = self._net.deterministic(x).numpy()
         return action[0] if single else action
+
+    @property
+    def observes_object(self) -> bool:
+        """Whether its observation holds the object's features after the proprioception."""
+        return self.observation == OBJECT_OBSERVATION
 
     def __repr__(self) -> str:
         return (f"SkillPolicy(robot={self.robot!r}, algo={self.algo!r}, skill_dim={self.skill_dim}, "

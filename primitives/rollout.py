@@ -13,11 +13,16 @@ from primitives.robots import RobotSpec
 PolicyFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
-def make_env(spec: RobotSpec, skill_input: str | None = None) -> gymnasium.Env:
-    """The robot's skill env without Gymnasium's wrappers (the trainer keeps its own time limit)."""
+def make_env(
+    spec: RobotSpec, skill_input: str | None = None, observe_object: bool = False
+) -> gymnasium.Env:
+    """The robot's skill env without Gymnasium's wrappers (the trainer keeps its own time limit);
+    with ``observe_object``, its observation also holds the object's features."""
     import coopskill_envs  # noqa: F401  (registers the skill envs)
 
     kwargs = {} if skill_input is None else {"skill_input": skill_input}
+    if observe_object:
+        kwargs["observe_object"] = True
     return gymnasium.make(spec.skill_env_id, **kwargs).unwrapped
 
 

@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.checkpoint import CHECKPOINT_FORMAT, POLICY_FORMAT, CheckpointError
@@ -57,7 +58,8 @@ class Trainer:
         config.validate()
         self.config = config
         self.spec = robot_spec(config.robot)
-        self.envs = [make_env(self.spec, config.skill_input) for _ in range(config.num_envs)]
+        self.envs = [make_env(self.spec, config.skill_input, config.observe_object)
+                     for _ in range(config.num_envs)]
         env = self.envs[0]
         self.obs_size = env.observation_space.shape[0]
         self.action_size = env.action_space.shape[0]
@@ -154,7 +156,8 @@ class Trainer:
         seeds = rng.integers(0, 2**31, EVAL_ROLLOUTS)
         torch.set_num_threads(1)
         if self._eval_envs is None:  # made on first use: most unit-test runs never evaluate
-            self._eval_envs = [make_env(self.spec, self.config.skill_input) for _ in range(16)]
+            self._eval_envs = [make_env(self.spec, self.config.skill_input,
+                                        self.config.observe_object) for _ in range(16)]
 
         def policy(obs: np.ndarray, z: np.ndarray) -> np.ndarray:
             x = torch.as_tensor(obs, dtype=torch.float32)
@@ -294,6 +297,7 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
         "format": POLICY_FORMAT,
         "robot": cfg.robot, "algo": cfg.algo, "skill_dim": cfg.skill_dim,
         "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
+        "observation": OBJECT_OBSERVATION if cfg.observe_object else PROPRIOCEPTION,
         "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
         "hidden_layers": cfg.hidden_layers,
         "policy": {k: v.detach().clone() for k, v in trainer.agent.policy.state_dict().items()},

@@ -215,3 +215,31 @@ def test_every_task_builds_with_its_robots_shipped_primitives(task):
     _, reward, _, _, info = env.step(env.action_space.sample())
     assert info["low_level_steps"] == 2 and reward in (0.0, 1.0)
     env.close()
+
+
+def test_object_aware_primitive_gets_the_bars_features():
+    """A primitive that declares the object observation gets proprioception + the bar's 6
+    features (task_object_features, the skill env's definition); a plain one, 6 numbers."""
+    from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, task_object_features
+
+    class Recording(LinearPrimitive):
+        observation = OBJECT_OBSERVATION
+
+        def __call__(self, observation, z):
+            seen.append(np.array(observation))
+            return super().__call__(observation, z)
+
+    seen = []
+    env = make("two_manipulator_bar_push_v0", skill_interval=1,
+               primitives=Recording(robot="arm", obs_size=12, action_size=3))
+    task = env.task
+    env.reset(seed=0)
+    expected = [np.concatenate((task.robots[i].proprioception(task.data),
+                                task_object_features(task, task.robots[i]))) for i in range(2)]
+    env.step(env.action_space.sample())
+    np.testing.assert_array_equal(seen[0], np.stack(expected))
+    with pytest.raises(PrimitiveMismatchError, match="size 12.*with the object's 6 features"):
+        make("two_manipulator_bar_push_v0",
+             primitives=Recording(robot="arm", obs_size=12 - 1, action_size=3))
+    with pytest.raises(PrimitiveMismatchError, match="observes an object, which robot kind 'ant'"):
+        make(primitives=Recording(robot="ant", obs_size=33))

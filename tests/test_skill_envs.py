@@ -172,3 +172,60 @@ def test_arm_observation_is_the_task_proprioception():
         task_obs, *_ = task.step({a: rng.uniform(-1, 1, 3) for a in task.agents})
     for i, agent in enumerate(task.possible_agents):
         np.testing.assert_array_equal(task_obs[agent][:6], task.robots[i].proprioception(task.data))
+
+
+def test_arm_object_observation_layout():
+    """With observe_object the observation is the proprioception, then the box's point nearest
+    to the grip site minus the grip site, then that point's velocity (base frame = world here)."""
+    from coopskill_envs.skill_envs import ArmSkillEnv
+
+    env = ArmSkillEnv(observe_object=True)
+    assert env.observation_space.shape == (12,)
+    obs, info = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs[:6], env.robot.proprioception(env.data))
+    box, grip = info["box_pos"], info["grip_pos"]
+    nearest = np.clip(grip, box - 0.025, box + 0.025)  # the box starts axis-aligned
+    np.testing.assert_allclose(obs[6:9], nearest - grip, atol=1e-6)
+    np.testing.assert_allclose(obs[9:], 0.0, atol=1e-9)  # at rest
+    for _ in range(8):
+        obs, *_ = env.step(np.array([1.0, 0.0, 0.0]))
+    assert obs[9] > 0.1, f"pushing +x: the box's nearest point must move +x, got {obs[9:]}"
+    # The fingers (about 2 cm thick) touch the box: its nearest point is that close to the grip site.
+    assert np.linalg.norm(obs[6:9]) < 0.04, f"pushing, the gripper touches the box: {obs[6:9]}"
+
+
+def test_nearest_point_on_a_turned_box():
+    from coopskill_envs.robots.object_features import nearest_point_on_box
+
+    turn = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
+    center, half = np.array([1.0, 2.0, 0.5]), np.array([0.4, 0.025, 0.025])  # long along world y
+    np.testing.assert_allclose(nearest_point_on_box(center, turn, half, [1.3, 2.1, 0.6]),
+                               [1.025, 2.1, 0.525])
+    np.testing.assert_allclose(nearest_point_on_box(center, turn, half, [0.9, 3.0, 0.5]),
+                               [0.975, 2.4, 0.5])
+    inside = np.array([1.01, 1.9, 0.49])
+    np.testing.assert_allclose(nearest_point_on_box(center, turn, half, inside), inside)
+
+
+def test_bar_object_features_match_the_definition():
+    """two_manipulator_bar_push gives each arm the bar's nearest point and velocity as the skill
+    env defines them, checked on a constructed bar pose and velocity by hand."""
+    from coopskill_envs import two_manipulator_bar_push_v0
+    from coopskill_envs.robots.object_features import task_object_features
+
+    task = two_manipulator_bar_push_v0.parallel_env()
+    task.reset(seed=0, options={"bar": (0.6, 0.05, np.pi / 2)})  # long axis along world y
+    bar = task.data.qpos[task._bar_qpos][:3].copy()
+    v, w = np.array([0.2, -0.1, 0.0]), 0.5
+    task.data.qvel[task._bar_qvel] = [*v, 0.0, 0.0, w]  # the bar's own z is the world's z
+    mujoco.mj_forward(task.model, task.data)
+    half = np.array([0.025, 0.4, 0.025])  # world axes
+    for robot in task.robots:
+        grip = robot.grip_position(task.data).copy()
+        nearest = np.clip(grip, bar - half, bar + half)
+        r = nearest - bar
+        features = task_object_features(task, robot)
+        np.testing.assert_allclose(features[:3], nearest - grip, atol=1e-9)  # base yaw 0
+        np.testing.assert_allclose(features[3:], v + np.array([-w * r[1], w * r[0], 0.0]), atol=1e-9)
+    assert abs(task_object_features(task, task.robots[0])[1]) > 0.0  # arm_0 is past the bar's end

@@ -95,6 +95,7 @@ SPEC = RobotSpec(
     coverage_cell=0.1,
     coverage_label="box x-y",
     primitives={"metra": "arm.pt"},
+    object_observation=True,
 )
 
 _FROZEN_JOINTS = (
@@ -350,3 +351,7 @@ class Fetch(Robot):
     def to_world_direction(self, base_vector: np.ndarray) -> np.ndarray:
         """A base-frame vector turned into the world frame."""
         return self._to_world @ np.asarray(base_vector, dtype=np.float64)
+
+    def to_base_direction(self, world_vector: np.ndarray) -> np.ndarray:
+        """A world-frame vector turned into the base frame (the inverse of :meth:`to_world_direction`)."""
+        return np.asarray(world_vector, dtype=np.float64) @ self._to_world

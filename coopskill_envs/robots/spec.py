@@ -32,12 +32,16 @@ class RobotSpec:
     coverage_label: str
     """What is binned, for plots and logs (``"torso x-y"``)."""
     primitives: Mapping[str, str]
-    """Shipped primitives: skill objective (``"metra"``, ``"diayn"``) -> weight file name in
-    ``primitives/weights``. The first is the default, ``primitives.load(kind)``; may be empty."""
+    """Shipped primitives: skill objective (``"metra"``, ``"diayn"``), with ``"_object"`` after it
+    for one that also observes the object, -> weight file name in ``primitives/weights``. The
+    first is the default, ``primitives.load(kind)``; may be empty."""
     flip_key: str | None = None
     """``info`` entry of the skill env that is true when the robot has fallen over (None: it cannot)."""
     action_scale: float = 1.0
     """Factor in (0, 1] on the primitive's actions in the skill hierarchy when none is given."""
+    object_observation: bool = False
+    """The skill env takes ``observe_object=True``: the object's features after the
+    proprioception (`coopskill_envs.robots.object_features`)."""
 
     def __post_init__(self) -> None:
         if not 0.0 < self.action_scale <= 1.0:

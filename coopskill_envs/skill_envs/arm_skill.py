@@ -16,8 +16,21 @@ shape or a non-finite value raises ``ValueError``.
 ## Observation space
 ``Box(-inf, inf, (6,), float64)``: exactly ``Fetch.proprioception`` (grip-site position and
 velocity in the base frame), the first 6 entries of an arm's per-agent observation in the
-manipulator tasks. The box is deliberately *not* observed: the manipulator tasks' per-agent
-observation starts with the proprioception only, and a primitive must act unchanged there.
+manipulator tasks. The box is *not* observed by default: the manipulator tasks' per-agent
+observation starts with the proprioception only, and such a primitive acts unchanged there.
+
+With ``observe_object=True``: ``Box(-inf, inf, (12,), float64)``, the proprioception, then the
+6 object features of :func:`coopskill_envs.robots.object_features.object_features` for the box:
+
+| index | quantity | unit |
+|---|---|---|
+| 0-5 | ``Fetch.proprioception`` | m, m/s |
+| 6-8 | the box's point nearest to the grip site minus the grip site, base frame | m |
+| 9-11 | that point's velocity, base frame | m/s |
+
+The manipulator tasks do not carry these numbers in their observation; the skill hierarchy
+(`baselines.hierarchy`) computes them for the bar with the same function, so that a primitive
+learnt here acts on the bar's nearest point unchanged.
 
 ## Skill input
 ``skill_input="box"`` (default): the box's x-y in the base frame, metres, ``(2,)``
@@ -56,6 +69,7 @@ Truncated at once if the physics becomes unstable (``info["physics_unstable"]``)
 argument              default      meaning
 ===================== ============ =========================================================
 ``skill_input``       "box"        what skill discovery sees: "box", "objects" or "gripper"
+``observe_object``    False        add the box's features to the observation (see above)
 ``box_offset``        (0.1, 0.0)   box start relative to the home grip point, base x-y, m
 ``box_noise``         0.03         half-width of the uniform noise on the box start, m
 ``start_height``      (0.46, 0.5)  range of the gripper-link start height, base frame, m
@@ -64,7 +78,7 @@ argument              default      meaning
 ===================== ============ =========================================================
 
 ## Version history
-* v0: first release.
+* v0: first release; ``observe_object`` added later (its default leaves the env as it was).
 """
 
 from __future__ import annotations
@@ -72,6 +86,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
+import gymnasium
 import mujoco
 import numpy as np
 
@@ -87,6 +102,7 @@ from coopskill_envs.robots.fetch import (
     Fetch,
     fetch_table_layout,
 )
+from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
 from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
 
 #: Half-size of the box (FetchPush's block), metres; its mass, kg.
@@ -109,6 +125,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
         self,
         *,
         skill_input: str = "box",
+        observe_object: bool = False,
         box_offset: Sequence[float] = (0.1, 0.0),
         box_noise: float = 0.03,
         start_height: Sequence[float] = (0.46, 0.50),
@@ -152,8 +169,14 @@ class ArmSkillEnv(SingleRobotSkillEnv):
             robot=robot, scene=scene, skill_input_size=size, frame_skip=FETCH_FRAME_SKIP,
             render_mode=render_mode, width=width, height=height,
         )
+        self.observe_object = bool(observe_object)
+        if self.observe_object:
+            self.observation_space = gymnasium.spaces.Box(
+                -np.inf, np.inf, (robot.proprioception_size + OBJECT_FEATURES_SIZE,), np.float64
+            )
 
     def _bind_task(self) -> None:
+        self._box_body = self.model.body("box").id
         joint = self.model.joint("box_joint")
         self._box_qpos = slice(int(joint.qposadr[0]), int(joint.qposadr[0]) + 7)
         self._box_qvel = slice(int(joint.dofadr[0]), int(joint.dofadr[0]) + 6)
@@ -169,6 +192,16 @@ class ArmSkillEnv(SingleRobotSkillEnv):
         self.data.mocap_pos[mocap, 2] = rng.uniform(*self.start_height)
         mujoco.mj_step(self.model, self.data, nstep=_SETTLE_STEPS)
         self.data.qvel[self._box_qvel] = 0.0
+
+    def _observation(self) -> np.ndarray:
+        proprioception = self.robot.proprioception(self.data)
+        if not self.observe_object:
+            return proprioception
+        return np.concatenate((proprioception, self.object_features()))
+
+    def object_features(self) -> np.ndarray:
+        """The box's 6 features (observation entries 6-11 with ``observe_object``), a new array."""
+        return object_features(self.robot, self.model, self.data, self._box_body)
 
     def box_position(self) -> np.ndarray:
         """World x-y-z of the box centre, metres (a new array)."""

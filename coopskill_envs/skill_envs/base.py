@@ -98,6 +98,11 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         """Diagnostics added to ``info``."""
         return {}
 
+    def _observation(self) -> np.ndarray:
+        """The policy's observation: the proprioception, unless a subclass adds to it (and sets
+        :attr:`observation_space` to match)."""
+        return self.robot.proprioception(self.data)
+
     # --- Gymnasium API -----------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -110,7 +115,7 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         self._warning_counts = self._instability_warning_count()
         if self.render_mode == "human":
             self.render()
-        return self.robot.proprioception(self.data), self._info(physics_unstable=False)
+        return self._observation(), self._info(physics_unstable=False)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         action = np.asarray(action, dtype=np.float64)
@@ -131,7 +136,7 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         self._warning_counts = warnings
         if self.render_mode == "human":
             self.render()
-        obs = self.robot.proprioception(self.data)
+        obs = self._observation()
         return obs, 0.0, False, physics_unstable, self._info(physics_unstable=physics_unstable)
 
     def render(self) -> np.ndarray | None:

@@ -218,6 +218,9 @@ class BarPushEnv(MultiRobotEnv):
         **base_kwargs: the :class:`MultiRobotEnv` arguments.
     """
 
+    #: The body an object-aware arm primitive observes (`coopskill_envs.robots.object_features`).
+    pushed_object = "bar"
+
     def __init__(
         self,
         *,
