@@ -296,6 +296,20 @@ def test_fine_tune_starts_from_the_checkpoint_with_new_settings(tmp_path):
         Trainer.fine_tune_from(checkpoint, hidden_size=8, run_dir=str(tmp_path / "wide"))
 
 
+def test_object_aware_arm_training_records_its_observation(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, robot="arm", observe_object=True, epochs=1))
+    assert trainer.obs_size == 12
+    trainer.run(progress=False)
+    policy = primitives.load(trainer.run_dir / "policy.pt")
+    assert (policy.obs_size, policy.observation, policy.observes_object) == (
+        12, "proprioception+object", True)
+    obs, _ = trainer.envs[0].reset(seed=0)
+    assert policy(obs, np.array([1.0, 0.0])).shape == (3,)
+    assert not primitives.load("arm").observes_object  # files from before: proprioception only
+    with pytest.raises(ValueError, match="observe_object: the ant's skill env"):
+        TrainConfig(robot="ant", observe_object=True).validate()
+
+
 # --- the shipped primitives -------------------------------------------------------------------
 def _displacements(robot: str, env_id: str, key: str, skills: np.ndarray, steps: int) -> np.ndarray:
     policy = primitives.load(robot)
