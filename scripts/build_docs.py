@@ -86,6 +86,8 @@ def doc_images() -> list[DocImage]:
         "ant_diayn.png": ("--robot", "ant", "--policy", "primitives/weights/ant_diayn.pt"),
         "arm_metra.png": ("--robot", "arm", "--steps", "100"),
         "arm_random.png": ("--robot", "arm", "--policy", "random", "--steps", "100"),
+        "arm_object.png": ("--robot", "arm", "--policy", "primitives/weights/arm_object.pt", "--steps", "100",
+                           "--title", "arm METRA, object-aware (arm_object)"),
     }
     images.extend(
         DocImage(name, "skills", ("-m", "primitives.evaluate", *args, "--plot", f"{{out}}/{name}"))

@@ -243,3 +243,12 @@ def test_object_aware_primitive_gets_the_bars_features():
              primitives=Recording(robot="arm", obs_size=12 - 1, action_size=3))
     with pytest.raises(PrimitiveMismatchError, match="observes an object, which robot kind 'ant'"):
         make(primitives=Recording(robot="ant", obs_size=33))
+
+
+def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():
+    env = SkillHierarchyEnv("two_manipulator_bar_push_v0", primitives="arm_object", skill_interval=2)
+    assert all(policy.observes_object for policy in env.policies.values())
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(env.action_space.sample())
+    assert info["low_level_steps"] == 2 and reward in (0.0, 1.0)
+    env.close()

@@ -351,3 +351,23 @@ def test_shipped_arm_skills_move_the_box():
     # Different skills leave the gripper in clearly different places.
     spread = np.linalg.norm(grip_moves[:, None] - grip_moves[None], axis=-1).max()
     assert spread > 0.1, f"gripper end points within {spread:.3f} m of each other"
+
+
+def test_shipped_object_aware_arm_skills_push_the_box_different_ways():
+    policy = primitives.load("arm_object")
+    assert policy.observes_object and policy.obs_size == 12
+    env = gymnasium.make("coopskill/ArmSkill-v0", observe_object=True).unwrapped
+    moves = []
+    for i, z in enumerate(_directions(8)):
+        obs, info = env.reset(seed=100 + i)
+        start = info["box_xy"].copy()
+        for _ in range(100):
+            obs, _, _, _, info = env.step(policy(obs, z))
+        moves.append(info["box_xy"] - start)
+    moves = np.array(moves)
+    pushed = moves[np.linalg.norm(moves, axis=1) > 0.15]
+    assert len(pushed) >= 5, f"fewer than 5 of 8 skills push the box 15 cm: {moves}"
+    # Skills fan out: the box goes left and right of the arm, directions over 90 degrees apart.
+    assert pushed[:, 1].max() > 0.1 and pushed[:, 1].min() < -0.1, f"box moves {moves}"
+    unit = pushed / np.linalg.norm(pushed, axis=1, keepdims=True)
+    assert (unit @ unit.T).min() < 0.0, f"box moves within 90 degrees of each other: {moves}"

@@ -9,6 +9,7 @@ import coopskill_envs
 from coopskill_envs.robots import Robot, RobotSpec, robot_spec, robot_specs
 from coopskill_envs.robots.ant import Ant
 from coopskill_envs.robots.fetch import Fetch
+from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE
 from coopskill_envs.skill_envs import SKILL_ENVS
 
 SPECS = robot_specs()
@@ -52,8 +53,11 @@ def test_the_shipped_primitives_are_the_specs(kind):
     assert spec.primitives, f"{kind}: no primitive shipped"
     for objective, file in spec.primitives.items():
         policy = primitives.load(weights_dir() / file)
-        assert (policy.robot, policy.algo) == (kind, objective)
-        assert (policy.obs_size, policy.action_size) == (robot.proprioception_size, robot.action_size)
+        observes = objective.endswith("_object")  # also sees the object (object_features)
+        assert (policy.robot, policy.algo) == (kind, objective.removesuffix("_object"))
+        assert policy.observes_object == observes and (not observes or spec.object_observation)
+        obs_size = robot.proprioception_size + (OBJECT_FEATURES_SIZE if observes else 0)
+        assert (policy.obs_size, policy.action_size) == (obs_size, robot.action_size)
         assert shipped_primitive(kind, objective) == weights_dir() / file
     default = primitives.load(kind)
     assert default.algo == next(iter(spec.primitives))

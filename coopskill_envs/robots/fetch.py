@@ -94,7 +94,9 @@ SPEC = RobotSpec(
     coverage_key="box_xy",
     coverage_cell=0.1,
     coverage_label="box x-y",
-    primitives={"metra": "arm.pt"},
+    # "metra_object" also observes the box (coopskill_envs.robots.object_features); the default
+    # stays the proprioceptive one, which other results were measured with.
+    primitives={"metra": "arm.pt", "metra_object": "arm_object.pt"},
     object_observation=True,
 )
 
