@@ -1,7 +1,8 @@
 """Single-robot, reward-free envs in which each robot's skill primitives are learnt.
 
 Each is a `gymnasium.Env` whose observation is exactly its robot's proprioception (the first part
-of that robot's per-agent observation in the multi-agent tasks) and which says what skill
+of that robot's per-agent observation in the multi-agent tasks; the arm's env can append its box's
+features, ``observe_object=True``, see `coopskill_envs.robots.object_features`) and which says what skill
 discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Their ids, entry
 points and time limits are read from the robot specs (`coopskill_envs.robots.robot_specs`).
 """
