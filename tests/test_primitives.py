@@ -296,6 +296,20 @@ def test_fine_tune_starts_from_the_checkpoint_with_new_settings(tmp_path):
         Trainer.fine_tune_from(checkpoint, hidden_size=8, run_dir=str(tmp_path / "wide"))
 
 
+def test_object_aware_arm_training_records_its_observation(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, robot="arm", observe_object=True, epochs=1))
+    assert trainer.obs_size == 12
+    trainer.run(progress=False)
+    policy = primitives.load(trainer.run_dir / "policy.pt")
+    assert (policy.obs_size, policy.observation, policy.observes_object) == (
+        12, "proprioception+object", True)
+    obs, _ = trainer.envs[0].reset(seed=0)
+    assert policy(obs, np.array([1.0, 0.0])).shape == (3,)
+    assert not primitives.load("arm").observes_object  # files from before: proprioception only
+    with pytest.raises(ValueError, match="observe_object: the ant's skill env"):
+        TrainConfig(robot="ant", observe_object=True).validate()
+
+
 # --- the shipped primitives -------------------------------------------------------------------
 def _displacements(robot: str, env_id: str, key: str, skills: np.ndarray, steps: int) -> np.ndarray:
     policy = primitives.load(robot)
@@ -337,3 +351,23 @@ def test_shipped_arm_skills_move_the_box():
     # Different skills leave the gripper in clearly different places.
     spread = np.linalg.norm(grip_moves[:, None] - grip_moves[None], axis=-1).max()
     assert spread > 0.1, f"gripper end points within {spread:.3f} m of each other"
+
+
+def test_shipped_object_aware_arm_skills_push_the_box_different_ways():
+    policy = primitives.load("arm_object")
+    assert policy.observes_object and policy.obs_size == 12
+    env = gymnasium.make("coopskill/ArmSkill-v0", observe_object=True).unwrapped
+    moves = []
+    for i, z in enumerate(_directions(8)):
+        obs, info = env.reset(seed=100 + i)
+        start = info["box_xy"].copy()
+        for _ in range(100):
+            obs, _, _, _, info = env.step(policy(obs, z))
+        moves.append(info["box_xy"] - start)
+    moves = np.array(moves)
+    pushed = moves[np.linalg.norm(moves, axis=1) > 0.15]
+    assert len(pushed) >= 5, f"fewer than 5 of 8 skills push the box 15 cm: {moves}"
+    # Skills fan out: the box goes left and right of the arm, directions over 90 degrees apart.
+    assert pushed[:, 1].max() > 0.1 and pushed[:, 1].min() < -0.1, f"box moves {moves}"
+    unit = pushed / np.linalg.norm(pushed, axis=1, keepdims=True)
+    assert (unit @ unit.T).min() < 0.0, f"box moves within 90 degrees of each other: {moves}"

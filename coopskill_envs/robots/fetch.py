@@ -95,7 +95,10 @@ SPEC = RobotSpec(
     coverage_key="box_xy",
     coverage_cell=0.1,
     coverage_label="box x-y",
-    primitives={"metra": "arm.pt"},
+    # "metra_object" also observes the box (coopskill_envs.robots.object_features); the default
+    # stays the proprioceptive one, which other results were measured with.
+    primitives={"metra": "arm.pt", "metra_object": "arm_object.pt"},
+    object_observation=True,
 )
 
 _FROZEN_JOINTS = (
@@ -379,3 +382,7 @@ class Fetch(Robot):
     def to_world_direction(self, base_vector: np.ndarray) -> np.ndarray:
         """A base-frame vector turned into the world frame."""
         return self._to_world @ np.asarray(base_vector, dtype=np.float64)
+
+    def to_base_direction(self, world_vector: np.ndarray) -> np.ndarray:
+        """A world-frame vector turned into the base frame (the inverse of :meth:`to_world_direction`)."""
+        return np.asarray(world_vector, dtype=np.float64) @ self._to_world
