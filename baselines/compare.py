@@ -1,6 +1,6 @@
 """Run every method on every task under one low-level step budget; write the table and the plot.
 
-    python -m baselines.compare --tasks two_ant_reach_v0 --seeds 0 1 2 --low-level-steps 150000
+    python -m baselines.compare --tasks two_ant_reach_v0 --seeds 0 1 2 --env-steps 150000
 
 Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitives),
 ``hier_her_diayn`` (the same over the shipped DIAYN primitives; skipped on tasks whose robots have
@@ -20,6 +20,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import sys
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,7 @@ import tyro
 from baselines import flat_her, flat_marl, hier_her, hier_her_diayn, random_skills
 from baselines import run as run_layer
 from baselines.method import Budget, Method
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 #: The methods, by name: each module's `METHOD` (`baselines.method`). A new method is added here.
 METHODS: dict[str, Method] = {
@@ -50,7 +51,7 @@ class CompareConfig:
     """methods to run (see the module docstring)"""
     seeds: tuple[int, ...] = (0, 1, 2)
     """training seeds per method and task"""
-    low_level_steps: int = 150_000
+    env_steps: int = 150_000
     """training budget of every method, in low-level task steps"""
     skill_interval: int = 10
     """skill interval of the hierarchical methods"""
@@ -71,12 +72,12 @@ class CompareConfig:
         unknown = sorted(set(self.methods) - set(METHODS))
         if unknown:
             raise ValueError(f"unknown methods {unknown}, expected some of {list(METHODS)}")
-        if self.low_level_steps < self.skill_interval * self.evaluations:
-            raise ValueError("low_level_steps must allow at least one skill choice per evaluation")
+        if self.env_steps < self.skill_interval * self.evaluations:
+            raise ValueError("env_steps must allow at least one skill choice per evaluation")
 
     @property
     def budget(self) -> Budget:
-        return Budget(self.low_level_steps, self.skill_interval, self.evaluations, self.eval_episodes)
+        return Budget(self.env_steps, self.skill_interval, self.evaluations, self.eval_episodes)
 
 
 def _run_dir(config: CompareConfig, method: str, task: str, seed: int) -> Path:
@@ -121,7 +122,7 @@ def run(config: CompareConfig) -> dict[tuple[str, str], list[dict[str, Any]]]:
 
 def write_table(config: CompareConfig, results) -> None:
     lines = [
-        f"Budget: {config.low_level_steps:,} low-level steps per run; evaluation: "
+        f"Budget: {config.env_steps:,} low-level steps per run; evaluation: "
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
         "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end "
@@ -190,7 +191,8 @@ def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarr
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(CompareConfig, description=__doc__)
+        config = tyro.cli(CompareConfig, description=__doc__,
+                          args=rename_deprecated_flags(sys.argv[1:], {"--low-level-steps": "--env-steps"}))
     run(config)
 
 

@@ -1,12 +1,12 @@
 """SAC + HER on the joint low-level action, no skills: the flat baseline of the comparison.
 
-    python -m baselines.flat_her --task two_ant_reach_v0 --timesteps 150000
+    python -m baselines.flat_her --task two_ant_reach_v0 --env-steps 150000
     python -m baselines.flat_her --resume runs/flat_her/two_ant_reach_v0_s0   # after a kill
 
 The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/flat_her/``), but the
 policy outputs every robot's torques directly at every task step
 (`baselines.goal_env.JointActionGoalEnv`). For the same number of *low-level* env steps as a
-hierarchy run, pass ``--timesteps`` = hierarchy timesteps x skill_interval.
+hierarchy run, pass the same ``--env-steps`` (both count low-level task steps).
 
 By default it makes one gradient step every 10 task steps (``--train-freq 10``): at the same
 low-level budget that is as many updates as the hierarchy makes at ``skill_interval`` 10 (one per
@@ -18,6 +18,7 @@ development machine, about 1.5 hours per 150,000-step run (docs/results.md).
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -26,15 +27,13 @@ import tyro
 from baselines import run, sac_her
 from baselines.goal_env import JointActionGoalEnv
 from baselines.method import Budget, Method
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
 class FlatHerConfig(sac_her.SacHerConfig):
     """Settings of one flat SAC + HER run."""
 
-    timesteps: int = 150_000
-    """task steps to train"""
     eval_freq: int = 15_000
     """task steps between evaluations"""
     learning_starts: int = 10_000
@@ -65,10 +64,10 @@ def train(config: FlatHerConfig) -> dict[str, Any]:
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatHerConfig:
     """The comparison's run: the budget in task steps, one update per ``skill_interval`` of them
     (the hierarchy's update count), learning from the first finished episode on at the latest."""
-    steps = budget.low_level_steps
+    steps = budget.env_steps
     return FlatHerConfig(
-        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress_bar=False,
-        timesteps=steps, eval_freq=max(1, steps // budget.evaluations),
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
+        env_steps=steps, eval_freq=max(1, steps // budget.evaluations),
         learning_starts=min(10_000, max(steps // 10, budget.episode_steps(task) + 1)),
         train_freq=budget.skill_interval,
     )
@@ -80,7 +79,8 @@ METHOD = Method("flat_her", compare_config, train)
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(FlatHerConfig, description=__doc__)
+        config = tyro.cli(FlatHerConfig, description=__doc__,
+                          args=rename_deprecated_flags(sys.argv[1:], FlatHerConfig.RENAMED_FLAGS))
     config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 

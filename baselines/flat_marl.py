@@ -1,11 +1,11 @@
 """Flat multi-agent RL: one parameter-shared SB3 policy for every robot, on the raw task.
 
     python -m baselines.flat_marl                                  # PPO on two_ant_reach_v0
-    python -m baselines.flat_marl --task two_ant_reach_v0 --timesteps 150000 --algo sac
-    python -m baselines.flat_marl --vectorization batched --num-threads 2
+    python -m baselines.flat_marl --task two_ant_reach_v0 --env-steps 150000 --algo sac
+    python -m baselines.flat_marl --vectorization batched --step-threads 2
     python -m baselines.flat_marl --eval runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip
     python -m baselines.flat_marl --resume runs/flat_marl/two_ant_reach_v0_ppo_s0   # after a kill
-    python -m coopskill_envs.play --env two_ant_reach_v0 --policy MODEL --video out.mp4
+    python -m coopskill_envs.play --task two_ant_reach_v0 --policy MODEL --video out.mp4
 
 The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own
 observation every env step with the same network (parameter sharing), learning from the sparse
@@ -20,7 +20,7 @@ continues from it to the uninterrupted run's model, bit for bit (`baselines.run`
 ``--num-cpus`` > 0 the copies' episodes in progress, in SuperSuit's worker processes, restart
 there instead.
 
-``--timesteps`` is a budget in env steps of the team (each step moves every robot once), the unit
+``--env-steps`` is a budget in env steps of the team (each step moves every robot once), the unit
 of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
 under ``--out``: tensorboard logs, ``curve.csv`` (success rate vs env steps, deterministic
 evaluations on the fixed seeds of `baselines.evaluation`), ``curve.png``, ``model.zip`` and
@@ -31,9 +31,10 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 import time
 from pathlib import Path
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 import supersuit as ss
@@ -57,7 +58,12 @@ from baselines.evaluation import (
 )
 from baselines.method import Budget, Method
 from baselines.play import load_sb3_model
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import (
+    rename_deprecated_flags,
+    run_main,
+    usage_errors_on_one_line,
+    warn_deprecated,
+)
 
 
 @dataclasses.dataclass
@@ -70,16 +76,16 @@ class FlatMarlConfig:
     """SB3 algorithm of the shared policy"""
     seed: int = 0
     """seed of the networks, the exploration and the training episodes"""
-    timesteps: int = 150_000
-    """env steps of the team to train (each moves every robot once; hier_her's low-level steps)"""
+    env_steps: int = 150_000
+    """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 8
     """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
     vectorization: Literal["supersuit", "batched"] = "supersuit"
     """supersuit: concat_vec_envs_v1; batched: baselines.vector_sb3 (threads, one process)"""
     num_cpus: int = 0
     """supersuit: worker processes for the copies (0: all in this process)"""
-    num_threads: int = 1
-    """batched: threads that step the copies"""
+    step_threads: int = 1
+    """batched: threads that step the copies (--threads is torch's)"""
     max_cycles: int | None = None
     """override the task's episode length, env steps (None: the task's default)"""
     learning_rate: float = 3e-4
@@ -114,15 +120,29 @@ class FlatMarlConfig:
     """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
-    progress_bar: bool = True
+    progress: bool = True
     """show SB3's progress bar"""
-    torch_threads: int = 1
+    threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
+    timesteps: int | None = None
+    """deprecated alias of --env-steps (the same unit); goes in the next version"""
+
+    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
+    RENAMED_FLAGS: ClassVar[dict[str, str]] = {
+        "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
+        "--num-threads": "--step-threads",
+    }
+    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads",
+                                                 "num_threads": "step_threads"}
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
-        for name in ("timesteps", "num_copies", "num_threads", "batch_size", "net_width", "n_steps",
-                     "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "torch_threads"):
+        if self.timesteps is not None:
+            warn_deprecated("--timesteps", "--env-steps")
+            self.env_steps, self.timesteps = self.timesteps, None
+        for name in ("env_steps", "num_copies", "step_threads", "batch_size", "net_width", "n_steps",
+                     "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.num_cpus < 0 or self.learning_starts < 0:
@@ -195,7 +215,7 @@ def make_vec_env(config: FlatMarlConfig) -> VecEnv:
     if config.vectorization == "batched":
         from baselines.vector_sb3 import BatchedVecEnv
 
-        venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.num_threads,
+        venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.step_threads,
                              **config.task_kwargs)
         copies = list(venv.batch.envs)
     else:
@@ -232,7 +252,7 @@ def train(config: FlatMarlConfig) -> dict:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
     With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
     config = run.resumed_config(config)
-    torch.set_num_threads(config.torch_threads)
+    torch.set_num_threads(config.threads)
     run_dir = config.run_dir
     run.prepare_run_dir(run_dir, resuming=config.resume is not None)
     venv = make_vec_env(config)
@@ -259,8 +279,8 @@ def train(config: FlatMarlConfig) -> dict:
         run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
                           recorder=recorder, monitor=venv, fresh_reset_seed=config.seed + model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.timesteps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
-                progress_bar=config.progress_bar, tb_log_name=config.algo,
+    model.learn(config.env_steps * n_agents - model.num_timesteps, callback=[callback, checkpointer],
+                progress_bar=config.progress, tb_log_name=config.algo,
                 reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     atomic_save(model, run_dir / "model.zip")
@@ -304,10 +324,10 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlConfig:
     """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl``."""
-    steps = budget.low_level_steps
+    steps = budget.env_steps
     return FlatMarlConfig(
         task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out / "flat_marl",
-        progress_bar=False, timesteps=steps, eval_freq=max(1, steps // budget.evaluations),
+        progress=False, env_steps=steps, eval_freq=max(1, steps // budget.evaluations),
     )
 
 
@@ -317,7 +337,8 @@ METHOD = Method("flat_marl", compare_config, train)
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(FlatMarlConfig, description=__doc__)
+        config = tyro.cli(FlatMarlConfig, description=__doc__,
+                          args=rename_deprecated_flags(sys.argv[1:], FlatMarlConfig.RENAMED_FLAGS))
     config = run.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))

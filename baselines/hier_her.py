@@ -1,7 +1,7 @@
 """SAC + Hindsight Experience Replay over skills: the meta policy of the seed paper's Algorithm 2.
 
     python -m baselines.hier_her                          # two_ant_reach_v0, shipped primitives
-    python -m baselines.hier_her --task two_ant_reach_v0 --timesteps 30000 --seed 1
+    python -m baselines.hier_her --task two_ant_reach_v0 --env-steps 300000 --seed 1
     python -m baselines.hier_her --eval runs/hier_her/two_ant_reach_v0_s0/model.zip
     python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
@@ -17,6 +17,7 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 from __future__ import annotations
 
 import dataclasses
+import sys
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -25,7 +26,7 @@ import tyro
 from baselines import run, sac_her
 from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.method import Budget, Method
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -47,6 +48,10 @@ class HierHerConfig(sac_her.SacHerConfig):
         if self.skill_interval <= 0:
             raise ValueError(f"skill_interval must be positive, got {self.skill_interval}")
         check_action_scale(self.action_scale)
+
+    @property
+    def steps_per_trainer_step(self) -> int:
+        return self.skill_interval
 
 
 def make_env(
@@ -76,11 +81,11 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> HierHerConfig:
     """The comparison's run: the budget in skill choices, learning from the first finished episode
     on at the latest (HER samples only from finished episodes)."""
-    choices = budget.low_level_steps // budget.skill_interval
+    choices = budget.env_steps // budget.skill_interval
     episode = -(-budget.episode_steps(task) // budget.skill_interval)
     return HierHerConfig(
-        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress_bar=False,
-        timesteps=choices, skill_interval=budget.skill_interval,
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
+        env_steps=budget.env_steps, skill_interval=budget.skill_interval,
         eval_freq=max(1, choices // budget.evaluations),
         learning_starts=min(1_000, max(choices // 10, episode + 1)),
     )
@@ -92,7 +97,8 @@ METHOD = Method("hier_her", compare_config, train)
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(HierHerConfig, description=__doc__)
+        config = tyro.cli(HierHerConfig, description=__doc__,
+                          args=rename_deprecated_flags(sys.argv[1:], HierHerConfig.RENAMED_FLAGS))
     config = run.resumed_config(config)
     sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
 

@@ -21,7 +21,7 @@ import coopskill_envs
 class Budget:
     """What a comparison gives every method alike."""
 
-    low_level_steps: int
+    env_steps: int
     """training budget, low-level task steps"""
     skill_interval: int
     """low-level steps per skill choice of the hierarchical methods; the flat ones update as often"""

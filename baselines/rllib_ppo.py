@@ -29,6 +29,7 @@ RLlib checkpoint in ``checkpoint/``.
 from __future__ import annotations
 
 import dataclasses
+import sys
 import time
 from pathlib import Path
 
@@ -38,7 +39,7 @@ import tyro
 import coopskill_envs
 from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, write_curve
 from baselines.run import config_values, write_summary
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
 SHARED_POLICY = "shared"
@@ -53,14 +54,17 @@ class RllibPpoConfig:
     seed: int = 0
     """seed of the networks and the env runners"""
     iterations: int = 40
-    """training iterations (each samples train_batch_size env steps)"""
+    """training iterations (each samples train_batch_size env steps), RLlib's own budget unit"""
+    env_steps: int | None = None
+    """training budget, env steps of the team: sets iterations = ceil(env_steps / train_batch_size)
+    (None: --iterations)"""
     train_batch_size: int = 4_000
     """env steps of the team sampled per iteration (agent transitions: times the robots)"""
     minibatch_size: int = 500
     """env steps per PPO minibatch"""
     num_epochs: int = 10
     """PPO passes over each iteration's batch"""
-    lr: float = 3e-4
+    learning_rate: float = 3e-4
     """Adam learning rate"""
     gamma: float = 0.99
     """discount per env step"""
@@ -87,6 +91,11 @@ class RllibPpoConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        if self.env_steps is not None:
+            if self.env_steps <= 0 or self.train_batch_size <= 0:
+                raise ValueError(f"env_steps and train_batch_size must be positive, got {self.env_steps} "
+                                 f"and {self.train_batch_size}")
+            self.iterations = -(-self.env_steps // self.train_batch_size)
         for name in ("iterations", "train_batch_size", "minibatch_size", "num_epochs", "net_width",
                      "num_envs_per_env_runner", "eval_every", "eval_episodes"):
             if getattr(self, name) <= 0:
@@ -163,7 +172,7 @@ def build_algorithm(config: RllibPpoConfig):
                      num_envs_per_env_runner=config.num_envs_per_env_runner)
         .learners(num_learners=config.num_learners)
         .training(train_batch_size_per_learner=config.train_batch_size,
-                  minibatch_size=config.minibatch_size, num_epochs=config.num_epochs, lr=config.lr,
+                  minibatch_size=config.minibatch_size, num_epochs=config.num_epochs, lr=config.learning_rate,
                   gamma=config.gamma)
         .debugging(seed=config.seed)
     )
@@ -231,7 +240,8 @@ def train(config: RllibPpoConfig) -> dict:
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(RllibPpoConfig, description=__doc__)
+        config = tyro.cli(RllibPpoConfig, description=__doc__,
+                          args=rename_deprecated_flags(sys.argv[1:], {"--lr": "--learning-rate"}))
     summary = train(config)
     final = summary["final_eval"]
     print(

@@ -76,7 +76,7 @@ TEMP_MARK = ".tmp"
 #: Version of the layout of ``checkpoint.zip``.
 CHECKPOINT_FORMAT = "coopskill-baselines-checkpoint-1"
 #: Config fields that ``--resume`` takes from the command line instead of the checkpoint.
-RUNTIME_FIELDS = frozenset({"resume", "progress_bar"})
+RUNTIME_FIELDS = frozenset({"resume", "progress"})
 
 
 class RunError(ValueError):
@@ -459,12 +459,15 @@ def resumed_config(config: Any) -> Any:
 
     Flags given beside ``--resume`` must agree with the saved run: a field that differs from both
     its default and the saved value is a `RunError` (the run continues with its own settings).
-    ``progress_bar`` is taken from the command line.
+    ``progress`` is taken from the command line. A config saved before a field was renamed
+    (docs/index.md "Command-line vocabulary") is brought to the current names (`current_config`).
     """
     if config.resume is None:
         return config
     saved = read_checkpoint(config.resume).state["config"]
-    if type(saved) is not type(config):
+    if type(saved) is type(config):
+        saved = current_config(saved)
+    else:
         raise RunError(
             f"--resume {config.resume}: the checkpoint is of a {type(saved).__name__} run, "
             f"not {type(config).__name__}"
@@ -482,6 +485,32 @@ def resumed_config(config: Any) -> Any:
         raise RunError(f"--resume continues a run with its saved config; these flags differ: "
                        f"{'; '.join(conflicts)}")
     return dataclasses.replace(saved, **{name: getattr(config, name) for name in RUNTIME_FIELDS})
+
+
+def current_config(saved: Any) -> Any:
+    """A config unpickled from a checkpoint, rebuilt with the current field names.
+
+    Unpickling restores the saved attributes without calling ``__init__``, so a field renamed
+    since would read the class's default. The saved values are passed to the constructor under
+    their new names (the class's ``RENAMED_FIELDS``, old -> new); a deprecated field kept under its
+    old name (``timesteps``) is converted by ``__post_init__`` as a flag would be, without the
+    warning. A value the config no longer knows is a `RunError`.
+    """
+    import warnings
+
+    names = {f.name for f in dataclasses.fields(saved)}
+    values = dict(vars(saved))
+    if set(values) == names:
+        return saved
+    renamed = getattr(type(saved), "RENAMED_FIELDS", {})
+    values = {renamed.get(k, k): v for k, v in values.items()}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise RunError(f"the checkpoint's {type(saved).__name__} has fields {unknown} that this version "
+                       f"does not know; resume it with the version that wrote it")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        return type(saved)(**values)
 
 
 def load_model(algorithm: type[BaseAlgorithm], checkpoint: Checkpoint, env, *, device: str,

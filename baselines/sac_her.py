@@ -32,6 +32,7 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
+from coopskill_envs.core.cli import warn_deprecated
 
 
 @dataclasses.dataclass
@@ -42,8 +43,9 @@ class SacHerConfig:
     """task name, one of coopskill_envs.list_envs()"""
     seed: int = 0
     """seed of the networks, the exploration and the training episodes"""
-    timesteps: int = 15_000
-    """env steps to train (for the hierarchy: skill choices, each skill_interval task steps)"""
+    env_steps: int = 150_000
+    """training budget, low-level task steps (the hierarchy makes env_steps // skill_interval
+    skill choices)"""
     max_cycles: int | None = None
     """override the task's episode length, low-level task steps (None: the task's default)"""
     n_sampled_goal: int = 4
@@ -82,18 +84,33 @@ class SacHerConfig:
     """evaluate this saved model instead of training"""
     video: Path | None = None
     """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
-    progress_bar: bool = True
+    progress: bool = True
     """show SB3's progress bar"""
-    torch_threads: int = 1
+    threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
+    timesteps: int | None = None
+    """deprecated alias of --env-steps, in the trainer's steps (for the hierarchy: skill choices,
+    converted to env_steps = timesteps * skill_interval); goes in the next version"""
+
+    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
+    RENAMED_FLAGS: ClassVar[dict[str, str]] = {
+        "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
+    }
+    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads"}
 
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
-        for name in ("timesteps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
-                     "train_freq", "gradient_steps", "net_width", "torch_threads"):
+        if self.timesteps is not None:
+            unit = self.steps_per_trainer_step
+            warn_deprecated("--timesteps", "--env-steps",
+                            note=f" (x {unit}, the skill interval)" if unit > 1 else "")
+            self.env_steps, self.timesteps = self.timesteps * unit, None
+        for name in ("env_steps", "trainer_steps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
+                     "train_freq", "gradient_steps", "net_width", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
@@ -108,6 +125,16 @@ class SacHerConfig:
             raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
         if self.resume is not None and self.eval is not None:
             raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
+
+    @property
+    def steps_per_trainer_step(self) -> int:
+        """Low-level task steps per step of SAC (1; the hierarchy's: skill_interval)."""
+        return 1
+
+    @property
+    def trainer_steps(self) -> int:
+        """The budget in SAC's steps: ``env_steps // steps_per_trainer_step``."""
+        return self.env_steps // self.steps_per_trainer_step
 
     @property
     def run_dir(self) -> Path:
@@ -154,7 +181,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     With ``config.resume`` (a config from `baselines.run.resumed_config`) the run continues from
     the checkpoint in that folder; ``wall_time_s`` then counts this process's training only.
     """
-    torch.set_num_threads(config.torch_threads)
+    torch.set_num_threads(config.threads)
     run_dir = config.run_dir
     run.prepare_run_dir(run_dir, resuming=config.resume is not None)
     recorder = run.EpisodeRecorder(make_env())
@@ -181,15 +208,15 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
                           recorder=recorder, monitor=env)
     start = time.perf_counter()
-    model.learn(config.timesteps - model.num_timesteps, callback=[callback, checkpointer],
-                progress_bar=config.progress_bar, tb_log_name="sac_her",
+    model.learn(config.trainer_steps - model.num_timesteps, callback=[callback, checkpointer],
+                progress_bar=config.progress, tb_log_name="sac_her",
                 reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     atomic_save(model, run_dir / "model.zip")
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
-        "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
+        "trainer_steps": config.trainer_steps, "low_level_steps": config.trainer_steps * steps_per_action,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         "config": run.config_values(config),

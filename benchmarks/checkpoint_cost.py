@@ -77,8 +77,8 @@ def main() -> None:
 
     run.Checkpointer.save = timed_save
     with tempfile.TemporaryDirectory() as out:
-        config = config_class(timesteps=budget, learning_starts=budget, eval_episodes=1, progress_bar=False,
-                              out=Path(out))
+        config = config_class(env_steps=budget * config_class().steps_per_trainer_step,
+                              learning_starts=budget, eval_episodes=1, progress=False, out=Path(out))
         start = time.perf_counter()
         module.train(config)
         wall = time.perf_counter() - start

@@ -1,9 +1,9 @@
 """Watch a policy play a task: write a video, or a strip of frames side by side.
 
-    python -m coopskill_envs.play --env two_ant_reach_v0 --policy random --video out.mp4
+    python -m coopskill_envs.play --task two_ant_reach_v0 --policy random --video out.mp4
     python -m coopskill_envs.play --policy random --strip docs/images/two_ant_reach_strip.png
     python -m coopskill_envs.play --policy random --video long.mp4 --episodes 5 --render-preset fast
-    python -m baselines.play --env two_ant_bar_push_v0 --policy MODEL.zip --video out.mp4
+    python -m baselines.play --task two_ant_bar_push_v0 --policy MODEL.zip --video out.mp4
 
 ``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``) or ``zero``.
 A policy in code is any callable ``policy(observations) -> actions`` over the agents' dicts
@@ -21,13 +21,14 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
 import coopskill_envs
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
@@ -104,7 +105,8 @@ def main(
     parser = argparse.ArgumentParser(
         description=description or __doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
+    parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
+                        help="task name (--env: its deprecated alias)")
     parser.add_argument("--policy", default="random", help="'random', 'zero'"
                         + "".join(f" or a {suffix} file" for suffix in sorted(loaders or {})))
     parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")
@@ -118,7 +120,8 @@ def main(
     parser.add_argument("--width", type=int, default=480, help="frame width, pixels")
     parser.add_argument("--height", type=int, default=480, help="frame height, pixels")
     with usage_errors_on_one_line():
-        args = parser.parse_args(argv)
+        args = parser.parse_args(rename_deprecated_flags(sys.argv[1:] if argv is None else argv,
+                                                         {"--env": "--task"}))
         if args.video is None and args.strip is None:
             parser.error("give --video PATH and/or --strip PATH")
         if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
@@ -131,7 +134,7 @@ def main(
     env_kwargs = {"render_mode": "rgb_array", "width": args.width, "height": args.height}
     if args.max_cycles is not None:
         env_kwargs["max_cycles"] = args.max_cycles
-    env = coopskill_envs.load_env_module(args.env).parallel_env(**env_kwargs)
+    env = coopskill_envs.load_env_module(args.task).parallel_env(**env_kwargs)
     env.render_preset = args.render_preset
     fps = env.metadata["render_fps"]
     policy = make_policy(args.policy, env, seed=args.seed, loaders=loaders)
@@ -166,7 +169,7 @@ def main(
     if args.strip is not None:
         write_strip(strip, args.strip, count=args.strip_frames)
         print(f"wrote {args.strip} ({args.strip_frames} frames)")
-    print(f"{args.env}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
+    print(f"{args.task}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
 
 
 def cli() -> None:

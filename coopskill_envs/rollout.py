@@ -1,6 +1,6 @@
 """Seeded random rollouts of a task, printing success and episode statistics.
 
-    python -m coopskill_envs.rollout --env two_ant_reach_v0 --episodes 5 --seed 0
+    python -m coopskill_envs.rollout --task two_ant_reach_v0 --episodes 5 --seed 0
 
 The actions come from a generator seeded with ``--seed`` and the env is reset with ``seed + episode``,
 so the printed numbers are the same on every run of the same version.
@@ -9,13 +9,14 @@ so the printed numbers are the same on every run of the same version.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from collections.abc import Sequence
 
 import numpy as np
 
 import coopskill_envs
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
 def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> list[dict]:
@@ -58,14 +59,16 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--env", default="two_ant_reach_v0", choices=coopskill_envs.list_envs())
+    parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
+                        help="task name (--env: its deprecated alias)")
     parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")
     parser.add_argument("--max-cycles", type=int, default=None, help="override the task's episode length")
     with usage_errors_on_one_line():
-        args = parser.parse_args(argv)
+        args = parser.parse_args(rename_deprecated_flags(sys.argv[1:] if argv is None else argv,
+                                                         {"--env": "--task"}))
     kwargs = {} if args.max_cycles is None else {"max_cycles": args.max_cycles}
-    stats = random_rollouts(args.env, episodes=args.episodes, seed=args.seed, **kwargs)
+    stats = random_rollouts(args.task, episodes=args.episodes, seed=args.seed, **kwargs)
     np.set_printoptions(precision=3, suppress=True)
     for row in stats:
         extras = " ".join(f"{k}={v}" for k, v in row.items() if k not in _BASIC)
@@ -75,7 +78,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"unstable={row['physics_unstable']} ({row['steps_per_s']:.0f} steps/s) {extras}"
         )
     success_rate = np.mean([row["success"] for row in stats])
-    print(f"{args.env}: random policy success rate {success_rate:.2f} over {len(stats)} episodes")
+    print(f"{args.task}: random policy success rate {success_rate:.2f} over {len(stats)} episodes")
 
 
 _BASIC = {"episode", "steps", "return", "success", "truncated", "physics_unstable", "steps_per_s"}

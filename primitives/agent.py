@@ -61,7 +61,7 @@ class SkillAgent(nn.Module):
         )
         groups = [
             {"params": [*self.policy.parameters(), *self.critic.parameters(), self.log_alpha],
-             "lr": config.lr},
+             "lr": config.learning_rate},
         ]
         # Built after the SAC networks: the generator's draws, and so the weights, stay those of
         # every earlier run. The networks are held under their own names (the checkpoint's keys).

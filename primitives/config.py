@@ -9,6 +9,8 @@ from primitives.objectives import OBJECTIVES
 
 #: The skill objectives, one module each in `primitives.objectives`.
 ALGOS = tuple(OBJECTIVES)
+#: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
+RENAMED_FIELDS = {"lr": "learning_rate"}
 
 
 @dataclass
@@ -51,7 +53,7 @@ class TrainConfig:
     """Hidden width of phi and the discriminator (their input is small: x-y, object positions); >= 1."""
     buffer_size: int = 1_000_000
     """Replay capacity in transitions (a ring buffer); >= batch_size."""
-    lr: float = 3e-4
+    learning_rate: float = 3e-4
     """Adam learning rate of the policy, the critics and the SAC temperature; > 0."""
     phi_lr: float = 1e-4
     """Adam learning rate of phi, the dual variable lambda and the discriminator (METRA's 1e-4); > 0."""
@@ -107,7 +109,8 @@ class TrainConfig:
             raise ValueError(
                 f"buffer_size ({self.buffer_size}) must be >= batch_size ({self.batch_size})"
             )
-        for name in ("lr", "phi_lr", "init_alpha", "dual_lambda_init", "dual_slack", "diayn_kappa"):
+        for name in ("learning_rate", "phi_lr", "init_alpha", "dual_lambda_init", "dual_slack",
+                     "diayn_kappa"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if not 0 <= self.discount < 1:
@@ -125,6 +128,9 @@ class TrainConfig:
 
     @classmethod
     def from_dict(cls, values: dict) -> TrainConfig:
+        """The config of a checkpoint; one written before a field was renamed has the old name
+        (`RENAMED_FIELDS`)."""
+        values = {RENAMED_FIELDS.get(k, k): v for k, v in values.items()}
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:

@@ -21,26 +21,23 @@ epochs always end at episode boundaries, so no mid-episode simulator state is ne
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import sys
 import time
-import typing
-from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.checkpoint import CHECKPOINT_FORMAT, POLICY_FORMAT, CheckpointError
-from primitives.config import ALGOS, TrainConfig
+from primitives.config import TrainConfig
 from primitives.replay import ReplayBuffer
-from primitives.robots import ROBOTS, robot_spec
+from primitives.robots import robot_spec
 from primitives.rollout import coverage, make_env, rollout
 
 #: What this trainer writes in a run dir (and so whose stale temporary files it removes).
@@ -305,57 +302,61 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
 
 
 # --- CLI -------------------------------------------------------------------------------------
-def _field_docs() -> dict[str, str]:
-    """Each config field's docstring (the string literal under it in the class body)."""
-    import ast
-    import inspect
+@dataclasses.dataclass
+class TrainArgs(TrainConfig):
+    """The command line: every `TrainConfig` field, and how the run starts."""
 
-    tree = ast.parse(inspect.getsource(TrainConfig))
-    body = tree.body[0].body
-    docs = {}
-    for node, after in pairwise(body):
-        if isinstance(node, ast.AnnAssign) and isinstance(after, ast.Expr):
-            docs[node.target.id] = str(after.value.value)
-    return docs
+    env_steps: int | None = None
+    """Training budget in env steps, the baselines' unit, instead of --epochs: epochs =
+    env_steps // (num_envs * episode_length) (an epoch ends at episode boundaries). None: --epochs."""
+    resume: str | None = None
+    """Continue the run saved in this checkpoint.pt (only --epochs / --env-steps may change)."""
+    init_from: str | None = None
+    """Start a new run from this checkpoint.pt's learnt state, with its config updated by the flags
+    given (fine-tuning)."""
+    progress: bool = True
+    """Show a progress bar."""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m primitives.train",
-        description="Reward-free skill discovery (METRA, METRA+DIAYN, DIAYN) with SAC.",
-    )
-    docs = _field_docs()
-    hints = typing.get_type_hints(TrainConfig)
+#: Deprecated flags of the same unit as their new names (docs/index.md "Command-line vocabulary").
+RENAMED_FLAGS = {"--lr": "--learning-rate"}
+_COMMAND_FIELDS = ("env_steps", "resume", "init_from", "progress")
+
+
+def _given_fields(argv: list[str]) -> set[str]:
+    """The `TrainConfig` fields whose flag is on the command line: a resumed or fine-tuned run
+    takes the checkpoint's value of every other field, even where the default differs."""
+    flags = {}
     for field in dataclasses.fields(TrainConfig):
-        flag = "--" + field.name.replace("_", "-")
-        kind = hints[field.name]
-        help_text = docs.get(field.name, "").replace("%", "%%")
-        if kind is bool:
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None,
-                                help=f"{help_text} (default {field.default})")
-            continue
-        base = {int: int, float: float, str: str}.get(kind)
-        if base is None:  # Optional[...]
-            base = float if float in typing.get_args(kind) else str
-        choices = {"robot": sorted(ROBOTS), "algo": list(ALGOS)}.get(field.name)
-        parser.add_argument(flag, type=base, default=None, help=f"{help_text} (default {field.default!r})",
-                            metavar=field.name.upper() if choices is None else "{" + ",".join(choices) + "}")
-    parser.add_argument("--resume", metavar="CHECKPOINT", default=None,
-                        help="continue the run saved in CHECKPOINT (only --epochs may change)")
-    parser.add_argument("--init-from", metavar="CHECKPOINT", default=None,
-                        help="start a new run from CHECKPOINT's learnt state, with its config "
-                             "updated by the flags given (fine-tuning)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    return parser
+        for name in {field.name, field.name.replace("_", "-")}:
+            flags[f"--{name}"] = flags[f"--no-{name}"] = field.name
+    return {flags[arg.partition("=")[0]] for arg in argv if arg.partition("=")[0] in flags}
+
+
+def _epochs_of(env_steps: int, num_envs: int, episode_length: int) -> int:
+    if env_steps <= 0:
+        raise ValueError(f"env_steps must be positive, got {env_steps}")
+    return env_steps // (num_envs * episode_length)
 
 
 def main(argv: list[str] | None = None) -> int:
+    import tyro
+
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
     with usage_errors_on_one_line():
-        args = build_parser().parse_args(argv)
-    given = {k: v for k, v in vars(args).items()
-             if v is not None and k not in ("resume", "init_from", "no_progress")}
+        args = tyro.cli(TrainArgs, args=argv, description=__doc__, prog="python -m primitives.train")
+    given = {name: getattr(args, name) for name in _given_fields(argv)}
     if args.resume and args.init_from:
         raise SystemExit("give --resume or --init-from, not both")
+    source = args.resume or args.init_from
+    if args.env_steps is not None:
+        if "epochs" in given:
+            raise ValueError("give --epochs or --env-steps, not both")
+        saved = load_checkpoint(source)["config"] if source else {}
+        given["epochs"] = _epochs_of(
+            args.env_steps, given.get("num_envs", saved.get("num_envs", args.num_envs)),
+            given.get("episode_length", saved.get("episode_length", args.episode_length)),
+        )
     if args.init_from:
         trainer = Trainer.fine_tune_from(args.init_from, **given)
         print(f"fine-tuning from {args.init_from} at epoch {trainer.epoch}", file=sys.stderr)
@@ -364,7 +365,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"resuming {args.resume} at epoch {trainer.epoch}", file=sys.stderr)
     else:
         trainer = Trainer(TrainConfig(**given))
-    trainer.run(progress=not args.no_progress)
+    trainer.run(progress=args.progress)
     print(f"done: {trainer.epoch} epochs, {trainer.env_steps} env steps, {trainer.updates} "
           f"updates, {trainer.wall_time:.0f} s; checkpoint {trainer.run_dir / 'checkpoint.pt'}",
           file=sys.stderr)

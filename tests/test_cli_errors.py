@@ -22,7 +22,7 @@ USER_ERRORS = [
     ("coopskill_envs.rollout", ["--episodes", "0"], "episodes"),
     ("baselines.hier_her", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.hier_her", ["--resume", "missing_run"], "missing_run"),
-    ("baselines.hier_her", ["--primitives", "missing.pt", "--timesteps", "10"], "missing.pt"),
+    ("baselines.hier_her", ["--primitives", "missing.pt", "--env-steps", "100"], "missing.pt"),
     ("baselines.flat_her", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.flat_marl", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.flat_marl", ["--resume", "missing_run"], "missing_run"),
@@ -31,8 +31,8 @@ USER_ERRORS = [
     ("baselines.rllib_ppo", ["--task", "three_ant_dance_v0"], "three_ant_dance_v0"),
     ("primitives.train", ["--resume", "missing.pt"], "missing.pt"),
     ("primitives.evaluate", ["--robot", "ant", "--policy", "missing.pt"], "missing.pt"),
-    ("baselines.hier_her", ["--timesteps", "many"], "many"),  # tyro's own parse error
-    ("coopskill_envs.play", ["--env", "three_ant_dance_v0", "--video", "out.mp4"], "three_ant_dance_v0"),
+    ("baselines.hier_her", ["--env-steps", "many"], "many"),  # tyro's own parse error
+    ("coopskill_envs.play", ["--task", "three_ant_dance_v0", "--video", "out.mp4"], "three_ant_dance_v0"),
 ]
 
 

@@ -15,9 +15,9 @@ from baselines.play import load_sb3_model
 
 def _smoke_config(task: str, tmp_path, **overrides) -> flat_marl.FlatMarlConfig:
     settings = dict(
-        task=task, timesteps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1,
+        task=task, env_steps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1,
         eval_freq=150, eval_episodes=2, max_cycles=50, net_width=32, out=tmp_path,
-        progress_bar=False,
+        progress=False,
     )
     settings.update(overrides)
     return flat_marl.FlatMarlConfig(**settings)
@@ -44,7 +44,7 @@ def test_supersuit_ppo_smoke_on_every_task(env_module, tmp_path):
 
 def test_batched_sac_smoke_and_saved_model_evaluation(tmp_path):
     config = _smoke_config("two_ant_reach_v0", tmp_path, algo="sac", vectorization="batched",
-                           num_threads=2, timesteps=200, learning_starts=100, batch_size=32)
+                           step_threads=2, env_steps=200, learning_starts=100, batch_size=32)
     flat_marl.train(config)
     video = tmp_path / "rollout.gif"
     evaluated = flat_marl.evaluate_saved(

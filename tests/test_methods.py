@@ -10,7 +10,7 @@ import pytest
 from baselines import compare
 from baselines.method import Budget, Method
 
-BUDGET = Budget(low_level_steps=20_000, skill_interval=10, evaluations=4, eval_episodes=3)
+BUDGET = Budget(env_steps=20_000, skill_interval=10, evaluations=4, eval_episodes=3)
 
 
 def test_every_method_has_its_own_run_folder(tmp_path):
@@ -27,9 +27,9 @@ def test_every_method_has_its_own_run_folder(tmp_path):
 def test_the_hierarchy_and_the_flat_baseline_get_the_same_budget(tmp_path):
     hier = compare.METHODS["hier_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
     flat = compare.METHODS["flat_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
-    assert hier.timesteps * hier.skill_interval == flat.timesteps == BUDGET.low_level_steps
+    assert hier.trainer_steps * hier.skill_interval == flat.trainer_steps == BUDGET.env_steps
     # As many gradient steps: one per skill choice, one per skill_interval task steps.
-    assert hier.timesteps // hier.train_freq == flat.timesteps // flat.train_freq
+    assert hier.trainer_steps // hier.train_freq == flat.trainer_steps // flat.train_freq
 
 
 def test_a_method_that_does_not_apply_is_skipped_with_its_reason(tmp_path, capsys):

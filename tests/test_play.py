@@ -13,7 +13,7 @@ from coopskill_envs.core.errors import PolicyError
 def test_random_video_and_strip_of_every_task(env_module, tmp_path):
     name = env_module.__name__.rpartition(".")[2]
     video, strip = tmp_path / "out.gif", tmp_path / "strip.png"
-    play.main(["--env", name, "--policy", "random", "--video", str(video), "--strip", str(strip),
+    play.main(["--task", name, "--policy", "random", "--video", str(video), "--strip", str(strip),
                "--max-cycles", "6", "--width", "64", "--height", "48", "--render-preset", "fast"])
     assert len(imageio.mimread(video)) == 7  # the reset frame and one per step
     image = imageio.imread(strip)

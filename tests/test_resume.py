@@ -75,8 +75,8 @@ def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
 
 def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):
     # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
-    settings = dict(timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
-                    max_cycles=50, net_width=32, checkpoint_every=73, progress_bar=False)
+    settings = dict(env_steps=2000, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+                    max_cycles=50, net_width=32, checkpoint_every=73, progress=False)
     # The uninterrupted run writes no checkpoint: writing them changes nothing in the training.
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
@@ -86,7 +86,7 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
     state = run.read_checkpoint(cut.run_dir).state
     assert state["num_timesteps"] == 73 and len(state["episode"].actions) == 73 % 5
     assert not (cut.run_dir / "model.zip").exists()
-    resumed = run.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress_bar=False))
+    resumed = run.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False))
     hier_her.train(resumed, primitives=LinearPrimitive())
     assert not (cut.run_dir / run.CHECKPOINT).exists()  # a finished run drops its checkpoint
     _assert_same_run(whole.run_dir, cut.run_dir)
@@ -95,9 +95,9 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
 def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp_path, env_module):
     # The replayed episode is the second one after the seeded reset: on every task, an episode
     # rebuilt in a fresh env from the generator state before its reset is the one that was cut.
-    settings = dict(task=env_module.__name__.rpartition(".")[2], timesteps=200, learning_starts=50,
+    settings = dict(task=env_module.__name__.rpartition(".")[2], env_steps=200, learning_starts=50,
                     eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, net_width=32,
-                    checkpoint_every=73, progress_bar=False)
+                    checkpoint_every=73, progress=False)
     whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_her.train(whole)
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
@@ -105,17 +105,17 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
         flat_her.train(cut)
     # train_freq 10: the checkpoint waits for the rollout boundary after step 73
     assert run.read_checkpoint(cut.run_dir).state["num_timesteps"] == 80
-    flat_her.train(run.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress_bar=False)))
+    flat_her.train(run.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress=False)))
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
-_MARL_SETTINGS = dict(timesteps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
-                      eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress_bar=False)
+_MARL_SETTINGS = dict(env_steps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
+                      eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress=False)
 
 
 @pytest.mark.parametrize("variant", [
     dict(algo="ppo", vectorization="supersuit"),
-    dict(algo="sac", vectorization="batched", num_threads=2, timesteps=200, learning_starts=100,
+    dict(algo="sac", vectorization="batched", step_threads=2, env_steps=200, learning_starts=100,
          batch_size=32),
 ], ids=["ppo-supersuit", "sac-batched"])
 def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path, variant):
@@ -128,7 +128,7 @@ def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_
     state = run.read_checkpoint(cut.run_dir).state
     # 100 team steps, 50 of each copy, in episodes of 40: both copies 10 steps into their second
     assert state["num_timesteps"] == 2 * 100 and [len(r.actions) for r in state["episode"]] == [10, 10]
-    flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir, progress_bar=False)))
+    flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir, progress=False)))
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
@@ -143,7 +143,7 @@ def test_flat_marl_with_worker_processes_resumes_to_the_budget_with_the_same_cur
     assert run.read_checkpoint(cut.run_dir).state["episode"] is None  # the copies are out of reach
     at = 100
     summary = flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir,
-                                                                          progress_bar=False)))
+                                                                          progress=False)))
     whole_curve, cut_curve = _curve(whole.run_dir), _curve(cut.run_dir)
     # Not bit for bit past the checkpoint (the copies restart their episodes, see baselines.run),
     # but the same evaluations at the same steps, identical up to the checkpoint.
@@ -160,9 +160,9 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
 
     out = tmp_path / "runs"
     run_dir = out / "hier_her" / "two_ant_reach_v0_s0"
-    command = [sys.executable, "-m", "baselines.hier_her", "--timesteps", "400", "--learning-starts", "50",
+    command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "4000", "--learning-starts", "50",
                "--eval-freq", "200", "--eval-episodes", "1", "--checkpoint-every", "50",
-               "--max-cycles", "50", "--batch-size", "32", "--net-width", "32", "--no-progress-bar",
+               "--max-cycles", "50", "--batch-size", "32", "--net-width", "32", "--no-progress",
                "--out", str(out)]
     environment = {**os.environ, "PYTHONPATH": str(REPO)}
     process = subprocess.Popen(command, cwd=tmp_path, env=environment, stdout=subprocess.DEVNULL,
@@ -178,13 +178,13 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
     (run_dir / "curve.csv.tmp-stale").write_text("left by a killed writer")
 
     resumed = subprocess.run([sys.executable, "-m", "baselines.hier_her", "--resume", str(run_dir),
-                              "--no-progress-bar"], cwd=tmp_path, env=environment, capture_output=True,
+                              "--no-progress"], cwd=tmp_path, env=environment, capture_output=True,
                              text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     assert not list(run_dir.glob("*.tmp*")) and not (run_dir / run.CHECKPOINT).exists()
     assert [int(r["timesteps"]) for r in _curve(run_dir)] == [0, 200, 400]
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["env_steps"] == 400 and summary["config"]["seed"] == 0
+    assert summary["trainer_steps"] == 400 and summary["config"]["seed"] == 0
     config = hier_her.HierHerConfig(max_cycles=50)
     model = SAC.load(run_dir / "model.zip", env=hier_her.make_env(config), device="cpu")
     assert model.num_timesteps == 400
@@ -207,19 +207,19 @@ def test_run_folder_rules(tmp_path):
 
 
 def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
-    config = flat_her.FlatHerConfig(timesteps=100, learning_starts=20, eval_freq=50, eval_episodes=1,
+    config = flat_her.FlatHerConfig(env_steps=100, learning_starts=20, eval_freq=50, eval_episodes=1,
                                     batch_size=16, max_cycles=20, net_width=16, out=tmp_path,
-                                    progress_bar=False)
+                                    progress=False)
     with _killed_after_first_checkpoint():
         flat_her.train(config)
     with pytest.raises(run.RunError, match=r"--learning-rate \(given 0.5, the run has 0.001\)"):
         run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, learning_rate=0.5))
     with pytest.raises(run.RunError, match="a FlatHerConfig run, not HierHerConfig"):
         run.resumed_config(hier_her.HierHerConfig(resume=config.run_dir))
-    same = run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, timesteps=100))
+    same = run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, env_steps=100))
     # compare picks an interrupted run up again
-    assert compare._continuing(config) == dataclasses.replace(same, progress_bar=False)
-    assert same.timesteps == 100 and same.resume == config.run_dir and same.progress_bar  # a runtime flag
+    assert compare._continuing(config) == dataclasses.replace(same, progress=False)
+    assert same.env_steps == 100 and same.resume == config.run_dir and same.progress  # a runtime flag
 
 
 def test_atomic_path_replaces_whole_files_only(tmp_path):
@@ -242,5 +242,5 @@ def test_atomic_path_replaces_whole_files_only(tmp_path):
 def test_summary_keeps_config_types():
     values = run.config_values(hier_her.HierHerConfig(max_cycles=50))
     assert values["seed"] == 0 and values["max_cycles"] == 50 and values["gamma"] == 0.95
-    assert values["progress_bar"] is True and values["action_scale"] is None and values["out"] == "runs"
+    assert values["progress"] is True and values["action_scale"] is None and values["out"] == "runs"
     json.dumps(values)

@@ -35,8 +35,8 @@ def test_evaluation_counts_success_inside_skill_intervals_apart():
 
 def test_hier_her_smoke(tmp_path):
     config = hier_her.HierHerConfig(
-        timesteps=300, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
-        out=tmp_path, progress_bar=False, max_cycles=100,
+        env_steps=3000, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
+        out=tmp_path, progress=False, max_cycles=100,
     )
     summary = hier_her.train(config, primitives=LinearPrimitive())
     run = config.run_dir
@@ -47,7 +47,7 @@ def test_hier_her_smoke(tmp_path):
     assert [int(r["timesteps"]) for r in rows] == [0, 150, 300]
     assert int(rows[-1]["low_level_steps"]) == 300 * config.skill_interval
     assert 0.0 <= float(rows[-1]["success_rate"]) <= float(rows[-1]["any_step_success_rate"]) <= 1.0
-    assert json.loads((run / "summary.json").read_text())["env_steps"] == 300
+    assert json.loads((run / "summary.json").read_text())["trainer_steps"] == 300
     assert summary["final_eval"]["timesteps"] == 300
 
     video = tmp_path / "rollout.gif"
@@ -75,8 +75,8 @@ def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
 
     monkeypatch.setattr(evaluation, "evaluate", spy)
     config = hier_her.HierHerConfig(
-        timesteps=200, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
-        out=tmp_path, progress_bar=False, max_cycles=50,
+        env_steps=2000, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+        out=tmp_path, progress=False, max_cycles=50,
     )
     hier_her.train(config, primitives=LinearPrimitive())
     with open(config.run_dir / "curve.csv") as f:
@@ -107,8 +107,8 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
 
 def test_flat_her_smoke(tmp_path):
     config = flat_her.FlatHerConfig(
-        timesteps=300, learning_starts=100, eval_freq=300, eval_episodes=1, batch_size=32,
-        out=tmp_path, progress_bar=False, max_cycles=60,
+        env_steps=300, learning_starts=100, eval_freq=300, eval_episodes=1, batch_size=32,
+        out=tmp_path, progress=False, max_cycles=60,
     )
     summary = flat_her.train(config)
     assert (config.run_dir / "model.zip").is_file()
@@ -122,7 +122,7 @@ def test_compare_smoke_writes_table_and_plot(tmp_path):
     from baselines import compare
 
     config = compare.CompareConfig(
-        methods=("hier_her", "flat_marl", "random_skills"), seeds=(0,), low_level_steps=1200,
+        methods=("hier_her", "flat_marl", "random_skills"), seeds=(0,), env_steps=1200,
         evaluations=2,
         eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",
     )

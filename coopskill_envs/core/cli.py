@@ -31,7 +31,7 @@ import io
 import os
 import re
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 #: Exceptions that mean "the input was wrong", not "the code is wrong".
 USER_ERRORS: tuple[type[BaseException], ...] = (
@@ -117,3 +117,31 @@ def usage_errors_on_one_line() -> Iterator[None]:
         sys.stderr.write(captured.getvalue())
         raise
     sys.stderr.write(captured.getvalue())
+
+
+# --- deprecated flags ------------------------------------------------------------------------------
+#: When the deprecated aliases of docs/index.md "Command-line vocabulary" go.
+DEPRECATED_UNTIL = "the next version"
+
+
+def warn_deprecated(old: str, new: str, *, note: str = "") -> None:
+    """A `FutureWarning` (shown by default, once per message) that flag ``old`` is an alias of
+    ``new`` until `DEPRECATED_UNTIL`; ``note`` says how the value is converted, where it is."""
+    import warnings
+
+    warnings.warn(f"{old} is deprecated and goes in {DEPRECATED_UNTIL}: use {new}{note}",
+                  FutureWarning, stacklevel=3)
+
+
+def rename_deprecated_flags(argv: Sequence[str], renames: Mapping[str, str]) -> list[str]:
+    """``argv`` with each deprecated flag of ``renames`` (old -> new, the same unit) replaced by
+    its new name, in both ``--old VALUE`` and ``--old=VALUE`` forms, warning once per flag
+    (`warn_deprecated`); everything else unchanged. For a command's parser to read."""
+    out = []
+    for arg in argv:
+        name, eq, value = arg.partition("=")
+        if name in renames and arg.startswith("--"):
+            warn_deprecated(name, renames[name])
+            arg = renames[name] + eq + value
+        out.append(arg)
+    return out
