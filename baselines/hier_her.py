@@ -44,9 +44,10 @@ class HierHerConfig(sac_her.SacHerConfig):
     method: ClassVar[str] = "hier_her"
 
     def __post_init__(self) -> None:
-        super().__post_init__()
+        # Before the base class's checks, which divide the budget by it.
         if self.skill_interval <= 0:
             raise ValueError(f"skill_interval must be positive, got {self.skill_interval}")
+        super().__post_init__()
         check_action_scale(self.action_scale)
 
     @property

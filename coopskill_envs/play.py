@@ -106,7 +106,7 @@ def main(
         description=description or __doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
-                        help="task name (--env: its deprecated alias)")
+                        help="task name")
     parser.add_argument("--policy", default="random", help="'random', 'zero'"
                         + "".join(f" or a {suffix} file" for suffix in sorted(loaders or {})))
     parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")

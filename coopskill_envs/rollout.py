@@ -60,7 +60,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
-                        help="task name (--env: its deprecated alias)")
+                        help="task name")
     parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")
     parser.add_argument("--max-cycles", type=int, default=None, help="override the task's episode length")

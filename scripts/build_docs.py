@@ -66,7 +66,7 @@ def doc_images() -> list[DocImage]:
     images = [
         DocImage(
             f"{task}_strip.png", "envs",
-            ("-m", "coopskill_envs.play", "--env", _env_version(task), "--policy", "random",
+            ("-m", "coopskill_envs.play", "--task", _env_version(task), "--policy", "random",
              "--seed", "1", "--max-cycles", "30", "--width", "320", "--height", "320",
              "--strip", f"{{out}}/{task}_strip.png"),
         )

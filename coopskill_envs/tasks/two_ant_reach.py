@@ -2,7 +2,7 @@
 
 ![two_ant_reach_v0](../images/two_ant_reach.png)
 
-A random-action rollout (`python -m coopskill_envs.play --env two_ant_reach_v0 --policy random --strip docs/images/two_ant_reach_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --task two_ant_reach_v0 --policy random --strip docs/images/two_ant_reach_strip.png`):
 
 ![two_ant_reach_v0 rollout](../images/two_ant_reach_strip.png)
 

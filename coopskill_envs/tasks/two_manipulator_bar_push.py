@@ -2,7 +2,7 @@
 
 ![two_manipulator_bar_push_v1](../images/two_manipulator_bar_push.png)
 
-A random-action rollout (`python -m coopskill_envs.play --env two_manipulator_bar_push_v1 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --task two_manipulator_bar_push_v1 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
 
 ![two_manipulator_bar_push_v1 rollout](../images/two_manipulator_bar_push_strip.png)
 
