@@ -6,7 +6,9 @@
     python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
 
-Every ``skill_interval`` low-level steps the meta policy picks one skill per robot for
+The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
+makes ``env_steps // skill_interval`` skill choices (15,000 by default). Every ``skill_interval``
+low-level steps it picks one skill per robot for
 `baselines.hierarchy.SkillHierarchyEnv`; Stable-Baselines3's SAC learns from the sparse success
 reward alone, with `HerReplayBuffer` relabelling goals (strategy ``future``). A run writes, under
 ``out/hier_her/<task>_s<seed>``: tensorboard logs, ``curve.csv`` (success rate vs low-level env

@@ -57,19 +57,19 @@ class SacHerConfig:
     batch_size: int = 256
     """minibatch size of each gradient step"""
     buffer_size: int = 300_000
-    """replay capacity, env steps"""
+    """replay capacity, trainer steps (the hierarchy's: skill choices)"""
     gamma: float = 0.95
     """discount per env step"""
     learning_starts: int = 1_000
-    """env steps with random actions before learning"""
+    """trainer steps (the hierarchy's: skill choices) with random actions before learning"""
     train_freq: int = 1
-    """env steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
+    """trainer steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
     gradient_steps: int = 1
     """gradient steps per update"""
     net_width: int = 256
     """hidden units per layer of actor and critics (two layers)"""
     eval_freq: int = 1_500
-    """env steps between evaluations"""
+    """trainer steps (the hierarchy's: skill choices) between evaluations"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
     terminate_on_success: bool = False
@@ -77,7 +77,7 @@ class SacHerConfig:
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
     checkpoint_every: int | None = None
-    """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
+    """trainer steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
     resume: Path | None = None
     """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None

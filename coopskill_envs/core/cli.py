@@ -20,6 +20,11 @@ shows its traceback.
 value of the wrong type, a config's ``__post_init__`` refusing a value), which argparse prints
 after the usage and tyro in a box of several lines.
 
+The shared flags of every command (docs/index.md "Command-line vocabulary") replaced older names,
+which stay for one version as deprecated aliases: :func:`rename_deprecated_flags` rewrites those of
+the same unit before the parser reads ``argv``, and :func:`warn_deprecated` is the warning, for a
+config that converts an old unit itself.
+
 This module imports only the standard library, so that every package (`coopskill_envs`,
 `primitives`, `baselines`) can use it.
 """
