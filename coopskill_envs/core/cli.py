@@ -36,6 +36,7 @@ import io
 import os
 import re
 import sys
+import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 
 #: Exceptions that mean "the input was wrong", not "the code is wrong".
@@ -108,10 +109,14 @@ def usage_errors_on_one_line() -> Iterator[None]:
     and message, tyro's box) becomes one ``error: <message>`` line; with ``--debug`` or
     ``COOPSKILL_DEBUG=1`` it is shown as the parser wrote it. Help (status 0) passes unchanged."""
     captured = io.StringIO()
+    # Warnings (a deprecated flag's) are held and shown on their own lines after the block, not
+    # folded into the error line.
+    caught: list[warnings.WarningMessage] = []
     try:
-        with contextlib.redirect_stderr(captured):
+        with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stderr(captured):
             yield
     except SystemExit as exit_:
+        _reemit(caught)
         text = captured.getvalue()
         if exit_.code == USAGE_EXIT_STATUS and text.strip() and not _debug():
             print(f"error: {usage_message(text)}", file=sys.stderr)
@@ -119,9 +124,16 @@ def usage_errors_on_one_line() -> Iterator[None]:
             sys.stderr.write(text)
         raise
     except BaseException:
+        _reemit(caught)
         sys.stderr.write(captured.getvalue())
         raise
+    _reemit(caught)
     sys.stderr.write(captured.getvalue())
+
+
+def _reemit(caught: list[warnings.WarningMessage]) -> None:
+    for warning in caught:
+        warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
 
 
 # --- deprecated flags ------------------------------------------------------------------------------
@@ -132,8 +144,6 @@ DEPRECATED_UNTIL = "the next version"
 def warn_deprecated(old: str, new: str, *, note: str = "") -> None:
     """A `FutureWarning` (shown by default, once per message) that flag ``old`` is an alias of
     ``new`` until `DEPRECATED_UNTIL`; ``note`` says how the value is converted, where it is."""
-    import warnings
-
     warnings.warn(f"{old} is deprecated and goes in {DEPRECATED_UNTIL}: use {new}{note}",
                   FutureWarning, stacklevel=3)
 
