@@ -19,6 +19,7 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 from __future__ import annotations
 
 import dataclasses
+import functools
 import sys
 from pathlib import Path
 from typing import Any, ClassVar
@@ -74,7 +75,8 @@ def make_env(
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
     """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
     config = run.resumed_config(config)
-    return sac_her.train(config, lambda **kw: make_env(config, primitives=primitives, **kw))
+    # A partial, not a lambda: the evaluation process gets the factory pickled.
+    return sac_her.train(config, functools.partial(make_env, config, primitives=primitives))
 
 
 def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
@@ -103,7 +105,7 @@ def main() -> None:
         config = tyro.cli(HierHerConfig, description=__doc__,
                           args=rename_deprecated_flags(sys.argv[1:], HierHerConfig.RENAMED_FLAGS))
     config = run.resumed_config(config)
-    sac_her.run_cli(config, lambda **kw: make_env(config, **kw))
+    sac_her.run_cli(config, functools.partial(make_env, config))
 
 
 if __name__ == "__main__":

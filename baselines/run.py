@@ -356,6 +356,9 @@ class Checkpointer(BaseCallback):
             "rng": _rng_states(model),
             "curve_rows": copy.deepcopy(self.eval_callback.rows),
             "eval_calls": self.eval_callback.n_calls,
+            # Snapshots still being evaluated in a second process (`baselines.eval_worker`): the
+            # resumed run evaluates them again, so its curve is the uninterrupted run's.
+            "evaluations_in_flight": list(getattr(self.eval_callback, "in_flight", [])),
             "next_due": self.next_due,
             "monitor": None if self.monitor is None else {
                 "fields": copy.deepcopy({k: getattr(self.monitor, k)
@@ -494,7 +497,9 @@ def current_config(saved: Any) -> Any:
     since would read the class's default. The saved values are passed to the constructor under
     their new names (the class's ``RENAMED_FIELDS``, old -> new); a deprecated field kept under its
     old name (``timesteps``) is converted by ``__post_init__`` as a flag would be, without the
-    warning. A value the config no longer knows is a `RunError`.
+    warning; a field added since takes the value the old run had in effect (the class's
+    ``OLDER_CHECKPOINT_VALUES``), else its default. A value the config no longer knows is a
+    `RunError`.
     """
     import warnings
 
@@ -503,7 +508,8 @@ def current_config(saved: Any) -> Any:
     if set(values) == names:
         return saved
     renamed = getattr(type(saved), "RENAMED_FIELDS", {})
-    values = {renamed.get(k, k): v for k, v in values.items()}
+    values = {**getattr(type(saved), "OLDER_CHECKPOINT_VALUES", {}),
+              **{renamed.get(k, k): v for k, v in values.items()}}
     unknown = sorted(set(values) - names)
     if unknown:
         raise RunError(f"the checkpoint's {type(saved).__name__} has fields {unknown} that this version "
@@ -551,6 +557,12 @@ def restore_state(model: BaseAlgorithm, checkpoint: Checkpoint, *, eval_callback
         monitor.t_start = time.time() - state["monitor"]["elapsed_s"]
     eval_callback.rows[:] = copy.deepcopy(state["curve_rows"])
     eval_callback.n_calls = state["eval_calls"]
+    in_flight = state.get("evaluations_in_flight", [])
+    if in_flight and not hasattr(eval_callback, "in_flight"):
+        raise RunError(f"{checkpoint.path}: its run evaluated in a second process, and "
+                       f"{len(in_flight)} evaluation(s) were in flight; resume it with eval_process on")
+    if in_flight:
+        eval_callback.in_flight[:] = in_flight
     checkpointer.next_due = state["next_due"]
     _set_rng_states(model, state["rng"])
 

@@ -139,7 +139,7 @@ class Trainer:
         if self.replay.size < cfg.batch_size or cfg.updates_per_epoch == 0:
             return None
         torch.set_num_threads(self.config.threads)
-        total = torch.zeros(len(STAT_NAMES))
+        total = torch.zeros(len(STAT_NAMES), device=self.agent.device)
         for _ in range(cfg.updates_per_epoch):
             total += self.agent.update(self.replay.sample(cfg.batch_size, self.generator))
         self.updates += cfg.updates_per_epoch
@@ -294,7 +294,7 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
         "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
         "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
         "hidden_layers": cfg.hidden_layers,
-        "policy": {k: v.detach().clone() for k, v in trainer.agent.policy.state_dict().items()},
+        "policy": {k: v.detach().cpu().clone() for k, v in trainer.agent.policy.state_dict().items()},
         "trained": {"epochs": trainer.epoch, "env_steps": trainer.env_steps,
                     "updates": trainer.updates, "wall_time_s": round(trainer.wall_time, 1),
                     "seed": cfg.seed},

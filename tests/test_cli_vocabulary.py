@@ -15,18 +15,19 @@ from coopskill_envs import play as env_play
 from coopskill_envs import rollout
 
 TASK, SEED, OUT = "--task", "--seed", "--out"
-BUDGET, LR, THREADS, PROGRESS = "--env-steps", "--learning-rate", "--threads", ("--progress", "--no-progress")
+BUDGET, LR, THREADS, DEVICE = "--env-steps", "--learning-rate", "--threads", "--device"
+PROGRESS = ("--progress", "--no-progress")
 
 #: The shared flags each command must have (where the flag applies; see docs/index.md for why the
 #: others keep their own).
 EXPECTED = {
-    "baselines.hier_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, *PROGRESS},
-    "baselines.flat_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, *PROGRESS},
-    "baselines.flat_marl": {TASK, SEED, OUT, BUDGET, LR, THREADS, *PROGRESS},
+    "baselines.hier_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
+    "baselines.flat_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
+    "baselines.flat_marl": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
     "baselines.random_skills": {TASK, SEED, OUT},
     "baselines.compare": {OUT, BUDGET, "--tasks", "--seeds"},
     "baselines.rllib_ppo": {TASK, SEED, OUT, BUDGET, LR},
-    "primitives.train": {SEED, BUDGET, LR, THREADS, *PROGRESS},
+    "primitives.train": {SEED, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
     "primitives.evaluate": {SEED},
     "coopskill_envs.rollout": {TASK, SEED},
     "coopskill_envs.play": {TASK, SEED},
@@ -170,13 +171,14 @@ def test_a_checkpoint_config_from_before_the_renames_resumes(tmp_path, monkeypat
 
     old = hier_her.HierHerConfig(skill_interval=5, learning_rate=0.002)
     state = vars(old)
-    for new in ("env_steps", "progress", "threads"):
+    for new in ("env_steps", "progress", "threads", "bf16", "device", "eval_process", "log_every_s"):
         del state[new]
     state.update(timesteps=300, progress_bar=False, torch_threads=2)
     current = run.current_config(old)
     assert (current.env_steps, current.trainer_steps) == (1500, 300)
     assert (current.progress, current.threads) == (False, 2)
     assert current.learning_rate == 0.002 and current.timesteps is None
+    assert (current.bf16, current.device) == ("off", "cpu")  # what a run before --bf16/--device did
 
     monkeypatch.setattr(run, "read_checkpoint", lambda path: run.Checkpoint(Path(path), {"config": old}))
     resumed = run.resumed_config(hier_her.HierHerConfig(resume=tmp_path, progress=False))
