@@ -172,6 +172,12 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
         for key, state in self.in_flight:
             self.worker.submit(key, state)
 
+    def _on_training_start(self) -> None:
+        # A resumed run's evaluations in flight (its start's included) come back from the worker;
+        # an empty curve then does not mean a fresh run.
+        if not self.in_flight:
+            super()._on_training_start()
+
     def _on_step(self) -> bool:
         keep_going = super()._on_step()
         self._record_finished(wait=False)

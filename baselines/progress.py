@@ -35,7 +35,7 @@ class TrainingProgress(BaseCallback):
             steps; SB3 calls back once per step of all its sub-envs).
         rows: the evaluation callback's ``rows`` (read for the last success rate).
         row_step: the rows' column that counts in the trainer's unit.
-        enabled: False shows nothing (``--no-progress-bar``).
+        enabled: False shows nothing (``--no-progress``).
         log_every_s: seconds between plain lines when stdout is not a terminal.
         stream: where to write (default ``sys.stdout``); its ``isatty`` chooses bar or lines.
         done: steps already trained, in the trainer's unit (a resumed run's start).

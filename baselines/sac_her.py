@@ -35,6 +35,7 @@ from baselines.evaluation import (
 from baselines.goal_env import TaskGoalEnv
 from baselines.precision import BF16SAC
 from baselines.progress import TrainingProgress
+from coopskill_envs.core.cli import warn_deprecated
 from primitives.precision import machine_line, resolve_bf16, resolve_device
 
 
@@ -46,8 +47,9 @@ class SacHerConfig:
     """task name, one of coopskill_envs.list_envs()"""
     seed: int = 0
     """seed of the networks, the exploration and the training episodes"""
-    timesteps: int = 15_000
-    """env steps to train (for the hierarchy: skill choices, each skill_interval task steps)"""
+    env_steps: int = 150_000
+    """training budget, low-level task steps (the hierarchy makes env_steps // skill_interval
+    skill choices)"""
     max_cycles: int | None = None
     """override the task's episode length, low-level task steps (None: the task's default)"""
     n_sampled_goal: int = 4
@@ -59,19 +61,19 @@ class SacHerConfig:
     batch_size: int = 256
     """minibatch size of each gradient step"""
     buffer_size: int = 300_000
-    """replay capacity, env steps"""
+    """replay capacity, trainer steps (the hierarchy's: skill choices)"""
     gamma: float = 0.95
     """discount per env step"""
     learning_starts: int = 1_000
-    """env steps with random actions before learning"""
+    """trainer steps (the hierarchy's: skill choices) with random actions before learning"""
     train_freq: int = 1
-    """env steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
+    """trainer steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
     gradient_steps: int = 1
     """gradient steps per update"""
     net_width: int = 256
     """hidden units per layer of actor and critics (two layers)"""
     eval_freq: int = 1_500
-    """env steps between evaluations"""
+    """trainer steps (the hierarchy's: skill choices) between evaluations"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
     terminate_on_success: bool = False
@@ -79,19 +81,19 @@ class SacHerConfig:
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
     checkpoint_every: int | None = None
-    """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
+    """trainer steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
     resume: Path | None = None
     """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
     """evaluate this saved model instead of training"""
     video: Path | None = None
     """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
-    progress_bar: bool = True
+    progress: bool = True
     """show progress: a bar in a terminal, a plain line every log_every_s seconds and after each
     evaluation when stdout is not a terminal (a log file)"""
     log_every_s: float = 60.0
     """seconds between plain progress lines when stdout is not a terminal"""
-    torch_threads: int = 1
+    threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
     bf16: Literal["auto", "on", "off"] = "auto"
     """SAC's gradient steps in bf16 autocast (baselines.precision.BF16SAC): auto = on where the CPU
@@ -101,14 +103,31 @@ class SacHerConfig:
     eval_process: bool = True
     """run the evaluations (all but the final one) in a second process on snapshots of the policy,
     concurrently with training (baselines.eval_worker); the curve is the same either way"""
+    timesteps: int | None = None
+    """deprecated alias of --env-steps, in the trainer's steps (for the hierarchy: skill choices,
+    converted to env_steps = timesteps * skill_interval); goes in the next version"""
+
+    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
+    RENAMED_FLAGS: ClassVar[dict[str, str]] = {
+        "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
+    }
+    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads"}
+    #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
+    OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {"bf16": "off", "device": "cpu"}
 
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
-        for name in ("timesteps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
-                     "train_freq", "gradient_steps", "net_width", "torch_threads"):
+        if self.timesteps is not None:
+            unit = self.steps_per_trainer_step
+            warn_deprecated("--timesteps", "--env-steps",
+                            note=f" (x {unit}, the skill interval)" if unit > 1 else "")
+            self.env_steps, self.timesteps = self.timesteps * unit, None
+        for name in ("env_steps", "trainer_steps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
+                     "train_freq", "gradient_steps", "net_width", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
@@ -128,6 +147,16 @@ class SacHerConfig:
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
         if self.device not in ("auto", "cpu", "cuda"):
             raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
+
+    @property
+    def steps_per_trainer_step(self) -> int:
+        """Low-level task steps per step of SAC (1; the hierarchy's: skill_interval)."""
+        return 1
+
+    @property
+    def trainer_steps(self) -> int:
+        """The budget in SAC's steps: ``env_steps // steps_per_trainer_step``."""
+        return self.env_steps // self.steps_per_trainer_step
 
     @property
     def run_dir(self) -> Path:
@@ -181,7 +210,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     With ``config.resume`` (a config from `baselines.run.resumed_config`) the run continues from
     the checkpoint in that folder; ``wall_time_s`` then counts this process's training only.
     """
-    torch.set_num_threads(config.torch_threads)
+    torch.set_num_threads(config.threads)
     run_dir = config.run_dir
     run.prepare_run_dir(run_dir, resuming=config.resume is not None)
     recorder = run.EpisodeRecorder(make_env())
@@ -210,11 +239,11 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     if checkpoint is not None:
         run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
                           recorder=recorder, monitor=env)
-    progress = TrainingProgress(config.method, total=config.timesteps, rows=callback.rows,
-                                enabled=config.progress_bar, log_every_s=config.log_every_s,
+    progress = TrainingProgress(config.method, total=config.trainer_steps, rows=callback.rows,
+                                enabled=config.progress, log_every_s=config.log_every_s,
                                 done=model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.timesteps - model.num_timesteps, callback=[progress, callback, checkpointer],
+    model.learn(config.trainer_steps - model.num_timesteps, callback=[progress, callback, checkpointer],
                 progress_bar=False, tb_log_name="sac_her", reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     progress.close()
@@ -222,7 +251,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
-        "env_steps": config.timesteps, "low_level_steps": config.timesteps * steps_per_action,
+        "trainer_steps": config.trainer_steps, "low_level_steps": config.trainer_steps * steps_per_action,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         # What "auto" resolved to here: bf16 updates and the device change the run's numbers.

@@ -45,7 +45,7 @@ VARIANTS = {
     "fast": {"bf16": "auto", "eval_process": True},
     "bf16": {"bf16": "auto", "eval_process": False},
     "eval-process": {"bf16": "off", "eval_process": True},
-    "fast-2threads": {"bf16": "auto", "eval_process": True, "torch_threads": 2},
+    "fast-2threads": {"bf16": "auto", "eval_process": True, "threads": 2},
 }
 
 
@@ -55,9 +55,10 @@ def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path
     from baselines import hier_her
 
     config = hier_her.HierHerConfig(
-        task=task, seed=seed, timesteps=skill_choices, eval_freq=eval_freq,
+        task=task, seed=seed, env_steps=skill_choices * hier_her.HierHerConfig.skill_interval,
+        eval_freq=eval_freq,
         learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]),
-        out=out, progress_bar=False, **overrides,
+        out=out, progress=False, **overrides,
     )
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()

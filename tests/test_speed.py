@@ -179,14 +179,16 @@ def test_bf16_auto_follows_amx_and_flags_are_validated(monkeypatch):
         flat_marl.FlatMarlConfig(device="gpu")
     with pytest.raises(ValueError, match="log_every_s must be positive"):
         hier_her.HierHerConfig(log_every_s=0)
+    import tyro
+
     from primitives.config import TrainConfig
-    from primitives.train import build_parser
+    from primitives.train import TrainArgs
 
     with pytest.raises(ValueError, match="bf16 must be one of"):
         TrainConfig(bf16="fast").validate()
     with pytest.raises(ValueError, match="device must be one of"):
         TrainConfig(device="mps").validate()
-    args = build_parser().parse_args(["--bf16", "on", "--device", "cpu"])
+    args = tyro.cli(TrainArgs, args=["--bf16", "on", "--device", "cpu"])
     assert (args.bf16, args.device) == ("on", "cpu")
 
 
@@ -245,8 +247,8 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
     curves = {}
     for eval_process in (False, True):
         config = hier_her.HierHerConfig(
-            timesteps=200, learning_starts=50, eval_freq=50, eval_episodes=2, batch_size=32,
-            out=tmp_path / str(eval_process), progress_bar=False, max_cycles=60, bf16="on",
+            env_steps=2000, learning_starts=50, eval_freq=50, eval_episodes=2, batch_size=32,
+            out=tmp_path / str(eval_process), progress=False, max_cycles=60, bf16="on",
             eval_process=eval_process,
         )
         summary = hier_her.train(config, primitives=LinearPrimitive())
@@ -258,7 +260,7 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
 
 def test_plain_progress_lines_when_stdout_is_not_a_terminal(tmp_path, capsys):
     config = hier_her.HierHerConfig(
-        timesteps=120, learning_starts=40, eval_freq=60, eval_episodes=1, batch_size=16,
+        env_steps=1200, learning_starts=40, eval_freq=60, eval_episodes=1, batch_size=16,
         out=tmp_path, max_cycles=40, log_every_s=1e-3, eval_process=False,
     )
     hier_her.train(config, primitives=LinearPrimitive())
@@ -297,7 +299,7 @@ def test_terminal_bar_says_evaluating_and_counts_team_steps():
 
 def test_flat_marl_progress_counts_team_steps(tmp_path, capsys):
     config = flat_marl.FlatMarlConfig(
-        timesteps=64, num_copies=2, n_steps=16, n_epochs=1, batch_size=32, eval_freq=64,
+        env_steps=64, num_copies=2, n_steps=16, n_epochs=1, batch_size=32, eval_freq=64,
         eval_episodes=1, max_cycles=20, out=tmp_path, log_every_s=1e-3,
     )
     flat_marl.train(config)

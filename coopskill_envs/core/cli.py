@@ -20,6 +20,11 @@ shows its traceback.
 value of the wrong type, a config's ``__post_init__`` refusing a value), which argparse prints
 after the usage and tyro in a box of several lines.
 
+The shared flags of every command (docs/index.md "Command-line vocabulary") replaced older names,
+which stay for one version as deprecated aliases: :func:`rename_deprecated_flags` rewrites those of
+the same unit before the parser reads ``argv``, and :func:`warn_deprecated` is the warning, for a
+config that converts an old unit itself.
+
 This module imports only the standard library, so that every package (`coopskill_envs`,
 `primitives`, `baselines`) can use it.
 """
@@ -31,7 +36,8 @@ import io
 import os
 import re
 import sys
-from collections.abc import Callable, Iterator
+import warnings
+from collections.abc import Callable, Iterator, Mapping, Sequence
 
 #: Exceptions that mean "the input was wrong", not "the code is wrong".
 USER_ERRORS: tuple[type[BaseException], ...] = (
@@ -103,10 +109,14 @@ def usage_errors_on_one_line() -> Iterator[None]:
     and message, tyro's box) becomes one ``error: <message>`` line; with ``--debug`` or
     ``COOPSKILL_DEBUG=1`` it is shown as the parser wrote it. Help (status 0) passes unchanged."""
     captured = io.StringIO()
+    # Warnings (a deprecated flag's) are held and shown on their own lines after the block, not
+    # folded into the error line.
+    caught: list[warnings.WarningMessage] = []
     try:
-        with contextlib.redirect_stderr(captured):
+        with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stderr(captured):
             yield
     except SystemExit as exit_:
+        _reemit(caught)
         text = captured.getvalue()
         if exit_.code == USAGE_EXIT_STATUS and text.strip() and not _debug():
             print(f"error: {usage_message(text)}", file=sys.stderr)
@@ -114,6 +124,39 @@ def usage_errors_on_one_line() -> Iterator[None]:
             sys.stderr.write(text)
         raise
     except BaseException:
+        _reemit(caught)
         sys.stderr.write(captured.getvalue())
         raise
+    _reemit(caught)
     sys.stderr.write(captured.getvalue())
+
+
+def _reemit(caught: list[warnings.WarningMessage]) -> None:
+    for warning in caught:
+        warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+
+
+# --- deprecated flags ------------------------------------------------------------------------------
+#: When the deprecated aliases of docs/index.md "Command-line vocabulary" go.
+DEPRECATED_UNTIL = "the next version"
+
+
+def warn_deprecated(old: str, new: str, *, note: str = "") -> None:
+    """A `FutureWarning` (shown by default, once per message) that flag ``old`` is an alias of
+    ``new`` until `DEPRECATED_UNTIL`; ``note`` says how the value is converted, where it is."""
+    warnings.warn(f"{old} is deprecated and goes in {DEPRECATED_UNTIL}: use {new}{note}",
+                  FutureWarning, stacklevel=3)
+
+
+def rename_deprecated_flags(argv: Sequence[str], renames: Mapping[str, str]) -> list[str]:
+    """``argv`` with each deprecated flag of ``renames`` (old -> new, the same unit) replaced by
+    its new name, in both ``--old VALUE`` and ``--old=VALUE`` forms, warning once per flag
+    (`warn_deprecated`); everything else unchanged. For a command's parser to read."""
+    out = []
+    for arg in argv:
+        name, eq, value = arg.partition("=")
+        if name in renames and arg.startswith("--"):
+            warn_deprecated(name, renames[name])
+            arg = renames[name] + eq + value
+        out.append(arg)
+    return out
