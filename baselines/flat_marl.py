@@ -162,16 +162,7 @@ class FlatMarlConfig:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if self.max_cycles is not None and self.max_cycles <= 0:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
-        if self.video is not None and self.eval is None:
-            raise ValueError("--video needs --eval MODEL")
-        if self.checkpoint_every is not None and self.checkpoint_every < 0:
-            raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
-        if self.resume is not None and self.eval is not None:
-            raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
-        if not self.log_every_s > 0:
-            raise ValueError(f"log_every_s must be positive, got {self.log_every_s}")
-        if self.device not in ("auto", "cpu", "cuda"):
-            raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
+        run.check_run_options(self)
 
     @property
     def run_dir(self) -> Path:

@@ -69,6 +69,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 
+from primitives.precision import DEVICES
+
 #: The checkpoint file in a run folder.
 CHECKPOINT = "checkpoint.zip"
 #: What the temp files of `atomic_path` have in their names (and what `prepare_run_dir` removes).
@@ -115,6 +117,21 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
             stale.unlink(missing_ok=True)
         removed.append(stale)
     return removed
+
+
+def check_run_options(config: Any) -> None:
+    """The checks every trainer's config shares (``video``, ``eval``, ``resume``,
+    ``checkpoint_every``, ``log_every_s``, ``device``): a ValueError naming the option and value."""
+    if config.video is not None and config.eval is None:
+        raise ValueError("--video needs --eval MODEL")
+    if config.checkpoint_every is not None and config.checkpoint_every < 0:
+        raise ValueError(f"checkpoint_every must be >= 0 or None, got {config.checkpoint_every}")
+    if config.resume is not None and config.eval is not None:
+        raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
+    if not config.log_every_s > 0:
+        raise ValueError(f"log_every_s must be positive, got {config.log_every_s}")
+    if config.device not in DEVICES:
+        raise ValueError(f"device must be one of {list(DEVICES)}, got {config.device!r}")
 
 
 def prepare_run_dir(run_dir: Path, *, resuming: bool) -> None:

@@ -136,17 +136,8 @@ class SacHerConfig:
             raise ValueError("n_sampled_goal and learning_starts must be >= 0")
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
-        if self.video is not None and self.eval is None:
-            raise ValueError("--video needs --eval MODEL")
-        if self.checkpoint_every is not None and self.checkpoint_every < 0:
-            raise ValueError(f"checkpoint_every must be >= 0 or None, got {self.checkpoint_every}")
-        if self.resume is not None and self.eval is not None:
-            raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
-        if not self.log_every_s > 0:
-            raise ValueError(f"log_every_s must be positive, got {self.log_every_s}")
+        run.check_run_options(self)
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
-        if self.device not in ("auto", "cpu", "cuda"):
-            raise ValueError(f"device must be one of ['auto', 'cpu', 'cuda'], got {self.device!r}")
 
     @property
     def steps_per_trainer_step(self) -> int:
