@@ -28,17 +28,13 @@ from typing import Any
 import numpy as np
 import tyro
 
-from baselines import flat_her, flat_marl, hier_her, hier_her_diayn, random_skills
 from baselines import run as run_layer
-from baselines.method import Budget, Method
+from baselines.method import Budget, Method, find_methods
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
-#: The methods, by name: each module's `METHOD` (`baselines.method`). A new method is added here.
-METHODS: dict[str, Method] = {
-    method.name: method
-    for method in (hier_her.METHOD, hier_her_diayn.METHOD, flat_her.METHOD, flat_marl.METHOD,
-                   random_skills.METHOD)
-}
+#: The methods, by name: the `METHOD` of every module of `baselines` that has one
+#: (`baselines.method.find_methods`), so a new method is its module alone.
+METHODS: dict[str, Method] = find_methods()
 
 
 @dataclasses.dataclass

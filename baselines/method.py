@@ -3,12 +3,14 @@
 Each method module (``hier_her``, ``hier_her_diayn``, ``flat_her``, ``flat_marl``,
 ``random_skills``) defines ``METHOD = Method(...)``: how a comparison's shared budget becomes the
 method's own config, how it runs, and where its run folder is. `baselines.compare` iterates
-them and knows none by name, so a new method is its module plus its entry in compare's list.
+them (:func:`find_methods`) and knows none by name, so a new method is its module.
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
+import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -52,3 +54,20 @@ class Method:
     """runs a config; returns the run's summary (also written to ``run_dir/summary.json``)"""
     skip_reason: Callable[[str], str | None] = lambda task: None
     """why the method does not apply to a task (it is then skipped), or None"""
+
+
+def find_methods() -> dict[str, Method]:
+    """Every module of `baselines` that exports a ``METHOD``, by the method's name, in the order of
+    the module names; a ValueError where two modules name one method."""
+    import baselines
+
+    found: dict[str, Method] = {}
+    for info in sorted(pkgutil.iter_modules(baselines.__path__), key=lambda module: module.name):
+        if info.name == "compare":  # the consumer itself
+            continue
+        method = getattr(importlib.import_module(f"baselines.{info.name}"), "METHOD", None)
+        if isinstance(method, Method):
+            if method.name in found:
+                raise ValueError(f"method {method.name!r} is exported twice (module {info.name!r})")
+            found[method.name] = method
+    return found

@@ -43,3 +43,24 @@ def test_a_method_that_does_not_apply_is_skipped_with_its_reason(tmp_path, capsy
         results = compare.run(dataclasses.replace(config, methods=("never", "random_skills")))
     assert set(results) == {("two_ant_reach_v0", "random_skills")} and calls == []
     assert "two_ant_reach_v0 never: not for this task, skipped" in capsys.readouterr().out
+
+
+def test_methods_are_found_by_their_modules(tmp_path, monkeypatch):
+    """A module of `baselines` that exports ``METHOD`` joins the comparison with no other edit."""
+    import baselines
+    from baselines.method import find_methods
+
+    assert set(compare.METHODS) == {"flat_her", "flat_marl", "hier_her", "hier_her_diayn", "random_skills"}
+    (tmp_path / "toy_method.py").write_text(
+        "from baselines.method import Method\n"
+        "METHOD = Method('toy', lambda task, seed, budget, out: None, lambda config: {})\n"
+    )
+    monkeypatch.setattr(baselines, "__path__", [*baselines.__path__, str(tmp_path)])
+    try:
+        found = find_methods()
+    finally:
+        import sys
+
+        sys.modules.pop("baselines.toy_method", None)
+    assert set(found) == set(compare.METHODS) | {"toy"}
+    assert found["toy"].train(None) == {}
