@@ -9,14 +9,13 @@ them (:func:`find_methods`) and knows none by name, so a new method is its modul
 from __future__ import annotations
 
 import functools
-import importlib
-import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import coopskill_envs
+from coopskill_envs.core.discovery import find_exports
 
 
 @dataclass(frozen=True)
@@ -61,13 +60,7 @@ def find_methods() -> dict[str, Method]:
     the module names; a ValueError where two modules name one method."""
     import baselines
 
-    found: dict[str, Method] = {}
-    for info in sorted(pkgutil.iter_modules(baselines.__path__), key=lambda module: module.name):
-        if info.name == "compare":  # the consumer itself
-            continue
-        method = getattr(importlib.import_module(f"baselines.{info.name}"), "METHOD", None)
-        if isinstance(method, Method):
-            if method.name in found:
-                raise ValueError(f"method {method.name!r} is exported twice (module {info.name!r})")
-            found[method.name] = method
-    return found
+    return find_exports("baselines", baselines.__path__, "METHOD",
+                        accept=lambda method: isinstance(method, Method),
+                        key=lambda method: method.name, what="method",
+                        skip=("compare",))  # the consumer itself

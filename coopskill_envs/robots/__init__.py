@@ -8,9 +8,8 @@ its skill env and its shipped weights) and nothing else lists it.
 from __future__ import annotations
 
 import functools
-import importlib
-import pkgutil
 
+from coopskill_envs.core.discovery import find_exports
 from coopskill_envs.robots.ant import Ant
 from coopskill_envs.robots.base import Robot
 from coopskill_envs.robots.spec import RobotSpec
@@ -18,14 +17,8 @@ from coopskill_envs.robots.spec import RobotSpec
 
 @functools.cache
 def _specs() -> dict[str, RobotSpec]:
-    specs: dict[str, RobotSpec] = {}
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        spec = getattr(importlib.import_module(f"{__name__}.{info.name}"), "SPEC", None)
-        if isinstance(spec, RobotSpec):
-            if spec.kind in specs:
-                raise ValueError(f"robot kind {spec.kind!r} is defined twice (module {info.name!r})")
-            specs[spec.kind] = spec
-    return specs
+    return find_exports(__name__, __path__, "SPEC", accept=lambda spec: isinstance(spec, RobotSpec),
+                        key=lambda spec: spec.kind, what="robot kind")
 
 
 def robot_specs() -> dict[str, RobotSpec]:

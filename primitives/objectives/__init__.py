@@ -12,9 +12,7 @@ A module of this package that sets ``OBJECTIVE = TheClass`` is found by :data:`O
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
-
+from coopskill_envs.core.discovery import find_exports
 from primitives.objectives.base import Objective, SkillReward
 from primitives.objectives.terms import (
     diayn_reward,
@@ -30,14 +28,8 @@ from primitives.objectives.terms import (
 
 
 def _find_objectives() -> dict[str, type[Objective]]:
-    found: dict[str, type[Objective]] = {}
-    for info in sorted(pkgutil.iter_modules(__path__), key=lambda m: m.name):
-        objective = getattr(importlib.import_module(f"{__name__}.{info.name}"), "OBJECTIVE", None)
-        if objective is not None:
-            if objective.name in found:
-                raise ValueError(f"objective {objective.name!r} is defined twice (module {info.name!r})")
-            found[objective.name] = objective
-    return found
+    return find_exports(__name__, __path__, "OBJECTIVE", accept=lambda objective: True,
+                        key=lambda objective: objective.name, what="objective")
 
 
 #: Every objective, by name (the values of ``--algo``).
