@@ -1,4 +1,5 @@
-"""SB3 SAC with `HerReplayBuffer` on a goal-conditioned task env: what `hier_her` and `flat_her` share.
+"""SB3 SAC (or sb3-contrib's TQC) with `HerReplayBuffer` on a goal-conditioned task env: what
+`hier_her` and `flat_her` share.
 
 A trainer module supplies a config (a subclass of :class:`SacHerConfig`) and a function that
 builds its env (a `baselines.goal_env.TaskGoalEnv`); this module trains, evaluates on fixed seeds
@@ -18,6 +19,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch
+from sb3_contrib import TQC
 from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
 
@@ -33,7 +35,7 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
-from baselines.precision import BF16SAC
+from baselines.precision import BF16SAC, BF16TQC, BF16Updates
 from baselines.progress import TrainingProgress
 from coopskill_envs.core.cli import warn_deprecated
 from primitives.precision import machine_line, resolve_bf16, resolve_device
@@ -56,8 +58,13 @@ class SacHerConfig:
     """HER: relabelled goals per real transition"""
     goal_selection_strategy: Literal["future", "final", "episode"] = "future"
     """HER: where relabelled goals come from"""
+    algo: Literal["sac", "tqc"] = "sac"
+    """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
+    top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
     learning_rate: float = 1e-3
     """Adam learning rate of actor, critics and entropy coefficient"""
+    tau: float = 0.005
+    """soft update coefficient of the target critics (SB3's default 0.005)"""
     batch_size: int = 256
     """minibatch size of each gradient step"""
     buffer_size: int = 300_000
@@ -136,6 +143,10 @@ class SacHerConfig:
             raise ValueError("n_sampled_goal and learning_starts must be >= 0")
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
+        if not 0.0 < self.tau <= 1.0:
+            raise ValueError(f"tau must be in (0, 1], got {self.tau}")
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
         run.check_run_options(self)
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
 
@@ -164,13 +175,22 @@ class SacHerConfig:
 EnvFactory = Callable[..., TaskGoalEnv]
 
 
-def sac_class(config: SacHerConfig) -> type[SAC]:
-    """`BF16SAC` where ``config.bf16`` resolves to on for ``config.device``, else SB3's `SAC`."""
-    return BF16SAC if resolve_bf16(config.bf16, resolve_device(config.device)) else SAC
+#: ``algo`` -> (its fp32 class, its bf16-update class).
+ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
+    "sac": (SAC, BF16SAC), "tqc": (TQC, BF16TQC),
+}
 
 
-def build_model(config: SacHerConfig, env) -> SAC:
-    """SAC + HER as configured: `BF16SAC` where ``config.bf16`` resolves to on, on ``config.device``."""
+def sac_class(config: SacHerConfig) -> type[SAC | TQC]:
+    """``config.algo``'s class: its bf16 version (`BF16SAC`, `BF16TQC`) where ``config.bf16`` resolves
+    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`."""
+    plain, bf16 = ALGORITHMS[config.algo]
+    return bf16 if resolve_bf16(config.bf16, resolve_device(config.device)) else plain
+
+
+def build_model(config: SacHerConfig, env) -> SAC | TQC:
+    """SAC (TQC) + HER as configured: the bf16 class where ``config.bf16`` resolves to on, on
+    ``config.device``."""
     device = resolve_device(config.device)
     return sac_class(config)(
         "MultiInputPolicy",
@@ -181,6 +201,7 @@ def build_model(config: SacHerConfig, env) -> SAC:
             "goal_selection_strategy": config.goal_selection_strategy,
         },
         learning_rate=config.learning_rate,
+        tau=config.tau,
         buffer_size=config.buffer_size,
         batch_size=config.batch_size,
         gamma=config.gamma,
@@ -246,7 +267,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         # What "auto" resolved to here: bf16 updates and the device change the run's numbers.
-        "bf16": isinstance(model, BF16SAC), "device": str(model.device), "machine": machine_line(),
+        "algo": config.algo, "bf16": isinstance(model, BF16Updates), "device": str(model.device),
+        "machine": machine_line(),
         "config": run.config_values(config),
     }
     run.finish_run(run_dir, summary)
@@ -263,7 +285,7 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     env = make_env(render_mode="rgb_array" if config.video else None)
     try:
         # HerReplayBuffer needs the env to rebuild itself, even for prediction only.
-        model = SAC.load(path, env=env, device=resolve_device(config.device))
+        model = ALGORITHMS[config.algo][0].load(path, env=env, device=resolve_device(config.device))
     except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
         env.close()
         if "spaces do not match" in str(error):  # SB3's check_for_correct_spaces
