@@ -14,6 +14,11 @@ reward alone, with `HerReplayBuffer` relabelling goals (strategy ``future``). A 
 ``out/hier_her/<task>_s<seed>``: tensorboard logs, ``curve.csv`` (success rate vs low-level env
 steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip`` and
 ``summary.json``.
+
+Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe measured on T
+(budget, learner, primitive, skill interval; docs/results.md has the runs), and every flag given
+overrides it. ``--help`` after ``--task T`` shows T's defaults. In code,
+``HierHerConfig.for_task(T, **overrides)`` is the same.
 """
 
 from __future__ import annotations
@@ -57,6 +62,41 @@ class HierHerConfig(sac_her.SacHerConfig):
     def steps_per_trainer_step(self) -> int:
         return self.skill_interval
 
+    @classmethod
+    def for_task(cls, task: str = "two_ant_reach_v0", **overrides: Any) -> HierHerConfig:
+        """The config of ``task``'s measured recipe (`TASK_DEFAULTS`), with ``overrides`` on top."""
+        return cls(**{"task": task, **TASK_DEFAULTS.get(task, {}), **overrides})
+
+
+#: Per task, the settings its best measured run changed from the class defaults (the reach
+#: defaults); a task not listed trains on the class defaults. Each recipe's runs are in
+#: docs/results.md, with their commands and seeds.
+TASK_DEFAULTS: dict[str, dict[str, Any]] = {
+}
+
+
+def check_task_defaults(defaults: dict[str, dict[str, Any]]) -> None:
+    """Every recipe names a task and only fields of `HierHerConfig` (a ValueError naming it)."""
+    import coopskill_envs
+
+    fields = {field.name for field in dataclasses.fields(HierHerConfig)}
+    for task, recipe in defaults.items():
+        coopskill_envs.check_env_name(task)
+        unknown = sorted(set(recipe) - fields)
+        if unknown:
+            raise ValueError(f"TASK_DEFAULTS[{task!r}] names {unknown}, not fields of HierHerConfig")
+
+
+def task_in_argv(argv: list[str], default: str) -> str:
+    """The value of ``--task`` in ``argv`` (``--task T`` or ``--task=T``; the last one), else ``default``."""
+    task = default
+    for index, arg in enumerate(argv):
+        if arg == "--task" and index + 1 < len(argv):
+            task = argv[index + 1]
+        elif arg.startswith("--task="):
+            task = arg.partition("=")[2]
+    return task
+
 
 def make_env(
     config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None
@@ -88,8 +128,8 @@ def compare_config(task: str, seed: int, budget: Budget, out: Path) -> HierHerCo
     on at the latest (HER samples only from finished episodes)."""
     choices = budget.env_steps // budget.skill_interval
     episode = -(-budget.episode_steps(task) // budget.skill_interval)
-    return HierHerConfig(
-        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
+    return HierHerConfig.for_task(
+        task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
         env_steps=budget.env_steps, skill_interval=budget.skill_interval,
         eval_freq=max(1, choices // budget.evaluations),
         learning_starts=min(1_000, max(choices // 10, episode + 1)),
@@ -100,10 +140,17 @@ METHOD = Method("hier_her", compare_config, train)
 
 
 
+def parse_config(argv: list[str]) -> HierHerConfig:
+    """The command line's config: the task's recipe (`TASK_DEFAULTS`) with the flags given on top."""
+    argv = rename_deprecated_flags(argv, HierHerConfig.RENAMED_FLAGS)
+    # The task's recipe is the parser's default, so that any flag given overrides it.
+    default = HierHerConfig.for_task(task_in_argv(argv, HierHerConfig.task))
+    return tyro.cli(HierHerConfig, description=__doc__, args=argv, default=default)
+
+
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(HierHerConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], HierHerConfig.RENAMED_FLAGS))
+        config = parse_config(sys.argv[1:])
     config = run.resumed_config(config)
     sac_her.run_cli(config, functools.partial(make_env, config))
 

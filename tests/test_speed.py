@@ -59,10 +59,13 @@ def _parameters(model) -> list[torch.Tensor]:
     return [p.detach().clone() for p in model.policy.parameters()]
 
 
-def test_bf16_sac_updates_change_the_weights_and_stay_finite():
-    from baselines.precision import BF16SAC
+@pytest.mark.parametrize("name", ["BF16SAC", "BF16TQC"])
+def test_bf16_updates_change_the_weights_and_stay_finite(name):
+    from baselines import precision
 
-    model = _sac(BF16SAC)
+    model = _sac(getattr(precision, name))
+    heads = [model.actor.mu, model.actor.log_std] + [q_net[-1] for q_net in model.critic.q_networks]
+    assert all("forward" in vars(head) for head in heads)  # the output layers compute in fp32
     before = _parameters(model)
     _train(model, 5)
     after = _parameters(model)
@@ -74,12 +77,12 @@ def test_bf16_sac_updates_change_the_weights_and_stay_finite():
 def test_bf16_sac_cast_cache_never_serves_weights_from_before_a_step():
     """BF16SAC keeps autocast's cast cache on, cleared after each optimiser step; the result
     must equal recasting every weight at every use (cache off)."""
-    from baselines.precision import BF16SAC
+    from baselines.precision import BF16SAC, BF16Updates
 
     class Uncached(BF16SAC):
         def train(self, gradient_steps, batch_size=64):
             with torch.autocast("cpu", dtype=torch.bfloat16, cache_enabled=False):
-                super(BF16SAC, self).train(gradient_steps, batch_size)
+                super(BF16Updates, self).train(gradient_steps, batch_size)
 
     cached, uncached = _sac(BF16SAC), _sac(Uncached)
     _train(cached, 3)

@@ -163,3 +163,29 @@ def test_compare_skips_the_diayn_hierarchy_where_no_diayn_primitive_is_shipped(t
         eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",
     )
     assert set(compare.run(config)) == {("two_manipulator_bar_push_v1", "random_skills")}
+
+
+@pytest.mark.parametrize("bf16", ["on", "off"])
+def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
+    """--algo tqc: sb3-contrib's TQC (bf16 on: BF16TQC) in the same run layer; --eval reads it back."""
+    from sb3_contrib import TQC
+
+    config = hier_her.HierHerConfig(
+        algo="tqc", tau=0.05, bf16=bf16, env_steps=1500, learning_starts=50, eval_freq=75, eval_episodes=1,
+        batch_size=32, out=tmp_path, progress=False, max_cycles=100,
+    )
+    summary = hier_her.train(config, primitives=LinearPrimitive())
+    assert (summary["algo"], summary["bf16"]) == ("tqc", bf16 == "on")
+    env = hier_her.make_env(config, primitives=LinearPrimitive())
+    model = TQC.load(config.run_dir / "model.zip", env=env)
+    assert model.tau == 0.05
+    evaluated = hier_her.evaluate_saved(
+        hier_her.HierHerConfig(algo="tqc", eval=config.run_dir / "model.zip", eval_episodes=1,
+                               max_cycles=100),
+        primitives=LinearPrimitive(),
+    )
+    assert evaluated["episodes"] == 1
+    with pytest.raises(ValueError, match="algo must be one of"):
+        hier_her.HierHerConfig(algo="ddpg")
+    with pytest.raises(ValueError, match="tau must be in"):
+        hier_her.HierHerConfig(tau=0.0)
