@@ -8,11 +8,11 @@ none, the arm's), ``flat_her`` (SAC + HER on joint torques, one update per skill
 steps: the hierarchy's update count), ``flat_marl`` (one parameter-shared PPO policy for every
 robot through SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's
 summary goes under ``--out``; the table (markdown) and the plot (success rate vs low-level env
-steps, mean over seeds) are written to ``--table`` and ``--plot``. Runs whose summary already
-exists are reused, so an interrupted comparison resumes; ``--no-train-missing`` tabulates only
-the runs already there (for instance runs made one by one, linked under ``--out``) and lists the
-missing ones. A training run that was interrupted after a checkpoint continues from it
-(`baselines.run`).
+steps, mean over seeds with the seeds' range shaded) are written to ``--table`` and ``--plot``.
+Runs whose summary already exists are reused, so an interrupted comparison resumes;
+``--no-train-missing`` tabulates only the runs already there (for instance runs made one by one,
+linked under ``--out``) and lists the missing ones. A training run that was interrupted after a
+checkpoint continues from it (`baselines.run`).
 """
 
 from __future__ import annotations
@@ -162,8 +162,12 @@ def write_plot(config: CompareConfig, results) -> None:
                 continue
             length = min(len(c) for c in curves)
             steps = curves[0][:length, 0]
-            mean = np.mean([c[:length, 1] for c in curves], axis=0)
-            ax.plot(steps, mean, marker="o", ms=3, label=method)
+            rates = np.array([c[:length, 1] for c in curves])
+            mean = rates.mean(axis=0)
+            (line,) = ax.plot(steps, mean, marker="o", ms=3, label=f"{method} ({len(curves)} seeds)")
+            if len(curves) > 1:  # the spread: the seeds' lowest to highest rate at each evaluation
+                ax.fill_between(steps, rates.min(axis=0), rates.max(axis=0), color=line.get_color(),
+                                alpha=0.15, lw=0)
         ax.set_title(task)
         ax.set_xlabel("low-level env steps")
         ax.set_ylabel("success rate")

@@ -64,3 +64,28 @@ def test_methods_are_found_by_their_modules(tmp_path, monkeypatch):
         sys.modules.pop("baselines.toy_method", None)
     assert set(found) == set(compare.METHODS) | {"toy"}
     assert found["toy"].train(None) == {}
+
+
+def test_the_plot_shades_the_seeds_range(tmp_path, monkeypatch):
+    import matplotlib.axes
+
+    config = compare.CompareConfig(methods=("hier_her",), seeds=(0, 1), out=tmp_path, plot=tmp_path / "p.png")
+    summaries = []
+    for seed, rates in ((0, [0.0, 0.2, 0.6]), (1, [0.0, 0.4, 0.8])):
+        run_dir = compare._run_dir(config, "hier_her", "two_ant_reach_v0", seed)
+        run_dir.mkdir(parents=True)
+        rows = "".join(f"{i},{i * 10},{rate}\n" for i, rate in enumerate(rates))
+        (run_dir / "curve.csv").write_text("timesteps,low_level_steps,success_rate\n" + rows)
+        summaries.append({"seed": seed, "final_eval": {"success_rate": rates[-1]}})
+    bands = []
+    original = matplotlib.axes.Axes.fill_between
+
+    def recording(self, x, low, high, **kwargs):
+        bands.append((low, high))
+        return original(self, x, low, high, **kwargs)
+
+    monkeypatch.setattr(matplotlib.axes.Axes, "fill_between", recording)
+    compare.write_plot(config, {("two_ant_reach_v0", "hier_her"): summaries})
+    assert config.plot.stat().st_size > 1000
+    [(low, high)] = bands
+    assert list(low) == [0.0, 0.2, 0.6] and list(high) == [0.0, 0.4, 0.8]
