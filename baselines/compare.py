@@ -122,8 +122,8 @@ def write_table(config: CompareConfig, results) -> None:
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
         "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end "
-        "| min contact share | gradient steps per run | wall time per run (s) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| cooperative success | min contact share | gradient steps per run | wall time per run (s) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, method), summaries in results.items():
         rates = np.array([s["final_eval"]["success_rate"] for s in summaries])
@@ -131,12 +131,15 @@ def write_table(config: CompareConfig, results) -> None:
         anys = np.array([s["final_eval"].get("any_step_success_rate", np.nan) for s in summaries])
         coop = [s["final_eval"].get("mean_cooperation") for s in summaries]
         coop_text = "n/a" if any(c is None for c in coop) else f"{np.mean(coop):.2f}"
+        together = [s["final_eval"].get("cooperative_success_rate") for s in summaries]
+        together_text = "n/a" if any(c is None for c in together) else f"{np.mean(together):.2f}"
         wall = np.mean([s["wall_time_s"] for s in summaries])
         updates = [s.get("gradient_steps") for s in summaries]
         updates_text = "n/a" if any(u is None for u in updates) else f"{np.mean(updates):,.0f}"
         lines.append(
             f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
-            f"{anys.mean():.2f} | {finals.mean():.2f} | {coop_text} | {updates_text} | {wall:.0f} |"
+            f"{anys.mean():.2f} | {finals.mean():.2f} | {together_text} | {coop_text} | {updates_text} "
+            f"| {wall:.0f} |"
         )
     run_layer.atomic_write_text(config.table, "\n".join(lines) + "\n")
     print("\n".join(lines))

@@ -44,6 +44,14 @@ class EvalResult:
     """mean over episodes of the smaller robot's contact share, where the task reports one"""
     episodes: int
     """number of evaluated episodes"""
+    cooperative_success_rate: float | None = None
+    """fraction of episodes that reached the goal with every robot's contact share at least
+    `COOPERATIVE_SHARE` at the first success, where the task reports shares (else None)"""
+
+
+#: Smallest contact share of every robot for a success to count as cooperative: below it, one
+#: robot did (almost) all the pushing.
+COOPERATIVE_SHARE = 0.2
 
 
 def eval_seeds(episodes: int) -> list[int]:
@@ -61,12 +69,16 @@ def evaluate(
     the step's info (to render a frame, or to gather per-episode diagnostics).
     """
     reached, reached_low_level, final, returns, cooperation = [], [], [], [], []
+    cooperative: list[bool] = []
     for seed in eval_seeds(episodes):
         observation, _ = env.reset(seed=seed)
         done, total, ever, ever_low_level, info = False, 0.0, False, False, {}
+        share_at_success = None
         while not done:
             observation, reward, terminated, truncated, info = env.step(predict(observation))
             total += float(reward)
+            if not ever and info.get("is_success", False):
+                share_at_success = _cooperation_share(info)
             ever |= bool(info.get("is_success", False))
             ever_low_level |= bool(info.get("success_during_interval", info.get("is_success", False)))
             done = terminated or truncated
@@ -79,6 +91,7 @@ def evaluate(
         share = _cooperation_share(info)
         if share is not None:
             cooperation.append(share)
+            cooperative.append(share_at_success is not None and share_at_success >= COOPERATIVE_SHARE)
     return EvalResult(
         success_rate=float(np.mean(reached)),
         final_success_rate=float(np.mean(final)),
@@ -86,6 +99,7 @@ def evaluate(
         mean_return=float(np.mean(returns)),
         mean_cooperation=float(np.mean(cooperation)) if cooperation else None,
         episodes=episodes,
+        cooperative_success_rate=float(np.mean(cooperative)) if cooperative else None,
     )
 
 
@@ -199,6 +213,7 @@ class SuccessEvalCallback(BaseCallback):
             "any_step_success_rate": result.any_step_success_rate,
             "mean_return": result.mean_return,
             "mean_cooperation": result.mean_cooperation,
+            "cooperative_success_rate": result.cooperative_success_rate,
         }
         self.rows.append(row)
         self.logger.record("eval/success_rate", result.success_rate)
@@ -208,6 +223,7 @@ class SuccessEvalCallback(BaseCallback):
         self.logger.record("eval/low_level_steps", row["low_level_steps"])
         if result.mean_cooperation is not None:
             self.logger.record("eval/min_contact_share", result.mean_cooperation)
+            self.logger.record("eval/cooperative_success_rate", result.cooperative_success_rate)
         self.logger.dump(timesteps)
         write_curve(self.curve_path, self.rows)
 
@@ -215,7 +231,9 @@ class SuccessEvalCallback(BaseCallback):
 def write_curve(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """Write the learning curve as CSV, atomically (a temp file, then rename)."""
     with atomic_path(path) as temp, open(temp, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        # Every row's columns, in order of appearance: a run resumed from a checkpoint written
+        # before a column existed has earlier rows without it (left blank).
+        writer = csv.DictWriter(f, fieldnames=list(dict.fromkeys(key for row in rows for key in row)))
         writer.writeheader()
         writer.writerows(rows)
 

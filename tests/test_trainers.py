@@ -33,6 +33,38 @@ def test_evaluation_counts_success_inside_skill_intervals_apart():
     assert (result.success_rate, result.any_step_success_rate, result.final_success_rate) == (0, 1, 0)
 
 
+class _SharedPushes:
+    """An env that succeeds at its second step; episode ``seed % 3``: the shares at that step are
+    (0.5, 0.5), (0.9, 0.1) or, with a late success only, (0.25, 0.75)."""
+
+    SHARES = {0: [(0.3, 0.7), (0.5, 0.5), (1.0, 0.0)], 1: [(0.5, 0.5), (0.9, 0.1), (0.5, 0.5)],
+              2: [(0.9, 0.1), (0.9, 0.1), (0.25, 0.75)]}
+
+    def reset(self, seed=None, options=None):
+        self.t, self.kind = 0, seed % 3
+        return 0, {}
+
+    def step(self, action):
+        self.t += 1
+        success = self.t >= (3 if self.kind == 2 else 2)
+        shares = self.SHARES[self.kind][self.t - 1]
+        info = {"is_success": success, "task_info": {"contact_impulse_shares": shares}}
+        return 0, 0.0, False, self.t == 3, info
+
+
+def test_cooperative_success_reads_the_shares_at_the_first_success():
+    from baselines.evaluation import eval_seeds, evaluate
+
+    episodes = 6
+    result = evaluate(lambda observation: 0, _SharedPushes(), episodes=episodes)
+    kinds = [seed % 3 for seed in eval_seeds(episodes)]
+    assert result.success_rate == 1.0
+    # kind 0: 0.5 at its success (its final 0.0 does not count); kind 1: 0.1; kind 2: 0.25.
+    assert result.cooperative_success_rate == pytest.approx(sum(k in (0, 2) for k in kinds) / episodes)
+    assert result.mean_cooperation == pytest.approx(
+        np.mean([{0: 0.0, 1: 0.5, 2: 0.25}[k] for k in kinds]))
+
+
 def test_hier_her_smoke(tmp_path):
     config = hier_her.HierHerConfig(
         env_steps=3000, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
