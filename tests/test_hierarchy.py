@@ -177,7 +177,7 @@ def test_action_scale_multiplies_every_primitive_action():
 
 
 def test_default_action_scale_is_the_robot_kinds():
-    from coopskill_envs.robots import Ant
+    from coopskill_envs.robots.ant import Ant
 
     env = make()
     assert Ant.spec.action_scale == 0.6

@@ -10,7 +10,8 @@ from gymnasium.utils.env_checker import check_env
 
 import coopskill_envs  # noqa: F401  (registers the skill envs)
 from coopskill_envs.core import ActionError, ResetError
-from coopskill_envs.skill_envs import SKILL_ENVS, AntSkillEnv
+from coopskill_envs.robots.ant import AntSkillEnv
+from coopskill_envs.skill_envs import SKILL_ENVS
 from coopskill_envs.tasks.two_ant_reach import TwoAntReachEnv
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")
@@ -125,7 +126,7 @@ def test_ant_bad_skill_input():
 
 # --- the arm ------------------------------------------------------------------------------------
 def test_arm_observation_is_the_fetch_proprioception():
-    from coopskill_envs.skill_envs import ArmSkillEnv
+    from coopskill_envs.robots.fetch import ArmSkillEnv
 
     env = ArmSkillEnv()
     obs, info = env.reset(seed=0)
@@ -139,7 +140,7 @@ def test_arm_observation_is_the_fetch_proprioception():
 
 
 def test_arm_start_heights_and_a_push_moves_the_box():
-    from coopskill_envs.skill_envs import ArmSkillEnv
+    from coopskill_envs.robots.fetch import ArmSkillEnv
 
     env = ArmSkillEnv(start_height=(0.46, 0.46), box_noise=0.0)
     _, info = env.reset(seed=0)
@@ -155,7 +156,7 @@ def test_arm_observation_is_the_task_proprioception():
     """The lone arm in the joint state of each arm of two_manipulator_bar_push reads the same
     6 numbers as the first 6 entries of that arm's per-agent task observation."""
     from coopskill_envs import two_manipulator_bar_push_v1
-    from coopskill_envs.skill_envs import ArmSkillEnv
+    from coopskill_envs.robots.fetch import ArmSkillEnv
 
     task = two_manipulator_bar_push_v1.parallel_env()
     skill = ArmSkillEnv()
@@ -220,7 +221,7 @@ def test_torch_action_steps_as_its_values():
 def test_arm_object_observation_layout():
     """With observe_object the observation is the proprioception, then the box's point nearest
     to the grip site minus the grip site, then that point's velocity (base frame = world here)."""
-    from coopskill_envs.skill_envs import ArmSkillEnv
+    from coopskill_envs.robots.fetch import ArmSkillEnv
 
     env = ArmSkillEnv(observe_object=True)
     assert env.observation_space.shape == (12,)

@@ -1,8 +1,10 @@
 """Robot models, composed into scenes with `mujoco.MjSpec` under a per-agent name prefix.
 
-Each module of this package that defines a robot kind defines its ``SPEC`` (a `RobotSpec`)
-beside the class; :func:`robot_specs` finds them, so a new robot kind is one module here (plus
-its skill env and its shipped weights) and nothing else lists it.
+Each module of this package that defines a robot kind holds the whole kind: the robot class,
+its single-robot skill env (a `coopskill_envs.skill_envs.base.SingleRobotSkillEnv`) and its
+``SPEC`` (a `RobotSpec`, whose ``skill_env_entry_point`` names that class).
+:func:`robot_specs` finds the specs, so a new robot kind is one module here (plus its shipped
+weights) and nothing else lists it.
 """
 
 from __future__ import annotations
@@ -10,11 +12,12 @@ from __future__ import annotations
 import functools
 
 from coopskill_envs.core.discovery import find_exports
-from coopskill_envs.robots.ant import Ant
 from coopskill_envs.robots.base import Robot
 from coopskill_envs.robots.spec import RobotSpec
 
 
+# The robot modules are imported here only, when the specs are first asked for: each holds a skill
+# env, built on the task loop (`core.multi_robot_env`), which itself imports `robots.base`.
 @functools.cache
 def _specs() -> dict[str, RobotSpec]:
     return find_exports(__name__, __path__, "SPEC", accept=lambda spec: isinstance(spec, RobotSpec),
@@ -34,4 +37,4 @@ def robot_spec(kind: str) -> RobotSpec:
     return specs[kind]
 
 
-__all__ = ["Ant", "Robot", "RobotSpec", "robot_spec", "robot_specs"]
+__all__ = ["Robot", "RobotSpec", "robot_spec", "robot_specs"]

@@ -19,10 +19,13 @@ numbers from the task for a primitive whose policy file records
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
 
-from coopskill_envs.robots.fetch import Fetch
+if TYPE_CHECKING:  # the arm's module imports this one for its skill env
+    from coopskill_envs.robots.fetch import Fetch
 
 #: Number of object features appended to the proprioception.
 OBJECT_FEATURES_SIZE = 6

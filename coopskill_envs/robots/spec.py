@@ -22,7 +22,8 @@ class RobotSpec:
     skill_env_id: str
     """Gymnasium id of the kind's single-robot, reward-free skill env (``coopskill/AntSkill-v0``)."""
     skill_env_entry_point: str
-    """``module:Class`` of that env, imported only when the env is made."""
+    """``module:Class`` of that env, a class of the robot's own module
+    (``coopskill_envs.robots.ant:AntSkillEnv``), so that the kind is one module."""
     skill_env_max_steps: int
     """Time limit of the registered skill env, env steps (the coverage metric's rollout length)."""
     coverage_key: str

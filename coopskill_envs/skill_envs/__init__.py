@@ -8,6 +8,10 @@ the task loop: its ``task`` is a one-robot, reward-free `MultiRobotEnv`
 (`coopskill_envs.skill_envs.base.NullTask`), so reset, action validation, the instability check
 and rendering are those of every task. Their ids, entry points and time limits are read from the
 robot specs (`coopskill_envs.robots.robot_specs`).
+
+This package holds only what the skill envs share: the base class and the registration. Each
+skill env is defined in its robot's module, beside the robot and its ``SPEC`` (the ant's
+`coopskill_envs.robots.ant.AntSkillEnv`, the arm's `coopskill_envs.robots.fetch.ArmSkillEnv`).
 """
 
 from __future__ import annotations
@@ -15,8 +19,6 @@ from __future__ import annotations
 import gymnasium
 
 from coopskill_envs.robots import robot_specs
-from coopskill_envs.skill_envs.ant_skill import AntSkillEnv
-from coopskill_envs.skill_envs.arm_skill import ArmSkillEnv
 
 #: Registered ids -> (entry point, time limit in env steps), one per robot kind.
 SKILL_ENVS = {
@@ -32,4 +34,4 @@ def register_skill_envs() -> None:
             gymnasium.register(env_id, entry_point=entry_point, max_episode_steps=max_episode_steps)
 
 
-__all__ = ["SKILL_ENVS", "AntSkillEnv", "ArmSkillEnv", "register_skill_envs"]
+__all__ = ["SKILL_ENVS", "register_skill_envs"]

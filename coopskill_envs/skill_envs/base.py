@@ -12,7 +12,9 @@ tasks attach, and the observation is the loop's per-agent observation (the robot
 proprioception followed by the task part, which a skill env leaves empty unless it observes
 objects), so it is by construction the first ``proprioception_size`` entries of that robot's
 per-agent observation in every task.
-A subclass names its robot and arena and says what skill discovery sees (:meth:`skill_input`).
+A subclass names its robot and arena and says what skill discovery sees (:meth:`skill_input`);
+it lives in its robot's module (`coopskill_envs.robots.ant.AntSkillEnv`), named by the robot's
+``SPEC.skill_env_entry_point``.
 """
 
 from __future__ import annotations
