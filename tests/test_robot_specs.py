@@ -2,7 +2,16 @@
 
 from __future__ import annotations
 
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
 import gymnasium
+import numpy as np
 import pytest
 
 import coopskill_envs
@@ -13,6 +22,7 @@ from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE
 from coopskill_envs.skill_envs import SKILL_ENVS
 
 SPECS = robot_specs()
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_specs_are_found_beside_their_classes():
@@ -43,6 +53,19 @@ def test_the_skill_env_is_registered_from_the_spec(kind):
 
 
 @pytest.mark.parametrize("kind", sorted(SPECS))
+def test_a_robot_kind_is_one_module_whose_skill_env_carries_its_card(kind):
+    spec = SPECS[kind]
+    env = gymnasium.make(spec.skill_env_id).unwrapped
+    module, _, name = spec.skill_env_entry_point.partition(":")
+    assert type(env).__module__ == type(env.robot).__module__ == module and type(env).__name__ == name
+    assert type(env.robot).spec is spec
+    for section in ("## Description", "## Action space", "## Observation space", "## Skill input",
+                    "## Rewards", "## Episode end", "## Arguments", "## Version history"):
+        assert section in type(env).__doc__, f"{name} lacks {section}"
+    env.close()
+
+
+@pytest.mark.parametrize("kind", sorted(SPECS))
 def test_the_shipped_primitives_are_the_specs(kind):
     pytest.importorskip("torch")
     import primitives
@@ -62,3 +85,102 @@ def test_the_shipped_primitives_are_the_specs(kind):
     default = primitives.load(kind)
     assert default.algo == next(iter(spec.primitives))
     assert shipped_primitive(kind, "csd") is None
+
+
+#: A new robot kind, whole in one module: the robot, its skill env and its ``SPEC``. The robot
+#: reuses the ant's model; the skill env is only what is the kind's own (robot, arena, skill input).
+TOY_ROBOT_MODULE = textwrap.dedent('''
+    """A toy robot kind: the ant's model under another kind, with its own skill env."""
+
+    import numpy as np
+
+    from coopskill_envs.arenas import floor_arena
+    from coopskill_envs.robots.ant import Ant
+    from coopskill_envs.robots.spec import RobotSpec
+    from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
+
+    SPEC = RobotSpec(
+        kind="toy", skill_env_id="coopskill/ToySkill-v0",
+        skill_env_entry_point="coopskill_envs.robots.toy:ToySkillEnv", skill_env_max_steps=10,
+        coverage_key="xy", coverage_cell=1.0, coverage_label="torso x-y", primitives={},
+    )
+
+
+    class Toy(Ant):
+        spec = SPEC
+
+
+    class ToySkillEnv(SingleRobotSkillEnv):
+        def __init__(self, *, render_mode: str | None = None) -> None:
+            super().__init__(
+                robot=Toy("toy", index=0, base_pos=(0.0, 0.0)), scene=floor_arena(view_radius=4.0),
+                skill_input_size=2, frame_skip=5, render_mode=render_mode, width=64, height=64,
+            )
+
+        def skill_input(self) -> np.ndarray:
+            return self.robot.position(self.data).copy()
+
+        def _extra_info(self) -> dict:
+            return {"xy": self.robot.position(self.data).copy()}
+''')
+
+#: Run in a fresh process with the toy module in the package: what the env layer makes of it.
+TOY_CHECK = textwrap.dedent('''
+    import json
+
+    import gymnasium
+
+    import coopskill_envs  # noqa: F401  (registers the skill envs)
+    from coopskill_envs.robots import robot_specs
+    from coopskill_envs.robots.toy import Toy, ToySkillEnv
+
+    spec = robot_specs()["toy"]
+    env = gymnasium.make(spec.skill_env_id)
+    observation, info = env.reset(seed=0)
+    steps = 0
+    truncated = False
+    while not truncated:
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        assert reward == 0.0 and not terminated and info[spec.coverage_key].shape == (2,)
+    print(json.dumps({
+        "kinds": sorted(robot_specs()), "spec_is_the_class_spec": spec is Toy.spec,
+        "env_class": type(env.unwrapped) is ToySkillEnv, "observation": list(observation.shape),
+        "steps": steps, "skill_input": list(info["skill_input"].shape),
+    }))
+''')
+
+
+def test_a_new_robot_is_one_module(tmp_path):
+    """docs/index.md "Extending": a robot kind is one module of `coopskill_envs.robots` (plus its
+    weights). The package is copied with one module added and nothing else changed; a fresh process
+    finds its spec, registers and steps its skill env, and the skill trainer's CLI trains a policy
+    file for it that `primitives.load` reads."""
+    pytest.importorskip("torch")
+    import primitives
+
+    source = tmp_path / "src"
+    shutil.copytree(ROOT / "coopskill_envs", source / "coopskill_envs",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (source / "coopskill_envs" / "robots" / "toy.py").write_text(TOY_ROBOT_MODULE)
+    environment = {**os.environ, "PYTHONPATH": os.pathsep.join((str(source), str(ROOT)))}
+
+    def run(*args: str) -> str:
+        result = subprocess.run([sys.executable, *args], capture_output=True, text=True, cwd=tmp_path,
+                                env=environment)
+        assert result.returncode == 0, result.stderr
+        return result.stdout
+
+    assert json.loads(run("-c", TOY_CHECK).splitlines()[-1]) == {
+        "kinds": ["ant", "arm", "toy"], "spec_is_the_class_spec": True, "env_class": True,
+        "observation": [27], "steps": 10, "skill_input": [2],
+    }
+    run_dir = tmp_path / "run"
+    run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--episode-length", "4",
+        "--epochs", "2", "--updates-per-epoch", "1", "--batch-size", "4", "--hidden-size", "8",
+        "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-every", "0", "--device", "cpu",
+        "--no-progress", "--run-dir", str(run_dir))
+    policy = primitives.load(run_dir / "policy.pt")
+    assert (policy.robot, policy.obs_size, policy.action_size) == ("toy", 27, 8)
+    assert (policy.trained["epochs"], policy.trained["env_steps"], policy.trained["updates"]) == (2, 8, 2)
+    assert policy(np.zeros(27), np.array([1.0, 0.0])).shape == (8,)

@@ -216,9 +216,9 @@ class AntSkillEnv(SingleRobotSkillEnv):
     shape or a non-finite value raises ``ValueError``.
 
     ## Observation space
-    ``Box(-inf, inf, (27,), float64)``: exactly ``Ant.proprioception`` (the table of the module
-    docstring), i.e. the first 27 entries of an ant's per-agent observation in every ``two_ant_*``
-    task. A policy trained here therefore acts unchanged inside those tasks.
+    ``Box(-inf, inf, (27,), float64)``: exactly ``Ant.proprioception`` (the table in
+    :mod:`coopskill_envs.robots.ant`), i.e. the first 27 entries of an ant's per-agent observation in
+    every ``two_ant_*`` task. A policy trained here therefore acts unchanged inside those tasks.
 
     ## Skill input
     ``skill_input="xy"`` (default): the torso's world x-y, metres, ``(2,)``. Skills are then about
