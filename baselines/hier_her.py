@@ -5,6 +5,7 @@
     python -m baselines.hier_her --eval runs/hier_her/two_ant_reach_v0_s0/model.zip
     python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
+    python -m baselines.hier_her --task T --eval MODEL --strip success.png   # frames of a success
 
 The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
 makes ``env_steps // skill_interval`` skill choices (15,000 by default). Every ``skill_interval``

@@ -29,6 +29,7 @@ from baselines.eval_worker import ConcurrentSuccessEvalCallback
 from baselines.evaluation import (
     SuccessEvalCallback,
     atomic_save,
+    eval_seeds,
     evaluate,
     gradient_steps,
     plot_curve,
@@ -95,6 +96,11 @@ class SacHerConfig:
     """evaluate this saved model instead of training"""
     video: Path | None = None
     """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
+    strip: Path | None = None
+    """with --eval: write a PNG strip of frames of the first successful evaluation episode, from
+    its start to its first success"""
+    strip_frames: int = 5
+    """frames in the --strip picture"""
     progress: bool = True
     """show progress: a bar in a terminal, a plain line every log_every_s seconds and after each
     evaluation when stdout is not a terminal (a log file)"""
@@ -133,8 +139,8 @@ class SacHerConfig:
             warn_deprecated("--timesteps", "--env-steps",
                             note=f" (x {unit}, the skill interval)" if unit > 1 else "")
             self.env_steps, self.timesteps = self.timesteps * unit, None
-        for name in ("env_steps", "trainer_steps", "batch_size", "buffer_size", "eval_freq", "eval_episodes",
-                     "train_freq", "gradient_steps", "net_width", "threads"):
+        for name in ("env_steps", "trainer_steps", "strip_frames", "batch_size", "buffer_size", "eval_freq",
+                     "eval_episodes", "train_freq", "gradient_steps", "net_width", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
@@ -282,7 +288,7 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     path = Path(config.eval)
     if not path.is_file():
         raise ValueError(f"--eval: no saved model at {path}")
-    env = make_env(render_mode="rgb_array" if config.video else None)
+    env = make_env(render_mode="rgb_array" if config.video or config.strip else None)
     try:
         # HerReplayBuffer needs the env to rebuild itself, even for prediction only.
         model = ALGORITHMS[config.algo][0].load(path, env=env, device=resolve_device(config.device))
@@ -292,6 +298,12 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
             raise ValueError(f"--eval: {path} was trained on another task or setting ({error})") from error
         raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
+    if config.strip is not None:
+        seed = write_success_strip(predict, env, config.strip, episodes=config.eval_episodes,
+                                   frames=config.strip_frames)
+        print(f"strip of evaluation episode seed {seed} (the first successful one) in {config.strip}"
+              if seed is not None else
+              f"no successful episode in {config.eval_episodes} evaluation episodes: no strip written")
     if config.video is not None:
         frames: list[np.ndarray] = []
         env.low_level_hook = lambda: frames.append(env.render())
@@ -301,6 +313,27 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     result = evaluate(predict, env, episodes=config.eval_episodes)
     env.close()
     return dataclasses.asdict(result)
+
+
+def write_success_strip(predict: Callable[[Any], np.ndarray], env: TaskGoalEnv, path: Path, *, episodes: int,
+                        frames: int) -> int | None:
+    """A strip (`coopskill_envs.play.write_strip`) of the first of the ``episodes`` fixed-seed
+    evaluation episodes that succeeds, one frame per step of the trainer's env (the hierarchy's:
+    per skill choice) up to the first success; returns that episode's seed, or None (no file)."""
+    from coopskill_envs.play import write_strip
+
+    for seed in eval_seeds(episodes):
+        observation, _ = env.reset(seed=seed)
+        shots, done = [env.render()], False
+        while not done:
+            observation, _, terminated, truncated, info = env.step(predict(observation))
+            shots.append(env.render())
+            if info.get("is_success", False):
+                with run.atomic_path(Path(path)) as temp:
+                    write_strip(shots, temp, count=min(frames, len(shots)))
+                return seed
+            done = terminated or truncated
+    return None
 
 
 def run_cli(config: SacHerConfig, make_env: EnvFactory) -> None:

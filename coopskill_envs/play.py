@@ -94,7 +94,7 @@ def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: in
     tiles = [part for frame in picks for part in (frame, spacer)][:-1]
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    imageio.imwrite(path, np.concatenate(tiles, axis=1))
+    imageio.imwrite(path, np.concatenate(tiles, axis=1), format="png")  # whatever its suffix (a temp name)
 
 
 def _frame_bar(total: int):

@@ -221,3 +221,38 @@ def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
         hier_her.HierHerConfig(algo="ddpg")
     with pytest.raises(ValueError, match="tau must be in"):
         hier_her.HierHerConfig(tau=0.0)
+
+
+class _RenderedSuccessAtSeed(_SuccessOnlyInsideIntervals):
+    """Renders a frame whose value is the step; succeeds at step 2 of the second evaluation seed only."""
+
+    def reset(self, seed=None, options=None):
+        from baselines.evaluation import eval_seeds
+
+        self.succeeds = seed == eval_seeds(2)[1]
+        return super().reset(seed=seed)
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = super().step(action)
+        info["is_success"] = self.succeeds and self.t == 2
+        return observation, reward, terminated, truncated, info
+
+    def render(self):
+        return np.full((6, 8, 3), 40 * self.t, dtype=np.uint8)
+
+
+def test_success_strip_shows_the_first_successful_episode_up_to_its_success(tmp_path):
+    import imageio.v2 as imageio
+
+    from baselines.evaluation import eval_seeds
+    from baselines.sac_her import write_success_strip
+
+    path = tmp_path / "strip.png"
+    seed = write_success_strip(lambda observation: 0, _RenderedSuccessAtSeed(), path, episodes=3, frames=3)
+    assert seed == eval_seeds(2)[1]
+    picture = imageio.imread(path)
+    assert picture.shape == (6, 3 * 8 + 2 * 4, 3)
+    assert [int(picture[0, x, 0]) for x in (0, 12, 24)] == [0, 40, 80]  # start, step 1, the success
+    assert write_success_strip(lambda observation: 0, _RenderedSuccessAtSeed(), tmp_path / "none.png",
+                               episodes=1, frames=3) is None
+    assert not (tmp_path / "none.png").exists()
