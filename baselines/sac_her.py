@@ -36,6 +36,7 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
+from baselines.her import UnreachedGoalHerReplayBuffer
 from baselines.precision import BF16SAC, BF16TQC, BF16Updates
 from baselines.progress import TrainingProgress
 from coopskill_envs.core.cli import warn_deprecated
@@ -59,6 +60,9 @@ class SacHerConfig:
     """HER: relabelled goals per real transition"""
     goal_selection_strategy: Literal["future", "final", "episode"] = "future"
     """HER: where relabelled goals come from"""
+    her_redraws: int = 0
+    """HER: draw a relabelled goal again, up to this many times, while the transition's start
+    already reaches it (baselines.her; 0: SB3's HerReplayBuffer as is)"""
     algo: Literal["sac", "tqc"] = "sac"
     """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
     top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
@@ -145,8 +149,8 @@ class SacHerConfig:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
             raise ValueError(f"max_cycles must be positive, got {self.max_cycles}")
-        if self.n_sampled_goal < 0 or self.learning_starts < 0:
-            raise ValueError("n_sampled_goal and learning_starts must be >= 0")
+        if self.n_sampled_goal < 0 or self.learning_starts < 0 or self.her_redraws < 0:
+            raise ValueError("n_sampled_goal, learning_starts and her_redraws must be >= 0")
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if not 0.0 < self.tau <= 1.0:
@@ -201,10 +205,13 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
     return sac_class(config)(
         "MultiInputPolicy",
         env,
-        replay_buffer_class=HerReplayBuffer,
+        # SB3's own class where nothing is redrawn: the runs and pins made before baselines.her
+        # stay what they were, down to the pickled buffer in a checkpoint.
+        replay_buffer_class=UnreachedGoalHerReplayBuffer if config.her_redraws else HerReplayBuffer,
         replay_buffer_kwargs={
             "n_sampled_goal": config.n_sampled_goal,
             "goal_selection_strategy": config.goal_selection_strategy,
+            **({"redraws": config.her_redraws} if config.her_redraws else {}),
         },
         learning_rate=config.learning_rate,
         tau=config.tau,
