@@ -157,4 +157,8 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    run_main(main)
+    # The module's own copy, not __main__'s: a checkpoint pickles the config, whose class must load
+    # as baselines.hier_her's in whichever process resumes the run (this command, compare, a script).
+    from baselines.hier_her import main as importable_main
+
+    run_main(importable_main)

@@ -176,6 +176,8 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
     assert process.wait() == -signal.SIGKILL
     assert not (run_dir / "summary.json").exists()  # killed before the end
     (run_dir / "curve.csv.tmp-stale").write_text("left by a killed writer")
+    # The CLI's checkpoint loads outside the CLI too (compare resumes runs in its own process).
+    assert type(run.read_checkpoint(run_dir).state["config"]) is hier_her.HierHerConfig
 
     resumed = subprocess.run([sys.executable, "-m", "baselines.hier_her", "--resume", str(run_dir),
                               "--no-progress"], cwd=tmp_path, env=environment, capture_output=True,
