@@ -229,6 +229,23 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
     )
 
 
+def saved_algorithm(path: Path) -> str:
+    """Which of `ALGORITHMS` saved the SB3 model file at ``path`` (its policy class's module), so
+    that ``--eval`` reads a TQC model without ``--algo``; a ValueError for an unreadable file."""
+    import zipfile
+
+    try:
+        with zipfile.ZipFile(path) as archive:
+            module = json.loads(archive.read("data"))["policy_class"]["__module__"]
+    except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile) as error:
+        raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
+    if module.startswith("sb3_contrib.tqc"):
+        return "tqc"
+    if module.startswith("stable_baselines3.sac"):
+        return "sac"
+    raise ValueError(f"--eval: {path} holds a {module} policy, expected one of {sorted(ALGORITHMS)}")
+
+
 def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
 
@@ -295,10 +312,11 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     path = Path(config.eval)
     if not path.is_file():
         raise ValueError(f"--eval: no saved model at {path}")
+    algorithm = ALGORITHMS[saved_algorithm(path)][0]
     env = make_env(render_mode="rgb_array" if config.video or config.strip else None)
     try:
         # HerReplayBuffer needs the env to rebuild itself, even for prediction only.
-        model = ALGORITHMS[config.algo][0].load(path, env=env, device=resolve_device(config.device))
+        model = algorithm.load(path, env=env, device=resolve_device(config.device))
     except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
         env.close()
         if "spaces do not match" in str(error):  # SB3's check_for_correct_spaces

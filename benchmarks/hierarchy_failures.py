@@ -15,6 +15,7 @@ then how many failed episodes had a flip.
 
     python benchmarks/hierarchy_failures.py runs/hier_her/two_ant_reach_v0_s0/model.zip
         [--task two_ant_reach_v0] [--episodes 20] [--action-scale A] [--method flat_her]
+        [--primitives primitives/weights/arm_object.pt] [--skill-interval 10]
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ import argparse
 import dataclasses
 
 import numpy as np
-from stable_baselines3 import SAC
 
 from baselines.evaluation import evaluate
 from baselines.goal_env import JointActionGoalEnv
 from baselines.hierarchy import SkillHierarchyEnv
+from baselines.sac_her import ALGORITHMS, saved_algorithm
 
 
 @dataclasses.dataclass
@@ -64,16 +65,21 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--action-scale", type=float, default=None,
                         help="factor on the primitives' actions (default: the hierarchy's)")
+    parser.add_argument("--primitives", default=None,
+                        help="policy.pt the hierarchy ran over (default: the shipped primitive per robot)")
+    parser.add_argument("--skill-interval", type=int, default=10, help="the hierarchy's skill interval")
     parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her",
                         help="the trainer that saved the model")
     args = parser.parse_args()
     if args.method == "hier_her":
-        env = SkillHierarchyEnv(args.task, action_scale=args.action_scale)
-    elif args.action_scale is not None:
-        parser.error("--action-scale applies to the hierarchy's primitives only")
+        env = SkillHierarchyEnv(args.task, primitives=args.primitives, action_scale=args.action_scale,
+                                skill_interval=args.skill_interval)
+    elif args.action_scale is not None or args.primitives is not None:
+        parser.error("--action-scale and --primitives apply to the hierarchy only")
     else:
         env = JointActionGoalEnv(args.task)
-    model = SAC.load(args.model, env=env, device="cpu")
+    # SAC or TQC, whichever saved it.
+    model = ALGORITHMS[saved_algorithm(args.model)][0].load(args.model, env=env, device="cpu")
     can_flip = [robot for robot in env.task.robots if hasattr(robot, "is_flipped")]
     records: dict[int, EpisodeRecord] = {}
 

@@ -211,12 +211,13 @@ def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
     env = hier_her.make_env(config, primitives=LinearPrimitive())
     model = TQC.load(config.run_dir / "model.zip", env=env)
     assert model.tau == 0.05
+    # --eval reads the learner from the file: no --algo needed.
     evaluated = hier_her.evaluate_saved(
-        hier_her.HierHerConfig(algo="tqc", eval=config.run_dir / "model.zip", eval_episodes=1,
-                               max_cycles=100),
+        hier_her.HierHerConfig(eval=config.run_dir / "model.zip", eval_episodes=1, max_cycles=100),
         primitives=LinearPrimitive(),
     )
     assert evaluated["episodes"] == 1
+    assert hier_her.sac_her.saved_algorithm(config.run_dir / "model.zip") == "tqc"
     with pytest.raises(ValueError, match="algo must be one of"):
         hier_her.HierHerConfig(algo="ddpg")
     with pytest.raises(ValueError, match="tau must be in"):
