@@ -85,9 +85,10 @@ class EvalWorker:
             except (EOFError, OSError) as error:
                 self._process.join(timeout=5)
                 raise EvalWorkerError(
-                    f"the evaluation process exited (code {self._process.exitcode}); a script that "
-                    "trains must start under `if __name__ == '__main__':` (the process is spawned "
-                    "and imports it), or set eval_process=False"
+                    f"the evaluation process exited (code {self._process.exitcode}) before answering; "
+                    "its own traceback, if it got to print one, is on stderr above. One cause is "
+                    "common: a script that trains must start under `if __name__ == '__main__':` "
+                    "(the process is spawned and imports it); eval_process=False evaluates in-process"
                 ) from error
             if key == "error":
                 raise EvalWorkerError(f"evaluation in the worker process failed:\n{result}")
