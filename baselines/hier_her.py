@@ -43,7 +43,8 @@ class HierHerConfig(sac_her.SacHerConfig):
     """Settings of one hierarchical SAC + HER run."""
 
     primitives: str = "shipped"
-    """'shipped' for the package's primitive per robot kind, or a policy.pt path for all robots"""
+    """'shipped' for the package's primitive per robot kind; or, for all robots, a shipped
+    primitive's name (primitives/weights/<name>.pt, e.g. arm_object) or a policy.pt path"""
     skill_interval: int = 10
     """low-level env steps per skill choice (the paper's d)"""
     action_scale: float | None = None
@@ -73,6 +74,12 @@ class HierHerConfig(sac_her.SacHerConfig):
 #: defaults); a task not listed trains on the class defaults. Each recipe's runs are in
 #: docs/results.md, with their commands and seeds.
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
+    # docs/results.md "two_manipulator_bar_push_v1: the learners": the object-aware arm, skills
+    # of 5 steps (10 gave headings off by 0.3-0.5 rad), TQC (SAC and TQC both peaked and fell at
+    # d = 10), HER redraws (measured to change few relabels; kept, as the runs were made with it).
+    "two_manipulator_bar_push_v1": {
+        "primitives": "arm_object", "skill_interval": 5, "algo": "tqc", "tau": 0.05, "her_redraws": 4,
+    },
 }
 
 
