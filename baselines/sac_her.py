@@ -343,21 +343,30 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
 def write_success_strip(predict: Callable[[Any], np.ndarray], env: TaskGoalEnv, path: Path, *, episodes: int,
                         frames: int) -> int | None:
     """A strip (`coopskill_envs.play.write_strip`) of the first of the ``episodes`` fixed-seed
-    evaluation episodes that succeeds, one frame per step of the trainer's env (the hierarchy's:
-    per skill choice) up to the first success; returns that episode's seed, or None (no file)."""
+    evaluation episodes that succeeds, from its start to the end of the step where it first
+    succeeds, its frames spread over every low-level step (the hierarchy's ``low_level_hook``;
+    for another env, every step of its own); returns that episode's seed, or None (no file)."""
     from coopskill_envs.play import write_strip
 
-    for seed in eval_seeds(episodes):
-        observation, _ = env.reset(seed=seed)
-        shots, done = [env.render()], False
-        while not done:
-            observation, _, terminated, truncated, info = env.step(predict(observation))
-            shots.append(env.render())
-            if info.get("is_success", False):
-                with run.atomic_path(Path(path)) as temp:
-                    write_strip(shots, temp, count=min(frames, len(shots)))
-                return seed
-            done = terminated or truncated
+    per_low_level_step = hasattr(env, "low_level_hook")
+    try:
+        for seed in eval_seeds(episodes):
+            observation, _ = env.reset(seed=seed)
+            shots, done = [env.render()], False
+            if per_low_level_step:
+                env.low_level_hook = lambda: shots.append(env.render())  # noqa: B023 (this episode's)
+            while not done:
+                observation, _, terminated, truncated, info = env.step(predict(observation))
+                if not per_low_level_step:
+                    shots.append(env.render())
+                if info.get("is_success", False):
+                    with run.atomic_path(Path(path)) as temp:
+                        write_strip(shots, temp, count=min(frames, len(shots)))
+                    return seed
+                done = terminated or truncated
+    finally:
+        if per_low_level_step:
+            env.low_level_hook = None
     return None
 
 
