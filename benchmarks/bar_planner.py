@@ -45,11 +45,18 @@ import numpy as np
 
 import coopskill_envs
 from baselines.evaluation import eval_seeds
-from coopskill_envs.scripted import PushPlanner, arm_macros
+from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
 
 #: Retired versions the planner still runs on, through their task classes (their modules raise).
-RETIRED_TASKS = {"two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env}
+RETIRED_TASKS = {
+    "two_ant_bar_push_v0": TwoAntBarPushV0Env,
+    "two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env,
+}
+#: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
+#: toward its +x end, and how often it switches ends (env steps; 0: never).
+LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk": (0.8, 100)}
 
 
 class SkillMacro:
@@ -129,6 +136,9 @@ def main() -> None:
     parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
     parser.add_argument("--directions", type=int, default=None,
                         help="skills per robot per choice (default: 8 for both, 16 alone)")
+    parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
+                        help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
+                             "ends in turn, 5 s each)")
     args = parser.parse_args()
     env = (RETIRED_TASKS[args.task] if args.task in RETIRED_TASKS
            else coopskill_envs.load_env_module(args.task).parallel_env)()
@@ -139,12 +149,18 @@ def main() -> None:
         directions = args.directions or (8 if len(arms) == 2 else 16)
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval)
-    elif not all(robot.kind == "arm" for robot in env.robots):
-        parser.error(f"{args.task}: the push macros are the Fetch arms' (use --over skills)")
+    elif all(robot.kind == "ant" for robot in env.robots):
+        spot, period = LONE_ANT_SPOTS[args.spot]
+        planner = ant_push_planner(
+            env, arms, beam=args.beam, walk_period=period,
+            spots=None if len(arms) == 2 else [spot] * len(env.robots),
+        )
+        beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
         candidates = lambda e: arm_macros(e, arms, press=not args.no_press)  # noqa: E731
-    planner = PushPlanner(env, candidates, beam=beam)
+    if args.over == "skills" or env.robots[0].kind == "arm":
+        planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
     results = []
     for seed in eval_seeds(args.episodes):
@@ -158,8 +174,10 @@ def main() -> None:
     wall = time.perf_counter() - start
     successes = [r.success for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
+    lone_ant = env.robots[0].kind == "ant" and args.over == "pushes" and len(arms) == 1
     print(
         f"{args.task}, robots {args.robots}, over {args.over}, beam {beam}"
+        f"{f', spot {args.spot}' if lone_ant else ''}"
         f"{', no presses' if args.no_press else ''}: "
         f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "

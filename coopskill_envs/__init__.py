@@ -22,7 +22,10 @@ __version__ = "0.1.0"
 
 #: Retired task versions and their successors: their modules' entry points raise an error naming
 #: the successor, and they are left out of the public tasks.
-_RETIRED_ENV_MODULES = {"two_manipulator_bar_push_v0": "two_manipulator_bar_push_v1"}
+_RETIRED_ENV_MODULES = {
+    "two_ant_bar_push_v0": "two_ant_bar_push_v1",
+    "two_manipulator_bar_push_v0": "two_manipulator_bar_push_v1",
+}
 
 #: Public tasks: every versioned module ``<task>_v<N>`` of this package, by name. A new task is
 #: its module in `coopskill_envs.tasks` plus its versioned module here; it then joins the

@@ -62,6 +62,8 @@ _GOAL_COLOR = [0.2, 0.8, 0.3, 0.35]
 #: Contact sensor settings: data = force only (bit 1), reduce = netforce (3), one slot.
 _CONTACT_DATA_FORCE = 1 << int(mujoco.mjtConDataField.mjCONDATA_FORCE)
 _CONTACT_REDUCE_NETFORCE = 3
+#: Gap between a sled and the floor, metres: its friction is its joints', not a contact's.
+SLED_CLEARANCE = 0.002
 #: Rounding allowance of the start-solved check of a given goal (the pose goes through a quaternion).
 _SOLVED_SLACK = 1e-9
 
@@ -81,6 +83,9 @@ class BarConfig:
     friction: float
     """Sliding friction coefficient of the bar against everything it touches (the bar's geom has
     contact priority, so this value is used rather than the other geom's)."""
+    sled: bool = False
+    """True: the bar slides on three slide joints along the world x, y and z axes and can neither
+    turn nor tip (its heading is set at reset and stays); False: a free body."""
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "height", "mass"):
@@ -139,7 +144,8 @@ def pose_reached(
 
 
 def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None:
-    """A free ``bar`` body and a same-sized translucent ``bar_goal`` site (render only).
+    """A ``bar`` body (free, or a sled on slide joints ``bar_x``, ``bar_y``) and a
+    same-sized translucent ``bar_goal`` site (render only).
 
     Args:
         scene: the scene to add to.
@@ -147,12 +153,30 @@ def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None
         rest_height: height of the surface the bar rests on, metres.
     """
     body = scene.worldbody.add_body(name="bar", pos=[0.0, 0.0, rest_height + bar.height / 2.0])
-    body.add_freejoint(name="bar_joint")
-    body.add_geom(
-        name="bar", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size, mass=bar.mass,
-        friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3, rgba=_BAR_COLOR,
-        contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
-    )
+    if not bar.sled:
+        body.add_freejoint(name="bar_joint")
+        body.add_geom(
+            name="bar", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size, mass=bar.mass,
+            friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3, rgba=_BAR_COLOR,
+            contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
+        )
+    else:
+        # World-aligned axes: the body keeps the identity orientation, the geom carries the
+        # heading. No vertical joint: the floor's friction is each slide's dry friction
+        # (frictionloss), bar.friction times the bar's weight, so that nothing pressing on the bar
+        # or lifting it changes it; the box floats SLED_CLEARANCE above the floor.
+        weight = bar.mass * float(np.linalg.norm(scene.option.gravity))
+        for name, axis in zip("xy", np.eye(3)):
+            body.add_joint(
+                name=f"bar_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
+                frictionloss=bar.friction * weight,
+            )
+        body.pos[2] += SLED_CLEARANCE
+        body.add_geom(
+            name="bar", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size, mass=bar.mass,
+            friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3, rgba=_BAR_COLOR,
+            contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
+        )
     scene.worldbody.add_site(
         name="bar_goal", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size,
         pos=[0.0, 0.0, rest_height + bar.height / 2.0], rgba=_GOAL_COLOR, group=0,
@@ -331,10 +355,18 @@ class BarPushEnv(MultiRobotEnv):
     def _bind_task(self) -> None:
         model = self.model
         self._bar_body = model.body("bar").id
-        joint = model.joint("bar_joint")
+        joint = model.joint("bar_x" if self.bar.sled else "bar_joint")
         qpos, qvel = int(joint.qposadr[0]), int(joint.dofadr[0])
-        self._bar_qpos = slice(qpos, qpos + 7)
-        self._bar_qvel = slice(qvel, qvel + 6)
+        # A sled's qpos and qvel are its x and y displacements from the body's position (world
+        # axes); a free body's its position and quaternion, and 6 velocities.
+        self._bar_qpos = slice(qpos, qpos + (2 if self.bar.sled else 7))
+        self._bar_qvel = slice(qvel, qvel + (2 if self.bar.sled else 6))
+        # Every geom of the bar, with its position in the bar's own frame: a sled turns them all
+        # about the body's origin to its heading at reset.
+        self._bar_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == self._bar_body]
+        self._bar_geom_offsets = [model.geom_pos[g].copy() for g in self._bar_geoms]
+        self._sled_origin = model.body_pos[self._bar_body, :2].tolist()
+        self._sled_axis = [1.0, 0.0]
         self._goal_site = model.site("bar_goal").id
         # The marker turns every episode: MuJoCo must not take its frame for its body's (the
         # compiler marks a site compiled with identity orientation as sharing the world's frame).
@@ -462,6 +494,18 @@ class BarPushEnv(MultiRobotEnv):
         self._place_robots(rng, start)
 
     def _set_bar_pose(self, pose: np.ndarray) -> None:
+        if self.bar.sled:
+            # The heading is the geom's: the sled's joints only slide.
+            ox, oy = self._sled_origin
+            self.data.qpos[self._bar_qpos] = (pose[0] - ox, pose[1] - oy)
+            self.data.qvel[self._bar_qvel] = 0.0
+            quat = _yaw_quat(float(pose[2]))
+            c, s_ = quat[0] ** 2 - quat[3] ** 2, 2.0 * quat[0] * quat[3]
+            for geom, (x, y, z) in zip(self._bar_geoms, self._bar_geom_offsets):
+                self.model.geom_quat[geom] = quat
+                self.model.geom_pos[geom] = (c * x - s_ * y, s_ * x + c * y, z)
+            self._sled_axis = [math.cos(float(pose[2])), math.sin(float(pose[2]))]
+            return
         qpos = self.data.qpos[self._bar_qpos]
         qpos[:3] = (pose[0], pose[1], self.bar_rest_height + self.bar.height / 2.0)
         qpos[3:] = _yaw_quat(float(pose[2]))
@@ -492,9 +536,18 @@ class BarPushEnv(MultiRobotEnv):
         the yaw rate (world z of the angular velocity, which a free joint gives in the body frame),
         the doubled-angle heading, and the two ends.
 
-        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``).
+        Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``); a
+        sled's axis is the heading it was given at reset, and it does not turn.
         """
         qpos, qvel = self.data.qpos[self._bar_qpos], self.data.qvel[self._bar_qvel]
+        if self.bar.sled:
+            centre = np.asarray(self._sled_origin) + qpos[:2]
+            axis = np.asarray(self._sled_axis)
+            half = self._half_length * axis
+            heading = heading_features(math.atan2(axis[1], axis[0]))
+            return np.concatenate((
+                centre, axis, qvel[:2], [0.0], heading, centre - half, centre + half
+            )).tolist()
         rotation = np.empty(9)
         mujoco.mju_quat2Mat(rotation, qpos[3:])
         rotation = rotation.reshape(3, 3)
@@ -510,6 +563,16 @@ class BarPushEnv(MultiRobotEnv):
     @fast_path_of("_plain_bar_features", exact=False)
     def _bar_features(self) -> list[float]:
         """The bar's state now (see `_plain_bar_features`), on Python floats."""
+        if self.bar.sled:
+            dx, dy = self.data.qpos[self._bar_qpos].tolist()
+            vx, vy = self.data.qvel[self._bar_qvel].tolist()
+            px, py = self._sled_origin[0] + dx, self._sled_origin[1] + dy
+            ux, uy = self._sled_axis
+            hx, hy = self._half_length * ux, self._half_length * uy
+            return [
+                px, py, ux, uy, vx, vy, 0.0, ux * ux - uy * uy, 2.0 * ux * uy,
+                px - hx, py - hy, px + hx, py + hy,
+            ]
         px, py, _, w, x, y, z = self.data.qpos[self._bar_qpos].tolist()
         vx, vy, _, wx, wy, wz = self.data.qvel[self._bar_qvel].tolist()
         ux, uy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)

@@ -196,7 +196,11 @@ def default_ant_offsets(bar_length: float) -> tuple[tuple[float, float], tuple[f
     return ((-along, behind), (along, behind))
 
 
-class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
+#: The v0 defaults that v1 changed (`TwoAntBarPushV0Env` keeps them).
+V0_DEFAULTS = {"sled": False, "bar_mass": 4.0, "bar_friction": 0.25, "goal_heading_range": 0.3}
+
+
+class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v1", render_fps=20):
     """Two ants push a long bar to a goal pose; see the module docstring for the env card."""
 
     def __init__(
@@ -204,10 +208,11 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
         *,
         max_cycles: int = 1000,
         bar_length: float = 3.0,
-        bar_mass: float = 4.0,
-        bar_friction: float = 0.25,
+        bar_mass: float = 30.0,
+        bar_friction: float = 0.0255,
+        sled: bool = True,
         goal_distance: tuple[float, float] = (1.0, 2.0),
-        goal_heading_range: float = 0.3,
+        goal_heading_range: float = 0.0,
         position_tolerance: float = 0.3,
         heading_tolerance: float = 0.15,
         bar_start_noise: tuple[float, float] = (0.1, 0.1),
@@ -225,7 +230,7 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
         kwargs.pop("__class__", None)
         bar = BarConfig(
             length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
-            friction=bar_friction,
+            friction=bar_friction, sled=bool(sled),
         )
         offsets = np.asarray(
             default_ant_offsets(bar.length) if ant_start_offsets is None else ant_start_offsets,
@@ -295,3 +300,12 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v0", render_fps=20):
             info["flipped"] = robot.is_flipped(self.data)
             info["torso_xy"] = robot.position(self.data).copy()
         return infos
+
+
+class TwoAntBarPushV0Env(TwoAntBarPushEnv, name="two_ant_bar_push_v0"):
+    """The retired v0 of the task (:data:`V0_DEFAULTS`: a free 4 kg bar that turns): its public
+    module raises, this class keeps its dynamics reproducible (its pinned rollout digest, its
+    measurements in docs/results.md)."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(**{**V0_DEFAULTS, **kwargs})
