@@ -80,7 +80,7 @@ def main() -> None:
     parser.add_argument("--skill-choices", type=int, default=3000, help="skill choices per run")
     parser.add_argument("--repeats", type=int, default=2, help="runs per variant (median reported)")
     parser.add_argument("--task", default="two_ant_reach_v0",
-                        help="a hierarchy task, e.g. two_ant_bar_push_v0")
+                        help="a hierarchy task, e.g. two_ant_bar_push_v1")
     parser.add_argument("--variants", nargs="+", default=["today", "fast"], choices=list(VARIANTS),
                         help="configurations to time; the first is the baseline of the ratios")
     parser.add_argument("--seed", type=int, default=0, help="seed of every run")

@@ -1,7 +1,8 @@
 """The bar-push planner of `coopskill_envs.scripted` (the figures of `benchmarks/bar_planner.py`):
 two arms solve two_manipulator_bar_push_v1 through their own actuators, a lone arm does not,
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
-and the same presses fail on v1."""
+and the same presses fail on v1. Two ants push two_ant_bar_push_v1's sled to its goal with their
+own gaits, a lone ant does not, pushing at the centre or walking between the ends."""
 
 from __future__ import annotations
 
@@ -9,11 +10,23 @@ import numpy as np
 import pytest
 
 from baselines.evaluation import eval_seeds
-from coopskill_envs import two_manipulator_bar_push_v1
-from coopskill_envs.scripted import MACRO_STEP_LIMIT, ArmMacro, ArmPush, PushPlanner, arm_macros
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from coopskill_envs.scripted import (
+    ANT_LONE_SLED_GAIT,
+    MACRO_STEP_LIMIT,
+    ArmMacro,
+    ArmPush,
+    PushPlanner,
+    ant_push_planner,
+    arm_macros,
+    mirror_ant_action,
+    turn_ant_action,
+)
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
 
 SEEDS = eval_seeds(2)
+#: Evaluation seeds on which the two ants' planner finishes fast (under 200 steps).
+ANT_SEEDS = [eval_seeds(5)[1], eval_seeds(5)[4]]
 
 
 @pytest.fixture(scope="module")
@@ -83,3 +96,58 @@ def test_the_retired_v0_names_its_successor():
             make()
     with pytest.raises(ImportError, match="use two_manipulator_bar_push_v1"):
         load_env_module("two_manipulator_bar_push_v0")
+
+
+@pytest.fixture(scope="module")
+def ant_env():
+    return two_ant_bar_push_v1.parallel_env()
+
+
+def test_ant_gait_turns_and_mirror_are_symmetries():
+    action = np.random.default_rng(0).uniform(-1, 1, 8)
+    np.testing.assert_array_equal(turn_ant_action(action, 4), action)
+    np.testing.assert_array_equal(mirror_ant_action(mirror_ant_action(action)), action)
+    turned = turn_ant_action(action, 1)
+    # hip_1 (index 2) goes to hip_2 (4); ankle_1 (3) to ankle_2 (5) with its sign turned.
+    assert turned[4] == action[2] and turned[5] == -action[3]
+
+
+def test_two_ants_push_the_sled_to_its_goal_through_their_actuators(ant_env):
+    planner = ant_push_planner(ant_env, [0, 1])
+    for seed in ANT_SEEDS:
+        result = planner.run_episode(seed=seed)
+        assert result.success, (seed, result.info)
+        assert min(result.info["contact_impulse_shares"]) > 0.3  # both pushed
+    assert not ant_env.data.xfrc_applied.any()
+
+
+def test_a_lone_ant_planner_fails_on_the_same_seeds(ant_env):
+    # Its own searched gait only, one macro ahead: a smaller search than the benchmark's, which
+    # fails too (docs/results.md).
+    planner = ant_push_planner(ant_env, [0], gaits=[ANT_LONE_SLED_GAIT], hip_offsets=(0.0,), beam=0)
+    result = planner.run_episode(seed=ANT_SEEDS[0])
+    assert not result.success
+    assert result.steps == ant_env.max_cycles
+    assert result.info["bar_distance"] > 2 * ant_env.position_tolerance
+    assert result.info["contact_impulse_shares"][0] > 0.9
+
+
+def test_a_lone_ant_walking_the_bar_between_its_ends_fails(ant_env):
+    """Push at the -x end, then at the +x end, 5 s each, again and again."""
+    planner = ant_push_planner(ant_env, [1], gaits=[ANT_LONE_SLED_GAIT], hip_offsets=(0.0,), beam=0,
+                               spots=[0.8, 0.8], walk_period=100)
+    result = planner.run_episode(seed=ANT_SEEDS[1])
+    assert not result.success
+    assert result.info["bar_distance"] > 2 * ant_env.position_tolerance
+    assert result.info["contact_impulse_shares"][1] > 0.9
+
+
+def test_the_retired_ant_v0_names_its_successor():
+    from coopskill_envs import load_env_module, two_ant_bar_push_v0
+    from coopskill_envs.core.errors import RetiredEnvError
+
+    for make in (two_ant_bar_push_v0.parallel_env, two_ant_bar_push_v0.env, two_ant_bar_push_v0.raw_env):
+        with pytest.raises(RetiredEnvError, match="two_ant_bar_push_v1"):
+            make()
+    with pytest.raises(ImportError, match="use two_ant_bar_push_v1"):
+        load_env_module("two_ant_bar_push_v0")

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v1
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_ACTION_SCALE,
@@ -31,13 +31,22 @@ from coopskill_envs.scripted import (
     wall_push_scene,
 )
 from coopskill_envs.tasks.bar import heading_error, heading_features
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 
 GRAVITY = 9.81
 
 
 @pytest.fixture(scope="module")
 def ant_env():
-    env = two_ant_bar_push_v0.parallel_env()
+    env = two_ant_bar_push_v1.parallel_env()
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def ant_v0_env():
+    """The retired v0 (a free 4 kg bar), whose claims stay true of its task class."""
+    env = TwoAntBarPushV0Env()
     yield env
     env.close()
 
@@ -49,46 +58,79 @@ def arm_env():
     env.close()
 
 
-# --- two ants: the defaults, by measurement ----------------------------------------------------
-def test_stored_gait_still_pushes_as_hard_as_measured(ant_env):
-    mean, _, flipped = wall_push_force(*wall_push_scene(0.4, ant_env.bar.friction), ANT_PUSH_GAIT)
+# --- two ants, v1: the sled, by measurement ----------------------------------------------------
+def test_the_sled_slides_only_and_its_friction_is_its_joints(ant_env):
+    model = ant_env.model
+    joints = [j for j in range(model.njnt) if model.jnt_bodyid[j] == ant_env._bar_body]
+    assert [model.jnt_type[j] for j in joints] == [mujoco.mjtJoint.mjJNT_SLIDE] * 2
+    friction = ant_env.bar.friction * ant_env.bar.mass * GRAVITY
+    np.testing.assert_allclose(model.dof_frictionloss[[model.jnt_dofadr[j] for j in joints]], friction)
+    assert friction == pytest.approx(7.5, abs=0.01)
+
+
+def test_one_ants_push_cannot_slide_the_sled_but_two_can():
+    """External pushes of one ant's strongest measured push (ANT_MAX_PUSH) at one end, or at both."""
+    env = two_ant_bar_push_v1.parallel_env(terminate_on_success=False)
+    for ends, moves in (((0,), False), ((1,), False), ((0, 1), True)):
+        env.reset(seed=0)
+        start = env.bar_pose()
+        for _ in range(100):
+            push_bar_ends(env, ends=ends, max_force=ANT_MAX_PUSH, speed=1.0, stop_distance=0.0)
+            env.step({a: np.zeros(8) for a in env.agents})
+        env.data.xfrc_applied[:] = 0.0
+        moved = float(np.hypot(*(env.bar_pose()[:2] - start[:2])))
+        assert (moved > 0.3) if moves else (moved < 0.02), (ends, moved)
+        assert env.bar_pose()[2] == start[2]  # a sled does not turn
+
+
+@pytest.mark.parametrize("speed", [1.0, 3.0])
+def test_an_ant_running_into_the_sled_neither_moves_it_far_nor_flips(ant_env, speed):
+    for seed in range(2):
+        result = ram_bar(ant_env, seed=seed, speed=speed)
+        assert result["shift"] < 0.5 * ant_env.position_tolerance, result
+        assert not result["flipped"], result
+
+
+# --- two ants, the retired v0 --------------------------------------------------------------------
+def test_stored_gait_still_pushes_as_hard_as_measured(ant_v0_env):
+    mean, _, flipped = wall_push_force(*wall_push_scene(0.4, ant_v0_env.bar.friction), ANT_PUSH_GAIT)
     assert mean == pytest.approx(ANT_MAX_PUSH, abs=0.1) and not flipped
 
 
-def test_one_ant_cannot_slide_the_default_bar_but_two_can(ant_env):
-    friction = ant_env.bar.friction * ant_env.bar.mass * GRAVITY
+def test_one_ant_cannot_slide_the_v0_bar_but_two_can(ant_v0_env):
+    friction = ant_v0_env.bar.friction * ant_v0_env.bar.mass * GRAVITY
     ant_weight = 0.911 * GRAVITY  # a horizontal push beyond this makes the feet slip (friction 1)
     assert ANT_MAX_PUSH < ant_weight < friction < 2 * ANT_MAX_PUSH
 
 
 @pytest.mark.parametrize("speed", [1.0, 3.0])
-def test_an_ant_running_into_the_default_bar_neither_launches_it_nor_flips(ant_env, speed):
+def test_an_ant_running_into_the_v0_bar_neither_launches_it_nor_flips(ant_v0_env, speed):
     for seed in range(2):
-        result = ram_bar(ant_env, seed=seed, speed=speed)
-        assert result["shift"] < ant_env.position_tolerance, result
+        result = ram_bar(ant_v0_env, seed=seed, speed=speed)
+        assert result["shift"] < ant_v0_env.position_tolerance, result
         assert result["speed"] < 1.0, result
         assert not result["flipped"], result
 
 
 def test_the_same_run_launches_a_light_bar():
-    env = two_ant_bar_push_v0.parallel_env(bar_mass=0.1, terminate_on_success=False)
+    env = TwoAntBarPushV0Env(bar_mass=0.1, terminate_on_success=False)
     assert ram_bar(env, seed=0, speed=3.0)["shift"] > 1.0
 
 
-def test_pushing_both_ends_succeeds_and_one_end_alone_does_not(ant_env):
+def test_pushing_both_ends_of_the_v0_bar_succeeds_and_one_end_alone_does_not(ant_v0_env):
     def both(env):
         return push_bar_ends(env, ends=(0, 1), max_force=ANT_MAX_PUSH)
 
     for seed in range(6):
-        assert run_episode(ant_env, seed=seed, before_step=both)["is_success"], seed
+        assert run_episode(ant_v0_env, seed=seed, before_step=both)["is_success"], seed
     for seed, end in [(0, 0), (1, 1), (2, 0)]:
         def one(env, end=end):
             return push_bar_ends(env, ends=(end,), max_force=ANT_MAX_PUSH)
 
-        result = run_episode(ant_env, seed=seed, before_step=one)
-        assert not result["is_success"] and result["steps"] == ant_env.max_cycles, (seed, end)
+        result = run_episode(ant_v0_env, seed=seed, before_step=one)
+        assert not result["is_success"] and result["steps"] == ant_v0_env.max_cycles, (seed, end)
         # The pushed end got where it was going; the bar turned instead of translating.
-        assert result["heading_error"] > ant_env.heading_tolerance
+        assert result["heading_error"] > ant_v0_env.heading_tolerance
 
 
 # --- two arms: scripted pushers ---------------------------------------------------------------
@@ -106,7 +148,7 @@ def test_two_scripted_arms_succeed_and_one_alone_does_not(arm_env):
 
 
 # --- goal view: headings modulo pi --------------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v1.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v1.parallel_env])
 def test_heading_is_defined_modulo_pi(make):
     env = make()
     env.reset(seed=0)
@@ -156,7 +198,7 @@ def test_compute_reward_is_vectorised_and_uses_both_tolerances(ant_env):
 
 
 # --- observations, options and arguments ------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v0.parallel_env, two_manipulator_bar_push_v1.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v1.parallel_env])
 def test_task_observation_layout(make):
     env = make()
     observations, _ = env.reset(seed=4)
@@ -194,7 +236,7 @@ def test_fixed_layout_options(ant_env):
     ("goal_distance", (2.0, 1.0)), ("goal_heading_range", -0.1), ("position_tolerance", 0.0),
     ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
 ])
-@pytest.mark.parametrize("module", [two_ant_bar_push_v0, two_manipulator_bar_push_v1])
+@pytest.mark.parametrize("module", [two_ant_bar_push_v1, two_manipulator_bar_push_v1])
 def test_bad_task_arguments_raise(module, argument, value):
     with pytest.raises(ValueError, match=argument):
         module.parallel_env(**{argument: value})
@@ -202,7 +244,7 @@ def test_bad_task_arguments_raise(module, argument, value):
 
 def test_bad_layout_arguments_raise():
     with pytest.raises(ValueError, match="ant_start_offsets"):
-        two_ant_bar_push_v0.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
+        two_ant_bar_push_v1.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
     with pytest.raises(ValueError, match="arm_spacing"):
         two_manipulator_bar_push_v1.parallel_env(arm_spacing=0.3)
     with pytest.raises(ValueError, match="arm_workspace"):

@@ -18,7 +18,7 @@ from coopskill_envs.tasks.bar import BarPushEnv
 _BAR = {"_bar_features", "_evaluate_success", "_observations", "_task_info", "_task_observations"}
 EXPECTED = {
     "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_observations", "_task_info"},
-    "two_ant_bar_push_v0": _BAR,
+    "two_ant_bar_push_v1": _BAR,
     "two_manipulator_bar_push_v1": _BAR,
 }
 

@@ -14,6 +14,7 @@ import pytest
 from helpers import rollout_digest
 
 import coopskill_envs
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
 
 #: SHA-256 of ``rollout_digest(module, seed=2026, steps=600)``: observations, rewards, flags, infos.
@@ -23,11 +24,16 @@ PINNED_DIGESTS = {
     "two_manipulator_bar_push_v0": "4212a94ec19b9979834297019197489e62cc0a7217db840597eb6d3a66b96843",
     # Recorded when v1 was added (branch bar-planners), from the task class at its v1 defaults.
     "two_manipulator_bar_push_v1": "6b16b99512f5ada2b677746456b02d01fb4fb7e56395e873009178d8ac361669",
+    # Recorded when v1 was added (branch antv1), from the task class at its v1 defaults.
+    "two_ant_bar_push_v1": "0210e12b8339d14bb93764c5116cdbb839db8edbd2c604330b82c56bc88a51aa",
 }
 
 
 #: Retired versions, whose public modules raise: their task classes keep their dynamics.
-RETIRED_TASKS = {"two_manipulator_bar_push_v0": SimpleNamespace(parallel_env=TwoManipulatorBarPushV0Env)}
+RETIRED_TASKS = {
+    "two_ant_bar_push_v0": SimpleNamespace(parallel_env=TwoAntBarPushV0Env),
+    "two_manipulator_bar_push_v0": SimpleNamespace(parallel_env=TwoManipulatorBarPushV0Env),
+}
 
 
 @pytest.mark.parametrize("name", sorted(PINNED_DIGESTS))
