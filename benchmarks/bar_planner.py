@@ -20,6 +20,17 @@ given up after 15 steps.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
+    python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
+        [--over pushes|skills] [--spot centre|end0|end1|walk]
+
+On the ant task the push macros are the ants' gaits (:func:`coopskill_envs.scripted.ant_push_planner`):
+every ant plays a searched open-loop push gait for 40 steps in one of 8 ways (as it is or mirrored,
+in each of its 4 quarter turns), scored by the bar's distance to the goal plus each ant's distance
+to its pushing spot behind the bar. Two ants: the pair's gait, spots 0.4 of the half-length out on
+each half, 64 pairs per choice. A lone ant: its own searched gait and the pair's, each also steered
+by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too), pushing at the
+bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
+100 steps each (``walk``).
 
 ``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the

@@ -1,17 +1,25 @@
 """The measurements behind the bar-push defaults, printed as the tables of the env cards.
 
-    python benchmarks/bar_push_calibration.py ant            # about 3 minutes on one core
-    python benchmarks/bar_push_calibration.py ant --search   # also rerun the gait search (~5 min)
+    python benchmarks/bar_push_calibration.py ant            # v1's sled, about 1 minute on one core
+    python benchmarks/bar_push_calibration.py ant --search   # also rerun the sled gait searches (~2 min)
+    python benchmarks/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
+    python benchmarks/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
     python benchmarks/bar_push_calibration.py arm            # about 1.5 minutes
     MUJOCO_GL=egl python benchmarks/bar_push_calibration.py images   # the env-card pictures
                                            (scripts/build_docs.py renders every doc image)
 
 Everything is seeded, so a rerun prints the same numbers on the same MuJoCo version.
 
-ant: one ant's strongest push (the gait search of :func:`coopskill_envs.scripted.search_push_gait`,
-or its stored result :data:`~coopskill_envs.scripted.ANT_PUSH_GAIT`), what an ant running into the
-bar does to it (default bar and a 0.1 kg one), and external pushes of that strength at one end or
-at both ends (:func:`~coopskill_envs.scripted.push_bar_ends`).
+ant: v1's sled: its friction against one ant's strongest push on a wall, the searched sled gaits
+(:func:`~coopskill_envs.scripted.search_sled_gait`, or their stored results
+:data:`~coopskill_envs.scripted.ANT_SLED_GAIT` and :data:`~coopskill_envs.scripted.ANT_LONE_SLED_GAIT`),
+external pushes of one ant's strength at one end or both (:func:`~coopskill_envs.scripted.push_bar_ends`)
+and an ant running into it.
+
+ant-v0: the retired v0's free bar: one ant's strongest push (the gait search of
+:func:`coopskill_envs.scripted.search_push_gait`, or its stored result
+:data:`~coopskill_envs.scripted.ANT_PUSH_GAIT`), what an ant running into the bar does to it
+(default bar and a 0.1 kg one), and external pushes of that strength at one end or at both ends.
 
 arm: the scripted Fetch pushers of :func:`~coopskill_envs.scripted.arm_pushers`, both arms and
 each arm alone.
@@ -27,19 +35,28 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from coopskill_envs import two_ant_bar_push_v0, two_manipulator_bar_push_v1
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
+    ANT_LONE_SLED_GAIT,
+    ANT_LONE_SLED_GAIT_TURNS,
     ANT_MAX_PUSH,
     ANT_PUSH_GAIT,
+    ANT_SLED_GAIT,
+    ANT_SLED_GAIT_TURNS,
+    ant_gait,
+    ant_push_planner,
     arm_pushers,
     push_bar_ends,
     ram_bar,
     run_episode,
     search_push_gait,
+    search_sled_gait,
+    turn_ant_action,
     wall_push_force,
     wall_push_scene,
 )
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 
 _GRAVITY = 9.81
 DOC_IMAGES = Path(__file__).resolve().parent.parent / "docs" / "images"
@@ -49,14 +66,69 @@ def _row(quantity: str, value: str) -> None:
     print(f"| {quantity} | {value} |")
 
 
+def _sled_push(env, gait: np.ndarray, turns: int, ants: tuple[int, ...], *, steps: int = 160) -> float:
+    """Mean +y travel of the sled (m) in ``steps`` env steps of ``gait`` played open loop by
+    ``ants``, over the two episodes the sled gait search scores on."""
+    moved = []
+    for episode in (100, 101):
+        env.reset(seed=episode)
+        start = env.bar_pose()[1]
+        for k in range(steps):
+            action = turn_ant_action(ant_gait(gait, k * env.dt), turns)
+            env.step({a: action if i in ants else np.zeros(8) for i, a in enumerate(env.possible_agents)})
+        moved.append(env.bar_pose()[1] - start)
+    return float(np.mean(moved))
+
+
 def calibrate_ant(*, search: bool, seeds: int) -> None:
+    """v1's sled."""
+    print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
+    print("| quantity | value |\n|---|---|")
+    env = two_ant_bar_push_v1.parallel_env(terminate_on_success=False)
+    friction = env.bar.friction * env.bar.mass * _GRAVITY
+    _row(f"sled friction at the defaults ({env.bar.friction} x {env.bar.mass} kg x g, each slide joint's "
+         "dry friction)", f"{friction:.2f} N = {friction / ANT_MAX_PUSH:.2f} x one ant's best wall push "
+         f"({ANT_MAX_PUSH} N)")
+    if search:
+        for ants, iterations in (((0, 1), 15), ((0,), 30)):
+            _, turns, moved = search_sled_gait(env, ants=ants, seed=0, iterations=iterations)
+            _row(f"sled gait search for ants {ants}, seed 0, {iterations} iterations of 16: best travel "
+                 "in 8 s", f"{moved:.3f} m (turns {turns})")
+    for ants, gait, turns, label in (
+        ((0, 1), ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, "both ants play ANT_SLED_GAIT"),
+        ((0,), ANT_LONE_SLED_GAIT, ANT_LONE_SLED_GAIT_TURNS, "`ant_0` alone plays ANT_LONE_SLED_GAIT"),
+        ((0,), ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, "`ant_0` alone plays ANT_SLED_GAIT"),
+    ):
+        _row(f"{label} open loop from the start: sled travel in 8 s (mean of 2 seeded episodes)",
+             f"{_sled_push(env, gait, turns, ants):.3f} m")
+    for ends, label in (((0, 1), "both ends"), ((0,), "end 0 alone"), ((1,), "end 1 alone")):
+        moved = []
+        for seed in range(seeds):
+            env.reset(seed=seed)
+            start = env.bar_pose()[:2]
+            for _ in range(100):
+                push_bar_ends(env, ends=ends, max_force=ANT_MAX_PUSH, speed=1.0, stop_distance=0.0)
+                env.step({a: np.zeros(8) for a in env.agents})
+            env.data.xfrc_applied[:] = 0.0
+            moved.append(float(np.hypot(*(env.bar_pose()[:2] - start))))
+        _row(f"{label} pushed with {ANT_MAX_PUSH} N per end (xfrc toward the goal) for 5 s, {seeds} seeded "
+             "episodes: sled travel, mean / largest", f"{np.mean(moved):.3f} / {max(moved):.3f} m")
+    runs = [ram_bar(env, seed=s, speed=v) for s in range(8) for v in (1.0, 2.0, 3.0)]
+    _row(f"ant running into the middle of the sled at 1-3 m/s with ANT_PUSH_GAIT, {len(runs)} runs of 3 s: "
+         "sled's largest shift / speed / ants flipped",
+         f"{max(r['shift'] for r in runs):.2f} m / {max(r['speed'] for r in runs):.2f} m/s / "
+         f"{sum(r['flipped'] for r in runs)}")
+
+
+def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
+    """The retired v0's free bar."""
     print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
     print("| quantity | value |\n|---|---|")
     if search:
         for seed in range(3):
             _, force = search_push_gait(seed=seed)
             _row(f"gait search, seed {seed}: best sustained push without flipping", f"{force:.1f} N")
-    env = two_ant_bar_push_v0.parallel_env()
+    env = TwoAntBarPushV0Env()
     wall = wall_push_scene(0.4, env.bar.friction)
     mean, peak, flipped = wall_push_force(*wall, ANT_PUSH_GAIT)
     _row("one ant's strongest sustained push (ANT_PUSH_GAIT on a fixed 0.4 m wall, mean of the "
@@ -67,7 +139,7 @@ def calibrate_ant(*, search: bool, seeds: int) -> None:
     _row(f"bar floor friction at the defaults ({env.bar.friction} x {env.bar.mass} kg x g)",
          f"{env.bar.friction * env.bar.mass * _GRAVITY:.1f} N")
     for mass in (env.bar.mass, 0.1):
-        ram_env = two_ant_bar_push_v0.parallel_env(bar_mass=mass, terminate_on_success=False)
+        ram_env = TwoAntBarPushV0Env(bar_mass=mass, terminate_on_success=False)
         runs = [ram_bar(ram_env, seed=s, speed=v) for s in range(8) for v in (1.0, 2.0, 3.0)]
         _row(f"ant running into the middle of a {mass} kg bar at 1-3 m/s with ANT_PUSH_GAIT, "
              f"{len(runs)} runs of 3 s: bar's largest shift / speed / ants flipped",
@@ -101,29 +173,22 @@ def calibrate_arm(*, seeds: int) -> None:
 
 def render_images(images: Path = DOC_IMAGES) -> None:
     """``images/<task>.png`` (docs/images by default): the start (bar and its translucent goal)
-    beside the end of a scripted success (both ends pushed)."""
+    beside the end of a success: the two ants' planner (`coopskill_envs.scripted.ant_push_planner`),
+    the two scripted arm pushers."""
     from PIL import Image
 
-    from coopskill_envs.scripted import zero_actions
-
     images.mkdir(parents=True, exist_ok=True)
-    tasks = {
-        "two_ant_bar_push": (two_ant_bar_push_v0, {
-            "before_step": lambda e: push_bar_ends(e, ends=(0, 1), max_force=ANT_MAX_PUSH),
-            "actions": zero_actions,
-        }),
-        "two_manipulator_bar_push": (two_manipulator_bar_push_v1, {
-            "before_step": None, "actions": arm_pushers((True, True)),
-        }),
-    }
-    for name, (module, controller) in tasks.items():
+    for name, module in (("two_ant_bar_push", two_ant_bar_push_v1),
+                         ("two_manipulator_bar_push", two_manipulator_bar_push_v1)):
         env = module.parallel_env(render_mode="rgb_array", width=480, height=360)
         env.reset(seed=3)
         start = env.render().copy()
-        while env.agents:
-            if controller["before_step"] is not None:
-                controller["before_step"](env)
-            env.step(controller["actions"](env))
+        if name == "two_ant_bar_push":
+            if not ant_push_planner(env, [0, 1]).run_episode(seed=3).success:
+                raise RuntimeError("the two ants' planner did not reach the goal of seed 3")
+        else:
+            while env.agents:
+                env.step(arm_pushers((True, True))(env))
         end = env.render().copy()
         env.close()
         path = images / f"{name}.png"
@@ -133,14 +198,16 @@ def render_images(images: Path = DOC_IMAGES) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    parser.add_argument("task", choices=["ant", "arm", "images"])
-    parser.add_argument("--search", action="store_true", help="rerun the ant gait search")
+    parser.add_argument("task", choices=["ant", "ant-v0", "arm", "images"])
+    parser.add_argument("--search", action="store_true", help="rerun the ant gait searches")
     parser.add_argument("--seeds", type=int, default=None, help="episodes per controller")
     parser.add_argument("--out", type=Path, default=DOC_IMAGES, help="images: the folder to write to")
     args = parser.parse_args()
     start = time.perf_counter()
     if args.task == "ant":
-        calibrate_ant(search=args.search, seeds=args.seeds or 50)
+        calibrate_ant(search=args.search, seeds=args.seeds or 10)
+    elif args.task == "ant-v0":
+        calibrate_ant_v0(search=args.search, seeds=args.seeds or 50)
     elif args.task == "arm":
         calibrate_arm(seeds=args.seeds or 100)
     else:

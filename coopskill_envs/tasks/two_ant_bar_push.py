@@ -1,39 +1,38 @@
-"""Two ants, one long heavy bar: push the bar to a goal pose, position *and* heading.
+"""Two ants, one long heavy sled: push it to a goal position.
 
-![two_ant_bar_push_v0](../images/two_ant_bar_push.png)
+![two_ant_bar_push_v1](../images/two_ant_bar_push.png)
 
-A random-action rollout (`python -m coopskill_envs.play --task two_ant_bar_push_v0 --policy random --strip docs/images/two_ant_bar_push_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --task two_ant_bar_push_v1 --policy random --strip docs/images/two_ant_bar_push_strip.png`):
 
-![two_ant_bar_push_v0 rollout](../images/two_ant_bar_push_strip.png)
+![two_ant_bar_push_v1 rollout](../images/two_ant_bar_push_strip.png)
 
-*Left: the start, the bar (orange) and its goal pose (green). Right: the goal reached by two
-scripted pushes, one at each end (`benchmarks/bar_push_calibration.py images`).*
+*Left: the start, the bar (orange) and its goal (green). Right: the goal reached by the two ants'
+planner, each ant through its own actuators (`benchmarks/bar_push_calibration.py images`).*
 
 ## Description
-Two Gymnasium ants stand behind a long, heavy bar lying on an open floor. Each episode samples a
-goal pose ahead of the bar: its centre `goal_distance` away and its heading within
-`goal_heading_range` of the start heading. The team succeeds when the bar's centre is within
-`position_tolerance` of the goal centre **and** its heading is within `heading_tolerance` of the
-goal heading, modulo pi (a bar turned by pi is the same bar in the same place). The reward is
-sparse and shared.
+Two Gymnasium ants stand behind a long, heavy bar lying on an open floor. The bar is a **sled**: it
+slides along the floor's x and y (two slide joints) but can neither turn nor tip, and the floor's
+friction is the dry friction of those joints, `bar_friction * bar_mass * g` on each axis. Each
+episode samples a goal straight ahead of the bar, its centre `goal_distance` away. The team
+succeeds when the bar's centre is within `position_tolerance` of the goal centre (and its heading
+within `heading_tolerance` of the goal's, which holds from the start: the goal heading is the start
+heading and the sled keeps it). The reward is sparse and shared.
 
-The defaults are chosen from measurements (below) so that one ant cannot do the job:
+Why one ant is not enough, measured (tables below):
 
-* **Too heavy to slide alone.** The bar's floor friction, `bar_friction * bar_mass * g` = 9.8 N,
-  is 1.4 times the strongest sustained push we found for one ant (6.9 N) and above the 8.9 N at
-  which a horizontal push makes the ant's own feet slip. Two ants, one near each end, out-push it.
-* **Pushed at one end, it turns.** A bar pushed at one end pivots about its other end: moving the
-  centre the shortest goal distance (1 m) turns a 3 m bar by about 2 * 1 / 3 = 0.67 rad, more than
-  `goal_heading_range` plus `heading_tolerance` (0.45 rad). In 50 seeded episodes, a push of the
-  same strength at one end never succeeded; pushes at both ends always did.
-* **It neither flies off nor flips an ant.** An ant running into its middle at up to 3 m/s while
-  playing its strongest pushing gait moves the 4 kg bar at most 0.26 m (a 0.1 kg bar, the light box
-  of the published version, flew 6.3 m), and no ant flipped. The bar is 0.3 m deep and 0.4 m tall
-  (a 0.2 m deep bar tipped over under random kicks), below the ant's torso centre (about 0.55 m).
+* **Too heavy to slide alone.** The sled's friction, 0.0255 x 30 kg x g = 7.5 N, is above the
+  strongest sustained push found for one ant (6.9 N on a fixed wall, `ANT_MAX_PUSH`). One such push,
+  applied at either end as an external force, does not move it; two do.
+* **It cannot be walked.** v0's free bar could be turned by pushing one end (a pivot needs only
+  about half the friction), so one ant could walk it to a goal by pivots at each end; the sled
+  cannot turn, so a push anywhere needs the full friction.
+* **Ramming and kicks do not move it far.** An ant's push is peaky (leg strokes of up to 255 N), and
+  peaks above the friction slide a light bar however weak the mean push is; at 30 kg they move the
+  sled little (an ant running into it at up to 3 m/s, below).
 
-What the defaults do not exclude: one ant that alternates between the two ends, "walking" the bar
-by pivots about each end, needs only half the bar's friction at each pivot. The 3 m walk between
-the ends makes this slow, and `contact_impulse_share` near 1 for one ant shows it in the logs.
+Measured with ants acting only through their own actuators (`benchmarks/bar_planner.py`): two ants
+push it to the goal; one ant, with the other inert, does not, whatever gait or spot its planner
+tries. The contact shares (`contact_impulse_share`) near 0.5 show both pushing.
 
 ## Agents
 `ant_0` (behind the bar's local -x end) and `ant_1` (behind its +x end), both present until the
@@ -60,15 +59,19 @@ agent, and the simulation is left as it was.
 | 35-36 | goal centre minus own x-y | m |
 | 37-38 | goal heading as (cos 2h, sin 2h) | |
 | 39-40 | bar centre x-y velocity | m/s |
-| 41 | bar yaw rate | rad/s |
+| 41 | bar yaw rate (0: the sled does not turn; kept for v0's layout) | rad/s |
 | 42-43 | teammate torso x-y minus own x-y | m |
 
-`state()`: `Box(-inf, inf, (75,), float64)`: `qpos` (37: `ant_0`'s free joint and 8 hinges,
-`ant_1`'s, then the bar's free joint), `qvel` (34, same order), then the goal view (4).
+`state()`: `Box(-inf, inf, (66,), float64)`: `qpos` (32: `ant_0`'s free joint and 8 hinges,
+`ant_1`'s, then the sled's x and y slides, its displacement from the origin), `qvel` (30, same
+order), then the goal view (4). The sled's heading is not in `qpos` (it has no rotation joint):
+it is the goal view's, which is the start heading.
 
 ## Goal view (for HER)
 * `achieved_goal()`: `(4,)` = the bar's centre x-y and `(cos 2h, sin 2h)` of its heading h.
-* `desired_goal()`: `(4,)` = the same for the goal pose.
+* `desired_goal()`: `(4,)` = the same for the goal pose. The view keeps v0's shape: the heading part
+  of both is the start heading, so that only the centre decides success when the task draws the
+  goal.
 * The doubled angle is the same for h and h + pi and continuous in h, so relabelled goals have no
   seam at +-pi/2 (`coopskill_envs.tasks.bar`).
 * `compute_reward(achieved, desired, info)` takes any leading batch shape and returns 1.0 where
@@ -81,11 +84,13 @@ agent, and the simulation is left as it was.
 
 ## Starting state
 The bar lies at `(0, 0)` with heading 0 (long axis along world x), plus uniform noise of
-`bar_start_noise` (m, rad). `ant_i` stands at `ant_start_offsets[i]` (along the bar, behind it)
+`bar_start_noise` (m, rad); the heading it starts with is the one it keeps. `ant_i` stands at `ant_start_offsets[i]` (along the bar, behind it)
 facing the bar, with `Ant-v5`'s reset noise; by default each ant is 0.3 m in from its end and
 1.35 m behind the bar's centre line. The goal centre lies straight ahead of the bar (its +y side,
-away from the ants), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
-heading)})` fixes the goal pose and `reset(options={"bar": (x, y, heading)})` the start pose.
+away from the ants), along the normal of the bar's heading, with the same heading
+(`goal_heading_range` 0). `reset(options={"goal": (x, y, heading)})` fixes the goal pose and
+`reset(options={"bar": (x, y, heading)})` the start pose; a given goal whose heading differs from
+the start's by more than `heading_tolerance` (modulo pi) cannot be reached by the sled.
 
 ## Reset options
 `reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
@@ -116,32 +121,37 @@ every physics step), `contact_impulse_share` (its fraction of the team's; 0 befo
 `contact_impulse_shares` (every ant's share, in agent order), `flipped`, `torso_xy`, `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-`python benchmarks/bar_push_calibration.py ant [--search]` (seeded; mujoco 4.0.1, x86_64, one
-core). The push bound is `coopskill_envs.scripted.ANT_MAX_PUSH`, the best of three seeded
-cross-entropy searches over open-loop gaits (6.6, 6.9 and 5.9 N; gaits that flip the ant do not
-count). `tests/test_bar_push.py` checks these claims.
+Planners with simulator access, `benchmarks/bar_planner.py` on the evaluation seeds
+(`baselines.evaluation.eval_seeds(20)`), the ants acting only through their own actuators: nothing
+writes forces or the sled's state. The low-level planner (`coopskill_envs.scripted.ant_push_planner`)
+is `PushPlanner` over *gait macros*: every ant plays a searched open-loop push gait for 40 steps,
+one of 8 ways (the gait as it is or mirrored, in each of the ant's 4 quarter turns: 8 walking
+directions about 45 deg apart), every combination simulated on a scratch copy of `MjData`, scored
+by the bar's distance to the goal plus each ant's distance to its pushing spot behind the bar; the
+best runs on the real env, then it plans again. Two ants: `ANT_SLED_GAIT`, spots 0.4 of the
+half-length out from the centre on each half, 64 macros per choice. A lone ant (the other inert):
+both searched gaits (its own `ANT_LONE_SLED_GAIT` and the pair's), each also steered by a hip
+offset, 32 macros and the best one's 32 continuations per choice (`--beam 1`), pushing at the
+centre, near either end, or walking between the ends (`--spot`). "Budget": env steps simulated per
+episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1, shared with other jobs.
 
-| quantity | value |
-|---|---|
-| one ant's strongest sustained push (best gait on a fixed 0.4 m wall, mean of the last 2 s of 4 s) | 6.9 N (peaks of 255 N in leg strokes) |
-| friction bound of a horizontal push (ant weight x floor friction 1) | 8.9 N |
-| bar floor friction at the defaults (0.25 x 4 kg x g) | 9.8 N |
-| ant running into the middle of the default bar at 1-3 m/s with that gait, 24 runs of 3 s: largest shift / speed / ants flipped | 0.26 m / 0.71 m/s / 0 |
-| the same with a 0.1 kg bar | 6.3 m / 5.1 m/s / 0 |
-| both ends pushed, at most 6.9 N each (xfrc toward the goal), 50 seeded episodes: successes / mean steps / mean final heading error | 50 / 86 / 0.11 rad |
-| end 0 alone, same pushes: successes / mean steps / mean final heading error | 0 / 1000 / 0.45 rad |
-| end 1 alone: successes / mean steps / mean final heading error | 0 / 1000 / 0.45 rad |
+TABLE_PLANNERS
 
-Planners with simulator access over the shipped ant primitive's skills (held 10 steps at the
-hierarchy's action scale 0.6), each skill choice simulated on a scratch copy of `MjData`, the ants
-acting only through their own actuators (`benchmarks/bar_planner.py`, evaluation seeds; 5 episodes,
-shared 2-core machine). No low-level ant planner exists yet, so neither bound of the cooperation
-claim is measured on 20 episodes: one ant alone succeeded as often as two (both on seed 1000001).
+`python benchmarks/bar_push_calibration.py ant [--search]` (seeded): the sled itself, and the
+gait searches behind the planners (`coopskill_envs.scripted.search_sled_gait`: cross-entropy over
+open-loop gaits from `ANT_PUSH_GAIT`, scored by the sled's travel in 8 s over 2 seeded episodes;
+the lone ant's search had twice the iterations). `tests/test_bar_push.py` and
+`tests/test_bar_planner.py` check these claims on a few seeds.
 
-| planner, 5 evaluation episodes | command | successes | contact shares | simulated steps per episode |
-|---|---|---|---|---|
-| both ants, 4 skill directions each (16 pairs per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v0 --over skills --robots both --directions 4 --episodes 5` | 1 / 5 | 0.52 / 0.48 | 14,113 |
-| `ant_0` alone, 8 directions and the best one's continuations (16 per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v0 --over skills --robots 0 --directions 8 --beam 1 --episodes 5` | 1 / 5 | 1.00 / 0.00 | 13,531 |
+TABLE_CALIBRATION
+
+Design notes, measured on the way (`/tmp` scripts, not kept): a sled on x, y and z slides resting
+on the floor with contact friction let an ant that grips its face lift it and slide it alone
+(1.1 m in 8 s at 7.5 N), hence the joints' dry friction; a 4 kg and a 12 kg sled of 8-10 N were
+slid by one ant's leg strokes at 0.02-0.03 m/s, as fast as the friction barely mattered; at
+8.8 N of friction (30 kg) the two ants' planner succeeded in 1 of 6 episodes, at 8.3 N in 6 of 6,
+at 7.5 N in 6 of 6, so the two ants' combined sustained push is about 8.5 N, and the margin over
+one ant (below 7.5 N) is small in force but large in what the planners reach.
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
@@ -150,10 +160,11 @@ claim is measured on 20 episodes: one ant alone succeeded as often as two (both 
 |---|---|---|
 | `max_cycles` | 1000 | steps per episode before truncation (50 s) |
 | `bar_length` | 3.0 | bar length, m |
-| `bar_mass` | 4.0 | bar mass, kg |
-| `bar_friction` | 0.25 | bar's sliding friction against the floor and the ants |
+| `bar_mass` | 30.0 | bar mass, kg |
+| `bar_friction` | 0.0255 | floor friction coefficient of the bar: the sled's joints resist sliding with `bar_friction * bar_mass * g` (7.5 N); also its contact friction with the ants |
+| `sled` | True | the bar slides on x and y joints and cannot turn or tip (False: v0's free bar, whose floor friction is a contact's) |
 | `goal_distance` | (1.0, 2.0) | range of the goal centre's distance from the start centre, m |
-| `goal_heading_range` | 0.3 | largest goal heading change, rad |
+| `goal_heading_range` | 0.0 | largest goal heading change, rad (a sled keeps its heading) |
 | `position_tolerance` | 0.3 | success radius of the bar centre, m |
 | `heading_tolerance` | 0.15 | success bound of the heading error, rad |
 | `bar_start_noise` | (0.1, 0.1) | uniform start noise on the bar's x-y (m) and heading (rad) |
@@ -168,7 +179,16 @@ claim is measured on 20 episodes: one ant alone succeeded as often as two (both 
 The bar's cross-section is fixed (`BAR_WIDTH` 0.3 m, `BAR_HEIGHT` 0.4 m).
 
 ## Version history
-* v0: first release.
+* v1: the bar is a sled (`sled` True) of 30 kg (v0: 4 kg) with a floor friction of 0.0255 (v0: 0.25),
+  7.5 N; it slides on two joints and cannot turn, and the goal heading is the start heading
+  (`goal_heading_range` 0, v0: 0.3). Reason: in v0 no two ants were ever shown to move the bar to
+  a goal through their own actuators, and one ant could turn it by one end (a pivot needs about
+  half the friction), so walking it by pivots was a lone-ant strategy: over the shipped skills
+  one ant succeeded as often as two (1 of 5 episodes each). Rules, rewards, the observation layout
+  and the other defaults are unchanged; `state()` is shorter (the sled's two slides in place of
+  a free joint).
+* v0 (retired: `two_ant_bar_push_v0`'s entry points raise an error naming v1;
+  `TwoAntBarPushV0Env` keeps its dynamics): first release, a free 4 kg bar of friction 0.25.
 """  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
 
 from __future__ import annotations
