@@ -143,7 +143,23 @@ open-loop gaits from `ANT_PUSH_GAIT`, scored by the sled's travel in 8 s over 2 
 the lone ant's search had twice the iterations). `tests/test_bar_push.py` and
 `tests/test_bar_planner.py` check these claims on a few seeds.
 
-TABLE_CALIBRATION
+| quantity | value |
+|---|---|
+| sled friction at the defaults (0.0255 x 30 kg x g, each slide joint's dry friction) | 7.50 N = 1.09 x one ant's best wall push (`ANT_MAX_PUSH`, 6.9 N, v0's measurement below) |
+| friction bound of a horizontal push (ant weight x floor friction 1) | 8.9 N |
+| two ants' gait search (both play one gait), seed 0, 15 iterations of 16: sled travel in 8 s | 0.326 m (`ANT_SLED_GAIT`) |
+| a lone ant's gait search, seed 0, 30 iterations of 16: sled travel in 8 s | 0.088 m (`ANT_LONE_SLED_GAIT`); the pair's gait played alone: 0.064 m |
+| one end pushed with 6.9 N (xfrc toward the goal) for 5 s, 10 seeded episodes, either end: sled travel, mean / largest | 0.001 / 0.001 m |
+| both ends pushed with 6.9 N each, the same: mean / largest | 1.59 / 2.18 m |
+| ant running into the middle of the sled at 1-3 m/s with `ANT_PUSH_GAIT`, 24 runs of 3 s: largest shift / speed / ants flipped | 0.07 m / 0.16 m/s / 0 |
+
+The retired v0's measurements (`python benchmarks/bar_push_calibration.py ant-v0 [--search]`):
+one ant's strongest sustained push on a fixed 0.4 m wall, the best of three seeded gait searches
+(6.6, 6.9, 5.9 N), is `ANT_MAX_PUSH` = 6.9 N (peaks of 255 N in leg strokes); v0's bar friction
+was 9.8 N; an ant running into v0's 4 kg bar moved it at most 0.26 m (a 0.1 kg bar 6.3 m);
+external pushes of 6.9 N at both ends reached the goal in 50 of 50 episodes, at one end in 0 of 50
+(the bar turned, heading error 0.45 rad). Over the shipped ant skills (5 episodes) both ants
+succeeded in 1 and `ant_0` alone in 1 (docs/results.md).
 
 Design notes, measured on the way (`/tmp` scripts, not kept): a sled on x, y and z slides resting
 on the floor with contact friction let an ant that grips its face lift it and slide it alone

@@ -59,7 +59,7 @@ free joint), `qvel` (20), then the goal view (4). The mocap targets are not stat
 them from the gripper's position.
 
 ## Goal view (for HER)
-As in `two_ant_bar_push_v0`: `(x, y, cos 2h, sin 2h)` of the bar and of the goal pose, and a
+As in `two_ant_bar_push_v1`: `(x, y, cos 2h, sin 2h)` of the bar and of the goal pose, and a
 vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.tasks.bar`).
 
 ## Rewards
