@@ -11,6 +11,10 @@
 * :class:`PushPlanner`: a planner with simulator access that searches over closed-loop macros
   (:func:`arm_macros`: pushes and presses of the Fetch arms, :class:`ArmPush`) on a scratch copy
   of the env's `MjData`, the robots acting only through ``env.step`` (``benchmarks/bar_planner.py``).
+* The ants' planner, :func:`ant_push_planner`: the same search over :class:`AntGaitMacro` (open-loop
+  gaits found by :func:`search_sled_gait`, :data:`ANT_SLED_GAIT` and :data:`ANT_LONE_SLED_GAIT`,
+  played in 8 directions by the ant's symmetries, :func:`turn_ant_action` and
+  :func:`mirror_ant_action`), scored by :class:`AntPushScore`.
 
 None of this is used by the envs themselves.
 """
