@@ -15,6 +15,13 @@ which is continuous, the same for ``heading`` and ``heading + pi``, and lets HER
 without a seam at +-pi/2. The heading error between two goals is half the angle between their
 doubled-angle vectors, in ``[0, pi/2]``.
 
+## A free bar or a sled
+By default the bar is a free body resting on its support with contact friction. With
+``BarConfig.sled`` it is a sled: two slide joints along the world x and y, so that it can neither
+turn nor tip, with the support's friction as each joint's dry friction (``frictionloss``,
+``friction * mass * g``) and the box floating just above the floor. Nothing pressing on it or
+lifting it changes that friction, and its heading, set at reset, is the one its features report.
+
 ## Contact impulse
 Each robot's push on the bar is measured by a MuJoCo ``contact`` sensor (robot subtree against the
 bar body, ``reduce="netforce"``): the net contact force (normal plus friction) that the robot
