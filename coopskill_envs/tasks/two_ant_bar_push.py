@@ -31,8 +31,9 @@ Why one ant is not enough, measured (tables below):
   sled little (an ant running into it at up to 3 m/s, below).
 
 Measured with ants acting only through their own actuators (`benchmarks/bar_planner.py`): two ants
-push it to the goal; one ant, with the other inert, does not, whatever gait or spot its planner
-tries. The contact shares (`contact_impulse_share`) near 0.5 show both pushing.
+push it to the goal; one ant, with the other inert, does not, with either searched gait, steered,
+and a longer search (its walk between the ends fails too, on the test seeds). The contact shares
+(`contact_impulse_share`) near 0.5 show both pushing.
 
 ## Agents
 `ant_0` (behind the bar's local -x end) and `ant_1` (behind its +x end), both present until the
@@ -84,8 +85,8 @@ it is the goal view's, which is the start heading.
 
 ## Starting state
 The bar lies at `(0, 0)` with heading 0 (long axis along world x), plus uniform noise of
-`bar_start_noise` (m, rad); the heading it starts with is the one it keeps. `ant_i` stands at `ant_start_offsets[i]` (along the bar, behind it)
-facing the bar, with `Ant-v5`'s reset noise; by default each ant is 0.3 m in from its end and
+`bar_start_noise` (m, rad); the heading it starts with is the one it keeps. `ant_i` stands at
+`ant_start_offsets[i]` (along the bar, behind it) facing the bar, with `Ant-v5`'s reset noise; by default each ant is 0.3 m in from its end and
 1.35 m behind the bar's centre line. The goal centre lies straight ahead of the bar (its +y side,
 away from the ants), along the normal of the bar's heading, with the same heading
 (`goal_heading_range` 0). `reset(options={"goal": (x, y, heading)})` fixes the goal pose and
@@ -135,7 +136,16 @@ offset, 32 macros and the best one's 32 continuations per choice (`--beam 1`), p
 centre, near either end, or walking between the ends (`--spot`). "Budget": env steps simulated per
 episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1, shared with other jobs.
 
-TABLE_PLANNERS
+| planner, 20 episodes | command | successes | contact shares | final bar distance, median | budget per episode | wall |
+|---|---|---|---|---|---|---|
+| both ants, `ANT_SLED_GAIT` in 8 ways each (64 pairs per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both` | **19 / 20** | 0.49 / 0.51 | 0.298 m | 29,093 | 357 s |
+| `ant_0` alone, both gaits, steered, `--beam 1` (64 per choice), at the centre | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 0` | **0 / 20** | 0.98 / 0.02 | 1.111 m (closest 0.799 m) | 62,720 | 1,299 s |
+| `ant_1` alone, the same | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 1` | **0 / 20** | 0.03 / 0.97 | 1.085 m (closest 0.742 m) | 62,720 | 1,341 s |
+
+Not run on v1 yet: the lone ant's other spots at full length (`--spot end0|end1|walk`; the
+walking script fails on its test seed, `tests/test_bar_planner.py`) and the planners over the
+shipped ant skills (`--over skills`; on v0, 5 episodes: both ants 1, `ant_0` alone 1). The two
+ants' one failure (seed 1000007) ended 0.57 m short.
 
 `python benchmarks/bar_push_calibration.py ant [--search]` (seeded): the sled itself, and the
 gait searches behind the planners (`coopskill_envs.scripted.search_sled_gait`: cross-entropy over
