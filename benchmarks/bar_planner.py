@@ -107,7 +107,6 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int):
     import torch
 
     import primitives
-    from baselines.hierarchy import DEFAULT_ACTION_SCALES
 
     torch.set_num_threads(1)  # one small network per step: threads cost more than they give
 
@@ -115,7 +114,7 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int):
     policies = [cache.setdefault(r.kind, primitives.load(r.kind)) for r in env.robots]
     if any(p.skill_dim != 2 for p in policies):
         raise ValueError("the skill planner spreads skills on a circle: 2-dimensional skills only")
-    scales = [DEFAULT_ACTION_SCALES.get(r.kind, 1.0) for r in env.robots]
+    scales = [r.spec.action_scale for r in env.robots]  # the hierarchy's defaults
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
     options = [[z if i in robots else None for z in circle] if i in robots else [None]
