@@ -142,10 +142,13 @@ episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1, shared with other j
 | `ant_0` alone, both gaits, steered, `--beam 1` (64 per choice), at the centre | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 0` | **0 / 20** | 0.98 / 0.02 | 1.111 m (closest 0.799 m) | 62,720 | 1,299 s |
 | `ant_1` alone, the same | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 1` | **0 / 20** | 0.03 / 0.97 | 1.085 m (closest 0.742 m) | 62,720 | 1,341 s |
 
-Not run on v1 yet: the lone ant's other spots at full length (`--spot end0|end1|walk`; the
-walking script fails on its test seed, `tests/test_bar_planner.py`) and the planners over the
-shipped ant skills (`--over skills`; on v0, 5 episodes: both ants 1, `ant_0` alone 1). The two
-ants' one failure (seed 1000007) ended 0.57 m short.
+Over the shipped ant primitive's skills (`--over skills`, held 10 steps at the hierarchy's action
+scale 0.6, 5 episodes): both ants (8 directions each, 64 pairs per choice) 0 / 5, final distance
+median 1.146 m, shares 0.76 / 0.24, 64,000 steps per episode; `ant_0` alone (16 directions and the
+best 3's continuations) 0 / 5, 1.037 m (on v0: 1 / 5 each). The skills walk; they were not learnt
+to push, and do not move the sled far. Not run on v1 yet: the lone ant's other spots over 20
+episodes (`--spot end0|end1|walk`; the walking script fails on its test seed,
+`tests/test_bar_planner.py`). The two ants' one failure (seed 1000007) ended 0.57 m short.
 
 `python benchmarks/bar_push_calibration.py ant [--search]` (seeded): the sled itself, and the
 gait searches behind the planners (`coopskill_envs.scripted.search_sled_gait`: cross-entropy over
