@@ -20,6 +20,17 @@ given up after 15 steps.
 
     python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
+    python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
+        [--over pushes|skills] [--spot centre|end0|end1|walk]
+
+On the ant task the push macros are the ants' gaits (:func:`coopskill_envs.scripted.ant_push_planner`):
+every ant plays a searched open-loop push gait for 40 steps in one of 8 ways (as it is or mirrored,
+in each of its 4 quarter turns), scored by the bar's distance to the goal plus each ant's distance
+to its pushing spot behind the bar. Two ants: the pair's gait, spots 0.4 of the half-length out on
+each half, 64 pairs per choice. A lone ant: its own searched gait and the pair's, each also steered
+by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too), pushing at the
+bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
+100 steps each (``walk``).
 
 ``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
@@ -45,11 +56,18 @@ import numpy as np
 
 import coopskill_envs
 from baselines.evaluation import eval_seeds
-from coopskill_envs.scripted import PushPlanner, arm_macros
+from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
 
 #: Retired versions the planner still runs on, through their task classes (their modules raise).
-RETIRED_TASKS = {"two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env}
+RETIRED_TASKS = {
+    "two_ant_bar_push_v0": TwoAntBarPushV0Env,
+    "two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env,
+}
+#: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
+#: toward its +x end, and how often it switches ends (env steps; 0: never).
+LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk": (0.8, 100)}
 
 
 class SkillMacro:
@@ -89,7 +107,6 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int):
     import torch
 
     import primitives
-    from baselines.hierarchy import DEFAULT_ACTION_SCALES
 
     torch.set_num_threads(1)  # one small network per step: threads cost more than they give
 
@@ -97,7 +114,7 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int):
     policies = [cache.setdefault(r.kind, primitives.load(r.kind)) for r in env.robots]
     if any(p.skill_dim != 2 for p in policies):
         raise ValueError("the skill planner spreads skills on a circle: 2-dimensional skills only")
-    scales = [DEFAULT_ACTION_SCALES.get(r.kind, 1.0) for r in env.robots]
+    scales = [r.spec.action_scale for r in env.robots]  # the hierarchy's defaults
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
     options = [[z if i in robots else None for z in circle] if i in robots else [None]
@@ -129,6 +146,9 @@ def main() -> None:
     parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
     parser.add_argument("--directions", type=int, default=None,
                         help="skills per robot per choice (default: 8 for both, 16 alone)")
+    parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
+                        help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
+                             "ends in turn, 5 s each)")
     args = parser.parse_args()
     env = (RETIRED_TASKS[args.task] if args.task in RETIRED_TASKS
            else coopskill_envs.load_env_module(args.task).parallel_env)()
@@ -139,12 +159,18 @@ def main() -> None:
         directions = args.directions or (8 if len(arms) == 2 else 16)
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval)
-    elif not all(robot.kind == "arm" for robot in env.robots):
-        parser.error(f"{args.task}: the push macros are the Fetch arms' (use --over skills)")
+    elif all(robot.kind == "ant" for robot in env.robots):
+        spot, period = LONE_ANT_SPOTS[args.spot]
+        planner = ant_push_planner(
+            env, arms, beam=args.beam, walk_period=period,
+            spots=None if len(arms) == 2 else [spot] * len(env.robots),
+        )
+        beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
         candidates = lambda e: arm_macros(e, arms, press=not args.no_press)  # noqa: E731
-    planner = PushPlanner(env, candidates, beam=beam)
+    if args.over == "skills" or env.robots[0].kind == "arm":
+        planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
     results = []
     for seed in eval_seeds(args.episodes):
@@ -158,8 +184,10 @@ def main() -> None:
     wall = time.perf_counter() - start
     successes = [r.success for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
+    lone_ant = env.robots[0].kind == "ant" and args.over == "pushes" and len(arms) == 1
     print(
         f"{args.task}, robots {args.robots}, over {args.over}, beam {beam}"
+        f"{f', spot {args.spot}' if lone_ant else ''}"
         f"{', no presses' if args.no_press else ''}: "
         f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
