@@ -366,8 +366,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    # The module's own copy, not __main__'s: a checkpoint pickles the config, whose class must load
-    # as baselines.flat_marl's in whichever process resumes the run (this command, compare, a script).
-    from baselines.flat_marl import main as importable_main
-
-    run_main(importable_main)
+    run_main(main)

@@ -29,6 +29,8 @@ class UnreachedGoalHerReplayBuffer(HerReplayBuffer):
 
     def _sample_goals(self, batch_indices: np.ndarray, env_indices: np.ndarray) -> np.ndarray:
         goals = super()._sample_goals(batch_indices, env_indices)
+        if self.redraws == 0:
+            return goals
         start = self.observations["achieved_goal"][batch_indices, env_indices]
         redraw = np.arange(len(goals))
         for _ in range(self.redraws):

@@ -65,8 +65,10 @@ class HierHerConfig(sac_her.SacHerConfig):
         return self.skill_interval
 
     @classmethod
-    def for_task(cls, task: str = "two_ant_reach_v0", **overrides: Any) -> HierHerConfig:
-        """The config of ``task``'s measured recipe (`TASK_DEFAULTS`), with ``overrides`` on top."""
+    def for_task(cls, task: str | None = None, **overrides: Any) -> HierHerConfig:
+        """The config of ``task``'s measured recipe (`TASK_DEFAULTS`; None: the class's default
+        task), with ``overrides`` on top."""
+        task = cls.task if task is None else task
         return cls(**{"task": task, **TASK_DEFAULTS.get(task, {}), **overrides})
 
 
@@ -164,8 +166,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    # The module's own copy, not __main__'s: a checkpoint pickles the config, whose class must load
-    # as baselines.hier_her's in whichever process resumes the run (this command, compare, a script).
-    from baselines.hier_her import main as importable_main
-
-    run_main(importable_main)
+    run_main(main)

@@ -191,7 +191,7 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 }
 
 
-def sac_class(config: SacHerConfig) -> type[SAC | TQC]:
+def algorithm_class(config: SacHerConfig) -> type[SAC | TQC]:
     """``config.algo``'s class: its bf16 version (`BF16SAC`, `BF16TQC`) where ``config.bf16`` resolves
     to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`."""
     plain, bf16 = ALGORITHMS[config.algo]
@@ -202,7 +202,7 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
     """SAC (TQC) + HER as configured: the bf16 class where ``config.bf16`` resolves to on, on
     ``config.device``."""
     device = resolve_device(config.device)
-    return sac_class(config)(
+    return algorithm_class(config)(
         "MultiInputPolicy",
         env,
         # SB3's own class where nothing is redrawn: the runs and pins made before baselines.her
@@ -265,7 +265,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         model = build_model(config, env)
     else:
         checkpoint = run.read_checkpoint(run_dir)
-        model = run.load_model(sac_class(config), checkpoint, env, device=resolve_device(config.device),
+        model = run.load_model(algorithm_class(config), checkpoint, env, device=resolve_device(config.device),
                                tensorboard_log=run_dir / "tb")
     eval_kwargs = dict(
         eval_freq=config.eval_freq, episodes=config.eval_episodes,

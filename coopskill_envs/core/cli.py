@@ -32,6 +32,7 @@ This module imports only the standard library, so that every package (`coopskill
 from __future__ import annotations
 
 import contextlib
+import importlib
 import io
 import os
 import re
@@ -70,6 +71,7 @@ def run_main(main: Callable[[], object]) -> None:
     if debug:  # kept for usage_errors_on_one_line, which runs after the flag is gone from argv
         os.environ[DEBUG_ENV] = "1"
     sys.argv[1:] = [arg for arg in sys.argv[1:] if arg != DEBUG_FLAG]
+    main = _importable(main)
     try:
         status = main()
     except USER_ERRORS as error:
@@ -78,6 +80,18 @@ def run_main(main: Callable[[], object]) -> None:
         print(error_line(error), file=sys.stderr)
         sys.exit(USAGE_EXIT_STATUS)
     sys.exit(status if isinstance(status, int) else 0)
+
+
+def _importable(main: Callable[[], object]) -> Callable[[], object]:
+    """``main`` of the command's module imported under its own name, when ``python -m pkg.module``
+    ran it as ``__main__``: what the command pickles (a trainer's config in its checkpoint) then
+    refers to ``pkg.module``'s classes, which any other process can load, not ``__main__``'s."""
+    if getattr(main, "__module__", None) != "__main__":
+        return main
+    spec = getattr(sys.modules["__main__"], "__spec__", None)
+    if spec is None or spec.name == "__main__":  # a script run by its path has no importable name
+        return main
+    return getattr(importlib.import_module(spec.name), main.__name__)
 
 
 _BOX_CHARACTERS = re.compile(r"\x1b\[[0-9;]*m|[\u2500-\u257f]")
