@@ -41,6 +41,18 @@ def keep_output_layers_fp32(model: SAC | TQC) -> None:
         head.forward = types.MethodType(_fp32_forward, head)
 
 
+def fused_adam_kwargs(enabled: bool, device: torch.device | str) -> dict:
+    """The policy kwargs that give SB3's actor and critics Adam's fused kernel, where asked and this
+    torch has it for ``device`` (CPU: torch >= 2.4); else none (SB3's default Adam)."""
+    if not enabled:
+        return {}
+    try:
+        torch.optim.Adam([torch.zeros(1, device=device, requires_grad=True)], fused=True)
+    except (RuntimeError, TypeError, ValueError):
+        return {}
+    return {"optimizer_kwargs": {"fused": True}}
+
+
 class BF16Updates(OffPolicyAlgorithm):
     """The bf16 gradient steps of `BF16SAC` and `BF16TQC`; see the module docstring."""
 

@@ -383,6 +383,9 @@ class Checkpointer(BaseCallback):
                 "elapsed_s": time.time() - self.monitor.t_start,
             },
             "episode": None if self.recorder is None else copy.deepcopy(self.recorder.record),
+            # The action whose env step is in flight (`baselines.env_process`): the resumed run
+            # steps it first, as the uninterrupted run collects it.
+            "prefetched_action": copy.deepcopy(getattr(model, "prefetched_action", None)),
         }
         model_bytes = io.BytesIO()
         model.save(model_bytes)
@@ -581,6 +584,11 @@ def restore_state(model: BaseAlgorithm, checkpoint: Checkpoint, *, eval_callback
     if in_flight:
         eval_callback.in_flight[:] = in_flight
     checkpointer.next_due = state["next_due"]
+    if state.get("prefetched_action") is not None:
+        if not hasattr(model, "prefetched_action"):
+            raise RunError(f"{checkpoint.path}: its run stepped the env in a second process with an "
+                           "action in flight; resume it with env_process on")
+        model.prefetched_action = copy.deepcopy(state["prefetched_action"])
     _set_rng_states(model, state["rng"])
 
 

@@ -11,6 +11,7 @@ continues from, to the same final model bit for bit (`baselines.run`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import json
 import time
 from collections.abc import Callable
@@ -36,8 +37,9 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
+from baselines.env_process import EnvProcess, PrefetchedCollection
 from baselines.her import UnreachedGoalHerReplayBuffer
-from baselines.precision import BF16SAC, BF16TQC, BF16Updates
+from baselines.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs
 from baselines.progress import TrainingProgress
 from coopskill_envs.core.cli import warn_deprecated
 from primitives.precision import machine_line, resolve_bf16, resolve_device
@@ -120,6 +122,12 @@ class SacHerConfig:
     eval_process: bool = True
     """run the evaluations (all but the final one) in a second process on snapshots of the policy,
     concurrently with training (baselines.eval_worker); the curve is the same either way"""
+    env_process: bool = True
+    """step the training env in a second process, each step running while SAC makes the gradient
+    step before it (baselines.env_process): each action is chosen one gradient step earlier"""
+    fused_adam: bool = True
+    """Adam's fused kernel (one call for all parameters) for actor and critics, where this torch
+    has it for the device (torch >= 2.4 on the CPU)"""
     timesteps: int | None = None
     """deprecated alias of --env-steps, in the trainer's steps (for the hierarchy: skill choices,
     converted to env_steps = timesteps * skill_interval); goes in the next version"""
@@ -131,7 +139,9 @@ class SacHerConfig:
     #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
     RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads"}
     #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
-    OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {"bf16": "off", "device": "cpu"}
+    OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {
+        "bf16": "off", "device": "cpu", "env_process": False, "fused_adam": False,
+    }
 
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
@@ -193,9 +203,18 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 
 def algorithm_class(config: SacHerConfig) -> type[SAC | TQC]:
     """``config.algo``'s class: its bf16 version (`BF16SAC`, `BF16TQC`) where ``config.bf16`` resolves
-    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`."""
+    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`; with ``config.env_process``,
+    that class with `PrefetchedCollection` on top."""
     plain, bf16 = ALGORITHMS[config.algo]
-    return bf16 if resolve_bf16(config.bf16, resolve_device(config.device)) else plain
+    chosen = bf16 if resolve_bf16(config.bf16, resolve_device(config.device)) else plain
+    return prefetched(chosen) if config.env_process else chosen
+
+
+@functools.cache
+def prefetched(algorithm: type[SAC | TQC]) -> type[SAC | TQC]:
+    """``algorithm`` with `PrefetchedCollection` (one class per algorithm, made once)."""
+    return type(f"Prefetched{algorithm.__name__}", (PrefetchedCollection, algorithm),
+                {"__module__": __name__, "__doc__": f"{algorithm.__name__} with PrefetchedCollection."})
 
 
 def build_model(config: SacHerConfig, env) -> SAC | TQC:
@@ -221,7 +240,8 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
         learning_starts=config.learning_starts,
         train_freq=config.train_freq,
         gradient_steps=config.gradient_steps,
-        policy_kwargs={"net_arch": [config.net_width, config.net_width]},
+        policy_kwargs={"net_arch": [config.net_width, config.net_width],
+                       **fused_adam_kwargs(config.fused_adam, device)},
         tensorboard_log=str(config.run_dir / "tb"),
         seed=config.seed,
         device=device,
@@ -255,7 +275,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
     run.prepare_run_dir(run_dir, resuming=config.resume is not None)
-    recorder = run.EpisodeRecorder(make_env())
+    recorder = EnvProcess(make_env) if config.env_process else run.EpisodeRecorder(make_env())
     env = Monitor(recorder)
     eval_env = make_env()
     steps_per_action = eval_env.steps_per_action

@@ -10,10 +10,15 @@ call: env and primitive loading, the evaluation process's start-up, training, ev
 
 Variants (``--variants``; the first is the baseline of the ratios):
 
-* ``today``: the path before issue 15: fp32 updates, evaluation in the training process;
-* ``fast``: the defaults: bf16 updates where the CPU has AMX (``--bf16 auto``), evaluations in
-  a second process;
-* ``bf16``, ``eval-process``: one speedup each; ``fast-2threads``: ``fast`` with 2 torch threads.
+* ``today``: the path before issue 15: fp32 updates with SB3's default Adam, evaluation and the
+  env in the training process;
+* ``fast``: the defaults: bf16 updates where the CPU has AMX (``--bf16 auto``), Adam's fused
+  kernel (``--fused-adam``), evaluations in a second process (``--eval-process``), and the
+  training env in a third, each env step overlapping the gradient step before it
+  (``--env-process``, `baselines.env_process`);
+* ``bf16``, ``eval-process``, ``env-process``, ``fused-adam``: ``today`` with one speedup each;
+  ``fast-no-env-process``: ``fast`` without the env process; ``fast-2threads``: ``fast`` with 2
+  torch threads.
 
 Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
 [--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 1500]``.
@@ -40,12 +45,17 @@ from primitives.precision import machine_line
 #: The main job's schedule, in skill choices (baselines.hier_her's defaults).
 MAIN_JOB = {"timesteps": 15_000, "eval_freq": 1_500, "learning_starts": 1_000}
 
+#: The path before issue 15: every speedup off.
+TODAY = {"bf16": "off", "eval_process": False, "env_process": False, "fused_adam": False}
 VARIANTS = {
-    "today": {"bf16": "off", "eval_process": False},
-    "fast": {"bf16": "auto", "eval_process": True},
-    "bf16": {"bf16": "auto", "eval_process": False},
-    "eval-process": {"bf16": "off", "eval_process": True},
-    "fast-2threads": {"bf16": "auto", "eval_process": True, "threads": 2},
+    "today": TODAY,
+    "fast": {},  # the defaults
+    "bf16": {**TODAY, "bf16": "auto"},
+    "eval-process": {**TODAY, "eval_process": True},
+    "env-process": {**TODAY, "env_process": True},
+    "fused-adam": {**TODAY, "fused_adam": True},
+    "fast-no-env-process": {"env_process": False},
+    "fast-2threads": {"threads": 2},
 }
 
 
@@ -105,7 +115,7 @@ def main() -> None:
                 walls[name].append(run["wall"])
                 cpus[name].append(run["cpu"])
                 print(f"repeat {repeat} {name:14s} wall {run['wall']:7.1f} s, CPU {run['cpu']:7.1f} s "
-                      f"(evaluation process {run['eval_cpu']:5.1f} s), final success rate "
+                      f"(child processes: evaluation, env {run['eval_cpu']:5.1f} s), final success rate "
                       f"{run['success']:.2f}", flush=True)
     base = statistics.median(walls[args.variants[0]])
     base_cpu = statistics.median(cpus[args.variants[0]])
