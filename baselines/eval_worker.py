@@ -17,6 +17,7 @@ another process changes nothing in training: the same seed gives the same curve,
 from __future__ import annotations
 
 import multiprocessing
+import os
 import pickle
 import queue
 import threading
@@ -114,6 +115,19 @@ class EvalWorker:
         self._conn.close()
 
 
+def _yield_to_training() -> None:
+    """Lower this process's priority: where the cores are few, the training process and its env
+    process are the run's critical path, and evaluations only have to be done by its end."""
+    try:
+        os.nice(EVAL_NICENESS)
+    except (AttributeError, OSError):  # no nice() here, or not allowed: run at normal priority
+        pass
+
+
+#: How much lower the evaluation process's priority is than the training's (``os.nice``).
+EVAL_NICENESS = 10
+
+
 def _receive_all(conn, inbox: queue.Queue) -> None:
     """Move every message from the pipe into ``inbox`` (None at the end), so that a snapshot sent
     while an evaluation runs never waits in the pipe, which would block the trainer's send."""
@@ -128,6 +142,7 @@ def _receive_all(conn, inbox: queue.Queue) -> None:
 def _serve(conn, make_env: Callable[[], Any], policy_spec: dict[str, Any], episodes: int) -> None:
     """The worker's loop: build env and policy once, then evaluate each snapshot sent."""
     torch.set_num_threads(1)
+    _yield_to_training()
     inbox: queue.Queue = queue.Queue()
     threading.Thread(target=_receive_all, args=(conn, inbox), daemon=True).start()
     try:

@@ -15,8 +15,10 @@ interval; 0: never) the `Checkpointer` callback writes ``checkpoint.zip``, one f
   it is given the env again with ``set_env`` on resume);
 * ``state.pkl``: the run's config, the RNG states (Python's ``random``, NumPy's global generator,
   torch's, the action space's), the evaluation callback's curve rows and call count, the
-  ``Monitor``'s episode counters, and how the training episode in progress began
-  (`EpisodeRecord`).
+  ``Monitor``'s episode counters, how the training episode in progress began
+  (`EpisodeRecord`), and, with the env in a second process (`baselines.env_process`), the action
+  already chosen whose env step is in flight (the record leaves that step out; the resumed run
+  steps it first, as the uninterrupted run collects it).
 
 It is written between two of SB3's rollouts (``on_rollout_start``): after the gradient steps of
 the last collected step and before the next env step, where SB3's own loop can pick up again.

@@ -39,6 +39,7 @@ from baselines.evaluation import (
 from baselines.goal_env import TaskGoalEnv
 from baselines.env_process import EnvProcess, PrefetchedCollection
 from baselines.her import UnreachedGoalHerReplayBuffer
+from baselines.lean_updates import LeanActorStep
 from baselines.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs
 from baselines.progress import TrainingProgress
 from coopskill_envs.core.cli import warn_deprecated
@@ -203,18 +204,21 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 
 def algorithm_class(config: SacHerConfig) -> type[SAC | TQC]:
     """``config.algo``'s class: its bf16 version (`BF16SAC`, `BF16TQC`) where ``config.bf16`` resolves
-    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`; with ``config.env_process``,
-    that class with `PrefetchedCollection` on top."""
+    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`, with `LeanActorStep` (the
+    same arithmetic), and with ``config.env_process`` `PrefetchedCollection`, on top."""
     plain, bf16 = ALGORITHMS[config.algo]
     chosen = bf16 if resolve_bf16(config.bf16, resolve_device(config.device)) else plain
-    return prefetched(chosen) if config.env_process else chosen
+    return composed(chosen, prefetch=config.env_process)
 
 
 @functools.cache
-def prefetched(algorithm: type[SAC | TQC]) -> type[SAC | TQC]:
-    """``algorithm`` with `PrefetchedCollection` (one class per algorithm, made once)."""
-    return type(f"Prefetched{algorithm.__name__}", (PrefetchedCollection, algorithm),
-                {"__module__": __name__, "__doc__": f"{algorithm.__name__} with PrefetchedCollection."})
+def composed(algorithm: type[SAC | TQC], *, prefetch: bool) -> type[SAC | TQC]:
+    """``algorithm`` with `LeanActorStep` and, with ``prefetch``, `PrefetchedCollection` (one class
+    per combination, made once; a saved model is the algorithm's own, see `saved_algorithm`)."""
+    mixins = (PrefetchedCollection, LeanActorStep) if prefetch else (LeanActorStep,)
+    name = ("Prefetched" if prefetch else "") + "Lean" + algorithm.__name__
+    return type(name, (*mixins, algorithm), {"__module__": __name__, "__doc__": f"{algorithm.__name__} "
+                f"with {', '.join(mixin.__name__ for mixin in mixins)}."})
 
 
 def build_model(config: SacHerConfig, env) -> SAC | TQC:
