@@ -7,7 +7,8 @@ skill choices, about 15% of its time) can run on the other. `ConcurrentSuccessEv
 and sent to the worker, which evaluates them with its own env on the same fixed seeds, while
 training continues. Results come back in order and are recorded at the step they were taken at,
 so ``curve.csv`` lists the same rows as an in-process run. The final evaluation waits for the
-pending ones and then runs in process, so the curve's last row is the saved model.
+pending ones and then evaluates the model itself, half of its episodes in process and half in the
+worker, so the curve's last row is the saved model.
 
 Deterministic evaluation draws no random numbers in the training process, so moving it to
 another process changes nothing in training: the same seed gives the same curve, bit for bit
@@ -22,13 +23,20 @@ import pickle
 import queue
 import threading
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from baselines.evaluation import EvalResult, SuccessEvalCallback, evaluate
+from baselines.evaluation import (
+    EvalResult,
+    SuccessEvalCallback,
+    episode_outcomes,
+    eval_seeds,
+    evaluate,
+    summarize,
+)
 
 
 class EvalWorkerError(RuntimeError):
@@ -72,9 +80,11 @@ class EvalWorker:
         child.close()
         self.pending: list[Any] = []
 
-    def submit(self, key: Any, actor_state: dict[str, torch.Tensor]) -> None:
-        """Queue an evaluation of ``actor_state``; its result comes back with ``key``."""
-        self._conn.send((key, actor_state))
+    def submit(self, key: Any, actor_state: dict[str, torch.Tensor], seeds: Sequence[int] | None = None) -> None:
+        """Queue an evaluation of ``actor_state``; its result comes back with ``key``: an
+        `EvalResult` of the ``episodes`` fixed seeds, or with ``seeds`` the list of their
+        `EpisodeOutcome` (a part of an evaluation, for `summarize`)."""
+        self._conn.send((key, actor_state, None if seeds is None else list(seeds)))
         self.pending.append(key)
 
     def results(self, *, wait: bool = False) -> list[tuple[Any, EvalResult]]:
@@ -154,9 +164,10 @@ def _serve(conn, make_env: Callable[[], Any], policy_spec: dict[str, Any], episo
         policy.set_training_mode(False)
         predict = lambda obs: policy.predict(obs, deterministic=True)[0]  # noqa: E731
         while (message := inbox.get()) is not None:
-            key, actor_state = message
+            key, actor_state, seeds = message
             policy.actor.load_state_dict(actor_state)
-            conn.send((key, evaluate(predict, env, episodes=episodes)))
+            conn.send((key, evaluate(predict, env, episodes=episodes) if seeds is None
+                       else episode_outcomes(predict, env, seeds)))
         env.close()
     except (BrokenPipeError, EOFError):  # the trainer exited
         pass
@@ -202,18 +213,33 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
     def _evaluate(self) -> None:
         if self.num_timesteps >= self.model._total_timesteps:
             return  # the last step's evaluation is replaced by the final one: do not wait for it
-        # On the CPU whatever the device: the worker evaluates there.
-        state = {k: v.detach().cpu().clone() for k, v in self.model.actor.state_dict().items()}
+        state = self._snapshot()
         key = (self.num_timesteps, self.low_level_steps())
         self.worker.submit(key, state)
         self.in_flight.append((key, state))
 
     def _on_training_end(self) -> None:
         self._record_finished(wait=True)
-        self.worker.close()
         if self.rows and self.rows[-1]["timesteps"] == self.num_timesteps:
             self.rows.pop()  # see SuccessEvalCallback._on_training_end
-        SuccessEvalCallback._evaluate(self)
+        # The final evaluation is of the model itself, split between this process and the worker
+        # (nothing else is left to run): the same episodes, in the same order, in half the time.
+        seeds = eval_seeds(self.episodes)
+        here, there = seeds[: -(-len(seeds) // 2)], seeds[-(-len(seeds) // 2):]
+        if there:
+            self.worker.submit("final", self._snapshot(), seeds=there)
+        outcomes = episode_outcomes(
+            lambda obs: self.model.predict(obs, deterministic=True)[0], self.eval_env, here
+        )
+        if there:
+            [(_, theirs)] = self.worker.results(wait=True)
+            outcomes += theirs
+        self.worker.close()
+        self._record(self.num_timesteps, self.low_level_steps(), summarize(outcomes))
+
+    def _snapshot(self) -> dict[str, torch.Tensor]:
+        # On the CPU whatever the device: the worker evaluates there.
+        return {k: v.detach().cpu().clone() for k, v in self.model.actor.state_dict().items()}
 
     def _record_finished(self, *, wait: bool) -> None:
         for (timesteps, low_level_steps), result in self.worker.results(wait=wait):

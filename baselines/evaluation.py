@@ -68,9 +68,30 @@ def evaluate(
     ``on_step(seed, info)``, if given, is called after every env step with the episode's seed and
     the step's info (to render a frame, or to gather per-episode diagnostics).
     """
-    reached, reached_low_level, final, returns, cooperation = [], [], [], [], []
-    cooperative: list[bool] = []
-    for seed in eval_seeds(episodes):
+    return summarize(episode_outcomes(predict, env, eval_seeds(episodes), on_step=on_step))
+
+
+@dataclass(frozen=True)
+class EpisodeOutcome:
+    """What `summarize` needs of one evaluation episode."""
+
+    reached: bool
+    reached_low_level: bool
+    final: bool
+    total_return: float
+    share: float | None
+    """the smaller contact share at the episode's end, where the task reports shares"""
+    cooperative: bool
+    """reached, with every robot's share at least `COOPERATIVE_SHARE` at the first success"""
+
+
+def episode_outcomes(
+    predict: Callable[[Any], np.ndarray], env, seeds: Sequence[int], *,
+    on_step: Callable[[int, dict], None] | None = None,
+) -> list[EpisodeOutcome]:
+    """One deterministic episode per seed of ``seeds`` (see `evaluate`), in order."""
+    outcomes = []
+    for seed in seeds:
         observation, _ = env.reset(seed=seed)
         done, total, ever, ever_low_level, info = False, 0.0, False, False, {}
         share_at_success = None
@@ -84,22 +105,25 @@ def evaluate(
             done = terminated or truncated
             if on_step is not None:
                 on_step(seed, info)
-        reached.append(ever)
-        reached_low_level.append(ever_low_level)
-        final.append(bool(info.get("is_success", False)))
-        returns.append(total)
-        share = _cooperation_share(info)
-        if share is not None:
-            cooperation.append(share)
-            cooperative.append(share_at_success is not None and share_at_success >= COOPERATIVE_SHARE)
+        outcomes.append(EpisodeOutcome(
+            reached=ever, reached_low_level=ever_low_level, final=bool(info.get("is_success", False)),
+            total_return=total, share=_cooperation_share(info),
+            cooperative=share_at_success is not None and share_at_success >= COOPERATIVE_SHARE,
+        ))
+    return outcomes
+
+
+def summarize(outcomes: Sequence[EpisodeOutcome]) -> EvalResult:
+    """The `EvalResult` of these episodes (in the order given: the same order, the same floats)."""
+    shared = [outcome for outcome in outcomes if outcome.share is not None]
     return EvalResult(
-        success_rate=float(np.mean(reached)),
-        final_success_rate=float(np.mean(final)),
-        any_step_success_rate=float(np.mean(reached_low_level)),
-        mean_return=float(np.mean(returns)),
-        mean_cooperation=float(np.mean(cooperation)) if cooperation else None,
-        episodes=episodes,
-        cooperative_success_rate=float(np.mean(cooperative)) if cooperative else None,
+        success_rate=float(np.mean([o.reached for o in outcomes])),
+        final_success_rate=float(np.mean([o.final for o in outcomes])),
+        any_step_success_rate=float(np.mean([o.reached_low_level for o in outcomes])),
+        mean_return=float(np.mean([o.total_return for o in outcomes])),
+        mean_cooperation=float(np.mean([o.share for o in shared])) if shared else None,
+        episodes=len(outcomes),
+        cooperative_success_rate=float(np.mean([o.cooperative for o in shared])) if shared else None,
     )
 
 

@@ -325,3 +325,24 @@ def test_a_failure_in_the_evaluation_process_is_raised_in_the_trainer():
             worker.results(wait=True)
     finally:
         worker.close()
+
+
+@pytest.mark.parametrize("name", ["SAC", "TQC", "BF16SAC"])
+def test_lean_actor_step_trains_bit_for_bit_as_sb3_does(name):
+    """LeanActorStep skips the critics' weight gradients of the actor's loss, which SB3 discards."""
+    from sb3_contrib import TQC
+    from stable_baselines3 import SAC
+
+    from baselines.lean_updates import LeanActorStep
+    from baselines.precision import BF16SAC
+
+    base = {"SAC": SAC, "TQC": TQC, "BF16SAC": BF16SAC}[name]
+    lean = type(f"Lean{name}", (LeanActorStep, base), {})
+    models = [_sac(base, width=32), _sac(lean, width=32)]
+    for model in models:
+        _train(model, 30)
+    plain, skipped = (_parameters(model) for model in models)
+    assert all(torch.equal(a, b) for a, b in zip(plain, skipped))
+    assert any(not torch.equal(a, p.detach()) for a, p in zip(plain, _sac(base, width=32).policy.parameters()))
+    # Between two steps the critics take gradients again (their next loss needs them).
+    assert all(p.requires_grad for p in models[1].critic.parameters())
