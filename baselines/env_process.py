@@ -111,7 +111,9 @@ class EnvProcess(gymnasium.Env):
         started = self._in_flight
         answer = self._take_in_flight()
         if not np.array_equal(np.asarray(action), started):
-            raise RuntimeError(f"step({action!r}) while the step of another action ({started!r}) was in flight")
+            raise RuntimeError(
+                f"step({action!r}) while the step of another action ({started!r}) was in flight"
+            )
         return self._unpack(answer)
 
     @property

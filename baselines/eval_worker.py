@@ -80,7 +80,9 @@ class EvalWorker:
         child.close()
         self.pending: list[Any] = []
 
-    def submit(self, key: Any, actor_state: dict[str, torch.Tensor], seeds: Sequence[int] | None = None) -> None:
+    def submit(
+        self, key: Any, actor_state: dict[str, torch.Tensor], seeds: Sequence[int] | None = None
+    ) -> None:
         """Queue an evaluation of ``actor_state``; its result comes back with ``key``: an
         `EvalResult` of the ``episodes`` fixed seeds, or with ``seeds`` the list of their
         `EpisodeOutcome` (a part of an evaluation, for `summarize`)."""

@@ -45,6 +45,10 @@ class FlatHerConfig(sac_her.SacHerConfig):
     """discount per task step"""
     train_freq: int = 10
     """task steps between gradient updates (10: the hierarchy's update count at skill_interval 10)"""
+    env_process: bool = False
+    """step the training env in a second process (baselines.env_process); off by default here: with
+    one task step per env step and train_freq 10, only one step in ten overlaps a gradient step,
+    and the other nine pay for the pipe"""
 
     method: ClassVar[str] = "flat_her"
 

@@ -26,6 +26,7 @@ from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
 from baselines import run
+from baselines.env_process import EnvProcess, PrefetchedCollection
 from baselines.eval_worker import ConcurrentSuccessEvalCallback
 from baselines.evaluation import (
     SuccessEvalCallback,
@@ -37,7 +38,6 @@ from baselines.evaluation import (
     write_video,
 )
 from baselines.goal_env import TaskGoalEnv
-from baselines.env_process import EnvProcess, PrefetchedCollection
 from baselines.her import UnreachedGoalHerReplayBuffer
 from baselines.lean_updates import LeanActorStep
 from baselines.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs

@@ -343,6 +343,7 @@ def test_lean_actor_step_trains_bit_for_bit_as_sb3_does(name):
         _train(model, 30)
     plain, skipped = (_parameters(model) for model in models)
     assert all(torch.equal(a, b) for a, b in zip(plain, skipped))
-    assert any(not torch.equal(a, p.detach()) for a, p in zip(plain, _sac(base, width=32).policy.parameters()))
+    untrained = _parameters(_sac(base, width=32))
+    assert any(not torch.equal(a, b) for a, b in zip(plain, untrained))
     # Between two steps the critics take gradients again (their next loss needs them).
     assert all(p.requires_grad for p in models[1].critic.parameters())
