@@ -28,7 +28,6 @@ env's own error in the training process, and a worker that dies raises `EnvProce
 
 from __future__ import annotations
 
-import multiprocessing
 import pickle
 import traceback
 from collections.abc import Callable
@@ -39,6 +38,7 @@ import numpy as np
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
 from baselines import run
+from baselines.eval_worker import start_worker, stop_worker
 
 
 class EnvProcessError(RuntimeError):
@@ -56,20 +56,8 @@ class EnvProcess(gymnasium.Env):
     """
 
     def __init__(self, make_env: Callable[[], gymnasium.Env]) -> None:
-        try:
-            pickle.dumps(make_env)
-        except (pickle.PicklingError, AttributeError, TypeError) as error:
-            raise ValueError(
-                f"the env process needs a picklable env factory (a module-level function or "
-                f"functools.partial), got {make_env!r} ({error}); or turn env_process off"
-            ) from error
-        # spawn, not fork: a forked copy of a process that has started OpenMP or EGL can hang.
-        context = multiprocessing.get_context("spawn")
-        self._conn, child = context.Pipe()
-        self._process = context.Process(target=_serve, args=(child, make_env), daemon=True,
-                                        name="coopskill-env")
-        self._process.start()
-        child.close()
+        self._conn, self._process = start_worker(_serve, make_env, name="coopskill-env",
+                                                 what="the env process", flag="env_process")
         try:  # built while the worker starts and builds its own
             self.local = make_env()
         except BaseException:
@@ -134,16 +122,7 @@ class EnvProcess(gymnasium.Env):
         return self._call("replay", record)
 
     def close(self) -> None:
-        if self._process.is_alive():
-            try:
-                self._conn.send(None)
-            except (BrokenPipeError, OSError):
-                pass
-            self._process.join(timeout=10)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join()
-        self._conn.close()
+        stop_worker(self._conn, self._process)
         self.local.close()
 
     # --- the pipe ----------------------------------------------------------------------------

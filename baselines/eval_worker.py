@@ -57,27 +57,15 @@ class EvalWorker:
     """
 
     def __init__(self, make_env: Callable[[], Any], model: BaseAlgorithm, *, episodes: int) -> None:
-        try:
-            pickle.dumps(make_env)
-        except (pickle.PicklingError, AttributeError, TypeError) as error:
-            raise ValueError(
-                f"evaluation in a second process needs a picklable env factory (a module-level "
-                f"function or functools.partial), got {make_env!r} ({error}); or turn eval_process off"
-            ) from error
         policy_spec = {
             "policy_class": model.policy_class, "observation_space": model.observation_space,
             "action_space": model.action_space, "lr_schedule": model.lr_schedule,
             "policy_kwargs": model.policy_kwargs,
         }
-        # spawn, not fork: a forked copy of a process that has started OpenMP or EGL can hang.
-        context = multiprocessing.get_context("spawn")
-        self._conn, child = context.Pipe()
-        self._process = context.Process(
-            target=_serve, args=(child, make_env, policy_spec, episodes), daemon=True,
-            name="coopskill-eval",
+        self._conn, self._process = start_worker(
+            _serve, make_env, policy_spec, episodes, name="coopskill-eval",
+            what="evaluation in a second process", flag="eval_process",
         )
-        self._process.start()
-        child.close()
         self.pending: list[Any] = []
 
     def submit(
@@ -115,16 +103,42 @@ class EvalWorker:
 
     def close(self) -> None:
         """Stop the worker once it has evaluated what was sent (after 10 s it is terminated)."""
-        if self._process.is_alive():
-            try:
-                self._conn.send(None)
-            except (BrokenPipeError, OSError):
-                pass
-            self._process.join(timeout=10)
-            if self._process.is_alive():
-                self._process.terminate()
-                self._process.join()
-        self._conn.close()
+        stop_worker(self._conn, self._process)
+
+
+def start_worker(target: Callable[..., None], make_env: Callable[[], Any], *args: Any, name: str, what: str,
+                 flag: str) -> tuple[Any, multiprocessing.Process]:
+    """Spawn ``target(conn, make_env, *args)`` in a process; returns this side's pipe end and the
+    process. ``make_env`` must pickle (a ValueError naming ``what`` and the ``flag`` that turns the
+    worker off, else)."""
+    try:
+        pickle.dumps(make_env)
+    except (pickle.PicklingError, AttributeError, TypeError) as error:
+        raise ValueError(
+            f"{what} needs a picklable env factory (a module-level function or functools.partial), "
+            f"got {make_env!r} ({error}); or turn {flag} off"
+        ) from error
+    # spawn, not fork: a forked copy of a process that has started OpenMP or EGL can hang.
+    context = multiprocessing.get_context("spawn")
+    conn, child = context.Pipe()
+    process = context.Process(target=target, args=(child, make_env, *args), daemon=True, name=name)
+    process.start()
+    child.close()
+    return conn, process
+
+
+def stop_worker(conn: Any, process: multiprocessing.Process) -> None:
+    """Ask a `start_worker` process to stop (None down the pipe); after 10 s it is terminated."""
+    if process.is_alive():
+        try:
+            conn.send(None)
+        except (BrokenPipeError, OSError):
+            pass
+        process.join(timeout=10)
+        if process.is_alive():
+            process.terminate()
+            process.join()
+    conn.close()
 
 
 def _yield_to_training() -> None:
