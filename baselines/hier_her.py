@@ -78,9 +78,12 @@ class HierHerConfig(sac_her.SacHerConfig):
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     # docs/results.md "two_manipulator_bar_push_v1: the learners": the object-aware arm, skills
     # of 5 steps (10 gave headings off by 0.3-0.5 rad), TQC (SAC and TQC both peaked and fell at
-    # d = 10), HER redraws (measured to change few relabels; kept, as the runs were made with it).
+    # d = 10), HER redraws (measured to change few relabels; kept, as the runs were made with it),
+    # twice the reach budget (150,000 steps: 0.50, 0.50, 0.60; 300,000: 0.80, 0.75, 0.70, about
+    # 40 minutes a run with three side by side on the 2-core machine).
     "two_manipulator_bar_push_v1": {
         "primitives": "arm_object", "skill_interval": 5, "algo": "tqc", "tau": 0.05, "her_redraws": 4,
+        "env_steps": 300_000,
     },
 }
 
