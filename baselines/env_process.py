@@ -109,8 +109,7 @@ class EnvProcess(gymnasium.Env):
         """The episode in progress up to the last collected step (`EpisodeRecorder.record`)."""
         if self._in_flight is None:
             return self._call("record")
-        if self._answer is None:  # the worker answers in order: the step first
-            self._answer = self._receive_message()
+        self._in_flight_answer()  # the worker answers in order: the step first
         self._send(("record", ()))
         record = self._unpack(self._receive_message())
         if record is not None:
@@ -126,9 +125,15 @@ class EnvProcess(gymnasium.Env):
         self.local.close()
 
     # --- the pipe ----------------------------------------------------------------------------
+    def _in_flight_answer(self) -> tuple[str, Any]:
+        """The worker's answer to the step in flight (waiting for it), kept until it is taken."""
+        if self._answer is None:
+            self._answer = self._receive_message()
+        return self._answer
+
     def _take_in_flight(self) -> tuple[str, Any]:
         """The answer to the step in flight (waiting for it), which is then no longer in flight."""
-        answer = self._answer if self._answer is not None else self._receive_message()
+        answer = self._in_flight_answer()
         self._in_flight = self._answer = None
         return answer
 

@@ -241,7 +241,8 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
         # The final evaluation is of the model itself, split between this process and the worker
         # (nothing else is left to run): the same episodes, in the same order, in half the time.
         seeds = eval_seeds(self.episodes)
-        here, there = seeds[: -(-len(seeds) // 2)], seeds[-(-len(seeds) // 2):]
+        half = (len(seeds) + 1) // 2
+        here, there = seeds[:half], seeds[half:]
         if there:
             self.worker.submit("final", self._snapshot(), seeds=there)
         outcomes = episode_outcomes(
