@@ -49,6 +49,9 @@ class FlatHerConfig(sac_her.SacHerConfig):
     """step the training env in a second process (baselines.env_process); off by default here: with
     one task step per env step and train_freq 10, only one step in ten overlaps a gradient step,
     and the other nine pay for the pipe"""
+    fused_updates: bool = False
+    """SAC's losses in one graph (baselines.fused_sac); off by default here, where the measured
+    results (docs/results.md) are SB3's own gradient steps"""
 
     method: ClassVar[str] = "flat_her"
 

@@ -185,6 +185,11 @@ class SkillHierarchyEnv(TaskGoalEnv):
         """The robots whose object features a primitive needs (None: it sees proprioception only)."""
         if getattr(policy, "observation", PROPRIOCEPTION) != OBJECT_OBSERVATION:
             return None
+        if getattr(self.task, "pushed_object", None) is None:
+            raise PrimitiveMismatchError(
+                f"agents {list(agents)}: primitive observes an object, and task "
+                f"{type(self.task).__name__} has none to push (no pushed_object); use a primitive "
+                "of the proprioception only")
         robots = {robot.name: robot for robot in self.task.robots}
         return [robots[a] for a in agents]
 

@@ -37,6 +37,7 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
+from baselines.fused_sac import FusedBF16SAC, FusedSAC
 from baselines.goal_env import TaskGoalEnv
 from baselines.her import UnreachedGoalHerReplayBuffer
 from baselines.lean_updates import LeanActorStep
@@ -126,6 +127,10 @@ class SacHerConfig:
     env_process: bool = True
     """step the training env in a second process, each step running while SAC makes the gradient
     step before it (baselines.env_process): each action is chosen one gradient step earlier"""
+    fused_updates: bool = True
+    """SAC's losses in one graph with one backward pass per gradient step (baselines.fused_sac;
+    the actor reads the critics before their step, the hidden layers in bf16 where --bf16 is on);
+    TQC keeps its own steps"""
     fused_adam: bool = True
     """Adam's fused kernel (one call for all parameters) for actor and critics, where this torch
     has it for the device (torch >= 2.4 on the CPU)"""
@@ -142,6 +147,7 @@ class SacHerConfig:
     #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
     OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {
         "bf16": "off", "device": "cpu", "env_process": False, "fused_adam": False,
+        "fused_updates": False,
     }
 
     #: Name of the method, the run folder's parent.
@@ -202,23 +208,32 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 }
 
 
+#: The fused SAC classes, fp32 and bf16 (`baselines.fused_sac`).
+FUSED_SAC: tuple[type[FusedSAC], type[FusedSAC]] = (FusedSAC, FusedBF16SAC)
+
+
 def algorithm_class(config: SacHerConfig) -> type[SAC | TQC]:
-    """``config.algo``'s class: its bf16 version (`BF16SAC`, `BF16TQC`) where ``config.bf16`` resolves
-    to on for ``config.device``, else SB3's `SAC` or sb3-contrib's `TQC`, with `LeanActorStep` (the
-    same arithmetic), and with ``config.env_process`` `PrefetchedCollection`, on top."""
+    """``config.algo``'s class: with ``config.fused_updates`` and SAC, `FusedSAC` (`FusedBF16SAC`
+    where ``config.bf16`` resolves to on for ``config.device``); else the bf16 version (`BF16SAC`,
+    `BF16TQC`) where it resolves to on, or SB3's `SAC` / sb3-contrib's `TQC`, with `LeanActorStep`
+    (the same arithmetic). With ``config.env_process`` `PrefetchedCollection` goes on top."""
+    bf16_on = resolve_bf16(config.bf16, resolve_device(config.device))
+    if config.fused_updates and config.algo == "sac":
+        return composed(FUSED_SAC[bf16_on], prefetch=config.env_process, lean=False)
     plain, bf16 = ALGORITHMS[config.algo]
-    chosen = bf16 if resolve_bf16(config.bf16, resolve_device(config.device)) else plain
-    return composed(chosen, prefetch=config.env_process)
+    return composed(bf16 if bf16_on else plain, prefetch=config.env_process)
 
 
 @functools.cache
-def composed(algorithm: type[SAC | TQC], *, prefetch: bool) -> type[SAC | TQC]:
-    """``algorithm`` with `LeanActorStep` and, with ``prefetch``, `PrefetchedCollection` (one class
-    per combination, made once; a saved model is the algorithm's own, see `saved_algorithm`)."""
-    mixins = (PrefetchedCollection, LeanActorStep) if prefetch else (LeanActorStep,)
-    name = ("Prefetched" if prefetch else "") + "Lean" + algorithm.__name__
-    return type(name, (*mixins, algorithm), {"__module__": __name__, "__doc__": f"{algorithm.__name__} "
-                f"with {', '.join(mixin.__name__ for mixin in mixins)}."})
+def composed(algorithm: type[SAC | TQC], *, prefetch: bool, lean: bool = True) -> type[SAC | TQC]:
+    """``algorithm`` with `LeanActorStep` (``lean``) and, with ``prefetch``, `PrefetchedCollection`
+    (one class per combination, made once; a saved model is the algorithm's own, see
+    `saved_algorithm`)."""
+    mixins = ((PrefetchedCollection,) if prefetch else ()) + ((LeanActorStep,) if lean else ())
+    name = ("Prefetched" if prefetch else "") + ("Lean" if lean else "") + algorithm.__name__
+    doc = (f"{algorithm.__name__} with {', '.join(m.__name__ for m in mixins)}." if mixins
+           else algorithm.__doc__)
+    return type(name, (*mixins, algorithm), {"__module__": __name__, "__doc__": doc})
 
 
 def build_model(config: SacHerConfig, env) -> SAC | TQC:
@@ -321,7 +336,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
         # What "auto" resolved to here: bf16 updates and the device change the run's numbers.
-        "algo": config.algo, "bf16": isinstance(model, BF16Updates), "device": str(model.device),
+        "algo": config.algo, "bf16": isinstance(model, (BF16Updates, FusedBF16SAC)),
+        "fused_updates": isinstance(model, FusedSAC), "device": str(model.device),
         "machine": machine_line(),
         "config": run.config_values(config),
     }

@@ -12,13 +12,14 @@ Variants (``--variants``; the first is the baseline of the ratios):
 
 * ``today``: the path before issue 15: fp32 updates with SB3's default Adam, evaluation and the
   env in the training process;
-* ``fast``: the defaults: bf16 updates where the CPU has AMX (``--bf16 auto``), Adam's fused
-  kernel (``--fused-adam``), evaluations in a second process (``--eval-process``), and the
+* ``fast``: the defaults: SAC's losses in one graph with one backward pass (``--fused-updates``,
+  `baselines.fused_sac`), bf16 hidden layers where the CPU has AMX (``--bf16 auto``), Adam's
+  fused kernel (``--fused-adam``), evaluations in a second process (``--eval-process``), and the
   training env in a third, each env step overlapping the gradient step before it
   (``--env-process``, `baselines.env_process`);
-* ``bf16``, ``eval-process``, ``env-process``, ``fused-adam``: ``today`` with one speedup each;
-  ``fast-no-env-process``: ``fast`` without the env process; ``fast-2threads``: ``fast`` with 2
-  torch threads.
+* ``bf16``, ``eval-process``, ``env-process``, ``fused-adam``, ``fused-updates``: ``today`` with
+  one speedup each; ``fast-no-env-process``, ``fast-no-fused-updates``: ``fast`` without that
+  one; ``fast-2threads``: ``fast`` with 2 torch threads.
 
 Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
 [--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 1500]``.
@@ -46,7 +47,8 @@ from primitives.precision import machine_line
 MAIN_JOB = {"timesteps": 15_000, "eval_freq": 1_500, "learning_starts": 1_000}
 
 #: The path before issue 15: every speedup off.
-TODAY = {"bf16": "off", "eval_process": False, "env_process": False, "fused_adam": False}
+TODAY = {"bf16": "off", "eval_process": False, "env_process": False, "fused_adam": False,
+         "fused_updates": False}
 VARIANTS = {
     "today": TODAY,
     "fast": {},  # the defaults
@@ -54,7 +56,9 @@ VARIANTS = {
     "eval-process": {**TODAY, "eval_process": True},
     "env-process": {**TODAY, "env_process": True},
     "fused-adam": {**TODAY, "fused_adam": True},
+    "fused-updates": {**TODAY, "fused_updates": True},
     "fast-no-env-process": {"env_process": False},
+    "fast-no-fused-updates": {"fused_updates": False},
     "fast-2threads": {"threads": 2},
 }
 

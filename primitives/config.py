@@ -30,6 +30,12 @@ class TrainConfig:
     observe_object: bool = False
     """Give the policy the object's 6 features after the proprioception (the skill env's
     ``observe_object``; robots whose spec has ``object_observation``, the arm)."""
+    init_policy: str | None = None
+    """A policy file (``policy.pt`` or a shipped name, e.g. "ant") whose weights the new run's
+    policy starts from; its observation must be the first entries of this run's (e.g. the
+    proprioception of an object-aware run), and the first layer's rows for the inputs it never
+    saw (the object's features) start at zero, so that the run starts acting as that primitive.
+    The critics and the objective's networks start afresh. Used only when a run starts."""
     num_envs: int = 8
     """Episodes collected per epoch, one per env copy, each with its own z; >= 1."""
     episode_length: int = 200

@@ -31,10 +31,22 @@ def random_policy(action_size: int, rng: np.random.Generator) -> PolicyFn:
 
 def evaluate(
     robot: str, policy: SkillPolicy | None, *, rollouts: int = 48, steps: int = 200, seed: int = 0,
-    skill_dim: int = 2, parallel: int = 16,
+    skill_dim: int = 2, parallel: int = 16, with_object: bool | None = None,
 ) -> dict:
-    """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths."""
+    """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths.
+
+    ``with_object``: run in the skill env with its object (``observe_object``), whose coverage
+    bins the object (`RobotSpec.coverage_for`); None: exactly where the policy observes one. A
+    policy that sees only its proprioception acts there on the observation's first entries.
+    """
     spec = robot_spec(robot)
+    observes = policy is not None and policy.observes_object
+    with_object = observes if with_object is None else bool(with_object)
+    if observes and not with_object:
+        raise ValueError(f"policy observes an object: it needs the {robot}'s skill env with_object")
+    if with_object and not spec.object_observation:
+        raise ValueError(f"the {robot}'s skill env has no object (with_object)")
+    coverage_key, cell, from_start = spec.coverage_for(with_object)
     if policy is not None and policy.robot != robot:
         raise ValueError(f"policy was trained for robot {policy.robot!r}, not {robot!r}")
     torch.set_num_threads(1)
@@ -42,20 +54,27 @@ def evaluate(
     dim = policy.skill_dim if policy is not None else skill_dim
     skills = objectives.sample_skills(rng, rollouts, dim)
     seeds = rng.integers(0, 2**31, rollouts)
-    envs = [make_env(spec, None if policy is None else policy.skill_input,
-                     policy is not None and policy.observes_object)
-            for _ in range(min(parallel, rollouts))]
+    # The env's own skill input unless the policy's fits it (it is only logged here).
+    skill_input = None if policy is None or with_object != observes else policy.skill_input
+    envs = [make_env(spec, skill_input, with_object) for _ in range(min(parallel, rollouts))]
     act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
+    if policy is not None and policy.obs_size < envs[0].observation_space.shape[0]:
+        act = _first_entries(policy, policy.obs_size)
     start = time.perf_counter()
-    positions = rollout(envs, act, skills, steps, spec.coverage_key, seeds)
+    positions = rollout(envs, act, skills, steps, coverage_key, seeds)
     return {
-        "robot": robot, "coverage": coverage(positions, spec.coverage_cell),
-        "cell_m": spec.coverage_cell, "rollouts": rollouts, "steps": steps, "seed": seed,
+        "robot": robot, "coverage": coverage(positions, cell, from_start=from_start),
+        "with_object": with_object,
+        "cell_m": cell, "from_start": from_start, "rollouts": rollouts, "steps": steps, "seed": seed,
         "mean_final_displacement_m": float(np.linalg.norm(positions[:, -1] - positions[:, 0],
                                                           axis=1).mean()),
         "wall_time_s": round(time.perf_counter() - start, 1),
         "positions": positions, "skills": skills,
     }
+
+
+def _first_entries(policy: SkillPolicy, size: int) -> PolicyFn:
+    return lambda obs, z: policy(obs[:, :size], z)
 
 
 def plot(result: dict, path: str | Path, title: str) -> None:
@@ -66,6 +85,8 @@ def plot(result: dict, path: str | Path, title: str) -> None:
     import matplotlib.pyplot as plt
 
     positions, skills, cell = result["positions"], result["skills"], result["cell_m"]
+    if result.get("from_start"):  # the travel, on the cells the coverage counts
+        positions = positions - positions[:, :1] + cell / 2.0
     fig, ax = plt.subplots(figsize=(5.5, 5.5), dpi=110)
     cells = np.unique(np.floor(positions.reshape(-1, 2) / cell).astype(int), axis=0)
     for cx, cy in cells:
@@ -76,7 +97,9 @@ def plot(result: dict, path: str | Path, title: str) -> None:
         ax.plot(*path_xy[-1], "o", color=plt.cm.hsv(h), ms=3)
     ax.set_aspect("equal")
     ax.autoscale_view()
-    ax.set_xlabel(f"{ROBOTS[result['robot']].coverage_label.split()[0]} x (m)")
+    spec = ROBOTS[result["robot"]]
+    label = "object" if result.get("with_object") and spec.object_coverage_key else spec.coverage_label
+    ax.set_xlabel(f"{label.split()[0]} x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"{title}\ncoverage {result['coverage']} cells of {cell:g} m")
     fig.tight_layout()
@@ -93,6 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rollouts", type=int, default=48, help="episodes, one skill each (48)")
     parser.add_argument("--steps", type=int, default=200, help="env steps per episode (200)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the skills and resets")
+    parser.add_argument("--with-object", action="store_true",
+                        help="roll out in the skill env with its object and bin the object (the "
+                             "default for a policy that observes one; random actions and "
+                             "proprioceptive policies then act beside the object)")
     parser.add_argument("--plot", default=None, help="trajectory plot PNG to write")
     parser.add_argument("--json", default=None, help="JSON file for the figures")
     parser.add_argument("--title", default=None, help="plot title")
@@ -101,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.rollouts < 1 or args.steps < 1:
         raise ValueError(f"--rollouts and --steps must be >= 1, got {args.rollouts}, {args.steps}")
     policy = None if args.policy == "random" else load(args.policy or args.robot)
-    result = evaluate(args.robot, policy, rollouts=args.rollouts, steps=args.steps, seed=args.seed)
+    result = evaluate(args.robot, policy, rollouts=args.rollouts, steps=args.steps, seed=args.seed,
+                      with_object=True if args.with_object else None)
     name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
     summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}
     if policy is not None:

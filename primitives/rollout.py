@@ -58,7 +58,11 @@ def rollout(
     return positions
 
 
-def coverage(positions: np.ndarray, cell: float) -> int:
-    """Number of unique ``cell`` x ``cell`` squares visited by any of the x-y ``positions``."""
+def coverage(positions: np.ndarray, cell: float, *, from_start: bool = False) -> int:
+    """Number of unique ``cell`` x ``cell`` squares visited by any of the x-y ``positions``
+    ``(rollouts, steps, 2)``; ``from_start``: of each rollout's travel from its first position,
+    on cells centred on it (so that a start drawn anywhere is one cell, not the corner of four)."""
+    if from_start:
+        positions = positions - positions[:, :1] + cell / 2.0
     cells = np.floor(positions.reshape(-1, 2) / cell).astype(np.int64)
     return len(np.unique(cells, axis=0))

@@ -52,10 +52,13 @@ EVAL_SEED = 12345
 class Trainer:
     """Owns the envs, the agent, the replay buffer and every generator of one run."""
 
-    def __init__(self, config: TrainConfig) -> None:
+    def __init__(self, config: TrainConfig, *, start: bool = True) -> None:
+        """``start`` False: the state comes from a checkpoint next, so ``init_policy`` is not read."""
         config.validate()
         self.config = config
         self.spec = robot_spec(config.robot)
+        self.coverage_key, self.coverage_cell, self.coverage_from_start = self.spec.coverage_for(
+            config.observe_object)
         self.envs = [make_env(self.spec, config.skill_input, config.observe_object)
                      for _ in range(config.num_envs)]
         env = self.envs[0]
@@ -72,6 +75,9 @@ class Trainer:
             config, obs_size=self.obs_size, action_size=self.action_size,
             skill_input_size=self.skill_input_size, generator=self.generator,
         )
+        if config.init_policy and start:
+            start_policy_from(self.agent.policy, config.init_policy, obs_size=self.obs_size,
+                              skill_dim=config.skill_dim)
         d = config.skill_dim
         self.replay = ReplayBuffer(config.buffer_size, {
             "obs": self.obs_size, "action": self.action_size, "next_obs": self.obs_size,
@@ -110,7 +116,7 @@ class Trainer:
         for i, env in enumerate(self.envs):
             current_obs[i], info = env.reset()
             current_skill_in[i] = info["skill_input"]
-            xy[i, 0] = info[self.spec.coverage_key]
+            xy[i, 0] = info[self.coverage_key]
         flip_key = self.spec.flip_key if cfg.terminate_on_flip else None
         for t in range(steps):
             obs[t], skill_in[t] = current_obs, current_skill_in
@@ -118,7 +124,7 @@ class Trainer:
             for i, env in enumerate(self.envs):
                 next_obs[t, i], _, _, unstable, info = env.step(actions[t, i])
                 next_skill_in[t, i] = info["skill_input"]
-                xy[i, t + 1] = info[self.spec.coverage_key]
+                xy[i, t + 1] = info[self.coverage_key]
                 fell = flip_key is not None and bool(info[flip_key])
                 if unstable:  # drop the broken transition
                     valid[t, i] = False
@@ -131,7 +137,8 @@ class Trainer:
         rows = np.concatenate((obs, actions, next_obs, skill_in, next_skill_in, z, done), axis=2)[valid]
         self.replay.add(torch.from_numpy(rows))
         self.env_steps += steps * n
-        return {"charts/train_coverage": coverage(xy, self.spec.coverage_cell),
+        train_coverage = coverage(xy, self.coverage_cell, from_start=self.coverage_from_start)
+        return {"charts/train_coverage": train_coverage,
                 "charts/terminal_flips": float(done.sum()),
                 "charts/unstable_steps": float((~valid).sum())}
 
@@ -162,8 +169,8 @@ class Trainer:
             return self.agent.act(x, torch.as_tensor(z), deterministic=True).numpy()
 
         positions = rollout(self._eval_envs, policy, skills, self.config.episode_length,
-                            self.spec.coverage_key, seeds)
-        return coverage(positions, self.spec.coverage_cell)
+                            self.coverage_key, seeds)
+        return coverage(positions, self.coverage_cell, from_start=self.coverage_from_start)
 
     # --- the loop ----------------------------------------------------------------------------
     def run(self, *, progress: bool = True) -> None:
@@ -253,7 +260,7 @@ class Trainer:
         if bad:
             raise ValueError(f"only 'epochs' can be changed on --resume, got {bad}")
         values.update(overrides)
-        trainer = cls(TrainConfig.from_dict(values))
+        trainer = cls(TrainConfig.from_dict(values), start=False)
         try:
             trainer.load_state_dict(state)
         except (RuntimeError, ValueError, KeyError, TypeError) as err:
@@ -273,7 +280,7 @@ class Trainer:
                 f"--init-from: the new run's dir {config.resolved_run_dir()!r} holds the checkpoint "
                 "it starts from; give another --run-dir"
             )
-        trainer = cls(config)
+        trainer = cls(config, start=False)
         try:
             trainer.load_state_dict(state, generators=False)
         except (RuntimeError, ValueError, KeyError) as err:
@@ -281,6 +288,42 @@ class Trainer:
                 f"--init-from: {path} does not fit this config (network shapes, replay size): {err}"
             ) from err
         return trainer
+
+
+def start_policy_from(
+    policy: torch.nn.Module, path: str | os.PathLike, *, obs_size: int, skill_dim: int
+) -> None:
+    """Copy a policy file's weights into a new run's ``policy`` (see ``TrainConfig.init_policy``).
+
+    The file's observation must be the first entries of the new one (the proprioception, then
+    perhaps the object's features); the first layer's rows for inputs the file never saw start at
+    zero, so that the new policy acts exactly as the file's until learning changes it.
+
+    Raises:
+        CheckpointError: a missing or corrupt file, or one whose shapes do not fit.
+    """
+    from primitives.policy import load
+
+    source = load(path)
+    old_in = source.obs_size + source.skill_dim
+    state = {k: v.clone() for k, v in source._net.state_dict().items()}
+    first = state["net.weights.0"]
+    target = policy.state_dict()
+    fits = (source.skill_dim == skill_dim and source.obs_size <= obs_size
+            and set(state) == set(target)
+            and all(state[k].shape == target[k].shape for k in state if k != "net.weights.0")
+            and first.shape[1] == target["net.weights.0"].shape[1])
+    if not fits:
+        raise CheckpointError(
+            f"init_policy {os.fspath(path)!r}: a policy of obs {source.obs_size}, skill_dim "
+            f"{source.skill_dim}, first layer {tuple(first.shape)} does not fit the new run's "
+            f"(obs {obs_size}, skill_dim {skill_dim}, first layer "
+            f"{tuple(target['net.weights.0'].shape)}; the same widths are needed)")
+    widened = torch.zeros_like(target["net.weights.0"])
+    widened[:source.obs_size] = first[:source.obs_size]
+    widened[obs_size:] = first[source.obs_size:old_in]
+    state["net.weights.0"] = widened
+    policy.load_state_dict(state)
 
 
 def load_checkpoint(path: str | os.PathLike) -> dict[str, Any]:

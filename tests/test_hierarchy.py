@@ -242,8 +242,8 @@ def test_object_aware_primitive_gets_the_bars_features():
     with pytest.raises(PrimitiveMismatchError, match="size 12.*with the object's 6 features"):
         make("two_manipulator_bar_push_v1",
              primitives=Recording(robot="arm", obs_size=12 - 1, action_size=3))
-    with pytest.raises(PrimitiveMismatchError, match="observes an object, which robot kind 'ant'"):
-        make(primitives=Recording(robot="ant", obs_size=33))
+    with pytest.raises(PrimitiveMismatchError, match="observes an object, and task .* has none"):
+        make(primitives=Recording(robot="ant", obs_size=33))  # two_ant_reach_v0: no object
 
 
 def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():

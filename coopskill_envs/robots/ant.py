@@ -37,8 +37,9 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.arenas import floor_arena
-from coopskill_envs.core.checks import check_positive_int
-from coopskill_envs.robots.base import Robot, robot_collision_bits
+from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int
+from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
 from coopskill_envs.robots.spec import RobotSpec
 from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
 
@@ -66,6 +67,12 @@ SPEC = RobotSpec(
     # (benchmarks/skill_flips.py): at full scale the ant fell on its back in 21 rollouts, at 0.6
     # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.hierarchy).
     action_scale=0.6,
+    object_observation=True,
+    # With observe_object the skill env holds a sled, and coverage counts the 0.5 m cells of its
+    # travel from its start (drawn on a circle around the ant), cells centred on the start.
+    object_coverage_key="object_xy",
+    object_coverage_from_start=True,
+    object_coverage_cell=0.5,
 )
 
 
@@ -181,6 +188,12 @@ class Ant(Robot):
         # (data.xpos would lag by one substep: mj_step computes kinematics before integrating).
         return data.qpos[self._xy_slice]
 
+    def object_reference_point(self, data: mujoco.MjData) -> np.ndarray:
+        return data.xpos[self.torso_body]
+
+    def to_observation_frame(self, world_vector: np.ndarray) -> np.ndarray:
+        return np.array(world_vector, dtype=np.float64)  # the proprioception is in the world frame
+
     def linear_velocity(self, data: mujoco.MjData) -> np.ndarray:
         """Torso x-y velocity in the world frame, m/s (a view)."""
         return data.qvel[self.qvel_index[:2]]
@@ -197,8 +210,10 @@ class Ant(Robot):
 #: Radius the overview camera frames, metres (about where 10 s of walking takes an ant).
 _VIEW_RADIUS = 8.0
 
-#: The choices of the skill env's ``skill_input``.
-ANT_SKILL_INPUTS = ("xy", "full")
+#: The choices of the skill env's ``skill_input`` ("object" needs ``observe_object``).
+ANT_SKILL_INPUTS = ("xy", "full", "object", "xy+object")
+#: Height the skill env's sled floats above the floor, metres: it slides on joints, not on contact.
+_SLED_CLEARANCE = 0.002
 
 
 class AntSkillEnv(SingleRobotSkillEnv):
@@ -210,6 +225,13 @@ class AntSkillEnv(SingleRobotSkillEnv):
     the skill trainer (:mod:`primitives`) computes its own intrinsic reward from the *skill input*
     (:meth:`AntSkillEnv.skill_input`), the part of the state that skills are meant to change.
 
+    With ``observe_object=True`` the floor also holds a **sled**, a box of ``object_size`` that
+    slides on two world-axis slide joints and can neither turn nor tip, whose floor friction is
+    the dry friction of those joints, ``object_friction * object_mass * g`` on each axis (3.75 N
+    at the defaults: half the 7.5 N of `two_ant_bar_push_v1`'s bar, which two ants share, and
+    below one ant's best sustained push, 6.9 N). It is the object-aware primitive's training
+    object: a piece of the bar that one ant can move, but only by pushing it steadily.
+
     ## Action space
     ``Box(-1, 1, (8,), float32)``: the ant's torques, in the order of ``Ant-v5`` (see
     :mod:`coopskill_envs.tasks.two_ant_reach`). Finite values outside ``[-1, 1]`` are clipped; a wrong
@@ -219,21 +241,34 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ``Box(-inf, inf, (27,), float64)``: exactly ``Ant.proprioception`` (the table in
     :mod:`coopskill_envs.robots.ant`), i.e. the first 27 entries of an ant's per-agent observation in
     every ``two_ant_*`` task. A policy trained here therefore acts unchanged inside those tasks.
+    With ``observe_object``, ``(33,)``: the proprioception, then the sled's 6 features of
+    `coopskill_envs.robots.object_features` (its point nearest the torso centre minus that centre,
+    and that point's velocity, world frame), which the hierarchy computes the same way for a
+    bar-push task's bar.
 
     ## Skill input
-    ``skill_input="xy"`` (default): the torso's world x-y, metres, ``(2,)``. Skills are then about
-    *where the ant goes*; the temporal-distance constraint of METRA makes the skill space measure
-    metres walked, and x-y is also what the downstream tasks (reach, push) need from a primitive.
-    With the full state METRA's skills would also spend capacity on postures and joint speeds.
-    ``skill_input="full"``: torso x-y followed by the 27 proprioceptive numbers, ``(29,)``.
-    The skill input is returned by :meth:`AntSkillEnv.skill_input`, carried in ``info["skill_input"]``
-    after every ``reset`` and ``step``, and described by :attr:`AntSkillEnv.skill_input_space`.
+    ``skill_input="xy"`` (default without the object): the torso's world x-y, metres, ``(2,)``.
+    Skills are then about *where the ant goes*; the temporal-distance constraint of METRA makes
+    the skill space measure metres walked, and x-y is also what the downstream tasks (reach,
+    push) need from a primitive. With the full state METRA's skills would also spend capacity on
+    postures and joint speeds. ``skill_input="full"``: torso x-y followed by the 27
+    proprioceptive numbers, ``(29,)``. ``skill_input="object"`` (default with ``observe_object``,
+    and only there): the sled's travel, its centre's x-y minus its start's, ``(2,)``, so that
+    skills are about which way the ant moves the sled, wherever it starts.
+    ``skill_input="xy+object"`` (with ``observe_object``): the torso's x-y, then the sled's
+    travel, ``(4,)``: skills keep walking (which moves the torso) and are paid more for a walk
+    that also moves the sled. The skill input is returned by :meth:`AntSkillEnv.skill_input`, carried in
+    ``info["skill_input"]`` after every ``reset`` and ``step``, and described by
+    :attr:`AntSkillEnv.skill_input_space`.
 
     ## Rewards
     Always 0.0 (skill discovery is reward-free).
 
     ## Starting state
-    The torso at the origin facing +x, with ``Ant-v5``'s reset noise (``reset_noise_scale``).
+    The torso at the origin facing +x, with ``Ant-v5``'s reset noise (``reset_noise_scale``). The
+    sled's centre starts ``object_distance`` from the origin at a bearing drawn uniformly on the
+    circle (its near face 1.2 m from the torso at the defaults, the task's distance from an ant
+    to the bar), at rest.
 
     ## Episode end
     Never terminated. Registered as ``coopskill/AntSkill-v0`` with a 200-step time limit (10 s, the
@@ -242,21 +277,29 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     ## Info
     ``skill_input`` (a new array), ``torso_xy`` (m), ``flipped`` (the ant is on its back),
-    ``physics_unstable``.
+    ``physics_unstable``; with ``observe_object`` also ``object_xy`` (the sled's centre, world, m;
+    the object coverage bins its travel from the start) and ``object_travel`` (that travel, m).
 
     ## Arguments
-    ===================== ======= ==============================================================
-    argument              default meaning
-    ===================== ======= ==============================================================
-    ``skill_input``       "xy"    what skill discovery sees: ``"xy"`` or ``"full"``
-    ``reset_noise_scale`` 0.1     ``Ant-v5``'s reset noise on joints and velocities
-    ``frame_skip``        5       physics steps (0.01 s each) per env step
-    ``render_mode``       None    ``"rgb_array"`` or ``"human"``
-    ``width``, ``height`` 480     rendered image size, pixels
-    ===================== ======= ==============================================================
+    ===================== ================ ======================================================
+    argument              default          meaning
+    ===================== ================ ======================================================
+    ``skill_input``       None             what skill discovery sees: ``"xy"``, ``"full"`` or
+                                           ``"object"``; None: "object" with the object, else "xy"
+    ``observe_object``    False            add the sled and its 6 features (see above)
+    ``object_size``       (0.6, 0.6, 0.4)  the sled's extent along x, y and z, m
+    ``object_mass``       5.0              the sled's mass, kg
+    ``object_friction``   0.0255           its floor friction coefficient (dry joint friction)
+    ``object_distance``   1.5              distance of its start centre from the ant's, m
+    ``reset_noise_scale`` 0.1              ``Ant-v5``'s reset noise on joints and velocities
+    ``frame_skip``        5                physics steps (0.01 s each) per env step
+    ``render_mode``       None             ``"rgb_array"`` or ``"human"``
+    ``width``, ``height`` 480              rendered image size, pixels
+    ===================== ================ ======================================================
 
     ## Version history
-    * v0: first release.
+    * v0: first release; ``observe_object`` (the sled) added later, its default leaving the env as
+      it was.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
@@ -264,37 +307,112 @@ class AntSkillEnv(SingleRobotSkillEnv):
     def __init__(
         self,
         *,
-        skill_input: str = "xy",
+        skill_input: str | None = None,
+        observe_object: bool = False,
+        object_size: Sequence[float] = (0.6, 0.6, 0.4),
+        object_mass: float = 5.0,
+        object_friction: float = 0.0255,
+        object_distance: float = 1.5,
         reset_noise_scale: float = 0.1,
         frame_skip: int = 5,
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
     ) -> None:
+        self.observe_object = bool(observe_object)
+        if skill_input is None:
+            skill_input = "object" if self.observe_object else "xy"
         if skill_input not in ANT_SKILL_INPUTS:
             raise ValueError(f"skill_input must be one of {ANT_SKILL_INPUTS}, got {skill_input!r}")
+        if "object" in skill_input and not self.observe_object:
+            raise ValueError(f"skill_input {skill_input!r} needs observe_object=True (the sled)")
         check_positive_int("frame_skip", frame_skip)
         self.skill_input_name = skill_input
         robot = Ant("ant", index=0, base_pos=(0.0, 0.0), reset_noise_scale=reset_noise_scale)
-        size = 2 if skill_input == "xy" else 2 + ANT_PROPRIOCEPTION_SIZE
+        scene = floor_arena(view_radius=_VIEW_RADIUS)
+        if self.observe_object:
+            half = np.asarray(object_size, dtype=np.float64) / 2.0
+            if half.shape != (3,) or not np.all(np.isfinite(half) & (half > 0)):
+                raise ValueError(f"object_size must be 3 positive numbers, m, got {object_size!r}")
+            mass = check_positive("object_mass", object_mass)
+            friction = check_non_negative("object_friction", object_friction)
+            self.object_distance = check_positive("object_distance", object_distance)
+            clearance = float(np.hypot(half[0], half[1])) + ANT_LEG_REACH / np.sqrt(2.0)
+            if self.object_distance < clearance:
+                raise ValueError(f"object_distance must be >= {clearance:.3g} m so that the sled starts "
+                                 f"clear of the ant's legs, got {object_distance!r}")
+            _add_sled(scene, half, mass, friction)
+        self.task_observation_size = OBJECT_FEATURES_SIZE if self.observe_object else 0
+        size = {"xy": 2, "full": 2 + ANT_PROPRIOCEPTION_SIZE, "object": 2, "xy+object": 4}[skill_input]
         super().__init__(
-            robot=robot, scene=floor_arena(view_radius=_VIEW_RADIUS), skill_input_size=size,
+            robot=robot, scene=scene, skill_input_size=size,
             frame_skip=frame_skip, render_mode=render_mode, width=width, height=height,
         )
 
+    def _bind_task(self) -> None:
+        if self.observe_object:
+            self._object_body = self.model.body("object").id
+            joint = self.model.joint("object_x")
+            self._object_qpos = slice(int(joint.qposadr[0]), int(joint.qposadr[0]) + 2)
+            self._object_qvel = slice(int(joint.dofadr[0]), int(joint.dofadr[0]) + 2)
+
+    def _initialize_episode(self, rng: np.random.Generator) -> None:
+        if self.observe_object:
+            bearing = rng.uniform(-np.pi, np.pi)
+            self._object_start = self.object_distance * np.array([np.cos(bearing), np.sin(bearing)])
+            self.data.qpos[self._object_qpos] = self._object_start
+            self.data.qvel[self._object_qvel] = 0.0
+
+    def _task_observation(self) -> np.ndarray:
+        if not self.observe_object:
+            return np.zeros(0)
+        return object_features(self.robot, self.model, self.data, self._object_body)
+
+    def object_position(self) -> np.ndarray:
+        """World x-y of the sled's centre, metres (a new array)."""
+        return self.data.qpos[self._object_qpos].copy()  # the body stands at the origin
+
+    def object_travel(self) -> np.ndarray:
+        """The sled's centre minus its start, x-y, metres (a new array; the object coverage's)."""
+        return self.data.qpos[self._object_qpos] - self._object_start
+
     def skill_input(self) -> np.ndarray:
         """What phi and the discriminator see (see "Skill input" in the class docstring)."""
+        if self.skill_input_name == "object":
+            return self.object_travel()
         xy = self.robot.position(self.data)
+        if self.skill_input_name == "xy+object":
+            return np.concatenate((xy, self.object_travel()))
         if self.skill_input_name == "xy":
             return xy.copy()
         return np.concatenate((xy, self.robot.proprioception(self.data)))
 
     def _extra_info(self) -> dict[str, Any]:
-        return {
+        info = {
             "torso_xy": self.robot.position(self.data).copy(),
             "flipped": self.robot.is_flipped(self.data),
         }
+        if self.observe_object:
+            info["object_xy"] = self.object_position()
+            info["object_travel"] = self.object_travel()
+        return info
 
     def position(self) -> np.ndarray:
         """Torso x-y, metres (a new array); what the coverage metric bins."""
         return self.robot.position(self.data).copy()
+
+
+def _add_sled(scene: mujoco.MjSpec, half_size: np.ndarray, mass: float, friction: float) -> None:
+    """A box body ``object`` at the origin on slide joints ``object_x``, ``object_y`` (world axes)
+    whose dry friction, ``friction`` times its weight, is its floor friction (as the bar tasks'
+    sled); it floats :data:`_SLED_CLEARANCE` above the floor and cannot turn or tip."""
+    body = scene.worldbody.add_body(name="object", pos=[0.0, 0.0, half_size[2] + _SLED_CLEARANCE])
+    weight = mass * float(np.linalg.norm(scene.option.gravity))
+    for name, axis in zip("xy", np.eye(3)):
+        body.add_joint(name=f"object_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
+                       frictionloss=friction * weight)
+    body.add_geom(
+        name="object", type=mujoco.mjtGeom.mjGEOM_BOX, size=half_size.tolist(), mass=mass,
+        friction=[friction, 0.005, 0.0001], priority=1, condim=3, rgba=[0.9, 0.55, 0.1, 1.0],
+        contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
+    )

@@ -144,6 +144,16 @@ class Robot(abc.ABC):
     def position(self, data: mujoco.MjData) -> np.ndarray:
         """World x-y position of the part that does the task (torso, gripper), a view."""
 
+    # --- what an object-aware primitive sees (`coopskill_envs.robots.object_features`) ---------
+    def object_reference_point(self, data: mujoco.MjData) -> np.ndarray:
+        """World x-y-z of the point an object's features are measured from (grip site, torso),
+        at the same instant as ``data.xpos`` (the start of the last physics substep)."""
+        raise NotImplementedError(f"robot kind {self.kind!r} has no object features")
+
+    def to_observation_frame(self, world_vector: np.ndarray) -> np.ndarray:
+        """A world-frame vector in the frame of this robot's proprioception (a new array)."""
+        raise NotImplementedError(f"robot kind {self.kind!r} has no object features")
+
     def _require_bound(self) -> None:
         if not self._bound:
             raise RuntimeError(f"robot {self.name!r} is not bound to a compiled model yet")

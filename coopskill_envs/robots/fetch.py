@@ -396,6 +396,12 @@ class Fetch(Robot):
         """A world-frame vector turned into the base frame (the inverse of :meth:`to_world_direction`)."""
         return np.asarray(world_vector, dtype=np.float64) @ self._to_world
 
+    def object_reference_point(self, data: mujoco.MjData) -> np.ndarray:
+        return self.grip_position(data)
+
+    def to_observation_frame(self, world_vector: np.ndarray) -> np.ndarray:
+        return self.to_base_direction(world_vector)  # the proprioception is in the base frame
+
 
 #: Half-size of the box (FetchPush's block), metres; its mass, kg.
 BOX_HALF_SIZE = 0.025

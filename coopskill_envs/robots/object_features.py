@@ -1,18 +1,22 @@
-"""What an object-aware arm primitive sees of the object it pushes: 6 numbers in its base frame.
+"""What an object-aware primitive sees of the object it pushes: 6 numbers after its proprioception.
 
-The arm's proprioception says nothing about the object, so a primitive that sees only it can
-push only along open-loop gripper paths (docs/skills.md: the shipped ``arm.pt`` covers 9 box
-cells against 8 for random actions). An object-aware primitive also observes
+A robot's proprioception says nothing about the object, so a primitive that sees only it can
+push only along open-loop paths (docs/skills.md: the shipped ``arm.pt`` covers 9 box cells
+against 8 for random actions). An object-aware primitive also observes
 
 | index | quantity | unit |
 |---|---|---|
-| 0-2 | the object's point nearest to the grip site, minus the grip site | m |
+| 0-2 | the object's point nearest to the robot's reference point, minus that point | m |
 | 3-5 | the velocity of that point of the object | m/s |
 
-both turned into the arm's base frame (as its proprioception). The object is one box-shaped geom
-(its body's first geom): the skill env's 5 cm box, or a bar-push task's bar, for which the nearest
-point is the one the arm can push. One definition serves both, :func:`object_features`, so a
-primitive learnt with the box acts unchanged on the bar (`baselines.hierarchy` builds these
+in the frame of the robot's proprioception. The reference point and the frame are the robot's
+(:meth:`~coopskill_envs.robots.base.Robot.object_reference_point`,
+:meth:`~coopskill_envs.robots.base.Robot.to_observation_frame`): the arm's grip site in its base
+frame, the ant's torso centre in the world frame. The object is one box-shaped geom (its body's
+first geom, in that geom's own frame, so that a sled whose geom carries the heading is read
+right): a skill env's box or sled, or a bar-push task's bar, for which the nearest point is the
+part of the bar this robot can push. One definition serves both, :func:`object_features`, so a
+primitive learnt in its skill env acts unchanged on the bar (`baselines.hierarchy` builds these
 numbers from the task for a primitive whose policy file records
 ``observation == OBJECT_OBSERVATION``).
 """
@@ -24,8 +28,8 @@ from typing import TYPE_CHECKING
 import mujoco
 import numpy as np
 
-if TYPE_CHECKING:  # the arm's module imports this one for its skill env
-    from coopskill_envs.robots.fetch import Fetch
+if TYPE_CHECKING:  # the robots' modules import this one for their skill envs
+    from coopskill_envs.robots.base import Robot
 
 #: Number of object features appended to the proprioception.
 OBJECT_FEATURES_SIZE = 6
@@ -50,26 +54,29 @@ def nearest_point_on_box(
     return center + rotation @ np.clip(local, -np.asarray(half_size), np.asarray(half_size))
 
 
-def object_features(robot: Fetch, model: mujoco.MjModel, data: mujoco.MjData, body: int) -> np.ndarray:
+def object_features(robot: Robot, model: mujoco.MjModel, data: mujoco.MjData, body: int) -> np.ndarray:
     """The ``(6,)`` features of the module docstring for ``robot`` and the box-shaped ``body``.
 
-    Read from ``xpos``/``xmat``/``cvel`` and the grip sensor, which all describe the state at the
-    start of the last physics substep, so position and velocity belong to one instant.
+    Read from ``geom_xpos``/``geom_xmat``/``cvel`` and the robot's reference point, which all
+    describe the state at the start of the last physics substep, so position and velocity belong
+    to one instant.
     """
     geom = int(model.body_geomadr[body])
     if geom < 0 or model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_BOX:
         raise ValueError(f"object body {model.body(body).name!r}: expected a box geom as its first "
                          f"geom, got {'none' if geom < 0 else mujoco.mjtGeom(model.geom_type[geom]).name}")
-    center = data.xpos[body]
-    grip = robot.grip_position(data)
-    point = nearest_point_on_box(center, data.xmat[body].reshape(3, 3), model.geom_size[geom], grip)
+    center = data.geom_xpos[geom]
+    reference = robot.object_reference_point(data)
+    point = nearest_point_on_box(center, data.geom_xmat[geom].reshape(3, 3), model.geom_size[geom],
+                                 reference)
     velocity = np.empty(6)  # angular then linear, world axes, at the body's origin
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
-    point_velocity = velocity[3:] + np.cross(velocity[:3], point - center)
-    return np.concatenate((robot.to_base_direction(point - grip), robot.to_base_direction(point_velocity)))
+    point_velocity = velocity[3:] + np.cross(velocity[:3], point - data.xpos[body])
+    return np.concatenate((robot.to_observation_frame(point - reference),
+                           robot.to_observation_frame(point_velocity)))
 
 
-def task_object_features(task, robot: Fetch) -> np.ndarray:
+def task_object_features(task, robot: Robot) -> np.ndarray:
     """:func:`object_features` of ``robot`` and the object a task's arms push (its
     ``pushed_object`` body, e.g. the bar); a ValueError for a task that names none."""
     name = getattr(task, "pushed_object", None)

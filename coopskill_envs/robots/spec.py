@@ -43,6 +43,22 @@ class RobotSpec:
     object_observation: bool = False
     """The skill env takes ``observe_object=True``: the object's features after the
     proprioception (`coopskill_envs.robots.object_features`)."""
+    object_coverage_key: str | None = None
+    """``info`` entry binned by the coverage metric in the skill env with ``observe_object``
+    (None: :attr:`coverage_key`, as for the arm, whose skill env always has its box)."""
+    object_coverage_cell: float | None = None
+    """Side of a coverage cell for :attr:`object_coverage_key`, metres (None: :attr:`coverage_cell`)."""
+    object_coverage_from_start: bool = False
+    """Bin the object's travel from its start, on cells centred on it, rather than its position:
+    for an object whose start is drawn far and wide (the ant's sled, on a circle)."""
+
+    def coverage_for(self, observe_object: bool) -> tuple[str, float, bool]:
+        """The ``info`` key, the cell side (m), and whether travel from the start is binned, of
+        the coverage metric in the skill env built with ``observe_object``."""
+        if observe_object and self.object_coverage_key is not None:
+            return (self.object_coverage_key, self.object_coverage_cell or self.coverage_cell,
+                    self.object_coverage_from_start)
+        return self.coverage_key, self.coverage_cell, False
 
     def __post_init__(self) -> None:
         if not 0.0 < self.action_scale <= 1.0:
