@@ -24,6 +24,7 @@ must be SB3's MLPs with ReLU (its ``MlpPolicy`` / ``MultiInputPolicy`` with the 
 
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -58,6 +59,22 @@ def relu_mlp(x: torch.Tensor, layers: Layers) -> torch.Tensor:
     return x
 
 
+def squashed_gaussian_sample(mean: torch.Tensor, log_std: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """SB3's `SquashedDiagGaussianDistribution.log_prob_from_params` without its distribution
+    objects: a reparameterised tanh-Gaussian action and its log-probability ``(batch, 1)``, with
+    SB3's draw (``normal_`` on a new tensor, as `torch.distributions.Normal.rsample`) and SB3's
+    correction ``log(1 - tanh(u)^2 + 1e-6)``."""
+    noise = torch.empty_like(mean).normal_()
+    actions = torch.tanh(mean + noise * log_std.exp())
+    log_prob = (-0.5 * noise.square() - log_std - _HALF_LOG_2PI).sum(dim=1, keepdim=True)
+    return actions, log_prob - torch.log(1.0 - actions.square() + _SQUASH_EPSILON).sum(dim=1, keepdim=True)
+
+
+_HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
+#: SB3's epsilon in the squashing correction (`SquashedDiagGaussianDistribution`).
+_SQUASH_EPSILON = 1e-6
+
+
 class FusedSAC(SAC):
     """SAC whose gradient steps are fused (see the module docstring); hidden layers in fp32."""
 
@@ -88,8 +105,7 @@ class FusedSAC(SAC):
         mean = F.linear(latent, mu.weight, mu.bias)
         log_std = torch.clamp(F.linear(latent, log_std_head.weight, log_std_head.bias),
                               LOG_STD_MIN, LOG_STD_MAX)
-        actions, log_prob = self.actor.action_dist.log_prob_from_params(mean, log_std)
-        return actions, log_prob.reshape(-1, 1)
+        return squashed_gaussian_sample(mean, log_std)
 
     def _q_values(self, q_input: torch.Tensor, nets: list[tuple[Layers, nn.Linear]],
                   detach: bool = False) -> torch.Tensor:

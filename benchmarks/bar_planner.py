@@ -22,6 +22,8 @@ given up after 15 steps.
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
     python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
+    python benchmarks/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
+        [--action-scale S]
 
 On the ant task the push macros are the ants' gaits (:func:`coopskill_envs.scripted.ant_push_planner`):
 every ant plays a searched open-loop push gait for 40 steps in one of 8 ways (as it is or mirrored,
@@ -56,6 +58,7 @@ import numpy as np
 
 import coopskill_envs
 from baselines.evaluation import eval_seeds
+from coopskill_envs.robots.object_features import task_object_features
 from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
@@ -71,9 +74,10 @@ LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk
 
 
 class SkillMacro:
-    """Every robot holds its skill for one skill interval, its action from its shipped primitive
-    at the hierarchy's action scale as `baselines.hierarchy.SkillHierarchyEnv` computes it (the
-    primitive reads the robot's proprioception); a robot without a skill (``None``) is inert."""
+    """Every robot holds its skill for one skill interval, its action from its primitive at the
+    hierarchy's action scale as `baselines.hierarchy.SkillHierarchyEnv` computes it (the primitive
+    reads the robot's proprioception, then the bar's features for one that observes an object);
+    a robot without a skill (``None``) is inert."""
 
     def __init__(self, skills, policies, scales, interval: int) -> None:
         self.skills, self.policies, self.scales, self.interval = skills, policies, scales, interval
@@ -91,8 +95,11 @@ class SkillMacro:
                 if z is None:
                     actions[agent] = np.zeros(env.action_space(agent).shape)
                 else:
-                    obs = observations[agent][None, : policy.obs_size]
-                    actions[agent] = scale * np.asarray(policy(obs, z[None])[0], dtype=np.float64)
+                    robot = env.robots[env.possible_agents.index(agent)]
+                    obs = observations[agent][: robot.proprioception_size]
+                    if policy.observes_object:
+                        obs = np.concatenate((obs, task_object_features(env, robot)))
+                    actions[agent] = scale * np.asarray(policy(obs[None], z[None])[0], dtype=np.float64)
             return actions, False
 
         return act
@@ -101,9 +108,12 @@ class SkillMacro:
         return f"SkillMacro({[None if z is None else np.round(z, 2).tolist() for z in self.skills]})"
 
 
-def skill_macros(env, robots: list[int], *, directions: int, interval: int):
-    """Candidates over the shipped primitives' skills: ``directions`` unit skills evenly spread on
-    the circle per robot, every combination for two robots."""
+def skill_macros(env, robots: list[int], *, directions: int, interval: int, primitive: str | None = None,
+                 action_scale: float | None = None):
+    """Candidates over the primitives' skills (the shipped ones, or ``primitive``, a shipped name
+    or a policy.pt, for every robot) at the hierarchy's action scale (or ``action_scale``):
+    ``directions`` unit skills evenly spread on the circle per robot, every combination for two
+    robots."""
     import torch
 
     import primitives
@@ -111,10 +121,10 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int):
     torch.set_num_threads(1)  # one small network per step: threads cost more than they give
 
     cache: dict[str, object] = {}
-    policies = [cache.setdefault(r.kind, primitives.load(r.kind)) for r in env.robots]
+    policies = [cache.setdefault(r.kind, primitives.load(primitive or r.kind)) for r in env.robots]
     if any(p.skill_dim != 2 for p in policies):
         raise ValueError("the skill planner spreads skills on a circle: 2-dimensional skills only")
-    scales = [r.spec.action_scale for r in env.robots]  # the hierarchy's defaults
+    scales = [action_scale or r.spec.action_scale for r in env.robots]  # the hierarchy's defaults
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
     options = [[z if i in robots else None for z in circle] if i in robots else [None]
@@ -146,6 +156,12 @@ def main() -> None:
     parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
     parser.add_argument("--directions", type=int, default=None,
                         help="skills per robot per choice (default: 8 for both, 16 alone)")
+    parser.add_argument("--primitives", default=None,
+                        help="--over skills: a shipped primitive's name or a policy.pt for every robot "
+                             "(default: each kind's shipped one)")
+    parser.add_argument("--action-scale", type=float, default=None,
+                        help="--over skills: factor on the primitives' actions (default: the robot "
+                             "kind's, as in the hierarchy)")
     parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
                         help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
                              "ends in turn, 5 s each)")
@@ -158,7 +174,8 @@ def main() -> None:
         # simulated skills per choice, the two robots' 8 x 8.
         directions = args.directions or (8 if len(arms) == 2 else 16)
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
-        candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval)
+        candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval,
+                                  primitive=args.primitives, action_scale=args.action_scale)
     elif all(robot.kind == "ant" for robot in env.robots):
         spot, period = LONE_ANT_SPOTS[args.spot]
         planner = ant_push_planner(
@@ -188,7 +205,9 @@ def main() -> None:
     print(
         f"{args.task}, robots {args.robots}, over {args.over}, beam {beam}"
         f"{f', spot {args.spot}' if lone_ant else ''}"
-        f"{', no presses' if args.no_press else ''}: "
+        f"{', no presses' if args.no_press else ''}"
+        f"{f', primitives {args.primitives}' if args.primitives else ''}"
+        f"{f', action scale {args.action_scale}' if args.action_scale else ''}: "
         f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "

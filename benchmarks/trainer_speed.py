@@ -9,7 +9,9 @@ reward recomputed from phi on every minibatch.
 
 Each learner runs in fp32 and with its gradient steps under bf16 autocast (`primitives.precision`:
 SB3's SAC as `baselines.precision.BF16SAC`, ours with ``bf16="on"``), which uses the matrix units
-of CPUs with AMX; the machine line says whether this one has them.
+of CPUs with AMX; the machine line says whether this one has them. Beside them, the hierarchy's
+SAC learner, `baselines.fused_sac.FusedSAC` (SB3's SAC with its three losses in one graph and one
+backward pass; `FusedBF16SAC`: hidden layers in bf16), the same networks as SB3 SAC's.
 
 Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
 [--threads 1] [--compile] [--no-bf16] [--clock wall|cpu]``. ``--clock cpu`` times each repeat in
@@ -35,14 +37,17 @@ from primitives.precision import machine_line
 
 OBS, ACT, SKILL_DIM = 27, 8, 2
 OURS = "ours METRA (SAC + phi + lambda)"
+FUSED = "hierarchy's SAC, fused (baselines.fused_sac)"
 
 
-def sb3_sac(width: int, batch: int, bf16: bool = False):
-    """An SB3 SAC (bf16: `BF16SAC`) on a stand-in env with a full replay buffer; returns ``step(n)``."""
+def sb3_sac(width: int, batch: int, bf16: bool = False, fused: bool = False):
+    """An SB3 SAC (bf16: `BF16SAC`; fused: `FusedSAC`, `FusedBF16SAC`) on a stand-in env with a
+    full replay buffer; returns ``step(n)``."""
     import gymnasium
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
 
+    from baselines.fused_sac import FusedBF16SAC, FusedSAC
     from baselines.precision import BF16SAC
 
     class _Env(gymnasium.Env):
@@ -55,7 +60,8 @@ def sb3_sac(width: int, batch: int, bf16: bool = False):
         def step(self, action):
             return np.zeros(OBS, np.float32), 0.0, False, False, {}
 
-    model = (BF16SAC if bf16 else SAC)(
+    cls = (FusedBF16SAC if bf16 else FusedSAC) if fused else (BF16SAC if bf16 else SAC)
+    model = cls(
                 "MlpPolicy", _Env(), batch_size=batch, buffer_size=20_000, learning_starts=0,
                 policy_kwargs={"net_arch": [width, width]}, device="cpu", seed=0)
     model.set_logger(configure(None, []))
@@ -150,8 +156,10 @@ def main() -> None:
           f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved, "
           f"{args.clock} clock")
     learners = {"SB3 SAC": sb3_sac(args.width, args.batch), OURS: ours(args.width, args.batch)}
+    learners[FUSED] = sb3_sac(args.width, args.batch, fused=True)
     if args.bf16:
         learners["SB3 SAC bf16"] = sb3_sac(args.width, args.batch, bf16=True)
+        learners[FUSED + " bf16"] = sb3_sac(args.width, args.batch, bf16=True, fused=True)
         learners[OURS + " bf16"] = ours(args.width, args.batch, bf16=True)
     if args.compile:
         learners[OURS + " compiled"] = ours(args.width, args.batch, compile=True)
@@ -168,7 +176,7 @@ def main() -> None:
             results[name].append(args.steps / (clock() - start))
     medians = {name: statistics.median(r) for name, r in results.items()}
     for name, r in results.items():
-        print(f"{name:43s} {medians[name]:8.1f} steps/s   (repeats: "
+        print(f"{name:47s} {medians[name]:8.1f} steps/s   (repeats: "
               f"{', '.join(f'{x:.1f}' for x in r)})")
     base = medians["SB3 SAC"]
     for name in learners:
@@ -178,11 +186,11 @@ def main() -> None:
     for precision, dtype in precisions.items():
         rate = matmul_rate(args.width, args.batch, dtype=dtype, clock=clock)
         print(f"matmul {args.batch}x{args.width}x{args.width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
-        for name, with_phi in (("SB3 SAC", False), (OURS, True)):
+        for name, with_phi in (("SB3 SAC", False), (FUSED, False), (OURS, True)):
             learner = name if precision == "fp32" else f"{name} bf16"
             macs = update_macs(args.width, args.batch, with_phi)
             ceiling = rate / macs
-            print(f"compute ceiling {learner:43s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP "
+            print(f"compute ceiling {learner:47s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP "
                   f"per update; {ceiling / base:.2f}x SB3's measured fp32 rate; measured "
                   f"{medians[learner] / ceiling:.0%} of it)")
 

@@ -102,3 +102,17 @@ def test_networks_other_than_relu_mlps_are_refused():
 
     with pytest.raises(TypeError, match="ReLU MLPs"):
         FusedSAC("MlpPolicy", _BoxEnv(), policy_kwargs={"activation_fn": torch.nn.Tanh}, device="cpu")
+
+
+def test_the_squashed_gaussian_is_sb3s_with_sb3s_draws():
+    from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
+
+    from baselines.fused_sac import squashed_gaussian_sample
+
+    mean, log_std = torch.randn(32, 3), torch.randn(32, 3).clamp(-5, 2)
+    torch.manual_seed(4)
+    expected = SquashedDiagGaussianDistribution(3).log_prob_from_params(mean, log_std)
+    torch.manual_seed(4)
+    actions, log_prob = squashed_gaussian_sample(mean, log_std)
+    torch.testing.assert_close(actions, expected[0], rtol=0, atol=1e-6)
+    torch.testing.assert_close(log_prob, expected[1].reshape(-1, 1), rtol=1e-5, atol=1e-4)

@@ -246,6 +246,32 @@ def test_object_aware_primitive_gets_the_bars_features():
         make(primitives=Recording(robot="ant", obs_size=33))  # two_ant_reach_v0: no object
 
 
+def test_object_aware_ant_primitive_gets_the_sleds_features():
+    """On two_ant_bar_push_v1 an ant primitive that observes an object gets the bar's 6 features
+    from the torso (world frame), the definition of the ant's skill env."""
+    from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, task_object_features
+
+    class Recording(LinearPrimitive):
+        observation = OBJECT_OBSERVATION
+
+        def __call__(self, observation, z):
+            seen.append(np.array(observation))
+            return super().__call__(observation, z)
+
+    seen = []
+    env = make("two_ant_bar_push_v1", skill_interval=1,
+               primitives=Recording(robot="ant", obs_size=33, action_size=8))
+    env.reset(seed=0)
+    task = env.task
+    expected = [np.concatenate((r.proprioception(task.data), task_object_features(task, r)))
+                for r in task.robots]
+    env.step(env.action_space.sample())
+    np.testing.assert_array_equal(seen[0], np.stack(expected))
+    # The bar lies ahead of both ants (+y), its near face 1.2 m from each torso.
+    for features in np.stack(expected)[:, 27:]:
+        assert 1.0 < features[1] < 1.4 and abs(features[0]) < 1e-9
+
+
 def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():
     env = SkillHierarchyEnv("two_manipulator_bar_push_v1", primitives="arm_object", skill_interval=2)
     assert all(policy.observes_object for policy in env.policies.values())

@@ -306,8 +306,55 @@ def test_object_aware_arm_training_records_its_observation(tmp_path):
     obs, _ = trainer.envs[0].reset(seed=0)
     assert policy(obs, np.array([1.0, 0.0])).shape == (3,)
     assert not primitives.load("arm").observes_object  # files from before: proprioception only
-    with pytest.raises(ValueError, match="observe_object: the ant's skill env"):
-        TrainConfig(robot="ant", observe_object=True).validate()
+
+
+def test_object_aware_ant_starts_as_the_shipped_ant_and_counts_the_sleds_travel(tmp_path):
+    """init_policy: the new inputs' first-layer rows start at zero, so the policy acts exactly as
+    the file's; the coverage of the sled counts its travel from a start drawn on a circle."""
+    config = tiny_config(tmp_path, robot="ant", observe_object=True, skill_input="xy+object",
+                         init_policy="ant", hidden_size=128, epochs=1)
+    trainer = Trainer(config)
+    assert (trainer.obs_size, trainer.skill_input_size) == (33, 4)
+    assert (trainer.coverage_key, trainer.coverage_cell, trainer.coverage_from_start) == (
+        "object_xy", 0.5, True)
+    shipped = primitives.load("ant")
+    rng = np.random.default_rng(0)
+    obs, z = rng.standard_normal((5, 33)), objectives.sample_skills(rng, 5, 2)
+    acted = trainer.agent.act(torch.as_tensor(obs, dtype=torch.float32),
+                              torch.as_tensor(z, dtype=torch.float32), deterministic=True).numpy()
+    np.testing.assert_array_equal(acted, shipped(obs[:, :27], z))
+    trainer.run(progress=False)
+    assert primitives.load(trainer.run_dir / "policy.pt").observes_object
+    with pytest.raises(CheckpointError, match="init_policy.*same widths"):
+        Trainer(tiny_config(tmp_path, robot="ant", observe_object=True, init_policy="ant"))
+    with pytest.raises(ValueError, match="no primitive shipped for 'nothing'"):
+        Trainer(tiny_config(tmp_path, robot="ant", init_policy="nothing", hidden_size=128))
+
+
+def test_coverage_from_the_start_centres_the_start_in_a_cell():
+    from primitives.rollout import coverage
+
+    still = np.full((3, 4, 2), [[7.3, -2.0]])  # three rollouts that never move, from one start
+    still[1] += 10.0  # another start
+    assert coverage(still, 0.5) == 2 and coverage(still, 0.5, from_start=True) == 1
+    jitter = np.zeros((1, 3, 2))
+    jitter[0, 1], jitter[0, 2] = [0.01, 0.01], [-0.01, -0.01]  # tiny moves about the origin
+    assert coverage(jitter, 0.5) == 2 and coverage(jitter, 0.5, from_start=True) == 1
+
+
+def test_evaluation_beside_the_object_for_random_and_proprioceptive_policies():
+    from primitives.evaluate import evaluate
+
+    for policy in (None, primitives.load("ant")):
+        result = evaluate("ant", policy, rollouts=2, steps=5, with_object=True, parallel=2)
+        assert result["with_object"] and result["from_start"] and result["cell_m"] == 0.5
+        assert result["coverage"] >= 1
+    with pytest.raises(ValueError, match="needs the ant's skill env with_object"):
+        from primitives.policy import SkillPolicy
+
+        state = checkpoint.load(primitives.shipped_weights("ant"), checkpoint.POLICY_FORMAT)
+        object_aware = SkillPolicy({**state, "observation": "proprioception+object"})
+        evaluate("ant", object_aware, rollouts=1, steps=2, with_object=False)
 
 
 # --- the shipped primitives -------------------------------------------------------------------

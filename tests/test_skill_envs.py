@@ -239,6 +239,45 @@ def test_arm_object_observation_layout():
     assert np.linalg.norm(obs[6:9]) < 0.04, f"pushing, the gripper touches the box: {obs[6:9]}"
 
 
+def test_ant_object_observation_layout_and_its_sled():
+    """With observe_object the ant's observation is its proprioception, then the sled's point
+    nearest the torso centre minus that centre, then that point's velocity (world frame); the
+    sled starts on a circle around the ant, and an ant walking into it moves it."""
+    from coopskill_envs.robots.ant import AntSkillEnv
+
+    env = AntSkillEnv(observe_object=True)
+    assert env.observation_space.shape == (33,) and env.skill_input_space.shape == (2,)
+    starts = []
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        np.testing.assert_array_equal(obs[:27], env.robot.proprioception(env.data))
+        torso = env.data.xpos[env.robot.torso_body]
+        center = np.array([*info["object_xy"], 0.2 + 0.002])
+        nearest = np.clip(torso, center - [0.3, 0.3, 0.2], center + [0.3, 0.3, 0.2])
+        np.testing.assert_allclose(obs[27:30], nearest - torso, atol=1e-9)
+        np.testing.assert_allclose(obs[30:], 0.0, atol=1e-9)
+        np.testing.assert_allclose(np.linalg.norm(info["object_xy"]), 1.5)
+        assert abs(np.arctan2(info["object_xy"][1], info["object_xy"][0])) <= 0.5
+        np.testing.assert_array_equal(info["skill_input"], [0.0, 0.0])  # the travel, from the start
+        starts.append(info["object_xy"])
+    assert len({tuple(np.round(s, 3)) for s in starts}) == 4
+    # Kick the sled directly: it slides on its joints, its travel is the skill input.
+    env.reset(seed=0)
+    env.data.qvel[env._object_qvel] = [1.0, 0.0]
+    obs, _, _, _, info = env.step(np.zeros(8))
+    assert info["object_travel"][0] > 0.01 and obs[30] > 0.1
+    np.testing.assert_array_equal(info["skill_input"], info["object_travel"])
+    both = AntSkillEnv(observe_object=True, skill_input="xy+object")
+    _, info = both.reset(seed=0)
+    np.testing.assert_array_equal(info["skill_input"], [*info["torso_xy"], 0.0, 0.0])
+    with pytest.raises(ValueError, match="needs observe_object"):
+        AntSkillEnv(skill_input="object")
+    with pytest.raises(ValueError, match="object_distance must be >="):
+        AntSkillEnv(observe_object=True, object_distance=0.5)
+    plain_obs, _ = AntSkillEnv().reset(seed=0)
+    assert plain_obs.shape == (27,)
+
+
 def test_nearest_point_on_a_turned_box():
     from coopskill_envs.robots.object_features import nearest_point_on_box
 

@@ -266,9 +266,11 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     ## Starting state
     The torso at the origin facing +x, with ``Ant-v5``'s reset noise (``reset_noise_scale``). The
-    sled's centre starts ``object_distance`` from the origin at a bearing drawn uniformly on the
-    circle (its near face 1.2 m from the torso at the defaults, the task's distance from an ant
-    to the bar), at rest.
+    sled's centre starts ``object_distance`` from the origin at a bearing drawn uniformly from
+    ``object_bearing_range``, at rest: by default ahead of the ant, within 0.5 rad of where it
+    faces, as the bar lies ahead of the ants in the bar tasks, its near face 1.2 m from the torso
+    (the tasks' distance from an ant to the bar). Measured first with the whole circle (-pi, pi):
+    METRA's skills then rarely met the sled (docs/skills.md).
 
     ## Episode end
     Never terminated. Registered as ``coopskill/AntSkill-v0`` with a 200-step time limit (10 s, the
@@ -291,6 +293,8 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ``object_mass``       5.0              the sled's mass, kg
     ``object_friction``   0.0255           its floor friction coefficient (dry joint friction)
     ``object_distance``   1.5              distance of its start centre from the ant's, m
+    ``object_bearing_range`` (-0.5, 0.5)   range of the uniform bearing of that start, rad (0: +x,
+                                           where the ant faces)
     ``reset_noise_scale`` 0.1              ``Ant-v5``'s reset noise on joints and velocities
     ``frame_skip``        5                physics steps (0.01 s each) per env step
     ``render_mode``       None             ``"rgb_array"`` or ``"human"``
@@ -313,6 +317,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
         object_mass: float = 5.0,
         object_friction: float = 0.0255,
         object_distance: float = 1.5,
+        object_bearing_range: Sequence[float] = (-0.5, 0.5),
         reset_noise_scale: float = 0.1,
         frame_skip: int = 5,
         render_mode: str | None = None,
@@ -341,6 +346,11 @@ class AntSkillEnv(SingleRobotSkillEnv):
             if self.object_distance < clearance:
                 raise ValueError(f"object_distance must be >= {clearance:.3g} m so that the sled starts "
                                  f"clear of the ant's legs, got {object_distance!r}")
+            low, high = (float(b) for b in object_bearing_range)
+            if not (np.isfinite(low) and np.isfinite(high) and low <= high):
+                raise ValueError(f"object_bearing_range must be finite (low, high) with low <= high, "
+                                 f"radians, got {tuple(object_bearing_range)!r}")
+            self.object_bearing_range = (low, high)
             _add_sled(scene, half, mass, friction)
         self.task_observation_size = OBJECT_FEATURES_SIZE if self.observe_object else 0
         size = {"xy": 2, "full": 2 + ANT_PROPRIOCEPTION_SIZE, "object": 2, "xy+object": 4}[skill_input]
@@ -358,7 +368,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     def _initialize_episode(self, rng: np.random.Generator) -> None:
         if self.observe_object:
-            bearing = rng.uniform(-np.pi, np.pi)
+            bearing = rng.uniform(*self.object_bearing_range)
             self._object_start = self.object_distance * np.array([np.cos(bearing), np.sin(bearing)])
             self.data.qpos[self._object_qpos] = self._object_start
             self.data.qvel[self._object_qvel] = 0.0
