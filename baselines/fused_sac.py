@@ -75,6 +75,18 @@ _HALF_LOG_2PI = 0.5 * math.log(2.0 * math.pi)
 _SQUASH_EPSILON = 1e-6
 
 
+#: Modules whose output depends on the training mode.
+_MODE_DEPENDENT = (nn.modules.batchnorm._NormBase, nn.modules.dropout._DropoutNd)
+
+
+def _mode_free(policy: nn.Module):
+    """``set_training_mode`` for a policy whose modules ignore the mode: it records it only."""
+    def set_training_mode(mode: bool) -> None:
+        policy.training = mode
+
+    return set_training_mode
+
+
 class FusedSAC(SAC):
     """SAC whose gradient steps are fused (see the module docstring); hidden layers in fp32."""
 
@@ -92,6 +104,11 @@ class FusedSAC(SAC):
         self._target_nets = [hidden_layers(q, with_output=True) for q in self.critic_target.q_networks]
         self._online = list(self.critic.parameters())
         self._target = list(self.critic_target.parameters())
+        # SB3 switches the policy's training mode at every train() and every predict(), twice a
+        # skill choice, and each switch walks every module (about 0.2 ms); in these networks
+        # (Linear, ReLU, parameter-free feature extractors) the mode changes nothing.
+        if not any(isinstance(m, _MODE_DEPENDENT) for m in self.policy.modules()):
+            self.policy.set_training_mode = _mode_free(self.policy)
 
     # --- the losses of one minibatch ----------------------------------------------------------
     def _cast(self, linears: list[nn.Linear]) -> Layers:

@@ -84,6 +84,7 @@ class SkillAgent(nn.Module):
         self.optimizer = _adam(groups)
         self._target_params = list(self.target_critic.parameters())
         self._online_params = list(self.critic.parameters())
+        self._actor_params = [*self.policy.parameters(), self.log_alpha]
         self._zero = torch.zeros((), device=self.device)
         # torch.compile traces the loss graph (forward and, through AOTAutograd, backward) into
         # fused kernels; the optimizer step is already one fused Adam kernel.
@@ -136,8 +137,9 @@ class SkillAgent(nn.Module):
         stats = torch.stack([named.get(name, self._zero) for name in STAT_NAMES]).detach()
         return loss_critic + loss_actor + loss_alpha + skill.loss, stats
 
-    def update(self, batch: tuple[torch.Tensor, ...]) -> torch.Tensor:
-        """One gradient step of every network on ``batch``; returns the stats of :data:`STAT_NAMES`."""
+    def update(self, batch: tuple[torch.Tensor, ...], *, train_actor: bool = True) -> torch.Tensor:
+        """One gradient step of every network on ``batch`` (``train_actor`` False: all but the
+        policy and the temperature); returns the stats of :data:`STAT_NAMES`."""
         shape = (batch[0].shape[0], self.policy.action_size)
         next_noise = torch.randn(shape, generator=self.generator).to(self.device)
         noise = torch.randn(shape, generator=self.generator).to(self.device)
@@ -146,6 +148,9 @@ class SkillAgent(nn.Module):
             loss, stats = self._losses(batch, next_noise, noise)
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        if not train_actor:  # Adam leaves a parameter without a gradient as it is
+            for parameter in self._actor_params:
+                parameter.grad = None
         self.optimizer.step()
         with torch.no_grad():
             torch._foreach_lerp_(self._target_params, self._online_params, self.config.tau)

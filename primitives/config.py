@@ -70,6 +70,11 @@ class TrainConfig:
     """SAC discount gamma, in [0, 1)."""
     tau: float = 0.005
     """Polyak rate of the target critics per gradient step, in (0, 1]."""
+    actor_warmup_updates: int = 0
+    """Gradient steps at the start of a run in which the policy and the temperature stay as they
+    are (their gradients are dropped) while the critics and the objective's networks learn, on
+    the data of the policy the run starts with (e.g. ``init_policy``), before the actor follows
+    the critics; >= 0."""
     init_alpha: float = 0.1
     """Initial SAC temperature (entropy weight), > 0; tuned automatically afterwards."""
     target_entropy: float | None = None
@@ -110,7 +115,7 @@ class TrainConfig:
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
         for name, low in (("skill_dim", 2), ("num_envs", 1), ("episode_length", 2),
-                          ("skill_switch_every", 0), ("epochs", 0),
+                          ("skill_switch_every", 0), ("epochs", 0), ("actor_warmup_updates", 0),
                           ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
                           ("hidden_layers", 1), ("skill_hidden_size", 1),
                           ("checkpoint_every", 1), ("eval_every", 0),

@@ -149,8 +149,10 @@ class Trainer:
             return None
         torch.set_num_threads(self.config.threads)
         total = torch.zeros(len(STAT_NAMES), device=self.agent.device)
-        for _ in range(cfg.updates_per_epoch):
-            total += self.agent.update(self.replay.sample(cfg.batch_size, self.generator))
+        for i in range(cfg.updates_per_epoch):
+            train_actor = self.updates + i >= cfg.actor_warmup_updates
+            total += self.agent.update(self.replay.sample(cfg.batch_size, self.generator),
+                                       train_actor=train_actor)
         self.updates += cfg.updates_per_epoch
         return total / cfg.updates_per_epoch
 

@@ -418,3 +418,18 @@ def test_shipped_object_aware_arm_skills_push_the_box_different_ways():
     assert pushed[:, 1].max() > 0.1 and pushed[:, 1].min() < -0.1, f"box moves {moves}"
     unit = pushed / np.linalg.norm(pushed, axis=1, keepdims=True)
     assert (unit @ unit.T).min() < 0.0, f"box moves within 90 degrees of each other: {moves}"
+
+
+def test_actor_warmup_keeps_the_policy_while_the_critics_learn(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, epochs=2, updates_per_epoch=3, actor_warmup_updates=6))
+    policy = [p.detach().clone() for p in trainer.agent.policy.parameters()]
+    critic = [p.detach().clone() for p in trainer.agent.critic.parameters()]
+    alpha = trainer.agent.log_alpha.detach().clone()
+    trainer.run(progress=False)
+    assert trainer.updates > 0
+    assert all(torch.equal(a, b) for a, b in zip(policy, trainer.agent.policy.parameters()))
+    assert torch.equal(alpha, trainer.agent.log_alpha.detach())
+    assert any(not torch.equal(a, b) for a, b in zip(critic, trainer.agent.critic.parameters()))
+    trainer.config.epochs = 4  # past the warm-up the actor learns
+    trainer.run(progress=False)
+    assert any(not torch.equal(a, b) for a, b in zip(policy, trainer.agent.policy.parameters()))
