@@ -218,57 +218,56 @@ def test_every_task_builds_with_its_robots_shipped_primitives(task):
     env.close()
 
 
+class _RecordingObjectPrimitive(LinearPrimitive):
+    """A linear primitive that declares the object observation and keeps what it is given."""
+
+    def __init__(self, **kwargs) -> None:
+        from coopskill_envs.robots.object_features import OBJECT_OBSERVATION
+
+        super().__init__(**kwargs)
+        self.observation = OBJECT_OBSERVATION
+        self.seen: list[np.ndarray] = []
+
+    def __call__(self, observation, z):
+        self.seen.append(np.array(observation))
+        return super().__call__(observation, z)
+
+
+def _first_observations_seen(task_name: str, primitive: _RecordingObjectPrimitive):
+    """The observations an object-aware primitive gets at the first step, and the expected ones
+    (proprioception, then task_object_features, the skill env's definition)."""
+    from coopskill_envs.robots.object_features import task_object_features
+
+    env = make(task_name, skill_interval=1, primitives=primitive)
+    env.reset(seed=0)
+    task = env.task
+    expected = np.stack([np.concatenate((r.proprioception(task.data), task_object_features(task, r)))
+                         for r in task.robots])
+    env.step(env.action_space.sample())
+    return primitive.seen[0], expected
+
+
 def test_object_aware_primitive_gets_the_bars_features():
     """A primitive that declares the object observation gets proprioception + the bar's 6
     features (task_object_features, the skill env's definition); a plain one, 6 numbers."""
-    from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, task_object_features
-
-    class Recording(LinearPrimitive):
-        observation = OBJECT_OBSERVATION
-
-        def __call__(self, observation, z):
-            seen.append(np.array(observation))
-            return super().__call__(observation, z)
-
-    seen = []
-    env = make("two_manipulator_bar_push_v1", skill_interval=1,
-               primitives=Recording(robot="arm", obs_size=12, action_size=3))
-    task = env.task
-    env.reset(seed=0)
-    expected = [np.concatenate((task.robots[i].proprioception(task.data),
-                                task_object_features(task, task.robots[i]))) for i in range(2)]
-    env.step(env.action_space.sample())
-    np.testing.assert_array_equal(seen[0], np.stack(expected))
+    seen, expected = _first_observations_seen(
+        "two_manipulator_bar_push_v1", _RecordingObjectPrimitive(robot="arm", obs_size=12, action_size=3))
+    np.testing.assert_array_equal(seen, expected)
     with pytest.raises(PrimitiveMismatchError, match="size 12.*with the object's 6 features"):
         make("two_manipulator_bar_push_v1",
-             primitives=Recording(robot="arm", obs_size=12 - 1, action_size=3))
+             primitives=_RecordingObjectPrimitive(robot="arm", obs_size=12 - 1, action_size=3))
     with pytest.raises(PrimitiveMismatchError, match="observes an object, and task .* has none"):
-        make(primitives=Recording(robot="ant", obs_size=33))  # two_ant_reach_v0: no object
+        make(primitives=_RecordingObjectPrimitive(robot="ant", obs_size=33))  # reach: no object
 
 
 def test_object_aware_ant_primitive_gets_the_sleds_features():
     """On two_ant_bar_push_v1 an ant primitive that observes an object gets the bar's 6 features
     from the torso (world frame), the definition of the ant's skill env."""
-    from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, task_object_features
-
-    class Recording(LinearPrimitive):
-        observation = OBJECT_OBSERVATION
-
-        def __call__(self, observation, z):
-            seen.append(np.array(observation))
-            return super().__call__(observation, z)
-
-    seen = []
-    env = make("two_ant_bar_push_v1", skill_interval=1,
-               primitives=Recording(robot="ant", obs_size=33, action_size=8))
-    env.reset(seed=0)
-    task = env.task
-    expected = [np.concatenate((r.proprioception(task.data), task_object_features(task, r)))
-                for r in task.robots]
-    env.step(env.action_space.sample())
-    np.testing.assert_array_equal(seen[0], np.stack(expected))
+    seen, expected = _first_observations_seen(
+        "two_ant_bar_push_v1", _RecordingObjectPrimitive(robot="ant", obs_size=33, action_size=8))
+    np.testing.assert_array_equal(seen, expected)
     # The bar lies ahead of both ants (+y), its near face 1.2 m from each torso.
-    for features in np.stack(expected)[:, 27:]:
+    for features in expected[:, 27:]:
         assert 1.0 < features[1] < 1.4 and abs(features[0]) < 1e-9
 
 
