@@ -52,6 +52,11 @@ def hidden_layers(sequence: nn.Sequential, *, with_output: bool) -> list[nn.Line
     return linears
 
 
+def _hidden_and_head(sequence: nn.Sequential) -> tuple[list[nn.Linear], nn.Linear]:
+    *hidden, head = hidden_layers(sequence, with_output=True)
+    return hidden, head
+
+
 def relu_mlp(x: torch.Tensor, layers: Layers) -> torch.Tensor:
     """``x`` through ``layers`` with a ReLU after each, in their dtype."""
     for weight, bias in layers:
@@ -100,8 +105,9 @@ class FusedSAC(SAC):
         actor = self.actor
         self._actor_hidden = hidden_layers(actor.latent_pi, with_output=False)
         self._actor_heads = [actor.mu, actor.log_std]
-        self._critic_nets = [hidden_layers(q, with_output=True) for q in self.critic.q_networks]
-        self._target_nets = [hidden_layers(q, with_output=True) for q in self.critic_target.q_networks]
+        # Each critic as (its hidden layers, its output layer).
+        self._critic_nets = [_hidden_and_head(q) for q in self.critic.q_networks]
+        self._target_nets = [_hidden_and_head(q) for q in self.critic_target.q_networks]
         self._online = list(self.critic.parameters())
         self._target = list(self.critic_target.parameters())
         # SB3 switches the policy's training mode at every train() and every predict(), twice a
@@ -140,7 +146,7 @@ class FusedSAC(SAC):
         """The sum of the critics', the actor's and the temperature's losses on the minibatch
         ``data`` (SB3's replay samples), and those losses with the temperature, detached."""
         actor_hidden = self._cast(self._actor_hidden)
-        critics = [(self._cast(layers[:-1]), layers[-1]) for layers in self._critic_nets]
+        critics = [(self._cast(hidden), head) for hidden, head in self._critic_nets]
         actor_features = self.actor.extract_features(data.observations, self.actor.features_extractor)
         actions_pi, log_prob = self._policy(actor_features, actor_hidden)
 
@@ -156,7 +162,7 @@ class FusedSAC(SAC):
             next_features = self.actor.extract_features(data.next_observations,
                                                         self.actor.features_extractor)
             next_actions, next_log_prob = self._policy(next_features, actor_hidden)
-            targets = [(self._cast(layers[:-1]), layers[-1]) for layers in self._target_nets]
+            targets = [(self._cast(hidden), head) for hidden, head in self._target_nets]
             next_critic_features = self.critic_target.extract_features(
                 data.next_observations, self.critic_target.features_extractor)
             next_q = self._q_values(torch.cat([next_critic_features, next_actions], dim=1), targets)

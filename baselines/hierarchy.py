@@ -59,7 +59,7 @@ from coopskill_envs.robots.object_features import (
     OBJECT_FEATURES_SIZE,
     OBJECT_OBSERVATION,
     PROPRIOCEPTION,
-    task_object_features,
+    object_aware_observation,
 )
 
 #: Skill vectors shorter than this are not normalised (their direction is undefined).
@@ -228,9 +228,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
                 observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
             else:
                 observations = np.stack([
-                    np.concatenate((self._observations[r.name][: r.proprioception_size],
-                                    task_object_features(self.task, r)))
-                    for r in objects
+                    object_aware_observation(self.task, r, self._observations[r.name]) for r in objects
                 ])
             z = np.stack([skills[i] for i in indices])
             low_level = policy(observations, z)

@@ -58,7 +58,7 @@ import numpy as np
 
 import coopskill_envs
 from baselines.evaluation import eval_seeds
-from coopskill_envs.robots.object_features import task_object_features
+from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
 from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
@@ -96,9 +96,8 @@ class SkillMacro:
                     actions[agent] = np.zeros(env.action_space(agent).shape)
                 else:
                     robot = env.robots[env.possible_agents.index(agent)]
-                    obs = observations[agent][: robot.proprioception_size]
-                    if policy.observes_object:
-                        obs = np.concatenate((obs, task_object_features(env, robot)))
+                    obs = (object_aware_observation(env, robot, observations[agent]) if policy.observes_object
+                           else observations[agent][: policy.obs_size])
                     actions[agent] = scale * np.asarray(policy(obs[None], z[None])[0], dtype=np.float64)
             return actions, False
 

@@ -21,7 +21,7 @@ from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
 from primitives.robots import ROBOTS, robot_spec
-from primitives.rollout import PolicyFn, coverage, make_env, rollout
+from primitives.rollout import PolicyFn, binned_positions, coverage, make_env, rollout
 
 
 def random_policy(action_size: int, rng: np.random.Generator) -> PolicyFn:
@@ -84,9 +84,8 @@ def plot(result: dict, path: str | Path, title: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    positions, skills, cell = result["positions"], result["skills"], result["cell_m"]
-    if result.get("from_start"):  # the travel, on the cells the coverage counts
-        positions = positions - positions[:, :1] + cell / 2.0
+    skills, cell = result["skills"], result["cell_m"]
+    positions = binned_positions(result["positions"], cell, from_start=result.get("from_start", False))
     fig, ax = plt.subplots(figsize=(5.5, 5.5), dpi=110)
     cells = np.unique(np.floor(positions.reshape(-1, 2) / cell).astype(int), axis=0)
     for cx, cy in cells:

@@ -58,11 +58,16 @@ def rollout(
     return positions
 
 
+def binned_positions(positions: np.ndarray, cell: float, *, from_start: bool = False) -> np.ndarray:
+    """The x-y ``positions`` ``(rollouts, steps, 2)`` the coverage metric bins: as they are, or
+    (``from_start``) each rollout's travel from its first position, shifted so that the start is
+    the centre of a cell (a start drawn anywhere is then one cell, not the corner of four)."""
+    return positions - positions[:, :1] + cell / 2.0 if from_start else positions
+
+
 def coverage(positions: np.ndarray, cell: float, *, from_start: bool = False) -> int:
     """Number of unique ``cell`` x ``cell`` squares visited by any of the x-y ``positions``
-    ``(rollouts, steps, 2)``; ``from_start``: of each rollout's travel from its first position,
-    on cells centred on it (so that a start drawn anywhere is one cell, not the corner of four)."""
-    if from_start:
-        positions = positions - positions[:, :1] + cell / 2.0
+    ``(rollouts, steps, 2)``; ``from_start``: of each rollout's travel (`binned_positions`)."""
+    positions = binned_positions(positions, cell, from_start=from_start)
     cells = np.floor(positions.reshape(-1, 2) / cell).astype(np.int64)
     return len(np.unique(cells, axis=0))

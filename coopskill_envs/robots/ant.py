@@ -69,7 +69,7 @@ SPEC = RobotSpec(
     action_scale=0.6,
     object_observation=True,
     # With observe_object the skill env holds a sled, and coverage counts the 0.5 m cells of its
-    # travel from its start (drawn on a circle around the ant), cells centred on the start.
+    # travel from its start (a start drawn at a random bearing), on cells centred on the start.
     object_coverage_key="object_xy",
     object_coverage_from_start=True,
     object_coverage_cell=0.5,
@@ -227,10 +227,12 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     With ``observe_object=True`` the floor also holds a **sled**, a box of ``object_size`` that
     slides on two world-axis slide joints and can neither turn nor tip, whose floor friction is
-    the dry friction of those joints, ``object_friction * object_mass * g`` on each axis (3.75 N
-    at the defaults: half the 7.5 N of `two_ant_bar_push_v1`'s bar, which two ants share, and
-    below one ant's best sustained push, 6.9 N). It is the object-aware primitive's training
-    object: a piece of the bar that one ant can move, but only by pushing it steadily.
+    the dry friction of those joints, ``object_friction * object_mass * g`` on each axis (1.25 N
+    at the defaults: a sixth of the 7.5 N of `two_ant_bar_push_v1`'s bar, which two ants share,
+    and well below one ant's best sustained push, 6.9 N; at 15 kg, 3.75 N, the shipped ant's
+    skills walking into it moved it at most 0.13 m in 10 s, a scratch measurement over 8 seeded
+    starts and 8 aims each, against 5.5 m at 5 kg). It is the object-aware
+    primitive's training object: a piece of the bar that one ant can move by pushing it.
 
     ## Action space
     ``Box(-1, 1, (8,), float32)``: the ant's torques, in the order of ``Ant-v5`` (see

@@ -86,5 +86,11 @@ def task_object_features(task, robot: Robot) -> np.ndarray:
     return object_features(robot, task.model, task.data, task.model.body(name).id)
 
 
+def object_aware_observation(task, robot: Robot, observation: np.ndarray) -> np.ndarray:
+    """What an object-aware primitive of ``robot`` sees in ``task``: the proprioception (the first
+    entries of the robot's task ``observation``), then :func:`task_object_features`."""
+    return np.concatenate((observation[: robot.proprioception_size], task_object_features(task, robot)))
+
+
 __all__ = ["OBJECT_FEATURES_SIZE", "OBJECT_OBSERVATION", "PROPRIOCEPTION", "nearest_point_on_box",
-           "object_features", "task_object_features"]
+           "object_aware_observation", "object_features", "task_object_features"]
