@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from primitives.objectives import OBJECTIVES
 
 #: The skill objectives, one module each in `primitives.objectives`.
 ALGOS = tuple(OBJECTIVES)
+#: Config fields that are arguments of the skill env (`RobotSpec.skill_env_options`).
+SKILL_ENV_OPTIONS = ("start_heading", "object_bearing_range", "object_friction", "object_mass")
 #: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
 RENAMED_FIELDS = {"lr": "learning_rate"}
 
@@ -30,6 +33,24 @@ class TrainConfig:
     observe_object: bool = False
     """Give the policy the object's 6 features after the proprioception (the skill env's
     ``observe_object``; robots whose spec has ``object_observation``, the arm)."""
+    start_heading: float | None = None
+    """Which way the robot faces at the start, radians about the vertical (0: +x); None = the skill
+    env's default (the ant: 0). The bar tasks' ants face +y (pi / 2): a primitive whose object
+    features and skills are in the world frame is learnt for the heading it will push in. Robots
+    whose skill env has the argument (the ant); finite."""
+    object_bearing_range: tuple[float, float] | None = None
+    """Where the object's start is drawn, radians (low, high) of its bearing from the robot (0:
+    where it faces, ``start_heading``); None = the skill env's default (the ant: (-0.5, 0.5), the
+    sled ahead). Robots whose skill env has the argument (the ant), with ``observe_object``; e.g.
+    ``-3.1416 3.1416`` for the whole circle, where pushing the sled back means walking round it."""
+    object_friction: float | None = None
+    """The object's floor friction coefficient (its dry friction over its weight); None = the skill
+    env's default (the ant's sled: 0.0255, 1.25 N on its 5 kg; the task's sled needs 3.75 N from
+    each ant, 0.0765 here). Robots whose skill env has the argument, with ``observe_object``; >= 0."""
+    object_mass: float | None = None
+    """The object's mass, kg; None = the skill env's default (the ant's sled: 5 kg). Its dry
+    friction scales with it: 15 kg at the default coefficient is half the task's 30 kg sled and
+    its 7.5 N, what one of two ants must push. As ``object_friction``; > 0."""
     init_policy: str | None = None
     """A policy file (``policy.pt`` or a shipped name, e.g. "ant") whose weights the new run's
     policy starts from; its observation must be the first entries of this run's (e.g. the
@@ -131,6 +152,26 @@ class TrainConfig:
             raise ValueError(f"device must be one of {list(DEVICES)}, got {self.device!r}")
         if self.observe_object and not ROBOTS[self.robot].object_observation:
             raise ValueError(f"observe_object: the {self.robot}'s skill env has no object features")
+        for name in self.skill_env_options():
+            if name.startswith("object_") and not self.observe_object:
+                raise ValueError(f"{name} needs observe_object (the object it sets)")
+            if name not in ROBOTS[self.robot].skill_env_options:
+                raise ValueError(f"{name}: the {self.robot}'s skill env does not take it")
+        if self.object_bearing_range is not None:
+            bearing = tuple(self.object_bearing_range)
+            if (len(bearing) != 2 or not all(isinstance(b, (int, float)) and math.isfinite(b)
+                                               for b in bearing) or bearing[0] > bearing[1]):
+                raise ValueError(f"object_bearing_range must be finite (low, high) radians with "
+                                 f"low <= high, got {self.object_bearing_range!r}")
+        if self.object_friction is not None and not (
+                isinstance(self.object_friction, (int, float)) and 0 <= self.object_friction < math.inf):
+            raise ValueError(f"object_friction must be a finite number >= 0, got {self.object_friction!r}")
+        if self.start_heading is not None and not (
+                isinstance(self.start_heading, (int, float)) and math.isfinite(self.start_heading)):
+            raise ValueError(f"start_heading must be a finite number of radians, got {self.start_heading!r}")
+        if self.object_mass is not None and not (
+                isinstance(self.object_mass, (int, float)) and 0 < self.object_mass < math.inf):
+            raise ValueError(f"object_mass must be a finite number > 0, got {self.object_mass!r}")
         if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
             raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:
@@ -147,6 +188,11 @@ class TrainConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
         if self.diayn_alpha < 0:
             raise ValueError(f"diayn_alpha must be >= 0, got {self.diayn_alpha!r}")
+
+    def skill_env_options(self) -> dict:
+        """The skill env's arguments this run sets (`RobotSpec.skill_env_options`; those not
+        None), by name."""
+        return {name: getattr(self, name) for name in SKILL_ENV_OPTIONS if getattr(self, name) is not None}
 
     def resolved_run_dir(self) -> str:
         return self.run_dir or f"runs/{self.robot}_{self.algo}_s{self.seed}"

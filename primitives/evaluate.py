@@ -3,7 +3,9 @@
 Runs ``--rollouts`` deterministic episodes of ``--steps`` steps, each with a skill z drawn
 uniformly on the unit sphere, and counts the unique cells visited (METRA's "policy state
 coverage" for the ant: 1 m x 1 m cells of the torso's x-y; CSD's object coverage for the arm:
-0.1 m cells of the box's x-y). Writes a trajectory plot (colour = direction of z) and, with
+0.1 m cells of the box's x-y; the ant's sled with ``--with-object``: 0.5 m cells of its travel from
+its start, and in how many of 8 compass sectors it ended at least one cell away,
+``directions_reached_of_8``). Writes a trajectory plot (colour = direction of z) and, with
 ``--json``, the figures.
 """
 
@@ -21,7 +23,14 @@ from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
 from primitives.robots import ROBOTS, robot_spec
-from primitives.rollout import PolicyFn, binned_positions, coverage, make_env, rollout
+from primitives.rollout import (
+    PolicyFn,
+    binned_positions,
+    coverage,
+    directions_reached,
+    make_env,
+    rollout,
+)
 
 
 def random_policy(action_size: int, rng: np.random.Generator) -> PolicyFn:
@@ -32,12 +41,18 @@ def random_policy(action_size: int, rng: np.random.Generator) -> PolicyFn:
 def evaluate(
     robot: str, policy: SkillPolicy | None, *, rollouts: int = 48, steps: int = 200, seed: int = 0,
     skill_dim: int = 2, parallel: int = 16, with_object: bool | None = None,
+    object_bearing_range: tuple[float, float] | None = None, object_friction: float | None = None,
+    object_mass: float | None = None, start_heading: float | None = None,
 ) -> dict:
     """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths.
 
     ``with_object``: run in the skill env with its object (``observe_object``), whose coverage
     bins the object (`RobotSpec.coverage_for`); None: exactly where the policy observes one. A
     policy that sees only its proprioception acts there on the observation's first entries.
+    ``object_bearing_range``: where the object starts (radians around the robot; None: the skill
+    env's default, the ant's sled ahead), ``object_friction`` its floor friction coefficient and
+    ``object_mass`` its mass (None: the env's), with the object only; ``start_heading``: which
+    way the robot faces at the start (None: the env's default).
     """
     spec = robot_spec(robot)
     observes = policy is not None and policy.observes_object
@@ -56,19 +71,27 @@ def evaluate(
     seeds = rng.integers(0, 2**31, rollouts)
     # The env's own skill input unless the policy's fits it (it is only logged here).
     skill_input = None if policy is None or with_object != observes else policy.skill_input
-    envs = [make_env(spec, skill_input, with_object) for _ in range(min(parallel, rollouts))]
+    options = {"object_bearing_range": object_bearing_range, "object_friction": object_friction,
+               "object_mass": object_mass, "start_heading": start_heading}
+    envs = [make_env(spec, skill_input, with_object, **options) for _ in range(min(parallel, rollouts))]
     act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
     if policy is not None and policy.obs_size < envs[0].observation_space.shape[0]:
         act = _first_entries(policy, policy.obs_size)
     start = time.perf_counter()
     positions = rollout(envs, act, skills, steps, coverage_key, seeds)
+    travel = {}
+    if from_start:  # an object's travel: in which directions it went at least one cell
+        travel["directions_reached_of_8"] = directions_reached(positions, cell)
     return {
         "robot": robot, "coverage": coverage(positions, cell, from_start=from_start),
-        "with_object": with_object,
+        "with_object": with_object, "object_bearing_range": (
+            None if object_bearing_range is None else list(object_bearing_range)),
+        "object_friction": object_friction, "object_mass_kg": object_mass,
+        "start_heading": start_heading,
         "cell_m": cell, "from_start": from_start, "rollouts": rollouts, "steps": steps, "seed": seed,
         "mean_final_displacement_m": float(np.linalg.norm(positions[:, -1] - positions[:, 0],
                                                           axis=1).mean()),
-        "wall_time_s": round(time.perf_counter() - start, 1),
+        **travel, "wall_time_s": round(time.perf_counter() - start, 1),
         "positions": positions, "skills": skills,
     }
 
@@ -119,6 +142,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="roll out in the skill env with its object and bin the object (the "
                              "default for a policy that observes one; random actions and "
                              "proprioceptive policies then act beside the object)")
+    parser.add_argument("--object-bearing-range", type=float, nargs=2, default=None,
+                        metavar=("LOW", "HIGH"),
+                        help="where the object starts, radians around the robot (0: ahead); "
+                             "default: the skill env's (the ant: -0.5 0.5); with the object only")
+    parser.add_argument("--object-friction", type=float, default=None,
+                        help="the object's floor friction coefficient; default: the skill env's "
+                             "(the ant's sled: 0.0255); with the object only")
+    parser.add_argument("--object-mass", type=float, default=None,
+                        help="the object's mass, kg; default: the skill env's (the ant's sled: 5); "
+                             "with the object only")
+    parser.add_argument("--start-heading", type=float, default=None,
+                        help="which way the robot faces at the start, radians (the ant: 0, +x)")
     parser.add_argument("--plot", default=None, help="trajectory plot PNG to write")
     parser.add_argument("--json", default=None, help="JSON file for the figures")
     parser.add_argument("--title", default=None, help="plot title")
@@ -128,7 +163,10 @@ def main(argv: list[str] | None = None) -> int:
         raise ValueError(f"--rollouts and --steps must be >= 1, got {args.rollouts}, {args.steps}")
     policy = None if args.policy == "random" else load(args.policy or args.robot)
     result = evaluate(args.robot, policy, rollouts=args.rollouts, steps=args.steps, seed=args.seed,
-                      with_object=True if args.with_object else None)
+                      with_object=True if args.with_object else None,
+                      object_bearing_range=args.object_bearing_range,
+                      object_friction=args.object_friction, object_mass=args.object_mass,
+                      start_heading=args.start_heading)
     name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
     summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}
     if policy is not None:

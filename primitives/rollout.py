@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import gymnasium
 import numpy as np
@@ -14,15 +15,28 @@ PolicyFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def make_env(
-    spec: RobotSpec, skill_input: str | None = None, observe_object: bool = False
+    spec: RobotSpec, skill_input: str | None = None, observe_object: bool = False,
+    **options: Any,
 ) -> gymnasium.Env:
     """The robot's skill env without Gymnasium's wrappers (the trainer keeps its own time limit);
-    with ``observe_object``, its observation also holds the object's features."""
+    with ``observe_object``, its observation also holds the object's features. ``options`` are
+    skill-env arguments of `RobotSpec.skill_env_options` (a None value: the env's default), e.g.
+    where the object starts and how it slides."""
     import coopskill_envs  # noqa: F401  (registers the skill envs)
 
     kwargs = {} if skill_input is None else {"skill_input": skill_input}
     if observe_object:
         kwargs["observe_object"] = True
+    for name, value in options.items():
+        if value is None:
+            continue
+        if name not in spec.skill_env_options:
+            raise ValueError(f"{name}: the {spec.kind}'s skill env does not take it (it takes "
+                             f"{list(spec.skill_env_options)})")
+        if name.startswith("object_") and not observe_object:
+            raise ValueError(f"{name}: the {spec.kind}'s skill env takes it only with its object "
+                             "(observe_object)")
+        kwargs[name] = value
     return gymnasium.make(spec.skill_env_id, **kwargs).unwrapped
 
 
@@ -71,3 +85,14 @@ def coverage(positions: np.ndarray, cell: float, *, from_start: bool = False) ->
     positions = binned_positions(positions, cell, from_start=from_start)
     cells = np.floor(positions.reshape(-1, 2) / cell).astype(np.int64)
     return len(np.unique(cells, axis=0))
+
+
+def directions_reached(positions: np.ndarray, min_distance: float, sectors: int = 8) -> int:
+    """Of ``sectors`` equal compass sectors around each rollout's start (the first sector centred
+    on +x), how many hold the final travel of some rollout that ended at least ``min_distance``
+    from its start: "moves its object in every direction" is ``sectors`` of ``sectors``."""
+    travel = positions[:, -1] - positions[:, 0]
+    far = travel[np.linalg.norm(travel, axis=1) >= min_distance]
+    width = 2.0 * np.pi / sectors
+    angles = np.arctan2(far[:, 1], far[:, 0]) + width / 2.0
+    return len(np.unique(np.floor(np.mod(angles, 2.0 * np.pi) / width).astype(int) % sectors))

@@ -59,8 +59,8 @@ class Trainer:
         self.spec = robot_spec(config.robot)
         self.coverage_key, self.coverage_cell, self.coverage_from_start = self.spec.coverage_for(
             config.observe_object)
-        self.envs = [make_env(self.spec, config.skill_input, config.observe_object)
-                     for _ in range(config.num_envs)]
+        self.envs = [make_env(self.spec, config.skill_input, config.observe_object,
+                              **config.skill_env_options()) for _ in range(config.num_envs)]
         env = self.envs[0]
         self.obs_size = env.observation_space.shape[0]
         self.action_size = env.action_space.shape[0]
@@ -164,7 +164,8 @@ class Trainer:
         torch.set_num_threads(1)
         if self._eval_envs is None:  # made on first use: most unit-test runs never evaluate
             self._eval_envs = [make_env(self.spec, self.config.skill_input,
-                                        self.config.observe_object) for _ in range(16)]
+                                        self.config.observe_object,
+                                        **self.config.skill_env_options()) for _ in range(16)]
 
         def policy(obs: np.ndarray, z: np.ndarray) -> np.ndarray:
             x = torch.as_tensor(obs, dtype=torch.float32)

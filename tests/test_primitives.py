@@ -13,6 +13,8 @@ import primitives
 from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
 from primitives.config import TrainConfig
+from primitives.robots import robot_spec
+from primitives.rollout import make_env
 from primitives.train import CheckpointError, Trainer, load_checkpoint, main
 
 
@@ -331,6 +333,72 @@ def test_object_aware_ant_starts_as_the_shipped_ant_and_counts_the_sleds_travel(
         Trainer(tiny_config(tmp_path, robot="ant", init_policy="nothing", hidden_size=128))
 
 
+def test_object_bearing_range_places_the_sled_in_training_and_in_evaluation(tmp_path):
+    """The sled's start bearing follows ``object_bearing_range`` in the trainer's envs, its
+    evaluation envs and ``primitives.evaluate``; other robots and runs without the object refuse it."""
+    from primitives.evaluate import evaluate
+
+    behind = (np.pi - 0.1, np.pi)
+    trainer = Trainer(tiny_config(tmp_path, robot="ant", observe_object=True,
+                                  object_bearing_range=behind, epochs=1))
+    for env in trainer.envs:
+        env.reset(seed=3)
+        x, y = env.object_position()
+        assert x < -1.4 and abs(y) < 0.2, (x, y)  # 1.5 m behind the ant, which faces +x
+    trainer.run(progress=False)
+    ahead = evaluate("ant", None, rollouts=2, steps=2, with_object=True)
+    round_back = evaluate("ant", None, rollouts=2, steps=2, with_object=True,
+                          object_bearing_range=behind)
+    assert ahead["object_bearing_range"] is None and round_back["object_bearing_range"] == list(behind)
+    env = make_env(robot_spec("ant"), None, True, object_bearing_range=behind)
+    env.reset(seed=0)
+    assert env.object_position()[0] < -1.4
+    with pytest.raises(ValueError, match="needs observe_object"):
+        TrainConfig(robot="ant", object_bearing_range=behind).validate()
+    with pytest.raises(ValueError, match="arm's skill env does not take it"):
+        TrainConfig(robot="arm", observe_object=True, object_bearing_range=behind).validate()
+    with pytest.raises(ValueError, match="low <= high"):
+        TrainConfig(robot="ant", observe_object=True, object_bearing_range=(1.0, 0.0)).validate()
+    with pytest.raises(ValueError, match="arm's skill env does not take it"):
+        evaluate("arm", None, rollouts=1, steps=1, object_bearing_range=behind)
+    with pytest.raises(ValueError, match="object_friction must be a finite number >= 0"):
+        TrainConfig(robot="ant", observe_object=True, object_friction=-1.0).validate()
+    with pytest.raises(ValueError, match="takes it only with its object"):
+        make_env(robot_spec("ant"), None, False, object_friction=0.1)
+
+
+def test_start_heading_turns_the_ant_and_its_sled(tmp_path):
+    """start_heading pi/2 (the bar tasks' ants): the ant faces +y and the sled lies ahead of it."""
+    trainer = Trainer(tiny_config(tmp_path, robot="ant", observe_object=True, start_heading=math.pi / 2,
+                                  object_bearing_range=(0.0, 0.0), epochs=0))
+    env = trainer.envs[0]
+    obs, _ = env.reset(seed=1)
+    w, _, _, z = obs[1:5]
+    assert 2.0 * math.atan2(z, w) == pytest.approx(math.pi / 2, abs=0.1)
+    np.testing.assert_allclose(env.object_position(), [0.0, 1.5], atol=1e-9)
+    facing_x = make_env(robot_spec("ant"), None, True, object_bearing_range=(0.0, 0.0))
+    facing_x.reset(seed=1)
+    np.testing.assert_allclose(facing_x.object_position(), [1.5, 0.0], atol=1e-9)
+    with pytest.raises(ValueError, match="start_heading must be a finite number"):
+        TrainConfig(robot="ant", start_heading=math.nan).validate()
+    with pytest.raises(ValueError, match="arm's skill env does not take it"):
+        TrainConfig(robot="arm", start_heading=1.0).validate()
+
+
+@pytest.mark.parametrize("option, value", [("object_friction", 0.0765), ("object_mass", 15.0)])
+def test_object_friction_and_mass_set_the_sleds_dry_friction(tmp_path, option, value):
+    """Three times the coefficient or the mass: three times the 1.25 N, half the task's sled."""
+    trainer = Trainer(tiny_config(tmp_path, robot="ant", observe_object=True, epochs=0,
+                                  **{option: value}))
+    env, default = trainer.envs[0], make_env(robot_spec("ant"), None, True)
+    joint = env.model.joint("object_x").id
+    ratio = env.model.dof_frictionloss[joint] / default.model.dof_frictionloss[joint]
+    assert ratio == pytest.approx(3.0)
+    assert default.model.dof_frictionloss[joint] == pytest.approx(1.25, abs=0.01)
+    heavier = env.model.body("object").mass[0] / default.model.body("object").mass[0]
+    assert heavier == pytest.approx(3.0 if option == "object_mass" else 1.0)
+
+
 def test_coverage_from_the_start_centres_the_start_in_a_cell():
     from primitives.rollout import coverage
 
@@ -340,6 +408,17 @@ def test_coverage_from_the_start_centres_the_start_in_a_cell():
     jitter = np.zeros((1, 3, 2))
     jitter[0, 1], jitter[0, 2] = [0.01, 0.01], [-0.01, -0.01]  # tiny moves about the origin
     assert coverage(jitter, 0.5) == 2 and coverage(jitter, 0.5, from_start=True) == 1
+
+
+def test_directions_reached_counts_compass_sectors_of_far_travel():
+    from primitives.rollout import directions_reached
+
+    angles = np.deg2rad([0.0, 10.0, 90.0, 200.0, 330.0])  # sectors 0, 0, 2, 4, 7 (0: -22.5..22.5)
+    starts = np.array([[5.0, 5.0]] * 5)
+    paths = np.stack([starts, starts + 1.0 * np.stack([np.cos(angles), np.sin(angles)], 1)], 1)
+    assert directions_reached(paths, 0.5) == 4
+    assert directions_reached(paths, 1.5) == 0  # none went that far
+    assert directions_reached(paths * [1.0, 0.1], 0.5, sectors=2) == 2
 
 
 def test_evaluation_beside_the_object_for_random_and_proprioceptive_policies():

@@ -68,6 +68,7 @@ SPEC = RobotSpec(
     # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.hierarchy).
     action_scale=0.6,
     object_observation=True,
+    skill_env_options=("start_heading", "object_bearing_range", "object_friction", "object_mass"),
     # With observe_object the skill env holds a sled, and coverage counts the 0.5 m cells of its
     # travel from its start (a start drawn at a random bearing), on cells centred on the start.
     object_coverage_key="object_xy",
@@ -267,9 +268,10 @@ class AntSkillEnv(SingleRobotSkillEnv):
     Always 0.0 (skill discovery is reward-free).
 
     ## Starting state
-    The torso at the origin facing +x, with ``Ant-v5``'s reset noise (``reset_noise_scale``). The
-    sled's centre starts ``object_distance`` from the origin at a bearing drawn uniformly from
-    ``object_bearing_range``, at rest: by default ahead of the ant, within 0.5 rad of where it
+    The torso at the origin facing ``start_heading`` (default +x), with ``Ant-v5``'s reset noise
+    (``reset_noise_scale``). The sled's centre starts ``object_distance`` from the origin at a
+    bearing from that heading drawn uniformly from ``object_bearing_range``, at rest: by default
+    ahead of the ant, within 0.5 rad of where it
     faces, as the bar lies ahead of the ants in the bar tasks, its near face 1.2 m from the torso
     (the tasks' distance from an ant to the bar). Measured first with the whole circle (-pi, pi):
     METRA's skills then rarely met the sled (docs/skills.md).
@@ -295,8 +297,10 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ``object_mass``       5.0              the sled's mass, kg
     ``object_friction``   0.0255           its floor friction coefficient (dry joint friction)
     ``object_distance``   1.5              distance of its start centre from the ant's, m
-    ``object_bearing_range`` (-0.5, 0.5)   range of the uniform bearing of that start, rad (0: +x,
+    ``object_bearing_range`` (-0.5, 0.5)   range of the uniform bearing of that start, rad (0:
                                            where the ant faces)
+    ``start_heading``     0.0              which way the ant faces at the start, rad (0: +x; the
+                                           bar tasks' ants face +y, pi / 2)
     ``reset_noise_scale`` 0.1              ``Ant-v5``'s reset noise on joints and velocities
     ``frame_skip``        5                physics steps (0.01 s each) per env step
     ``render_mode``       None             ``"rgb_array"`` or ``"human"``
@@ -304,8 +308,8 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ===================== ================ ======================================================
 
     ## Version history
-    * v0: first release; ``observe_object`` (the sled) added later, its default leaving the env as
-      it was.
+    * v0: first release; ``observe_object`` (the sled) and ``start_heading`` added later, their
+      defaults leaving the env as it was.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
@@ -320,6 +324,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
         object_friction: float = 0.0255,
         object_distance: float = 1.5,
         object_bearing_range: Sequence[float] = (-0.5, 0.5),
+        start_heading: float = 0.0,
         reset_noise_scale: float = 0.1,
         frame_skip: int = 5,
         render_mode: str | None = None,
@@ -335,7 +340,12 @@ class AntSkillEnv(SingleRobotSkillEnv):
             raise ValueError(f"skill_input {skill_input!r} needs observe_object=True (the sled)")
         check_positive_int("frame_skip", frame_skip)
         self.skill_input_name = skill_input
-        robot = Ant("ant", index=0, base_pos=(0.0, 0.0), reset_noise_scale=reset_noise_scale)
+        heading = float(start_heading)
+        if not np.isfinite(heading):
+            raise ValueError(f"start_heading must be a finite number of radians, got {start_heading!r}")
+        self.start_heading = heading
+        robot = Ant("ant", index=0, base_pos=(0.0, 0.0), base_yaw=heading,
+                    reset_noise_scale=reset_noise_scale)
         scene = floor_arena(view_radius=_VIEW_RADIUS)
         if self.observe_object:
             half = np.asarray(object_size, dtype=np.float64) / 2.0
@@ -370,7 +380,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     def _initialize_episode(self, rng: np.random.Generator) -> None:
         if self.observe_object:
-            bearing = rng.uniform(*self.object_bearing_range)
+            bearing = self.start_heading + rng.uniform(*self.object_bearing_range)
             self._object_start = self.object_distance * np.array([np.cos(bearing), np.sin(bearing)])
             self.data.qpos[self._object_qpos] = self._object_start
             self.data.qvel[self._object_qvel] = 0.0

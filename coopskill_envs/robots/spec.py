@@ -43,6 +43,11 @@ class RobotSpec:
     object_observation: bool = False
     """The skill env takes ``observe_object=True``: the object's features after the
     proprioception (`coopskill_envs.robots.object_features`)."""
+    skill_env_options: tuple[str, ...] = ()
+    """Arguments of the skill env that a skill run may set (`primitives.config.TrainConfig`); those
+    named ``object_*`` only with ``observe_object``. The ant: ``start_heading``, which way it
+    faces at the start, and of its sled ``object_bearing_range`` (where it starts),
+    ``object_friction`` and ``object_mass`` (how hard it is to push)."""
     object_coverage_key: str | None = None
     """``info`` entry binned by the coverage metric in the skill env with ``observe_object``
     (None: :attr:`coverage_key`, as for the arm, whose skill env always has its box)."""
