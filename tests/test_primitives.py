@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import gymnasium
@@ -190,6 +191,9 @@ def test_a_checkpoint_with_a_changed_tensor_or_a_wrong_shape_is_refused(tmp_path
     (["--algo", "lsd"], "algo must be one of"),
     (["--skill-dim", "1"], "skill_dim must be an integer >= 2"),
     (["--discount", "1.0"], r"discount must be in \[0, 1\)"),
+    (["--robot", "arm", "--start-heading", "1.0"], "arm's skill env does not take it"),
+    (["--object-friction", "0.1"], "object_friction needs observe_object"),
+    (["--observe-object", "--object-bearing-range", "1", "0"], "low <= high"),
 ])
 def test_cli_rejects_bad_values(argv, message):
     with pytest.raises(ValueError, match=message):
@@ -361,6 +365,16 @@ def test_object_bearing_range_places_the_sled_in_training_and_in_evaluation(tmp_
         TrainConfig(robot="ant", observe_object=True, object_bearing_range=(1.0, 0.0)).validate()
     with pytest.raises(ValueError, match="arm's skill env does not take it"):
         evaluate("arm", None, rollouts=1, steps=1, object_bearing_range=behind)
+    from primitives.evaluate import main as evaluate_main
+
+    out = tmp_path / "coverage.json"
+    evaluate_main(["--robot", "ant", "--policy", "random", "--with-object", "--rollouts", "2",
+                   "--steps", "2", "--object-bearing-range", "-3.1416", "3.1416", "--object-mass",
+                   "15", "--start-heading", "1.5708", "--json", str(out)])
+    written = json.loads(out.read_text())
+    assert (written["object_bearing_range"], written["object_mass_kg"], written["start_heading"]) == (
+        [-3.1416, 3.1416], 15.0, 1.5708)
+    assert 0 <= written["directions_reached_of_8"] <= 8
     with pytest.raises(ValueError, match="object_friction must be a finite number >= 0"):
         TrainConfig(robot="ant", observe_object=True, object_friction=-1.0).validate()
     with pytest.raises(ValueError, match="takes it only with its object"):
