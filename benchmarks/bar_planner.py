@@ -116,6 +116,7 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     import torch
 
     import primitives
+    from baselines.hierarchy import check_action_scale
 
     torch.set_num_threads(1)  # one small network per step: threads cost more than they give
 
@@ -123,7 +124,9 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     policies = [cache.setdefault(r.kind, primitives.load(primitive or r.kind)) for r in env.robots]
     if any(p.skill_dim != 2 for p in policies):
         raise ValueError("the skill planner spreads skills on a circle: 2-dimensional skills only")
-    scales = [action_scale or r.spec.action_scale for r in env.robots]  # the hierarchy's defaults
+    check_action_scale(action_scale)
+    # The hierarchy's defaults unless given.
+    scales = [r.spec.action_scale if action_scale is None else action_scale for r in env.robots]
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
     options = [[z if i in robots else None for z in circle] if i in robots else [None]
@@ -206,7 +209,7 @@ def main() -> None:
         f"{f', spot {args.spot}' if lone_ant else ''}"
         f"{', no presses' if args.no_press else ''}"
         f"{f', primitives {args.primitives}' if args.primitives else ''}"
-        f"{f', action scale {args.action_scale}' if args.action_scale else ''}: "
+        f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}: "
         f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "

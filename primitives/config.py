@@ -3,15 +3,17 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 
+from coopskill_envs.core.checks import check_finite, check_non_negative, check_positive, check_range
 from primitives.objectives import OBJECTIVES
 
 #: The skill objectives, one module each in `primitives.objectives`.
 ALGOS = tuple(OBJECTIVES)
-#: Config fields that are arguments of the skill env (`RobotSpec.skill_env_options`).
-SKILL_ENV_OPTIONS = ("start_heading", "object_bearing_range", "object_friction", "object_mass")
+#: Config fields that are arguments of the skill env (`RobotSpec.skill_env_options`), and the
+#: check of each value (the skill env's own).
+SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "object_bearing_range": check_range,
+                           "object_friction": check_non_negative, "object_mass": check_positive}
 #: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
 RENAMED_FIELDS = {"lr": "learning_rate"}
 
@@ -152,26 +154,11 @@ class TrainConfig:
             raise ValueError(f"device must be one of {list(DEVICES)}, got {self.device!r}")
         if self.observe_object and not ROBOTS[self.robot].object_observation:
             raise ValueError(f"observe_object: the {self.robot}'s skill env has no object features")
-        for name in self.skill_env_options():
-            if name.startswith("object_") and not self.observe_object:
-                raise ValueError(f"{name} needs observe_object (the object it sets)")
-            if name not in ROBOTS[self.robot].skill_env_options:
-                raise ValueError(f"{name}: the {self.robot}'s skill env does not take it")
-        if self.object_bearing_range is not None:
-            bearing = tuple(self.object_bearing_range)
-            if (len(bearing) != 2 or not all(isinstance(b, (int, float)) and math.isfinite(b)
-                                               for b in bearing) or bearing[0] > bearing[1]):
-                raise ValueError(f"object_bearing_range must be finite (low, high) radians with "
-                                 f"low <= high, got {self.object_bearing_range!r}")
-        if self.object_friction is not None and not (
-                isinstance(self.object_friction, (int, float)) and 0 <= self.object_friction < math.inf):
-            raise ValueError(f"object_friction must be a finite number >= 0, got {self.object_friction!r}")
-        if self.start_heading is not None and not (
-                isinstance(self.start_heading, (int, float)) and math.isfinite(self.start_heading)):
-            raise ValueError(f"start_heading must be a finite number of radians, got {self.start_heading!r}")
-        if self.object_mass is not None and not (
-                isinstance(self.object_mass, (int, float)) and 0 < self.object_mass < math.inf):
-            raise ValueError(f"object_mass must be a finite number > 0, got {self.object_mass!r}")
+        options = self.skill_env_options()
+        ROBOTS[self.robot].check_skill_env_options(options, self.observe_object)
+        for name, check in SKILL_ENV_OPTION_CHECKS.items():
+            if name in options:
+                check(name, options[name])
         if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
             raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:
@@ -192,7 +179,8 @@ class TrainConfig:
     def skill_env_options(self) -> dict:
         """The skill env's arguments this run sets (`RobotSpec.skill_env_options`; those not
         None), by name."""
-        return {name: getattr(self, name) for name in SKILL_ENV_OPTIONS if getattr(self, name) is not None}
+        values = {name: getattr(self, name) for name in SKILL_ENV_OPTION_CHECKS}
+        return {name: value for name, value in values.items() if value is not None}
 
     def resolved_run_dir(self) -> str:
         return self.run_dir or f"runs/{self.robot}_{self.algo}_s{self.seed}"

@@ -27,16 +27,9 @@ def make_env(
     kwargs = {} if skill_input is None else {"skill_input": skill_input}
     if observe_object:
         kwargs["observe_object"] = True
-    for name, value in options.items():
-        if value is None:
-            continue
-        if name not in spec.skill_env_options:
-            raise ValueError(f"{name}: the {spec.kind}'s skill env does not take it (it takes "
-                             f"{list(spec.skill_env_options)})")
-        if name.startswith("object_") and not observe_object:
-            raise ValueError(f"{name}: the {spec.kind}'s skill env takes it only with its object "
-                             "(observe_object)")
-        kwargs[name] = value
+    options = {name: value for name, value in options.items() if value is not None}
+    spec.check_skill_env_options(options, observe_object)
+    kwargs.update(options)
     return gymnasium.make(spec.skill_env_id, **kwargs).unwrapped
 
 

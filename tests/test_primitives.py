@@ -381,6 +381,16 @@ def test_object_bearing_range_places_the_sled_in_training_and_in_evaluation(tmp_
         make_env(robot_spec("ant"), None, False, object_friction=0.1)
 
 
+@pytest.mark.parametrize("bad", [(1.0, 0.0), (0.0,), (0.0, 1.0, 2.0), "ab", (math.nan, 1.0), (True, 1.0)])
+def test_the_sleds_bearing_range_is_refused_by_the_env_and_the_config(bad):
+    """One check (`coopskill_envs.core.checks.check_range`) behind both: the skill env's argument
+    and the trainer's field."""
+    with pytest.raises(ValueError, match="object_bearing_range must be finite"):
+        make_env(robot_spec("ant"), None, True, object_bearing_range=bad)
+    with pytest.raises(ValueError, match="object_bearing_range must be finite"):
+        TrainConfig(robot="ant", observe_object=True, object_bearing_range=bad).validate()
+
+
 def test_start_heading_turns_the_ant_and_its_sled(tmp_path):
     """start_heading pi/2 (the bar tasks' ants): the ant faces +y and the sled lies ahead of it."""
     trainer = Trainer(tiny_config(tmp_path, robot="ant", observe_object=True, start_heading=math.pi / 2,

@@ -21,6 +21,21 @@ def check_non_negative(name: str, value: Any) -> float:
     return float(value)
 
 
+def check_finite(name: str, value: Any) -> float:
+    """A finite real number."""
+    if not _is_real(value) or not np.isfinite(value):
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
+
+
+def check_range(name: str, value: Any) -> tuple[float, float]:
+    """A pair ``(low, high)`` of finite real numbers with ``low <= high``."""
+    pair = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else ()
+    if len(pair) != 2 or not all(_is_real(v) and np.isfinite(v) for v in pair) or pair[0] > pair[1]:
+        raise ValueError(f"{name} must be finite (low, high) with low <= high, got {value!r}")
+    return float(pair[0]), float(pair[1])
+
+
 def check_positive_int(name: str, value: Any) -> int:
     """An integer > 0 (``bool`` is refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:

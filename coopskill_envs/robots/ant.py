@@ -37,7 +37,13 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.arenas import floor_arena
-from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int
+from coopskill_envs.core.checks import (
+    check_finite,
+    check_non_negative,
+    check_positive,
+    check_positive_int,
+    check_range,
+)
 from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
 from coopskill_envs.robots.spec import RobotSpec
@@ -340,11 +346,8 @@ class AntSkillEnv(SingleRobotSkillEnv):
             raise ValueError(f"skill_input {skill_input!r} needs observe_object=True (the sled)")
         check_positive_int("frame_skip", frame_skip)
         self.skill_input_name = skill_input
-        heading = float(start_heading)
-        if not np.isfinite(heading):
-            raise ValueError(f"start_heading must be a finite number of radians, got {start_heading!r}")
-        self.start_heading = heading
-        robot = Ant("ant", index=0, base_pos=(0.0, 0.0), base_yaw=heading,
+        self.start_heading = check_finite("start_heading", start_heading)
+        robot = Ant("ant", index=0, base_pos=(0.0, 0.0), base_yaw=self.start_heading,
                     reset_noise_scale=reset_noise_scale)
         scene = floor_arena(view_radius=_VIEW_RADIUS)
         if self.observe_object:
@@ -358,11 +361,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
             if self.object_distance < clearance:
                 raise ValueError(f"object_distance must be >= {clearance:.3g} m so that the sled starts "
                                  f"clear of the ant's legs, got {object_distance!r}")
-            low, high = (float(b) for b in object_bearing_range)
-            if not (np.isfinite(low) and np.isfinite(high) and low <= high):
-                raise ValueError(f"object_bearing_range must be finite (low, high) with low <= high, "
-                                 f"radians, got {tuple(object_bearing_range)!r}")
-            self.object_bearing_range = (low, high)
+            self.object_bearing_range = check_range("object_bearing_range", object_bearing_range)
             _add_sled(scene, half, mass, friction)
         self.task_observation_size = OBJECT_FEATURES_SIZE if self.observe_object else 0
         size = {"xy": 2, "full": 2 + ANT_PROPRIOCEPTION_SIZE, "object": 2, "xy+object": 4}[skill_input]

@@ -9,7 +9,7 @@ that the env layer stays free of any trainer library.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
 
@@ -56,6 +56,18 @@ class RobotSpec:
     object_coverage_from_start: bool = False
     """Bin the object's travel from its start, on cells centred on it, rather than its position:
     for an object whose start is drawn far and wide (the ant's sled, on a circle)."""
+
+    def check_skill_env_options(self, names: Iterable[str], observe_object: bool) -> None:
+        """A ValueError for the first of ``names`` that this skill env does not take (not in
+        :attr:`skill_env_options`), or takes only with its object (``object_*``) where
+        ``observe_object`` is false."""
+        for name in names:
+            if name not in self.skill_env_options:
+                raise ValueError(f"{name}: the {self.kind}'s skill env does not take it (it takes "
+                                 f"{list(self.skill_env_options)})")
+            if name.startswith("object_") and not observe_object:
+                raise ValueError(f"{name} needs observe_object: the {self.kind}'s skill env takes it "
+                                 "only with its object")
 
     def coverage_for(self, observe_object: bool) -> tuple[str, float, bool]:
         """The ``info`` key, the cell side (m), and whether travel from the start is binned, of
