@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
     ANT_LONE_SLED_GAIT,
@@ -174,26 +175,27 @@ def calibrate_arm(*, seeds: int) -> None:
 def render_images(images: Path = DOC_IMAGES) -> None:
     """``images/<task>.png`` (docs/images by default): the start (bar and its translucent goal)
     beside the end of a success: the two ants' planner (`coopskill_envs.scripted.ant_push_planner`),
-    the two scripted arm pushers."""
-    from PIL import Image
-
+    the two scripted arm pushers. ``images/states/<task>.npz`` holds the two frames' physics states
+    (`coopskill_envs.play.SceneStates`), from which ``scripts/build_docs.py --check`` draws them again."""
     images.mkdir(parents=True, exist_ok=True)
     for name, module in (("two_ant_bar_push", two_ant_bar_push_v1),
                          ("two_manipulator_bar_push", two_manipulator_bar_push_v1)):
         env = module.parallel_env(render_mode="rgb_array", width=480, height=360)
         env.reset(seed=3)
-        start = env.render().copy()
+        start, start_state = env.render().copy(), SceneStates.frame_of(env)
         if name == "two_ant_bar_push":
             if not ant_push_planner(env, [0, 1]).run_episode(seed=3).success:
                 raise RuntimeError("the two ants' planner did not reach the goal of seed 3")
         else:
             while env.agents:
                 env.step(arm_pushers((True, True))(env))
-        end = env.render().copy()
+        end, end_state = env.render().copy(), SceneStates.frame_of(env)
         env.close()
         path = images / f"{name}.png"
-        Image.fromarray(np.concatenate((start, end), axis=1)).save(path, optimize=True)
-        print(f"wrote {path} ({path.stat().st_size // 1024} KB)")
+        write_png(strip_image([start, end], gap=0), path)
+        SceneStates.of_frames([start_state, end_state], task=env.metadata["name"], seed=3, width=480,
+                              height=360, gap=0).save(images / "states" / f"{name}.npz")
+        print(f"wrote {path} ({path.stat().st_size // 1024} KB) and its states")
 
 
 def main() -> None:

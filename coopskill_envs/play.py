@@ -14,6 +14,11 @@ of Stable-Baselines3 models (``.zip``). Episodes are reset with ``--seed + episo
 ``.mp4`` needs ``imageio-ffmpeg``, ``.gif`` only ``imageio`` (both in the ``train`` extra). On a
 headless machine set ``MUJOCO_GL=egl`` (or ``osmesa``).
 
+``--states PATH`` (with ``--strip``) also writes the physics state of each frame of the strip
+(:class:`SceneStates`): :func:`render_scene_states` draws the same strip again from it, without
+simulating, which is how ``scripts/build_docs.py --check`` compares the committed pictures on a
+CPU whose floats, and so whose chaotic contacts, differ from the one that recorded them.
+
 ``--render-preset fast`` switches shadows, reflections and multisampling off, for videos of long
 runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 """
@@ -21,10 +26,14 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import os
 import sys
+import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
 import coopskill_envs
@@ -85,16 +94,116 @@ def play(env, policy: Policy, *, episodes: int, seed: int,
     return successes
 
 
-def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: int = 4) -> None:
-    """``count`` frames spread evenly over ``frames``, side by side with a white gap, as a PNG."""
-    import imageio.v2 as imageio
+def strip_picks(frames: int, count: int) -> list[int]:
+    """The indices of ``count`` frames spread evenly over ``frames`` (first and last included)."""
+    return [int(i) for i in np.linspace(0, frames - 1, count).round()]
 
-    picks = [frames[int(i)] for i in np.linspace(0, len(frames) - 1, count).round()]
+
+def strip_image(picks: Sequence[np.ndarray], *, gap: int = 4) -> np.ndarray:
+    """The frames side by side with a white gap of ``gap`` pixels."""
     spacer = np.full((picks[0].shape[0], gap, 3), 255, dtype=np.uint8)
     tiles = [part for frame in picks for part in (frame, spacer)][:-1]
+    return np.concatenate(tiles, axis=1)
+
+
+def write_png(image: np.ndarray, path: Path) -> None:
+    import imageio.v2 as imageio
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    imageio.imwrite(path, np.concatenate(tiles, axis=1), format="png")  # whatever its suffix (a temp name)
+    imageio.imwrite(path, image, format="png")  # whatever its suffix (a temp name)
+
+
+def write_strip(frames: Sequence[np.ndarray], path: Path, *, count: int, gap: int = 4) -> None:
+    """``count`` frames spread evenly over ``frames``, side by side with a white gap, as a PNG."""
+    write_png(strip_image([frames[i] for i in strip_picks(len(frames), count)], gap=gap), path)
+
+
+@dataclasses.dataclass(frozen=True)
+class SceneStates:
+    """The physics state of each frame of a picture: enough to draw it again without simulating.
+
+    A frame is ``reset(seed=seed)`` (which places the goal markers and the bar's look), then the
+    frame's ``qpos`` and mocap poses, forwarded and rendered at ``width`` x ``height``.
+    """
+
+    task: str
+    """the registered task name"""
+    seed: int
+    """the seed of the episode's reset"""
+    width: int
+    """frame width, pixels"""
+    height: int
+    """frame height, pixels"""
+    gap: int
+    """white pixels between frames"""
+    qpos: np.ndarray
+    """(frames, nq) joint positions"""
+    mocap_pos: np.ndarray
+    """(frames, nmocap, 3) mocap body positions"""
+    mocap_quat: np.ndarray
+    """(frames, nmocap, 4) mocap body orientations"""
+
+    @staticmethod
+    def frame_of(env) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The current frame's state of ``env`` (copies)."""
+        return env.data.qpos.copy(), env.data.mocap_pos.copy(), env.data.mocap_quat.copy()
+
+    @classmethod
+    def of_frames(cls, frames: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray]], *, task: str, seed: int,
+                  width: int, height: int, gap: int) -> SceneStates:
+        qpos, mocap_pos, mocap_quat = (np.stack(part) for part in zip(*frames))
+        return cls(task, seed, width, height, gap, qpos, mocap_pos, mocap_quat)
+
+    def save(self, path: Path) -> None:
+        """Write to ``path`` (.npz) through a temporary file, so a kill leaves the old file whole."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fields = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
+        with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".npz", delete=False) as tmp:
+            np.savez_compressed(tmp, **fields)
+        os.chmod(tmp.name, 0o644)
+        os.replace(tmp.name, path)
+
+    @classmethod
+    def load(cls, path: Path) -> SceneStates:
+        """Read a file written by :meth:`save`; a ``ValueError`` naming the file if it is not one."""
+        names = [field.name for field in dataclasses.fields(cls)]
+        try:
+            data = np.load(path)
+        except (OSError, EOFError, ValueError) as error:
+            raise ValueError(f"{path}: cannot read scene states ({error})") from error
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            raise ValueError(f"{path}: not a scene-states file (.npz), it holds one array")
+        with data:
+            missing = sorted(set(names) - set(data.files))
+            if missing:
+                raise ValueError(f"{path}: not a scene-states file, it lacks {missing}")
+            values = {name: data[name] for name in names}
+        values["task"] = str(values["task"])
+        for name in ("seed", "width", "height", "gap"):
+            values[name] = int(values[name])
+        return cls(**values)
+
+
+def render_scene_states(states: SceneStates, *, seed: int | None = None) -> np.ndarray:
+    """Draw the picture of ``states`` again (``seed`` replaces its reset's seed, e.g. in a test)."""
+    env = coopskill_envs.load_env_module(states.task).parallel_env(
+        render_mode="rgb_array", width=states.width, height=states.height)
+    try:
+        if states.qpos.shape[1] != env.model.nq:
+            raise ValueError(f"{states.task}: the states have {states.qpos.shape[1]} joint positions, "
+                             f"the model has {env.model.nq}")
+        env.reset(seed=states.seed if seed is None else seed)
+        frames = []
+        for qpos, mocap_pos, mocap_quat in zip(states.qpos, states.mocap_pos, states.mocap_quat):
+            env.data.qpos[:], env.data.mocap_pos[:], env.data.mocap_quat[:] = qpos, mocap_pos, mocap_quat
+            env.data.qvel[:] = 0.0
+            mujoco.mj_forward(env.model, env.data)
+            frames.append(env.render().copy())
+    finally:
+        env.close()
+    return strip_image(frames, gap=states.gap)
 
 
 def _frame_bar(total: int):
@@ -122,6 +231,8 @@ def main(
     parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")
     parser.add_argument("--strip", type=Path, help="write a PNG strip of the first episode's frames")
     parser.add_argument("--strip-frames", type=int, default=4, help="frames in the strip")
+    parser.add_argument("--states", type=Path,
+                        help="with --strip: also write the strip's frame states (.npz, SceneStates)")
     parser.add_argument("--episodes", type=int, default=1, help="episodes to play (> 0)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the resets and of 'random'")
     parser.add_argument("--max-cycles", type=int, help="episode length, env steps (default: the task's)")
@@ -136,6 +247,8 @@ def main(
             parser.error("give --video PATH and/or --strip PATH")
         if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
             parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
+        if args.states is not None and args.strip is None:
+            parser.error("--states needs --strip (it records the strip's frames)")
         if args.strip_frames <= 0:
             parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
 
@@ -156,6 +269,7 @@ def main(
         else:
             writer = imageio.get_writer(args.video, fps=fps, macro_block_size=1)
     strip: list[np.ndarray] = []
+    strip_states: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     stride = max(1, env.max_cycles // _STRIP_CANDIDATES)
     frames_written, episodes_seen = 0, 0
     bar = _frame_bar(args.episodes * (env.max_cycles + 1))
@@ -170,6 +284,7 @@ def main(
         episodes_seen += step == 0
         if episodes_seen == 1 and step % stride == 0:  # the strip shows the first episode
             strip.append(frame)
+            strip_states.append(SceneStates.frame_of(env))
 
     try:
         successes = play(env, policy, episodes=args.episodes, seed=args.seed, on_frame=on_frame)
@@ -182,8 +297,13 @@ def main(
     if writer is not None:
         print(f"wrote {args.video} ({frames_written} frames at {fps} fps)")
     if args.strip is not None:
-        write_strip(strip, args.strip, count=args.strip_frames)
+        picks = strip_picks(len(strip), args.strip_frames)
+        write_png(strip_image([strip[i] for i in picks]), args.strip)
         print(f"wrote {args.strip} ({args.strip_frames} frames)")
+        if args.states is not None:
+            SceneStates.of_frames([strip_states[i] for i in picks], task=args.task, seed=args.seed,
+                                  width=args.width, height=args.height, gap=4).save(args.states)
+            print(f"wrote {args.states}")
     print(f"{args.task}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
 
 

@@ -6,11 +6,18 @@
 
 Each image is made by the project's own public command (``coopskill_envs.play``, the bar-push
 calibration, ``primitives.evaluate``), run here as a subprocess exactly as the docs quote it, so
-the docs, this script and the pictures cannot drift apart. ``--check`` renders into a temporary
-folder and compares with the committed file: software rendering (EGL, OSMesa) differs slightly
-between machines, so a picture passes when its mean absolute difference is below
-:data:`MAX_MEAN_DIFFERENCE` grey levels and at most :data:`MAX_CHANGED_FRACTION` of its pixels
-differ by more than :data:`CHANGED_LEVEL` levels; a changed camera, goal or scene fails both.
+the docs, this script and the pictures cannot drift apart. The env pictures' commands also write
+the physics state of every frame they show (``docs/images/states/<name>.npz``,
+`coopskill_envs.play.SceneStates`).
+
+``--check`` compares each committed picture with a fresh one. An env picture is drawn again from
+its recorded states, so only rendering is re-run: the simulation that led there (a planner's
+contacts, say) is chaotic, and another CPU's last-bit differences would end it elsewhere (the
+rollouts themselves are checked by tests/test_cross_cpu.py). The other pictures are made again by
+their commands. Software rendering (EGL, OSMesa) differs slightly between machines, so a picture
+passes when its mean absolute difference is below :data:`MAX_MEAN_DIFFERENCE` grey levels and at
+most :data:`MAX_CHANGED_FRACTION` of its pixels differ by more than :data:`CHANGED_LEVEL` levels;
+a changed camera, goal, model or scene fails both.
 
 The figures made from training runs (``compare.png``, ``hier_her_reach.png``, ``arm_bar_450k.png``)
 are drawn by ``baselines.compare`` and the trainers from their run folders (docs/results.md), not
@@ -50,6 +57,12 @@ class DocImage:
     """'envs' (rendered scenes, a few seconds each) or 'skills' (primitive coverage plots)"""
     argv: tuple[str, ...]
     """the command after ``python``; ``{out}`` stands for the folder the image is written to"""
+    states: bool = False
+    """whether the command also writes ``{out}/states/<name stem>.npz``, the frames' SceneStates"""
+
+    @property
+    def states_name(self) -> str:
+        return f"states/{Path(self.name).stem}.npz"
 
 
 def _env_version(task: str) -> str:
@@ -68,17 +81,18 @@ def doc_images() -> list[DocImage]:
             f"{task}_strip.png", "envs",
             ("-m", "coopskill_envs.play", "--task", _env_version(task), "--policy", "random",
              "--seed", "1", "--max-cycles", "30", "--width", "320", "--height", "320",
-             "--strip", f"{{out}}/{task}_strip.png"),
+             "--strip", f"{{out}}/{task}_strip.png", "--states", f"{{out}}/states/{task}_strip.npz"),
+            states=True,
         )
         for task in _STRIP_TASKS
     ]
     images.append(DocImage(
         "two_ant_bar_push.png", "envs",
-        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"),
+        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
     ))
     images.append(DocImage(
         "two_manipulator_bar_push.png", "envs",
-        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"),
+        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
     ))
     coverage = {
         "ant_metra.png": ("--robot", "ant"),
@@ -126,10 +140,23 @@ def difference(committed: Path, rendered: Path) -> str | None:
     return None
 
 
+def render_from_states(images: list[DocImage], out: Path) -> None:
+    """Draw each image that has recorded states again from them (rendering only) into ``out``."""
+    from coopskill_envs.play import SceneStates, render_scene_states, write_png
+
+    for image in images:
+        path = IMAGES / image.states_name
+        if not path.exists():
+            raise FileNotFoundError(f"{path}: no recorded states; rerun: MUJOCO_GL=egl python "
+                                    "scripts/build_docs.py")
+        write_png(render_scene_states(SceneStates.load(path)), out / image.name)
+
+
 def check(images: list[DocImage]) -> list[str]:
-    """The images that differ from what their commands render now, with the reason."""
+    """The images that differ from what their states or commands render now, with the reason."""
     with tempfile.TemporaryDirectory() as folder:
-        render(images, Path(folder))
+        render_from_states([image for image in images if image.states], Path(folder))
+        render([image for image in images if not image.states], Path(folder))
         return [
             f"docs/images/{image.name}: {reason}"
             for image in images

@@ -42,18 +42,29 @@ def info_fingerprint(info: dict[str, Any]) -> list:
     return items
 
 
-def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None = None) -> str:
-    """SHA-256 of the observations, rewards, flags and infos of a seeded random rollout."""
-    env = env_module.parallel_env(**(env_kwargs or {}))
+def seeded_rollout(env, *, seed: int, steps: int):
+    """Yield ``step``'s results for a seeded random-action rollout of ``steps`` steps.
+
+    Actions come from ``numpy.random.default_rng(seed)`` through :func:`random_actions`; each
+    episode end is followed by ``reset(seed=seed + k)`` for the k-th new episode. The digests, the
+    cross-CPU reference arrays and their recording script all walk this one loop.
+    """
     rng = np.random.default_rng(seed)
-    digest = hashlib.sha256()
-    observations, infos = env.reset(seed=seed)
+    env.reset(seed=seed)
     episode = 0
     for _ in range(steps):
         if not env.agents:
             episode += 1
-            observations, infos = env.reset(seed=seed + episode)
-        observations, rewards, terminations, truncations, infos = env.step(random_actions(env, rng))
+            env.reset(seed=seed + episode)
+        yield env.step(random_actions(env, rng))
+
+
+def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None = None) -> str:
+    """SHA-256 of the observations, rewards, flags and infos of a seeded random rollout."""
+    env = env_module.parallel_env(**(env_kwargs or {}))
+    digest = hashlib.sha256()
+    for observations, rewards, terminations, truncations, infos in seeded_rollout(env, seed=seed,
+                                                                                  steps=steps):
         for agent in env.possible_agents:
             digest.update(observations[agent].tobytes())
             digest.update(np.float64(rewards[agent]).tobytes())

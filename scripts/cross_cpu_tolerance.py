@@ -1,0 +1,184 @@
+"""Record the cross-CPU reference rollouts, and measure the horizon and tolerance of their check.
+
+    MUJOCO_GL=egl python scripts/cross_cpu_tolerance.py measure   # the table of docs/reliability.md
+    MUJOCO_GL=egl python scripts/cross_cpu_tolerance.py record --name amd_epyc  # rollouts_amd_epyc.npz
+    python scripts/cross_cpu_tolerance.py measure-updates          # the same for the skill updates
+    python scripts/cross_cpu_tolerance.py record-updates --name amd_epyc  # skill_updates_amd_epyc.npz
+
+``measure`` compares this machine's seeded rollout of every task (``tests/cross_cpu.py``) with
+twins that differ as another CPU would, and with twins whose dynamics differ by 1 %:
+
+* ``numpy baseline ISA``: the same rollout in a child process whose numpy runs its vector loops on
+  the x86-64-v2 baseline only (``NPY_DISABLE_CPU_FEATURES``), the SIMD-path change that another
+  CPU makes;
+* ``libm without FMA``: the same in a child process whose glibc picks the math functions' variants
+  for a CPU without FMA and AVX (``GLIBC_TUNABLES=glibc.cpu.hwcaps=...``): MuJoCo's ``sin``,
+  ``cos``, ``exp`` and ``sqrt`` calls then round differently in their last bits;
+* ``qpos + 1e-14``: every coordinate of the start shifted by 1e-14 (a few last bits);
+* ``bar mass``, ``bar friction``, ``ant_0 gear``, ``ant_0 torso mass``: one parameter times 1.01.
+
+``measure-updates`` does the same for six skill updates of each objective (``tests/digests.py``,
+fp32, one thread): twins whose torch runs its AVX2 kernels or its unvectorised ones
+(``ATEN_CPU_CAPABILITY``), and one whose learning rate is 1 % higher; it prints the largest
+``|a - b| / (1 + |b|)`` of the stats and parameters, against ``UPDATE_RTOL``.
+
+It prints the largest absolute difference of observations and rewards within the first H steps,
+for several H, and the machine it ran on. The check's :data:`HORIZON` and :data:`ATOL`
+(``tests/cross_cpu.py``) must sit between the two groups.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+
+import cross_cpu  # noqa: E402
+import digests  # noqa: E402
+from pins import platform_line  # noqa: E402
+
+HORIZONS = (10, 25, 50, 75, 100, 150, 200, 300)
+#: numpy's run-time dispatched instruction sets on x86-64; disabling them leaves the baseline.
+_NUMPY_DISPATCH = "X86_V3 X86_V4 AVX512_ICL AVX512_SPR"
+#: glibc's hardware capabilities to mask (glibc >= 2.26 names), as on a CPU without FMA or AVX.
+_GLIBC_NO_FMA = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F,-AVX,-FMA4"
+
+
+def current_tasks() -> list[str]:
+    import coopskill_envs
+
+    return sorted(coopskill_envs.list_envs())
+
+
+def _rollouts_in_child(tasks: list[str], environment: dict) -> dict[str, dict[str, np.ndarray]]:
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "rollouts.npz"
+        subprocess.run([sys.executable, __file__, "record", "--out", str(out), "--tasks", *tasks],
+                       env={**os.environ, **environment}, check=True, stdout=subprocess.DEVNULL)
+        return _split(np.load(out))
+
+
+def _split(data) -> dict[str, dict[str, np.ndarray]]:
+    tasks: dict[str, dict[str, np.ndarray]] = {}
+    for key in data.files:
+        task, _, field = key.partition("/")
+        tasks.setdefault(task, {})[field] = data[key]
+    return tasks
+
+
+def measure(tasks: list[str]) -> None:
+    print(f"machine: {platform_line()}")
+    print("largest |difference| of observations and rewards within the first H steps of the seeded "
+          f"rollout (seed {cross_cpu.SEED}); check: H = {cross_cpu.HORIZON}, tolerance {cross_cpu.ATOL:g}")
+    children = {
+        "numpy baseline ISA": _rollouts_in_child(tasks, {"NPY_DISABLE_CPU_FEATURES": _NUMPY_DISPATCH}),
+        "libm without FMA": _rollouts_in_child(tasks, {"GLIBC_TUNABLES": _GLIBC_NO_FMA}),
+    }
+    print("| task | twin | " + " | ".join(f"H={h}" for h in HORIZONS) + " |")
+    print("|---|---|" + "---:|" * len(HORIZONS))
+    for task in tasks:
+        base = cross_cpu.task_rollout(task, steps=max(HORIZONS))
+        twins = {name: rollouts[task] for name, rollouts in children.items()}
+        twins.update({name: cross_cpu.task_rollout(task, steps=max(HORIZONS), perturb=perturb)
+                      for name, perturb in cross_cpu.perturbations(task).items()})
+        for name, twin in twins.items():
+            gaps = [cross_cpu.deviation(twin, base, horizon) for horizon in HORIZONS]
+            print(f"| {task} | {name} | " + " | ".join(f"{gap:.1e}" for gap in gaps) + " |", flush=True)
+
+
+def _updates(overrides: dict | None = None) -> dict[str, np.ndarray]:
+    import torch
+
+    from primitives.config import ALGOS
+
+    torch.set_num_threads(1)
+    arrays = {}
+    for algo in ALGOS:
+        for key, value in digests.update_arrays(algo, **(overrides or {})).items():
+            arrays[f"{algo}/{key}"] = value
+    return arrays
+
+
+def _updates_in_child(environment: dict) -> dict[str, np.ndarray]:
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "updates.npz"
+        subprocess.run([sys.executable, __file__, "record-updates", "--out", str(out)],
+                       env={**os.environ, **environment}, check=True, stdout=subprocess.DEVNULL)
+        return dict(np.load(out))
+
+
+def _of_objective(arrays: dict[str, np.ndarray], algo: str) -> dict[str, np.ndarray]:
+    return {key.partition("/")[2]: value for key, value in arrays.items() if key.startswith(f"{algo}/")}
+
+
+def measure_updates() -> None:
+    from primitives.config import ALGOS, TrainConfig
+
+    print(f"machine: {platform_line()}")
+    print(f"largest |a - b| / (1 + |b|) after six skill updates; check: tolerance {cross_cpu.UPDATE_RTOL:g}")
+    base = _updates()
+    twins = {f"torch {cap} kernels": _updates_in_child({"ATEN_CPU_CAPABILITY": cap})
+             for cap in ("avx2", "default")}
+    twins["learning rate x1.01"] = _updates({"learning_rate": TrainConfig.learning_rate * 1.01})
+    print("| objective | twin | stats and parameters |")
+    print("|---|---|---:|")
+    for algo in ALGOS:
+        ours = _of_objective(base, algo)
+        for name, twin in twins.items():
+            theirs = _of_objective(twin, algo)
+            print(f"| {algo} | {name} | {cross_cpu.update_deviation(theirs, ours):.1e} |")
+
+
+def _write_npz(arrays: dict[str, np.ndarray], out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.NamedTemporaryFile(dir=out.parent, suffix=".npz", delete=False) as tmp:
+        np.savez_compressed(tmp, **arrays)
+    os.chmod(tmp.name, 0o644)  # a temporary file is private; the data is for every reader
+    os.replace(tmp.name, out)
+
+
+def record(tasks: list[str], out: Path) -> None:
+    arrays = {}
+    for task in tasks:
+        for field, value in cross_cpu.task_rollout(task).items():
+            arrays[f"{task}/{field}"] = value
+    _write_npz(arrays, out)
+    print(f"wrote {out} ({', '.join(tasks)}) on {platform_line()}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("command", choices=("measure", "record", "measure-updates", "record-updates"))
+    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every current task)")
+    parser.add_argument("--name", help="record: the machine's short name, e.g. amd_epyc")
+    parser.add_argument("--out", type=Path,
+                        help="record: the file to write (default tests/data/rollouts_NAME.npz)")
+    args = parser.parse_args(argv)
+    if args.command == "measure":
+        measure(args.tasks or current_tasks())
+        return 0
+    if args.command == "measure-updates":
+        measure_updates()
+        return 0
+    if args.out is None and not args.name:
+        parser.error(f"{args.command} needs --name or --out")
+    if args.command == "record-updates":
+        out = args.out or cross_cpu.DATA / f"skill_updates_{args.name}.npz"
+        _write_npz(_updates(), out)
+        print(f"wrote {out} on {platform_line()}")
+        return 0
+    record(args.tasks or current_tasks(), args.out or cross_cpu.DATA / f"rollouts_{args.name}.npz")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

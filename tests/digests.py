@@ -1,0 +1,168 @@
+"""The digests that ``tests/data/pins.json`` pins, each by a case name.
+
+* ``rollouts``: a task's seeded random-action rollout (:func:`helpers.rollout_digest`);
+* ``skill_envs``: a skill env's seeded rollout, ``"<env id>"`` or ``"<env id> key=value ..."``;
+* ``skill_updates``: six skill updates of each objective on a fixed batch stream (``metra``,
+  ``metra_diayn``, ``diayn``), and two epochs of the whole skill trainer (``trainer``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import struct
+import tempfile
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+from helpers import info_fingerprint, rollout_digest
+
+#: Every recorded rollout runs from this seed, for this many steps.
+SEED = 2026
+ROLLOUT_STEPS = 600
+SKILL_ENV_STEPS = 200
+#: The skill-update cases that run the whole trainer rather than a batch stream.
+TRAINER_CASE = "trainer"
+
+
+def task_rollout_digest(task: str) -> str:
+    """The pinned rollout digest of a task, also of a retired version (from its kept class)."""
+    from types import SimpleNamespace
+
+    from cross_cpu import make_task
+
+    return rollout_digest(SimpleNamespace(parallel_env=lambda: make_task(task)), seed=SEED,
+                          steps=ROLLOUT_STEPS)
+
+
+def skill_env_case(env_id: str, kwargs: dict) -> str:
+    """The case name of a skill env with its arguments: ``"id"`` or ``"id key=value ..."``."""
+    return " ".join([env_id, *(f"{key}={value}" for key, value in sorted(kwargs.items()))])
+
+
+def parse_skill_env_case(case: str) -> tuple[str, dict[str, str]]:
+    env_id, *pairs = case.split()
+    return env_id, dict(pair.split("=", 1) for pair in pairs)
+
+
+def skill_rollout_digest(env_id: str, kwargs: dict, *, seed: int = SEED, steps: int = SKILL_ENV_STEPS) -> str:
+    """SHA-256 of the reset and step results of a seeded uniform-random-action rollout."""
+    import coopskill_envs  # noqa: F401  (registers the skill envs)
+
+    env = gymnasium.make(env_id, **kwargs).unwrapped
+    rng = np.random.default_rng(seed)
+    digest = hashlib.sha256()
+    observation, info = env.reset(seed=seed)
+    digest.update(observation.tobytes())
+    digest.update(repr(info_fingerprint(info)).encode())
+    for _ in range(steps):
+        action = rng.uniform(env.action_space.low, env.action_space.high).astype(env.action_space.dtype)
+        observation, reward, terminated, truncated, info = env.step(action)
+        digest.update(observation.tobytes())
+        digest.update(np.float64(reward).tobytes())
+        digest.update(bytes([terminated, truncated]))
+        digest.update(repr(info_fingerprint(info)).encode())
+    env.close()
+    return digest.hexdigest()
+
+
+def skill_env_case_digest(case: str) -> str:
+    env_id, kwargs = parse_skill_env_case(case)
+    return skill_rollout_digest(env_id, kwargs)
+
+
+def update_stream(algo: str, *, updates: int = 6, **config_overrides):
+    """A fixed-seed agent and the stats, state and optimiser state after ``updates`` updates.
+
+    Returns ``(agent, stats)``: ``stats`` is ``(updates, len(STAT_NAMES))``. fp32 throughout
+    (``TrainConfig.bf16`` is off by default), one torch thread for the caller to set;
+    ``config_overrides`` change the `TrainConfig` (the tolerance test's perturbations).
+    """
+    import torch
+
+    from primitives import objectives
+    from primitives.agent import STAT_NAMES, SkillAgent
+    from primitives.config import TrainConfig
+
+    config = TrainConfig(algo=algo, hidden_size=16, skill_hidden_size=16, batch_size=32, **config_overrides)
+    agent = SkillAgent(config, obs_size=5, action_size=3, skill_input_size=2,
+                       generator=torch.Generator().manual_seed(7))
+    data = torch.Generator().manual_seed(11)
+    rng = np.random.default_rng(11)
+    stats = []
+    for _ in range(updates):
+        n = config.batch_size
+        batch = (torch.randn(n, 5, generator=data), torch.rand(n, 3, generator=data) * 2 - 1,
+                 torch.randn(n, 5, generator=data), torch.randn(n, 2, generator=data),
+                 torch.randn(n, 2, generator=data),
+                 torch.from_numpy(objectives.sample_skills(rng, n, 2)),
+                 (torch.rand(n, 1, generator=data) < 0.2).float())
+        step = agent.update(batch)
+        assert step.shape == (len(STAT_NAMES),)
+        stats.append(step.tolist())
+    return agent, np.asarray(stats, dtype=np.float64)
+
+
+def update_digest(algo: str, *, updates: int = 6) -> str:
+    """SHA-256 of :func:`update_stream`: every update's named stats, the weights, Adam's moments."""
+    from primitives.agent import STAT_NAMES
+
+    agent, stats = update_stream(algo, updates=updates)
+    sha = hashlib.sha256()
+    for row in stats:
+        # By name, so the digest does not depend on the order STAT_NAMES lists them in.
+        for name, value in sorted(zip(STAT_NAMES, row.tolist())):
+            sha.update(name.encode() + struct.pack("<d", value))
+    for key, value in sorted(agent.state_dict().items()):
+        sha.update(key.encode())
+        sha.update(value.detach().numpy().tobytes())
+    for state in agent.optimizer.state_dict()["state"].values():
+        for key in sorted(state):
+            sha.update(state[key].numpy().tobytes())
+    return sha.hexdigest()
+
+
+def trainer_state(run_dir) -> dict:
+    """The agent's state dict after two epochs of the whole skill trainer (ant skill env, replay)."""
+    from primitives.config import TrainConfig
+    from primitives.train import Trainer
+
+    config = TrainConfig(algo="metra_diayn", num_envs=2, episode_length=16, epochs=2,
+                         updates_per_epoch=4, batch_size=16, hidden_size=16, skill_hidden_size=16,
+                         buffer_size=500, checkpoint_every=2, eval_every=0, run_dir=str(run_dir))
+    trainer = Trainer(config)
+    trainer.run(progress=False)
+    return trainer.agent.state_dict()
+
+
+def trainer_digest(run_dir) -> str:
+    sha = hashlib.sha256()
+    for key, value in sorted(trainer_state(run_dir).items()):
+        sha.update(key.encode())
+        sha.update(value.detach().numpy().tobytes())
+    return sha.hexdigest()
+
+
+def skill_update_case_digest(case: str) -> str:
+    """The digest of a ``skill_updates`` case, computed on one torch thread as the tests do."""
+    import torch
+
+    previous = torch.get_num_threads()
+    if case != TRAINER_CASE:
+        torch.set_num_threads(1)
+    try:
+        if case == TRAINER_CASE:
+            with tempfile.TemporaryDirectory() as folder:
+                return trainer_digest(Path(folder) / "run")
+        return update_digest(case)
+    finally:
+        torch.set_num_threads(previous)
+
+
+def update_arrays(algo: str, *, updates: int = 6, **config_overrides) -> dict[str, np.ndarray]:
+    """:func:`update_stream` as arrays: ``stats`` per update, and every parameter after the last."""
+    agent, stats = update_stream(algo, updates=updates, **config_overrides)
+    arrays = {"stats": stats}
+    for key, value in sorted(agent.state_dict().items()):
+        arrays[f"param/{key}"] = value.detach().numpy().astype(np.float64)
+    return arrays

@@ -1,0 +1,166 @@
+"""Exact digests, each keyed to the platform it was recorded on.
+
+A SHA-256 of a seeded rollout or of a run of updates is the strongest regression check there is,
+but it holds on one CPU and one build only: numpy, MuJoCo's libm calls and torch choose their
+vector code per instruction set, and contacts amplify a last-bit difference. So every pin in
+``tests/data/pins.json`` carries the platform it was recorded on, and a test compares against it
+only where :func:`platform_fingerprint` matches every key the entry names (an entry that names
+fewer keys, recorded before all were noted, matches more widely). Elsewhere the exact test skips
+and says so, and the cross-CPU checks with a tolerance (``tests/cross_cpu.py``,
+``tests/test_skill_update_tolerance.py``) stand in.
+
+    python tests/pins.py record   # add this platform's digests to tests/data/pins.json
+    python tests/pins.py show     # this platform, and which entries match it
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import platform
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+PINS_FILE = Path(__file__).resolve().parent / "data" / "pins.json"
+#: The CPU flags that change which vector code numpy, MuJoCo and torch run.
+ISA_FLAGS = ("avx2", "avx512f", "avx512_bf16", "avx512fp16", "amx_tile")
+#: The kinds of pinned digest, each a mapping from case name to SHA-256.
+KINDS = ("rollouts", "skill_envs", "skill_updates")
+
+
+@functools.cache
+def _cpuinfo() -> dict[str, str]:
+    fields: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                key, _, value = line.partition(":")
+                fields.setdefault(key.strip(), value.strip())
+                if not line.strip():
+                    break
+    except OSError:
+        pass
+    return fields
+
+
+def _torch_version() -> str | None:
+    try:
+        import torch
+    except ImportError:
+        return None
+    return torch.__version__
+
+
+@functools.cache
+def platform_fingerprint() -> dict[str, object]:
+    """The facts that decide the bits of a seeded run: CPU, instruction sets, library versions."""
+    info = _cpuinfo()
+    flags = set(info.get("flags", "").split())
+    return {
+        "machine": platform.machine(),
+        "cpu": info.get("model name") or platform.processor() or platform.machine(),
+        "isa": [flag for flag in ISA_FLAGS if flag in flags],
+        "python": ".".join(platform.python_version_tuple()[:2]),
+        "mujoco": mujoco.__version__,
+        "numpy": np.__version__,
+        "torch": _torch_version(),
+    }
+
+
+def platform_line() -> str:
+    """One line naming this platform, for test and benchmark output."""
+    fp = platform_fingerprint()
+    return (f"{fp['cpu']} ({fp['machine']}; {' '.join(fp['isa']) or 'no AVX2'}), python {fp['python']}, "
+            f"mujoco {fp['mujoco']}, numpy {fp['numpy']}, torch {fp['torch']}")
+
+
+def load_pins() -> list[dict]:
+    with open(PINS_FILE) as f:
+        return json.load(f)["entries"]
+
+
+def matches(entry_platform: dict, fingerprint: dict) -> bool:
+    return all(fingerprint.get(key) == value for key, value in entry_platform.items())
+
+
+def exact_pin(kind: str, case: str) -> str | None:
+    """The pinned digest of ``case`` recorded on this platform, or None where there is none."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {list(KINDS)}, got {kind!r}")
+    fingerprint = platform_fingerprint()
+    for entry in load_pins():
+        if matches(entry["platform"], fingerprint) and case in entry.get(kind, {}):
+            return entry[kind][case]
+    return None
+
+
+def require_exact_pin(kind: str, case: str) -> str:
+    """:func:`exact_pin`, or a pytest skip that names this platform (never a failure)."""
+    import pytest
+
+    digest = exact_pin(kind, case)
+    if digest is None:
+        pytest.skip(f"no exact {kind} pin for {case!r} on this platform ({platform_line()}); "
+                    "the cross-CPU tolerance check covers it")
+    return digest
+
+
+def all_cases() -> dict[str, set[str]]:
+    """Every case that some entry pins, by kind (the cases a new platform's record covers)."""
+    cases: dict[str, set[str]] = {kind: set() for kind in KINDS}
+    for entry in load_pins():
+        for kind in KINDS:
+            cases[kind] |= set(entry.get(kind, {}))
+    return cases
+
+
+def _today_and_commit() -> str:
+    import datetime
+    import subprocess
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=PINS_FILE.parent).stdout.strip() or "an unknown commit"
+    return f"{datetime.date.today().isoformat()} at {commit}"
+
+
+def record() -> dict:
+    """This platform's digests of every pinned case, as a pins.json entry."""
+    import digests
+
+    cases = all_cases()
+    entry = {"platform": platform_fingerprint(), "recorded": f"{_today_and_commit()}, {platform_line()}"}
+    entry["rollouts"] = {case: digests.task_rollout_digest(case) for case in sorted(cases["rollouts"])}
+    entry["skill_envs"] = {case: digests.skill_env_case_digest(case) for case in sorted(cases["skill_envs"])}
+    entry["skill_updates"] = {case: digests.skill_update_case_digest(case)
+                              for case in sorted(cases["skill_updates"])}
+    return entry
+
+
+def main(argv: list[str]) -> int:
+    if argv[:1] == ["show"]:
+        print(platform_line())
+        for entry in load_pins():
+            print(("matches: " if matches(entry["platform"], platform_fingerprint()) else "other:   ")
+                  + json.dumps(entry["platform"]))
+        return 0
+    if argv[:1] == ["record"]:
+        entry = record()
+        with open(PINS_FILE) as f:
+            pins = json.load(f)
+        pins["entries"] = [old for old in pins["entries"] if old["platform"] != entry["platform"]] + [entry]
+        tmp = PINS_FILE.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(pins, indent=1) + "\n")
+        os.replace(tmp, PINS_FILE)
+        print(f"recorded {sum(len(entry[kind]) for kind in KINDS)} digests for {platform_line()}")
+        return 0
+    print(__doc__)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    sys.exit(main(sys.argv[1:]))
