@@ -46,7 +46,6 @@ checkpoint on.
 
 from __future__ import annotations
 
-import contextlib
 import copy
 import dataclasses
 import io
@@ -54,11 +53,9 @@ import json
 import os
 import pickle
 import random
-import secrets
 import shutil
 import time
 import zipfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -71,12 +68,11 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
 
+from coopskill_envs.core.files import TEMP_MARK, atomic_path
 from primitives.precision import DEVICES
 
 #: The checkpoint file in a run folder.
 CHECKPOINT = "checkpoint.zip"
-#: What the temp files of `atomic_path` have in their names (and what `prepare_run_dir` removes).
-TEMP_MARK = ".tmp"
 #: Version of the layout of ``checkpoint.zip``.
 CHECKPOINT_FORMAT = "coopskill-baselines-checkpoint-1"
 #: Config fields that ``--resume`` takes from the command line instead of the checkpoint.
@@ -88,22 +84,6 @@ class RunError(ValueError):
 
 
 # --- files -----------------------------------------------------------------------------------------
-@contextlib.contextmanager
-def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
-    """A temp path beside ``path`` to write to; renamed over ``path`` when the block ends without
-    an exception, deleted otherwise."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # Named, not created (as mkstemp would, with mode 0600): the writer creates it with the
-    # permissions any new file gets.
-    temp = path.with_name(f"{path.name}{TEMP_MARK}-{secrets.token_hex(6)}")
-    try:
-        yield temp
-        os.replace(temp, path)
-    finally:
-        temp.unlink(missing_ok=True)
-
-
 def atomic_write_text(path: str | os.PathLike, text: str) -> None:
     with atomic_path(path) as temp:
         temp.write_text(text)

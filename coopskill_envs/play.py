@@ -27,9 +27,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import sys
-import tempfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
@@ -39,6 +37,7 @@ import numpy as np
 import coopskill_envs
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
+from coopskill_envs.core.files import atomic_path
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
 #: ``policy(observations) -> actions``, dicts keyed by agent.
@@ -157,13 +156,9 @@ class SceneStates:
 
     def save(self, path: Path) -> None:
         """Write to ``path`` (.npz) through a temporary file, so a kill leaves the old file whole."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         fields = {field.name: getattr(self, field.name) for field in dataclasses.fields(self)}
-        with tempfile.NamedTemporaryFile(dir=path.parent, suffix=".npz", delete=False) as tmp:
-            np.savez_compressed(tmp, **fields)
-        os.chmod(tmp.name, 0o644)
-        os.replace(tmp.name, path)
+        with atomic_path(path) as temp, open(temp, "wb") as f:
+            np.savez_compressed(f, **fields)
 
     @classmethod
     def load(cls, path: Path) -> SceneStates:

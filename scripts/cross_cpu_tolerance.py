@@ -38,6 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
+from coopskill_envs.core.files import atomic_path
+
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT / "tests"))
 
@@ -138,11 +140,8 @@ def measure_updates() -> None:
 
 
 def _write_npz(arrays: dict[str, np.ndarray], out: Path) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=out.parent, suffix=".npz", delete=False) as tmp:
-        np.savez_compressed(tmp, **arrays)
-    os.chmod(tmp.name, 0o644)  # a temporary file is private; the data is for every reader
-    os.replace(tmp.name, out)
+    with atomic_path(out) as temp, open(temp, "wb") as f:
+        np.savez_compressed(f, **arrays)
 
 
 def record(tasks: list[str], out: Path) -> None:

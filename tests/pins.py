@@ -17,13 +17,14 @@ from __future__ import annotations
 
 import functools
 import json
-import os
 import platform
 import sys
 from pathlib import Path
 
 import mujoco
 import numpy as np
+
+from coopskill_envs.core.files import atomic_path
 
 PINS_FILE = Path(__file__).resolve().parent / "data" / "pins.json"
 #: The CPU flags that change which vector code numpy, MuJoCo and torch run.
@@ -152,9 +153,8 @@ def main(argv: list[str]) -> int:
         with open(PINS_FILE) as f:
             pins = json.load(f)
         pins["entries"] = [old for old in pins["entries"] if old["platform"] != entry["platform"]] + [entry]
-        tmp = PINS_FILE.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps(pins, indent=1) + "\n")
-        os.replace(tmp, PINS_FILE)
+        with atomic_path(PINS_FILE) as temp:
+            temp.write_text(json.dumps(pins, indent=1) + "\n")
         print(f"recorded {sum(len(entry[kind]) for kind in KINDS)} digests for {platform_line()}")
         return 0
     print(__doc__)
