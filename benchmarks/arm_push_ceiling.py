@@ -19,6 +19,7 @@ import gymnasium
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.machine import machine_line
 from primitives import objectives
 from primitives.evaluate import evaluate
 from primitives.rollout import coverage
@@ -49,6 +50,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    print(f"machine: {machine_line()}")
     coopskill_envs.register_skill_envs()
     rng = np.random.default_rng(args.seed)  # the draws of primitives.evaluate, in its order
     skills = objectives.sample_skills(rng, args.rollouts, 2)

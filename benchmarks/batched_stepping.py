@@ -21,14 +21,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import time
 
-import mujoco
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.machine import machine_line
 from coopskill_envs.vector import BatchedParallelEnv
 
 
@@ -106,8 +105,7 @@ def main() -> None:
     args = parser.parse_args()
 
     print(
-        f"machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()} "
-        f"mujoco={mujoco.__version__}; copies={args.copies} threads={args.threads} "
+        f"machine: {machine_line()}; copies={args.copies} threads={args.threads} "
         f"steps/round={args.steps} rounds={args.rounds} (medians; min-max in brackets)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))

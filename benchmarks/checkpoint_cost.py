@@ -17,8 +17,6 @@ slots are written). Prints one line per checkpoint, the ratio and the machine.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import tempfile
 import time
@@ -27,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines import flat_her, flat_marl, hier_her, run
+from coopskill_envs.core.machine import machine_line
 
 
 def recording_overhead(*, steps: int = 500, repeats: int = 5) -> None:
@@ -60,7 +59,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.recording_overhead:
         recording_overhead()
-        print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs")
+        print(f"machine: {machine_line()}")
         return
     module, config_class = {"hier_her": (hier_her, hier_her.HierHerConfig),
                             "flat_her": (flat_her, flat_her.FlatHerConfig)}[args.method]
@@ -87,7 +86,7 @@ def main() -> None:
               f"written in {seconds:.2f} s")
     spent = sum(seconds for _, seconds, _ in writes)
     print(f"checkpoint writes / run wall time: {spent:.2f} s / {wall:.0f} s = {spent / wall:.4f}")
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, 1 repeat")
+    print(f"machine: {machine_line()}; 1 repeat")
 
 
 if __name__ == "__main__":

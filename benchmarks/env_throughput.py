@@ -17,8 +17,6 @@ and prints the median steps/s of each and their ratio (env / raw). Episodes are 
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
 
@@ -27,6 +25,7 @@ import mujoco
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.machine import machine_line
 
 
 def _random_action_bank(spaces: dict, steps: int, rng: np.random.Generator) -> list[dict]:
@@ -138,8 +137,7 @@ def main() -> None:
     args = parser.parse_args()
 
     print(
-        f"machine: {platform.machine()} {platform.processor() or ''} cores={os.cpu_count()} "
-        f"python={platform.python_version()} mujoco={mujoco.__version__} "
+        f"machine: {machine_line()}; "
         f"steps/round={args.steps} rounds={args.rounds} (medians)"
     )
     rows = [bench_task(name, args.steps, args.rounds) for name in args.envs]

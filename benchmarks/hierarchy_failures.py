@@ -29,6 +29,7 @@ from baselines.evaluation import evaluate
 from baselines.goal_env import JointActionGoalEnv
 from baselines.hierarchy import SkillHierarchyEnv
 from baselines.sac_her import ALGORITHMS, saved_algorithm
+from coopskill_envs.core.machine import machine_line
 
 
 @dataclasses.dataclass
@@ -71,6 +72,7 @@ def main() -> None:
     parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her",
                         help="the trainer that saved the model")
     args = parser.parse_args()
+    print(f"machine: {machine_line()}")
     if args.method == "hier_her":
         env = SkillHierarchyEnv(args.task, primitives=args.primitives, action_scale=args.action_scale,
                                 skill_interval=args.skill_interval)

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import statistics
 import time
 
-import mujoco
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.machine import machine_line
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
 
@@ -82,8 +81,7 @@ def main() -> None:
     args = parser.parse_args()
 
     print(
-        f"machine: {platform.machine()} cores={os.cpu_count()} python={platform.python_version()} "
-        f"mujoco={mujoco.__version__} MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset)')}; "
+        f"machine: {machine_line()}; MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset)')}; "
         f"{args.size}x{args.size}, frames/round={args.frames} rounds={args.rounds} (medians)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))

@@ -20,6 +20,7 @@ import numpy as np
 
 import coopskill_envs
 import primitives
+from coopskill_envs.core.machine import machine_line
 
 
 def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: int,
@@ -61,6 +62,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--action-scale", type=float, default=1.0, help="factor on the policy's actions")
     args = parser.parse_args()
+    print(f"machine: {machine_line()}")
     firsts, move = flip_steps(primitives.load(args.policy), switch_every=args.switch_every,
                               rollouts=args.rollouts, steps=args.steps, seed=args.seed,
                               action_scale=args.action_scale)

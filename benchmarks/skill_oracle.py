@@ -27,6 +27,7 @@ import numpy as np
 
 from baselines.evaluation import evaluate
 from baselines.hierarchy import SkillHierarchyEnv
+from coopskill_envs.core.machine import machine_line
 
 
 class OneIntervalPlanner:
@@ -86,6 +87,7 @@ def main() -> None:
     parser.add_argument("--action-scale", type=float, default=None,
                         help="factor on the primitives' actions (default: the hierarchy's)")
     args = parser.parse_args()
+    print(f"machine: {machine_line()}")
     env = SkillHierarchyEnv("two_ant_reach_v0", primitives=args.primitives,
                             skill_interval=args.skill_interval, action_scale=args.action_scale)
     planner = OneIntervalPlanner(env, args.directions)

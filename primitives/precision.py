@@ -11,29 +11,16 @@ stay fp32, only the matmuls take bf16 inputs.
 from __future__ import annotations
 
 import contextlib
-import functools
-import os
-import platform
 
 import torch
+
+from coopskill_envs.core.machine import cpu_flags
+from coopskill_envs.core.machine import machine_line as core_machine_line
 
 #: Values of the ``--bf16`` flag: ``auto`` is on exactly where :func:`has_amx` says so (CPU only).
 BF16_MODES = ("auto", "on", "off")
 #: Values of the ``--device`` flag: ``auto`` is cuda where torch sees a GPU, else cpu.
 DEVICES = ("auto", "cpu", "cuda")
-
-
-@functools.cache
-def cpu_flags() -> frozenset[str]:
-    """The CPU's feature flags from /proc/cpuinfo (empty where there is none, e.g. macOS)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("flags"):
-                    return frozenset(line.split(":", 1)[1].split())
-    except OSError:
-        pass
-    return frozenset()
 
 
 def has_amx() -> bool:
@@ -50,24 +37,11 @@ def has_avx512_bf16() -> bool:
     return bool(probe()) if probe is not None else "avx512_bf16" in cpu_flags()
 
 
-def cpu_model() -> str:
-    """The CPU's model name (from /proc/cpuinfo where there is one)."""
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
-
-
 def machine_line() -> str:
-    """One line naming the CPU and its matrix ISA, for benchmark and training logs."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return (f"{cpu_model()}, {cores} cores usable, AMX {'yes' if has_amx() else 'no'}, avx512_bf16 "
-            f"{'yes' if has_avx512_bf16() else 'no'}, torch {torch.__version__} "
-            f"(cpu capability {torch.backends.cpu.get_cpu_capability()})")
+    """`coopskill_envs.core.machine.machine_line` with the matrix units and torch's kernels."""
+    return (f"{core_machine_line()}; AMX {'yes' if has_amx() else 'no'}, avx512_bf16 "
+            f"{'yes' if has_avx512_bf16() else 'no'}, torch cpu capability "
+            f"{torch.backends.cpu.get_cpu_capability()}")
 
 
 def resolve_device(device: str) -> torch.device:

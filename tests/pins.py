@@ -15,68 +15,21 @@ and says so, and the cross-CPU checks with a tolerance (``tests/cross_cpu.py``,
 
 from __future__ import annotations
 
-import functools
 import json
-import platform
 import sys
 from pathlib import Path
 
-import mujoco
-import numpy as np
-
 from coopskill_envs.core.files import atomic_path
+from coopskill_envs.core.machine import machine_line, platform_fingerprint
 
 PINS_FILE = Path(__file__).resolve().parent / "data" / "pins.json"
-#: The CPU flags that change which vector code numpy, MuJoCo and torch run.
-ISA_FLAGS = ("avx2", "avx512f", "avx512_bf16", "avx512fp16", "amx_tile")
 #: The kinds of pinned digest, each a mapping from case name to SHA-256.
 KINDS = ("rollouts", "skill_envs", "skill_updates")
 
 
-@functools.cache
-def _cpuinfo() -> dict[str, str]:
-    fields: dict[str, str] = {}
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                key, _, value = line.partition(":")
-                fields.setdefault(key.strip(), value.strip())
-                if not line.strip():
-                    break
-    except OSError:
-        pass
-    return fields
-
-
-def _torch_version() -> str | None:
-    try:
-        import torch
-    except ImportError:
-        return None
-    return torch.__version__
-
-
-@functools.cache
-def platform_fingerprint() -> dict[str, object]:
-    """The facts that decide the bits of a seeded run: CPU, instruction sets, library versions."""
-    info = _cpuinfo()
-    flags = set(info.get("flags", "").split())
-    return {
-        "machine": platform.machine(),
-        "cpu": info.get("model name") or platform.processor() or platform.machine(),
-        "isa": [flag for flag in ISA_FLAGS if flag in flags],
-        "python": ".".join(platform.python_version_tuple()[:2]),
-        "mujoco": mujoco.__version__,
-        "numpy": np.__version__,
-        "torch": _torch_version(),
-    }
-
-
 def platform_line() -> str:
-    """One line naming this platform, for test and benchmark output."""
-    fp = platform_fingerprint()
-    return (f"{fp['cpu']} ({fp['machine']}; {' '.join(fp['isa']) or 'no AVX2'}), python {fp['python']}, "
-            f"mujoco {fp['mujoco']}, numpy {fp['numpy']}, torch {fp['torch']}")
+    """One line naming this platform, for test output (`coopskill_envs.core.machine.machine_line`)."""
+    return machine_line()
 
 
 def load_pins() -> list[dict]:

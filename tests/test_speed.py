@@ -198,6 +198,7 @@ def test_bf16_auto_follows_amx_and_flags_are_validated(monkeypatch):
 def test_machine_line_names_the_matrix_isa():
     line = precision.machine_line()
     assert f"AMX {'yes' if precision.has_amx() else 'no'}" in line and "cores usable" in line
+    assert "mujoco" in line and "cpu capability" in line
 
 
 def _easy_reach_env(**kwargs):
