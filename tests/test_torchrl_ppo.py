@@ -1,0 +1,147 @@
+"""MAPPO and IPPO on TorchRL (baselines.torchrl_ppo): the centralised critic reads the env's
+state(), smoke runs of both methods on every task, --eval of a saved model, --resume."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+
+import pytest
+import torch
+
+from baselines import ippo, mappo, run, torchrl_ppo
+from baselines.method import Budget
+
+#: The two methods' configs: they differ by the critic alone.
+CONFIGS = {"mappo": mappo.MappoConfig, "ippo": ippo.IppoConfig}
+
+
+def _tiny(method: str, task: str, tmp_path, **overrides) -> torchrl_ppo.TorchRLPpoConfig:
+    """A run of a few seconds: 2 batches of 50 team steps, 25-step episodes, one eval episode."""
+    settings = dict(task=task, env_steps=100, num_copies=1, rollout_steps=50, minibatch_size=50, n_epochs=1,
+                    net_width=16, max_cycles=25, eval_freq=50, eval_episodes=1, out=tmp_path, progress=False,
+                    device="cpu")
+    settings.update(overrides)
+    return CONFIGS[method](**settings)
+
+
+def _task_name(env_module) -> str:
+    return env_module.__name__.rpartition(".")[2]
+
+
+def test_the_centralised_critic_reads_the_env_state(env_module, tmp_path):
+    config = _tiny("mappo", _task_name(env_module), tmp_path)
+    shapes = torchrl_ppo.Shapes.of_task(config.task)
+    critic = torchrl_ppo.build_critic(shapes, config, torch.device("cpu"))
+    assert critic.in_keys == ["state"]
+    env = torchrl_ppo.make_task_env(config)
+    observed = env.reset(seed=3)
+    task = env._env  # the PettingZoo env inside TorchRL's wrapper
+    assert torch.equal(observed["state"], torch.as_tensor(task.state()))
+    assert observed["state"].shape == task.state_space.shape == (shapes.state_size,)
+    value = critic(observed.float())[shapes.group, "state_value"]
+    assert value.shape == (shapes.n_agents, 1) and torch.equal(value[0], value[1])
+    net = critic.module
+    with pytest.raises(ValueError, match=rf"state has shape \(4, {shapes.state_size + 1}\), "
+                                         rf"expected \(\.\.\., {shapes.state_size}\)"):
+        net(torch.zeros(4, shapes.state_size + 1))
+    with pytest.raises(ValueError, match="StateCritic: state has shape"):
+        critic(observed.float().set("state", torch.zeros(shapes.state_size - 1)))
+    env.close()
+
+
+def test_the_independent_critic_reads_each_agents_observation(tmp_path):
+    config = _tiny("ippo", "two_ant_reach_v0", tmp_path)
+    shapes = torchrl_ppo.Shapes.of_task(config.task)
+    critic = torchrl_ppo.build_critic(shapes, config, torch.device("cpu"))
+    assert critic.in_keys == [(shapes.group, "observation")]
+
+
+@pytest.mark.parametrize("method", sorted(CONFIGS))
+def test_smoke_on_every_task_and_eval_reproduces_the_saved_figure(method, env_module, tmp_path):
+    config = _tiny(method, _task_name(env_module), tmp_path)
+    summary = torchrl_ppo.train(config)
+    run_dir = config.run_dir
+    for name in ("model.pt", "curve.csv", "curve.png", "losses.csv", "summary.json"):
+        assert (run_dir / name).is_file(), name
+    assert not (run_dir / run.CHECKPOINT).exists()  # a finished run drops its checkpoint
+    with open(run_dir / "curve.csv") as f:
+        assert [int(row["low_level_steps"]) for row in csv.DictReader(f)] == [0, 50, 100]
+    assert summary["method"] == method and summary["low_level_steps"] == 100
+    assert summary["gradient_steps"] == 2
+    assert json.loads((run_dir / "summary.json").read_text())["final_eval"] == summary["final_eval"]
+    # --eval takes the run's episode length from the model; the figure is the curve's last row.
+    evaluated = torchrl_ppo.evaluate_saved(CONFIGS[method](task=config.task, eval=run_dir / "model.pt",
+                                                           eval_episodes=1))
+    final = summary["final_eval"]
+    assert {key: final[key] for key in evaluated} == evaluated
+
+
+def test_resume_ends_with_the_uninterrupted_model(tmp_path, monkeypatch):
+    whole = _tiny("mappo", "two_ant_reach_v0", tmp_path / "whole", env_steps=150)
+    torchrl_ppo.train(whole)
+
+    class Interrupted(Exception):
+        """Stands for a kill right after the first checkpoint was written."""
+
+    original = torchrl_ppo._save_checkpoint
+
+    def save_then_stop(*args, **kwargs):
+        original(*args, **kwargs)
+        raise Interrupted
+
+    killed = dataclasses.replace(whole, out=tmp_path / "killed")
+    monkeypatch.setattr(torchrl_ppo, "_save_checkpoint", save_then_stop)
+    with pytest.raises(Interrupted):
+        torchrl_ppo.train(killed)
+    monkeypatch.setattr(torchrl_ppo, "_save_checkpoint", original)
+    with pytest.raises(run.RunError, match="--resume"):
+        torchrl_ppo.train(killed)  # a new run over an unfinished one's checkpoint
+    torchrl_ppo.train(mappo.MappoConfig(resume=killed.run_dir, progress=False))
+    saved = [torch.load(config.run_dir / "model.pt", weights_only=True) for config in (whole, killed)]
+    for part in ("policy", "critic"):
+        for name, tensor in saved[0][part].items():
+            assert torch.equal(tensor, saved[1][part][name]), (part, name)
+    for name in ("curve.csv", "losses.csv"):
+        assert (whole.run_dir / name).read_text() == (killed.run_dir / name).read_text(), name
+
+
+def test_a_model_of_another_task_or_file_is_refused(tmp_path):
+    config = _tiny("ippo", "two_ant_reach_v0", tmp_path, env_steps=50)
+    torchrl_ppo.train(config)
+    model = config.run_dir / "model.pt"
+    with pytest.raises(run.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v1"):
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v1", eval=model))
+    with pytest.raises(run.RunError, match="no saved model"):
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "missing.pt"))
+    (tmp_path / "other.pt").write_bytes(b"not a model")
+    with pytest.raises(run.RunError, match="not a readable torch file"):
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "other.pt"))
+
+
+@pytest.mark.parametrize("overrides, message", [
+    ({"task": "three_ant_dance_v0"}, "task must be one of"),
+    ({"num_copies": 0}, "num_copies must be a positive integer, got 0"),
+    ({"rollout_steps": 2.5}, "rollout_steps must be a positive integer, got 2.5"),
+    ({"minibatch_size": 5000}, r"minibatch_size must be at most a batch, .* = 2000 .* got 5000"),
+    ({"gamma": 0.0}, r"gamma must be in \(0.0, 1.0\], got 0.0"),
+    ({"gae_lambda": 1.5}, r"gae_lambda must be in \[0.0, 1.0\], got 1.5"),
+    ({"clip_epsilon": -0.1}, "clip_epsilon must be a finite number > 0, got -0.1"),
+    ({"entropy_coef": float("nan")}, "entropy_coef must be a finite number >= 0, got nan"),
+    ({"max_cycles": 0}, "max_cycles must be a positive integer, got 0"),
+    ({"device": "tpu"}, "device must be one of"),
+])
+def test_bad_config_values_are_named(overrides, message):
+    with pytest.raises(ValueError, match=message):
+        mappo.MappoConfig(**overrides)
+
+
+def test_compare_gives_each_method_its_budget_and_folder(tmp_path):
+    budget = Budget(env_steps=20_000, skill_interval=10, evaluations=4, eval_episodes=3)
+    for method, config_class in CONFIGS.items():
+        config = torchrl_ppo.compare_config(config_class, "two_ant_reach_v0", 1, budget, tmp_path)
+        assert type(config) is config_class and config.env_steps == 20_000
+        assert (config.eval_freq, config.eval_episodes) == (5_000, 3)
+        assert config.run_dir == tmp_path / method / "two_ant_reach_v0_s1"
+    assert mappo.METHOD.skip_reason("two_ant_reach_v0") is None  # torchrl is in the test profile
