@@ -6,7 +6,9 @@ Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitiv
 ``hier_her_diayn`` (the same over the shipped DIAYN primitives; skipped on tasks whose robots have
 none, the arm's), ``flat_her`` (SAC + HER on joint torques, one update per skill_interval task
 steps: the hierarchy's update count), ``flat_marl`` (one parameter-shared PPO policy for every
-robot through SuperSuit, `baselines.flat_marl`), ``random_skills`` (no learning). Each run's
+robot through SuperSuit, `baselines.flat_marl`), ``mappo`` and ``ippo`` (TorchRL's multi-agent
+PPO, a critic over the env's state() or over each robot's observation, `baselines.torchrl_ppo`;
+skipped without the ``torchrl`` extra), ``random_skills`` (no learning). Each run's
 summary goes under ``--out``; the table (markdown) and the plot (success rate vs low-level env
 steps, mean over seeds with the seeds' range shaded) are written to ``--table`` and ``--plot``.
 Runs whose summary already exists are reused, so an interrupted comparison resumes;

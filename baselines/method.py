@@ -1,7 +1,7 @@
 """`Method`: what `baselines.compare` needs of one method, exported by that method's module.
 
-Each method module (``hier_her``, ``hier_her_diayn``, ``flat_her``, ``flat_marl``,
-``random_skills``) defines ``METHOD = Method(...)``: how a comparison's shared budget becomes the
+Each method module (``hier_her``, ``hier_her_diayn``, ``flat_her``, ``flat_marl``, ``mappo``,
+``ippo``, ``random_skills``) defines ``METHOD = Method(...)``: how a comparison's shared budget becomes the
 method's own config, how it runs, and where its run folder is. `baselines.compare` iterates
 them (:func:`find_methods`) and knows none by name, so a new method is its module.
 """

@@ -26,6 +26,8 @@ USER_ERRORS = [
     ("baselines.flat_her", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.flat_marl", ["--eval", "missing.zip"], "missing.zip"),
     ("baselines.flat_marl", ["--resume", "missing_run"], "missing_run"),
+    ("baselines.mappo", ["--eval", "missing.pt"], "missing.pt"),
+    ("baselines.ippo", ["--resume", "missing_run"], "missing_run"),
     ("baselines.random_skills", ["--primitives", "missing.pt"], "missing.pt"),
     ("baselines.compare", ["--methods", "magic"], "magic"),
     ("baselines.rllib_ppo", ["--task", "three_ant_dance_v0"], "three_ant_dance_v0"),

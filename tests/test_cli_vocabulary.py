@@ -24,6 +24,8 @@ EXPECTED = {
     "baselines.hier_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
     "baselines.flat_her": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
     "baselines.flat_marl": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
+    "baselines.mappo": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
+    "baselines.ippo": {TASK, SEED, OUT, BUDGET, LR, THREADS, DEVICE, *PROGRESS},
     "baselines.random_skills": {TASK, SEED, OUT},
     "baselines.compare": {OUT, BUDGET, "--tasks", "--seeds"},
     "baselines.rllib_ppo": {TASK, SEED, OUT, BUDGET, LR},

@@ -50,7 +50,8 @@ def test_methods_are_found_by_their_modules(tmp_path, monkeypatch):
     import baselines
     from baselines.method import find_methods
 
-    assert set(compare.METHODS) == {"flat_her", "flat_marl", "hier_her", "hier_her_diayn", "random_skills"}
+    assert set(compare.METHODS) == {"flat_her", "flat_marl", "hier_her", "hier_her_diayn", "ippo", "mappo",
+                                   "random_skills"}
     (tmp_path / "toy_method.py").write_text(
         "from baselines.method import Method\n"
         "METHOD = Method('toy', lambda task, seed, budget, out: None, lambda config: {})\n"

@@ -145,3 +145,14 @@ def test_compare_gives_each_method_its_budget_and_folder(tmp_path):
         assert (config.eval_freq, config.eval_episodes) == (5_000, 3)
         assert config.run_dir == tmp_path / method / "two_ant_reach_v0_s1"
     assert mappo.METHOD.skip_reason("two_ant_reach_v0") is None  # torchrl is in the test profile
+
+
+def test_compare_runs_mappo_and_tabulates_it(tmp_path):
+    from baselines import compare
+
+    config = compare.CompareConfig(methods=("mappo",), seeds=(0,), env_steps=2000, evaluations=1,
+                                   eval_episodes=1, out=tmp_path, table=tmp_path / "results.md",
+                                   plot=tmp_path / "results.png")
+    [summary] = compare.run(config)[("two_ant_reach_v0", "mappo")]
+    assert summary["low_level_steps"] == 2000  # one batch: 4 copies x 500 steps
+    assert "| two_ant_reach_v0 | mappo | 1 |" in config.table.read_text()
