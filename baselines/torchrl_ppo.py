@@ -546,11 +546,13 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
             progress_state["next_checkpoint"] = (frames // every + 1) * every
             progress_state["wall_time_s"] = time.perf_counter() - start
             _save_checkpoint(run_dir, config, progress_state, (policy, critic, optimizer))
-    collector.shutdown()
     progress.on_training_end()
     evaluate_now()
     wall = time.perf_counter() - start
     progress.close()
+    collector.shutdown()
+    # Closing TorchRL's SerialEnv raises torch's thread count by its worker count.
+    torch.set_num_threads(config.threads)
     save_model(run_dir / "model.pt", policy, critic, shapes, config)
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
     summary = {

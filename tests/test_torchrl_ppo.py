@@ -107,10 +107,14 @@ def test_resume_ends_with_the_uninterrupted_model(tmp_path, monkeypatch):
         assert (whole.run_dir / name).read_text() == (killed.run_dir / name).read_text(), name
 
 
-def test_a_model_of_another_task_or_file_is_refused(tmp_path):
+def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_path):
     config = _tiny("ippo", "two_ant_reach_v0", tmp_path, env_steps=50)
     torchrl_ppo.train(config)
     model = config.run_dir / "model.pt"
+    video = tmp_path / "episode.gif"
+    torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=model, video=video, eval_episodes=1, max_cycles=5,
+                                               render_preset="fast"))
+    assert video.stat().st_size > 1000
     with pytest.raises(run.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v1"):
         torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v1", eval=model))
     with pytest.raises(run.RunError, match="no saved model"):
