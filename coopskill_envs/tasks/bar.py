@@ -15,6 +15,20 @@ which is continuous, the same for ``heading`` and ``heading + pi``, and lets HER
 without a seam at +-pi/2. The heading error between two goals is half the angle between their
 doubled-angle vectors, in ``[0, pi/2]``.
 
+## At rest on the goal (v2 tasks)
+With a :class:`RestRule` (``BarPushEnv(rest=...)``) success also needs the bar **at rest**: the
+speed of its centre in the floor plane at most ``max_speed`` and its yaw rate at most
+``max_yaw_rate`` in magnitude, as ManiSkill's ``is_static``. A bar that passes through the goal
+pose no longer succeeds; one that stops on it does. The goal view then carries the bar's
+velocities, so that ``compute_reward`` stays exactly the env's reward:
+
+    achieved = (x, y, cos 2*heading, sin 2*heading, vx, vy, yaw rate)
+    desired  = (x, y, cos 2*heading, sin 2*heading, 0, 0, 0)
+
+The desired view's velocity entries are zero and ``compute_reward`` ignores them (a relabelled
+goal that came from a moving bar still asks for rest). Without a rule (the v1 tasks) the goal view
+is the pose alone and nothing changes.
+
 ## A free bar or a sled
 By default the bar is a free body resting on its support with contact friction. With
 ``BarConfig.sled`` it is a sled: two slide joints along the world x and y, so that it can neither
@@ -55,6 +69,9 @@ from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, 
 
 #: Length of the goal view: bar centre x-y, then cos and sin of twice the heading.
 BAR_GOAL_SIZE = 4
+#: Length of the goal view with a rest rule: the pose view, then the centre's x-y velocity and the
+#: yaw rate.
+BAR_RESTING_GOAL_SIZE = 7
 #: Length of the task part of each agent's observation (see :meth:`BarPushEnv._task_observation`).
 BAR_OBSERVATION_SIZE = 17
 # Layout of BarPushEnv._bar_features: centre, axis, velocity, yaw rate, doubled-angle heading,
@@ -63,6 +80,7 @@ BAR_OBSERVATION_SIZE = 17
  _F_AX, _F_AY, _F_BX, _F_BY) = range(13)
 _NFEATURES = 13
 _GOAL_FEATURES = np.array([_F_X, _F_Y, _F_COS2, _F_SIN2])
+_RESTING_GOAL_FEATURES = np.array([_F_X, _F_Y, _F_COS2, _F_SIN2, _F_VX, _F_VY, _F_YAW_RATE])
 _ZERO_LIST = [0.0]
 _BAR_COLOR = [0.85, 0.55, 0.2, 1.0]
 _GOAL_COLOR = [0.2, 0.8, 0.3, 0.35]
@@ -148,6 +166,32 @@ def pose_reached(
     dot = ac * dc + as_ * ds
     aligned = dot >= cos_double_tolerance * sqrt((ac * ac + as_ * as_) * (dc * dc + ds * ds))
     return close & aligned
+
+
+@dataclass(frozen=True)
+class RestRule:
+    """When the bar counts as at rest, for a success that must be earned (ManiSkill's
+    ``is_static``): a bar moving through the goal pose does not succeed."""
+
+    max_speed: float
+    """Largest speed of the bar's centre in the floor plane, m/s."""
+    max_yaw_rate: float
+    """Largest magnitude of the bar's rate of turn about the vertical, rad/s."""
+
+    def __post_init__(self) -> None:
+        check_positive("rest max_speed (m/s)", self.max_speed)
+        check_positive("rest max_yaw_rate (rad/s)", self.max_yaw_rate)
+
+
+def at_rest(vx, vy, yaw_rate, *, rule: RestRule):
+    """Whether a bar with centre velocity ``(vx, vy)`` (m/s) and ``yaw_rate`` (rad/s) is at rest.
+
+    Only ``* + <=`` on float64, so Python floats and numpy arrays give the same answer bit for bit
+    (the env tests floats, :meth:`BarPushEnv.compute_reward` arrays), as :func:`pose_reached`.
+    """
+    slow = vx * vx + vy * vy <= rule.max_speed * rule.max_speed
+    steady = yaw_rate * yaw_rate <= rule.max_yaw_rate * rule.max_yaw_rate
+    return slow & steady
 
 
 def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None:
@@ -295,6 +339,7 @@ class BarPushEnv(MultiRobotEnv):
         position_tolerance: success radius around the goal centre, metres.
         heading_tolerance: success bound on the heading error (modulo pi), radians.
         terminate_on_success: end the episode at the first success step.
+        rest: the rest rule that success also needs (``None``: the goal pose alone, as in v1).
         **base_kwargs: the :class:`MultiRobotEnv` arguments.
     """
 
@@ -316,8 +361,12 @@ class BarPushEnv(MultiRobotEnv):
         position_tolerance: float,
         heading_tolerance: float,
         terminate_on_success: bool,
+        rest: RestRule | None = None,
         **base_kwargs: Any,
     ) -> None:
+        if rest is not None and not isinstance(rest, RestRule):
+            raise ValueError(f"rest must be a RestRule or None, got {rest!r}")
+        self.rest = rest
         self.bar = bar
         self.bar_rest_height = float(bar_rest_height)
         self.bar_start = _check_pose("bar_start", bar_start)
@@ -343,6 +392,7 @@ class BarPushEnv(MultiRobotEnv):
         self._half_length = bar.length / 2.0
         self.goal_pose = self.bar_start.copy()
         self._goal_view = np.zeros(BAR_GOAL_SIZE)
+        self._achieved_features = _GOAL_FEATURES if rest is None else _RESTING_GOAL_FEATURES
         self._impulse = np.zeros(len(robots))
         super().__init__(robots=robots, **base_kwargs)
 
@@ -623,10 +673,13 @@ class BarPushEnv(MultiRobotEnv):
         f = self._features = self._bar_features()
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
-        return pose_reached(
+        reached = pose_reached(
             x, y, c, s, gx, gy, gc, gs, squared_tolerance=self._squared_tolerance,
             cos_double_tolerance=self._cos_tolerance, sqrt=math.sqrt,
         )
+        if self.rest is None or not reached:
+            return reached
+        return at_rest(f[_F_VX], f[_F_VY], f[_F_YAW_RATE], rule=self.rest)
 
     # --- observations -----------------------------------------------------------------------
     def _plain_task_observations(self) -> np.ndarray:
@@ -695,10 +748,14 @@ class BarPushEnv(MultiRobotEnv):
 
     # --- goal view ----------------------------------------------------------------------------
     def achieved_goal(self) -> np.ndarray:
-        return np.array(self._bar_features())[_GOAL_FEATURES]
+        """The bar's pose view, then (with a rest rule) its velocities; see the module docstring."""
+        return np.array(self._bar_features())[self._achieved_features]
 
     def desired_goal(self) -> np.ndarray:
-        return self._goal_view.copy()
+        """The goal's pose view, then (with a rest rule) zero velocities."""
+        if self.rest is None:
+            return self._goal_view.copy()
+        return np.concatenate((self._goal_view, np.zeros(BAR_RESTING_GOAL_SIZE - BAR_GOAL_SIZE)))
 
     def compute_reward(
         self, achieved_goal: np.ndarray, desired_goal: np.ndarray, info: Any
@@ -709,6 +766,9 @@ class BarPushEnv(MultiRobotEnv):
             a[..., 0], a[..., 1], a[..., 2], a[..., 3], d[..., 0], d[..., 1], d[..., 2], d[..., 3],
             squared_tolerance=self._squared_tolerance, cos_double_tolerance=self._cos_tolerance,
         ), dtype=np.float64)
+        if self.rest is not None:
+            # The desired view's velocities are not read: success asks for rest, whatever goal.
+            reward = reward * at_rest(a[..., 4], a[..., 5], a[..., 6], rule=self.rest)
         return reward if reward.ndim else float(reward)
 
     # --- info -----------------------------------------------------------------------------------
