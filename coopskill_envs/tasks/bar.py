@@ -29,6 +29,13 @@ The desired view's velocity entries are zero and ``compute_reward`` ignores them
 goal that came from a moving bar still asks for rest). Without a rule (the v1 tasks) the goal view
 is the pose alone and nothing changes.
 
+## Goals that need two different pushes (v2 tasks)
+With :class:`TurnGoals` (``BarPushEnv(goals=...)``) each goal advances each end of the bar along
+the push direction by an amount in ``end_advance``, the two amounts differing by
+``length * sin(turn)`` for a heading change ``turn`` whose magnitude is in ``heading_change``:
+both ends always travel, never by the same amount. Without it (the v1 tasks) the goal centre lies
+``goal_distance`` ahead and the heading changes by at most ``goal_heading_range``.
+
 ## A free bar or a sled
 By default the bar is a free body resting on its support with contact friction. With
 ``BarConfig.sled`` it is a sled: two slide joints along the world x and y, so that it can neither
@@ -194,6 +201,67 @@ def at_rest(vx, vy, yaw_rate, *, rule: RestRule):
     return slow & steady
 
 
+@dataclass(frozen=True)
+class TurnGoals:
+    """Goal poses that need two different pushes: both ends of the bar advance, by amounts that
+    differ, so that the bar turns.
+
+    The two ends' advances along the push direction (the start heading's normal toward the goal
+    side) are drawn uniformly over the pairs in ``end_advance`` whose difference ``d`` gives a
+    heading change ``asin(d / length)`` in ``heading_change``, either way: area-uniform over that
+    region, so that no pose (no corner of the region) gathers the goals.
+    """
+
+    heading_change: tuple[float, float]
+    """``(min, max)`` magnitude of the goal's heading change from the start heading, radians."""
+    end_advance: tuple[float, float]
+    """``(min, max)`` travel of each end of the bar along the push direction, metres."""
+
+    def __post_init__(self) -> None:
+        _, high = check_range("goals heading_change (rad)", self.heading_change)
+        if high >= math.pi / 2:
+            raise ValueError(
+                f"goals heading_change must stay below pi/2 rad (headings are modulo pi), got "
+                f"{self.heading_change!r}"
+            )
+        check_range("goals end_advance (m)", self.end_advance)
+
+    def check_fits(self, length: float) -> None:
+        """ValueError unless the largest heading change leaves room for both ends in
+        ``end_advance`` on a bar of ``length`` metres (their advances differ by
+        ``length * sin(turn)``)."""
+        low, high = self.end_advance
+        spread = length * math.sin(self.heading_change[1])
+        if high - low < spread:
+            raise ValueError(
+                f"goals end_advance {self.end_advance!r} m is too narrow for a heading change of "
+                f"{self.heading_change[1]} rad on a {length} m bar: expected max - min >= "
+                f"length * sin(max heading change) = {spread:.4g} m"
+            )
+
+    def sample(
+        self, rng: np.random.Generator, start: np.ndarray, *, push_direction: float, length: float
+    ) -> np.ndarray:
+        """A goal pose ``(x, y, heading)`` for a bar of ``length`` metres at ``start``."""
+        low, high = self.end_advance
+        width = high - low
+        # The pairs whose difference is d fill a band of width - |d|: draw t = width - |d| with a
+        # density proportional to t (inverse CDF), the sign evenly, then the lower advance.
+        t_low, t_high = (width - length * math.sin(h) for h in self.heading_change[::-1])
+        t = math.sqrt(rng.uniform(t_low * t_low, t_high * t_high))
+        difference = (width - t) if rng.uniform() < 0.5 else -(width - t)
+        lower = rng.uniform(low, high - abs(difference))
+        turn = math.asin(difference / length)
+        # End k advances by the centre's advance -+ (length / 2) sin(turn): a positive turn
+        # (counter-clockwise) moves the local -x end further along the push direction.
+        advance = lower + 0.5 * abs(difference)
+        direction = start[2] + push_direction + 0.5 * turn
+        distance = advance / math.cos(0.5 * turn)
+        return start + np.array([
+            distance * math.cos(direction), distance * math.sin(direction), turn,
+        ])
+
+
 def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None:
     """A ``bar`` body (free, or a sled on slide joints ``bar_x``, ``bar_y``) and a
     same-sized translucent ``bar_goal`` site (render only).
@@ -334,12 +402,16 @@ class BarPushEnv(MultiRobotEnv):
         bar_start_noise: half-widths of the uniform noise on the start pose ``(xy, heading)``.
         push_direction: direction in which goals lie from the start centre, relative to the
             bar's start heading, radians (pi/2: straight ahead of the bar's +y side).
-        goal_distance: ``(min, max)`` distance of the goal centre from the start centre, metres.
-        goal_heading_range: largest goal heading change from the start heading, radians.
+        goal_distance: ``(min, max)`` distance of the goal centre from the start centre, metres
+            (the v1 rule; ``None`` with ``goals``).
+        goal_heading_range: largest goal heading change from the start heading, radians (the v1
+            rule; ``None`` with ``goals``).
         position_tolerance: success radius around the goal centre, metres.
         heading_tolerance: success bound on the heading error (modulo pi), radians.
         terminate_on_success: end the episode at the first success step.
         rest: the rest rule that success also needs (``None``: the goal pose alone, as in v1).
+        goals: the v2 goal rule, :class:`TurnGoals`, instead of ``goal_distance`` and
+            ``goal_heading_range``.
         **base_kwargs: the :class:`MultiRobotEnv` arguments.
     """
 
@@ -356,12 +428,13 @@ class BarPushEnv(MultiRobotEnv):
         bar_start: Sequence[float],
         bar_start_noise: tuple[float, float],
         push_direction: float,
-        goal_distance: tuple[float, float],
-        goal_heading_range: float,
+        goal_distance: tuple[float, float] | None,
+        goal_heading_range: float | None,
         position_tolerance: float,
         heading_tolerance: float,
         terminate_on_success: bool,
         rest: RestRule | None = None,
+        goals: TurnGoals | None = None,
         **base_kwargs: Any,
     ) -> None:
         if rest is not None and not isinstance(rest, RestRule):
@@ -376,8 +449,17 @@ class BarPushEnv(MultiRobotEnv):
             check_non_negative("bar_start_noise[1] (heading, rad)", heading_noise),
         )
         self.push_direction = float(push_direction)
-        self.goal_distance = check_range("goal_distance", goal_distance)
-        self.goal_heading_range = check_non_negative("goal_heading_range", goal_heading_range)
+        if goals is None:
+            self.goal_distance = check_range("goal_distance", goal_distance)
+            self.goal_heading_range = check_non_negative("goal_heading_range", goal_heading_range)
+        elif not isinstance(goals, TurnGoals) or goal_distance is not None or goal_heading_range is not None:
+            raise ValueError(
+                f"expected goals=TurnGoals(...) with goal_distance and goal_heading_range None, got "
+                f"goals={goals!r}, goal_distance={goal_distance!r}, goal_heading_range={goal_heading_range!r}"
+            )
+        else:
+            goals.check_fits(bar.length)
+        self.goals = goals
         self.position_tolerance = check_positive("position_tolerance", position_tolerance)
         self.heading_tolerance = check_positive("heading_tolerance", heading_tolerance)
         if self.heading_tolerance >= math.pi / 2:
@@ -532,6 +614,10 @@ class BarPushEnv(MultiRobotEnv):
             ])
         if options.goal is not None:
             self.goal_pose = options.goal
+        elif self.goals is not None:
+            self.goal_pose = self.goals.sample(
+                rng, start, push_direction=self.push_direction, length=self.bar.length
+            )
         else:
             distance = rng.uniform(*self.goal_distance)
             turn = rng.uniform(-self.goal_heading_range, self.goal_heading_range)
