@@ -76,12 +76,13 @@ class HierHerConfig(sac_her.SacHerConfig):
 #: defaults); a task not listed trains on the class defaults. Each recipe's runs are in
 #: docs/results.md, with their commands and seeds.
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    # docs/results.md "two_manipulator_bar_push_v1: the learners": the object-aware arm, skills
-    # of 5 steps (10 gave headings off by 0.3-0.5 rad), TQC (SAC and TQC both peaked and fell at
-    # d = 10), HER redraws (measured to change few relabels; kept, as the runs were made with it),
-    # twice the reach budget (150,000 steps: 0.50, 0.50, 0.60; 300,000: 0.80, 0.75, 0.70, about
-    # 40 minutes a run with three side by side on the 2-core machine).
-    "two_manipulator_bar_push_v1": {
+    # v2: v1's recipe, untuned (no v2 run yet). v1's, docs/results.md "two_manipulator_bar_push_v1:
+    # the learners": the object-aware arm, skills of 5 steps (10 gave headings off by 0.3-0.5 rad),
+    # TQC (SAC and TQC both peaked and fell at d = 10), HER redraws (measured to change few
+    # relabels; kept, as the runs were made with it), twice the reach budget (150,000 steps: 0.50,
+    # 0.50, 0.60; 300,000: 0.80, 0.75, 0.70, about 40 minutes a run with three side by side on the
+    # 2-core machine).
+    "two_manipulator_bar_push_v2": {
         "primitives": "arm_object", "skill_interval": 5, "algo": "tqc", "tau": 0.05, "her_redraws": 4,
         "env_steps": 300_000,
     },

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -58,6 +59,18 @@ class RandomSkillsConfig:
         return self.out / self.method / f"{self.task}_s{self.seed}"
 
 
+def random_skill_policy(sizes: list[int], seed: int) -> Callable[[Any], np.ndarray]:
+    """A policy that ignores its observation: one unit skill per robot (``sizes``: each robot's
+    skill dimension), drawn uniformly on the sphere from a generator seeded with ``seed``."""
+    rng = np.random.default_rng(seed)
+
+    def random_skills(_observation) -> np.ndarray:
+        parts = [rng.standard_normal(d) for d in sizes]
+        return np.concatenate([z / np.linalg.norm(z) for z in parts]).astype(np.float32)
+
+    return random_skills
+
+
 def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]:
     if primitives is None and config.primitives != "shipped":
         primitives = config.primitives
@@ -66,14 +79,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         action_scale=config.action_scale,
         task_kwargs={} if config.max_cycles is None else {"max_cycles": config.max_cycles},
     )
-    rng = np.random.default_rng(config.seed)
-    sizes = env.skill_dims
-
-    def random_skills(_observation) -> np.ndarray:
-        parts = [rng.standard_normal(d) for d in sizes]
-        return np.concatenate([z / np.linalg.norm(z) for z in parts]).astype(np.float32)
-
-    result = evaluate(random_skills, env, episodes=config.eval_episodes)
+    result = evaluate(random_skill_policy(env.skill_dims, config.seed), env, episodes=config.eval_episodes)
     env.close()
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed, "env_steps": 0,

@@ -48,6 +48,7 @@ machine.
 from __future__ import annotations
 
 import argparse
+import ast
 import itertools
 import os
 import platform
@@ -59,14 +60,19 @@ import numpy as np
 import coopskill_envs
 from baselines.evaluation import eval_seeds
 from coopskill_envs.robots.object_features import object_aware_observation
-from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
+from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
-from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
+from coopskill_envs.tasks.two_manipulator_bar_push import (
+    TwoManipulatorBarPushV0Env,
+    TwoManipulatorBarPushV1Env,
+)
+from primitives.precision import machine_line
 
 #: Retired versions the planner still runs on, through their task classes (their modules raise).
 RETIRED_TASKS = {
     "two_ant_bar_push_v0": TwoAntBarPushV0Env,
     "two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env,
+    "two_manipulator_bar_push_v1": TwoManipulatorBarPushV1Env,
 }
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
 #: toward its +x end, and how often it switches ends (env steps; 0: never).
@@ -135,6 +141,29 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     return lambda _env: macros
 
 
+def task_kwargs(text: str) -> dict:
+    """``--task-kwargs``: a dict literal of task arguments."""
+    value = ast.literal_eval(text)
+    if not isinstance(value, dict):
+        raise ValueError(f"--task-kwargs must be a dict literal, got {text!r}")
+    return value
+
+
+def make_task(name: str, kwargs: dict):
+    """The task ``name`` (a public one, or a retired one through its class) with termination off:
+    an episode runs to its end, so that the success once (the step at which the task ends it by
+    default) and the success at the end are both read from it."""
+    make = RETIRED_TASKS[name] if name in RETIRED_TASKS else coopskill_envs.load_env_module(name).parallel_env
+    return make(**{**kwargs, "terminate_on_success": False})
+
+
+def check_push_scale(scale: float) -> float:
+    """An action scale for the arm pushes, in (0, 1]."""
+    if not 0.0 < scale <= 1.0:
+        raise ValueError(f"--action-scale must be in (0, 1], got {scale}")
+    return scale
+
+
 def machine() -> str:
     flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
     return (f"{platform.machine()}, {os.cpu_count()} cores{' (amx_tile)' if 'amx_tile' in flags else ''}, "
@@ -145,7 +174,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v1",
+    parser.add_argument("--task", default="two_manipulator_bar_push_v2",
                         choices=[*coopskill_envs.list_envs(), *RETIRED_TASKS])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
@@ -162,14 +191,17 @@ def main() -> None:
                         help="--over skills: a shipped primitive's name or a policy.pt for every robot "
                              "(default: each kind's shipped one)")
     parser.add_argument("--action-scale", type=float, default=None,
-                        help="--over skills: factor on the primitives' actions (default: the robot "
-                             "kind's, as in the hierarchy)")
+                        help="factor on every robot's actions: --over skills, on the primitives' "
+                             "(default: the robot kind's, as in the hierarchy); arm pushes, on the "
+                             "pushes' (default 1)")
+    parser.add_argument("--task-kwargs", default="{}",
+                        help="task arguments as a Python dict literal, e.g. "
+                             "\"{'goal_heading_change': (0.05, 0.15)}\" (a level of the ladder)")
     parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
                         help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
                              "ends in turn, 5 s each)")
     args = parser.parse_args()
-    env = (RETIRED_TASKS[args.task] if args.task in RETIRED_TASKS
-           else coopskill_envs.load_env_module(args.task).parallel_env)()
+    env = make_task(args.task, task_kwargs(args.task_kwargs))
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
     if args.over == "skills":
         # A lone robot gets twice the directions and the best 3's continuations: 16 + 3 x 16 = 64
@@ -187,7 +219,10 @@ def main() -> None:
         beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
-        candidates = lambda e: arm_macros(e, arms, press=not args.no_press)  # noqa: E731
+        scale = 1.0 if args.action_scale is None else check_push_scale(args.action_scale)
+        candidates = lambda e: [  # noqa: E731
+            ScaledMacro(m, scale) if scale != 1.0 else m for m in arm_macros(e, arms, press=not args.no_press)
+        ]
     if args.over == "skills" or env.robots[0].kind == "arm":
         planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
@@ -196,12 +231,14 @@ def main() -> None:
         result = planner.run_episode(seed=seed)
         results.append(result)
         shares = np.round(result.info["contact_impulse_shares"], 2).tolist()
-        print(f"seed {seed}: {'success' if result.success else 'failure'} after {result.steps} steps, "
+        print(f"seed {seed}: success once {result.success_once}, at the end {result.success}, "
+              f"{result.steps} steps, "
               f"bar distance {result.info['bar_distance']:.3f} m, heading error "
               f"{result.info['heading_error']:.3f} rad, contact shares {shares}, "
               f"{len(result.macros)} macros, {result.simulated_steps} steps simulated", flush=True)
     wall = time.perf_counter() - start
     successes = [r.success for r in results]
+    once = [r.success_once for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
     lone_ant = env.robots[0].kind == "ant" and args.over == "pushes" and len(arms) == 1
     print(
@@ -210,13 +247,15 @@ def main() -> None:
         f"{', no presses' if args.no_press else ''}"
         f"{f', primitives {args.primitives}' if args.primitives else ''}"
         f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}: "
-        f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
+        f"success once {np.mean(once):.2f} ({sum(once)}/{len(results)}), at the end "
+        f"{np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "
         f"{np.round(shares.mean(axis=0), 2).tolist()}; budget {sum(r.simulated_steps for r in results):,} "
         f"simulated env steps ({np.mean([r.simulated_steps for r in results]):,.0f} per episode); "
         f"{wall:.0f} s wall on {machine()}"
     )
+    print(f"machine: {machine_line()}")
 
 
 if __name__ == "__main__":

@@ -35,7 +35,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
     ANT_LONE_SLED_GAIT,
@@ -161,7 +161,7 @@ def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
 def calibrate_arm(*, seeds: int) -> None:
     print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
     print("| controller | successes | arm_0's impulse share |\n|---|---|---|")
-    env = two_manipulator_bar_push_v1.parallel_env()
+    env = two_manipulator_bar_push_v2.parallel_env()
     for active, label in (((True, True), "both arms push their ends"),
                           ((True, False), "`arm_0` pushes, `arm_1` idle"),
                           ((False, True), "`arm_1` pushes, `arm_0` idle")):
@@ -179,7 +179,7 @@ def render_images(images: Path = DOC_IMAGES) -> None:
 
     images.mkdir(parents=True, exist_ok=True)
     for name, module in (("two_ant_bar_push", two_ant_bar_push_v1),
-                         ("two_manipulator_bar_push", two_manipulator_bar_push_v1)):
+                         ("two_manipulator_bar_push", two_manipulator_bar_push_v2)):
         env = module.parallel_env(render_mode="rgb_array", width=480, height=360)
         env.reset(seed=3)
         start = env.render().copy()

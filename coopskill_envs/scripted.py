@@ -247,6 +247,45 @@ def zero_actions(env: BarPushEnv) -> dict[str, np.ndarray]:
     return {agent: np.zeros(env.action_space(agent).shape) for agent in env.possible_agents}
 
 
+def constant_actions(
+    action: Sequence[float], active: Sequence[bool]
+) -> Callable[[BarPushEnv], dict[str, np.ndarray]]:
+    """Every step the same ``action`` for the agents where ``active[i]``, zero elsewhere: a floor
+    that looks at nothing."""
+    action = np.asarray(action, dtype=np.float64)
+
+    def actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+        return {agent: action if on else np.zeros_like(action)
+                for agent, on in zip(env.possible_agents, active)}
+
+    return actions
+
+
+def open_loop_push(
+    action: Sequence[float], steps: Sequence[int]
+) -> Callable[[BarPushEnv], dict[str, np.ndarray]]:
+    """Agent ``i`` plays ``action`` for the first ``steps[i]`` steps of the episode, then zero
+    (holds still): an open-loop schedule, the floor of a rest rule."""
+    action = np.asarray(action, dtype=np.float64)
+
+    def actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+        return {agent: action if env._cycle < n else np.zeros_like(action)
+                for agent, n in zip(env.possible_agents, steps)}
+
+    return actions
+
+
+def random_actions(seed: int) -> Callable[[BarPushEnv], dict[str, np.ndarray]]:
+    """Uniform random actions in each agent's action box, from a generator seeded with ``seed``."""
+    rng = np.random.default_rng(seed)
+
+    def actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+        return {agent: rng.uniform(env.action_space(agent).low, env.action_space(agent).high)
+                for agent in env.possible_agents}
+
+    return actions
+
+
 def run_episode(
     env: BarPushEnv,
     *,
@@ -255,20 +294,23 @@ def run_episode(
     before_step: Callable[[BarPushEnv], None] | None = None,
     options: dict | None = None,
 ) -> dict:
-    """One episode: returns the final ``info`` of the first agent plus ``"steps"``.
+    """One episode: returns the final ``info`` of the first agent plus ``"steps"`` and
+    ``"success_once"`` (success at some step: with ``terminate_on_success`` off, ``is_success`` is
+    the success at the episode's end and this the one at which the task ends it by default).
 
     ``actions(env)`` gives every step's actions; ``before_step(env)`` may write forces first.
     """
     env.reset(seed=seed, options=options)
-    info, steps = {}, 0
+    info, steps, once = {}, 0, False
     while env.agents:
         if before_step is not None:
             before_step(env)
         _, _, _, _, infos = env.step(actions(env))
         info = infos[env.possible_agents[0]]
+        once |= bool(info["is_success"])
         steps += 1
     env.data.xfrc_applied[:] = 0.0
-    return {**info, "steps": steps}
+    return {**info, "steps": steps, "success_once": once}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -298,9 +340,9 @@ def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.0
     """One step of a scripted Fetch pusher for agent ``index`` of a manipulator bar-push env.
 
     The arm takes the bar end nearer to its base, moves above the bar to a point behind it (on the
-    side away from that end's goal), goes down, and pushes along the bar's normal, slowing down
-    near the goal, until the end is within ``stop_distance`` (m) of the goal end's line; then it
-    holds still. Returns the action (base frame, in ``[-1, 1]``).
+    side of its base), goes down, and pushes along the bar's normal, slowing down
+    near the goal, until the end is within ``stop_distance`` (m) of the goal end's line or past
+    it; then it holds still. Returns the action (base frame, in ``[-1, 1]``).
     """
     from coopskill_envs.robots.fetch import FETCH_ACTION_SCALE, Fetch
 
@@ -312,9 +354,12 @@ def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.0
     centre = bar.mean(axis=0)
     inward = (centre - bar[end]) / np.linalg.norm(centre - bar[end])
     normal = np.array([-inward[1], inward[0]])
+    # The arm pushes from its own side, away from its base (every goal lies that way); an end
+    # past its goal line is held, never pushed back (in the v1 slab an arm cannot reach over the
+    # bar, and going round it sweeps the bar off the goal).
+    if float((centre - robot.base_pos[:2]) @ normal) < 0.0:
+        normal = -normal
     remaining = float((goal[end] - bar[end]) @ normal)
-    if remaining < 0.0:
-        normal, remaining = -normal, -remaining
     contact = bar[end] + ARM_PUSH_INSET * inward
     face_offset = env.bar.width / 2.0 + _FINGER_HALF_THICKNESS
     gripper = env.data.xpos[robot._gripper_body].copy()
@@ -331,7 +376,9 @@ def arm_pusher_action(env: BarPushEnv, index: int, *, stop_distance: float = 0.0
         step = min(_ARM_PUSH_STEP, remaining)
         advance = (step - face_offset) - float(offset @ normal)
         target = np.append(gripper[:2] + advance * normal, _ARM_PUSH_HEIGHT)
-    elif behind and aligned:
+    elif behind:
+        # Already on the far side of the bar from the goal: to the contact point at push height,
+        # a straight path that stays behind the bar (lifting in v1's slab would sweep over it).
         target = np.append(contact - normal * (face_offset + _ARM_CLEARANCE), _ARM_PUSH_HEIGHT)
     elif gripper[2] < _travel_height(robot) - 0.01:
         target = np.append(gripper[:2] - 0.02 * normal, _travel_height(robot))
@@ -549,7 +596,8 @@ def arm_macros(env: BarPushEnv, arms: Sequence[int], *, press: bool = True) -> l
     side (pivoting about an end, pulling back from the far side, pushing nearest the centre), of
     several lengths; pushes of its end face along the axis; and, with
     ``press``, presses on the bar's top dragged toward or away from the goal. Both arms: both push
-    from the near side at once, each by its own length (0: idle), 0.08 m in from its end.
+    from the near side at once, each by its own length (0: idle), 0.08 m in from its end (35), or
+    one pushes its end face along the axis by 1, 2 or 4 cm while the other holds (6).
     """
     half = env.bar.length / 2.0
     lengths = (0.01, 0.03, 0.06, 0.12, None)
@@ -578,7 +626,54 @@ def arm_macros(env: BarPushEnv, arms: Sequence[int], *, press: bool = True) -> l
         return macros
     along = half - ARM_PUSH_INSET
     options = [None, *(ArmPush(along, 1, d) for d in lengths)]
-    return [ArmMacro(pair) for pair in itertools.product(options, repeat=2) if pair != (None, None)]
+    pairs = [ArmMacro(pair) for pair in itertools.product(options, repeat=2) if pair != (None, None)]
+    # One arm pushes its end face along the axis, the other holds: the only way to move the bar
+    # along its own length, which side pushes do not control.
+    axial = [
+        ArmMacro([ArmPush(half, 1, d, axial=True) if i == arm else None for i in range(2)])
+        for arm in range(2) for d in (0.01, 0.02, 0.04)
+    ]
+    return pairs + axial
+
+
+class ScaledMacro:
+    """A macro whose every action is multiplied by ``scale``: a robot that answers its commands
+    at a fraction of their size (the hierarchy's action scale), for the planners' margin."""
+
+    def __init__(self, macro, scale: float) -> None:
+        self.macro, self.scale = macro, scale
+
+    def runner(self, env: BarPushEnv):
+        act = self.macro.runner(env)
+
+        def scaled(env: BarPushEnv) -> tuple[dict[str, np.ndarray], bool]:
+            actions, done = act(env)
+            return {agent: self.scale * np.asarray(a) for agent, a in actions.items()}, done
+
+        return scaled
+
+    def __repr__(self) -> str:
+        return f"ScaledMacro({self.macro!r}, {self.scale})"
+
+
+class HoldMacro:
+    """Every robot holds still (zero action) for ``steps`` env steps: lets a bar that must end at
+    rest (``BarPushEnv.rest``) settle on the goal, and keeps it there."""
+
+    def __init__(self, steps: int = 5) -> None:
+        self.steps = steps
+
+    def runner(self, env: BarPushEnv):
+        count = [0]
+
+        def act(env: BarPushEnv) -> tuple[dict[str, np.ndarray], bool]:
+            count[0] += 1
+            return zero_actions(env), count[0] > self.steps
+
+        return act
+
+    def __repr__(self) -> str:
+        return f"HoldMacro({self.steps})"
 
 
 @dataclass
@@ -586,7 +681,9 @@ class PlanResult:
     """One planned episode."""
 
     success: bool
-    """The task's success at some step."""
+    """The task's success at the episode's last step (with termination on, the step it ended)."""
+    success_once: bool
+    """The task's success at some step (the one at which the task ends the episode by default)."""
     info: dict
     """The first agent's final info."""
     steps: int
@@ -669,7 +766,10 @@ class PushPlanner:
         """The macro to run next from the real env's state (``None``: no candidate)."""
         env = self.env
         steps_left = env.max_cycles - env._cycle
-        macros = self.candidates(env)
+        macros = list(self.candidates(env))
+        if getattr(env, "rest", None) is not None:
+            # First: a bar at rest on the goal is then kept there at the cost of one step.
+            macros.insert(0, HoldMacro())
         state = (mujoco.MjData(env.model), env._cycle, env._impulse.copy())
         mujoco.mj_copyData(state[0], env.model, env.data)
         first = []
@@ -703,7 +803,7 @@ class PushPlanner:
         env.reset(seed=seed)
         self.scratch.reset(options={"bar": env.bar_pose(), "goal": env.goal_pose})
         self.simulated_steps = 0
-        info, steps, executed = {}, 0, []
+        info, steps, executed, once = {}, 0, [], False
         while env.agents:
             macro = self.choose()
             if macro is None:
@@ -717,6 +817,7 @@ class PushPlanner:
                     break
                 *_, infos = env.step(actions)
                 info = infos[env.possible_agents[0]]
+                once |= bool(info["is_success"])
                 steps += 1
                 moved += 1
             if not moved:  # the chosen macro does nothing from here: hold still to the end
@@ -725,7 +826,7 @@ class PushPlanner:
                     info = infos[env.possible_agents[0]]
                     steps += 1
         return PlanResult(
-            success=bool(info.get("is_success", False)), info=info, steps=steps,
+            success=bool(info.get("is_success", False)), success_once=once, info=info, steps=steps,
             simulated_steps=self.simulated_steps, macros=executed,
         )
 

@@ -1,21 +1,21 @@
-"""Public, versioned entry point of the two-manipulator bar-push task; the env card is in
-:mod:`coopskill_envs.tasks.two_manipulator_bar_push`."""
+"""Retired: v1 of the two-manipulator bar push, won by policies that look at nothing (its goals lay
+straight ahead and success counted a bar passing through the goal: both grippers held at one
+constant forward action succeeded in 0.65 of the evaluation episodes, issue 24). Use
+:mod:`coopskill_envs.two_manipulator_bar_push_v2`; the version history is in its env card. As
+PettingZoo's retired versions do, every entry point raises an error naming the successor;
+``TwoManipulatorBarPushV1Env`` in :mod:`coopskill_envs.tasks.two_manipulator_bar_push` keeps v1's
+dynamics for its pinned digest and its measurements in docs/results.md."""
 
-from pettingzoo.utils import parallel_to_aec
-
-from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushEnv
+from coopskill_envs.core.errors import RetiredEnvError
 
 __all__ = ["env", "parallel_env", "raw_env"]
 
-
-def parallel_env(**kwargs) -> TwoManipulatorBarPushEnv:
-    """The task as a PettingZoo `ParallelEnv`."""
-    return TwoManipulatorBarPushEnv(**kwargs)
+SUCCESSOR = "two_manipulator_bar_push_v2"
 
 
-def env(**kwargs):
-    """The task as a PettingZoo `AECEnv` (PettingZoo's parallel-to-AEC conversion)."""
-    return parallel_to_aec(parallel_env(**kwargs))
+def parallel_env(**kwargs):
+    """Raises :class:`~coopskill_envs.core.errors.RetiredEnvError`: use the successor."""
+    raise RetiredEnvError("two_manipulator_bar_push_v1", SUCCESSOR)
 
 
-raw_env = parallel_env
+env = raw_env = parallel_env

@@ -1,7 +1,7 @@
 """The bar-push planner of `coopskill_envs.scripted` (the figures of `benchmarks/bar_planner.py`):
-two arms solve two_manipulator_bar_push_v1 through their own actuators, a lone arm does not,
+two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone arm does not,
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
-and the same presses fail on v1. Two ants push two_ant_bar_push_v1's sled to its goal with their
+and the same presses fail on the retired v1. Two ants push two_ant_bar_push_v1's sled to its goal with their
 own gaits, a lone ant does not, pushing at the centre or walking between the ends."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from baselines.evaluation import eval_seeds
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.scripted import (
     ANT_LONE_SLED_GAIT,
     MACRO_STEP_LIMIT,
@@ -22,7 +22,10 @@ from coopskill_envs.scripted import (
     mirror_ant_action,
     turn_ant_action,
 )
-from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
+from coopskill_envs.tasks.two_manipulator_bar_push import (
+    TwoManipulatorBarPushV0Env,
+    TwoManipulatorBarPushV1Env,
+)
 
 SEEDS = eval_seeds(2)
 #: Evaluation seeds on which the two ants' planner finishes fast (under 200 steps).
@@ -31,7 +34,7 @@ ANT_SEEDS = [eval_seeds(5)[1], eval_seeds(5)[4]]
 
 @pytest.fixture(scope="module")
 def arm_env():
-    return two_manipulator_bar_push_v1.parallel_env()
+    return two_manipulator_bar_push_v2.parallel_env()
 
 
 def run_macros(env, seed: int, pushes: list[ArmPush]) -> dict:
@@ -74,9 +77,9 @@ def test_a_lone_arm_walking_the_bar_fails(arm_env):
     assert info["bar_distance"] > 0.05
 
 
-def test_pressing_on_the_top_solved_v0_with_one_arm_and_fails_on_v1(arm_env):
+def test_pressing_on_the_top_solved_v0_with_one_arm_and_fails_on_v1():
     """v0's hole: one arm pressed on its end of the bar and dragged it there; v1's arms work
-    under the bar's top."""
+    under the bar's top (as v2's)."""
     v0 = TwoManipulatorBarPushV0Env()
     planner = PushPlanner(v0, lambda e: arm_macros(e, [0]))
     result = planner.run_episode(seed=SEEDS[1])
@@ -84,7 +87,7 @@ def test_pressing_on_the_top_solved_v0_with_one_arm_and_fails_on_v1(arm_env):
     assert any(m.pushes[0].press is not None for m in result.macros)
     np.testing.assert_array_equal(result.info["contact_impulse_shares"], [1.0, 0.0])
     presses = [m.pushes[0] for m in result.macros]
-    assert not run_macros(arm_env, SEEDS[1], presses)["is_success"]
+    assert not run_macros(TwoManipulatorBarPushV1Env(), SEEDS[1], presses)["is_success"]
 
 
 def test_the_retired_v0_names_its_successor():
@@ -96,6 +99,18 @@ def test_the_retired_v0_names_its_successor():
             make()
     with pytest.raises(ImportError, match="use two_manipulator_bar_push_v1"):
         load_env_module("two_manipulator_bar_push_v0")
+
+
+def test_the_retired_v1_names_v2():
+    from coopskill_envs import load_env_module, two_manipulator_bar_push_v1
+    from coopskill_envs.core.errors import RetiredEnvError
+
+    for make in (two_manipulator_bar_push_v1.parallel_env, two_manipulator_bar_push_v1.env,
+                 two_manipulator_bar_push_v1.raw_env):
+        with pytest.raises(RetiredEnvError, match="use two_manipulator_bar_push_v2"):
+            make()
+    with pytest.raises(ImportError, match="use two_manipulator_bar_push_v2"):
+        load_env_module("two_manipulator_bar_push_v1")
 
 
 @pytest.fixture(scope="module")

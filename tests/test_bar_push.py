@@ -9,7 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from baselines.evaluation import eval_seeds
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_ACTION_SCALE,
@@ -24,6 +25,8 @@ from coopskill_envs.scripted import (
     ANT_PUSH_GAIT,
     ant_gait,
     arm_pushers,
+    constant_actions,
+    open_loop_push,
     push_bar_ends,
     ram_bar,
     run_episode,
@@ -53,7 +56,7 @@ def ant_v0_env():
 
 @pytest.fixture(scope="module")
 def arm_env():
-    env = two_manipulator_bar_push_v1.parallel_env()
+    env = two_manipulator_bar_push_v2.parallel_env()
     yield env
     env.close()
 
@@ -147,8 +150,54 @@ def test_two_scripted_arms_succeed_and_one_alone_does_not(arm_env):
     assert 0.3 < np.mean(shares) < 0.7
 
 
+# --- two arms, v2: success must be earned ------------------------------------------------------
+#: Floors of the card's table that look at nothing (a few of `benchmarks/bar_floors.py`'s): one
+#: constant action for both arms and for each alone, and the issue's open-loop schedules.
+ARM_FLOORS = {
+    "both at 0.2": constant_actions((0.2, 0.0, 0.0), (True, True)),
+    "arm_0 alone at 0.2": constant_actions((0.2, 0.0, 0.0), (True, False)),
+    "arm_1 alone at 1.0": constant_actions((1.0, 0.0, 0.0), (False, True)),
+    "both at 0.2 for 40 steps": open_loop_push((0.2, 0.0, 0.0), (40, 40)),
+    "both at 0.5 for 15 steps": open_loop_push((0.5, 0.0, 0.0), (15, 15)),
+}
+
+
+@pytest.mark.parametrize("name", sorted(ARM_FLOORS))
+def test_arm_floors_fail_on_the_evaluation_seeds(name):
+    """Each succeeds in at most 1 of the 20 evaluation episodes, once or at the end (termination
+    off): a push that is the same for both ends cannot turn the bar as every v2 goal asks."""
+    env = two_manipulator_bar_push_v2.parallel_env(terminate_on_success=False)
+    runs = [run_episode(env, seed=s, actions=ARM_FLOORS[name]) for s in eval_seeds(20)]
+    assert sum(r["success_once"] for r in runs) <= 1, name
+    assert sum(r["is_success"] for r in runs) <= 1, name
+    env.close()
+
+
+def test_the_rest_rule_is_in_compute_reward():
+    """On the goal pose and moving: reward 0; on it at rest: 1; the env's reward is compute_reward's."""
+    env = two_manipulator_bar_push_v2.parallel_env(terminate_on_success=False)
+    env.reset(seed=0)
+    zero = {a: np.zeros(3) for a in env.agents}
+    for speed, expected in ((0.3, 0.0), (0.0, 1.0)):
+        env._set_bar_pose(env.goal_pose)
+        env.data.qvel[env._bar_qvel][0] = speed  # m/s along x: the bar slides on through the goal
+        _, rewards, _, _, infos = env.step(zero)
+        info = infos["arm_0"]
+        assert info["bar_distance"] < env.position_tolerance  # the pose holds either way
+        assert rewards["arm_0"] == expected == float(info["is_success"])
+        assert env.compute_reward(env.achieved_goal(), env.desired_goal(), info) == expected
+    moving = env.achieved_goal()
+    moving[4] = 2.0 * env.rest.max_speed
+    turning = env.achieved_goal()
+    turning[6] = -2.0 * env.rest.max_yaw_rate
+    batch = np.stack((env.achieved_goal(), moving, turning))
+    assert env.compute_reward(batch, env.desired_goal(), None).tolist() == [1.0, 0.0, 0.0]
+    np.testing.assert_array_equal(env.desired_goal()[4:], 0.0)
+    env.close()
+
+
 # --- goal view: headings modulo pi --------------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v1.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v2.parallel_env])
 def test_heading_is_defined_modulo_pi(make):
     env = make()
     env.reset(seed=0)
@@ -156,7 +205,7 @@ def test_heading_is_defined_modulo_pi(make):
     # A goal on the start itself is refused (the episode would start solved), so the goal turned
     # by pi lies ahead of the bar; the heading is what is under test.
     ahead = h + env.push_direction
-    distance = env.goal_distance[0]
+    distance = env.goal_distance[0] if env.goals is None else env.goals.end_advance[1]
     goal = (x + distance * math.cos(ahead), y + distance * math.sin(ahead), h + math.pi)
     _, infos = env.reset(seed=0, options={"goal": goal})
     assert infos[env.possible_agents[0]]["heading_error"] == pytest.approx(0.0, abs=1e-6)
@@ -198,7 +247,7 @@ def test_compute_reward_is_vectorised_and_uses_both_tolerances(ant_env):
 
 
 # --- observations, options and arguments ------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v1.parallel_env])
+@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v2.parallel_env])
 def test_task_observation_layout(make):
     env = make()
     observations, _ = env.reset(seed=4)
@@ -217,7 +266,7 @@ def test_task_observation_layout(make):
         assert np.allclose(task[2:4], heading_features(h))
         assert np.allclose(task[4:8], (ends - own).ravel())
         assert np.allclose(task[8:10], [goal_x - own[0], goal_y - own[1]])
-        assert np.allclose(task[10:12], env.desired_goal()[2:])
+        assert np.allclose(task[10:12], env.desired_goal()[2:4])
         assert np.allclose(task[12:14], env.data.qvel[env._bar_qvel][:2])
         assert np.allclose(task[15:17], mate - own)
     env.close()
@@ -236,23 +285,37 @@ def test_fixed_layout_options(ant_env):
     ("goal_distance", (2.0, 1.0)), ("goal_heading_range", -0.1), ("position_tolerance", 0.0),
     ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
 ])
-@pytest.mark.parametrize("module", [two_ant_bar_push_v1, two_manipulator_bar_push_v1])
+@pytest.mark.parametrize("module", [two_ant_bar_push_v1])
 def test_bad_task_arguments_raise(module, argument, value):
     with pytest.raises(ValueError, match=argument):
         module.parallel_env(**{argument: value})
+
+
+@pytest.mark.parametrize(("argument", "value"), [
+    ("bar_length", 0.0), ("bar_mass", -1.0), ("bar_friction", float("nan")),
+    ("goal_heading_change", (0.3, 0.1)), ("goal_heading_change", (0.1, 2.0)),
+    ("goal_end_advance", (-0.1, 0.3)), ("goal_end_advance", (0.08, 0.2)),
+    ("position_tolerance", 0.0), ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
+    ("rest_speed", 0.0), ("rest_yaw_rate", float("inf")),
+])
+def test_bad_arm_task_arguments_raise(argument, value):
+    """v2's arguments, each refused with its name (goal_end_advance (0.08, 0.2): too narrow for
+    the largest heading change, 0.3 rad on the 0.8 m bar)."""
+    with pytest.raises(ValueError, match=argument):
+        two_manipulator_bar_push_v2.parallel_env(**{argument: value})
 
 
 def test_bad_layout_arguments_raise():
     with pytest.raises(ValueError, match="ant_start_offsets"):
         two_ant_bar_push_v1.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
     with pytest.raises(ValueError, match="arm_spacing"):
-        two_manipulator_bar_push_v1.parallel_env(arm_spacing=0.3)
+        two_manipulator_bar_push_v2.parallel_env(arm_spacing=0.3)
     with pytest.raises(ValueError, match="arm_workspace"):
-        two_manipulator_bar_push_v1.parallel_env(arm_workspace=((0.45, -0.2, 0.5), (0.85, 0.2, 0.48)))
+        two_manipulator_bar_push_v2.parallel_env(arm_workspace=((0.45, -0.2, 0.5), (0.85, 0.2, 0.48)))
     with pytest.raises(ValueError, match="arm_home"):
-        two_manipulator_bar_push_v1.parallel_env(arm_home=(0.3, 0.0, 0.47))
+        two_manipulator_bar_push_v2.parallel_env(arm_home=(0.3, 0.0, 0.47))
     with pytest.raises(ValueError, match="bar_start_x"):
-        two_manipulator_bar_push_v1.parallel_env(bar_start_x=float("nan"))
+        two_manipulator_bar_push_v2.parallel_env(bar_start_x=float("nan"))
 
 
 # --- contact impulse --------------------------------------------------------------------------

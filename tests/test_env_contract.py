@@ -27,6 +27,7 @@ from pettingzoo.test import (
 
 import coopskill_envs
 from coopskill_envs.core import ActionError, UnknownAgentError
+from coopskill_envs.tasks.bar import at_rest
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")
 
@@ -218,10 +219,14 @@ def test_compute_reward_matches_env_reward(env_module):
             rewards.append(reward[agent])
     batched = env.compute_reward(np.stack(achieved), np.stack(desired), None)
     np.testing.assert_array_equal(batched, np.asarray(rewards))
-    # a goal that is the achieved state itself is reached, batched too
-    np.testing.assert_array_equal(
-        env.compute_reward(np.stack(achieved), np.stack(achieved), None), np.ones(len(achieved))
-    )
+    # a goal that is the achieved state itself is reached, batched too (under a bar task's rest
+    # rule, where the bar is at rest: a moving bar on its goal pose has not succeeded)
+    achieved = np.stack(achieved)
+    expected = np.ones(len(achieved))
+    if getattr(env, "rest", None) is not None:
+        expected = at_rest(achieved[:, 4], achieved[:, 5], achieved[:, 6], rule=env.rest).astype(float)
+        assert 0 < expected.sum() < len(expected)  # both cases occur
+    np.testing.assert_array_equal(env.compute_reward(achieved, achieved, None), expected)
     env.close()
 
 

@@ -19,7 +19,7 @@ _BAR = {"_bar_features", "_evaluate_success", "_observations", "_task_info", "_t
 EXPECTED = {
     "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_observations", "_task_info"},
     "two_ant_bar_push_v1": _BAR,
-    "two_manipulator_bar_push_v1": _BAR,
+    "two_manipulator_bar_push_v2": _BAR,
 }
 
 
@@ -61,7 +61,7 @@ def test_task_fast_paths_match_their_definitions(name):
 
 
 def test_fetch_proprioception_and_action_writer_are_checked():
-    env = coopskill_envs.load_env_module("two_manipulator_bar_push_v1").parallel_env()
+    env = coopskill_envs.load_env_module("two_manipulator_bar_push_v2").parallel_env()
     assert {path.name for path in fast_paths(type(env.robots[0]))} == {
         "_written_mocap_target", "proprioception"
     }

@@ -251,10 +251,10 @@ def test_object_aware_primitive_gets_the_bars_features():
     """A primitive that declares the object observation gets proprioception + the bar's 6
     features (task_object_features, the skill env's definition); a plain one, 6 numbers."""
     seen, expected = _first_observations_seen(
-        "two_manipulator_bar_push_v1", _RecordingObjectPrimitive(robot="arm", obs_size=12, action_size=3))
+        "two_manipulator_bar_push_v2", _RecordingObjectPrimitive(robot="arm", obs_size=12, action_size=3))
     np.testing.assert_array_equal(seen, expected)
     with pytest.raises(PrimitiveMismatchError, match="size 12.*with the object's 6 features"):
-        make("two_manipulator_bar_push_v1",
+        make("two_manipulator_bar_push_v2",
              primitives=_RecordingObjectPrimitive(robot="arm", obs_size=12 - 1, action_size=3))
     with pytest.raises(PrimitiveMismatchError, match="observes an object, and task .* has none"):
         make(primitives=_RecordingObjectPrimitive(robot="ant", obs_size=33))  # reach: no object
@@ -272,7 +272,7 @@ def test_object_aware_ant_primitive_gets_the_sleds_features():
 
 
 def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():
-    env = SkillHierarchyEnv("two_manipulator_bar_push_v1", primitives="arm_object", skill_interval=2)
+    env = SkillHierarchyEnv("two_manipulator_bar_push_v2", primitives="arm_object", skill_interval=2)
     assert all(policy.observes_object for policy in env.policies.values())
     env.reset(seed=0)
     _, reward, _, _, info = env.step(env.action_space.sample())

@@ -155,10 +155,10 @@ def test_arm_start_heights_and_a_push_moves_the_box():
 def test_arm_observation_is_the_task_proprioception():
     """The lone arm in the joint state of each arm of two_manipulator_bar_push reads the same
     6 numbers as the first 6 entries of that arm's per-agent task observation."""
-    from coopskill_envs import two_manipulator_bar_push_v1
+    from coopskill_envs import two_manipulator_bar_push_v2
     from coopskill_envs.robots.fetch import ArmSkillEnv
 
-    task = two_manipulator_bar_push_v1.parallel_env()
+    task = two_manipulator_bar_push_v2.parallel_env()
     skill = ArmSkillEnv()
     task_obs, _ = task.reset(seed=3)
     skill.reset(seed=0)
@@ -294,10 +294,10 @@ def test_nearest_point_on_a_turned_box():
 def test_bar_object_features_match_the_definition():
     """two_manipulator_bar_push gives each arm the bar's nearest point and velocity as the skill
     env defines them, checked on a constructed bar pose and velocity by hand."""
-    from coopskill_envs import two_manipulator_bar_push_v1
+    from coopskill_envs import two_manipulator_bar_push_v2
     from coopskill_envs.robots.object_features import task_object_features
 
-    task = two_manipulator_bar_push_v1.parallel_env()
+    task = two_manipulator_bar_push_v2.parallel_env()
     task.reset(seed=0, options={"bar": (0.6, 0.05, np.pi / 2)})  # long axis along world y
     bar = task.data.qpos[task._bar_qpos][:3].copy()
     v, w = np.array([0.2, -0.1, 0.0]), 0.5

@@ -21,16 +21,16 @@ def test_every_recipe_names_a_task_and_config_fields():
 
 
 def test_flags_override_the_tasks_recipe(monkeypatch):
-    monkeypatch.setitem(hier_her.TASK_DEFAULTS, "two_manipulator_bar_push_v1",
+    monkeypatch.setitem(hier_her.TASK_DEFAULTS, "two_manipulator_bar_push_v2",
                         {"algo": "tqc", "env_steps": 40_000, "tau": 0.05})
-    config = hier_her.parse_config(["--task", "two_manipulator_bar_push_v1", "--env-steps", "20000"])
+    config = hier_her.parse_config(["--task", "two_manipulator_bar_push_v2", "--env-steps", "20000"])
     assert (config.algo, config.env_steps, config.tau) == ("tqc", 20_000, 0.05)
-    config = hier_her.parse_config(["--task=two_manipulator_bar_push_v1", "--algo", "sac"])
+    config = hier_her.parse_config(["--task=two_manipulator_bar_push_v2", "--algo", "sac"])
     assert (config.algo, config.env_steps) == ("sac", 40_000)
     # Other tasks keep the class defaults.
     reach = hier_her.parse_config([])
     assert (reach.task, reach.algo, reach.env_steps) == ("two_ant_reach_v0", "sac", 150_000)
-    assert hier_her.HierHerConfig.for_task("two_manipulator_bar_push_v1", seed=3).algo == "tqc"
+    assert hier_her.HierHerConfig.for_task("two_manipulator_bar_push_v2", seed=3).algo == "tqc"
 
 
 def test_reach_trains_on_the_class_defaults():

@@ -189,12 +189,12 @@ def test_compare_skips_the_diayn_hierarchy_where_no_diayn_primitive_is_shipped(t
     from baselines.hier_her_diayn import diayn_primitive
 
     assert diayn_primitive("two_ant_reach_v0").name == "ant_diayn.pt"
-    assert diayn_primitive("two_manipulator_bar_push_v1") is None
+    assert diayn_primitive("two_manipulator_bar_push_v2") is None
     config = compare.CompareConfig(
-        tasks=("two_manipulator_bar_push_v1",), methods=("hier_her_diayn", "random_skills"), seeds=(0,),
+        tasks=("two_manipulator_bar_push_v2",), methods=("hier_her_diayn", "random_skills"), seeds=(0,),
         eval_episodes=1, out=tmp_path, table=tmp_path / "results.md", plot=tmp_path / "results.png",
     )
-    assert set(compare.run(config)) == {("two_manipulator_bar_push_v1", "random_skills")}
+    assert set(compare.run(config)) == {("two_manipulator_bar_push_v2", "random_skills")}
 
 
 @pytest.mark.parametrize("bf16", ["on", "off"])

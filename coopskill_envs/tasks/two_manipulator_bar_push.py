@@ -187,7 +187,7 @@ from coopskill_envs.robots.fetch import (
     Fetch,
     fetch_table_layout,
 )
-from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, RectangleRegion
+from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, RectangleRegion, RestRule, TurnGoals
 
 #: Cross-section of the bar, metres (``FetchPush``'s block is 0.05 m).
 BAR_WIDTH = 0.05
@@ -203,41 +203,27 @@ BAR_START_X = 0.56
 ARM_WORKSPACE = ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48))
 #: Gripper-link target at reset, base frame, metres: in the slab, behind the bar (v0: `FETCH_HOME`).
 ARM_HOME = (0.45, 0.0, 0.47)
+#: v2's goals: heading changes of 0.1-0.3 rad either way, each end advancing 0.08-0.32 m.
+GOAL_HEADING_CHANGE = (0.1, 0.3)
+GOAL_END_ADVANCE = (0.08, 0.32)
+#: v2's nominal start of the bar's centre along x, metres: 3 cm nearer the arms than v1's, so
+#: that an arm's reach (gripper link x <= 0.85 m) covers an end's largest advance.
+V2_BAR_START_X = 0.53
+#: v2's rest rule: the bar's centre under 1 cm/s and its yaw rate under 0.05 rad/s.
+REST_SPEED = 0.01
+REST_YAW_RATE = 0.05
 #: The v0 defaults that v1 changed (`TwoManipulatorBarPushV0Env` keeps them).
 V0_DEFAULTS = {"arm_workspace": FETCH_WORKSPACE, "arm_home": FETCH_HOME, "bar_start_x": 0.52}
 
 
-class TwoManipulatorBarPushEnv(
-    BarPushEnv, name="two_manipulator_bar_push_v1", render_fps=25
-):
-    """Two Fetch arms push a long bar on a table to a goal pose; see the module docstring."""
+class _FetchBarPush(BarPushEnv):
+    """The arena, the arms and the bar of every version; the versions differ in their goal and
+    success rules (their public classes below)."""
 
     def __init__(
-        self,
-        *,
-        max_cycles: int = 100,
-        bar_length: float = 0.8,
-        bar_mass: float = 1.0,
-        bar_friction: float = 0.5,
-        goal_distance: tuple[float, float] = (0.15, 0.25),
-        goal_heading_range: float = 0.08,
-        position_tolerance: float = 0.04,
-        heading_tolerance: float = 0.08,
-        bar_start_noise: tuple[float, float] = (0.02, 0.05),
-        arm_spacing: float = 0.8,
-        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
-        arm_home: tuple[float, float, float] = ARM_HOME,
-        bar_start_x: float = BAR_START_X,
-        terminate_on_success: bool = True,
-        frame_skip: int = FETCH_FRAME_SKIP,
-        render_mode: str | None = None,
-        render_preset: str = "default",
-        width: int = 480,
-        height: int = 480,
+        self, *, bar_length: float, bar_mass: float, bar_friction: float, arm_spacing: float,
+        arm_workspace, arm_home, bar_start_x: float, ezpickle_kwargs: dict, **task_kwargs,
     ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
         bar = BarConfig(
             length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
             friction=bar_friction,
@@ -265,13 +251,8 @@ class TwoManipulatorBarPushEnv(
             robots=robots,
             robot_root_bodies=[f"arm_{i}/robot0:base_link" for i in range(2)],
             bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(float(bar_start_x), 0.0, math.pi / 2),
-            bar_start_noise=bar_start_noise, push_direction=-math.pi / 2,
-            goal_distance=goal_distance, goal_heading_range=goal_heading_range,
-            position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
-            terminate_on_success=terminate_on_success,
-            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", render_preset=render_preset,
-            ezpickle_kwargs=kwargs,
+            push_direction=-math.pi / 2, camera_name="overview", ezpickle_kwargs=ezpickle_kwargs,
+            **task_kwargs,
         )
 
     @property
@@ -294,7 +275,105 @@ class TwoManipulatorBarPushEnv(
         return infos
 
 
-class TwoManipulatorBarPushV0Env(TwoManipulatorBarPushEnv, name="two_manipulator_bar_push_v0"):
+def _arguments(local_variables: dict) -> dict:
+    """A public ``__init__``'s arguments, for EzPickle (and the planners' scratch copies)."""
+    return {k: v for k, v in local_variables.items() if k not in ("self", "__class__")}
+
+
+class TwoManipulatorBarPushEnv(_FetchBarPush, name="two_manipulator_bar_push_v2", render_fps=25):
+    """Two Fetch arms push a long bar on a table to a goal pose and leave it at rest there; see the
+    module docstring (v2)."""
+
+    def __init__(
+        self,
+        *,
+        max_cycles: int = 100,
+        bar_length: float = 0.8,
+        bar_mass: float = 1.0,
+        bar_friction: float = 0.5,
+        goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE,
+        goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE,
+        position_tolerance: float = 0.04,
+        heading_tolerance: float = 0.04,
+        rest_speed: float = REST_SPEED,
+        rest_yaw_rate: float = REST_YAW_RATE,
+        bar_start_noise: tuple[float, float] = (0.02, 0.05),
+        arm_spacing: float = 0.8,
+        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
+        arm_home: tuple[float, float, float] = ARM_HOME,
+        bar_start_x: float = V2_BAR_START_X,
+        terminate_on_success: bool = True,
+        frame_skip: int = FETCH_FRAME_SKIP,
+        render_mode: str | None = None,
+        render_preset: str = "default",
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        kwargs = _arguments(locals())
+        try:
+            goals = TurnGoals(heading_change=goal_heading_change, end_advance=goal_end_advance)
+            goals.check_fits(bar_length)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"goal_heading_change / goal_end_advance: {error}") from None
+        try:
+            rest = RestRule(max_speed=rest_speed, max_yaw_rate=rest_yaw_rate)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"rest_speed / rest_yaw_rate: {error}") from None
+        super().__init__(
+            bar_length=bar_length, bar_mass=bar_mass, bar_friction=bar_friction,
+            arm_spacing=arm_spacing, arm_workspace=arm_workspace, arm_home=arm_home,
+            bar_start_x=bar_start_x, ezpickle_kwargs=kwargs,
+            goal_distance=None, goal_heading_range=None, goals=goals, rest=rest,
+            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
+            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
+            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
+            width=width, height=height, render_preset=render_preset,
+        )
+
+
+class TwoManipulatorBarPushV1Env(_FetchBarPush, name="two_manipulator_bar_push_v1", render_fps=25):
+    """The retired v1 of the task: goals straight ahead (``goal_distance``, ``goal_heading_range``)
+    and success at the first step on the goal pose, moving or not. Its public module raises; this
+    class keeps its dynamics reproducible (its pinned rollout digest, its measurements in
+    docs/results.md)."""
+
+    def __init__(
+        self,
+        *,
+        max_cycles: int = 100,
+        bar_length: float = 0.8,
+        bar_mass: float = 1.0,
+        bar_friction: float = 0.5,
+        goal_distance: tuple[float, float] = (0.15, 0.25),
+        goal_heading_range: float = 0.08,
+        position_tolerance: float = 0.04,
+        heading_tolerance: float = 0.08,
+        bar_start_noise: tuple[float, float] = (0.02, 0.05),
+        arm_spacing: float = 0.8,
+        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
+        arm_home: tuple[float, float, float] = ARM_HOME,
+        bar_start_x: float = BAR_START_X,
+        terminate_on_success: bool = True,
+        frame_skip: int = FETCH_FRAME_SKIP,
+        render_mode: str | None = None,
+        render_preset: str = "default",
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        kwargs = _arguments(locals())
+        super().__init__(
+            bar_length=bar_length, bar_mass=bar_mass, bar_friction=bar_friction,
+            arm_spacing=arm_spacing, arm_workspace=arm_workspace, arm_home=arm_home,
+            bar_start_x=bar_start_x, ezpickle_kwargs=kwargs,
+            goal_distance=goal_distance, goal_heading_range=goal_heading_range,
+            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
+            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
+            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
+            width=width, height=height, render_preset=render_preset,
+        )
+
+
+class TwoManipulatorBarPushV0Env(TwoManipulatorBarPushV1Env, name="two_manipulator_bar_push_v0"):
     """The retired v0 of the task (:data:`V0_DEFAULTS`): its public module raises, this class keeps
     its dynamics reproducible (its pinned rollout digest, its measurements in docs/results.md)."""
 

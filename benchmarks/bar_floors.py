@@ -1,0 +1,189 @@
+"""Floors of a bar push: what policies that look at nothing score, on the evaluation seeds.
+
+A benchmark must tell a good policy from one that knows nothing. Each floor runs on
+``baselines.evaluation.eval_seeds(episodes)`` with the task's termination off, so that one episode
+gives both figures: **success once** (at some step: where the task ends the episode by default)
+and **success at the end** (at the last step). "moved" is the fraction of episodes whose bar ends
+>= 0.1 m or >= 0.1 rad (modulo pi) from its start: whether the floor moves the bar at all.
+
+Floors (the arm task's actions: the gripper's step in its base frame, x forward):
+
+* zero actions; uniform random actions (seeded with the episode's seed);
+* a grid of constant actions, the same every step: forward x in {0.05, 0.1, 0.2, 0.3, 0.5, 1.0}
+  times sideways y in {-0.5, 0, 0.5} (z 0: the v1/v2 slab leaves the height nearly fixed), for
+  both arms at once, for ``arm_0`` alone and for ``arm_1`` alone (54 policies);
+* open-loop schedules: both arms push forward at speed v in {0.1, 0.2, 0.3, 0.5, 1.0} for
+  T in {5, 10, 15, 20, 30, 40} steps, then hold still (30 policies);
+* with ``--uneven``, schedules of one push per arm of its own length (v = 0.3, each arm's T in
+  {0, 5, 10, ..., 30}: 48 policies): the best a fixed push of each end can do;
+* ``random_skills``: the shipped skills chosen at random every skill interval (the hierarchy's
+  action scale, :func:`baselines.random_skills.random_skill_policy`, skill seed 0).
+
+For a grid the table gives the best policy of the grid and how many of its policies exceed 0.05.
+
+    python benchmarks/bar_floors.py [--task two_manipulator_bar_push_v2] [--episodes 20]
+        [--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"] [--uneven] [--no-skills]
+
+Prints one row per floor (a table of the env card) and the machine line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from bar_planner import make_task, task_kwargs  # the sibling script: one task maker for both
+
+from baselines.evaluation import eval_seeds
+from coopskill_envs.scripted import (
+    constant_actions,
+    open_loop_push,
+    random_actions,
+    run_episode,
+    zero_actions,
+)
+from primitives.precision import machine_line
+
+#: Travel of the bar from its start beyond which an episode counts as "moved": metres, radians.
+MOVED_DISTANCE = 0.1
+MOVED_TURN = 0.1
+#: The constant-action grid: forward and sideways components (base frame, action units).
+GRID_FORWARD = (0.05, 0.1, 0.2, 0.3, 0.5, 1.0)
+GRID_SIDEWAYS = (-0.5, 0.0, 0.5)
+#: The open-loop schedules: speeds (action units) and push lengths (env steps).
+SCHEDULE_SPEEDS = (0.1, 0.2, 0.3, 0.5, 1.0)
+SCHEDULE_STEPS = (5, 10, 15, 20, 30, 40)
+#: The uneven schedules: one speed, each arm's own push length (env steps).
+UNEVEN_SPEED = 0.3
+UNEVEN_STEPS = (0, 5, 10, 15, 20, 25, 30)
+
+
+@dataclass(frozen=True)
+class FloorResult:
+    """One policy's figures over the evaluation episodes."""
+
+    name: str
+    success_once: float
+    """fraction of episodes with success at some step"""
+    success_at_end: float
+    """fraction of episodes with success at the last step (termination off)"""
+    moved: float
+    """fraction of episodes whose bar ends MOVED_DISTANCE or MOVED_TURN from its start"""
+
+
+def bar_moved(start: np.ndarray, end: np.ndarray) -> bool:
+    """Whether the bar's pose ``end`` is far from ``start`` (``(x, y, heading)``, heading mod pi)."""
+    turn = abs((float(end[2] - start[2]) + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
+    return bool(np.hypot(*(end[:2] - start[:2])) >= MOVED_DISTANCE or turn >= MOVED_TURN)
+
+
+def run_floor(env, name: str, policy: Callable[[int], Callable], seeds: Sequence[int]) -> FloorResult:
+    """``policy(seed)`` gives one episode's ``actions(env)``; the task must run with termination off."""
+    once, end, moved = [], [], []
+    for seed in seeds:
+        start = {}
+        actions = policy(seed)
+
+        def act(env, actions=actions, start=start):
+            start.setdefault("pose", env.bar_pose())  # the first call comes right after reset
+            return actions(env)
+
+        info = run_episode(env, seed=seed, actions=act)
+        once.append(info["success_once"])
+        end.append(info["is_success"])
+        moved.append(bar_moved(start["pose"], env.bar_pose()))
+    return FloorResult(name, float(np.mean(once)), float(np.mean(end)), float(np.mean(moved)))
+
+
+def constant_grid() -> list[tuple[str, Callable[[int], Callable]]]:
+    modes = {"both arms": (True, True), "arm_0 alone": (True, False), "arm_1 alone": (False, True)}
+    return [
+        (f"{mode}, ({x}, {y}, 0)", lambda _seed, a=(x, y, 0.0), m=active: constant_actions(a, m))
+        for mode, active in modes.items() for x in GRID_FORWARD for y in GRID_SIDEWAYS
+    ]
+
+
+def schedules() -> list[tuple[str, Callable[[int], Callable]]]:
+    return [
+        (f"both push {v} for {t} steps", lambda _seed, v=v, t=t: open_loop_push((v, 0.0, 0.0), (t, t)))
+        for v in SCHEDULE_SPEEDS for t in SCHEDULE_STEPS
+    ]
+
+
+def uneven_schedules() -> list[tuple[str, Callable[[int], Callable]]]:
+    return [
+        (f"arm_0 pushes {UNEVEN_SPEED} for {t0} steps, arm_1 for {t1}",
+         lambda _seed, t=(t0, t1): open_loop_push((UNEVEN_SPEED, 0.0, 0.0), t))
+        for t0, t1 in itertools.product(UNEVEN_STEPS, repeat=2) if t0 != t1
+    ]
+
+
+def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int]) -> FloorResult:
+    """The shipped skills at random (``baselines.random_skills``), the hierarchy's defaults."""
+    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.random_skills import random_skill_policy
+
+    env = SkillHierarchyEnv(task, task_kwargs={**kwargs, "terminate_on_success": False})
+    policy = random_skill_policy(env.skill_dims, 0)
+    once, end, moved = [], [], []
+    for seed in seeds:
+        observation, _ = env.reset(seed=seed)
+        start, done, ever, info = env.task.bar_pose(), False, False, {}
+        while not done:
+            observation, _, terminated, truncated, info = env.step(policy(observation))
+            ever |= bool(info.get("success_during_interval", info["is_success"]))
+            done = terminated or truncated
+        once.append(ever)
+        end.append(bool(info["is_success"]))
+        moved.append(bar_moved(start, env.task.bar_pose()))
+    env.close()
+    return FloorResult("random_skills (shipped skills, skill seed 0)", float(np.mean(once)),
+                       float(np.mean(end)), float(np.mean(moved)))
+
+
+def grid_row(label: str, results: list[FloorResult], limit: float = 0.05) -> str:
+    best = max(results, key=lambda r: (r.success_once, r.success_at_end))
+    over = sum(max(r.success_once, r.success_at_end) > limit for r in results)
+    return (f"| {label} ({len(results)} policies) | {best.success_once:.2f} | {best.success_at_end:.2f} | "
+            f"{np.mean([r.moved for r in results]):.2f} | best: {best.name}; {over} above {limit} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--task", default="two_manipulator_bar_push_v2")
+    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
+    parser.add_argument("--task-kwargs", default="{}", help="task arguments, a Python dict literal")
+    parser.add_argument("--uneven", action="store_true", help="also the uneven two-push schedules")
+    parser.add_argument("--no-skills", action="store_true", help="leave random_skills out (needs torch)")
+    args = parser.parse_args()
+    kwargs = task_kwargs(args.task_kwargs)
+    env = make_task(args.task, kwargs)
+    seeds = eval_seeds(args.episodes)
+    started = time.perf_counter()
+    print(f"{args.task} {kwargs or ''}, {args.episodes} evaluation episodes, termination off")
+    print("| floor | success once | success at the end | moved | note |\n|---|---|---|---|---|")
+    for name, policy in (("zero actions", lambda _seed: zero_actions),
+                         ("random actions", random_actions)):
+        r = run_floor(env, name, policy, seeds)
+        print(f"| {name} | {r.success_once:.2f} | {r.success_at_end:.2f} | {r.moved:.2f} | |", flush=True)
+    grids = [("constant actions", constant_grid()), ("open-loop schedules, both arms", schedules())]
+    if args.uneven:
+        grids.append(("uneven open-loop schedules", uneven_schedules()))
+    for label, policies in grids:
+        results = [run_floor(env, name, policy, seeds) for name, policy in policies]
+        print(grid_row(label, results), flush=True)
+    if not args.no_skills:
+        r = random_skills_floor(args.task, kwargs, seeds)
+        print(f"| {r.name} | {r.success_once:.2f} | {r.success_at_end:.2f} | {r.moved:.2f} | |")
+    print(f"({time.perf_counter() - started:.0f} s) machine: {machine_line()}")
+
+
+if __name__ == "__main__":
+    main()
