@@ -157,13 +157,6 @@ def make_task(name: str, kwargs: dict):
     return make(**{**kwargs, "terminate_on_success": False})
 
 
-def check_push_scale(scale: float) -> float:
-    """An action scale for the arm pushes, in (0, 1]."""
-    if not 0.0 < scale <= 1.0:
-        raise ValueError(f"--action-scale must be in (0, 1], got {scale}")
-    return scale
-
-
 def machine() -> str:
     flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
     return (f"{platform.machine()}, {os.cpu_count()} cores{' (amx_tile)' if 'amx_tile' in flags else ''}, "
@@ -219,7 +212,9 @@ def main() -> None:
         beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
-        scale = 1.0 if args.action_scale is None else check_push_scale(args.action_scale)
+        from baselines.hierarchy import check_action_scale
+
+        scale = 1.0 if args.action_scale is None else check_action_scale(args.action_scale)
         candidates = lambda e: [  # noqa: E731
             ScaledMacro(m, scale) if scale != 1.0 else m for m in arm_macros(e, arms, press=not args.no_press)
         ]
