@@ -1,12 +1,19 @@
 """What every trainer in `baselines` shares: seeded evaluation, learning-curve files, videos.
 
 Evaluation is deterministic and on a fixed set of episode seeds, so that two methods (or two
-checkpoints) are compared on the same goal layouts. An episode counts as a success when the task's
-success condition held at the end of any step (for the hierarchy, of any skill interval); the
-fraction still successful at the last step is reported beside it, and so is the fraction in
-which it held at any *low-level* step, inside a skill interval too (``any_step_success_rate``:
-the task's own notion of success, at which the task ends an episode by default). For flat
-methods, whose steps are the task's, the two rates are the same.
+checkpoints) are compared on the same goal layouts. Every evaluation env runs its task with
+termination off (`eval_task_kwargs`; the goal-conditioned and skill envs do by default), so that
+one episode gives both figures, side by side as ManiSkill reports them:
+
+* **success once** (``success_rate``): the task's success condition held at the end of some step
+  (for the hierarchy, of some skill interval). Up to its first success an episode runs the same
+  steps as with the task's default termination, so this is the success of that default;
+* **success at the end** (``final_success_rate``): it holds at the episode's last step, with
+  termination off: a policy that passes through the goal, or leaves it, does not count.
+
+The fraction in which it held at any *low-level* step, inside a skill interval too, is reported
+as well (``any_step_success_rate``); for flat methods, whose steps are the task's, it is the
+success once.
 """
 
 from __future__ import annotations
@@ -33,9 +40,10 @@ class EvalResult:
     """Success statistics of one evaluation."""
 
     success_rate: float
-    """fraction of episodes in which the goal was reached at some step, in [0, 1]"""
+    """success once: fraction of episodes in which the goal was reached at some step, in [0, 1]"""
     final_success_rate: float
-    """fraction of episodes that ended in a successful state, in [0, 1]"""
+    """success at the end: fraction of episodes that ended in a successful state (the task's
+    termination off, `eval_task_kwargs`), in [0, 1]"""
     any_step_success_rate: float
     """fraction of episodes in which the goal was reached at some low-level task step, in [0, 1]"""
     mean_return: float
@@ -52,6 +60,12 @@ class EvalResult:
 #: Smallest contact share of every robot for a success to count as cooperative: below it, one
 #: robot did (almost) all the pushing.
 COOPERATIVE_SHARE = 0.2
+
+
+def eval_task_kwargs(task_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The task arguments of an evaluation env: ``task_kwargs`` with termination off, so that an
+    episode gives the success once and the success at the end (see the module docstring)."""
+    return {**(task_kwargs or {}), "terminate_on_success": False}
 
 
 def eval_seeds(episodes: int) -> list[int]:

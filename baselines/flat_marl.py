@@ -51,6 +51,7 @@ from baselines.evaluation import (
     StackedAgentsEnv,
     SuccessEvalCallback,
     atomic_save,
+    eval_task_kwargs,
     evaluate,
     gradient_steps,
     plot_curve,
@@ -234,9 +235,11 @@ def make_vec_env(config: FlatMarlConfig) -> VecEnv:
 
 
 def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> StackedAgentsEnv:
-    """One copy of the task as the shared policy sees it (stacked agent observations)."""
-    env = coopskill_envs.load_env_module(config.task).parallel_env(render_mode=render_mode,
-                                                                    **config.task_kwargs)
+    """One copy of the task as the shared policy sees it (stacked agent observations), with
+    termination off (`baselines.evaluation.eval_task_kwargs`)."""
+    env = coopskill_envs.load_env_module(config.task).parallel_env(
+        render_mode=render_mode, **eval_task_kwargs(config.task_kwargs)
+    )
     return StackedAgentsEnv(env)
 
 

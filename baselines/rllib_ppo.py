@@ -37,7 +37,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, write_curve
+from baselines.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
 from baselines.run import config_values, write_summary
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
@@ -198,7 +198,8 @@ def shared_predict(algorithm):
 def evaluate_algorithm(algorithm, config: RllibPpoConfig, *, episodes: int) -> EvalResult:
     env_config = dict(config.env_config)
     env_config.pop("task")
-    env = StackedAgentsEnv(coopskill_envs.load_env_module(config.task).parallel_env(**env_config))
+    task = coopskill_envs.load_env_module(config.task).parallel_env(**eval_task_kwargs(env_config))
+    env = StackedAgentsEnv(task)
     try:
         return evaluate(shared_predict(algorithm), env, episodes=episodes)
     finally:
