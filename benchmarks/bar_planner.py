@@ -5,11 +5,16 @@ The planner (:class:`coopskill_envs.scripted.PushPlanner`) searches over *macros
 pushes that read the bar's pose every step, by running each candidate on a scratch copy of the
 real env's `MjData` (``mujoco.mj_copyData``), and executes the best one on the real env; then it
 plans again. The robots act only through ``env.step`` actions: nothing writes forces
-(``xfrc_applied``) or the bar's state. Success is the task's own, at any step of the episode
-(the task ends the episode there), on ``baselines.evaluation.eval_seeds(episodes)``.
+(``xfrc_applied``) or the bar's state. Success is the task's own, on
+``baselines.evaluation.eval_seeds(episodes)``, the task run with termination off: each episode
+gives the success once (at some step, where the task ends the episode by default) and the success
+at the end (its last step). On a task whose success needs the bar at rest (v2) every choice also
+has a hold (all robots still for 5 steps), tried first.
 
 ``--robots both``: both arms push from the bar's near side at once, each 0.08 m in from its end,
-by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, one macro ahead.
+by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, or one arm pushes its
+end face along the axis by 1, 2 or 4 cm (6), one macro ahead. ``--action-scale S`` multiplies
+every arm action of the pushes by S (the hierarchy's scale: a margin for learners).
 ``--robots 0`` / ``1``: that arm alone, the other inert (zero action), given what a lone arm would
 try: pushes of its side at 9 points from its end to the other end (those it can reach: pivoting
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
@@ -18,8 +23,9 @@ speed (46-67 candidates in reach), and ``--beam 1``: every candidate again after
 about 27 times the two arms' simulated steps per episode. A push an arm cannot get behind is
 given up after 15 steps.
 
-    python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
-        [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
+    python benchmarks/bar_planner.py [--task two_manipulator_bar_push_v2] --robots both|0|1
+        [--over pushes|skills] [--episodes 20] [--beam B] [--no-press] [--action-scale S]
+        [--task-kwargs "{'goal_heading_change': (0.05, 0.2)}"]
     python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
     python benchmarks/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
@@ -34,7 +40,8 @@ by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too),
 bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
 100 steps each (``walk``).
 
-``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
+``--task two_manipulator_bar_push_v0`` (or ``_v1``) runs a retired version (its task class).
+``--over skills``:
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
 hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 16 and
 continuations after the best 3 for a lone one (64 per choice); they run on the ant task too (the
