@@ -1,10 +1,10 @@
-"""Two Fetch arms at one table push a long bar to a goal pose, position *and* heading.
+"""Two Fetch arms at one table push a long bar to a goal pose, position *and* heading, and leave it there at rest.
 
-![two_manipulator_bar_push_v1](../images/two_manipulator_bar_push.png)
+![two_manipulator_bar_push_v2](../images/two_manipulator_bar_push.png)
 
-A random-action rollout (`python -m coopskill_envs.play --task two_manipulator_bar_push_v1 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
+A random-action rollout (`python -m coopskill_envs.play --task two_manipulator_bar_push_v2 --policy random --strip docs/images/two_manipulator_bar_push_strip.png`):
 
-![two_manipulator_bar_push_v1 rollout](../images/two_manipulator_bar_push_strip.png)
+![two_manipulator_bar_push_v2 rollout](../images/two_manipulator_bar_push_strip.png)
 
 *Left: the start, seen from across the table: the bar (orange) and its goal pose (green). Right:
 the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.py images`).*
@@ -13,21 +13,30 @@ the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.p
 Two Fetch arms from Gymnasium-Robotics (`coopskill_envs.robots.fetch`, the arm of `FetchPush`)
 stand side by side at the near edge of a long table, both facing +x. A bar lies across the table
 in front of them, one end in front of each arm. Each episode samples a goal pose further across
-the table: its centre `goal_distance` away and its heading within `goal_heading_range` of the
-start heading. The team succeeds when the bar's centre is within `position_tolerance` of the goal
-centre **and** its heading within `heading_tolerance` of the goal heading, modulo pi. The reward
-is sparse and shared, as in `FetchPush`.
+the table that **turns** the bar: its heading changes by 0.1 to 0.3 rad, either way
+(`goal_heading_change`), and each end of the bar advances along the push direction by 0.08 to
+0.32 m (`goal_end_advance`), the two ends by amounts that differ by `bar_length * sin(turn)`
+(`coopskill_envs.tasks.bar.TurnGoals`; goals are drawn area-uniformly over those pairs of
+advances). The team succeeds when the bar's centre is within `position_tolerance` of the goal
+centre, its heading within `heading_tolerance` of the goal heading (modulo pi), **and the bar is
+at rest**: its centre slower than `rest_speed` and its yaw rate under `rest_yaw_rate` in
+magnitude (`coopskill_envs.tasks.bar.RestRule`, ManiSkill's `is_static`). A bar pushed through the
+goal pose does not succeed; one that stops on it does. The reward is sparse and shared, as in
+`FetchPush`.
 
-Why one arm is not enough, measured (`benchmarks/bar_planner.py`, table below): each arm's
-gripper target is clipped to its workspace (`arm_workspace`), 0.2 m to either side of its base, so
-an arm reaches only its own half of the bar, and in height a slab from 0.44 to 0.48 m, so that
-its closed fingertips stay under the bar's top (0.45 m): an arm pushes the bar's side and can
-neither press on its top nor reach over it. A push anywhere on one half turns the bar about its
-far end (it rests on its four bottom corners): about 2.7 rad per metre that its centre moves,
-wherever the arm pushes, so the shortest goal distance (0.15 m) turns it far beyond
-`goal_heading_range` plus `heading_tolerance` (0.16 rad). Two arms pushing their two ends move it
-straight. In v0 the gripper could go down onto the bar's top: one arm pressing on its end dragged
-the bar to the goal in 20 of 20 episodes, which is why v1 exists.
+Why one arm is not enough, measured (`benchmarks/bar_planner.py`, table below: each lone arm's
+planner 0/20 with 11 times the two arms' search budget): each arm's gripper target is clipped to
+its workspace (`arm_workspace`), 0.2 m to either side of its base, so an arm reaches only its own
+half of the bar, and in height a slab from 0.44 to 0.48 m, so that its closed fingertips stay
+under the bar's top (0.45 m): an arm pushes the bar's side and can neither press on its top nor
+reach over it. A push on one half turns the bar about a point near its far end (v1's planner
+measured about 2.7 rad of turn per metre that the centre moves), and every goal asks the far end
+to advance too, by at least 8 cm (`goal_end_advance`; the tolerances allow 4 cm of the centre plus
+0.04 rad of heading, 1.6 cm at an end). Why a policy that looks at nothing does not win it,
+measured (`benchmarks/bar_floors.py`, table below: 0.00 for every floor): a push that is the same
+for both ends (a constant action of both arms, an open-loop schedule of both) leaves the heading
+near where it started, and every goal turns it by at least 0.1 rad; a constant action of one arm
+turns the bar without advancing its far end; and a bar that is still being pushed is not at rest.
 
 ## Agents
 `arm_0` (base at y = -0.4 m, behind the bar's local -x end) and `arm_1` (y = +0.4 m).
@@ -55,12 +64,15 @@ mocap weld and clipped to `arm_workspace`; the gripper is blocked closed and poi
 | 21-22 | teammate grip x-y minus own x-y | m |
 
 `state()`: `Box(-inf, inf, (45,), float64)`: `qpos` (21: `arm_0`'s 7 joints, `arm_1`'s 7, the bar's
-free joint), `qvel` (20), then the goal view (4). The mocap targets are not state: each step sets
-them from the gripper's position.
+free joint), `qvel` (20), then the goal pose view (4: `(x, y, cos 2h, sin 2h)`). The mocap targets
+are not state: each step sets them from the gripper's position.
 
 ## Goal view (for HER)
-As in `two_ant_bar_push_v1`: `(x, y, cos 2h, sin 2h)` of the bar and of the goal pose, and a
-vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.tasks.bar`).
+`achieved_goal()`: `(7,)` = the bar's `(x, y, cos 2h, sin 2h)`, then its centre's x-y velocity
+(m/s) and its yaw rate (rad/s). `desired_goal()`: `(7,)` = the goal pose's `(x, y, cos 2h, sin 2h)`,
+then zeros. The vectorised `compute_reward` is exactly the env's reward: the pose test on the
+first four entries and the rest test on the achieved velocities; it ignores the desired view's
+velocity entries, so a relabelled goal still asks for rest (`coopskill_envs.tasks.bar`).
 
 ## Rewards
 1.0 for both agents on every step at which the success condition holds, else 0.0.
@@ -68,10 +80,10 @@ vectorised `compute_reward` that is exactly the env's reward (`coopskill_envs.ta
 ## Starting state
 Both arms at their home pose (`arm_home`), gripper link 0.45 m ahead of the base and 0.07 m above
 the table (fingertips 3 cm above it), pointing down, without noise. The bar lies on the table at
-`(bar_start_x, 0) = (0.56, 0)` with heading pi/2 (along y), plus
-uniform noise `bar_start_noise` (m, rad). The goal centre lies straight ahead of the bar (+x, away
-from the arms), along the bar's mean heading over the turn. `reset(options={"goal": (x, y,
-heading)})` and `reset(options={"bar": (x, y, heading)})` fix the poses.
+`(bar_start_x, 0) = (0.53, 0)` with heading pi/2 (along y), plus uniform noise `bar_start_noise`
+(m, rad). The goal lies ahead of the bar (+x, away from the arms), along the chord of its turn.
+`reset(options={"goal": (x, y, heading)})` and `reset(options={"bar": (x, y, heading)})` fix the
+poses.
 
 ## Reset options
 `reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
@@ -90,8 +102,13 @@ reset with a seed does not reseed) and the running episode are then exactly as b
 `step` carries on with that episode.
 
 ## Episode end
-* Terminated when the success condition holds and `terminate_on_success` is true.
+* Terminated when the success condition holds (at rest on the goal) and `terminate_on_success` is
+  true.
 * Truncated after `max_cycles` steps, or at once if the physics becomes unstable.
+
+Evaluations report the **success once** (at some step: where the episode ends by default) beside
+the **success at the end** (at the last step, with `terminate_on_success=False`), as ManiSkill
+does (`baselines.evaluation`).
 
 ## Info
 Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad, modulo pi),
@@ -99,40 +116,85 @@ Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad
 `contact_impulse_shares` (every arm's share, in agent order), `grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-A planner with simulator access, `benchmarks/bar_planner.py` (`coopskill_envs.scripted.PushPlanner`):
-it runs candidate closed-loop macros on a scratch copy of the env's `MjData`, executes the best
-and plans again, the arms acting only through their own actions; a lone arm's partner is inert
-(zero action). 20 episodes on the evaluation seeds (`baselines.evaluation.eval_seeds(20)`);
-"budget": env steps simulated per episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1,
-shared with other jobs. Candidates, for two arms: both push their end from the near side, each
-by its own length (35); for a lone arm: side pushes at 9 points along the bar in its reach, from
-either side, end-face pushes along the axis, presses on the bar's top dragged toward or away from
-the goal (46-67 in reach), with the continuations of the best first one (`--beam 1`).
+Every figure below on the 20 evaluation seeds (`baselines.evaluation.eval_seeds(20)`), the task
+run with termination off so that one episode gives "once" (success at some step, where the
+episode ends by default) and "at the end" (at its last step). Machine: AMD EPYC, 2 cores usable
+(shared with two other jobs), AMX no, MuJoCo 4.2.0, torch 2.13.0+cpu, measured at the commit
+that added this card.
 
-| planner, 20 episodes | command | v1 successes | v0 successes | contact shares (v1) | budget per episode (v1) |
-|---|---|---|---|---|---|
-| both arms, pushes | `python benchmarks/bar_planner.py --robots both` | 19 / 20 | 20 / 20 | 0.49 / 0.51 | 822 |
-| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0` | 0 / 20 | 20 / 20 | 1.00 / 0.00 | 22,470 |
-| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1` | 0 / 20 | 19 / 20 | 0.00 / 1.00 | 22,969 |
-| both arms, shipped arm skills (d = 10) | `python benchmarks/bar_planner.py --over skills --robots both` | 15 / 20 | not run | 0.53 / 0.47 | 2,035 |
-| `arm_0` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 0` | 0 / 20 | not run | 1.00 / 0.00 | 5,920 |
-| `arm_1` alone, skills | `python benchmarks/bar_planner.py --over skills --robots 1` | 0 / 20 | not run | 0.00 / 0.90 | 5,920 |
+**Planners** (`benchmarks/bar_planner.py`, `coopskill_envs.scripted.PushPlanner`): it runs
+candidate closed-loop macros on a scratch copy of the env's `MjData`, executes the best and plans
+again, the arms acting only through their own actions; a lone arm's partner is inert (zero
+action). "budget": env steps simulated per episode. Candidates, for two arms: both push their end
+from the near side, each by its own length (35), one pushes its end face along the axis (6), and
+a hold (zero actions for 5 steps: lets the bar settle on the goal); for a lone arm: side pushes at
+9 points along the bar in its reach, from either side (pivoting about the far end, pulling back,
+pushing nearest the centre), end-face pushes along the axis, presses on the bar's top dragged
+toward or away from the goal (46-67 in reach), and the hold.
 
-(v0 with `--task two_manipulator_bar_push_v0`; the v0 lone-arm figures at commit f9f09ce, with
-`--beam 3`.) On v0 the lone arm pressed on its end of the bar and dragged it to the goal in two or
-three macros; v1's slab under the bar's top leaves it side pushes only, which turn the bar about
-its far end.
+| planner, 20 episodes | command | once | at the end | final distance / heading error (median) | contact shares | budget per episode | wall |
+|---|---|---:|---:|---:|---:|---:|---:|
+| both arms, pushes | `python benchmarks/bar_planner.py --robots both` | **0.95** (19/20) | **0.95** (19/20) | 0.006 m / 0.005 rad | 0.51 / 0.49 | 1,292 | 20 s |
+| both arms, every action scaled by 0.6 (the hierarchy's ant scale) | `python benchmarks/bar_planner.py --robots both --action-scale 0.6` | **0.95** (19/20) | **0.95** (19/20) | 0.017 m / 0.002 rad | 0.48 / 0.52 | 1,997 | 34 s |
+| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.165 m / 0.033 rad | 0.54 / 0.06 | 14,532 (11x) | 457 s |
+| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.146 m / 0.030 rad | 0.04 / 0.66 | 13,899 (11x) | 456 s |
+
+The two arms' failure at full scale (seed 1000015) ends 4.5 cm from the goal centre with the
+heading right: a drift of the bar along its own axis (with the scripted pushers on seeds 0-59 the
+errors along the axis reached 3 cm), which side pushes do not control and the end-face pushes did
+not mend. In 8 of `arm_0`'s 20
+episodes and 6 of `arm_1`'s no lone candidate improved on holding still, so the arm never touched
+the bar; the inert partner's share (0.06, 0.04) is the bar pushed into its gripper.
+
+**Floors** (`python benchmarks/bar_floors.py --uneven`): policies that look at nothing. "moved":
+the fraction of episodes whose bar ends >= 0.1 m or >= 0.1 rad from its start. A grid row gives
+its best policy (54 constant actions: forward 0.05-1.0 times sideways -0.5, 0, 0.5, for both arms,
+`arm_0` alone and `arm_1` alone; 30 schedules: both push forward at 0.1-1.0 for 5-40 steps, then
+hold still). The uneven schedules (each arm pushes at 0.3 for its own 0-30 steps, then holds) are
+not a floor of the issue but the best that one fixed pair of pushes does: they land the goals of
+one turning direction near their pair of advances, and no more (the goals spread over both
+directions and over 0.24 m of advance for each end, against a tolerance of 0.04 m and 0.04 rad).
+
+| floor (20 episodes) | success once | at the end | moved | note |
+|---|---:|---:|---:|---|
+| zero actions | 0.00 | 0.00 | 0.00 | |
+| random actions (uniform, seeded by the episode) | 0.00 | 0.00 | 0.90 | |
+| constant actions (54 policies) | 0.00 | 0.00 | 0.75 (mean) | none above 0.05 |
+| open-loop schedules, both arms (30 policies) | 0.00 | 0.00 | 0.58 (mean) | none above 0.05 |
+| `random_skills` (the shipped `arm` skills drawn at random every 10 steps, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **1.00** | |
+| uneven open-loop schedules (42 policies; not a floor, see above) | 0.25 | 0.25 | 0.74 (mean) | best: `arm_0` 15 steps, `arm_1` 30; 8 above 0.05 |
+
+(`python benchmarks/bar_floors.py --uneven`, 712 s beside two other jobs.)
+
+**Difficulty ladder**: the main knob is `goal_heading_change`; the defaults are the level that
+meets the need-two, margin and floor targets (issue 24).
+
+| `goal_heading_change` (rad) | two arms, once / at the end | two arms at scale 0.6 | random actions | best constant action (54) | best schedule of both arms (30) | best uneven schedule (42) |
+|---|---:|---:|---:|---:|---:|---:|
+| (0.0, 0.1): nearly straight, as v1 | 0.80 / 0.80 | 0.85 / 0.85 | 0.10 / 0.00 | 0.00 / 0.00 | **0.30 / 0.30** (both at 0.5 for 10 steps; 10 of 30 above 0.05) | 0.25 / 0.25 |
+| (0.05, 0.2) | 0.90 / 0.90 | 0.90 / 0.85 | 0.05 / 0.05 | 0.00 / 0.00 | 0.00 / 0.00 | 0.25 / 0.25 |
+| **(0.1, 0.3), the default** | **0.95 / 0.95** | **0.95 / 0.95** | 0.00 / 0.00 | 0.00 / 0.00 | 0.00 / 0.00 | 0.25 / 0.25 |
+
+(`python benchmarks/bar_planner.py --robots both [--action-scale 0.6] --task-kwargs
+"{'goal_heading_change': (0.0, 0.1)}"` and `python benchmarks/bar_floors.py --uneven --no-skills
+--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"`, the same with `(0.05, 0.2)`.) At the
+straight level the rest rule alone does not make the task earned: one open-loop push of both arms
+lands 0.30 of the goals, as issue 24 measured on v1. Its planner does worse than at the default
+(0.80): its 4 failures end 4.2-5.9 cm from the goal centre with the heading within 0.006 rad.
 
 `python benchmarks/bar_push_calibration.py arm` (seeded), with the scripted pushers of
 `coopskill_envs.scripted.arm_pushers` (each arm moves to a point behind its end and pushes along
-the bar's normal toward its end's goal line). `tests/test_bar_push.py` checks the same on 20
-seeds, `tests/test_bar_planner.py` the planners on 2.
+the bar's normal toward its end's goal line, then holds). `tests/test_bar_push.py` checks the same
+on 20 seeds, the floors of the issue's examples on the evaluation seeds and the rest rule;
+`tests/test_bar_planner.py` the planners on 2.
 
-| controller, 100 seeded episodes | successes (v1) | `arm_0`'s impulse share (v1) | successes (v0) |
-|---|---|---|---|
-| both arms push their ends | 98 / 100 | 0.49 | 100 / 100 |
-| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 | 0 / 100 |
-| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 | 0 / 100 |
+| controller, 100 seeded episodes (seeds 0-99, termination on) | successes | `arm_0`'s impulse share |
+|---|---|---|
+| both arms push their ends | 100 / 100 | 0.48 |
+| `arm_0` pushes, `arm_1` idle | 0 / 100 | 1.00 |
+| `arm_1` pushes, `arm_0` idle | 0 / 100 | 0.00 |
+
+(28 s; v1's: 98, 0 and 0 of 100.)
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
@@ -143,15 +205,17 @@ seeds, `tests/test_bar_planner.py` the planners on 2.
 | `bar_length` | 0.8 | bar length, m |
 | `bar_mass` | 1.0 | bar mass, kg |
 | `bar_friction` | 0.5 | bar's sliding friction against the table and the grippers |
-| `goal_distance` | (0.15, 0.25) | range of the goal centre's distance from the start centre, m |
-| `goal_heading_range` | 0.08 | largest goal heading change, rad |
+| `goal_heading_change` | (0.1, 0.3) | range of the magnitude of the goal's heading change, either way, rad |
+| `goal_end_advance` | (0.08, 0.32) | range of each bar end's advance along the push direction, m (max - min must be at least `bar_length * sin(max heading change)`) |
 | `position_tolerance` | 0.04 | success radius of the bar centre, m |
-| `heading_tolerance` | 0.08 | success bound of the heading error, rad |
+| `heading_tolerance` | 0.04 | success bound of the heading error, rad |
+| `rest_speed` | 0.01 | success needs the bar's centre slower than this, m/s |
+| `rest_yaw_rate` | 0.05 | success needs the bar's yaw rate under this in magnitude, rad/s |
 | `bar_start_noise` | (0.02, 0.05) | uniform start noise on the bar's x-y (m) and heading (rad) |
 | `arm_spacing` | 0.8 | distance between the two arm bases along y, m |
 | `arm_workspace` | ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48)) | each arm's gripper-link target box `(low, high)`, base frame, m |
 | `arm_home` | (0.45, 0.0, 0.47) | each arm's gripper-link target at reset, base frame, m |
-| `bar_start_x` | 0.56 | nominal x of the bar's centre at the start (the bases are at x = 0), m |
+| `bar_start_x` | 0.53 | nominal x of the bar's centre at the start (the bases are at x = 0), m |
 | `terminate_on_success` | True | end the episode at the first success step |
 | `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
 | `render_mode` | None | `"rgb_array"` or `"human"` |
@@ -162,12 +226,25 @@ The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `
 widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the bases.
 
 ## Version history
-* v1: each arm's workspace is a slab under the bar's top (`arm_workspace` z 0.44-0.48 m, v0:
-  0.44-0.75 m), its home pose in that slab behind the bar (`arm_home` (0.45, 0, 0.47), v0:
-  (0.55, 0, 0.6)), and the bar starts further out to make room for it (`bar_start_x` 0.56 m, v0:
-  0.52 m). Reason: in v0 one arm alone solved the task by pressing on the bar's top and dragging
-  it (20/20 and 19/20 planned episodes, `flat_her` 6 of its 12 successes at 450,000 steps). Rules,
-  rewards, observations and the other defaults are unchanged.
+* v2: success needs the bar at rest on the goal (`rest_speed` 0.01 m/s, `rest_yaw_rate` 0.05
+  rad/s; the goal view carries the bar's velocities, 7 entries, v1: 4); goals turn the bar by
+  0.1-0.3 rad either way with each end advancing 0.08-0.32 m (`goal_heading_change`,
+  `goal_end_advance`; v1: `goal_distance` (0.15, 0.25) m straight ahead, `goal_heading_range`
+  0.08 rad); `heading_tolerance` 0.04 rad (v1: 0.08); the bar starts 3 cm nearer the arms
+  (`bar_start_x` 0.53 m, v1: 0.56 m) so that an arm reaches an end's largest advance. Reason
+  (issue 24): v1 was won by policies that look at nothing: both grippers held at one constant
+  forward action succeeded in 0.65 of the evaluation episodes (every goal lay straight ahead,
+  within 0.08 rad of the start heading, and success counted the first step at which the moving
+  bar passed the goal pose); the hierarchy's 0.75 was 0.1 above it. The observation, actions,
+  arena and `state()` layout are unchanged. v1's figures are in docs/results.md, marked v1.
+* v1 (retired: `two_manipulator_bar_push_v1`'s entry points raise an error naming v2;
+  `TwoManipulatorBarPushV1Env` keeps its dynamics): each arm's workspace is a slab under the
+  bar's top (`arm_workspace` z 0.44-0.48 m, v0: 0.44-0.75 m), its home pose in that slab behind
+  the bar (`arm_home` (0.45, 0, 0.47), v0: (0.55, 0, 0.6)), and the bar starts further out to make
+  room for it (`bar_start_x` 0.56 m, v0: 0.52 m). Reason: in v0 one arm alone solved the task by
+  pressing on the bar's top and dragging it (20/20 and 19/20 planned episodes, `flat_her` 6 of its
+  12 successes at 450,000 steps). Its planners, as its card reported them (20 evaluation
+  episodes, success once): both arms 19/20, each lone arm 0/20.
 * v0 (retired: `two_manipulator_bar_push_v0`'s entry points raise an error naming v1;
   `TwoManipulatorBarPushV0Env` keeps its dynamics): first release.
 """  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
