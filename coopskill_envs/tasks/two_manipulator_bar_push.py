@@ -138,13 +138,15 @@ toward or away from the goal (46-67 in reach), and the hold.
 | both arms, every action scaled by 0.6 (the hierarchy's ant scale) | `python benchmarks/bar_planner.py --robots both --action-scale 0.6` | **0.95** (19/20) | **0.95** (19/20) | 0.017 m / 0.002 rad | 0.48 / 0.52 | 1,997 | 34 s |
 | `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.165 m / 0.033 rad | 0.54 / 0.06 | 14,532 (11x) | 457 s |
 | `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.146 m / 0.030 rad | 0.04 / 0.66 | 13,899 (11x) | 456 s |
+| `arm_0` alone, with every candidate's continuations (`--beam 1`), 5 episodes | `python benchmarks/bar_planner.py --robots 0 --beam 1 --episodes 5` | 0.00 (0/5) | 0.00 (0/5) | 0.176 m / 0.148 rad | 0.19 / 0.01 | 33,944 (26x) | 350 s |
 
 The two arms' failure at full scale (seed 1000015) ends 4.5 cm from the goal centre with the
 heading right: a drift of the bar along its own axis (with the scripted pushers on seeds 0-59 the
 errors along the axis reached 3 cm), which side pushes do not control and the end-face pushes did
 not mend. In 8 of `arm_0`'s 20
 episodes and 6 of `arm_1`'s no lone candidate improved on holding still, so the arm never touched
-the bar; the inert partner's share (0.06, 0.04) is the bar pushed into its gripper.
+the bar (with `--beam 1`, two macros ahead, 4 of 5); the inert partner's share (0.06, 0.04) is the
+bar pushed into its gripper.
 
 **Floors** (`python benchmarks/bar_floors.py --uneven`): policies that look at nothing. "moved":
 the fraction of episodes whose bar ends >= 0.1 m or >= 0.1 rad from its start. A grid row gives
