@@ -141,9 +141,7 @@ toward or away from the goal (46-67 in reach), and the hold.
 | `arm_0` alone, with every candidate's continuations (`--beam 1`), 5 episodes | `python benchmarks/bar_planner.py --robots 0 --beam 1 --episodes 5` | 0.00 (0/5) | 0.00 (0/5) | 0.176 m / 0.148 rad | 0.19 / 0.01 | 33,944 (26x) | 350 s |
 
 The two arms' failure at full scale (seed 1000015) ends 4.5 cm from the goal centre with the
-heading right: a drift of the bar along its own axis (with the scripted pushers on seeds 0-59 the
-errors along the axis reached 3 cm), which side pushes do not control and the end-face pushes did
-not mend. In 8 of `arm_0`'s 20
+heading right (0.000 rad), as do the failures at the ladder's lower levels below. In 8 of `arm_0`'s 20
 episodes and 6 of `arm_1`'s no lone candidate improved on holding still, so the arm never touched
 the bar (with `--beam 1`, two macros ahead, 4 of 5); the inert partner's share (0.06, 0.04) is the
 bar pushed into its gripper.
@@ -153,9 +151,9 @@ the fraction of episodes whose bar ends >= 0.1 m or >= 0.1 rad from its start. A
 its best policy (54 constant actions: forward 0.05-1.0 times sideways -0.5, 0, 0.5, for both arms,
 `arm_0` alone and `arm_1` alone; 30 schedules: both push forward at 0.1-1.0 for 5-40 steps, then
 hold still). The uneven schedules (each arm pushes at 0.3 for its own 0-30 steps, then holds) are
-not a floor of the issue but the best that one fixed pair of pushes does: they land the goals of
-one turning direction near their pair of advances, and no more (the goals spread over both
-directions and over 0.24 m of advance for each end, against a tolerance of 0.04 m and 0.04 rad).
+not a floor of the issue but the best that one fixed pair of pushes does (a fixed pair turns the
+bar one way only; the goals spread over both directions and over 0.24 m of advance for each end,
+against a tolerance of 0.04 m and 0.04 rad): 0.25, so no single push lands most goals.
 
 | floor (20 episodes) | success once | at the end | moved | note |
 |---|---:|---:|---:|---|
