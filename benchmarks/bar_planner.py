@@ -5,11 +5,16 @@ The planner (:class:`coopskill_envs.scripted.PushPlanner`) searches over *macros
 pushes that read the bar's pose every step, by running each candidate on a scratch copy of the
 real env's `MjData` (``mujoco.mj_copyData``), and executes the best one on the real env; then it
 plans again. The robots act only through ``env.step`` actions: nothing writes forces
-(``xfrc_applied``) or the bar's state. Success is the task's own, at any step of the episode
-(the task ends the episode there), on ``baselines.evaluation.eval_seeds(episodes)``.
+(``xfrc_applied``) or the bar's state. Success is the task's own, on
+``baselines.evaluation.eval_seeds(episodes)``, the task run with termination off: each episode
+gives the success once (at some step, where the task ends the episode by default) and the success
+at the end (its last step). On a task whose success needs the bar at rest (v2) every choice also
+has a hold (all robots still for 5 steps), tried first.
 
 ``--robots both``: both arms push from the bar's near side at once, each 0.08 m in from its end,
-by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, one macro ahead.
+by its own length (0, 1, 3, 6, 12 cm or to its goal line): 35 candidates, or one arm pushes its
+end face along the axis by 1, 2 or 4 cm (6), one macro ahead. ``--action-scale S`` multiplies
+every arm action of the pushes by S (the hierarchy's scale: a margin for learners).
 ``--robots 0`` / ``1``: that arm alone, the other inert (zero action), given what a lone arm would
 try: pushes of its side at 9 points from its end to the other end (those it can reach: pivoting
 about the far end, or nearest the centre), from either side (push, or pull back from the goal
@@ -18,8 +23,9 @@ speed (46-67 candidates in reach), and ``--beam 1``: every candidate again after
 about 27 times the two arms' simulated steps per episode. A push an arm cannot get behind is
 given up after 15 steps.
 
-    python benchmarks/bar_planner.py --task two_manipulator_bar_push_v1 --robots both|0|1
-        [--over pushes|skills] [--episodes 20] [--beam B] [--no-press]
+    python benchmarks/bar_planner.py [--task two_manipulator_bar_push_v2] --robots both|0|1
+        [--over pushes|skills] [--episodes 20] [--beam B] [--no-press] [--action-scale S]
+        [--task-kwargs "{'goal_heading_change': (0.05, 0.2)}"]
     python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
     python benchmarks/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
@@ -34,7 +40,8 @@ by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too),
 bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
 100 steps each (``walk``).
 
-``--task two_manipulator_bar_push_v0`` runs the retired v0 (its task class). ``--over skills``:
+``--task two_manipulator_bar_push_v0`` (or ``_v1``) runs a retired version (its task class).
+``--over skills``:
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
 hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 16 and
 continuations after the best 3 for a lone one (64 per choice); they run on the ant task too (the
@@ -48,6 +55,7 @@ machine.
 from __future__ import annotations
 
 import argparse
+import ast
 import itertools
 import os
 import platform
@@ -59,14 +67,19 @@ import numpy as np
 import coopskill_envs
 from baselines.evaluation import eval_seeds
 from coopskill_envs.robots.object_features import object_aware_observation
-from coopskill_envs.scripted import PushPlanner, ant_push_planner, arm_macros
+from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
-from coopskill_envs.tasks.two_manipulator_bar_push import TwoManipulatorBarPushV0Env
+from coopskill_envs.tasks.two_manipulator_bar_push import (
+    TwoManipulatorBarPushV0Env,
+    TwoManipulatorBarPushV1Env,
+)
+from primitives.precision import machine_line
 
 #: Retired versions the planner still runs on, through their task classes (their modules raise).
 RETIRED_TASKS = {
     "two_ant_bar_push_v0": TwoAntBarPushV0Env,
     "two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env,
+    "two_manipulator_bar_push_v1": TwoManipulatorBarPushV1Env,
 }
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
 #: toward its +x end, and how often it switches ends (env steps; 0: never).
@@ -135,6 +148,22 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     return lambda _env: macros
 
 
+def task_kwargs(text: str) -> dict:
+    """``--task-kwargs``: a dict literal of task arguments."""
+    value = ast.literal_eval(text)
+    if not isinstance(value, dict):
+        raise ValueError(f"--task-kwargs must be a dict literal, got {text!r}")
+    return value
+
+
+def make_task(name: str, kwargs: dict):
+    """The task ``name`` (a public one, or a retired one through its class) with termination off:
+    an episode runs to its end, so that the success once (the step at which the task ends it by
+    default) and the success at the end are both read from it."""
+    make = RETIRED_TASKS[name] if name in RETIRED_TASKS else coopskill_envs.load_env_module(name).parallel_env
+    return make(**{**kwargs, "terminate_on_success": False})
+
+
 def machine() -> str:
     flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
     return (f"{platform.machine()}, {os.cpu_count()} cores{' (amx_tile)' if 'amx_tile' in flags else ''}, "
@@ -145,7 +174,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v1",
+    parser.add_argument("--task", default="two_manipulator_bar_push_v2",
                         choices=[*coopskill_envs.list_envs(), *RETIRED_TASKS])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
@@ -162,14 +191,17 @@ def main() -> None:
                         help="--over skills: a shipped primitive's name or a policy.pt for every robot "
                              "(default: each kind's shipped one)")
     parser.add_argument("--action-scale", type=float, default=None,
-                        help="--over skills: factor on the primitives' actions (default: the robot "
-                             "kind's, as in the hierarchy)")
+                        help="factor on every robot's actions: --over skills, on the primitives' "
+                             "(default: the robot kind's, as in the hierarchy); arm pushes, on the "
+                             "pushes' (default 1)")
+    parser.add_argument("--task-kwargs", default="{}",
+                        help="task arguments as a Python dict literal, e.g. "
+                             "\"{'goal_heading_change': (0.05, 0.15)}\" (a level of the ladder)")
     parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
                         help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
                              "ends in turn, 5 s each)")
     args = parser.parse_args()
-    env = (RETIRED_TASKS[args.task] if args.task in RETIRED_TASKS
-           else coopskill_envs.load_env_module(args.task).parallel_env)()
+    env = make_task(args.task, task_kwargs(args.task_kwargs))
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
     if args.over == "skills":
         # A lone robot gets twice the directions and the best 3's continuations: 16 + 3 x 16 = 64
@@ -187,7 +219,12 @@ def main() -> None:
         beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
-        candidates = lambda e: arm_macros(e, arms, press=not args.no_press)  # noqa: E731
+        from baselines.hierarchy import check_action_scale
+
+        scale = 1.0 if args.action_scale is None else check_action_scale(args.action_scale)
+        candidates = lambda e: [  # noqa: E731
+            ScaledMacro(m, scale) if scale != 1.0 else m for m in arm_macros(e, arms, press=not args.no_press)
+        ]
     if args.over == "skills" or env.robots[0].kind == "arm":
         planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
@@ -196,12 +233,14 @@ def main() -> None:
         result = planner.run_episode(seed=seed)
         results.append(result)
         shares = np.round(result.info["contact_impulse_shares"], 2).tolist()
-        print(f"seed {seed}: {'success' if result.success else 'failure'} after {result.steps} steps, "
+        print(f"seed {seed}: success once {result.success_once}, at the end {result.success}, "
+              f"{result.steps} steps, "
               f"bar distance {result.info['bar_distance']:.3f} m, heading error "
               f"{result.info['heading_error']:.3f} rad, contact shares {shares}, "
               f"{len(result.macros)} macros, {result.simulated_steps} steps simulated", flush=True)
     wall = time.perf_counter() - start
     successes = [r.success for r in results]
+    once = [r.success_once for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
     lone_ant = env.robots[0].kind == "ant" and args.over == "pushes" and len(arms) == 1
     print(
@@ -210,13 +249,15 @@ def main() -> None:
         f"{', no presses' if args.no_press else ''}"
         f"{f', primitives {args.primitives}' if args.primitives else ''}"
         f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}: "
-        f"success {np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
+        f"success once {np.mean(once):.2f} ({sum(once)}/{len(results)}), at the end "
+        f"{np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "
         f"{np.round(shares.mean(axis=0), 2).tolist()}; budget {sum(r.simulated_steps for r in results):,} "
         f"simulated env steps ({np.mean([r.simulated_steps for r in results]):,.0f} per episode); "
         f"{wall:.0f} s wall on {machine()}"
     )
+    print(f"machine: {machine_line()}")
 
 
 if __name__ == "__main__":

@@ -35,7 +35,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v1
+from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
@@ -162,7 +162,7 @@ def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
 def calibrate_arm(*, seeds: int) -> None:
     print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
     print("| controller | successes | arm_0's impulse share |\n|---|---|---|")
-    env = two_manipulator_bar_push_v1.parallel_env()
+    env = two_manipulator_bar_push_v2.parallel_env()
     for active, label in (((True, True), "both arms push their ends"),
                           ((True, False), "`arm_0` pushes, `arm_1` idle"),
                           ((False, True), "`arm_1` pushes, `arm_0` idle")):
@@ -179,7 +179,7 @@ def render_images(images: Path = DOC_IMAGES) -> None:
     (`coopskill_envs.play.SceneStates`), from which ``scripts/build_docs.py --check`` draws them again."""
     images.mkdir(parents=True, exist_ok=True)
     for name, module in (("two_ant_bar_push", two_ant_bar_push_v1),
-                         ("two_manipulator_bar_push", two_manipulator_bar_push_v1)):
+                         ("two_manipulator_bar_push", two_manipulator_bar_push_v2)):
         env = module.parallel_env(render_mode="rgb_array", width=480, height=360)
         env.reset(seed=3)
         start, start_state = env.render().copy(), SceneStates.frame_of(env)
