@@ -57,11 +57,8 @@ from __future__ import annotations
 import argparse
 import ast
 import itertools
-import os
-import platform
 import time
 
-import mujoco
 import numpy as np
 
 import coopskill_envs
@@ -164,12 +161,6 @@ def make_task(name: str, kwargs: dict):
     return make(**{**kwargs, "terminate_on_success": False})
 
 
-def machine() -> str:
-    flags = open("/proc/cpuinfo").read() if os.path.exists("/proc/cpuinfo") else ""
-    return (f"{platform.machine()}, {os.cpu_count()} cores{' (amx_tile)' if 'amx_tile' in flags else ''}, "
-            f"Python {platform.python_version()}, MuJoCo {mujoco.__version__}")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -255,7 +246,7 @@ def main() -> None:
         f"{np.median([r.info['heading_error'] for r in results]):.3f} rad; mean contact shares "
         f"{np.round(shares.mean(axis=0), 2).tolist()}; budget {sum(r.simulated_steps for r in results):,} "
         f"simulated env steps ({np.mean([r.simulated_steps for r in results]):,.0f} per episode); "
-        f"{wall:.0f} s wall on {machine()}"
+        f"{wall:.0f} s wall on {machine_line()}"
     )
     print(f"machine: {machine_line()}")
 

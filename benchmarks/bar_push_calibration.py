@@ -28,7 +28,6 @@ each arm alone.
 from __future__ import annotations
 
 import argparse
-import platform
 import time
 from pathlib import Path
 
@@ -36,6 +35,7 @@ import mujoco
 import numpy as np
 
 from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
+from coopskill_envs.core.machine import machine_line
 from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
@@ -83,7 +83,7 @@ def _sled_push(env, gait: np.ndarray, turns: int, ants: tuple[int, ...], *, step
 
 def calibrate_ant(*, search: bool, seeds: int) -> None:
     """v1's sled."""
-    print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
+    print(f"machine: {machine_line()}")
     print("| quantity | value |\n|---|---|")
     env = two_ant_bar_push_v1.parallel_env(terminate_on_success=False)
     friction = env.bar.friction * env.bar.mass * _GRAVITY
@@ -123,7 +123,7 @@ def calibrate_ant(*, search: bool, seeds: int) -> None:
 
 def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
     """The retired v0's free bar."""
-    print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
+    print(f"machine: {machine_line()}")
     print("| quantity | value |\n|---|---|")
     if search:
         for seed in range(3):
@@ -160,7 +160,7 @@ def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
 
 
 def calibrate_arm(*, seeds: int) -> None:
-    print(f"mujoco {mujoco.__version__}, {platform.processor() or platform.machine()}")
+    print(f"machine: {machine_line()}")
     print("| controller | successes | arm_0's impulse share |\n|---|---|---|")
     env = two_manipulator_bar_push_v2.parallel_env()
     for active, label in (((True, True), "both arms push their ends"),
