@@ -376,8 +376,9 @@ def make_eval_env(config: TorchRLPpoConfig, *, render_mode: str | None = None) -
 
 
 # --- one update ------------------------------------------------------------------------------------
-def ppo_update(batch: TensorDictBase, loss, optimizer, buffer, config: TorchRLPpoConfig) -> dict[str, float]:
+def ppo_update(batch: TensorDictBase, learner: Learner, config: TorchRLPpoConfig) -> dict[str, float]:
     """GAE over the batch, then ``n_epochs`` passes of minibatches; the mean of each loss term."""
+    loss, optimizer, buffer = learner.loss, learner.optimizer, learner.buffer
     with torch.no_grad():
         loss.value_estimator(batch, params=loss.critic_network_params,
                              target_params=loss.target_critic_network_params)
@@ -435,20 +436,80 @@ def load_model(path: Path, config: TorchRLPpoConfig) -> tuple[Any, Shapes, dict[
     return policy, saved, state["config"]
 
 
-def _save_checkpoint(run_dir: Path, config: TorchRLPpoConfig, progress: dict[str, Any], modules) -> None:
+@dataclasses.dataclass
+class Learner:
+    """The networks and what updates them."""
+
+    policy: Any
+    """the shared `ProbabilisticActor`"""
+    critic: Any
+    """the critic's `TensorDictModule`"""
+    loss: Any
+    """``ClipPPOLoss`` with its GAE estimator"""
+    optimizer: torch.optim.Optimizer
+    """Adam over the policy's and the critic's parameters"""
+    buffer: Any
+    """the TorchRL ``ReplayBuffer`` one batch is drawn from in minibatches"""
+
+
+def build_learner(shapes: Shapes, config: TorchRLPpoConfig, device: torch.device) -> Learner:
+    """The policy, the critic (MAPPO's or IPPO's, by ``config.critic``), their loss and Adam."""
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
+
+    policy = build_policy(shapes, config, device)
+    critic = build_critic(shapes, config, device)
+    loss = build_loss(policy, critic, shapes, config)
+    buffer = ReplayBuffer(storage=LazyTensorStorage(config.frames_per_batch, device=device),
+                          sampler=SamplerWithoutReplacement(), batch_size=config.minibatch_size)
+    return Learner(policy, critic, loss, torch.optim.Adam(loss.parameters(), lr=config.learning_rate), buffer)
+
+
+@dataclasses.dataclass
+class Progress:
+    """Where a run is; saved in its checkpoint beside the networks."""
+
+    frames: int = 0
+    """team steps trained"""
+    batch: int = 0
+    """batches trained"""
+    gradient_steps: int = 0
+    """optimizer steps made"""
+    curve_rows: list = dataclasses.field(default_factory=list)
+    """the evaluations so far (curve.csv)"""
+    loss_rows: list = dataclasses.field(default_factory=list)
+    """the PPO statistics of each batch (losses.csv)"""
+    next_eval: int = 0
+    """team steps at which the next evaluation is due"""
+    next_checkpoint: int = 0
+    """team steps at which the next checkpoint is due (never with checkpoint_every 0)"""
+    wall_time_s: float = 0.0
+    """training time before this process, for a resumed run's summary"""
+
+
+def _save_checkpoint(run_dir: Path, config: TorchRLPpoConfig, progress: Progress, learner: Learner) -> None:
     """``checkpoint.zip`` in `baselines.run`'s layout (``state.pkl``, ``meta.json``), atomically."""
-    policy, critic, optimizer = modules
     state = {
-        "format": run.CHECKPOINT_FORMAT, "config": config, **progress,
-        "policy": policy.state_dict(), "critic": critic.state_dict(), "optimizer": optimizer.state_dict(),
-        "torch_rng": torch.get_rng_state(),
+        "format": run.CHECKPOINT_FORMAT, "config": config, "progress": dataclasses.asdict(progress),
+        "policy": learner.policy.state_dict(), "critic": learner.critic.state_dict(),
+        "optimizer": learner.optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
     }
     with run.atomic_path(run_dir / run.CHECKPOINT) as temp, zipfile.ZipFile(temp, "w") as archive:
         archive.writestr("state.pkl", pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
         archive.writestr("meta.json", json.dumps({
-            "format": run.CHECKPOINT_FORMAT, "env_steps": progress["frames"],
+            "format": run.CHECKPOINT_FORMAT, "env_steps": progress.frames,
             "config": run.config_values(config),
         }, indent=2))
+
+
+def _restore(run_dir: Path, learner: Learner) -> Progress:
+    """The networks, Adam's moments and torch's generator as the checkpoint has them; its progress."""
+    saved = run.read_checkpoint(run_dir).state
+    learner.policy.load_state_dict(saved["policy"])
+    learner.critic.load_state_dict(saved["critic"])
+    learner.optimizer.load_state_dict(saved["optimizer"])
+    torch.set_rng_state(saved["torch_rng"])
+    return Progress(**saved["progress"])
 
 
 def _row(frames: int, result: EvalResult) -> dict[str, Any]:
@@ -461,13 +522,23 @@ class _Counter:
     num_timesteps = 0
 
 
+def _training_progress(config: TorchRLPpoConfig, progress: Progress) -> tuple[TrainingProgress, _Counter]:
+    """The project's progress lines, driven through the callback hooks SB3 would call."""
+    counter = _Counter()
+    counter.num_timesteps = progress.frames
+    lines = TrainingProgress(config.method, total=config.batches * config.frames_per_batch,
+                             units_per_call=config.frames_per_batch, rows=progress.curve_rows,
+                             row_step="low_level_steps", enabled=config.progress,
+                             log_every_s=config.log_every_s, done=progress.frames)
+    lines.model = counter
+    return lines, counter
+
+
 # --- training --------------------------------------------------------------------------------------
 def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
     With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
     from torchrl.collectors import Collector
-    from torchrl.data import LazyTensorStorage, ReplayBuffer
-    from torchrl.data.replay_buffers.samplers import SamplerWithoutReplacement
 
     config = run.resumed_config(config)
     torch.set_num_threads(config.threads)
@@ -479,86 +550,66 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     env = make_env(config)
     shapes = Shapes.of_task(config.task, config.task_kwargs)
     check_group(env, shapes)
-    group = shapes.group
-    policy = build_policy(shapes, config, device)
-    critic = build_critic(shapes, config, device)
-    loss = build_loss(policy, critic, shapes, config)
-    optimizer = torch.optim.Adam(loss.parameters(), lr=config.learning_rate)
-    buffer = ReplayBuffer(storage=LazyTensorStorage(config.frames_per_batch, device=device),
-                          sampler=SamplerWithoutReplacement(), batch_size=config.minibatch_size)
-    eval_env = make_eval_env(config)
-    predict = deterministic_predict(policy, group, device)
-
+    learner = build_learner(shapes, config, device)
     every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
-    progress_state: dict[str, Any] = {
-        "frames": 0, "batch": 0, "gradient_steps": 0, "curve_rows": [], "loss_rows": [],
-        "next_eval": config.eval_freq, "next_checkpoint": every, "wall_time_s": 0.0,
-    }
-    if config.resume is not None:
-        saved = run.read_checkpoint(run_dir).state
-        policy.load_state_dict(saved["policy"])
-        critic.load_state_dict(saved["critic"])
-        optimizer.load_state_dict(saved["optimizer"])
-        torch.set_rng_state(saved["torch_rng"])
-        progress_state = {key: saved[key] for key in progress_state}
-    rows, loss_rows = progress_state["curve_rows"], progress_state["loss_rows"]
+    if config.resume is None:
+        progress = Progress(next_eval=config.eval_freq, next_checkpoint=every)
+    else:
+        progress = _restore(run_dir, learner)
+    eval_env = make_eval_env(config)
+    predict = deterministic_predict(learner.policy, shapes.group, device)
 
     def evaluate_now() -> None:
         result = evaluate(predict, eval_env, episodes=config.eval_episodes)
-        rows.append(_row(progress_state["frames"], result))
-        write_curve(run_dir / "curve.csv", rows)
+        progress.curve_rows.append(_row(progress.frames, result))
+        write_curve(run_dir / "curve.csv", progress.curve_rows)
 
     collector = Collector(
-        env, policy, frames_per_batch=config.frames_per_batch, total_frames=-1, device=device,
+        env, learner.policy, frames_per_batch=config.frames_per_batch, total_frames=-1, device=device,
         storing_device=device, env_device="cpu", reset_at_each_iter=True,
         auto_register_policy_transforms=False,  # the policy keeps no state between steps
-        pre_collect_hook=lambda: env.set_seed(training_seed(config, progress_state["batch"])),
+        pre_collect_hook=lambda: env.set_seed(training_seed(config, progress.batch)),
     )
-    counter = _Counter()
-    counter.num_timesteps = progress_state["frames"]
-    progress = TrainingProgress(config.method, total=config.batches * config.frames_per_batch,
-                                units_per_call=config.frames_per_batch, rows=rows,
-                                row_step="low_level_steps", enabled=config.progress,
-                                log_every_s=config.log_every_s, done=progress_state["frames"])
-    progress.model = counter
-    progress.on_training_start({}, {})
-    if not rows:
+    lines, counter = _training_progress(config, progress)
+    lines.on_training_start({}, {})
+    if not progress.curve_rows:
         evaluate_now()
-    start = time.perf_counter() - progress_state["wall_time_s"]
+    start = time.perf_counter() - progress.wall_time_s
     batches = iter(collector)
-    while progress_state["batch"] < config.batches:
+    while progress.batch < config.batches:
         batch = next(batches)
-        stats = ppo_update(batch, loss, optimizer, buffer, config)
-        progress_state["batch"] += 1
-        progress_state["frames"] += config.frames_per_batch
-        progress_state["gradient_steps"] += config.n_epochs * config.minibatches
-        frames = progress_state["frames"]
-        loss_rows.append({"batch": progress_state["batch"], "low_level_steps": frames,
-                          "mean_reward": float(batch.get(("next", group, "reward")).mean()), **stats})
-        write_curve(run_dir / "losses.csv", loss_rows)
-        last = progress_state["batch"] == config.batches
-        if frames >= progress_state["next_eval"] and not last:  # the last batch's is the final one
-            progress_state["next_eval"] = (frames // config.eval_freq + 1) * config.eval_freq
+        stats = ppo_update(batch, learner, config)
+        progress.batch += 1
+        progress.frames += config.frames_per_batch
+        progress.gradient_steps += config.n_epochs * config.minibatches
+        progress.loss_rows.append({"batch": progress.batch, "low_level_steps": progress.frames,
+                                   "mean_reward": float(batch.get(("next", shapes.group, "reward")).mean()),
+                                   **stats})
+        write_curve(run_dir / "losses.csv", progress.loss_rows)
+        last = progress.batch == config.batches
+        if progress.frames >= progress.next_eval and not last:  # the last batch's is the final one
+            progress.next_eval = (progress.frames // config.eval_freq + 1) * config.eval_freq
             evaluate_now()
-        counter.num_timesteps = frames
-        progress.on_step()
-        if every > 0 and frames >= progress_state["next_checkpoint"] and not last:
-            progress_state["next_checkpoint"] = (frames // every + 1) * every
-            progress_state["wall_time_s"] = time.perf_counter() - start
-            _save_checkpoint(run_dir, config, progress_state, (policy, critic, optimizer))
-    progress.on_training_end()
+        counter.num_timesteps = progress.frames
+        lines.on_step()
+        if every > 0 and progress.frames >= progress.next_checkpoint and not last:
+            progress.next_checkpoint = (progress.frames // every + 1) * every
+            progress.wall_time_s = time.perf_counter() - start
+            _save_checkpoint(run_dir, config, progress, learner)
+    lines.on_training_end()
     evaluate_now()
     wall = time.perf_counter() - start
-    progress.close()
+    lines.close()
     collector.shutdown()
     # Closing TorchRL's SerialEnv raises torch's thread count by its worker count.
     torch.set_num_threads(config.threads)
-    save_model(run_dir / "model.pt", policy, critic, shapes, config)
+    save_model(run_dir / "model.pt", learner.policy, learner.critic, shapes, config)
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png", title=f"{config.method} on {config.task}")
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
-        "low_level_steps": progress_state["frames"], "gradient_steps": progress_state["gradient_steps"],
-        "wall_time_s": round(wall, 1), "final_eval": rows[-1], "config": run.config_values(config),
+        "low_level_steps": progress.frames, "gradient_steps": progress.gradient_steps,
+        "wall_time_s": round(wall, 1), "final_eval": progress.curve_rows[-1],
+        "config": run.config_values(config),
     }
     run.finish_run(run_dir, summary)
     eval_env.close()  # the collector's shutdown closed the training env
