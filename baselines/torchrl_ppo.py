@@ -35,6 +35,7 @@ is not installed; the methods then say why they are skipped (`missing_torchrl`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib.util
 import json
 import math
@@ -81,8 +82,9 @@ class TorchRLPpoConfig:
     """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 4
     """copies of the task stepped together (a TorchRL SerialEnv, in this process)"""
-    rollout_steps: int = 500
-    """env steps per copy in each batch (a batch is num_copies * rollout_steps team steps)"""
+    rollout_steps: int | None = None
+    """env steps per copy in each batch (None: one whole episode, the task's max_cycles); a batch is
+    num_copies * rollout_steps team steps and starts new episodes, so fewer steps cut every episode"""
     max_cycles: int | None = None
     """override the task's episode length, env steps (None: the task's default)"""
     learning_rate: float = 3e-4
@@ -103,8 +105,8 @@ class TorchRLPpoConfig:
     """clip of the gradients' global norm, > 0"""
     n_epochs: int = 10
     """passes over each batch"""
-    minibatch_size: int = 500
-    """team transitions per gradient step (at most a batch)"""
+    minibatches: int = 4
+    """gradient steps per pass over a batch, each on an equal share of it (at most a batch's size)"""
     net_width: int = 256
     """hidden units per layer of the policy and the critic"""
     net_depth: int = 2
@@ -142,15 +144,16 @@ class TorchRLPpoConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
-        for name in ("env_steps", "num_copies", "rollout_steps", "n_epochs", "minibatch_size", "net_width",
-                     "net_depth", "eval_freq", "eval_episodes", "threads"):
+        for name in ("env_steps", "num_copies", "n_epochs", "minibatches", "net_width", "net_depth",
+                     "eval_freq", "eval_episodes", "threads"):
             _check_positive_int(name, getattr(self, name))
-        if self.max_cycles is not None:
-            _check_positive_int("max_cycles", self.max_cycles)
-        if self.minibatch_size > self.frames_per_batch:
+        for name in ("rollout_steps", "max_cycles"):
+            if getattr(self, name) is not None:
+                _check_positive_int(name, getattr(self, name))
+        if self.minibatches > self.frames_per_batch:
             raise ValueError(
-                f"minibatch_size must be at most a batch, num_copies * rollout_steps = "
-                f"{self.frames_per_batch} team transitions, got {self.minibatch_size}"
+                f"minibatches must be at most a batch's team transitions, num_copies * rollout_steps = "
+                f"{self.frames_per_batch}, got {self.minibatches}"
             )
         _check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
         _check_range("gae_lambda", self.gae_lambda, 0.0, 1.0)
@@ -164,14 +167,19 @@ class TorchRLPpoConfig:
         run.check_run_options(self)
 
     @property
-    def frames_per_batch(self) -> int:
-        """Team transitions per batch, all copies together."""
-        return self.num_copies * self.rollout_steps
+    def episode_steps(self) -> int:
+        """Env steps of one episode: ``max_cycles``, or the task's default."""
+        return self.max_cycles if self.max_cycles is not None else _default_episode_steps(self.task)
 
     @property
-    def minibatches(self) -> int:
-        """Gradient steps per pass over a batch (a remainder of the batch is left out of that pass)."""
-        return self.frames_per_batch // self.minibatch_size
+    def frames_per_batch(self) -> int:
+        """Team transitions per batch, all copies together."""
+        return self.num_copies * (self.episode_steps if self.rollout_steps is None else self.rollout_steps)
+
+    @property
+    def minibatch_size(self) -> int:
+        """Team transitions per gradient step (a remainder of the batch is left out of that pass)."""
+        return self.frames_per_batch // self.minibatches
 
     @property
     def batches(self) -> int:
@@ -188,6 +196,11 @@ class TorchRLPpoConfig:
     @property
     def task_kwargs(self) -> dict:
         return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
+
+
+@functools.cache
+def _default_episode_steps(task: str) -> int:
+    return coopskill_envs.load_env_module(task).raw_env().max_cycles
 
 
 def _check_positive_int(name: str, value: Any) -> None:

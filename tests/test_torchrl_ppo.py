@@ -19,7 +19,7 @@ CONFIGS = {"mappo": mappo.MappoConfig, "ippo": ippo.IppoConfig}
 
 def _tiny(method: str, task: str, tmp_path, **overrides) -> torchrl_ppo.TorchRLPpoConfig:
     """A run of a few seconds: 2 batches of 50 team steps, 25-step episodes, one eval episode."""
-    settings = dict(task=task, env_steps=100, num_copies=1, rollout_steps=50, minibatch_size=50, n_epochs=1,
+    settings = dict(task=task, env_steps=100, num_copies=1, rollout_steps=50, minibatches=1, n_epochs=1,
                     net_width=16, max_cycles=25, eval_freq=50, eval_episodes=1, out=tmp_path, progress=False,
                     device="cpu")
     settings.update(overrides)
@@ -128,7 +128,8 @@ def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_pat
     ({"task": "three_ant_dance_v0"}, "task must be one of"),
     ({"num_copies": 0}, "num_copies must be a positive integer, got 0"),
     ({"rollout_steps": 2.5}, "rollout_steps must be a positive integer, got 2.5"),
-    ({"minibatch_size": 5000}, r"minibatch_size must be at most a batch, .* = 2000 .* got 5000"),
+    ({"minibatches": 0}, "minibatches must be a positive integer, got 0"),
+    ({"minibatches": 2001}, r"minibatches must be at most a batch's .* = 2000, got 2001"),
     ({"gamma": 0.0}, r"gamma must be in \(0.0, 1.0\], got 0.0"),
     ({"gae_lambda": 1.5}, r"gae_lambda must be in \[0.0, 1.0\], got 1.5"),
     ({"clip_epsilon": -0.1}, "clip_epsilon must be a finite number > 0, got -0.1"),
@@ -139,6 +140,16 @@ def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_pat
 def test_bad_config_values_are_named(overrides, message):
     with pytest.raises(ValueError, match=message):
         mappo.MappoConfig(**overrides)
+
+
+def test_a_batch_holds_whole_episodes_by_default():
+    """Each batch starts new episodes: the default rollout is one episode of the task, so the
+    learner sees every step of an episode (the bar push's 1,000, not 500)."""
+    for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v1", 1000),
+                        ("two_manipulator_bar_push_v1", 100)):
+        config = mappo.MappoConfig(task=task)
+        assert (config.frames_per_batch, config.minibatch_size) == (4 * steps, steps)
+    assert mappo.MappoConfig(max_cycles=30, num_copies=2).frames_per_batch == 60
 
 
 def test_compare_gives_each_method_its_budget_and_folder(tmp_path):
