@@ -21,9 +21,10 @@ task ends the episode there by default), else 0. Evaluation is the project's
 cooperative success), with the policy's deterministic action (the ``TanhNormal``'s mode).
 
 Each batch starts new episodes (``reset_at_each_iter``) from a seeded reset
-(`training_seed`), so a checkpoint between two batches holds all there is of the run: the
-networks, Adam's moments, torch's generator and the curve. ``--resume RUN_DIR`` continues from
-it to the uninterrupted run's ``model.pt``, bit for bit. The files of a run are those of
+(`training_seed`); by default a batch is one whole episode per copy (``rollout_steps`` None), so
+that reset cuts no episode short. A checkpoint between two batches holds all there is of the
+run: the networks, Adam's moments, torch's generator and the curve. ``--resume RUN_DIR``
+continues from it to the uninterrupted run's ``model.pt``, bit for bit. The files of a run are those of
 `baselines.run` (atomic writes, ``checkpoint.zip``, ``summary.json``), plus ``losses.csv``, one
 row of PPO statistics per batch.
 
