@@ -1,7 +1,7 @@
 """IPPO on TorchRL: one policy shared by the robots, a critic of each robot's own observation.
 
     python -m baselines.ippo                                        # two_ant_reach_v0, 150,000 steps
-    python -m baselines.ippo --task two_manipulator_bar_push_v1 --env-steps 300000 --seed 1
+    python -m baselines.ippo --task two_manipulator_bar_push_v2 --env-steps 300000 --seed 1
     python -m baselines.ippo --resume runs/ippo/two_ant_reach_v0_s0      # after a kill
     python -m baselines.ippo --eval runs/ippo/two_ant_reach_v0_s0/model.pt
 

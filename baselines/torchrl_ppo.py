@@ -39,7 +39,6 @@ import dataclasses
 import functools
 import importlib.util
 import json
-import math
 import pickle
 import sys
 import time
@@ -57,6 +56,7 @@ from baselines import run
 from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, plot_curve, write_curve, write_video
 from baselines.method import Budget
 from baselines.progress import TrainingProgress
+from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int, check_within
 from coopskill_envs.core.cli import usage_errors_on_one_line
 from primitives.checkpoint import load_module_state
 from primitives.precision import resolve_device
@@ -147,22 +147,20 @@ class TorchRLPpoConfig:
         coopskill_envs.check_env_name(self.task)
         for name in ("env_steps", "num_copies", "n_epochs", "minibatches", "net_width", "net_depth",
                      "eval_freq", "eval_episodes", "threads"):
-            _check_positive_int(name, getattr(self, name))
+            check_positive_int(name, getattr(self, name))
         for name in ("rollout_steps", "max_cycles"):
             if getattr(self, name) is not None:
-                _check_positive_int(name, getattr(self, name))
+                check_positive_int(name, getattr(self, name))
         if self.minibatches > self.frames_per_batch:
             raise ValueError(
                 f"minibatches must be at most a batch's team transitions, num_copies * rollout_steps = "
                 f"{self.frames_per_batch}, got {self.minibatches}"
             )
-        _check_range("gamma", self.gamma, 0.0, 1.0, low_open=True)
-        _check_range("gae_lambda", self.gae_lambda, 0.0, 1.0)
+        check_within("gamma", self.gamma, 0.0, 1.0, low_open=True)
+        check_within("gae_lambda", self.gae_lambda, 0.0, 1.0)
         for name in ("learning_rate", "clip_epsilon", "critic_coef", "max_grad_norm"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        if not (math.isfinite(self.entropy_coef) and self.entropy_coef >= 0):
-            raise ValueError(f"entropy_coef must be a finite number >= 0, got {self.entropy_coef!r}")
+            check_positive(name, getattr(self, name))
+        check_non_negative("entropy_coef", self.entropy_coef)
         if self.critic not in CRITICS:
             raise ValueError(f"{type(self).__name__}.critic must be one of {CRITICS}, got {self.critic!r}")
         run.check_run_options(self)
@@ -202,17 +200,6 @@ class TorchRLPpoConfig:
 @functools.cache
 def _default_episode_steps(task: str) -> int:
     return coopskill_envs.load_env_module(task).raw_env().max_cycles
-
-
-def _check_positive_int(name: str, value: Any) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
-        raise ValueError(f"{name} must be a positive integer, got {value!r}")
-
-
-def _check_range(name: str, value: float, low: float, high: float, *, low_open: bool = False) -> None:
-    inside = (low < value if low_open else low <= value) and value <= high
-    if not (math.isfinite(value) and inside):
-        raise ValueError(f"{name} must be in {'(' if low_open else '['}{low}, {high}], got {value!r}")
 
 
 def missing_torchrl(task: str) -> str | None:

@@ -146,7 +146,7 @@ def test_a_batch_holds_whole_episodes_by_default():
     """Each batch starts new episodes: the default rollout is one episode of the task, so the
     learner sees every step of an episode (the bar push's 1,000, not 500)."""
     for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v1", 1000),
-                        ("two_manipulator_bar_push_v1", 100)):
+                        ("two_manipulator_bar_push_v2", 100)):
         config = mappo.MappoConfig(task=task)
         assert (config.frames_per_batch, config.minibatch_size) == (4 * steps, steps)
     assert mappo.MappoConfig(max_cycles=30, num_copies=2).frames_per_batch == 60

@@ -36,6 +36,15 @@ def check_range(name: str, value: Any) -> tuple[float, float]:
     return float(pair[0]), float(pair[1])
 
 
+def check_within(name: str, value: Any, low: float, high: float, *, low_open: bool = False) -> float:
+    """A finite real number in ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    inside = _is_real(value) and np.isfinite(value) and (low < value if low_open else low <= value) \
+        and value <= high
+    if not inside:
+        raise ValueError(f"{name} must be in {'(' if low_open else '['}{low}, {high}], got {value!r}")
+    return float(value)
+
+
 def check_positive_int(name: str, value: Any) -> int:
     """An integer > 0 (``bool`` is refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value <= 0:
