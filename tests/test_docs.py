@@ -37,3 +37,26 @@ def test_readme_has_one_main_and_one_test_command():
         assert block and "\n" not in block.group(1), f"README needs one line in its {marker} block"
     for name in coopskill_envs.list_envs():
         assert name in readme, f"README does not mention {name}"
+
+
+#: A newcomer reads this far before the first command; no paragraph there runs past it.
+MAX_WORDS_BEFORE_FIRST_COMMAND = 80
+
+
+def test_readme_reaches_its_first_command_in_short_paragraphs():
+    readme = (ROOT / "README.md").read_text()
+    before = readme[:readme.index("```bash")]
+    for paragraph in re.split(r"\n\s*\n", before):
+        if paragraph.lstrip().startswith(("|", "#", "!", "<!--")):
+            continue  # tables, headings, pictures, markers
+        words = len(paragraph.split())
+        assert words <= MAX_WORDS_BEFORE_FIRST_COMMAND, f"{words} words: {paragraph[:80]!r}..."
+
+
+def test_readme_shows_a_results_row_for_every_current_task():
+    readme = (ROOT / "README.md").read_text()
+    results = readme[readme.index("## Results on the current task versions"):]
+    results = results[:results.index("\n## ", 1)]
+    rows = [line for line in results.splitlines() if line.startswith("| `")]
+    for name in coopskill_envs.list_envs():
+        assert any(row.startswith(f"| `{name}`") for row in rows), f"no results row for {name}"
