@@ -1,18 +1,19 @@
 """The cross-CPU check of a seeded rollout: recorded arrays, compared within a tolerance.
 
-Exact digests (``tests/pins.py``) hold on one CPU and build only: another CPU takes other SIMD
-paths (numpy dispatches its vector loops per instruction set at run time, AVX512_SPR on an Intel
-Sapphire Rapids and AVX512_ICL on an AMD Zen 4), and the contacts of the ants and the bar amplify
-a last-bit difference until, some hundred steps later, the trajectories have nothing in common.
-So this check compares only the first :data:`HORIZON` steps of the rollout, where a last-bit
-difference has not grown, within :data:`ATOL`, and is strict enough there that a 1 % change of
-a mass, a friction or an actuator gear fails it (``tests/test_cross_cpu.py``).
+Exact digests (``tests/pins.py``) hold on one CPU and build only: another CPU takes other code
+paths (glibc picks its math functions' variants by the CPU's features, torch its kernels), and
+the contacts of the ants and the bar amplify a last-bit difference until, a few hundred steps
+later, the trajectories have nothing in common. So this check compares only the first
+:data:`HORIZON` steps of the rollout, where a last-bit difference has not grown, within
+:data:`ATOL`, and is strict enough there that a 1 % change of a mass, a friction or an actuator
+gear fails it (``tests/test_cross_cpu.py``).
 
 Both numbers were chosen by measurement (``python scripts/cross_cpu_tolerance.py measure``, its
-output is in docs/reliability.md): over the first 50 steps, the largest observation difference of
-a rollout from its twin whose numpy runs on the baseline instruction set only
-(``NPY_DISABLE_CPU_FEATURES``), or whose start is shifted by 1e-14 in every coordinate, is below
-1e-8 on every task; a 1 % change of a dynamics parameter moves it by more than 1e-5.
+table is in docs/reliability.md): over the first 50 steps, a rollout's largest difference from
+its twin whose glibc runs the math variants of a CPU without FMA, whose numpy runs on its
+baseline instruction set, or whose start is shifted by 1e-14, is at most 6.8e-7 (the arms' weld
+constraints settle to the solver's tolerance at once; the ants' twins stay below 2e-9); a 1 %
+change of a dynamics parameter moves it by 4e-2 or more.
 """
 
 from __future__ import annotations

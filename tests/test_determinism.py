@@ -3,8 +3,10 @@
 Rollouts: ``tests/test_env_contract.py`` (same seed twice, and in another process) and
 ``tests/test_vector.py`` (one stepping thread against two). Here the trained weights: a seeded
 training run of the skill trainer and of the hierarchy gives the same bits twice in one process,
-in a child process, and whatever the caller's torch thread count and the trainer's own
-``threads`` (1 or 2; at these widths torch splits no kernel across threads).
+in a child process, and whatever the caller's torch thread count (each trainer sets its own
+``threads``); the hierarchy's ``threads=2`` gives the same bits as 1 as well. Not every kernel is
+thread-count-free: a bare `SkillAgent.update` on two threads differs from one thread by one
+float32 ulp in one critic weight (measured), which is why the trainers own their thread count.
 """
 
 from __future__ import annotations
