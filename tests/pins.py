@@ -25,6 +25,13 @@ from coopskill_envs.core.machine import machine_line, platform_fingerprint
 PINS_FILE = Path(__file__).resolve().parent / "data" / "pins.json"
 #: The kinds of pinned digest, each a mapping from case name to SHA-256.
 KINDS = ("rollouts", "skill_envs", "skill_updates")
+#: What checks each kind on a platform without its exact pin (said in the skip's reason).
+TOLERANCE_CHECKS = {
+    "rollouts": "tests/test_cross_cpu.py compares the rollout within a tolerance",
+    "skill_envs": "no tolerance check of its own: its robot's model and actuators are the tasks' ones, "
+                  "which tests/test_cross_cpu.py checks within a tolerance",
+    "skill_updates": "tests/test_skill_update_tolerance.py compares the updates within a tolerance",
+}
 
 
 def platform_line() -> str:
@@ -59,7 +66,7 @@ def require_exact_pin(kind: str, case: str) -> str:
     digest = exact_pin(kind, case)
     if digest is None:
         pytest.skip(f"no exact {kind} pin for {case!r} on this platform ({platform_line()}); "
-                    "the cross-CPU tolerance check covers it")
+                    f"{TOLERANCE_CHECKS[kind]}")
     return digest
 
 
