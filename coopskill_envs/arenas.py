@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import mujoco
 import numpy as np
 
-from coopskill_envs.robots.base import WORLD_COLLISION_BIT
+from coopskill_envs.core.robot import WORLD_COLLISION_BIT
 
 #: Physics timestep of every floor task, seconds (Gymnasium ``Ant-v5``'s).
 FLOOR_TIMESTEP = 0.01

@@ -1,6 +1,6 @@
 """The robots skills are learnt for: their specs, read from the env layer, and their shipped weights.
 
-A robot kind is defined once, by the ``SPEC`` beside its class (`coopskill_envs.robots.spec`):
+A robot kind is defined once, by the ``SPEC`` beside its class (`coopskill_envs.core.robot_spec`):
 which skill env it trains in, what its coverage metric bins, which primitives are shipped for it.
 """
 

@@ -17,6 +17,10 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 #: The project's packages, lowest layer first: each may import only those before it.
 LAYERS = ("coopskill_envs", "primitives", "baselines")
+#: The folders of the env package, lowest first: a module imports only its own folder and those
+#: before it. Its top-level modules (the versioned entry points, `vector`, `rollout`, `play`,
+#: `scripted`, the package itself) sit above them all.
+ENV_FOLDERS = ("core", "arenas", "robots", "skill_envs", "tasks")
 #: Libraries of the trainers, which the env layer must not import anywhere.
 TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray", "tyro")
 
@@ -33,14 +37,16 @@ def project_modules() -> dict[str, Path]:
     return modules
 
 
-def imported_names(module: str, path: Path, modules: Collection[str] = ()) -> set[str]:
-    """Every dotted name ``module`` imports, anywhere in its source but under ``if TYPE_CHECKING``.
-    ``from a import b`` gives ``a.b`` where that is one of ``modules``, else ``a``."""
+def imported_names(module: str, path: Path, modules: Collection[str] = (), *,
+                   type_checking: bool = False) -> set[str]:
+    """Every dotted name ``module`` imports, anywhere in its source but under ``if TYPE_CHECKING``
+    (there too with ``type_checking``). ``from a import b`` gives ``a.b`` where that is one of
+    ``modules``, else ``a``."""
     is_package = path.name == "__init__.py"
     names = set()
     tree = ast.parse(path.read_text(), filename=str(path))
     # Imports under `if TYPE_CHECKING:` are for type checkers only and never run.
-    type_only = {
+    type_only = set() if type_checking else {
         id(inner) for node in ast.walk(tree)
         if isinstance(node, ast.If) and ast.unparse(node.test) in ("TYPE_CHECKING", "typing.TYPE_CHECKING")
         for inner in ast.walk(node)
@@ -60,13 +66,14 @@ def imported_names(module: str, path: Path, modules: Collection[str] = ()) -> se
     return names
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(*, type_checking: bool = False) -> dict[str, set[str]]:
     """Project module -> the project modules it imports explicitly (a package's ``__init__``
-    that runs on the way to a submodule is not counted: every submodule would loop with it)."""
+    that runs on the way to a submodule is not counted: every submodule would loop with it);
+    with ``type_checking``, the imports under ``if TYPE_CHECKING`` too."""
     modules = project_modules()
     graph = {}
     for module, path in modules.items():
-        names = imported_names(module, path, modules)
+        names = imported_names(module, path, modules, type_checking=type_checking)
         graph[module] = {name for name in names if name in modules} - {module}
     return graph
 
@@ -128,6 +135,30 @@ def test_layers_import_only_the_layers_below():
         if LAYERS.index(name.split(".")[0]) > LAYERS.index(module.split(".")[0])
     )
     assert upward == []
+
+
+def env_floor(module: str) -> int:
+    """The height of an env-package module: its folder's index in ENV_FOLDERS, or above them all."""
+    parts = module.split(".")
+    return ENV_FOLDERS.index(parts[1]) if len(parts) > 1 and parts[1] in ENV_FOLDERS else len(ENV_FOLDERS)
+
+
+def test_the_env_package_folders_import_only_their_own_and_those_below():
+    """Also counting imports under TYPE_CHECKING: a type a lower folder names is still its concern."""
+    upward = sorted(
+        (module, name)
+        for module, names in import_graph(type_checking=True).items() if module.startswith("coopskill_envs")
+        for name in names
+        if name.startswith("coopskill_envs") and env_floor(name) > env_floor(module)
+    )
+    assert upward == []
+
+
+def test_the_env_package_has_no_cycle_even_for_type_checkers():
+    graph = import_graph(type_checking=True)
+    env = {module: {name for name in names if name.startswith("coopskill_envs")}
+           for module, names in graph.items() if module.startswith("coopskill_envs")}
+    assert cycles(env) == set()
 
 
 def test_the_env_layer_imports_no_trainer_library_anywhere():

@@ -30,7 +30,8 @@ def test_another_platform_skips_and_says_so(monkeypatch):
     other = {**pins.platform_fingerprint(), "cpu": "a CPU nobody recorded on"}
     monkeypatch.setattr(pins, "platform_fingerprint", lambda: other)
     assert pins.exact_pin("rollouts", "two_ant_reach_v0") is None
-    with pytest.raises(pytest.skip.Exception, match="no exact rollouts pin .*tests/test_cross_cpu.py compares"):
+    with pytest.raises(pytest.skip.Exception,
+                       match="no exact rollouts pin .*tests/test_cross_cpu.py compares"):
         pins.require_exact_pin("rollouts", "two_ant_reach_v0")
 
 

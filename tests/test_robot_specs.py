@@ -96,8 +96,8 @@ TOY_ROBOT_MODULE = textwrap.dedent('''
 
     from coopskill_envs.arenas import floor_arena
     from coopskill_envs.robots.ant import Ant
-    from coopskill_envs.robots.spec import RobotSpec
-    from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
+    from coopskill_envs.core.robot_spec import RobotSpec
+    from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 
     SPEC = RobotSpec(
         kind="toy", skill_env_id="coopskill/ToySkill-v0",

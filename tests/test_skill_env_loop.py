@@ -8,8 +8,8 @@ import pytest
 
 import coopskill_envs  # noqa: F401  (registers the skill envs)
 from coopskill_envs.core import ActionError, MultiRobotEnv
+from coopskill_envs.core.skill_env import NullTask
 from coopskill_envs.skill_envs import SKILL_ENVS
-from coopskill_envs.skill_envs.base import NullTask
 
 
 @pytest.fixture(params=sorted(SKILL_ENVS))

@@ -50,7 +50,7 @@ from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError, UnknownAgentError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.reset_checks import check_options, check_seed, describe, tensor_to_numpy
-from coopskill_envs.robots.base import Robot
+from coopskill_envs.core.robot import Robot
 
 #: MuJoCo warnings that mean the state is no longer physical.
 _BAD_QPOS, _BAD_QVEL, _BAD_QACC = (

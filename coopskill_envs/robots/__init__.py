@@ -1,7 +1,7 @@
 """Robot models, composed into scenes with `mujoco.MjSpec` under a per-agent name prefix.
 
 Each module of this package that defines a robot kind holds the whole kind: the robot class,
-its single-robot skill env (a `coopskill_envs.skill_envs.base.SingleRobotSkillEnv`) and its
+its single-robot skill env (a `coopskill_envs.core.skill_env.SingleRobotSkillEnv`) and its
 ``SPEC`` (a `RobotSpec`, whose ``skill_env_entry_point`` names that class).
 :func:`robot_specs` finds the specs, so a new robot kind is one module here (plus its shipped
 weights) and nothing else lists it.
@@ -12,12 +12,13 @@ from __future__ import annotations
 import functools
 
 from coopskill_envs.core.discovery import find_exports
-from coopskill_envs.robots.base import Robot
-from coopskill_envs.robots.spec import RobotSpec
+from coopskill_envs.core.robot import Robot
+from coopskill_envs.core.robot_spec import RobotSpec
 
 
 # The robot modules are imported here only, when the specs are first asked for: each holds a skill
-# env, built on the task loop (`core.multi_robot_env`), which itself imports `robots.base`.
+# env and its robot class, both on `core` (the task loop, the Robot base); nothing in `core`
+# imports this package.
 @functools.cache
 def _specs() -> dict[str, RobotSpec]:
     return find_exports(__name__, __path__, "SPEC", accept=lambda spec: isinstance(spec, RobotSpec),

@@ -6,7 +6,7 @@ and :data:`SPEC`, which names both for the layers above.
 
 One source for the model: the file is read from the installed Gymnasium package and attached
 with `mujoco.MjSpec`; its floor and light are dropped (the arena brings its own) and its collision
-bits are set per robot (see :func:`coopskill_envs.robots.base.robot_collision_bits`). Masses,
+bits are set per robot (see :func:`coopskill_envs.core.robot.robot_collision_bits`). Masses,
 gears (150), joint ranges, damping and armature are Gymnasium's.
 
 Proprioception (27 numbers, the layout of ``Ant-v5`` with ``exclude_current_positions_from_observation``
@@ -44,10 +44,10 @@ from coopskill_envs.core.checks import (
     check_positive_int,
     check_range,
 )
-from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot_spec import RobotSpec
+from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
-from coopskill_envs.robots.spec import RobotSpec
-from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
 
 ANT_XML = resources.files("gymnasium.envs.mujoco") / "assets" / "ant.xml"
 ANT_ACTION_DIM = 8

@@ -22,7 +22,7 @@ What is frozen, and why:
 * the two fingers: the gripper is blocked closed, as `FetchPush` does (`block_gripper=True`).
 
 That leaves the 7 arm joints. Every geom of the robot gets the collision bits of
-:func:`coopskill_envs.robots.base.robot_collision_bits` (the arm touches the table, the task objects
+:func:`coopskill_envs.core.robot.robot_collision_bits` (the arm touches the table, the task objects
 and the other robots, never itself).
 
 ## Control
@@ -69,10 +69,10 @@ import numpy as np
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.core.checks import check_non_negative
 from coopskill_envs.core.fast_paths import fast_path_of
-from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot_spec import RobotSpec
+from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
-from coopskill_envs.robots.spec import RobotSpec
-from coopskill_envs.skill_envs.base import SingleRobotSkillEnv
 
 #: Physics timestep the Fetch model is tuned for, seconds (`FetchPush`'s).
 FETCH_TIMESTEP = 0.002

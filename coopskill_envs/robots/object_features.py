@@ -10,8 +10,8 @@ against 8 for random actions). An object-aware primitive also observes
 | 3-5 | the velocity of that point of the object | m/s |
 
 in the frame of the robot's proprioception. The reference point and the frame are the robot's
-(:meth:`~coopskill_envs.robots.base.Robot.object_reference_point`,
-:meth:`~coopskill_envs.robots.base.Robot.to_observation_frame`): the arm's grip site in its base
+(:meth:`~coopskill_envs.core.robot.Robot.object_reference_point`,
+:meth:`~coopskill_envs.core.robot.Robot.to_observation_frame`): the arm's grip site in its base
 frame, the ant's torso centre in the world frame. The object is one box-shaped geom (its body's
 first geom, in that geom's own frame, so that a sled whose geom carries the heading is read
 right): a skill env's box or sled, or a bar-push task's bar, for which the nearest point is the
@@ -29,7 +29,7 @@ import mujoco
 import numpy as np
 
 if TYPE_CHECKING:  # the robots' modules import this one for their skill envs
-    from coopskill_envs.robots.base import Robot
+    from coopskill_envs.core.robot import Robot
 
 #: Number of object features appended to the proprioception.
 OBJECT_FEATURES_SIZE = 6

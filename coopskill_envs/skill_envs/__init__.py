@@ -5,11 +5,12 @@ of that robot's per-agent observation in the multi-agent tasks; the arm's env ca
 features, ``observe_object=True``, see `coopskill_envs.robots.object_features`) and which says what
 skill discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Each runs on
 the task loop: its ``task`` is a one-robot, reward-free `MultiRobotEnv`
-(`coopskill_envs.skill_envs.base.NullTask`), so reset, action validation, the instability check
+(`coopskill_envs.core.skill_env.NullTask`), so reset, action validation, the instability check
 and rendering are those of every task. Their ids, entry points and time limits are read from the
 robot specs (`coopskill_envs.robots.robot_specs`).
 
-This package holds only what the skill envs share: the base class and the registration. Each
+This package holds only the registration; the base class every skill env shares is
+`coopskill_envs.core.skill_env.SingleRobotSkillEnv`, below the robots that use it. Each
 skill env is defined in its robot's module, beside the robot and its ``SPEC`` (the ant's
 `coopskill_envs.robots.ant.AntSkillEnv`, the arm's `coopskill_envs.robots.fetch.ArmSkillEnv`).
 """

@@ -72,7 +72,7 @@ from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
-from coopskill_envs.robots.base import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
+from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
 
 #: Length of the goal view: bar centre x-y, then cos and sin of twice the heading.
 BAR_GOAL_SIZE = 4

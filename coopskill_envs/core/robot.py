@@ -15,7 +15,7 @@ import gymnasium
 import mujoco
 import numpy as np
 
-from coopskill_envs.robots.spec import RobotSpec
+from coopskill_envs.core.robot_spec import RobotSpec
 
 #: Collision bit shared by the floor, the table and the objects; every robot touches it.
 WORLD_COLLISION_BIT = 1

@@ -7,7 +7,7 @@ check, rendering and the reset checks are the task layer's own code, not a copy.
 :class:`SingleRobotSkillEnv` adapts it to the Gymnasium API (one observation, one action, reward
 0.0, never terminated) and holds the hooks a skill env supplies.
 
-The robot is one of the same :class:`~coopskill_envs.robots.base.Robot` classes the multi-agent
+The robot is one of the same :class:`~coopskill_envs.core.robot.Robot` classes the multi-agent
 tasks attach, and the observation is the loop's per-agent observation (the robot's
 proprioception followed by the task part, which a skill env leaves empty unless it observes
 objects), so it is by construction the first ``proprioception_size`` entries of that robot's
@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.core.multi_robot_env import RENDER_MODES, MultiRobotEnv
-from coopskill_envs.robots.base import Robot
+from coopskill_envs.core.robot import Robot
 
 
 class NullTask(MultiRobotEnv, name="null_task"):
