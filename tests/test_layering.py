@@ -19,8 +19,8 @@ ROOT = Path(__file__).resolve().parent.parent
 LAYERS = ("coopskill_envs", "primitives", "baselines")
 #: The folders of the env package, lowest first: a module imports only its own folder and those
 #: before it. Its top-level modules (the versioned entry points, `vector`, `rollout`, `play`,
-#: `scripted`, the package itself) sit above them all.
-ENV_FOLDERS = ("core", "arenas", "robots", "skill_envs", "tasks")
+#: the package itself) sit above them all; `scripted` (the planners, which no env uses) above the tasks.
+ENV_FOLDERS = ("core", "arenas", "robots", "skill_envs", "tasks", "scripted")
 #: Libraries of the trainers, which the env layer must not import anywhere.
 TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray", "tyro")
 
