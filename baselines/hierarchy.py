@@ -13,7 +13,7 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   for 100 steps, one skill moves an ant 5-11 m (8 skills x 2 ants, seed 0), so one interval at
   speed moves it 0.5-1.1 m, about the diameter of the 0.5 m goal tolerance; a planner that tries
   12 skills per choice by simulation reached 0.95 success at d = 10 (1.00 with the action scale
-  below; ``benchmarks/skill_oracle.py``), so this interval does not keep the task out of reach.
+  below; ``experiments/skill_oracle.py``), so this interval does not keep the task out of reach.
 * **Object features**: a primitive whose ``observation`` is ``"proprioception+object"`` (an
   object-aware arm primitive) gets, after the proprioception, the 6 features of the task's
   ``pushed_object`` (the bar), computed from the task's state by
@@ -21,10 +21,10 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
 * **Action scale**: every low-level action a primitive outputs is multiplied by a factor in
   (0, 1], by default the ``action_scale`` of the robot's spec (`coopskill_envs.robots.RobotSpec`):
   0.6 for the ant, 1.0 (none) for the arm. Measured with the shipped ant, skills switched every
-  10 steps, 48 rollouts of 500 steps (``benchmarks/skill_flips.py``): at full scale the ant fell
+  10 steps, 48 rollouts of 500 steps (``experiments/skill_flips.py``): at full scale the ant fell
   on its back in 21 rollouts, at 0.6 in none, while a skill still moves it 0.51 m instead of
   0.63 m. At full scale a flipped ant was in all 6 failed episodes of 20 of a learnt reach policy
-  (``benchmarks/hierarchy_failures.py``); the planner of the previous item reaches 1.00 (0.90
+  (``experiments/hierarchy_failures.py``); the planner of the previous item reaches 1.00 (0.90
   still on the goals at the episode's end) at 0.6, against 0.95 (0.30) at 1.0.
 * **Observation**: ``Dict(observation=task.physical_state(), achieved_goal, desired_goal)`` from
   the task's goal view, the contract of Stable-Baselines3's `HerReplayBuffer`. The observation

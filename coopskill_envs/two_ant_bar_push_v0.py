@@ -1,5 +1,5 @@
 """Retired: v0 of the two-ant bar push, a free bar that one ant could turn by pushing one end
-(``benchmarks/bar_planner.py``), which two ants never pushed to a goal through their own actuators.
+(``experiments/bar_planner.py``), which two ants never pushed to a goal through their own actuators.
 Use :mod:`coopskill_envs.two_ant_bar_push_v1`; the version history is in its env card. As
 PettingZoo's retired versions do, every entry point raises an error naming the successor;
 ``TwoAntBarPushV0Env`` in :mod:`coopskill_envs.tasks.two_ant_bar_push` keeps v0's dynamics for its

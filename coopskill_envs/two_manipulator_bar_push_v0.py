@@ -1,5 +1,5 @@
 """Retired: v0 of the two-manipulator bar push, whose lone arm could press on the bar's top and
-drag it to the goal (``benchmarks/bar_planner.py``). Use :mod:`coopskill_envs.two_manipulator_bar_push_v1`;
+drag it to the goal (``experiments/bar_planner.py``). Use :mod:`coopskill_envs.two_manipulator_bar_push_v1`;
 the version history is in its env card. As PettingZoo's retired versions do, every entry point
 raises an error naming the successor; ``TwoManipulatorBarPushV0Env`` in
 :mod:`coopskill_envs.tasks.two_manipulator_bar_push` keeps v0's dynamics for its pinned digest."""

@@ -88,11 +88,11 @@ def doc_images() -> list[DocImage]:
     ]
     images.append(DocImage(
         "two_ant_bar_push.png", "envs",
-        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
+        ("experiments/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
     ))
     images.append(DocImage(
         "two_manipulator_bar_push.png", "envs",
-        ("benchmarks/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
+        ("experiments/bar_push_calibration.py", "images", "--out", "{out}"), states=True,
     ))
     coverage = {
         "ant_metra.png": ("--robot", "ant"),

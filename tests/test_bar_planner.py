@@ -1,4 +1,4 @@
-"""The bar-push planner of `coopskill_envs.scripted` (the figures of `benchmarks/bar_planner.py`):
+"""The bar-push planner of `coopskill_envs.scripted` (the figures of `experiments/bar_planner.py`):
 two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone arm does not,
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
 and the same presses fail on the retired v1. Two ants push two_ant_bar_push_v1's sled to its goal with their

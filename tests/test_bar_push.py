@@ -151,7 +151,7 @@ def test_two_scripted_arms_succeed_and_one_alone_does_not(arm_env):
 
 
 # --- two arms, v2: success must be earned ------------------------------------------------------
-#: Floors of the card's table that look at nothing (a few of `benchmarks/bar_floors.py`'s): one
+#: Floors of the card's table that look at nothing (a few of `experiments/bar_floors.py`'s): one
 #: constant action for both arms and for each alone, and the issue's open-loop schedules.
 ARM_FLOORS = {
     "both at 0.2": constant_actions((0.2, 0.0, 0.0), (True, True)),

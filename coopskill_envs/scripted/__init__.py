@@ -2,7 +2,7 @@
 
 * :func:`ant_gait` and :data:`ANT_PUSH_GAIT`: an open-loop ant gait (one sinusoid per joint), and
   the gait that pushed hardest on a fixed wall in the seeded search of
-  :func:`search_push_gait` (``benchmarks/bar_push_calibration.py`` reruns it).
+  :func:`search_push_gait` (``experiments/bar_push_calibration.py`` reruns it).
 * :func:`push_bar_ends`: external forces at the bar's ends (``xfrc_applied``), each bounded like
   one ant's push, toward that end's goal position; it stands in for ants that push perfectly.
 * :func:`arm_pusher_action`: a Fetch arm that moves behind its end of the bar and pushes it toward
@@ -10,7 +10,7 @@
 * :func:`run_episode`: one episode of a bar-push env under such controllers.
 * :class:`PushPlanner`: a planner with simulator access that searches over closed-loop macros
   (:func:`arm_macros`: pushes and presses of the Fetch arms, :class:`ArmPush`) on a scratch copy
-  of the env's `MjData`, the robots acting only through ``env.step`` (``benchmarks/bar_planner.py``).
+  of the env's `MjData`, the robots acting only through ``env.step`` (``experiments/bar_planner.py``).
 * The ants' planner, :func:`ant_push_planner`: the same search over :class:`AntGaitMacro` (open-loop
   gaits found by :func:`search_sled_gait`, :data:`ANT_SLED_GAIT` and :data:`ANT_LONE_SLED_GAIT`,
   played in 8 directions by the ant's symmetries, :func:`turn_ant_action` and

@@ -193,7 +193,7 @@ def ant_push_planner(
     spots: Sequence[float | None] | None = None, walk_period: int = 0, steps: int = MACRO_STEP_LIMIT,
     approach: float = 0.3,
 ) -> PushPlanner:
-    """The low-level ant planner of ``benchmarks/bar_planner.py``: :class:`PushPlanner` over
+    """The low-level ant planner of ``experiments/bar_planner.py``: :class:`PushPlanner` over
     :class:`AntGaitMacro` of ``steps`` env steps, every combination of :func:`sled_gaits` over the
     ants ``ants`` (the others inert), scored by :class:`AntPushScore`.
 

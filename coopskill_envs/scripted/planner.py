@@ -1,5 +1,5 @@
 """Planning over pushes on copies of the simulator state: the macros of the Fetch arms, the
-hold and scaled macros, and :class:`PushPlanner`, the search behind ``benchmarks/bar_planner.py``."""
+hold and scaled macros, and :class:`PushPlanner`, the search behind ``experiments/bar_planner.py``."""
 
 from __future__ import annotations
 

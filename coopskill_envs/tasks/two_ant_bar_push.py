@@ -7,7 +7,7 @@ A random-action rollout (`python -m coopskill_envs.play --task two_ant_bar_push_
 ![two_ant_bar_push_v1 rollout](../images/two_ant_bar_push_strip.png)
 
 *Left: the start, the bar (orange) and its goal (green). Right: the goal reached by the two ants'
-planner, each ant through its own actuators (`benchmarks/bar_push_calibration.py images`).*
+planner, each ant through its own actuators (`experiments/bar_push_calibration.py images`).*
 
 ## Description
 Two Gymnasium ants stand behind a long, heavy bar lying on an open floor. The bar is a **sled**: it
@@ -30,7 +30,7 @@ Why one ant is not enough, measured (tables below):
   peaks above the friction slide a light bar however weak the mean push is; at 30 kg they move the
   sled little (an ant running into it at up to 3 m/s, below).
 
-Measured with ants acting only through their own actuators (`benchmarks/bar_planner.py`): two ants
+Measured with ants acting only through their own actuators (`experiments/bar_planner.py`): two ants
 push it to the goal; one ant, with the other inert, does not, with either searched gait, steered,
 and a longer search (its walk between the ends fails too, on the test seeds). The contact shares
 (`contact_impulse_share`) near 0.5 show both pushing.
@@ -122,7 +122,7 @@ every physics step), `contact_impulse_share` (its fraction of the team's; 0 befo
 `contact_impulse_shares` (every ant's share, in agent order), `flipped`, `torso_xy`, `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-Planners with simulator access, `benchmarks/bar_planner.py` on the evaluation seeds
+Planners with simulator access, `experiments/bar_planner.py` on the evaluation seeds
 (`baselines.evaluation.eval_seeds(20)`), the ants acting only through their own actuators: nothing
 writes forces or the sled's state. The low-level planner (`coopskill_envs.scripted.ant_push_planner`)
 is `PushPlanner` over *gait macros*: every ant plays a searched open-loop push gait for 40 steps,
@@ -138,9 +138,9 @@ episode. Machine: 2-core x86_64 VM (amx_tile), MuJoCo 4.0.1, shared with other j
 
 | planner, 20 episodes | command | successes | contact shares | final bar distance, median | budget per episode | wall |
 |---|---|---|---|---|---|---|
-| both ants, `ANT_SLED_GAIT` in 8 ways each (64 pairs per choice) | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both` | **19 / 20** | 0.49 / 0.51 | 0.298 m | 29,093 | 357 s |
-| `ant_0` alone, both gaits, steered, `--beam 1` (64 per choice), at the centre | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 0` | **0 / 20** | 0.98 / 0.02 | 1.111 m (closest 0.799 m) | 62,720 | 1,299 s |
-| `ant_1` alone, the same | `python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots 1` | **0 / 20** | 0.03 / 0.97 | 1.085 m (closest 0.742 m) | 62,720 | 1,341 s |
+| both ants, `ANT_SLED_GAIT` in 8 ways each (64 pairs per choice) | `python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both` | **19 / 20** | 0.49 / 0.51 | 0.298 m | 29,093 | 357 s |
+| `ant_0` alone, both gaits, steered, `--beam 1` (64 per choice), at the centre | `python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots 0` | **0 / 20** | 0.98 / 0.02 | 1.111 m (closest 0.799 m) | 62,720 | 1,299 s |
+| `ant_1` alone, the same | `python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots 1` | **0 / 20** | 0.03 / 0.97 | 1.085 m (closest 0.742 m) | 62,720 | 1,341 s |
 
 Over the shipped ant primitive's skills (`--over skills`, held 10 steps at the hierarchy's action
 scale 0.6, 5 episodes): both ants (8 directions each, 64 pairs per choice) 0 / 5, final distance
@@ -150,7 +150,7 @@ to push, and do not move the sled far. Not run on v1 yet: the lone ant's other s
 episodes (`--spot end0|end1|walk`; the walking script fails on its test seed,
 `tests/test_bar_planner.py`). The two ants' one failure (seed 1000007) ended 0.57 m short.
 
-`python benchmarks/bar_push_calibration.py ant [--search]` (seeded): the sled itself, and the
+`python experiments/bar_push_calibration.py ant [--search]` (seeded): the sled itself, and the
 gait searches behind the planners (`coopskill_envs.scripted.search_sled_gait`: cross-entropy over
 open-loop gaits from `ANT_PUSH_GAIT`, scored by the sled's travel in 8 s over 2 seeded episodes;
 the lone ant's search had twice the iterations). `tests/test_bar_push.py` and
@@ -166,7 +166,7 @@ the lone ant's search had twice the iterations). `tests/test_bar_push.py` and
 | both ends pushed with 6.9 N each, the same: mean / largest | 1.59 / 2.18 m |
 | ant running into the middle of the sled at 1-3 m/s with `ANT_PUSH_GAIT`, 24 runs of 3 s: largest shift / speed / ants flipped | 0.07 m / 0.16 m/s / 0 |
 
-The retired v0's measurements (`python benchmarks/bar_push_calibration.py ant-v0 [--search]`):
+The retired v0's measurements (`python experiments/bar_push_calibration.py ant-v0 [--search]`):
 one ant's strongest sustained push on a fixed 0.4 m wall, the best of three seeded gait searches
 (6.6, 6.9, 5.9 N), is `ANT_MAX_PUSH` = 6.9 N (peaks of 255 N in leg strokes); v0's bar friction
 was 9.8 N; an ant running into v0's 4 kg bar moved it at most 0.26 m (a 0.1 kg bar 6.3 m);

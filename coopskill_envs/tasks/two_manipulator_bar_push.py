@@ -7,7 +7,7 @@ A random-action rollout (`python -m coopskill_envs.play --task two_manipulator_b
 ![two_manipulator_bar_push_v2 rollout](../images/two_manipulator_bar_push_strip.png)
 
 *Left: the start, seen from across the table: the bar (orange) and its goal pose (green). Right:
-the goal reached by the two scripted pushers (`benchmarks/bar_push_calibration.py images`).*
+the goal reached by the two scripted pushers (`experiments/bar_push_calibration.py images`).*
 
 ## Description
 Two Fetch arms from Gymnasium-Robotics (`coopskill_envs.robots.fetch`, the arm of `FetchPush`)
@@ -24,7 +24,7 @@ magnitude (`coopskill_envs.tasks.bar.RestRule`, ManiSkill's `is_static`). A bar 
 goal pose does not succeed; one that stops on it does. The reward is sparse and shared, as in
 `FetchPush`.
 
-Why one arm is not enough, measured (`benchmarks/bar_planner.py`, table below: each lone arm's
+Why one arm is not enough, measured (`experiments/bar_planner.py`, table below: each lone arm's
 planner 0/20 with 11 times the two arms' search budget): each arm's gripper target is clipped to
 its workspace (`arm_workspace`), 0.2 m to either side of its base, so an arm reaches only its own
 half of the bar, and in height a slab from 0.44 to 0.48 m, so that its closed fingertips stay
@@ -33,7 +33,7 @@ reach over it. A push on one half turns the bar about a point near its far end (
 measured about 2.7 rad of turn per metre that the centre moves), and every goal asks the far end
 to advance too, by at least 8 cm (`goal_end_advance`; the tolerances allow 4 cm of the centre plus
 0.04 rad of heading, 1.6 cm at an end). Why a policy that looks at nothing does not win it,
-measured (`benchmarks/bar_floors.py`, table below: 0.00 for every floor): a push that is the same
+measured (`experiments/bar_floors.py`, table below: 0.00 for every floor): a push that is the same
 for both ends (a constant action of both arms, an open-loop schedule of both) leaves the heading
 near where it started, and every goal turns it by at least 0.1 rad; a constant action of one arm
 turns the bar without advancing its far end; and a bar that is still being pushed is not at rest.
@@ -122,7 +122,7 @@ episode ends by default) and "at the end" (at its last step). Machine: AMD EPYC,
 (shared with two other jobs), AMX no, MuJoCo 4.2.0, torch 2.13.0+cpu, measured at the commit
 that added this card.
 
-**Planners** (`benchmarks/bar_planner.py`, `coopskill_envs.scripted.PushPlanner`): it runs
+**Planners** (`experiments/bar_planner.py`, `coopskill_envs.scripted.PushPlanner`): it runs
 candidate closed-loop macros on a scratch copy of the env's `MjData`, executes the best and plans
 again, the arms acting only through their own actions; a lone arm's partner is inert (zero
 action). "budget": env steps simulated per episode. Candidates, for two arms: both push their end
@@ -134,11 +134,11 @@ toward or away from the goal (46-67 in reach), and the hold.
 
 | planner, 20 episodes | command | once | at the end | final distance / heading error (median) | contact shares | budget per episode | wall |
 |---|---|---:|---:|---:|---:|---:|---:|
-| both arms, pushes | `python benchmarks/bar_planner.py --robots both` | **0.95** (19/20) | **0.95** (19/20) | 0.006 m / 0.005 rad | 0.51 / 0.49 | 1,292 | 20 s |
-| both arms, every action scaled by 0.6 (the hierarchy's ant scale) | `python benchmarks/bar_planner.py --robots both --action-scale 0.6` | **0.95** (19/20) | **0.95** (19/20) | 0.017 m / 0.002 rad | 0.48 / 0.52 | 1,997 | 34 s |
-| `arm_0` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 0 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.165 m / 0.033 rad | 0.54 / 0.06 | 14,532 (11x) | 457 s |
-| `arm_1` alone, pushes and presses | `python benchmarks/bar_planner.py --robots 1 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.146 m / 0.030 rad | 0.04 / 0.66 | 13,899 (11x) | 456 s |
-| `arm_0` alone, with every candidate's continuations (`--beam 1`), 5 episodes | `python benchmarks/bar_planner.py --robots 0 --beam 1 --episodes 5` | 0.00 (0/5) | 0.00 (0/5) | 0.176 m / 0.148 rad | 0.19 / 0.01 | 33,944 (26x) | 350 s |
+| both arms, pushes | `python experiments/bar_planner.py --robots both` | **0.95** (19/20) | **0.95** (19/20) | 0.006 m / 0.005 rad | 0.51 / 0.49 | 1,292 | 20 s |
+| both arms, every action scaled by 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --robots both --action-scale 0.6` | **0.95** (19/20) | **0.95** (19/20) | 0.017 m / 0.002 rad | 0.48 / 0.52 | 1,997 | 34 s |
+| `arm_0` alone, pushes and presses | `python experiments/bar_planner.py --robots 0 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.165 m / 0.033 rad | 0.54 / 0.06 | 14,532 (11x) | 457 s |
+| `arm_1` alone, pushes and presses | `python experiments/bar_planner.py --robots 1 --beam 0` | **0.00** (0/20) | **0.00** (0/20) | 0.146 m / 0.030 rad | 0.04 / 0.66 | 13,899 (11x) | 456 s |
+| `arm_0` alone, with every candidate's continuations (`--beam 1`), 5 episodes | `python experiments/bar_planner.py --robots 0 --beam 1 --episodes 5` | 0.00 (0/5) | 0.00 (0/5) | 0.176 m / 0.148 rad | 0.19 / 0.01 | 33,944 (26x) | 350 s |
 
 The two arms' failure at full scale (seed 1000015) ends 4.5 cm from the goal centre with the
 heading right (0.000 rad), as do the failures at the ladder's lower levels below. In 8 of `arm_0`'s 20
@@ -146,7 +146,7 @@ episodes and 6 of `arm_1`'s no lone candidate improved on holding still, so the 
 the bar (with `--beam 1`, two macros ahead, 4 of 5); the inert partner's share (0.06, 0.04) is the
 bar pushed into its gripper.
 
-**Floors** (`python benchmarks/bar_floors.py --uneven`): policies that look at nothing. "moved":
+**Floors** (`python experiments/bar_floors.py --uneven`): policies that look at nothing. "moved":
 the fraction of episodes whose bar ends >= 0.1 m or >= 0.1 rad from its start. A grid row gives
 its best policy (54 constant actions: forward 0.05-1.0 times sideways -0.5, 0, 0.5, for both arms,
 `arm_0` alone and `arm_1` alone; 30 schedules: both push forward at 0.1-1.0 for 5-40 steps, then
@@ -164,7 +164,7 @@ against a tolerance of 0.04 m and 0.04 rad): 0.25, so no single push lands most 
 | `random_skills` (the shipped `arm` skills drawn at random every 10 steps, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **1.00** | |
 | uneven open-loop schedules (42 policies; not a floor, see above) | 0.25 | 0.25 | 0.74 (mean) | best: `arm_0` 15 steps, `arm_1` 30; 8 above 0.05 |
 
-(`python benchmarks/bar_floors.py --uneven`, 712 s beside two other jobs.)
+(`python experiments/bar_floors.py --uneven`, 712 s beside two other jobs.)
 
 **Difficulty ladder**: the main knob is `goal_heading_change`; the defaults are the level that
 meets the need-two, margin and floor targets (issue 24).
@@ -175,14 +175,14 @@ meets the need-two, margin and floor targets (issue 24).
 | (0.05, 0.2) | 0.90 / 0.90 | 0.90 / 0.85 | 0.05 / 0.05 | 0.00 / 0.00 | 0.00 / 0.00 | 0.25 / 0.25 |
 | **(0.1, 0.3), the default** | **0.95 / 0.95** | **0.95 / 0.95** | 0.00 / 0.00 | 0.00 / 0.00 | 0.00 / 0.00 | 0.25 / 0.25 |
 
-(`python benchmarks/bar_planner.py --robots both [--action-scale 0.6] --task-kwargs
-"{'goal_heading_change': (0.0, 0.1)}"` and `python benchmarks/bar_floors.py --uneven --no-skills
+(`python experiments/bar_planner.py --robots both [--action-scale 0.6] --task-kwargs
+"{'goal_heading_change': (0.0, 0.1)}"` and `python experiments/bar_floors.py --uneven --no-skills
 --task-kwargs "{'goal_heading_change': (0.0, 0.1)}"`, the same with `(0.05, 0.2)`.) At the
 straight level the rest rule alone does not make the task earned: one open-loop push of both arms
 lands 0.30 of the goals, as issue 24 measured on v1. Its planner does worse than at the default
 (0.80): its 4 failures end 4.2-5.9 cm from the goal centre with the heading within 0.006 rad.
 
-`python benchmarks/bar_push_calibration.py arm` (seeded), with the scripted pushers of
+`python experiments/bar_push_calibration.py arm` (seeded), with the scripted pushers of
 `coopskill_envs.scripted.arm_pushers` (each arm moves to a point behind its end and pushes along
 the bar's normal toward its end's goal line, then holds). `tests/test_bar_push.py` checks the same
 on 20 seeds, the floors of the issue's examples on the evaluation seeds and the rest rule;

@@ -12,7 +12,7 @@ It separates the two reasons a hierarchy can fail: if this planner fails too, th
 cannot do the task at that interval (e.g. the ants flip when skills switch); if it succeeds,
 what is missing is meta-level learning.
 
-    python benchmarks/skill_oracle.py [--primitives PATH] [--skill-interval 10] [--directions 12]
+    python experiments/skill_oracle.py [--primitives PATH] [--skill-interval 10] [--directions 12]
         [--episodes 20]
 """
 

@@ -23,12 +23,12 @@ speed (46-67 candidates in reach), and ``--beam 1``: every candidate again after
 about 27 times the two arms' simulated steps per episode. A push an arm cannot get behind is
 given up after 15 steps.
 
-    python benchmarks/bar_planner.py [--task two_manipulator_bar_push_v2] --robots both|0|1
+    python experiments/bar_planner.py [--task two_manipulator_bar_push_v2] --robots both|0|1
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press] [--action-scale S]
         [--task-kwargs "{'goal_heading_change': (0.05, 0.2)}"]
-    python benchmarks/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
+    python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
-    python benchmarks/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
+    python experiments/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
         [--action-scale S]
 
 On the ant task the push macros are the ants' gaits (:func:`coopskill_envs.scripted.ant_push_planner`):

@@ -1,11 +1,11 @@
 """The measurements behind the bar-push defaults, printed as the tables of the env cards.
 
-    python benchmarks/bar_push_calibration.py ant            # v1's sled, about 1 minute on one core
-    python benchmarks/bar_push_calibration.py ant --search   # also rerun the sled gait searches (~2 min)
-    python benchmarks/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
-    python benchmarks/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
-    python benchmarks/bar_push_calibration.py arm            # about 1.5 minutes
-    MUJOCO_GL=egl python benchmarks/bar_push_calibration.py images   # the env-card pictures
+    python experiments/bar_push_calibration.py ant            # v1's sled, about 1 minute on one core
+    python experiments/bar_push_calibration.py ant --search   # also rerun the sled gait searches (~2 min)
+    python experiments/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
+    python experiments/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
+    python experiments/bar_push_calibration.py arm            # about 1.5 minutes
+    MUJOCO_GL=egl python experiments/bar_push_calibration.py images   # the env-card pictures
                                            (scripts/build_docs.py renders every doc image)
 
 Everything is seeded, so a rerun prints the same numbers on the same MuJoCo version.

@@ -21,7 +21,7 @@ Floors (the arm task's actions: the gripper's step in its base frame, x forward)
 
 For a grid the table gives the best policy of the grid and how many of its policies exceed 0.05.
 
-    python benchmarks/bar_floors.py [--task two_manipulator_bar_push_v2] [--episodes 20]
+    python experiments/bar_floors.py [--task two_manipulator_bar_push_v2] [--episodes 20]
         [--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"] [--uneven] [--no-skills]
 
 Prints one row per floor (a table of the env card) and the machine line.

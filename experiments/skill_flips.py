@@ -7,7 +7,7 @@ steps in the single-ant skill env, drawing a fresh skill uniformly on the circle
 ``--switch-every`` steps (seeded), and prints in how many the ant flipped and when, and how far
 the torso moved per skill.
 
-    python benchmarks/skill_flips.py [--policy PATH] [--switch-every 10] [--rollouts 16] [--steps 500]
+    python experiments/skill_flips.py [--policy PATH] [--switch-every 10] [--rollouts 16] [--steps 500]
         [--action-scale 1.0]
 """
 

@@ -8,7 +8,7 @@ it. This runs the coverage protocol of `python -m primitives.evaluate --robot ar
 it goes behind the box (over it if needed) and pushes it along z until the episode ends. It
 prints its coverage beside random actions', measured in the same run.
 
-    python benchmarks/arm_push_ceiling.py [--rollouts 48] [--steps 100] [--seed 0]
+    python experiments/arm_push_ceiling.py [--rollouts 48] [--steps 100] [--seed 0]
 """
 
 from __future__ import annotations

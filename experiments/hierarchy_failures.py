@@ -13,7 +13,7 @@ and prints, for every episode:
 
 then how many failed episodes had a flip.
 
-    python benchmarks/hierarchy_failures.py runs/hier_her/two_ant_reach_v0_s0/model.zip
+    python experiments/hierarchy_failures.py runs/hier_her/two_ant_reach_v0_s0/model.zip
         [--task two_ant_reach_v0] [--episodes 20] [--action-scale A] [--method flat_her]
         [--primitives primitives/weights/arm_object.pt] [--skill-interval 10]
 """
