@@ -16,7 +16,8 @@ BENCHMARKS = sorted([*(ROOT / "benchmarks").glob("*.py"), *(ROOT / "experiments"
 
 def test_benchmarks_are_ratio_benchmarks_and_experiments_live_apart():
     for script in (ROOT / "benchmarks").glob("*.py"):
-        assert "ratio" in script.read_text(), f"{script.name}: a benchmark prints a ratio; else it is an experiment"
+        assert "ratio" in script.read_text(), (
+            f"{script.name}: a benchmark prints a ratio; a script that does not is an experiment")
 
 
 @pytest.mark.parametrize("script", BENCHMARKS, ids=lambda path: f"{path.parent.name}/{path.name}")
