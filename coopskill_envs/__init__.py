@@ -60,6 +60,39 @@ def load_env_module(name: str) -> ModuleType:
     return importlib.import_module(f"{__name__}.{check_env_name(name)}")
 
 
+def _task_classes() -> dict[str, type]:
+    """Every task class that names itself (``class ...(MultiRobotEnv, name=...)``), by that name."""
+    from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+
+    for module in pkgutil.iter_modules(importlib.import_module(f"{__name__}.tasks").__path__):
+        importlib.import_module(f"{__name__}.tasks.{module.name}")
+    classes, pending = {}, list(MultiRobotEnv.__subclasses__())
+    while pending:
+        cls = pending.pop()
+        pending.extend(cls.__subclasses__())
+        # Only a class statement with ``name=`` gives the class its own metadata with a name.
+        if cls.__module__.startswith(f"{__name__}.tasks.") and "name" in vars(cls).get("metadata", {}):
+            classes[cls.metadata["name"]] = cls
+    return classes
+
+
+def task_class(name: str) -> type:
+    """The task class named ``name``, of a current version or of a retired one.
+
+    A retired version's public module raises `RetiredEnvError`; its class is kept in its task
+    module so that its dynamics stay reproducible (pinned digests, measured figures).
+    """
+    classes = _task_classes()
+    if name not in classes:
+        raise UnknownEnvError(name, sorted(classes))
+    return classes[name]
+
+
+def retired_envs() -> list[str]:
+    """The retired versions whose task classes are kept (`task_class` makes them)."""
+    return sorted(set(_task_classes()) - set(list_envs()))
+
+
 def registry_id(name: str) -> str:
     """The registry id of a task: ``two_ant_reach_v0`` -> ``coopskill/two_ant_reach-v0``."""
     base, _, version = name.rpartition("_v")
@@ -89,4 +122,5 @@ for _name in _ENV_MODULES:
     globals()[_name] = load_env_module(_name)
 del _name
 
-__all__ = ["NAMESPACE", "check_env_name", "list_envs", "load_env_module", "registry_id", *_ENV_MODULES]
+__all__ = ["NAMESPACE", "check_env_name", "list_envs", "load_env_module", "registry_id", "retired_envs",
+           "task_class", *_ENV_MODULES]

@@ -65,19 +65,8 @@ import coopskill_envs
 from baselines.evaluation import eval_seeds
 from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
-from coopskill_envs.tasks.two_manipulator_bar_push import (
-    TwoManipulatorBarPushV0Env,
-    TwoManipulatorBarPushV1Env,
-)
 from primitives.precision import machine_line
 
-#: Retired versions the planner still runs on, through their task classes (their modules raise).
-RETIRED_TASKS = {
-    "two_ant_bar_push_v0": TwoAntBarPushV0Env,
-    "two_manipulator_bar_push_v0": TwoManipulatorBarPushV0Env,
-    "two_manipulator_bar_push_v1": TwoManipulatorBarPushV1Env,
-}
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
 #: toward its +x end, and how often it switches ends (env steps; 0: never).
 LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk": (0.8, 100)}
@@ -157,8 +146,7 @@ def make_task(name: str, kwargs: dict):
     """The task ``name`` (a public one, or a retired one through its class) with termination off:
     an episode runs to its end, so that the success once (the step at which the task ends it by
     default) and the success at the end are both read from it."""
-    make = RETIRED_TASKS[name] if name in RETIRED_TASKS else coopskill_envs.load_env_module(name).parallel_env
-    return make(**{**kwargs, "terminate_on_success": False})
+    return coopskill_envs.task_class(name)(**{**kwargs, "terminate_on_success": False})
 
 
 def main() -> None:
@@ -166,7 +154,7 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--task", default="two_manipulator_bar_push_v2",
-                        choices=[*coopskill_envs.list_envs(), *RETIRED_TASKS])
+                        choices=[*coopskill_envs.list_envs(), *coopskill_envs.retired_envs()])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
     parser.add_argument("--beam", type=int, default=None,

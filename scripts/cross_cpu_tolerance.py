@@ -60,20 +60,24 @@ def current_tasks() -> list[str]:
     return sorted(coopskill_envs.list_envs())
 
 
-def _rollouts_in_child(tasks: list[str], environment: dict) -> dict[str, dict[str, np.ndarray]]:
+def _recorded_in_child(command: list[str], environment: dict) -> dict[str, dict[str, np.ndarray]]:
+    """This script's ``record`` or ``record-updates`` run in a child process with ``environment``
+    added (a twin that takes another CPU's code paths), its arrays split by task or objective."""
     with tempfile.TemporaryDirectory() as folder:
-        out = Path(folder) / "rollouts.npz"
-        subprocess.run([sys.executable, __file__, "record", "--out", str(out), "--tasks", *tasks],
+        out = Path(folder) / "recorded.npz"
+        subprocess.run([sys.executable, __file__, *command, "--out", str(out)],
                        env={**os.environ, **environment}, check=True, stdout=subprocess.DEVNULL)
-        return _split(np.load(out))
+        with np.load(out) as data:
+            return _split(dict(data))
 
 
-def _split(data) -> dict[str, dict[str, np.ndarray]]:
-    tasks: dict[str, dict[str, np.ndarray]] = {}
-    for key in data.files:
-        task, _, field = key.partition("/")
-        tasks.setdefault(task, {})[field] = data[key]
-    return tasks
+def _split(arrays: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
+    """``{"group/field": array}`` -> ``{group: {field: array}}`` (a group: a task or an objective)."""
+    groups: dict[str, dict[str, np.ndarray]] = {}
+    for key, value in arrays.items():
+        group, _, field = key.partition("/")
+        groups.setdefault(group, {})[field] = value
+    return groups
 
 
 def measure(tasks: list[str]) -> None:
@@ -81,8 +85,10 @@ def measure(tasks: list[str]) -> None:
     print("largest |difference| of observations and rewards within the first H steps of the seeded "
           f"rollout (seed {cross_cpu.SEED}); check: H = {cross_cpu.HORIZON}, tolerance {cross_cpu.ATOL:g}")
     children = {
-        "numpy baseline ISA": _rollouts_in_child(tasks, {"NPY_DISABLE_CPU_FEATURES": _NUMPY_DISPATCH}),
-        "libm without FMA": _rollouts_in_child(tasks, {"GLIBC_TUNABLES": _GLIBC_NO_FMA}),
+        "numpy baseline ISA": _recorded_in_child(["record", "--tasks", *tasks],
+                                                 {"NPY_DISABLE_CPU_FEATURES": _NUMPY_DISPATCH}),
+        "libm without FMA": _recorded_in_child(["record", "--tasks", *tasks],
+                                               {"GLIBC_TUNABLES": _GLIBC_NO_FMA}),
     }
     print("| task | twin | " + " | ".join(f"H={h}" for h in HORIZONS) + " |")
     print("|---|---|" + "---:|" * len(HORIZONS))
@@ -109,33 +115,21 @@ def _updates(overrides: dict | None = None) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _updates_in_child(environment: dict) -> dict[str, np.ndarray]:
-    with tempfile.TemporaryDirectory() as folder:
-        out = Path(folder) / "updates.npz"
-        subprocess.run([sys.executable, __file__, "record-updates", "--out", str(out)],
-                       env={**os.environ, **environment}, check=True, stdout=subprocess.DEVNULL)
-        return dict(np.load(out))
-
-
-def _of_objective(arrays: dict[str, np.ndarray], algo: str) -> dict[str, np.ndarray]:
-    return {key.partition("/")[2]: value for key, value in arrays.items() if key.startswith(f"{algo}/")}
-
-
 def measure_updates() -> None:
     from primitives.config import ALGOS, TrainConfig
 
     print(f"machine: {platform_line()}")
     print(f"largest |a - b| / (1 + |b|) after six skill updates; check: tolerance {cross_cpu.UPDATE_RTOL:g}")
-    base = _updates()
-    twins = {f"torch {cap} kernels": _updates_in_child({"ATEN_CPU_CAPABILITY": cap})
+    base = _split(_updates())
+    twins = {f"torch {cap} kernels": _recorded_in_child(["record-updates"], {"ATEN_CPU_CAPABILITY": cap})
              for cap in ("avx2", "default")}
-    twins["learning rate x1.01"] = _updates({"learning_rate": TrainConfig.learning_rate * 1.01})
+    twins["learning rate x1.01"] = _split(_updates({"learning_rate": TrainConfig.learning_rate * 1.01}))
     print("| objective | twin | stats and parameters |")
     print("|---|---|---:|")
     for algo in ALGOS:
-        ours = _of_objective(base, algo)
+        ours = base[algo]
         for name, twin in twins.items():
-            theirs = _of_objective(twin, algo)
+            theirs = twin[algo]
             print(f"| {algo} | {name} | {cross_cpu.update_deviation(theirs, ours):.1e} |")
 
 

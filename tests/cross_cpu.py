@@ -70,32 +70,10 @@ def task_rollout(task: str, *, steps: int = STEPS, seed: int = SEED,
 
 
 def make_task(task: str):
-    """The task's env at its defaults, also for a version whose public module is retired."""
+    """The task's env at its defaults, also for a retired version (`coopskill_envs.task_class`)."""
     import coopskill_envs
-    from coopskill_envs.core.errors import RetiredEnvError
 
-    try:
-        return coopskill_envs.load_env_module(task).parallel_env()
-    except RetiredEnvError:
-        return retired_task_class(task)()
-
-
-def retired_task_class(task: str):
-    """The kept task class of a retired version (its name is the class's ``metadata['name']``)."""
-    from coopskill_envs.core.multi_robot_env import MultiRobotEnv
-
-    def subclasses(cls):
-        for sub in cls.__subclasses__():
-            yield sub
-            yield from subclasses(sub)
-
-    import coopskill_envs.tasks.two_ant_bar_push  # noqa: F401  (defines the classes searched)
-    import coopskill_envs.tasks.two_manipulator_bar_push  # noqa: F401
-
-    for cls in subclasses(MultiRobotEnv):
-        if cls.metadata.get("name") == task:
-            return cls
-    raise KeyError(f"no task class named {task!r}")
+    return coopskill_envs.task_class(task)()
 
 
 def deviation(actual: dict[str, np.ndarray], reference: dict[str, np.ndarray],

@@ -166,3 +166,21 @@ def test_the_retired_ant_v0_names_its_successor():
             make()
     with pytest.raises(ImportError, match="use two_ant_bar_push_v1"):
         load_env_module("two_ant_bar_push_v0")
+
+
+def test_every_retired_version_keeps_its_task_class_and_current_ones_are_found_too():
+    import coopskill_envs
+    from coopskill_envs.core.errors import RetiredEnvError
+
+    retired = coopskill_envs.retired_envs()
+    assert {"two_ant_bar_push_v0", "two_manipulator_bar_push_v0", "two_manipulator_bar_push_v1"} <= set(
+        retired)
+    assert not set(retired) & set(coopskill_envs.list_envs())
+    for name in retired:
+        with pytest.raises(RetiredEnvError):
+            coopskill_envs.load_env_module(name).parallel_env()
+        assert coopskill_envs.task_class(name).metadata["name"] == name
+    for name in coopskill_envs.list_envs():
+        assert coopskill_envs.task_class(name) is type(coopskill_envs.load_env_module(name).parallel_env())
+    with pytest.raises(ValueError, match="task must be one of .*got 'two_ant_dance_v9'"):
+        coopskill_envs.task_class("two_ant_dance_v9")
