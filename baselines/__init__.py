@@ -1,8 +1,8 @@
 """Baselines on the coopskill tasks: the hierarchical skill env and its trainers.
 
-* :mod:`baselines.hierarchy`: `SkillHierarchyEnv`, a task driven through frozen skill primitives.
+* :mod:`baselines.envs.hierarchy`: `SkillHierarchyEnv`, a task driven through frozen skill primitives.
 * ``python -m baselines.hier_her``: SAC + HER over skills (the main job).
-* :mod:`baselines.vector_sb3`: `BatchedVecEnv`, the batched tasks as a Stable-Baselines3 `VecEnv`.
+* :mod:`baselines.envs.vector_sb3`: `BatchedVecEnv`, the batched tasks as a Stable-Baselines3 `VecEnv`.
 * ``python -m baselines.play``: `coopskill_envs.play` with Stable-Baselines3 models as policies.
 
 Importing :mod:`baselines` registers one Gymnasium id per task for its skill-hierarchy env
@@ -33,7 +33,7 @@ def register_hierarchy_envs() -> None:
         if env_id not in gymnasium.registry:
             # A string entry point: torch and the primitives load only when the env is made.
             gymnasium.register(
-                env_id, entry_point="baselines.hierarchy:SkillHierarchyEnv", kwargs={"task": name}
+                env_id, entry_point="baselines.envs.hierarchy:SkillHierarchyEnv", kwargs={"task": name}
             )
 
 

@@ -7,7 +7,7 @@ Methods (``--methods``): ``hier_her`` (SAC + HER over the shipped METRA primitiv
 none, the arm's), ``flat_her`` (SAC + HER on joint torques, one update per skill_interval task
 steps: the hierarchy's update count), ``flat_marl`` (one parameter-shared PPO policy for every
 robot through SuperSuit, `baselines.flat_marl`), ``mappo`` and ``ippo`` (TorchRL's multi-agent
-PPO, a critic over the env's state() or over each robot's observation, `baselines.torchrl_ppo`;
+PPO, a critic over the env's state() or over each robot's observation, `baselines.ppo.torchrl_ppo`;
 skipped without the ``torchrl`` extra), ``random_skills`` (no learning). Each run's
 summary goes under ``--out``; the table (markdown) and the plot (success rate vs low-level env
 steps, mean over seeds with the seeds' range shaded) are written to ``--table`` and ``--plot``.
@@ -30,12 +30,25 @@ from typing import Any
 import numpy as np
 import tyro
 
-from baselines import run as run_layer
-from baselines.method import Budget, Method, find_methods
+from baselines.run import checkpoints, files
+from baselines.run.method import Budget, Method
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.discovery import find_exports
+
+
+def find_methods() -> dict[str, Method]:
+    """Every module of `baselines` that exports a ``METHOD``, by the method's name, in the order of
+    the module names; a ValueError where two modules name one method."""
+    import baselines
+
+    return find_exports("baselines", baselines.__path__, "METHOD",
+                        accept=lambda method: isinstance(method, Method),
+                        key=lambda method: method.name, what="method",
+                        skip=("compare",))  # the consumer itself
+
 
 #: The methods, by name: the `METHOD` of every module of `baselines` that has one
-#: (`baselines.method.find_methods`), so a new method is its module alone.
+#: (`find_methods`), so a new method is its module alone.
 METHODS: dict[str, Method] = find_methods()
 
 
@@ -84,8 +97,8 @@ def _run_dir(config: CompareConfig, method: str, task: str, seed: int) -> Path:
 
 def _continuing(config: Any) -> Any:
     """``config``, or the resume of its run where an interrupted one left a checkpoint."""
-    if (config.run_dir / run_layer.CHECKPOINT).is_file():
-        return run_layer.resumed_config(dataclasses.replace(config, resume=config.run_dir))
+    if (config.run_dir / files.CHECKPOINT).is_file():
+        return checkpoints.resumed_config(dataclasses.replace(config, resume=config.run_dir))
     return config
 
 
@@ -143,7 +156,7 @@ def write_table(config: CompareConfig, results) -> None:
             f"{anys.mean():.2f} | {finals.mean():.2f} | {together_text} | {coop_text} | {updates_text} "
             f"| {wall:.0f} |"
         )
-    run_layer.atomic_write_text(config.table, "\n".join(lines) + "\n")
+    files.atomic_write_text(config.table, "\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
@@ -180,7 +193,7 @@ def write_plot(config: CompareConfig, results) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.tight_layout()
-    with run_layer.atomic_path(config.plot) as temp:
+    with files.atomic_path(config.plot) as temp:
         fig.savefig(temp, format="png")
     plt.close(fig)
 

@@ -5,7 +5,7 @@
 
 The same trainer, evaluation and outputs as `baselines.hier_her` (under ``out/flat_her/``), but the
 policy outputs every robot's torques directly at every task step
-(`baselines.goal_env.JointActionGoalEnv`). For the same number of *low-level* env steps as a
+(`baselines.envs.goal_env.JointActionGoalEnv`). For the same number of *low-level* env steps as a
 hierarchy run, pass the same ``--env-steps`` (both count low-level task steps).
 
 By default it makes one gradient step every 10 task steps (``--train-freq 10``): at the same
@@ -25,9 +25,10 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import run, sac_her
-from baselines.goal_env import JointActionGoalEnv
-from baselines.method import Budget, Method
+from baselines.envs.goal_env import JointActionGoalEnv
+from baselines.run import checkpoints
+from baselines.run.method import Budget, Method
+from baselines.sac import sac_her
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
@@ -46,11 +47,11 @@ class FlatHerConfig(sac_her.SacHerConfig):
     train_freq: int = 10
     """task steps between gradient updates (10: the hierarchy's update count at skill_interval 10)"""
     env_process: bool = False
-    """step the training env in a second process (baselines.env_process); off by default here: with
+    """step the training env in a second process (baselines.envs.env_process); off by default here: with
     one task step per env step and train_freq 10, only one step in ten overlaps a gradient step,
     and the other nine pay for the pipe"""
     fused_updates: bool = False
-    """SAC's losses in one graph (baselines.fused_sac); off by default here, where the measured
+    """SAC's losses in one graph (baselines.sac.fused_sac); off by default here, where the measured
     results (docs/results.md) are SB3's own gradient steps"""
 
     method: ClassVar[str] = "flat_her"
@@ -65,7 +66,7 @@ def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointA
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
     """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     # A partial, not a lambda: the evaluation process gets the factory pickled.
     return sac_her.train(config, functools.partial(make_env, config))
 
@@ -90,7 +91,7 @@ def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(FlatHerConfig, description=__doc__,
                           args=rename_deprecated_flags(sys.argv[1:], FlatHerConfig.RENAMED_FLAGS))
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     sac_her.run_cli(config, functools.partial(make_env, config))
 
 

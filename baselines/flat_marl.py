@@ -12,7 +12,7 @@ observation every env step with the same network (parameter sharing), learning f
 success reward alone. PettingZoo -> SuperSuit -> SB3: ``pettingzoo_env_to_vec_env_v1`` makes each
 agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies (in worker
 processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
-``--vectorization batched`` the copies are `baselines.vector_sb3.BatchedVecEnv` instead (one
+``--vectorization batched`` the copies are `baselines.envs.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
 
 ``--checkpoint-every`` writes ``checkpoint.zip`` in the run folder and ``--resume RUN_DIR``
@@ -23,7 +23,7 @@ there instead.
 ``--env-steps`` is a budget in env steps of the team (each step moves every robot once), the unit
 of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
 under ``--out``: tensorboard logs, ``curve.csv`` (success rate vs env steps, deterministic
-evaluations on the fixed seeds of `baselines.evaluation`), ``curve.png``, ``model.zip`` and
+evaluations on the fixed seeds of `baselines.run.evaluation`), ``curve.png``, ``model.zip`` and
 ``summary.json``.
 """
 
@@ -46,8 +46,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecMonitor
 from supersuit.vector.sb3_vector_wrapper import SB3VecEnvWrapper
 
 import coopskill_envs
-from baselines import run
-from baselines.evaluation import (
+from baselines.play import load_sb3_model
+from baselines.run import checkpoints, episodes, files
+from baselines.run.evaluation import (
     StackedAgentsEnv,
     SuccessEvalCallback,
     atomic_save,
@@ -57,9 +58,8 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
-from baselines.method import Budget, Method
-from baselines.play import load_sb3_model
-from baselines.progress import TrainingProgress
+from baselines.run.method import Budget, Method
+from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.cli import (
     rename_deprecated_flags,
     run_main,
@@ -84,7 +84,7 @@ class FlatMarlConfig:
     num_copies: int = 8
     """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
     vectorization: Literal["supersuit", "batched"] = "supersuit"
-    """supersuit: concat_vec_envs_v1; batched: baselines.vector_sb3 (threads, one process)"""
+    """supersuit: concat_vec_envs_v1; batched: baselines.envs.vector_sb3 (threads, one process)"""
     num_cpus: int = 0
     """supersuit: worker processes for the copies (0: all in this process)"""
     step_threads: int = 1
@@ -163,7 +163,7 @@ class FlatMarlConfig:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if self.max_cycles is not None and self.max_cycles <= 0:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
-        run.check_run_options(self)
+        files.check_run_options(self)
 
     @property
     def run_dir(self) -> Path:
@@ -216,9 +216,9 @@ class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
 def make_vec_env(config: FlatMarlConfig) -> VecEnv:
     """The training `VecEnv`: ``num_copies`` copies x agents, through SuperSuit or batched, under
     SB3's `VecMonitor`; copies in this process are recorded for checkpoints
-    (`baselines.run.VecEpisodeRecorder`)."""
+    (`baselines.run.episodes.VecEpisodeRecorder`)."""
     if config.vectorization == "batched":
-        from baselines.vector_sb3 import BatchedVecEnv
+        from baselines.envs.vector_sb3 import BatchedVecEnv
 
         venv = BatchedVecEnv(config.task, config.num_copies, num_threads=config.step_threads,
                              **config.task_kwargs)
@@ -231,12 +231,12 @@ def make_vec_env(config: FlatMarlConfig) -> VecEnv:
         # SuperSuit's ConcatVecEnv keeps its copies here; its worker processes (num_cpus > 0) do not
         copies = [vec_env.par_env for vec_env in venv.vec_envs] if config.num_cpus == 0 else None
         venv = SeededSuperSuitVecEnv(venv)
-    return VecMonitor(venv if copies is None else run.VecEpisodeRecorder(venv, copies))
+    return VecMonitor(venv if copies is None else episodes.VecEpisodeRecorder(venv, copies))
 
 
 def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> StackedAgentsEnv:
     """One copy of the task as the shared policy sees it (stacked agent observations), with
-    termination off (`baselines.evaluation.eval_task_kwargs`)."""
+    termination off (`baselines.run.evaluation.eval_task_kwargs`)."""
     env = coopskill_envs.load_env_module(config.task).parallel_env(
         render_mode=render_mode, **eval_task_kwargs(config.task_kwargs)
     )
@@ -259,10 +259,10 @@ def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
 def train(config: FlatMarlConfig) -> dict:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
     With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
-    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
     venv = make_vec_env(config)
     n_agents = venv.num_envs // config.num_copies
     eval_env = make_eval_env(config)
@@ -270,10 +270,10 @@ def train(config: FlatMarlConfig) -> dict:
         checkpoint = None
         model = build_model(config, venv)
     else:
-        checkpoint = run.read_checkpoint(run_dir)
-        model = run.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv,
-                               device=resolve_device(config.device),
-                               tensorboard_log=run_dir / "tb")
+        checkpoint = checkpoints.read_checkpoint(run_dir)
+        model = checkpoints.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv,
+                                       device=resolve_device(config.device),
+                                       tensorboard_log=run_dir / "tb")
     # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
     callback = SuccessEvalCallback(
         eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
@@ -281,12 +281,13 @@ def train(config: FlatMarlConfig) -> dict:
         curve_path=run_dir / "curve.csv",
     )
     every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
-    recorder = venv.venv if isinstance(venv.venv, run.VecEpisodeRecorder) else None
-    checkpointer = run.Checkpointer(run_dir, every=every * n_agents, config=config, eval_callback=callback,
-                                    recorder=recorder, monitor=venv)
+    recorder = venv.venv if isinstance(venv.venv, episodes.VecEpisodeRecorder) else None
+    checkpointer = checkpoints.Checkpointer(run_dir, every=every * n_agents, config=config,
+                                            eval_callback=callback, recorder=recorder, monitor=venv)
     if checkpoint is not None:
-        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
-                          recorder=recorder, monitor=venv, fresh_reset_seed=config.seed + model.num_timesteps)
+        checkpoints.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                                  recorder=recorder, monitor=venv,
+                                  fresh_reset_seed=config.seed + model.num_timesteps)
     # Counted in team steps, the unit of --env-steps: SB3's own bar counts agent transitions.
     progress = TrainingProgress(
         f"flat_marl ({config.algo})", total=config.env_steps, units_per_call=config.num_copies,
@@ -307,9 +308,9 @@ def train(config: FlatMarlConfig) -> dict:
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
-        "config": run.config_values(config),
+        "config": files.config_values(config),
     }
-    run.finish_run(run_dir, summary)
+    files.finish_run(run_dir, summary)
     venv.close()
     eval_env.close()
     return summary
@@ -355,7 +356,7 @@ def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(FlatMarlConfig, description=__doc__,
                           args=rename_deprecated_flags(sys.argv[1:], FlatMarlConfig.RENAMED_FLAGS))
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return

@@ -10,7 +10,7 @@
 The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
 makes ``env_steps // skill_interval`` skill choices (15,000 by default). Every ``skill_interval``
 low-level steps it picks one skill per robot for
-`baselines.hierarchy.SkillHierarchyEnv`; Stable-Baselines3's SAC learns from the sparse success
+`baselines.envs.hierarchy.SkillHierarchyEnv`; Stable-Baselines3's SAC learns from the sparse success
 reward alone, with `HerReplayBuffer` relabelling goals (strategy ``future``). A run writes, under
 ``out/hier_her/<task>_s<seed>``: tensorboard logs, ``curve.csv`` (success rate vs low-level env
 steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip`` and
@@ -32,9 +32,10 @@ from typing import Any, ClassVar
 
 import tyro
 
-from baselines import run, sac_her
-from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
-from baselines.method import Budget, Method
+from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
+from baselines.run import checkpoints
+from baselines.run.method import Budget, Method
+from baselines.sac import sac_her
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
@@ -128,7 +129,7 @@ def make_env(
 
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
     """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     # A partial, not a lambda: the evaluation process gets the factory pickled.
     return sac_her.train(config, functools.partial(make_env, config, primitives=primitives))
 
@@ -165,7 +166,7 @@ def parse_config(argv: list[str]) -> HierHerConfig:
 def main() -> None:
     with usage_errors_on_one_line():
         config = parse_config(sys.argv[1:])
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     sac_her.run_cli(config, functools.partial(make_env, config))
 
 

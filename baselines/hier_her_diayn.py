@@ -13,7 +13,7 @@ from pathlib import Path
 
 import coopskill_envs
 from baselines import hier_her
-from baselines.method import Budget, Method
+from baselines.run.method import Budget, Method
 
 
 @functools.cache

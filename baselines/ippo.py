@@ -6,7 +6,7 @@
     python -m baselines.ippo --eval runs/ippo/two_ant_reach_v0_s0/model.pt
 
 Independent PPO (de Witt et al., 2020), MAPPO's decentralised twin: everything as
-`baselines.mappo` (the shared module `baselines.torchrl_ppo`) but the critic, a parameter-shared
+`baselines.mappo` (the shared module `baselines.ppo.torchrl_ppo`) but the critic, a parameter-shared
 ``MultiAgentMLP`` over each agent's observation instead of the env's global state. Learns from the
 sparse success reward alone; needs the ``torchrl`` extra. The files of a run are MAPPO's, under
 ``--out``/<task>_s<seed>.
@@ -19,8 +19,8 @@ import functools
 from pathlib import Path
 from typing import ClassVar
 
-from baselines import torchrl_ppo
-from baselines.method import Method
+from baselines.ppo import torchrl_ppo
+from baselines.run.method import Method
 from coopskill_envs.core.cli import run_main
 
 

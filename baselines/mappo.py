@@ -8,9 +8,9 @@
 The field's reference for cooperative continuous control (Yu et al., 2022): PPO whose critic sees
 the global state, here the task's ``state()`` (qpos, qvel and the goals), while each robot acts on
 its own observation with the shared policy. Learns from the sparse success reward alone. The
-pieces are TorchRL's (`baselines.torchrl_ppo`, which `baselines.ippo` shares); needs the
+pieces are TorchRL's (`baselines.ppo.torchrl_ppo`, which `baselines.ippo` shares); needs the
 ``torchrl`` extra. A run writes, under ``--out``/<task>_s<seed>: ``curve.csv`` (success rate vs
-env steps, deterministic evaluations on the fixed seeds of `baselines.evaluation`), ``curve.png``,
+env steps, deterministic evaluations on the fixed seeds of `baselines.run.evaluation`), ``curve.png``,
 ``losses.csv``, ``model.pt`` and ``summary.json``; ``checkpoint.zip`` while it runs.
 """
 
@@ -21,8 +21,8 @@ import functools
 from pathlib import Path
 from typing import ClassVar
 
-from baselines import torchrl_ppo
-from baselines.method import Method
+from baselines.ppo import torchrl_ppo
+from baselines.run.method import Method
 from coopskill_envs.core.cli import run_main
 
 

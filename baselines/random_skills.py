@@ -18,10 +18,10 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.evaluation import evaluate
-from baselines.hierarchy import SkillHierarchyEnv, check_action_scale
-from baselines.method import Budget, Method
-from baselines.run import write_summary
+from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
+from baselines.run.evaluation import evaluate
+from baselines.run.files import write_summary
+from baselines.run.method import Budget, Method
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 

@@ -4,7 +4,7 @@
     python -m baselines.rllib_ppo --task two_ant_reach_v0 --iterations 200 --num-env-runners 2
     python -m baselines.rllib_ppo --address auto --num-env-runners 64     # on a Ray cluster
 
-Needs the ``rllib`` extra and the ``train`` one (tyro, and SB3 for `baselines.evaluation`):
+Needs the ``rllib`` extra and the ``train`` one (tyro, and SB3 for `baselines.run.evaluation`):
 ``pip install "coopskill-envs[train,rllib]"``; ``rllib`` is ray[rllib] 2.60.0 with the gymnasium
 1.2.2 it pins. A task is wrapped with RLlib's ``ParallelPettingZooEnv`` and registered with
 ``register_env`` under ``coopskill_<task>``; every agent maps to the policy (RL module) ``shared``.
@@ -22,7 +22,7 @@ with; ``--num-learners`` puts the PPO updates on their own workers. ``--address`
 ``ray.init(address=...)`` as given.
 
 A run writes, under ``--out``: ``curve.csv`` (success rate vs env steps of the team, from
-deterministic evaluations on the fixed seeds of `baselines.evaluation`), ``summary.json`` and an
+deterministic evaluations on the fixed seeds of `baselines.run.evaluation`), ``summary.json`` and an
 RLlib checkpoint in ``checkpoint/``.
 """
 
@@ -37,8 +37,8 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
-from baselines.run import config_values, write_summary
+from baselines.run.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
+from baselines.run.files import config_values, write_summary
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
@@ -181,7 +181,7 @@ def build_algorithm(config: RllibPpoConfig):
 
 def shared_predict(algorithm):
     """``predict(stacked observations) -> stacked actions``: the shared module's deterministic
-    actions, for `baselines.evaluation.evaluate` on a `StackedAgentsEnv`."""
+    actions, for `baselines.run.evaluation.evaluate` on a `StackedAgentsEnv`."""
     import torch
 
     module = algorithm.get_module(SHARED_POLICY)

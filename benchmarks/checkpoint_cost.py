@@ -2,7 +2,7 @@
 
 Usage: ``python benchmarks/checkpoint_cost.py [--method hier_her|flat_her] [--checkpoints 2]``,
 or ``python benchmarks/checkpoint_cost.py --recording-overhead`` for what recording the episodes in
-progress costs `baselines.flat_marl` (`baselines.run.VecEpisodeRecorder`): the time per step of
+progress costs `baselines.flat_marl` (`baselines.run.episodes.VecEpisodeRecorder`): the time per step of
 its 8-copy SuperSuit `VecEnv` with and without the recorder, median of 5 alternating repeats of
 500 steps, and their ratio.
 
@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines import flat_her, flat_marl, hier_her, run
+from baselines import flat_her, flat_marl, hier_her
+from baselines.run import checkpoints
 from coopskill_envs.core.machine import machine_line
 
 
@@ -66,7 +67,7 @@ def main() -> None:
     interval = config_class().eval_freq
     budget = interval * args.checkpoints + 1  # +1: the last checkpoint falls before the end
     writes: list[tuple[int, float, float]] = []
-    original = run.Checkpointer.save
+    original = checkpoints.Checkpointer.save
 
     def timed_save(self):
         start = time.perf_counter()
@@ -74,7 +75,7 @@ def main() -> None:
         writes.append((self.num_timesteps, time.perf_counter() - start, path.stat().st_size / 2**20))
         return path
 
-    run.Checkpointer.save = timed_save
+    checkpoints.Checkpointer.save = timed_save
     with tempfile.TemporaryDirectory() as out:
         config = config_class(env_steps=budget * config_class().steps_per_trainer_step,
                               learning_starts=budget, eval_episodes=1, progress=False, out=Path(out))

@@ -13,10 +13,10 @@ Variants (``--variants``; the first is the baseline of the ratios):
 * ``today``: the path before issue 15: fp32 updates with SB3's default Adam, evaluation and the
   env in the training process;
 * ``fast``: the defaults: SAC's losses in one graph with one backward pass (``--fused-updates``,
-  `baselines.fused_sac`), bf16 hidden layers where the CPU has AMX (``--bf16 auto``), Adam's
+  `baselines.sac.fused_sac`), bf16 hidden layers where the CPU has AMX (``--bf16 auto``), Adam's
   fused kernel (``--fused-adam``), evaluations in a second process (``--eval-process``), and the
   training env in a third, each env step overlapping the gradient step before it
-  (``--env-process``, `baselines.env_process`);
+  (``--env-process``, `baselines.envs.env_process`);
 * ``bf16``, ``eval-process``, ``env-process``, ``fused-adam``, ``fused-updates``: ``today`` with
   one speedup each; ``fast-no-env-process``, ``fast-no-fused-updates``: ``fast`` without that
   one; ``fast-2threads``: ``fast`` with 2 torch threads.

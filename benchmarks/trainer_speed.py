@@ -8,9 +8,9 @@ temperature *plus* phi (here also ``--width`` wide) and the dual variable lambda
 reward recomputed from phi on every minibatch.
 
 Each learner runs in fp32 and with its gradient steps under bf16 autocast (`primitives.precision`:
-SB3's SAC as `baselines.precision.BF16SAC`, ours with ``bf16="on"``), which uses the matrix units
+SB3's SAC as `baselines.sac.precision.BF16SAC`, ours with ``bf16="on"``), which uses the matrix units
 of CPUs with AMX; the machine line says whether this one has them. Beside them, the hierarchy's
-SAC learner, `baselines.fused_sac.FusedSAC` (SB3's SAC with its three losses in one graph and one
+SAC learner, `baselines.sac.fused_sac.FusedSAC` (SB3's SAC with its three losses in one graph and one
 backward pass; `FusedBF16SAC`: hidden layers in bf16), the same networks as SB3 SAC's.
 
 Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
@@ -37,7 +37,7 @@ from primitives.precision import machine_line
 
 OBS, ACT, SKILL_DIM = 27, 8, 2
 OURS = "ours METRA (SAC + phi + lambda)"
-FUSED = "hierarchy's SAC, fused (baselines.fused_sac)"
+FUSED = "hierarchy's SAC, fused (baselines.sac.fused_sac)"
 
 
 def sb3_sac(width: int, batch: int, bf16: bool = False, fused: bool = False):
@@ -47,8 +47,8 @@ def sb3_sac(width: int, batch: int, bf16: bool = False, fused: bool = False):
     from stable_baselines3 import SAC
     from stable_baselines3.common.logger import configure
 
-    from baselines.fused_sac import FusedBF16SAC, FusedSAC
-    from baselines.precision import BF16SAC
+    from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
+    from baselines.sac.precision import BF16SAC
 
     class _Env(gymnasium.Env):
         observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (OBS,), np.float32)

@@ -24,7 +24,7 @@ into the task's own `MjData` and call `mj_forward` again; a thread pool over the
 Episodes end per copy: with ``autoreset=True`` (the default) a copy whose episode ended is reset
 in the same step, the returned observation row is the new episode's first, and each agent's info
 of that copy holds ``"terminal_observation"`` (the last observation of the finished episode), as
-in Stable-Baselines3's vector envs. `baselines.vector_sb3.BatchedVecEnv` is this class as an
+in Stable-Baselines3's vector envs. `baselines.envs.vector_sb3.BatchedVecEnv` is this class as an
 SB3 `VecEnv` over copies x agents (parameter sharing).
 """
 

@@ -1,7 +1,7 @@
 """Floors of a bar push: what policies that look at nothing score, on the evaluation seeds.
 
 A benchmark must tell a good policy from one that knows nothing. Each floor runs on
-``baselines.evaluation.eval_seeds(episodes)`` with the task's termination off, so that one episode
+``baselines.run.evaluation.eval_seeds(episodes)`` with the task's termination off, so that one episode
 gives both figures: **success once** (at some step: where the task ends the episode by default)
 and **success at the end** (at the last step). "moved" is the fraction of episodes whose bar ends
 >= 0.1 m or >= 0.1 rad (modulo pi) from its start: whether the floor moves the bar at all.
@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 from bar_planner import make_task, task_kwargs  # the sibling script: one task maker for both
 
-from baselines.evaluation import eval_seeds
+from baselines.run.evaluation import eval_seeds
 from coopskill_envs.scripted import (
     constant_actions,
     open_loop_push,
@@ -125,7 +125,7 @@ def uneven_schedules() -> list[tuple[str, Callable[[int], Callable]]]:
 
 def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int]) -> FloorResult:
     """The shipped skills at random (``baselines.random_skills``), the hierarchy's defaults."""
-    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.envs.hierarchy import SkillHierarchyEnv
     from baselines.random_skills import random_skill_policy
 
     env = SkillHierarchyEnv(task, task_kwargs={**kwargs, "terminate_on_success": False})

@@ -6,7 +6,7 @@ pushes that read the bar's pose every step, by running each candidate on a scrat
 real env's `MjData` (``mujoco.mj_copyData``), and executes the best one on the real env; then it
 plans again. The robots act only through ``env.step`` actions: nothing writes forces
 (``xfrc_applied``) or the bar's state. Success is the task's own, on
-``baselines.evaluation.eval_seeds(episodes)``, the task run with termination off: each episode
+``baselines.run.evaluation.eval_seeds(episodes)``, the task run with termination off: each episode
 gives the success once (at some step, where the task ends the episode by default) and the success
 at the end (its last step). On a task whose success needs the bar at rest (v2) every choice also
 has a hold (all robots still for 5 steps), tried first.
@@ -62,7 +62,7 @@ import time
 import numpy as np
 
 import coopskill_envs
-from baselines.evaluation import eval_seeds
+from baselines.run.evaluation import eval_seeds
 from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
 from primitives.precision import machine_line
@@ -74,7 +74,7 @@ LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk
 
 class SkillMacro:
     """Every robot holds its skill for one skill interval, its action from its primitive at the
-    hierarchy's action scale as `baselines.hierarchy.SkillHierarchyEnv` computes it (the primitive
+    hierarchy's action scale as `baselines.envs.hierarchy.SkillHierarchyEnv` computes it (the primitive
     reads the robot's proprioception, then the bar's features for one that observes an object);
     a robot without a skill (``None``) is inert."""
 
@@ -115,7 +115,7 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     import torch
 
     import primitives
-    from baselines.hierarchy import check_action_scale
+    from baselines.envs.hierarchy import check_action_scale
 
     torch.set_num_threads(1)  # one small network per step: threads cost more than they give
 
@@ -198,7 +198,7 @@ def main() -> None:
         beam = planner.beam
     else:
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 1)
-        from baselines.hierarchy import check_action_scale
+        from baselines.envs.hierarchy import check_action_scale
 
         scale = 1.0 if args.action_scale is None else check_action_scale(args.action_scale)
         candidates = lambda e: [  # noqa: E731

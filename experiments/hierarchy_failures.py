@@ -25,10 +25,10 @@ import dataclasses
 
 import numpy as np
 
-from baselines.evaluation import evaluate
-from baselines.goal_env import JointActionGoalEnv
-from baselines.hierarchy import SkillHierarchyEnv
-from baselines.sac_her import ALGORITHMS, saved_algorithm
+from baselines.envs.goal_env import JointActionGoalEnv
+from baselines.envs.hierarchy import SkillHierarchyEnv
+from baselines.run.evaluation import evaluate
+from baselines.sac.sac_her import ALGORITHMS, saved_algorithm
 from coopskill_envs.core.machine import machine_line
 
 

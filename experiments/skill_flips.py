@@ -27,7 +27,7 @@ def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: in
                action_scale: float = 1.0) -> tuple[list[int | None], float]:
     """The first step at which the ant was flipped in each rollout (None: never), and the mean
     distance the torso moved over one skill's ``switch_every`` steps while upright, metres. The
-    policy's actions are multiplied by ``action_scale`` (as `baselines.hierarchy` can)."""
+    policy's actions are multiplied by ``action_scale`` (as `baselines.envs.hierarchy` can)."""
     coopskill_envs.register_skill_envs()
     env = gymnasium.make("coopskill/AntSkill-v0", max_episode_steps=steps + 1).unwrapped
     rng = np.random.default_rng(seed)

@@ -5,7 +5,7 @@ each skill choice it tries ``--directions`` skills evenly spread on the unit cir
 one skill interval from a copy of the current state for each (both ants holding that skill),
 and gives each ant the skill that ended it closest to its own goal (goals are given to ants once
 per episode, by the shorter total distance). Success is counted exactly as the trainers'
-evaluation counts it (`baselines.evaluation.evaluate`, the same fixed seeds): the task's success
+evaluation counts it (`baselines.run.evaluation.evaluate`, the same fixed seeds): the task's success
 at the end of some skill interval.
 
 It separates the two reasons a hierarchy can fail: if this planner fails too, the primitives
@@ -25,8 +25,8 @@ import time
 import mujoco
 import numpy as np
 
-from baselines.evaluation import evaluate
-from baselines.hierarchy import SkillHierarchyEnv
+from baselines.envs.hierarchy import SkillHierarchyEnv
+from baselines.run.evaluation import evaluate
 from coopskill_envs.core.machine import machine_line
 
 

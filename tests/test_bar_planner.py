@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from baselines.evaluation import eval_seeds
+from baselines.run.evaluation import eval_seeds
 from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.scripted import (
     ANT_LONE_SLED_GAIT,

@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from baselines.evaluation import eval_seeds
+from baselines.run.evaluation import eval_seeds
 from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
@@ -349,7 +349,7 @@ def test_impulse_share_shows_who_pushed(ant_env):
     # Every info carries the team's shares: the evaluation's cooperation figure is their minimum.
     for info in infos.values():
         np.testing.assert_array_equal(info["contact_impulse_shares"], [1.0, 0.0])
-    from baselines.evaluation import _cooperation_share
+    from baselines.run.evaluation import _cooperation_share
 
     assert _cooperation_share(infos["ant_0"]) == 0.0
     assert _cooperation_share({"task_info": infos["ant_1"]}) == 0.0

@@ -88,7 +88,7 @@ def _parse(module_name: str, attribute: str, argv: list[str], monkeypatch):
     return parsed.value.value
 
 
-_SAC_HER = "baselines.sac_her:run_cli"
+_SAC_HER = "baselines.sac.sac_her:run_cli"
 
 
 def test_hier_her_timesteps_was_skill_choices(monkeypatch):
@@ -110,10 +110,10 @@ def test_the_main_job_is_unchanged():
 
 
 @pytest.mark.parametrize("module, attribute, argv, field, value", [
-    ("baselines.hier_her", "baselines.sac_her:run_cli", ["--no-progress-bar"], "progress", False),
-    ("baselines.hier_her", "baselines.sac_her:run_cli", ["--torch-threads", "3"], "threads", 3),
-    ("baselines.flat_her", "baselines.sac_her:run_cli", ["--timesteps=400"], "env_steps", 400),
-    ("baselines.flat_her", "baselines.sac_her:run_cli", ["--progress-bar"], "progress", True),
+    ("baselines.hier_her", "baselines.sac.sac_her:run_cli", ["--no-progress-bar"], "progress", False),
+    ("baselines.hier_her", "baselines.sac.sac_her:run_cli", ["--torch-threads", "3"], "threads", 3),
+    ("baselines.flat_her", "baselines.sac.sac_her:run_cli", ["--timesteps=400"], "env_steps", 400),
+    ("baselines.flat_her", "baselines.sac.sac_her:run_cli", ["--progress-bar"], "progress", True),
     ("baselines.flat_marl", "train", ["--timesteps", "500"], "env_steps", 500),
     ("baselines.flat_marl", "train", ["--num-threads", "2"], "step_threads", 2),
     ("baselines.flat_marl", "train", ["--torch-threads", "2"], "threads", 2),
@@ -169,22 +169,24 @@ def test_env_is_a_deprecated_task(main, target, monkeypatch, tmp_path):
 
 def test_a_checkpoint_config_from_before_the_renames_resumes(tmp_path, monkeypatch):
     """A config unpickled from an old checkpoint has the old attributes and none of the new."""
-    from baselines import hier_her, run
+    from baselines import hier_her
+    from baselines.run import checkpoints, files
 
     old = hier_her.HierHerConfig(skill_interval=5, learning_rate=0.002)
     state = vars(old)
     for new in ("env_steps", "progress", "threads", "bf16", "device", "eval_process", "log_every_s"):
         del state[new]
     state.update(timesteps=300, progress_bar=False, torch_threads=2)
-    current = run.current_config(old)
+    current = checkpoints.current_config(old)
     assert (current.env_steps, current.trainer_steps) == (1500, 300)
     assert (current.progress, current.threads) == (False, 2)
     assert current.learning_rate == 0.002 and current.timesteps is None
     assert (current.bf16, current.device) == ("off", "cpu")  # what a run before --bf16/--device did
 
-    monkeypatch.setattr(run, "read_checkpoint", lambda path: run.Checkpoint(Path(path), {"config": old}))
-    resumed = run.resumed_config(hier_her.HierHerConfig(resume=tmp_path, progress=False))
+    monkeypatch.setattr(checkpoints, "read_checkpoint",
+                        lambda path: checkpoints.Checkpoint(Path(path), {"config": old}))
+    resumed = checkpoints.resumed_config(hier_her.HierHerConfig(resume=tmp_path, progress=False))
     assert resumed.env_steps == 1500 and resumed.resume == tmp_path and not resumed.progress
     state["unknown_field"] = 1
-    with pytest.raises(run.RunError, match="unknown_field"):
-        run.current_config(old)
+    with pytest.raises(files.RunError, match="unknown_field"):
+        checkpoints.current_config(old)

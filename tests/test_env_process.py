@@ -1,4 +1,4 @@
-"""The training env in a second process (baselines.env_process): same env, same errors, same runs."""
+"""The training env in a second process (baselines.envs.env_process): same env, same errors, same runs."""
 
 from __future__ import annotations
 
@@ -11,14 +11,15 @@ import pytest
 import torch
 from helpers import LinearPrimitive
 
-from baselines import hier_her, run
-from baselines.env_process import EnvProcess, EnvProcessError, env_process_of
-from baselines.sac_her import algorithm_class
+from baselines import hier_her
+from baselines.envs.env_process import EnvProcess, EnvProcessError, env_process_of
+from baselines.run import checkpoints, episodes
+from baselines.sac.sac_her import algorithm_class
 from coopskill_envs.core.errors import ActionError
 
 
 def _reach_env(**kwargs):
-    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.envs.hierarchy import SkillHierarchyEnv
 
     return SkillHierarchyEnv("two_ant_reach_v0", primitives=LinearPrimitive(),
                              task_kwargs={"max_cycles": 40}, **kwargs)
@@ -31,7 +32,7 @@ def _same(a, b) -> bool:
         return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     if isinstance(a, np.ndarray):
         return a.dtype == np.asarray(b).dtype and np.array_equal(a, b)
-    if isinstance(a, run.EpisodeRecord):
+    if isinstance(a, episodes.EpisodeRecord):
         return _same(vars(a), vars(b))
     return a == b
 
@@ -44,7 +45,7 @@ def remote():
 
 
 def test_the_env_process_steps_as_the_env_does_in_process(remote):
-    here = run.EpisodeRecorder(_reach_env())
+    here = episodes.EpisodeRecorder(_reach_env())
     rng = np.random.default_rng(0)
     assert _same(remote.reset(seed=5), here.reset(seed=5))
     for step in range(7):  # past the end of the 4-choice episode: steps after it are refused alike
@@ -111,7 +112,7 @@ def test_a_dead_env_process_raises_env_process_error(remote):
 
 
 def test_an_env_that_fails_to_build_and_an_unpicklable_factory_are_clear_errors():
-    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.envs.hierarchy import SkillHierarchyEnv
 
     with pytest.raises(ValueError, match="no_such_task_v0"):
         SkillHierarchyEnv("no_such_task_v0")  # what the worker meets, here first for the message
@@ -172,7 +173,7 @@ def test_resumed_with_an_action_in_flight_ends_with_the_same_model_bit_for_bit(t
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
 
-    original = run.Checkpointer.save
+    original = checkpoints.Checkpointer.save
 
     class Interrupted(Exception):
         pass
@@ -182,16 +183,16 @@ def test_resumed_with_an_action_in_flight_ends_with_the_same_model_bit_for_bit(t
         raise Interrupted
 
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
-    run.Checkpointer.save = save_then_stop
+    checkpoints.Checkpointer.save = save_then_stop
     try:
         with pytest.raises(Interrupted):
             hier_her.train(cut, primitives=LinearPrimitive())
     finally:
-        run.Checkpointer.save = original
-    state = run.read_checkpoint(cut.run_dir).state
+        checkpoints.Checkpointer.save = original
+    state = checkpoints.read_checkpoint(cut.run_dir).state
     assert state["prefetched_action"] is not None  # the step of choice 74 was in flight
     assert len(state["episode"].actions) == 73 % 5
-    hier_her.train(run.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False)),
+    hier_her.train(checkpoints.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False)),
                    primitives=LinearPrimitive())
     a, b = _policy_tensors(whole.run_dir), _policy_tensors(cut.run_dir)
     assert all(torch.equal(a[k], b[k]) for k in a)

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from baselines import flat_marl
-from baselines.evaluation import StackedAgentsEnv
 from baselines.play import load_sb3_model
+from baselines.run.evaluation import StackedAgentsEnv
 
 
 def _smoke_config(task: str, tmp_path, **overrides) -> flat_marl.FlatMarlConfig:

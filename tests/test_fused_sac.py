@@ -1,4 +1,4 @@
-"""The fused SAC step (`baselines.fused_sac`): the same three losses in one graph and one backward."""
+"""The fused SAC step (`baselines.sac.fused_sac`): the same three losses in one graph and one backward."""
 
 from __future__ import annotations
 
@@ -7,8 +7,9 @@ import pytest
 import torch
 from test_speed import _parameters, _sac
 
-from baselines import flat_her, hier_her, sac_her
-from baselines.fused_sac import FusedBF16SAC, FusedSAC
+from baselines import flat_her, hier_her
+from baselines.sac import sac_her
+from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
 
 
 def _batch(model):
@@ -107,7 +108,7 @@ def test_networks_other_than_relu_mlps_are_refused():
 def test_the_squashed_gaussian_is_sb3s_with_sb3s_draws():
     from stable_baselines3.common.distributions import SquashedDiagGaussianDistribution
 
-    from baselines.fused_sac import squashed_gaussian_sample
+    from baselines.sac.fused_sac import squashed_gaussian_sample
 
     mean, log_std = torch.randn(32, 3), torch.randn(32, 3).clamp(-5, 2)
     torch.manual_seed(4)

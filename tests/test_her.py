@@ -1,4 +1,4 @@
-"""`baselines.her.UnreachedGoalHerReplayBuffer`: relabels the start does not already reach."""
+"""`baselines.sac.her.UnreachedGoalHerReplayBuffer`: relabels the start does not already reach."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import pytest
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.vec_env import DummyVecEnv
 
-from baselines.her import UnreachedGoalHerReplayBuffer
+from baselines.sac.her import UnreachedGoalHerReplayBuffer
 
 EPISODE = 20
 

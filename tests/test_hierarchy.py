@@ -10,7 +10,7 @@ from helpers import LinearPrimitive, move_robots_to
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import coopskill_envs
-from baselines.hierarchy import PrimitiveMismatchError, SkillHierarchyEnv
+from baselines.envs.hierarchy import PrimitiveMismatchError, SkillHierarchyEnv
 from coopskill_envs.core import ActionError
 
 # Tasks whose robots the stand-in fits; every task with ants joins through its robots' kind.

@@ -21,6 +21,11 @@ LAYERS = ("coopskill_envs", "primitives", "baselines")
 #: before it. Its top-level modules (the versioned entry points, `vector`, `rollout`, `play`,
 #: the package itself) sit above them all; `scripted` (the planners, which no env uses) above the tasks.
 ENV_FOLDERS = ("core", "arenas", "robots", "skill_envs", "tasks", "scripted")
+#: The floors of the baselines' folders, lowest first: the run layer (files, episodes,
+#: checkpoints, evaluation, the `Method` contract), the envs that wrap tasks for the trainers, the
+#: algorithms' parts (SAC, PPO: side by side, neither imports the other), then the methods on top
+#: (the package's top-level modules, one per ``python -m baselines.<method>``).
+BASELINE_FLOORS = {"run": 0, "envs": 1, "sac": 2, "ppo": 2}
 #: Libraries of the trainers, which the env layer must not import anywhere.
 TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray", "tyro")
 
@@ -116,7 +121,7 @@ def cycles(graph: dict[str, set[str]]) -> set[frozenset[str]]:
 def test_the_graph_sees_imports_inside_functions():
     """The graph reader itself: a function-level import is an edge, and a cycle is found."""
     graph = import_graph()
-    assert "primitives" in graph["baselines.hierarchy"]  # `import primitives` inside a function
+    assert "primitives" in graph["baselines.envs.hierarchy"]  # `import primitives` inside a function
     assert "primitives.objectives" in graph["primitives.agent"]  # `from primitives import objectives`
     assert "primitives" not in graph["primitives.agent"]
     assert "primitives.config" not in graph["primitives.objectives.base"]  # under TYPE_CHECKING
@@ -125,6 +130,11 @@ def test_the_graph_sees_imports_inside_functions():
 
 def test_no_import_cycle():
     assert cycles(import_graph()) == set()
+
+
+def test_no_import_cycle_even_for_type_checkers():
+    """An import under TYPE_CHECKING is a dependency of the code's meaning, if not of its running."""
+    assert cycles(import_graph(type_checking=True)) == set()
 
 
 def test_layers_import_only_the_layers_below():
@@ -143,15 +153,29 @@ def env_floor(module: str) -> int:
     return ENV_FOLDERS.index(parts[1]) if len(parts) > 1 and parts[1] in ENV_FOLDERS else len(ENV_FOLDERS)
 
 
-def test_the_env_package_folders_import_only_their_own_and_those_below():
-    """Also counting imports under TYPE_CHECKING: a type a lower folder names is still its concern."""
+def baselines_floor(module: str) -> int:
+    """The height of a baselines module: its folder's floor, or the top for the methods (and the
+    package itself, which `compare` imports to find them)."""
+    parts = module.split(".")
+    top = max(BASELINE_FLOORS.values()) + 1
+    return BASELINE_FLOORS.get(parts[1], top) if len(parts) > 1 else top
+
+
+@pytest.mark.parametrize("package, floor", [("coopskill_envs", env_floor), ("baselines", baselines_floor)])
+def test_the_folders_inside_each_package_import_only_their_own_and_those_below(package, floor):
+    """Counting imports under TYPE_CHECKING too: a type a lower folder names is still its concern."""
     upward = sorted(
         (module, name)
-        for module, names in import_graph(type_checking=True).items() if module.startswith("coopskill_envs")
+        for module, names in import_graph(type_checking=True).items() if module.split(".")[0] == package
         for name in names
-        if name.startswith("coopskill_envs") and env_floor(name) > env_floor(module)
+        if name.split(".")[0] == package and floor(name) > floor(module)
     )
     assert upward == []
+
+
+def test_the_baselines_floors_are_its_folders():
+    folders = {path.name for path in (ROOT / "baselines").iterdir() if (path / "__init__.py").is_file()}
+    assert folders == set(BASELINE_FLOORS)
 
 
 def test_the_env_package_has_no_cycle_even_for_type_checkers():

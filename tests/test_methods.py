@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from baselines import compare
-from baselines.method import Budget, Method
+from baselines.run.method import Budget, Method
 
 BUDGET = Budget(env_steps=20_000, skill_interval=10, evaluations=4, eval_episodes=3)
 
@@ -48,12 +48,12 @@ def test_a_method_that_does_not_apply_is_skipped_with_its_reason(tmp_path, capsy
 def test_methods_are_found_by_their_modules(tmp_path, monkeypatch):
     """A module of `baselines` that exports ``METHOD`` joins the comparison with no other edit."""
     import baselines
-    from baselines.method import find_methods
+    from baselines.compare import find_methods
 
     assert set(compare.METHODS) == {"flat_her", "flat_marl", "hier_her", "hier_her_diayn", "ippo", "mappo",
                                    "random_skills"}
     (tmp_path / "toy_method.py").write_text(
-        "from baselines.method import Method\n"
+        "from baselines.run.method import Method\n"
         "METHOD = Method('toy', lambda task, seed, budget, out: None, lambda config: {})\n"
     )
     monkeypatch.setattr(baselines, "__path__", [*baselines.__path__, str(tmp_path)])

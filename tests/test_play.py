@@ -62,7 +62,7 @@ def test_baselines_play_plays_an_sb3_model(tmp_path):
     from stable_baselines3 import PPO
 
     from baselines import play as sb3_play
-    from baselines.vector_sb3 import BatchedVecEnv
+    from baselines.envs.vector_sb3 import BatchedVecEnv
 
     venv = BatchedVecEnv("two_ant_reach_v0", 1, max_cycles=4)
     PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")

@@ -19,7 +19,8 @@ import pytest
 import torch
 from helpers import LinearPrimitive
 
-from baselines import compare, flat_her, flat_marl, hier_her, run
+from baselines import compare, flat_her, flat_marl, hier_her
+from baselines.run import checkpoints, files
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -31,18 +32,18 @@ class _Interrupted(Exception):
 @contextlib.contextmanager
 def _killed_after_first_checkpoint():
     """The block's training stops right after its first checkpoint is written, as if killed."""
-    original = run.Checkpointer.save
+    original = checkpoints.Checkpointer.save
 
     def save_then_stop(self):
         original(self)
         raise _Interrupted
 
-    run.Checkpointer.save = save_then_stop
+    checkpoints.Checkpointer.save = save_then_stop
     try:
         with pytest.raises(_Interrupted):
             yield
     finally:
-        run.Checkpointer.save = original
+        checkpoints.Checkpointer.save = original
 
 
 def _policy_tensors(model_zip: Path) -> dict[str, torch.Tensor]:
@@ -83,12 +84,12 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
         hier_her.train(cut, primitives=LinearPrimitive())
-    state = run.read_checkpoint(cut.run_dir).state
+    state = checkpoints.read_checkpoint(cut.run_dir).state
     assert state["num_timesteps"] == 73 and len(state["episode"].actions) == 73 % 5
     assert not (cut.run_dir / "model.zip").exists()
-    resumed = run.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False))
+    resumed = checkpoints.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False))
     hier_her.train(resumed, primitives=LinearPrimitive())
-    assert not (cut.run_dir / run.CHECKPOINT).exists()  # a finished run drops its checkpoint
+    assert not (cut.run_dir / files.CHECKPOINT).exists()  # a finished run drops its checkpoint
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
@@ -104,8 +105,8 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     with _killed_after_first_checkpoint():
         flat_her.train(cut)
     # train_freq 10: the checkpoint waits for the rollout boundary after step 73
-    assert run.read_checkpoint(cut.run_dir).state["num_timesteps"] == 80
-    flat_her.train(run.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress=False)))
+    assert checkpoints.read_checkpoint(cut.run_dir).state["num_timesteps"] == 80
+    flat_her.train(checkpoints.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress=False)))
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
@@ -125,10 +126,10 @@ def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
         flat_marl.train(cut)
-    state = run.read_checkpoint(cut.run_dir).state
+    state = checkpoints.read_checkpoint(cut.run_dir).state
     # 100 team steps, 50 of each copy, in episodes of 40: both copies 10 steps into their second
     assert state["num_timesteps"] == 2 * 100 and [len(r.actions) for r in state["episode"]] == [10, 10]
-    flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir, progress=False)))
+    flat_marl.train(checkpoints.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir, progress=False)))
     _assert_same_run(whole.run_dir, cut.run_dir)
 
 
@@ -140,9 +141,9 @@ def test_flat_marl_with_worker_processes_resumes_to_the_budget_with_the_same_cur
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
     with _killed_after_first_checkpoint():
         flat_marl.train(cut)
-    assert run.read_checkpoint(cut.run_dir).state["episode"] is None  # the copies are out of reach
+    assert checkpoints.read_checkpoint(cut.run_dir).state["episode"] is None  # the copies are out of reach
     at = 100
-    summary = flat_marl.train(run.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir,
+    summary = flat_marl.train(checkpoints.resumed_config(flat_marl.FlatMarlConfig(resume=cut.run_dir,
                                                                           progress=False)))
     whole_curve, cut_curve = _curve(whole.run_dir), _curve(cut.run_dir)
     # Not bit for bit past the checkpoint (the copies restart their episodes, see baselines.run),
@@ -168,7 +169,7 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
     process = subprocess.Popen(command, cwd=tmp_path, env=environment, stdout=subprocess.DEVNULL,
                                stderr=subprocess.PIPE)
     deadline = time.monotonic() + 120
-    while not (run_dir / run.CHECKPOINT).is_file():
+    while not (run_dir / files.CHECKPOINT).is_file():
         assert process.poll() is None, process.stderr.read().decode()
         assert time.monotonic() < deadline, "no checkpoint after 120 s"
         time.sleep(0.01)
@@ -177,13 +178,13 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
     assert not (run_dir / "summary.json").exists()  # killed before the end
     (run_dir / "curve.csv.tmp-stale").write_text("left by a killed writer")
     # The CLI's checkpoint loads outside the CLI too (compare resumes runs in its own process).
-    assert type(run.read_checkpoint(run_dir).state["config"]) is hier_her.HierHerConfig
+    assert type(checkpoints.read_checkpoint(run_dir).state["config"]) is hier_her.HierHerConfig
 
     resumed = subprocess.run([sys.executable, "-m", "baselines.hier_her", "--resume", str(run_dir),
                               "--no-progress"], cwd=tmp_path, env=environment, capture_output=True,
                              text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert not list(run_dir.glob("*.tmp*")) and not (run_dir / run.CHECKPOINT).exists()
+    assert not list(run_dir.glob("*.tmp*")) and not (run_dir / files.CHECKPOINT).exists()
     assert [int(r["timesteps"]) for r in _curve(run_dir)] == [0, 200, 400]
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["trainer_steps"] == 400 and summary["config"]["seed"] == 0
@@ -194,14 +195,14 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
 
 def test_run_folder_rules(tmp_path):
     config = hier_her.HierHerConfig(out=tmp_path)
-    with pytest.raises(run.RunError, match="no checkpoint.zip in"):
-        run.resumed_config(hier_her.HierHerConfig(resume=tmp_path / "nowhere"))
+    with pytest.raises(files.RunError, match="no checkpoint.zip in"):
+        checkpoints.resumed_config(hier_her.HierHerConfig(resume=tmp_path / "nowhere"))
     config.run_dir.mkdir(parents=True)
-    (config.run_dir / run.CHECKPOINT).write_bytes(b"not a zip")
-    with pytest.raises(run.RunError, match="--resume"):  # a new run does not overwrite an unfinished one
-        run.prepare_run_dir(config.run_dir, resuming=False)
-    with pytest.raises(run.RunError, match="not a readable checkpoint"):
-        run.read_checkpoint(config.run_dir)
+    (config.run_dir / files.CHECKPOINT).write_bytes(b"not a zip")
+    with pytest.raises(files.RunError, match="--resume"):  # a new run does not overwrite an unfinished one
+        files.prepare_run_dir(config.run_dir, resuming=False)
+    with pytest.raises(files.RunError, match="not a readable checkpoint"):
+        checkpoints.read_checkpoint(config.run_dir)
     with pytest.raises(ValueError, match="not both"):
         hier_her.HierHerConfig(resume=tmp_path, eval=tmp_path / "model.zip")
     with pytest.raises(ValueError, match="checkpoint_every"):
@@ -214,11 +215,11 @@ def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
                                     progress=False)
     with _killed_after_first_checkpoint():
         flat_her.train(config)
-    with pytest.raises(run.RunError, match=r"--learning-rate \(given 0.5, the run has 0.001\)"):
-        run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, learning_rate=0.5))
-    with pytest.raises(run.RunError, match="a FlatHerConfig run, not HierHerConfig"):
-        run.resumed_config(hier_her.HierHerConfig(resume=config.run_dir))
-    same = run.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, env_steps=100))
+    with pytest.raises(files.RunError, match=r"--learning-rate \(given 0.5, the run has 0.001\)"):
+        checkpoints.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, learning_rate=0.5))
+    with pytest.raises(files.RunError, match="a FlatHerConfig run, not HierHerConfig"):
+        checkpoints.resumed_config(hier_her.HierHerConfig(resume=config.run_dir))
+    same = checkpoints.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, env_steps=100))
     # compare picks an interrupted run up again
     assert compare._continuing(config) == dataclasses.replace(same, progress=False)
     assert same.env_steps == 100 and same.resume == config.run_dir and same.progress  # a runtime flag
@@ -226,9 +227,9 @@ def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
 
 def test_atomic_path_replaces_whole_files_only(tmp_path):
     target = tmp_path / "curve.csv"
-    run.atomic_write_text(target, "old")
+    files.atomic_write_text(target, "old")
     with pytest.raises(RuntimeError):
-        with run.atomic_path(target) as temp:
+        with files.atomic_path(target) as temp:
             temp.write_text("half")
             raise RuntimeError("killed mid-write")
     assert target.read_text() == "old" and sorted(tmp_path.iterdir()) == [target]
@@ -238,11 +239,11 @@ def test_atomic_path_replaces_whole_files_only(tmp_path):
     plain.unlink()
     (tmp_path / "model.zip.tmp-123").write_text("stale")
     (tmp_path / "checkpoint.zip.tmp-x").mkdir()
-    assert len(run.remove_stale_temp_files(tmp_path)) == 2 and sorted(tmp_path.iterdir()) == [target]
+    assert len(files.remove_stale_temp_files(tmp_path)) == 2 and sorted(tmp_path.iterdir()) == [target]
 
 
 def test_summary_keeps_config_types():
-    values = run.config_values(hier_her.HierHerConfig(max_cycles=50))
+    values = files.config_values(hier_her.HierHerConfig(max_cycles=50))
     assert values["seed"] == 0 and values["max_cycles"] == 50 and values["gamma"] == 0.95
     assert values["progress"] is True and values["action_scale"] is None and values["out"] == "runs"
     json.dumps(values)

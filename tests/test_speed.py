@@ -61,7 +61,7 @@ def _parameters(model) -> list[torch.Tensor]:
 
 @pytest.mark.parametrize("name", ["BF16SAC", "BF16TQC"])
 def test_bf16_updates_change_the_weights_and_stay_finite(name):
-    from baselines import precision
+    from baselines.sac import precision
 
     model = _sac(getattr(precision, name))
     heads = [model.actor.mu, model.actor.log_std] + [q_net[-1] for q_net in model.critic.q_networks]
@@ -77,7 +77,7 @@ def test_bf16_updates_change_the_weights_and_stay_finite(name):
 def test_bf16_sac_cast_cache_never_serves_weights_from_before_a_step():
     """BF16SAC keeps autocast's cast cache on, cleared after each optimiser step; the result
     must equal recasting every weight at every use (cache off)."""
-    from baselines.precision import BF16SAC, BF16Updates
+    from baselines.sac.precision import BF16SAC, BF16Updates
 
     class Uncached(BF16SAC):
         def train(self, gradient_steps, batch_size=64):
@@ -94,7 +94,7 @@ def test_bf16_sac_cast_cache_never_serves_weights_from_before_a_step():
 def test_bf16_losses_are_close_to_fp32_on_the_same_batch():
     from stable_baselines3 import SAC
 
-    from baselines.precision import keep_output_layers_fp32
+    from baselines.sac.precision import keep_output_layers_fp32
 
     model = _sac(SAC, width=256)
     np.random.seed(0)
@@ -142,7 +142,7 @@ def test_bf16_runs_where_onednn_may_not_use_amx():
     """``--bf16 on`` on a CPU without AMX: emulated here by capping oneDNN's ISA at AVX2."""
     script = textwrap.dedent("""
         import torch
-        from baselines.precision import BF16SAC
+        from baselines.sac.precision import BF16SAC
         from test_speed import _sac, _train
         model = _sac(BF16SAC)
         _train(model, 2)
@@ -203,7 +203,7 @@ def test_machine_line_names_the_matrix_isa():
 
 def _easy_reach_env(**kwargs):
     """Reach with goals 3 m wide, so that an untrained policy succeeds in some episodes."""
-    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.envs.hierarchy import SkillHierarchyEnv
 
     return SkillHierarchyEnv("two_ant_reach_v0", primitives=LinearPrimitive(),
                              task_kwargs={"max_cycles": 60, "goal_tolerance": 3.0}, **kwargs)
@@ -212,8 +212,8 @@ def _easy_reach_env(**kwargs):
 def test_evaluation_process_gives_the_in_process_result():
     from stable_baselines3 import SAC
 
-    from baselines.eval_worker import EvalWorker
-    from baselines.evaluation import evaluate
+    from baselines.run.eval_worker import EvalWorker
+    from baselines.run.evaluation import evaluate
 
     env = _easy_reach_env()
     model = SAC("MultiInputPolicy", env, policy_kwargs={"net_arch": [32, 32]}, seed=3, device="cpu",
@@ -233,7 +233,7 @@ def test_evaluation_process_gives_the_in_process_result():
 def test_evaluation_process_needs_a_picklable_factory():
     from stable_baselines3 import SAC
 
-    from baselines.eval_worker import EvalWorker
+    from baselines.run.eval_worker import EvalWorker
 
     env = _easy_reach_env()
     model = SAC("MultiInputPolicy", env, policy_kwargs={"net_arch": [8, 8]}, device="cpu", buffer_size=100)
@@ -284,7 +284,7 @@ class _Terminal(io.StringIO):
 
 
 def test_terminal_bar_says_evaluating_and_counts_team_steps():
-    from baselines.progress import TrainingProgress
+    from baselines.run.progress import TrainingProgress
 
     stream = _Terminal()
     rows: list[dict] = []
@@ -314,8 +314,8 @@ def test_flat_marl_progress_counts_team_steps(tmp_path, capsys):
 def test_a_failure_in_the_evaluation_process_is_raised_in_the_trainer():
     from stable_baselines3 import SAC
 
-    from baselines.eval_worker import EvalWorker, EvalWorkerError
-    from baselines.hierarchy import SkillHierarchyEnv
+    from baselines.envs.hierarchy import SkillHierarchyEnv
+    from baselines.run.eval_worker import EvalWorker, EvalWorkerError
 
     model = SAC("MultiInputPolicy", _easy_reach_env(), policy_kwargs={"net_arch": [8, 8]}, device="cpu",
                 buffer_size=100)
@@ -334,8 +334,8 @@ def test_lean_actor_step_trains_bit_for_bit_as_sb3_does(name):
     from sb3_contrib import TQC
     from stable_baselines3 import SAC
 
-    from baselines.lean_updates import LeanActorStep
-    from baselines.precision import BF16SAC
+    from baselines.sac.lean_updates import LeanActorStep
+    from baselines.sac.precision import BF16SAC
 
     base = {"SAC": SAC, "TQC": TQC, "BF16SAC": BF16SAC}[name]
     lean = type(f"Lean{name}", (LeanActorStep, base), {})

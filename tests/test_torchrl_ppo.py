@@ -1,4 +1,4 @@
-"""MAPPO and IPPO on TorchRL (baselines.torchrl_ppo): the centralised critic reads the env's
+"""MAPPO and IPPO on TorchRL (baselines.ppo.torchrl_ppo): the centralised critic reads the env's
 state(), smoke runs of both methods on every task, --eval of a saved model, --resume."""
 
 from __future__ import annotations
@@ -10,8 +10,10 @@ import json
 import pytest
 import torch
 
-from baselines import ippo, mappo, run, torchrl_ppo
-from baselines.method import Budget
+from baselines import ippo, mappo
+from baselines.ppo import torchrl_ppo
+from baselines.run import files
+from baselines.run.method import Budget
 
 #: The two methods' configs: they differ by the critic alone.
 CONFIGS = {"mappo": mappo.MappoConfig, "ippo": ippo.IppoConfig}
@@ -65,7 +67,7 @@ def test_smoke_on_every_task_and_eval_reproduces_the_saved_figure(method, env_mo
     run_dir = config.run_dir
     for name in ("model.pt", "curve.csv", "curve.png", "losses.csv", "summary.json"):
         assert (run_dir / name).is_file(), name
-    assert not (run_dir / run.CHECKPOINT).exists()  # a finished run drops its checkpoint
+    assert not (run_dir / files.CHECKPOINT).exists()  # a finished run drops its checkpoint
     with open(run_dir / "curve.csv") as f:
         assert [int(row["low_level_steps"]) for row in csv.DictReader(f)] == [0, 50, 100]
     assert summary["method"] == method and summary["low_level_steps"] == 100
@@ -96,7 +98,7 @@ def test_resume_ends_with_the_uninterrupted_model(tmp_path, monkeypatch):
     with pytest.raises(Interrupted):
         torchrl_ppo.train(killed)
     monkeypatch.setattr(torchrl_ppo, "_save_checkpoint", original)
-    with pytest.raises(run.RunError, match="--resume"):
+    with pytest.raises(files.RunError, match="--resume"):
         torchrl_ppo.train(killed)  # a new run over an unfinished one's checkpoint
     torchrl_ppo.train(mappo.MappoConfig(resume=killed.run_dir, progress=False))
     saved = [torch.load(config.run_dir / "model.pt", weights_only=True) for config in (whole, killed)]
@@ -115,12 +117,12 @@ def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_pat
     torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=model, video=video, eval_episodes=1, max_cycles=5,
                                                render_preset="fast"))
     assert video.stat().st_size > 1000
-    with pytest.raises(run.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v1"):
+    with pytest.raises(files.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v1"):
         torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v1", eval=model))
-    with pytest.raises(run.RunError, match="no saved model"):
+    with pytest.raises(files.RunError, match="no saved model"):
         torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "missing.pt"))
     (tmp_path / "other.pt").write_bytes(b"not a model")
-    with pytest.raises(run.RunError, match="not a readable torch file"):
+    with pytest.raises(files.RunError, match="not a readable torch file"):
         torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "other.pt"))
 
 

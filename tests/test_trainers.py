@@ -27,7 +27,7 @@ class _SuccessOnlyInsideIntervals:
 
 
 def test_evaluation_counts_success_inside_skill_intervals_apart():
-    from baselines.evaluation import evaluate
+    from baselines.run.evaluation import evaluate
 
     result = evaluate(lambda observation: 0, _SuccessOnlyInsideIntervals(), episodes=3)
     assert (result.success_rate, result.any_step_success_rate, result.final_success_rate) == (0, 1, 0)
@@ -53,7 +53,7 @@ class _SharedPushes:
 
 
 def test_cooperative_success_reads_the_shares_at_the_first_success():
-    from baselines.evaluation import eval_seeds, evaluate
+    from baselines.run.evaluation import eval_seeds, evaluate
 
     episodes = 6
     result = evaluate(lambda observation: 0, _SharedPushes(), episodes=episodes)
@@ -99,7 +99,7 @@ def test_hier_her_smoke(tmp_path):
 def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
     from stable_baselines3 import SAC
 
-    from baselines import evaluation
+    from baselines.run import evaluation
 
     probe_actions = []
     original = evaluation.evaluate
@@ -228,7 +228,7 @@ class _RenderedSuccessAtSeed(_SuccessOnlyInsideIntervals):
     """Renders a frame whose value is the step; succeeds at step 2 of the second evaluation seed only."""
 
     def reset(self, seed=None, options=None):
-        from baselines.evaluation import eval_seeds
+        from baselines.run.evaluation import eval_seeds
 
         self.succeeds = seed == eval_seeds(2)[1]
         return super().reset(seed=seed)
@@ -245,8 +245,8 @@ class _RenderedSuccessAtSeed(_SuccessOnlyInsideIntervals):
 def test_success_strip_shows_the_first_successful_episode_up_to_its_success(tmp_path):
     import imageio.v2 as imageio
 
-    from baselines.evaluation import eval_seeds
-    from baselines.sac_her import write_success_strip
+    from baselines.run.evaluation import eval_seeds
+    from baselines.sac.sac_her import write_success_strip
 
     path = tmp_path / "strip.png"
     seed = write_success_strip(lambda observation: 0, _RenderedSuccessAtSeed(), path, episodes=3, frames=3)

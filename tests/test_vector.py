@@ -109,7 +109,7 @@ def test_sb3_vec_env_over_copies_and_agents():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecEnv
 
-    from baselines.vector_sb3 import BatchedVecEnv
+    from baselines.envs.vector_sb3 import BatchedVecEnv
 
     venv = BatchedVecEnv("two_ant_reach_v0", 3, num_threads=2, max_cycles=10)
     assert isinstance(venv, VecEnv) and venv.num_envs == 6

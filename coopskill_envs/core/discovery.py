@@ -1,7 +1,7 @@
 """Finding what a package's modules export, so that adding a module is all it takes to add a thing.
 
 The robot specs (`coopskill_envs.robots`), the skill objectives (`primitives.objectives`) and the
-baselines' methods (`baselines.method`) are each found this way, by one function.
+baselines' methods (`baselines.compare.find_methods`) are each found this way, by one function.
 """
 
 from __future__ import annotations

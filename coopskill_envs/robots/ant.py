@@ -71,7 +71,7 @@ SPEC = RobotSpec(
     flip_key="flipped",
     # Measured with the shipped ant, skills switched every 10 steps, 48 rollouts of 500 steps
     # (experiments/skill_flips.py): at full scale the ant fell on its back in 21 rollouts, at 0.6
-    # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.hierarchy).
+    # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.envs.hierarchy).
     action_scale=0.6,
     object_observation=True,
     skill_env_options=("start_heading", "object_bearing_range", "object_friction", "object_mass"),

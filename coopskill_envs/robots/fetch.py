@@ -447,7 +447,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
     | 9-11 | that point's velocity, base frame | m/s |
 
     The manipulator tasks do not carry these numbers in their observation; the skill hierarchy
-    (`baselines.hierarchy`) computes them for the bar with the same function, so that a primitive
+    (`baselines.envs.hierarchy`) computes them for the bar with the same function, so that a primitive
     learnt here acts on the bar's nearest point unchanged.
 
     ## Skill input

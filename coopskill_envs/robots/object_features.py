@@ -16,7 +16,7 @@ frame, the ant's torso centre in the world frame. The object is one box-shaped g
 first geom, in that geom's own frame, so that a sled whose geom carries the heading is read
 right): a skill env's box or sled, or a bar-push task's bar, for which the nearest point is the
 part of the bar this robot can push. One definition serves both, :func:`object_features`, so a
-primitive learnt in its skill env acts unchanged on the bar (`baselines.hierarchy` builds these
+primitive learnt in its skill env acts unchanged on the bar (`baselines.envs.hierarchy` builds these
 numbers from the task for a primitive whose policy file records
 ``observation == OBJECT_OBSERVATION``).
 """

@@ -123,7 +123,7 @@ every physics step), `contact_impulse_share` (its fraction of the team's; 0 befo
 
 ## Measurements behind the defaults
 Planners with simulator access, `experiments/bar_planner.py` on the evaluation seeds
-(`baselines.evaluation.eval_seeds(20)`), the ants acting only through their own actuators: nothing
+(`baselines.run.evaluation.eval_seeds(20)`), the ants acting only through their own actuators: nothing
 writes forces or the sled's state. The low-level planner (`coopskill_envs.scripted.ant_push_planner`)
 is `PushPlanner` over *gait macros*: every ant plays a searched open-loop push gait for 40 steps,
 one of 8 ways (the gait as it is or mirrored, in each of the ant's 4 quarter turns: 8 walking

@@ -108,7 +108,7 @@ reset with a seed does not reseed) and the running episode are then exactly as b
 
 Evaluations report the **success once** (at some step: where the episode ends by default) beside
 the **success at the end** (at the last step, with `terminate_on_success=False`), as ManiSkill
-does (`baselines.evaluation`).
+does (`baselines.run.evaluation`).
 
 ## Info
 Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad, modulo pi),
@@ -116,7 +116,7 @@ Every `info[agent]` holds `is_success`, `bar_distance` (m), `heading_error` (rad
 `contact_impulse_shares` (every arm's share, in agent order), `grip_pos` (this arm's grip site, world, m), `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-Every figure below on the 20 evaluation seeds (`baselines.evaluation.eval_seeds(20)`), the task
+Every figure below on the 20 evaluation seeds (`baselines.run.evaluation.eval_seeds(20)`), the task
 run with termination off so that one episode gives "once" (success at some step, where the
 episode ends by default) and "at the end" (at its last step). Machine: AMD EPYC, 2 cores usable
 (shared with two other jobs), AMX no, MuJoCo 4.2.0, torch 2.13.0+cpu, measured at the commit

@@ -13,7 +13,7 @@ A module of this package that sets ``OBJECTIVE = TheClass`` is found by :data:`O
 from __future__ import annotations
 
 from coopskill_envs.core.discovery import find_exports
-from primitives.objectives.base import Objective, SkillReward
+from primitives.objectives.base import Objective, ObjectiveConfig, SkillReward
 from primitives.objectives.terms import (
     diayn_reward,
     dual_lambda_loss,
@@ -36,7 +36,7 @@ def _find_objectives() -> dict[str, type[Objective]]:
 OBJECTIVES: dict[str, type[Objective]] = _find_objectives()
 
 __all__ = [
-    "OBJECTIVES", "Objective", "SkillReward", "diayn_reward", "dual_lambda_loss", "log_sphere_area",
-    "metra_reward", "phi_loss", "sample_skills", "temporal_distance_penalty", "vmf_log_normalizer",
-    "vmf_log_prob",
+    "OBJECTIVES", "Objective", "ObjectiveConfig", "SkillReward", "diayn_reward", "dual_lambda_loss",
+    "log_sphere_area", "metra_reward", "phi_loss", "sample_skills", "temporal_distance_penalty",
+    "vmf_log_normalizer", "vmf_log_prob",
 ]

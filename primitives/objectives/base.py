@@ -3,13 +3,24 @@
 from __future__ import annotations
 
 import abc
-from typing import TYPE_CHECKING, ClassVar, NamedTuple
+from typing import ClassVar, NamedTuple, Protocol
 
 import torch
 from torch import nn
 
-if TYPE_CHECKING:
-    from primitives.config import TrainConfig
+
+class ObjectiveConfig(Protocol):
+    """What an objective reads of the run's configuration: the fields of `primitives.config.TrainConfig`
+    that size its networks and weight its terms (an objective names only those, so that the config,
+    which lists the objectives, and the objectives do not depend on each other)."""
+
+    skill_dim: int
+    skill_hidden_size: int
+    hidden_layers: int
+    dual_slack: float
+    dual_lambda_init: float
+    diayn_kappa: float
+    diayn_alpha: float
 
 
 class SkillReward(NamedTuple):
@@ -44,7 +55,7 @@ class Objective(abc.ABC):
     stat_names: ClassVar[tuple[str, ...]]
 
     @abc.abstractmethod
-    def __init__(self, config: TrainConfig, *, skill_input_size: int, generator: torch.Generator) -> None:
+    def __init__(self, config: ObjectiveConfig, *, skill_input_size: int, generator: torch.Generator) -> None:
         """Build the networks, drawing their initial weights from ``generator``."""
 
     @abc.abstractmethod

@@ -29,7 +29,7 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 
-from baselines.run import atomic_path
+from baselines.run.files import atomic_path
 
 #: Episode seeds of evaluation: far from the training seeds (which count up from the run's seed).
 EVAL_SEED_BASE = 1_000_000

@@ -3,7 +3,7 @@
 Each method module (``hier_her``, ``hier_her_diayn``, ``flat_her``, ``flat_marl``, ``mappo``,
 ``ippo``, ``random_skills``) defines ``METHOD = Method(...)``: how a comparison's shared budget becomes the
 method's own config, how it runs, and where its run folder is. `baselines.compare` iterates
-them (:func:`find_methods`) and knows none by name, so a new method is its module.
+them (`baselines.compare.find_methods`) and knows none by name, so a new method is its module.
 """
 
 from __future__ import annotations
@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import coopskill_envs
-from coopskill_envs.core.discovery import find_exports
 
 
 @dataclass(frozen=True)
@@ -53,14 +52,3 @@ class Method:
     """runs a config; returns the run's summary (also written to ``run_dir/summary.json``)"""
     skip_reason: Callable[[str], str | None] = lambda task: None
     """why the method does not apply to a task (it is then skipped), or None"""
-
-
-def find_methods() -> dict[str, Method]:
-    """Every module of `baselines` that exports a ``METHOD``, by the method's name, in the order of
-    the module names; a ValueError where two modules name one method."""
-    import baselines
-
-    return find_exports("baselines", baselines.__path__, "METHOD",
-                        accept=lambda method: isinstance(method, Method),
-                        key=lambda method: method.name, what="method",
-                        skip=("compare",))  # the consumer itself

@@ -8,11 +8,11 @@ small torch calls and the env step is Python around MuJoCo, so the GIL serialise
 measured 0.90x of their sum). Two processes can:
 
 * `EnvProcess` is a `gymnasium.Env` whose episodes run in a spawned worker process (an
-  `baselines.run.EpisodeRecorder` around ``make_env()``, so ``--resume`` replays there). It keeps
+  `baselines.run.episodes.EpisodeRecorder` around ``make_env()``, so ``--resume`` replays there). It keeps
   a local, never-stepped copy of the env for the spaces and the vectorised ``compute_reward`` that
   HER calls on every minibatch. ``step_async(action)`` starts a step in the worker;
   ``step(action)`` then collects it.
-* `PrefetchedCollection` (a mixin of SAC and TQC, see `baselines.sac_her.algorithm_class`) makes
+* `PrefetchedCollection` (a mixin of SAC and TQC, see `baselines.sac.sac_her.algorithm_class`) makes
   SB3's loop use that: at the start of each ``train`` call it chooses the *next* action (SB3's own
   ``_sample_action``, with the policy before this gradient step) and starts its env step, then
   makes the gradient step, while the worker steps the env. The next ``collect_rollouts`` takes
@@ -37,8 +37,8 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 
-from baselines import run
-from baselines.eval_worker import start_worker, stop_worker
+from baselines.run import episodes
+from baselines.run.eval_worker import start_worker, stop_worker
 
 
 class EnvProcessError(RuntimeError):
@@ -48,7 +48,7 @@ class EnvProcessError(RuntimeError):
 class EnvProcess(gymnasium.Env):
     """``make_env()``'s episodes, in a worker process; see the module docstring.
 
-    Duck-types `baselines.run.EpisodeRecorder` (``record``, ``replay``) for the checkpoints.
+    Duck-types `baselines.run.episodes.EpisodeRecorder` (``record``, ``replay``) for the checkpoints.
 
     Args:
         make_env: builds the env; must pickle (a module-level function or a `functools.partial`
@@ -105,7 +105,7 @@ class EnvProcess(gymnasium.Env):
         return self._unpack(answer)
 
     @property
-    def record(self) -> run.EpisodeRecord | None:
+    def record(self) -> episodes.EpisodeRecord | None:
         """The episode in progress up to the last collected step (`EpisodeRecorder.record`)."""
         if self._in_flight is None:
             return self._call("record")
@@ -116,7 +116,7 @@ class EnvProcess(gymnasium.Env):
             record.actions.pop()  # started, not collected: the checkpoint holds its action instead
         return record
 
-    def replay(self, record: run.EpisodeRecord) -> Any:
+    def replay(self, record: episodes.EpisodeRecord) -> Any:
         """Rebuild ``record``'s episode in the worker (`EpisodeRecorder.replay`); its last observation."""
         return self._call("replay", record)
 
@@ -183,7 +183,7 @@ def _serve(conn, make_env: Callable[[], gymnasium.Env]) -> None:
 
     torch.set_num_threads(1)
     try:
-        env = run.EpisodeRecorder(make_env())
+        env = episodes.EpisodeRecorder(make_env())
     except Exception:
         conn.send(("error", traceback.format_exc()))
         conn.close()

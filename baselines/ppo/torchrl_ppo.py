@@ -17,7 +17,7 @@ coopskill tasks and differ only by the critic:
 
 The reward is the task's own: the sparse shared success, 1 at a step where the goal holds (the
 task ends the episode there by default), else 0. Evaluation is the project's
-(`baselines.evaluation.evaluate`: the fixed seeds, success at any step and at the end,
+(`baselines.run.evaluation.evaluate`: the fixed seeds, success at any step and at the end,
 cooperative success), with the policy's deterministic action (the ``TanhNormal``'s mode).
 
 Each batch starts new episodes (``reset_at_each_iter``) from a seeded reset
@@ -52,10 +52,17 @@ import torch
 import tyro
 
 import coopskill_envs
-from baselines import run
-from baselines.evaluation import EvalResult, StackedAgentsEnv, evaluate, plot_curve, write_curve, write_video
-from baselines.method import Budget
-from baselines.progress import TrainingProgress
+from baselines.run import checkpoints, files
+from baselines.run.evaluation import (
+    EvalResult,
+    StackedAgentsEnv,
+    evaluate,
+    plot_curve,
+    write_curve,
+    write_video,
+)
+from baselines.run.method import Budget
+from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int, check_within
 from coopskill_envs.core.cli import usage_errors_on_one_line
 from primitives.checkpoint import load_module_state
@@ -163,7 +170,7 @@ class TorchRLPpoConfig:
         check_non_negative("entropy_coef", self.entropy_coef)
         if self.critic not in CRITICS:
             raise ValueError(f"{type(self).__name__}.critic must be one of {CRITICS}, got {self.critic!r}")
-        run.check_run_options(self)
+        files.check_run_options(self)
 
     @property
     def episode_steps(self) -> int:
@@ -355,7 +362,7 @@ def build_loss(policy, critic, shapes: Shapes, config: TorchRLPpoConfig):
 
 def deterministic_predict(policy, group: str, device: torch.device):
     """``predict(stacked observations) -> stacked actions``: the policy's mode, for
-    `baselines.evaluation.evaluate` on a `StackedAgentsEnv`."""
+    `baselines.run.evaluation.evaluate` on a `StackedAgentsEnv`."""
     from tensordict import TensorDict
     from torchrl.envs.utils import ExplorationType, set_exploration_type
 
@@ -405,9 +412,9 @@ def save_model(path: Path, policy, critic, shapes: Shapes, config: TorchRLPpoCon
     state = {
         "format": MODEL_FORMAT, "method": config.method, "task": config.task,
         "shapes": dataclasses.asdict(shapes), "net_width": config.net_width, "net_depth": config.net_depth,
-        "policy": policy.state_dict(), "critic": critic.state_dict(), "config": run.config_values(config),
+        "policy": policy.state_dict(), "critic": critic.state_dict(), "config": files.config_values(config),
     }
-    with run.atomic_path(path) as temp:
+    with files.atomic_path(path) as temp:
         torch.save(state, temp)
 
 
@@ -416,21 +423,21 @@ def load_model(path: Path, config: TorchRLPpoConfig) -> tuple[Any, Shapes, dict[
     what it was built for and the run's config values."""
     path = Path(path)
     if not path.is_file():
-        raise run.RunError(f"--eval: no saved model at {path}")
+        raise files.RunError(f"--eval: no saved model at {path}")
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a damaged or foreign file
-        raise run.RunError(f"--eval: {path} is not a readable torch file ({error})") from error
+        raise files.RunError(f"--eval: {path} is not a readable torch file ({error})") from error
     if not isinstance(state, dict) or state.get("format") != MODEL_FORMAT:
-        raise run.RunError(f"--eval: {path} is not a {MODEL_FORMAT} file (a model.pt of mappo or ippo)")
+        raise files.RunError(f"--eval: {path} is not a {MODEL_FORMAT} file (a model.pt of mappo or ippo)")
     if state["task"] != config.task:
-        raise run.RunError(f"--eval: {path} was trained on {state['task']}, not {config.task}; "
-                           f"pass --task {state['task']}")
+        raise files.RunError(f"--eval: {path} was trained on {state['task']}, not {config.task}; "
+                             f"pass --task {state['task']}")
     expected = Shapes.of_task(config.task, config.task_kwargs)
     saved = Shapes(**state["shapes"])
     if saved != expected:
-        raise run.RunError(f"--eval: {path} was built for {saved}, expected {config.task}'s {expected} "
-                           f"(was the task changed since?)")
+        raise files.RunError(f"--eval: {path} was built for {saved}, expected {config.task}'s {expected} "
+                             f"(was the task changed since?)")
     built = dataclasses.replace(config, net_width=state["net_width"], net_depth=state["net_depth"])
     policy = build_policy(saved, built, torch.device("cpu"))
     load_module_state(policy, state["policy"], path=path, what="the policy")
@@ -491,21 +498,21 @@ class Progress:
 def _save_checkpoint(run_dir: Path, config: TorchRLPpoConfig, progress: Progress, learner: Learner) -> None:
     """``checkpoint.zip`` in `baselines.run`'s layout (``state.pkl``, ``meta.json``), atomically."""
     state = {
-        "format": run.CHECKPOINT_FORMAT, "config": config, "progress": dataclasses.asdict(progress),
+        "format": checkpoints.CHECKPOINT_FORMAT, "config": config, "progress": dataclasses.asdict(progress),
         "policy": learner.policy.state_dict(), "critic": learner.critic.state_dict(),
         "optimizer": learner.optimizer.state_dict(), "torch_rng": torch.get_rng_state(),
     }
-    with run.atomic_path(run_dir / run.CHECKPOINT) as temp, zipfile.ZipFile(temp, "w") as archive:
+    with files.atomic_path(run_dir / files.CHECKPOINT) as temp, zipfile.ZipFile(temp, "w") as archive:
         archive.writestr("state.pkl", pickle.dumps(state, protocol=pickle.HIGHEST_PROTOCOL))
         archive.writestr("meta.json", json.dumps({
-            "format": run.CHECKPOINT_FORMAT, "env_steps": progress.frames,
-            "config": run.config_values(config),
+            "format": checkpoints.CHECKPOINT_FORMAT, "env_steps": progress.frames,
+            "config": files.config_values(config),
         }, indent=2))
 
 
 def _restore(run_dir: Path, learner: Learner) -> Progress:
     """The networks, Adam's moments and torch's generator as the checkpoint has them; its progress."""
-    saved = run.read_checkpoint(run_dir).state
+    saved = checkpoints.read_checkpoint(run_dir).state
     learner.policy.load_state_dict(saved["policy"])
     learner.critic.load_state_dict(saved["critic"])
     learner.optimizer.load_state_dict(saved["optimizer"])
@@ -541,11 +548,11 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
     from torchrl.collectors import Collector
 
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     run_dir = config.run_dir
-    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
     device = resolve_device(config.device)
 
     env = make_env(config)
@@ -610,9 +617,9 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
         "method": config.method, "task": config.task, "seed": config.seed,
         "low_level_steps": progress.frames, "gradient_steps": progress.gradient_steps,
         "wall_time_s": round(wall, 1), "final_eval": progress.curve_rows[-1],
-        "config": run.config_values(config),
+        "config": files.config_values(config),
     }
-    run.finish_run(run_dir, summary)
+    files.finish_run(run_dir, summary)
     eval_env.close()  # the collector's shutdown closed the training env
     return summary
 
@@ -651,7 +658,7 @@ def run_cli(config_class: type[TorchRLPpoConfig], description: str) -> None:
     """``python -m baselines.<method>``: train, or with ``--eval MODEL`` evaluate a saved model."""
     with usage_errors_on_one_line():
         config = tyro.cli(config_class, description=description, args=sys.argv[1:])
-    config = run.resumed_config(config)
+    config = checkpoints.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return

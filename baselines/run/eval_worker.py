@@ -2,7 +2,7 @@
 
 The main job trains on one core; its evaluations (20 episodes of 500 low-level steps every 1,500
 skill choices, about 15% of its time) can run on the other. `ConcurrentSuccessEvalCallback` is
-`baselines.evaluation.SuccessEvalCallback` with each evaluation but the last handed to an
+`baselines.run.evaluation.SuccessEvalCallback` with each evaluation but the last handed to an
 `EvalWorker`: at the evaluation's step the actor's weights are copied (a ``state_dict`` snapshot)
 and sent to the worker, which evaluates them with its own env on the same fixed seeds, while
 training continues. Results come back in order and are recorded at the step they were taken at,
@@ -29,7 +29,7 @@ from typing import Any
 import torch
 from stable_baselines3.common.base_class import BaseAlgorithm
 
-from baselines.evaluation import (
+from baselines.run.evaluation import (
     EvalResult,
     SuccessEvalCallback,
     episode_outcomes,

@@ -1,7 +1,7 @@
 """`BatchedParallelEnv` as a Stable-Baselines3 `VecEnv`: one shared policy over copies x agents.
 
     from stable_baselines3 import PPO
-    from baselines.vector_sb3 import BatchedVecEnv
+    from baselines.envs.vector_sb3 import BatchedVecEnv
 
     venv = BatchedVecEnv("two_ant_reach_v0", num_copies=8, num_threads=2)
     PPO("MlpPolicy", venv).learn(10_000)

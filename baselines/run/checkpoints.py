@@ -1,10 +1,4 @@
-"""The run layer of the baselines: a run's folder, the files it writes, its checkpoints, resuming.
-
-**Files.** Everything a run writes (``curve.csv``, ``curve.png``, ``model.zip``, ``summary.json``,
-``checkpoint.zip``) goes to a temp file in the same folder, ``<name>.tmp-<random>``, that is then
-renamed over the target (`atomic_path`): a kill leaves the old file or the new one, never half of
-one. Temp files left by a killed run are removed when a run starts or resumes in the folder
-(`prepare_run_dir`). ``summary.json`` keeps each config value's JSON type (`config_values`).
+"""Checkpoints and resuming: what ``checkpoint.zip`` holds, how it is written, read and restored.
 
 **Checkpoints.** Every ``--checkpoint-every`` trainer steps (by default at each evaluation's
 interval; 0: never) the `Checkpointer` callback writes ``checkpoint.zip``, one file:
@@ -16,7 +10,7 @@ interval; 0: never) the `Checkpointer` callback writes ``checkpoint.zip``, one f
 * ``state.pkl``: the run's config, the RNG states (Python's ``random``, NumPy's global generator,
   torch's, the action space's), the evaluation callback's curve rows and call count, the
   ``Monitor``'s episode counters, how the training episode in progress began
-  (`EpisodeRecord`), and, with the env in a second process (`baselines.env_process`), the action
+  (`EpisodeRecord`), and, with the env in a second process (`baselines.envs.env_process`), the action
   already chosen whose env step is in flight (the record leaves that step out; the resumed run
   steps it first, as the uninterrupted run collects it).
 
@@ -28,20 +22,6 @@ contradict it are refused, see `resumed_config`), loads the model and the buffer
 generator, rebuilds the training episode in progress and continues with
 ``learn(..., reset_num_timesteps=False)`` to the configured budget. A finished run deletes its
 checkpoint.
-
-**The episode in progress.** A checkpoint may fall inside a training episode. The single env of
-`baselines.sac_her` is wrapped in an `EpisodeRecorder`, which keeps the env's generator states
-from just before the episode's reset and every action since; the task copies of
-`baselines.flat_marl` are recorded the same way, one record per copy, by a `VecEpisodeRecorder`.
-Since an episode is a deterministic function of those (the tasks' seeded rollouts are pinned bit
-for bit), replaying them on a fresh env rebuilds the simulator, the goals, the step count and the
-hierarchy's state exactly; the replayed observation is checked against the model's saved
-``_last_obs``. So a resumed ``hier_her``, ``flat_her`` or ``flat_marl`` run ends with the same
-``model.zip`` parameters, bit for bit, as an uninterrupted one with the same seed
-(tests/test_resume.py). One exception: ``flat_marl --num-cpus N`` (N > 0) steps its copies in
-SuperSuit's worker processes, out of reach; its resumed run restarts the copies' episodes with a
-reset seeded ``seed + num_timesteps``, a different, equally valid continuation from the
-checkpoint on.
 """
 
 from __future__ import annotations
@@ -50,241 +30,29 @@ import copy
 import dataclasses
 import io
 import json
-import os
 import pickle
 import random
-import shutil
 import time
 import zipfile
 from pathlib import Path
 from typing import Any
 
-import gymnasium
 import numpy as np
 import torch
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper, VecMonitor
+from stable_baselines3.common.vec_env import VecMonitor
 
-from coopskill_envs.core.files import TEMP_MARK, atomic_path
-from primitives.precision import DEVICES
+from baselines.run.episodes import EpisodeRecorder, VecEpisodeRecorder
+from baselines.run.files import CHECKPOINT, RunError, config_values
+from coopskill_envs.core.files import atomic_path
 
-#: The checkpoint file in a run folder.
-CHECKPOINT = "checkpoint.zip"
 #: Version of the layout of ``checkpoint.zip``.
 CHECKPOINT_FORMAT = "coopskill-baselines-checkpoint-1"
 #: Config fields that ``--resume`` takes from the command line instead of the checkpoint.
 RUNTIME_FIELDS = frozenset({"resume", "progress"})
-
-
-class RunError(ValueError):
-    """A run folder that cannot be started or resumed, or a checkpoint that cannot be read."""
-
-
-# --- files -----------------------------------------------------------------------------------------
-def atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    with atomic_path(path) as temp:
-        temp.write_text(text)
-
-
-def remove_stale_temp_files(run_dir: Path) -> list[Path]:
-    """Delete the temp files (and folders) of `atomic_path` that a killed run left in ``run_dir``."""
-    removed = []
-    for stale in Path(run_dir).glob(f"*{TEMP_MARK}*"):
-        if stale.is_dir():
-            shutil.rmtree(stale)
-        else:
-            stale.unlink(missing_ok=True)
-        removed.append(stale)
-    return removed
-
-
-def check_run_options(config: Any) -> None:
-    """The checks every trainer's config shares (``video``, ``eval``, ``resume``,
-    ``checkpoint_every``, ``log_every_s``, ``device``): a ValueError naming the option and value."""
-    if config.video is not None and config.eval is None:
-        raise ValueError("--video needs --eval MODEL")
-    if config.checkpoint_every is not None and config.checkpoint_every < 0:
-        raise ValueError(f"checkpoint_every must be >= 0 or None, got {config.checkpoint_every}")
-    if config.resume is not None and config.eval is not None:
-        raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
-    if not config.log_every_s > 0:
-        raise ValueError(f"log_every_s must be positive, got {config.log_every_s}")
-    if config.device not in DEVICES:
-        raise ValueError(f"device must be one of {list(DEVICES)}, got {config.device!r}")
-
-
-def prepare_run_dir(run_dir: Path, *, resuming: bool) -> None:
-    """Create ``run_dir`` and clear stale temp files; refuse to start a new run over the
-    checkpoint of an unfinished one (that is what ``--resume`` is for)."""
-    run_dir = Path(run_dir)
-    if resuming and not (run_dir / CHECKPOINT).is_file():
-        raise RunError(f"--resume: no {CHECKPOINT} in {run_dir} (a finished run deletes its checkpoint)")
-    run_dir.mkdir(parents=True, exist_ok=True)
-    remove_stale_temp_files(run_dir)
-    if not resuming and (run_dir / CHECKPOINT).is_file():
-        raise RunError(
-            f"{run_dir} holds the checkpoint of an unfinished run: pass --resume {run_dir} to "
-            f"continue it, or delete {run_dir / CHECKPOINT} to start over"
-        )
-
-
-def config_values(config: Any) -> dict[str, Any]:
-    """A config dataclass as JSON values of their own types (paths as strings, tuples as lists)."""
-
-    def plain(value: Any) -> Any:
-        if isinstance(value, os.PathLike):
-            return os.fspath(value)
-        if isinstance(value, (tuple, list)):
-            return [plain(v) for v in value]
-        if isinstance(value, dict):
-            return {str(k): plain(v) for k, v in value.items()}
-        return value
-
-    return {f.name: plain(getattr(config, f.name)) for f in dataclasses.fields(config)}
-
-
-def write_summary(run_dir: Path, summary: dict[str, Any]) -> None:
-    atomic_write_text(Path(run_dir) / "summary.json", json.dumps(summary, indent=2) + "\n")
-
-
-def finish_run(run_dir: Path, summary: dict[str, Any]) -> None:
-    """Write ``summary.json``, then drop the checkpoint: the run is complete."""
-    write_summary(run_dir, summary)
-    (Path(run_dir) / CHECKPOINT).unlink(missing_ok=True)
-
-
-# --- the episode in progress -----------------------------------------------------------------------
-@dataclasses.dataclass
-class EpisodeRecord:
-    """How the training episode in progress began, and what was done since."""
-
-    seed: int | None
-    """the seed its reset got (None: the env's generators continued)"""
-    options: dict | None
-    """the options its reset got"""
-    generator_states: dict[str, Any]
-    """bit-generator states of the env's generators just before that reset"""
-    actions: list[np.ndarray]
-    """the actions of its steps so far, in order"""
-
-
-def _generators(env: gymnasium.Env) -> dict[str, np.random.Generator]:
-    """The env's NumPy generators: Gymnasium's own, where set, and a wrapped task's ``np_random``."""
-    found = {}
-    if getattr(env, "_np_random", None) is not None:
-        found["env"] = env._np_random
-    task = getattr(env, "task", None)
-    if task is not None and hasattr(task, "np_random"):
-        found["task"] = task.np_random
-    return found
-
-
-class EpisodeRecorder(gymnasium.Wrapper):
-    """Keeps the `EpisodeRecord` of the episode in progress, so that `replay` can rebuild it."""
-
-    def __init__(self, env: gymnasium.Env) -> None:
-        super().__init__(env)
-        self.record: EpisodeRecord | None = None
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        generators = _generators(self.env.unwrapped)
-        states = {name: copy.deepcopy(g.bit_generator.state) for name, g in generators.items()}
-        self.record = EpisodeRecord(seed, copy.deepcopy(options), states, [])
-        return self.env.reset(seed=seed, options=options)
-
-    def step(self, action):
-        self.record.actions.append(np.array(action, copy=True))
-        return self.env.step(action)
-
-    def replay(self, record: EpisodeRecord) -> Any:
-        """Rebuild the recorded episode on this env; returns its last observation."""
-        for name, generator in _generators(self.env.unwrapped).items():
-            if name in record.generator_states:
-                generator.bit_generator.state = copy.deepcopy(record.generator_states[name])
-        observation, _ = self.env.reset(seed=record.seed, options=copy.deepcopy(record.options))
-        for action in record.actions:
-            observation, *_ = self.env.step(action)
-        self.record = copy.deepcopy(record)
-        return observation
-
-
-class VecEpisodeRecorder(VecEnvWrapper):
-    """`EpisodeRecorder` for a `VecEnv` of task copies in this process: one `EpisodeRecord` per
-    copy (its agents are consecutive sub-envs), for `replay` to rebuild every copy's episode.
-
-    Args:
-        venv: the vectorised env.
-        copies: its task copies (`MultiRobotEnv`), in sub-env order.
-    """
-
-    def __init__(self, venv: VecEnv, copies: list) -> None:
-        super().__init__(venv)
-        self.copies = list(copies)
-        self.agents_per_copy = venv.num_envs // len(self.copies)
-        self.records: list[EpisodeRecord | None] = [None] * len(self.copies)
-        self._seeded = False
-        self._states_before_step: list[dict] = []
-        self._actions: np.ndarray | None = None
-
-    @property
-    def record(self) -> list[EpisodeRecord | None]:
-        return self.records
-
-    def seed(self, seed: int | None = None):
-        self._seeded = seed is not None
-        return self.venv.seed(seed)
-
-    def reset(self):
-        states = self._generator_states()
-        observations = self.venv.reset()
-        # A seeded reset leaves each copy's seed in the copy (how the vec env spreads the seed
-        # over copies is its own rule).
-        self.records = [
-            EpisodeRecord(task._np_random_seed if self._seeded else None, None, state, [])
-            for task, state in zip(self.copies, states)
-        ]
-        self._seeded = False
-        return observations
-
-    def step_async(self, actions: np.ndarray) -> None:
-        self._actions = np.array(actions, copy=True)
-        # The tasks draw randomness only when they reset (auto-reset inside this step included),
-        # so the states before the step are the states before such a reset.
-        self._states_before_step = self._generator_states()
-        self.venv.step_async(actions)
-
-    def step_wait(self):
-        observations, rewards, dones, infos = self.venv.step_wait()
-        n = self.agents_per_copy
-        for c, state in enumerate(self._states_before_step):
-            if dones[c * n:(c + 1) * n].all():
-                self.records[c] = EpisodeRecord(None, None, state, [])
-            else:
-                self.records[c].actions.append(self._actions[c * n:(c + 1) * n].copy())
-        return observations, rewards, dones, infos
-
-    def replay(self, records: list[EpisodeRecord]) -> np.ndarray:
-        """Rebuild every copy's recorded episode on its task; returns the stacked observation."""
-        # A reset of the whole vec env first, so that its own bookkeeping (a pending seed, a
-        # batch's "needs reset") is that of a started episode; each copy is then reset again.
-        self.venv.seed(0)
-        self.venv.reset()
-        rows = []
-        for task, record in zip(self.copies, records):
-            task.np_random.bit_generator.state = copy.deepcopy(record.generator_states["task"])
-            observations, _ = task.reset(seed=record.seed, options=copy.deepcopy(record.options))
-            for actions in record.actions:
-                observations, *_ = task.step(dict(zip(task.possible_agents, actions)))
-            rows.extend(observations[agent] for agent in task.possible_agents)
-        self.records = copy.deepcopy(records)
-        return np.stack(rows)
-
-    def _generator_states(self) -> list[dict]:
-        return [{"task": task.np_random.bit_generator.state} for task in self.copies]  # a new dict each
-
 
 #: The episode counters of SB3's monitors, saved in a checkpoint.
 _MONITOR_FIELDS = {
@@ -294,7 +62,6 @@ _MONITOR_FIELDS = {
 }
 
 
-# --- checkpoints -----------------------------------------------------------------------------------
 def _rng_states(model: BaseAlgorithm) -> dict[str, Any]:
     return {
         "python": random.getstate(),
@@ -322,7 +89,7 @@ class Checkpointer(BaseCallback):
         run_dir: the run folder.
         every: model timesteps between checkpoints (0: none).
         config: the run's config (a dataclass), saved for ``--resume``.
-        eval_callback: the run's `baselines.evaluation.SuccessEvalCallback` (its curve rows and
+        eval_callback: the run's `baselines.run.evaluation.SuccessEvalCallback` (its curve rows and
             call count are saved).
         recorder: the training env's `EpisodeRecorder` or `VecEpisodeRecorder`, or None (the
             episodes in progress are then not saved, and a resumed run starts new ones).
@@ -355,7 +122,7 @@ class Checkpointer(BaseCallback):
             "rng": _rng_states(model),
             "curve_rows": copy.deepcopy(self.eval_callback.rows),
             "eval_calls": self.eval_callback.n_calls,
-            # Snapshots still being evaluated in a second process (`baselines.eval_worker`): the
+            # Snapshots still being evaluated in a second process (`baselines.run.eval_worker`): the
             # resumed run evaluates them again, so its curve is the uninterrupted run's.
             "evaluations_in_flight": list(getattr(self.eval_callback, "in_flight", [])),
             "next_due": self.next_due,
@@ -365,7 +132,7 @@ class Checkpointer(BaseCallback):
                 "elapsed_s": time.time() - self.monitor.t_start,
             },
             "episode": None if self.recorder is None else copy.deepcopy(self.recorder.record),
-            # The action whose env step is in flight (`baselines.env_process`): the resumed run
+            # The action whose env step is in flight (`baselines.envs.env_process`): the resumed run
             # steps it first, as the uninterrupted run collects it.
             "prefetched_action": copy.deepcopy(getattr(model, "prefetched_action", None)),
         }

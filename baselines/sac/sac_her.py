@@ -2,7 +2,7 @@
 `hier_her` and `flat_her` share.
 
 A trainer module supplies a config (a subclass of :class:`SacHerConfig`) and a function that
-builds its env (a `baselines.goal_env.TaskGoalEnv`); this module trains, evaluates on fixed seeds
+builds its env (a `baselines.envs.goal_env.TaskGoalEnv`); this module trains, evaluates on fixed seeds
 along the way, and writes the run folder: tensorboard logs, ``curve.csv``, ``curve.png``,
 ``model.zip`` and ``summary.json``, and a ``checkpoint.zip`` along the way that ``--resume RUN_DIR``
 continues from, to the same final model bit for bit (`baselines.run`).
@@ -25,10 +25,11 @@ from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
-from baselines import run
-from baselines.env_process import EnvProcess, PrefetchedCollection
-from baselines.eval_worker import ConcurrentSuccessEvalCallback
-from baselines.evaluation import (
+from baselines.envs.env_process import EnvProcess, PrefetchedCollection
+from baselines.envs.goal_env import TaskGoalEnv
+from baselines.run import checkpoints, episodes, files
+from baselines.run.eval_worker import ConcurrentSuccessEvalCallback
+from baselines.run.evaluation import (
     SuccessEvalCallback,
     atomic_save,
     eval_seeds,
@@ -37,12 +38,11 @@ from baselines.evaluation import (
     plot_curve,
     write_video,
 )
-from baselines.fused_sac import FusedBF16SAC, FusedSAC
-from baselines.goal_env import TaskGoalEnv
-from baselines.her import UnreachedGoalHerReplayBuffer
-from baselines.lean_updates import LeanActorStep
-from baselines.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs
-from baselines.progress import TrainingProgress
+from baselines.run.progress import TrainingProgress
+from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
+from baselines.sac.her import UnreachedGoalHerReplayBuffer
+from baselines.sac.lean_updates import LeanActorStep
+from baselines.sac.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs
 from coopskill_envs.core.cli import warn_deprecated
 from primitives.precision import machine_line, resolve_bf16, resolve_device
 
@@ -66,7 +66,7 @@ class SacHerConfig:
     """HER: where relabelled goals come from"""
     her_redraws: int = 0
     """HER: draw a relabelled goal again, up to this many times, while the transition's start
-    already reaches it (baselines.her; 0: SB3's HerReplayBuffer as is)"""
+    already reaches it (baselines.sac.her; 0: SB3's HerReplayBuffer as is)"""
     algo: Literal["sac", "tqc"] = "sac"
     """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
     top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
@@ -93,7 +93,7 @@ class SacHerConfig:
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
     terminate_on_success: bool = False
-    """end episodes at success (biases HER's relabelled targets; see baselines.hierarchy)"""
+    """end episodes at success (biases HER's relabelled targets; see baselines.envs.hierarchy)"""
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
     checkpoint_every: int | None = None
@@ -117,18 +117,18 @@ class SacHerConfig:
     threads: int = 1
     """torch intra-op threads (1 is fastest for these small networks)"""
     bf16: Literal["auto", "on", "off"] = "auto"
-    """SAC's gradient steps in bf16 autocast (baselines.precision.BF16SAC): auto = on where the CPU
+    """SAC's gradient steps in bf16 autocast (baselines.sac.precision.BF16SAC): auto = on where the CPU
     has AMX; weights, optimiser and losses stay fp32"""
     device: Literal["auto", "cpu", "cuda"] = "auto"
     """where SAC's networks run: auto = cuda if torch sees a GPU, else cpu"""
     eval_process: bool = True
     """run the evaluations (all but the final one) in a second process on snapshots of the policy,
-    concurrently with training (baselines.eval_worker); the curve is the same either way"""
+    concurrently with training (baselines.run.eval_worker); the curve is the same either way"""
     env_process: bool = True
     """step the training env in a second process, each step running while SAC makes the gradient
-    step before it (baselines.env_process): each action is chosen one gradient step earlier"""
+    step before it (baselines.envs.env_process): each action is chosen one gradient step earlier"""
     fused_updates: bool = True
-    """SAC's losses in one graph with one backward pass per gradient step (baselines.fused_sac;
+    """SAC's losses in one graph with one backward pass per gradient step (baselines.sac.fused_sac;
     the actor reads the critics before their step, the hidden layers in bf16 where --bf16 is on);
     TQC keeps its own steps"""
     fused_adam: bool = True
@@ -174,7 +174,7 @@ class SacHerConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
-        run.check_run_options(self)
+        files.check_run_options(self)
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
 
     @property
@@ -208,7 +208,7 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 }
 
 
-#: The fused SAC classes, fp32 and bf16 (`baselines.fused_sac`).
+#: The fused SAC classes, fp32 and bf16 (`baselines.sac.fused_sac`).
 FUSED_SAC: tuple[type[FusedSAC], type[FusedSAC]] = (FusedSAC, FusedBF16SAC)
 
 
@@ -243,7 +243,7 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
     return algorithm_class(config)(
         "MultiInputPolicy",
         env,
-        # SB3's own class where nothing is redrawn: the runs and pins made before baselines.her
+        # SB3's own class where nothing is redrawn: the runs and pins made before baselines.sac.her
         # stay what they were, down to the pickled buffer in a checkpoint.
         replay_buffer_class=UnreachedGoalHerReplayBuffer if config.her_redraws else HerReplayBuffer,
         replay_buffer_kwargs={
@@ -288,13 +288,13 @@ def saved_algorithm(path: Path) -> str:
 def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
 
-    With ``config.resume`` (a config from `baselines.run.resumed_config`) the run continues from
+    With ``config.resume`` (a config from `baselines.run.checkpoints.resumed_config`) the run continues from
     the checkpoint in that folder; ``wall_time_s`` then counts this process's training only.
     """
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
-    run.prepare_run_dir(run_dir, resuming=config.resume is not None)
-    recorder = EnvProcess(make_env) if config.env_process else run.EpisodeRecorder(make_env())
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    recorder = EnvProcess(make_env) if config.env_process else episodes.EpisodeRecorder(make_env())
     env = Monitor(recorder)
     eval_env = make_env()
     steps_per_action = eval_env.steps_per_action
@@ -303,9 +303,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         env.reset(seed=config.seed)
         model = build_model(config, env)
     else:
-        checkpoint = run.read_checkpoint(run_dir)
-        model = run.load_model(algorithm_class(config), checkpoint, env, device=resolve_device(config.device),
-                               tensorboard_log=run_dir / "tb")
+        checkpoint = checkpoints.read_checkpoint(run_dir)
+        model = checkpoints.load_model(algorithm_class(config), checkpoint, env,
+                                       device=resolve_device(config.device), tensorboard_log=run_dir / "tb")
     eval_kwargs = dict(
         eval_freq=config.eval_freq, episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
@@ -313,13 +313,13 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     )
     callback = (ConcurrentSuccessEvalCallback(eval_env, make_env=make_env, **eval_kwargs)
                 if config.eval_process else SuccessEvalCallback(eval_env, **eval_kwargs))
-    checkpointer = run.Checkpointer(
+    checkpointer = checkpoints.Checkpointer(
         run_dir, every=config.eval_freq if config.checkpoint_every is None else config.checkpoint_every,
         config=config, eval_callback=callback, recorder=recorder, monitor=env,
     )
     if checkpoint is not None:
-        run.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
-                          recorder=recorder, monitor=env)
+        checkpoints.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
+                                  recorder=recorder, monitor=env)
     progress = TrainingProgress(config.method, total=config.trainer_steps, rows=callback.rows,
                                 enabled=config.progress, log_every_s=config.log_every_s,
                                 done=model.num_timesteps)
@@ -339,9 +339,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "algo": config.algo, "bf16": isinstance(model, (BF16Updates, FusedBF16SAC)),
         "fused_updates": isinstance(model, FusedSAC), "device": str(model.device),
         "machine": machine_line(),
-        "config": run.config_values(config),
+        "config": files.config_values(config),
     }
-    run.finish_run(run_dir, summary)
+    files.finish_run(run_dir, summary)
     env.close()
     eval_env.close()
     return summary
@@ -400,7 +400,7 @@ def write_success_strip(predict: Callable[[Any], np.ndarray], env: TaskGoalEnv, 
                 if not per_low_level_step:
                     shots.append(env.render())
                 if info.get("is_success", False):
-                    with run.atomic_path(Path(path)) as temp:
+                    with files.atomic_path(Path(path)) as temp:
                         write_strip(shots, temp, count=min(frames, len(shots)))
                     return seed
                 done = terminated or truncated

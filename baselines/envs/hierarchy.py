@@ -51,7 +51,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
-from baselines.goal_env import TaskGoalEnv
+from baselines.envs.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv

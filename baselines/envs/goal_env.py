@@ -4,7 +4,7 @@
 (the goal env decides), the observation is ``Dict(observation=task.physical_state(),
 achieved_goal, desired_goal)`` (the state without the goal, which HER relabels), the reward is
 the task's own vectorised ``compute_reward`` at the end of the env step, and episodes end by
-truncation unless ``terminate_on_success`` is set (see `baselines.hierarchy` for why that is
+truncation unless ``terminate_on_success`` is set (see `baselines.envs.hierarchy` for why that is
 the default).
 
 `JointActionGoalEnv` is the flat view: the action is every agent's low-level action,

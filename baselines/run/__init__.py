@@ -1,0 +1,13 @@
+"""The run layer of the baselines: what every trainer shares below its algorithm.
+
+* :mod:`baselines.run.files`: a run's folder, the files it writes (atomically), its summary.
+* :mod:`baselines.run.episodes`: the training episode in progress, recorded for resuming.
+* :mod:`baselines.run.checkpoints`: ``checkpoint.zip``, written, read, restored; ``--resume``.
+* :mod:`baselines.run.evaluation`: the fixed evaluation seeds, success once and at the end.
+* :mod:`baselines.run.eval_worker`: evaluation in a second process while training goes on.
+* :mod:`baselines.run.progress`: progress lines in the log file.
+
+Nothing here knows a task, a skill or an algorithm's update: the envs that wrap the tasks
+(:mod:`baselines.envs`), the SAC parts (:mod:`baselines.sac`), the PPO trainer
+(:mod:`baselines.ppo`) and the methods on top (``python -m baselines.<method>``) import it.
+"""
