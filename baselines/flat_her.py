@@ -37,15 +37,15 @@ class FlatHerConfig(sac_her.SacHerConfig):
     """Settings of one flat SAC + HER run."""
 
     eval_freq: int = 15_000
-    """task steps between evaluations"""
+    """env steps between evaluations"""
     learning_starts: int = 10_000
-    """task steps with random actions before learning"""
+    """env steps with random actions before learning"""
     buffer_size: int = 1_000_000
-    """replay capacity, task steps"""
+    """replay capacity, env steps"""
     gamma: float = 0.99
     """discount per task step"""
     train_freq: int = 10
-    """task steps between gradient updates (10: the hierarchy's update count at skill_interval 10)"""
+    """env steps between gradient updates (10: the hierarchy's update count at skill_interval 10)"""
     env_process: bool = False
     """step the training env in a second process (baselines.envs.env_process); off by default here: with
     one task step per env step and train_freq 10, only one step in ten overlaps a gradient step,

@@ -83,9 +83,12 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     # relabels; kept, as the runs were made with it), twice the reach budget (150,000 steps: 0.50,
     # 0.50, 0.60; 300,000: 0.80, 0.75, 0.70, about 40 minutes a run with three side by side on the
     # 2-core machine).
+    # Its replay, warm-up and update and evaluation cadence are those of the v1 runs: 300,000,
+    # 1,000, 1 and 1,500 skill choices, in env steps at 5 steps a choice.
     "two_manipulator_bar_push_v2": {
         "primitives": "arm_object", "skill_interval": 5, "algo": "tqc", "tau": 0.05, "her_redraws": 4,
-        "env_steps": 300_000,
+        "env_steps": 300_000, "buffer_size": 1_500_000, "learning_starts": 5_000, "train_freq": 5,
+        "eval_freq": 7_500,
     },
 }
 
@@ -139,15 +142,16 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
 
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> HierHerConfig:
-    """The comparison's run: the budget in skill choices, learning from the first finished episode
-    on at the latest (HER samples only from finished episodes)."""
-    choices = budget.env_steps // budget.skill_interval
-    episode = -(-budget.episode_steps(task) // budget.skill_interval)
+    """The comparison's run: ``budget.evaluations`` evaluations, learning from the first finished
+    episode on at the latest (HER samples only from finished episodes), in whole skill choices."""
+    interval = budget.skill_interval
+    choices = budget.env_steps // interval
+    episode = -(-budget.episode_steps(task) // interval)
     return HierHerConfig.for_task(
         task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
-        env_steps=budget.env_steps, skill_interval=budget.skill_interval,
-        eval_freq=max(1, choices // budget.evaluations),
-        learning_starts=min(1_000, max(choices // 10, episode + 1)),
+        env_steps=budget.env_steps, skill_interval=interval, train_freq=interval,
+        eval_freq=max(1, choices // budget.evaluations) * interval,
+        learning_starts=min(1_000, max(choices // 10, episode + 1)) * interval,
     )
 
 

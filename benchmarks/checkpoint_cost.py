@@ -64,7 +64,7 @@ def main() -> None:
         return
     module, config_class = {"hier_her": (hier_her, hier_her.HierHerConfig),
                             "flat_her": (flat_her, flat_her.FlatHerConfig)}[args.method]
-    interval = config_class().eval_freq
+    interval = config_class().in_trainer_steps("eval_freq")
     budget = interval * args.checkpoints + 1  # +1: the last checkpoint falls before the end
     writes: list[tuple[int, float, float]] = []
     original = checkpoints.Checkpointer.save
@@ -77,8 +77,9 @@ def main() -> None:
 
     checkpoints.Checkpointer.save = timed_save
     with tempfile.TemporaryDirectory() as out:
-        config = config_class(env_steps=budget * config_class().steps_per_trainer_step,
-                              learning_starts=budget, eval_episodes=1, progress=False, out=Path(out))
+        unit = config_class().steps_per_trainer_step
+        config = config_class(env_steps=budget * unit, learning_starts=budget * unit, eval_episodes=1,
+                              progress=False, out=Path(out))
         start = time.perf_counter()
         module.train(config)
         wall = time.perf_counter() - start

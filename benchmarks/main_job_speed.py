@@ -68,10 +68,10 @@ def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path
     """One training; returns its wall time, CPU times (s) and final success rate."""
     from baselines import hier_her
 
+    interval = hier_her.HierHerConfig.skill_interval  # the config counts env steps
     config = hier_her.HierHerConfig(
-        task=task, seed=seed, env_steps=skill_choices * hier_her.HierHerConfig.skill_interval,
-        eval_freq=eval_freq,
-        learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]),
+        task=task, seed=seed, env_steps=skill_choices * interval, eval_freq=eval_freq * interval,
+        learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]) * interval,
         out=out, progress=False, **overrides,
     )
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)

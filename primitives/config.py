@@ -126,8 +126,12 @@ class TrainConfig:
     """Where the networks and updates run: "auto" (cuda if torch sees a GPU), "cpu", "cuda"."""
     threads: int = 1
     """torch threads for the updates (acting uses 1); >= 1; on a busy 2-core box 2 was 2.4x slower."""
+    out: str = "runs"
+    """The folder the run's folder goes under, as the baselines' --out: checkpoints and tensorboard
+    events go to out/<robot>_<algo>_s<seed>."""
     run_dir: str = ""
-    """Where checkpoints and tensorboard events go; "" = runs/<robot>_<algo>_s<seed>."""
+    """Deprecated (goes in the next version): the run's folder itself, in place of --out's
+    out/<robot>_<algo>_s<seed>; "" = that."""
 
     def validate(self) -> None:
         """Raise ValueError naming the first field that is out of range."""
@@ -183,7 +187,7 @@ class TrainConfig:
         return {name: value for name, value in values.items() if value is not None}
 
     def resolved_run_dir(self) -> str:
-        return self.run_dir or f"runs/{self.robot}_{self.algo}_s{self.seed}"
+        return self.run_dir or f"{self.out}/{self.robot}_{self.algo}_s{self.seed}"
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -31,7 +31,12 @@ from typing import Any
 import numpy as np
 import torch
 
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import (
+    rename_deprecated_flags,
+    run_main,
+    usage_errors_on_one_line,
+    warn_deprecated,
+)
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
@@ -281,7 +286,7 @@ class Trainer:
         if Path(config.resolved_run_dir()).resolve() == source_dir:
             raise ValueError(
                 f"--init-from: the new run's dir {config.resolved_run_dir()!r} holds the checkpoint "
-                "it starts from; give another --run-dir"
+                "it starts from; give another --out"
             )
         trainer = cls(config, start=False)
         try:
@@ -393,6 +398,9 @@ def main(argv: list[str] | None = None) -> int:
     import tyro
 
     argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    if any(arg.partition("=")[0] == "--run-dir" for arg in argv):
+        warn_deprecated("--run-dir", "--out", note=" (the folder the run's folder goes under: "
+                        "out/<robot>_<algo>_s<seed>; --run-dir is that folder itself)")
     with usage_errors_on_one_line():
         args = tyro.cli(TrainArgs, args=argv, description=__doc__, prog="python -m primitives.train")
     given = {name: getattr(args, name) for name in _given_fields(argv)}

@@ -174,11 +174,18 @@ def test_a_checkpoint_config_from_before_the_renames_resumes(tmp_path, monkeypat
 
     old = hier_her.HierHerConfig(skill_interval=5, learning_rate=0.002)
     state = vars(old)
-    for new in ("env_steps", "progress", "threads", "bf16", "device", "eval_process", "log_every_s"):
+    for new in ("env_steps", "progress", "threads", "bf16", "device", "eval_process", "log_every_s",
+                "step_unit"):
         del state[new]
-    state.update(timesteps=300, progress_bar=False, torch_threads=2)
+    # Counted in skill choices then.
+    state.update(timesteps=300, progress_bar=False, torch_threads=2, eval_freq=1500, learning_starts=1000,
+                 buffer_size=300_000, train_freq=1, checkpoint_every=None)
     current = checkpoints.current_config(old)
     assert (current.env_steps, current.trainer_steps) == (1500, 300)
+    assert (current.eval_freq, current.learning_starts, current.buffer_size, current.train_freq) == (
+        7500, 5000, 1_500_000, 5)
+    in_choices = [current.in_trainer_steps(name) for name in current.ENV_STEP_FIELDS]
+    assert in_choices == [300_000, 1000, 1, 1500, None]
     assert (current.progress, current.threads) == (False, 2)
     assert current.learning_rate == 0.002 and current.timesteps is None
     assert (current.bf16, current.device) == ("off", "cpu")  # what a run before --bf16/--device did

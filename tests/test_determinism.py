@@ -58,7 +58,7 @@ def hier_her_digest(out: Path, **overrides) -> str:
     """SHA-256 of the policy weights after a tiny seeded hierarchy run over a stand-in primitive."""
     from baselines import hier_her
 
-    config = hier_her.HierHerConfig(out=out, env_steps=150, learning_starts=50, eval_freq=150,
+    config = hier_her.HierHerConfig(out=out, env_steps=150, learning_starts=500, eval_freq=1500,
                                     eval_episodes=1,
                                     batch_size=32, max_cycles=50, net_width=32, checkpoint_every=0,
                                     progress=False, env_process=False, eval_process=False,

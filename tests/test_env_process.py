@@ -125,7 +125,7 @@ def _policy_tensors(run_dir) -> dict[str, torch.Tensor]:
         return torch.load(io.BytesIO(archive.read("policy.pth")), weights_only=True)
 
 
-_SETTINGS = dict(env_steps=1500, learning_starts=40, eval_freq=50, eval_episodes=1, batch_size=32,
+_SETTINGS = dict(env_steps=1500, learning_starts=400, eval_freq=500, eval_episodes=1, batch_size=32,
                  max_cycles=50, net_width=32, progress=False, eval_process=False)
 
 
@@ -169,7 +169,7 @@ def _monitored(env):
 
 
 def test_resumed_with_an_action_in_flight_ends_with_the_same_model_bit_for_bit(tmp_path):
-    settings = {**_SETTINGS, "env_steps": 1200, "checkpoint_every": 73}
+    settings = {**_SETTINGS, "env_steps": 1200, "checkpoint_every": 730}
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
 

@@ -29,7 +29,7 @@ def test_the_hierarchy_and_the_flat_baseline_get_the_same_budget(tmp_path):
     flat = compare.METHODS["flat_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
     assert hier.trainer_steps * hier.skill_interval == flat.trainer_steps == BUDGET.env_steps
     # As many gradient steps: one per skill choice, one per skill_interval task steps.
-    assert hier.trainer_steps // hier.train_freq == flat.trainer_steps // flat.train_freq
+    assert hier.trainer_steps // hier.in_trainer_steps("train_freq") == flat.trainer_steps // flat.train_freq
 
 
 def test_a_method_that_does_not_apply_is_skipped_with_its_reason(tmp_path, capsys):

@@ -8,6 +8,7 @@ import dataclasses
 import io
 import json
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -19,6 +20,7 @@ import pytest
 import torch
 from helpers import LinearPrimitive
 
+import baselines
 from baselines import compare, flat_her, flat_marl, hier_her
 from baselines.run import checkpoints, files
 
@@ -76,8 +78,8 @@ def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
 
 def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):
     # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
-    settings = dict(env_steps=2000, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
-                    max_cycles=50, net_width=32, checkpoint_every=73, progress=False)
+    settings = dict(env_steps=2000, learning_starts=500, eval_freq=1000, eval_episodes=1, batch_size=32,
+                    max_cycles=50, net_width=32, checkpoint_every=730, progress=False)
     # The uninterrupted run writes no checkpoint: writing them changes nothing in the training.
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
@@ -247,3 +249,21 @@ def test_summary_keeps_config_types():
     assert values["seed"] == 0 and values["max_cycles"] == 50 and values["gamma"] == 0.95
     assert values["progress"] is True and values["action_scale"] is None and values["out"] == "runs"
     json.dumps(values)
+
+
+
+@pytest.mark.parametrize("old", sorted(baselines.MOVED_MODULES))
+def test_a_module_that_moved_into_a_folder_still_imports_by_its_former_name(old):
+    """Pickles (state.pkl, replay_buffer.pkl) and SB3's saved data name classes by the module they
+    were in when saved; a checkpoint or model saved before the folders still loads."""
+    import importlib
+
+    assert importlib.import_module(old) is importlib.import_module(baselines.MOVED_MODULES[old])
+
+
+def test_a_pickle_of_the_former_run_module_loads():
+    from baselines.run.episodes import EpisodeRecord
+    from baselines.sac.her import UnreachedGoalHerReplayBuffer
+
+    assert pickle.loads(b"cbaselines.run\nEpisodeRecord\n.") is EpisodeRecord
+    assert pickle.loads(b"cbaselines.her\nUnreachedGoalHerReplayBuffer\n.") is UnreachedGoalHerReplayBuffer

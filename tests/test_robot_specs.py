@@ -175,11 +175,11 @@ def test_a_new_robot_is_one_module(tmp_path):
         "kinds": ["ant", "arm", "toy"], "spec_is_the_class_spec": True, "env_class": True,
         "observation": [27], "steps": 10, "skill_input": [2],
     }
-    run_dir = tmp_path / "run"
     run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--episode-length", "4",
         "--epochs", "2", "--updates-per-epoch", "1", "--batch-size", "4", "--hidden-size", "8",
         "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-every", "0", "--device", "cpu",
-        "--no-progress", "--run-dir", str(run_dir))
+        "--no-progress", "--out", str(tmp_path))
+    run_dir = tmp_path / "toy_metra_s0"  # out/<robot>_<algo>_s<seed>, as the baselines' --out
     policy = primitives.load(run_dir / "policy.pt")
     assert (policy.robot, policy.obs_size, policy.action_size) == ("toy", 27, 8)
     assert (policy.trained["epochs"], policy.trained["env_steps"], policy.trained["updates"]) == (2, 8, 2)

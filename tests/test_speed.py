@@ -251,7 +251,7 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
     curves = {}
     for eval_process in (False, True):
         config = hier_her.HierHerConfig(
-            env_steps=2000, learning_starts=50, eval_freq=50, eval_episodes=2, batch_size=32,
+            env_steps=2000, learning_starts=500, eval_freq=500, eval_episodes=2, batch_size=32,
             out=tmp_path / str(eval_process), progress=False, max_cycles=60, bf16="on",
             eval_process=eval_process,
         )
@@ -264,7 +264,7 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
 
 def test_plain_progress_lines_when_stdout_is_not_a_terminal(tmp_path, capsys):
     config = hier_her.HierHerConfig(
-        env_steps=1200, learning_starts=40, eval_freq=60, eval_episodes=1, batch_size=16,
+        env_steps=1200, learning_starts=400, eval_freq=600, eval_episodes=1, batch_size=16,
         out=tmp_path, max_cycles=40, log_every_s=1e-3, eval_process=False,
     )
     hier_her.train(config, primitives=LinearPrimitive())

@@ -44,12 +44,14 @@ def test_reach_trains_on_the_class_defaults():
 def test_task_recipe_trains(task, tmp_path):
     """Each recipe as it is (its learner, primitive, skill interval, action scale), at a tiny budget."""
     recipe = hier_her.TASK_DEFAULTS[task]
+    interval = recipe.get("skill_interval", 10)
+    tiny = {"env_steps": 240 * interval, "learning_starts": 60 * interval, "eval_freq": 120 * interval}
     config = hier_her.HierHerConfig.for_task(
-        task, env_steps=40 * recipe.get("skill_interval", 10) * 6, learning_starts=60, eval_freq=120,
-        eval_episodes=1, batch_size=16, out=tmp_path, progress=False, max_cycles=200, eval_process=False,
+        task, **tiny, eval_episodes=1, batch_size=16, out=tmp_path, progress=False, max_cycles=200,
+        eval_process=False,
     )
     for name, value in recipe.items():
-        if name not in {"env_steps"}:
+        if name not in tiny:
             assert getattr(config, name) == value, name
     summary = hier_her.train(config)
     assert summary["algo"] == config.algo

@@ -67,7 +67,7 @@ def test_cooperative_success_reads_the_shares_at_the_first_success():
 
 def test_hier_her_smoke(tmp_path):
     config = hier_her.HierHerConfig(
-        env_steps=3000, learning_starts=100, eval_freq=150, eval_episodes=2, batch_size=32,
+        env_steps=3000, learning_starts=1000, eval_freq=1500, eval_episodes=2, batch_size=32,
         out=tmp_path, progress=False, max_cycles=100,
     )
     summary = hier_her.train(config, primitives=LinearPrimitive())
@@ -83,7 +83,7 @@ def test_hier_her_smoke(tmp_path):
     assert summary["final_eval"]["timesteps"] == 300
     # One SAC update after each step past learning_starts (train_freq 1), in one learning loop of
     # one model: a second loop would start a second tensorboard run.
-    assert summary["gradient_steps"] == 300 - config.learning_starts
+    assert summary["gradient_steps"] == 300 - config.in_trainer_steps("learning_starts") == 300 - 100
     assert sorted(path.name for path in (run / "tb").iterdir()) == ["sac_her_1"]
 
     video = tmp_path / "rollout.gif"
@@ -111,7 +111,7 @@ def test_last_curve_row_evaluates_the_saved_model(tmp_path, monkeypatch):
 
     monkeypatch.setattr(evaluation, "evaluate", spy)
     config = hier_her.HierHerConfig(
-        env_steps=2000, learning_starts=50, eval_freq=100, eval_episodes=1, batch_size=32,
+        env_steps=2000, learning_starts=500, eval_freq=1000, eval_episodes=1, batch_size=32,
         out=tmp_path, progress=False, max_cycles=50, eval_process=False,  # the spy is in-process
     )
     hier_her.train(config, primitives=LinearPrimitive())
@@ -203,7 +203,7 @@ def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
     from sb3_contrib import TQC
 
     config = hier_her.HierHerConfig(
-        algo="tqc", tau=0.05, bf16=bf16, env_steps=1500, learning_starts=50, eval_freq=75, eval_episodes=1,
+        algo="tqc", tau=0.05, bf16=bf16, env_steps=1500, learning_starts=500, eval_freq=750, eval_episodes=1,
         batch_size=32, out=tmp_path, progress=False, max_cycles=100,
     )
     summary = hier_her.train(config, primitives=LinearPrimitive())

@@ -20,6 +20,7 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch
+import tyro
 from sb3_contrib import TQC
 from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.monitor import Monitor
@@ -76,20 +77,23 @@ class SacHerConfig:
     """soft update coefficient of the target critics (SB3's default 0.005)"""
     batch_size: int = 256
     """minibatch size of each gradient step"""
-    buffer_size: int = 300_000
-    """replay capacity, trainer steps (the hierarchy's: skill choices)"""
+    buffer_size: int = 3_000_000
+    """replay capacity, env steps (the hierarchy stores one transition per skill choice:
+    buffer_size // skill_interval of them)"""
     gamma: float = 0.95
     """discount per env step"""
-    learning_starts: int = 1_000
-    """trainer steps (the hierarchy's: skill choices) with random actions before learning"""
-    train_freq: int = 1
-    """trainer steps between updates (SB3's train_freq); each update makes gradient_steps steps"""
+    learning_starts: int = 10_000
+    """env steps with random actions before learning (the hierarchy: rounded down to whole skill
+    choices)"""
+    train_freq: int = 10
+    """env steps between updates, each of gradient_steps gradient steps (the hierarchy: rounded down
+    to whole skill choices, at least one; 10 = every skill choice at skill_interval 10)"""
     gradient_steps: int = 1
     """gradient steps per update"""
     net_width: int = 256
     """hidden units per layer of actor and critics (two layers)"""
-    eval_freq: int = 1_500
-    """trainer steps (the hierarchy's: skill choices) between evaluations"""
+    eval_freq: int = 15_000
+    """env steps between evaluations (the hierarchy: rounded down to whole skill choices, at least one)"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
     terminate_on_success: bool = False
@@ -97,7 +101,8 @@ class SacHerConfig:
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
     checkpoint_every: int | None = None
-    """trainer steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
+    """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none;
+    the hierarchy: rounded down to whole skill choices, at least one)"""
     resume: Path | None = None
     """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
@@ -137,6 +142,9 @@ class SacHerConfig:
     timesteps: int | None = None
     """deprecated alias of --env-steps, in the trainer's steps (for the hierarchy: skill choices,
     converted to env_steps = timesteps * skill_interval); goes in the next version"""
+    step_unit: tyro.conf.Suppress[Literal["env_steps", "trainer_steps"]] = "env_steps"
+    """what buffer_size, learning_starts, train_freq, eval_freq and checkpoint_every count: env steps
+    (a config saved before they did counted the trainer's steps, and is converted on resume)"""
 
     #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
     RENAMED_FLAGS: ClassVar[dict[str, str]] = {
@@ -147,8 +155,12 @@ class SacHerConfig:
     #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
     OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {
         "bf16": "off", "device": "cpu", "env_process": False, "fused_adam": False,
-        "fused_updates": False,
+        "fused_updates": False, "step_unit": "trainer_steps",
     }
+    #: The fields counted in env steps that SAC counts in its own steps (`in_trainer_steps`).
+    ENV_STEP_FIELDS: ClassVar[tuple[str, ...]] = (
+        "buffer_size", "learning_starts", "train_freq", "eval_freq", "checkpoint_every",
+    )
 
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
@@ -160,6 +172,11 @@ class SacHerConfig:
             warn_deprecated("--timesteps", "--env-steps",
                             note=f" (x {unit}, the skill interval)" if unit > 1 else "")
             self.env_steps, self.timesteps = self.timesteps * unit, None
+        if self.step_unit == "trainer_steps":  # a config saved before these counted env steps
+            for name in self.ENV_STEP_FIELDS:
+                if getattr(self, name) is not None:
+                    setattr(self, name, getattr(self, name) * self.steps_per_trainer_step)
+            self.step_unit = "env_steps"
         for name in ("env_steps", "trainer_steps", "strip_frames", "batch_size", "buffer_size", "eval_freq",
                      "eval_episodes", "train_freq", "gradient_steps", "net_width", "threads"):
             if getattr(self, name) <= 0:
@@ -186,6 +203,15 @@ class SacHerConfig:
     def trainer_steps(self) -> int:
         """The budget in SAC's steps: ``env_steps // steps_per_trainer_step``."""
         return self.env_steps // self.steps_per_trainer_step
+
+    def in_trainer_steps(self, name: str) -> int | None:
+        """Field ``name`` of `ENV_STEP_FIELDS` in SAC's own steps: rounded down to whole trainer
+        steps, at least one where the field must be positive (None and 0 stay what they are)."""
+        value = getattr(self, name)
+        if value is None or value == 0:
+            return value
+        steps = value // self.steps_per_trainer_step
+        return steps if name == "learning_starts" else max(1, steps)
 
     @property
     def run_dir(self) -> Path:
@@ -253,11 +279,11 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
         },
         learning_rate=config.learning_rate,
         tau=config.tau,
-        buffer_size=config.buffer_size,
+        buffer_size=config.in_trainer_steps("buffer_size"),
         batch_size=config.batch_size,
         gamma=config.gamma,
-        learning_starts=config.learning_starts,
-        train_freq=config.train_freq,
+        learning_starts=config.in_trainer_steps("learning_starts"),
+        train_freq=config.in_trainer_steps("train_freq"),
         gradient_steps=config.gradient_steps,
         policy_kwargs={"net_arch": [config.net_width, config.net_width],
                        **fused_adam_kwargs(config.fused_adam, device)},
@@ -307,14 +333,15 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         model = checkpoints.load_model(algorithm_class(config), checkpoint, env,
                                        device=resolve_device(config.device), tensorboard_log=run_dir / "tb")
     eval_kwargs = dict(
-        eval_freq=config.eval_freq, episodes=config.eval_episodes,
+        eval_freq=config.in_trainer_steps("eval_freq"), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
         curve_path=run_dir / "curve.csv",
     )
     callback = (ConcurrentSuccessEvalCallback(eval_env, make_env=make_env, **eval_kwargs)
                 if config.eval_process else SuccessEvalCallback(eval_env, **eval_kwargs))
+    every = config.in_trainer_steps("eval_freq" if config.checkpoint_every is None else "checkpoint_every")
     checkpointer = checkpoints.Checkpointer(
-        run_dir, every=config.eval_freq if config.checkpoint_every is None else config.checkpoint_every,
+        run_dir, every=every,
         config=config, eval_callback=callback, recorder=recorder, monitor=env,
     )
     if checkpoint is not None:
