@@ -159,7 +159,7 @@ def test_prefetching_overlaps_every_gradient_step_with_an_env_step(tmp_path):
     env.close()
     # A step is started at every gradient step (from the first one, after the warm-up), each
     # before the step it overlaps is collected.
-    assert started == list(range(config.learning_starts + 1, config.trainer_steps + 1))
+    assert started == list(range(config.in_trainer_steps("learning_starts") + 1, config.trainer_steps + 1))
 
 
 def _monitored(env):

@@ -163,8 +163,9 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
 
     out = tmp_path / "runs"
     run_dir = out / "hier_her" / "two_ant_reach_v0_s0"
-    command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "4000", "--learning-starts", "50",
-               "--eval-freq", "200", "--eval-episodes", "1", "--checkpoint-every", "50",
+    # In env steps: 400 skill choices, learning after 50, evaluations every 200, checkpoints every 50.
+    command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "4000", "--learning-starts", "500",
+               "--eval-freq", "2000", "--eval-episodes", "1", "--checkpoint-every", "500",
                "--max-cycles", "50", "--batch-size", "32", "--net-width", "32", "--no-progress",
                "--out", str(out)]
     environment = {**os.environ, "PYTHONPATH": str(REPO)}
