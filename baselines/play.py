@@ -65,7 +65,8 @@ LOADERS = {".zip": shared_sb3_policy}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    play.main(argv, loaders=LOADERS, description=f"{__doc__}\n{play.__doc__}")
+    play.main(argv, loaders=LOADERS, description=f"{__doc__}\n{play.__doc__}",
+              prog="python -m baselines.play")
 
 
 if __name__ == "__main__":

@@ -25,7 +25,6 @@ runs (about 10x the frame rate of software rendering, see docs/benchmarks.md).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import sys
 from collections.abc import Callable, Mapping, Sequence
@@ -38,7 +37,7 @@ import coopskill_envs
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.files import atomic_path
-from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
+from coopskill_envs.core.multi_robot_env import RenderPreset
 
 #: ``policy(observations) -> actions``, dicts keyed by agent.
 Policy = Callable[[dict[str, np.ndarray]], dict[str, np.ndarray]]
@@ -211,41 +210,63 @@ def _frame_bar(total: int):
     return tqdm(total=total, unit="frame", desc="rendering", disable=None, dynamic_ncols=True)
 
 
+@dataclasses.dataclass
+class PlayConfig:
+    """Settings of ``python -m coopskill_envs.play``."""
+
+    task: str = "two_ant_reach_v0"
+    """task name, one of coopskill_envs.list_envs()"""
+    policy: str = "random"
+    """'random', 'zero', or a policy file that this command reads (see above)"""
+    video: Path | None = None
+    """write the episodes to this .mp4 or .gif"""
+    strip: Path | None = None
+    """write a PNG strip of the first episode's frames"""
+    strip_frames: int = 4
+    """frames in the strip"""
+    states: Path | None = None
+    """with --strip: also write the strip's frame states (.npz, SceneStates)"""
+    episodes: int = 1
+    """how many episodes to play (> 0)"""
+    seed: int = 0
+    """seed of the resets (episode k: seed + k) and of 'random'"""
+    max_cycles: int | None = None
+    """episode length, env steps; None: the task's"""
+    render_preset: RenderPreset = "default"
+    """'fast': no shadows, reflections or multisampling"""
+    width: int = 480
+    """frame width, pixels"""
+    height: int = 480
+    """frame height, pixels"""
+
+    def __post_init__(self) -> None:
+        coopskill_envs.check_env_name(self.task)
+        if self.video is None and self.strip is None:
+            raise ValueError("give --video PATH and/or --strip PATH")
+        if self.video is not None and self.video.suffix.lower() not in (".mp4", ".gif"):
+            raise ValueError(f"--video must end in .mp4 or .gif, got {self.video}")
+        if self.states is not None and self.strip is None:
+            raise ValueError("--states needs --strip (it records the strip's frames)")
+        for flag, value in (("--strip-frames", self.strip_frames), ("--episodes", self.episodes),
+                            ("--width", self.width), ("--height", self.height)):
+            if value <= 0:
+                raise ValueError(f"{flag} must be a positive integer, got {value}")
+        if self.max_cycles is not None and self.max_cycles <= 0:
+            raise ValueError(f"--max-cycles must be a positive number of env steps, got {self.max_cycles}")
+
+
 def main(
     argv: Sequence[str] | None = None, *, loaders: Mapping[str, PolicyLoader] | None = None,
-    description: str | None = None,
+    description: str | None = None, prog: str = "python -m coopskill_envs.play",
 ) -> None:
     """The command line; ``loaders`` read policy files by suffix (see the module docstring)."""
-    parser = argparse.ArgumentParser(
-        description=description or __doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
-                        help="task name")
-    parser.add_argument("--policy", default="random", help="'random', 'zero'"
-                        + "".join(f" or a {suffix} file" for suffix in sorted(loaders or {})))
-    parser.add_argument("--video", type=Path, help="write the episodes to this .mp4 or .gif")
-    parser.add_argument("--strip", type=Path, help="write a PNG strip of the first episode's frames")
-    parser.add_argument("--strip-frames", type=int, default=4, help="frames in the strip")
-    parser.add_argument("--states", type=Path,
-                        help="with --strip: also write the strip's frame states (.npz, SceneStates)")
-    parser.add_argument("--episodes", type=int, default=1, help="episodes to play (> 0)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the resets and of 'random'")
-    parser.add_argument("--max-cycles", type=int, help="episode length, env steps (default: the task's)")
-    parser.add_argument("--render-preset", choices=RENDER_PRESETS, default="default",
-                        help="'fast': no shadows, reflections or multisampling")
-    parser.add_argument("--width", type=int, default=480, help="frame width, pixels")
-    parser.add_argument("--height", type=int, default=480, help="frame height, pixels")
+    import tyro
+
+    files = "".join(f" or a {suffix} file" for suffix in sorted(loaders or {}))
+    description = (description or __doc__) + f"\n--policy here: 'random', 'zero'{files}."
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, {"--env": "--task"})
     with usage_errors_on_one_line():
-        args = parser.parse_args(rename_deprecated_flags(sys.argv[1:] if argv is None else argv,
-                                                         {"--env": "--task"}))
-        if args.video is None and args.strip is None:
-            parser.error("give --video PATH and/or --strip PATH")
-        if args.video is not None and args.video.suffix.lower() not in (".mp4", ".gif"):
-            parser.error(f"--video must end in .mp4 or .gif, got {args.video}")
-        if args.states is not None and args.strip is None:
-            parser.error("--states needs --strip (it records the strip's frames)")
-        if args.strip_frames <= 0:
-            parser.error(f"--strip-frames must be positive, got {args.strip_frames}")
+        args = tyro.cli(PlayConfig, args=argv, description=description, prog=prog)
 
     import imageio.v2 as imageio
 

@@ -8,7 +8,7 @@ so the printed numbers are the same on every run of the same version.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import sys
 import time
 from collections.abc import Sequence
@@ -55,18 +55,34 @@ def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> lis
     return stats
 
 
+@dataclasses.dataclass
+class RolloutConfig:
+    """Settings of the seeded random rollouts."""
+
+    task: str = "two_ant_reach_v0"
+    """task name, one of coopskill_envs.list_envs()"""
+    episodes: int = 3
+    """how many episodes (> 0)"""
+    seed: int = 0
+    """seed of the actions; episode k is reset with seed + k"""
+    max_cycles: int | None = None
+    """episode length, env steps; None: the task's"""
+
+    def __post_init__(self) -> None:
+        coopskill_envs.check_env_name(self.task)
+        if self.episodes <= 0:
+            raise ValueError(f"--episodes must be a positive integer (episodes), got {self.episodes}")
+        if self.max_cycles is not None and self.max_cycles <= 0:
+            raise ValueError(f"--max-cycles must be a positive number of env steps, got {self.max_cycles}")
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="two_ant_reach_v0", choices=coopskill_envs.list_envs(),
-                        help="task name")
-    parser.add_argument("--episodes", type=int, default=3, help="number of episodes (> 0)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the actions and the resets")
-    parser.add_argument("--max-cycles", type=int, default=None, help="override the task's episode length")
+    import tyro
+
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, {"--env": "--task"})
     with usage_errors_on_one_line():
-        args = parser.parse_args(rename_deprecated_flags(sys.argv[1:] if argv is None else argv,
-                                                         {"--env": "--task"}))
+        args = tyro.cli(RolloutConfig, args=argv, description=__doc__,
+                        prog="python -m coopskill_envs.rollout")
     kwargs = {} if args.max_cycles is None else {"max_cycles": args.max_cycles}
     stats = random_rollouts(args.task, episodes=args.episodes, seed=args.seed, **kwargs)
     np.set_printoptions(precision=3, suppress=True)

@@ -20,15 +20,19 @@ then how many failed episodes had a flip.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
+from pathlib import Path
+from typing import Literal
 
 import numpy as np
+import tyro
 
+import coopskill_envs
 from baselines.envs.goal_env import JointActionGoalEnv
 from baselines.envs.hierarchy import SkillHierarchyEnv
 from baselines.run.evaluation import evaluate
 from baselines.sac.sac_her import ALGORITHMS, saved_algorithm
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -57,27 +61,43 @@ def closest_approach(task_info: dict) -> tuple[float, str]:
     return float(task_info["bar_distance"]), f", heading error {task_info['heading_error']:.2f} rad"
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("model", help="model.zip of a hier_her run")
-    parser.add_argument("--task", default="two_ant_reach_v0", help="the task the model was trained on")
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--action-scale", type=float, default=None,
-                        help="factor on the primitives' actions (default: the hierarchy's)")
-    parser.add_argument("--primitives", default=None,
-                        help="policy.pt the hierarchy ran over (default: the shipped primitive per robot)")
-    parser.add_argument("--skill-interval", type=int, default=10, help="the hierarchy's skill interval")
-    parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her",
-                        help="the trainer that saved the model")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class FailuresConfig:
+    """Which saved model to run, and on what."""
+
+    model: tyro.conf.Positional[Path]
+    """model.zip of a hier_her run (or of a flat_her run, with --method flat_her)"""
+    task: str = "two_ant_reach_v0"
+    """the task the model was trained on"""
+    episodes: int = 20
+    """how many evaluation episodes (the trainers' fixed seeds)"""
+    action_scale: float | None = None
+    """factor on the primitives' actions; None: the hierarchy's"""
+    primitives: str | None = None
+    """skill primitive (policy.pt) the hierarchy ran over; None: the shipped primitive per robot"""
+    skill_interval: int = 10
+    """the hierarchy's skill interval, env steps"""
+    method: Literal["hier_her", "flat_her"] = "hier_her"
+    """the trainer that saved the model"""
+
+    def __post_init__(self) -> None:
+        coopskill_envs.check_env_name(self.task)
+        if self.episodes < 1 or self.skill_interval < 1:
+            raise ValueError(f"--episodes and --skill-interval must be >= 1, got {self.episodes}, "
+                             f"{self.skill_interval}")
+        if self.method == "flat_her" and (self.action_scale is not None or self.primitives is not None):
+            raise ValueError("--action-scale and --primitives apply to --method hier_her only, "
+                             "got --method flat_her")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(FailuresConfig, args=argv, description=__doc__,
+                        prog="python experiments/hierarchy_failures.py")
     print(f"machine: {machine_line()}")
     if args.method == "hier_her":
         env = SkillHierarchyEnv(args.task, primitives=args.primitives, action_scale=args.action_scale,
                                 skill_interval=args.skill_interval)
-    elif args.action_scale is not None or args.primitives is not None:
-        parser.error("--action-scale and --primitives apply to the hierarchy only")
     else:
         env = JointActionGoalEnv(args.task)
     # SAC or TQC, whichever saved it.
@@ -112,4 +132,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -2,24 +2,26 @@
 
 The hierarchy switches every ant's skill every ``skill_interval`` steps; a primitive that was only
 ever trained with one skill per episode may flip the ant when asked to turn at speed, and a
-flipped ant ends a reach episode in practice. This runs ``--rollouts`` episodes of ``--steps``
-steps in the single-ant skill env, drawing a fresh skill uniformly on the circle every
+flipped ant ends a reach episode in practice. This runs ``--episodes`` episodes of
+``--max-cycles`` env steps in the single-ant skill env, drawing a fresh skill uniformly on the circle every
 ``--switch-every`` steps (seeded), and prints in how many the ant flipped and when, and how far
 the torso moved per skill.
 
-    python experiments/skill_flips.py [--policy PATH] [--switch-every 10] [--rollouts 16] [--steps 500]
-        [--action-scale 1.0]
+    python experiments/skill_flips.py [--primitives PATH] [--switch-every 10] [--episodes 16]
+        [--max-cycles 500] [--action-scale 1.0]
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
+import sys
 
 import gymnasium
 import numpy as np
 
 import coopskill_envs
 import primitives
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -51,26 +53,50 @@ def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: in
     return firsts, float(np.mean(moves))
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--policy", default="ant", help="policy.pt, or 'ant' for the shipped one")
-    parser.add_argument("--switch-every", type=int, default=10, help="steps between fresh skills")
-    parser.add_argument("--rollouts", type=int, default=16)
-    parser.add_argument("--steps", type=int, default=500, help="steps per rollout (reach's episode)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--action-scale", type=float, default=1.0, help="factor on the policy's actions")
-    args = parser.parse_args()
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--policy": "--primitives", "--rollouts": "--episodes", "--steps": "--max-cycles"}
+
+
+@dataclasses.dataclass
+class FlipsConfig:
+    """Settings of the skill-switching rollouts."""
+
+    primitives: str = "ant"
+    """the ant's skill primitive: a policy.pt, or 'ant' for the shipped one"""
+    switch_every: int = 10
+    """env steps between fresh skills"""
+    episodes: int = 16
+    """how many episodes"""
+    max_cycles: int = 500
+    """episode length, env steps (reach's episode)"""
+    seed: int = 0
+    """seed of the skills; episode k is reset with seed + k"""
+    action_scale: float = 1.0
+    """factor on the primitive's actions"""
+
+    def __post_init__(self) -> None:
+        for flag, value, unit in (("--switch-every", self.switch_every, "env steps"),
+                                  ("--episodes", self.episodes, "episodes"),
+                                  ("--max-cycles", self.max_cycles, "env steps")):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1 ({unit}), got {value}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    import tyro
+
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    with usage_errors_on_one_line():
+        args = tyro.cli(FlipsConfig, args=argv, description=__doc__, prog="python experiments/skill_flips.py")
     print(f"machine: {machine_line()}")
-    firsts, move = flip_steps(primitives.load(args.policy), switch_every=args.switch_every,
-                              rollouts=args.rollouts, steps=args.steps, seed=args.seed,
+    firsts, move = flip_steps(primitives.load(args.primitives), switch_every=args.switch_every,
+                              rollouts=args.episodes, steps=args.max_cycles, seed=args.seed,
                               action_scale=args.action_scale)
     flipped = [f for f in firsts if f is not None]
-    print(f"{args.policy} (actions x {args.action_scale}): skill switched every {args.switch_every} "
-          f"steps, flipped in {len(flipped)} of {args.rollouts} rollouts of {args.steps} steps "
+    print(f"{args.primitives} (actions x {args.action_scale}): skill switched every {args.switch_every} "
+          f"steps, flipped in {len(flipped)} of {args.episodes} episodes of {args.max_cycles} steps "
           f"(first flip at steps {sorted(flipped)}); mean move per skill while upright {move:.2f} m")
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

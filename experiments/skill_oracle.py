@@ -18,15 +18,17 @@ what is missing is meta-level learning.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import itertools
 import time
 
 import mujoco
 import numpy as np
+import tyro
 
 from baselines.envs.hierarchy import SkillHierarchyEnv
 from baselines.run.evaluation import evaluate
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -76,17 +78,32 @@ class OneIntervalPlanner:
         return np.concatenate(choice)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--primitives", default=None, help="ant policy.pt (default: the shipped one)")
-    parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
-    parser.add_argument("--directions", type=int, default=12, help="skills tried per choice")
-    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
-    parser.add_argument("--action-scale", type=float, default=None,
-                        help="factor on the primitives' actions (default: the hierarchy's)")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class OracleConfig:
+    """Settings of the planner's evaluation on two_ant_reach_v0."""
+
+    primitives: str | None = None
+    """the ant's skill primitive (policy.pt); None: the shipped one"""
+    skill_interval: int = 10
+    """env steps per skill choice"""
+    directions: int = 12
+    """skills tried per choice, evenly spread on the unit circle"""
+    episodes: int = 20
+    """how many evaluation episodes (the trainers' fixed seeds)"""
+    action_scale: float | None = None
+    """factor on the primitives' actions; None: the hierarchy's"""
+
+    def __post_init__(self) -> None:
+        for flag, value in (("--skill-interval", self.skill_interval), ("--directions", self.directions),
+                            ("--episodes", self.episodes)):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1, got {value}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(OracleConfig, args=argv, description=__doc__,
+                        prog="python experiments/skill_oracle.py")
     print(f"machine: {machine_line()}")
     env = SkillHierarchyEnv("two_ant_reach_v0", primitives=args.primitives,
                             skill_interval=args.skill_interval, action_scale=args.action_scale)
@@ -102,4 +119,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

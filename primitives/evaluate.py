@@ -1,6 +1,6 @@
-"""Coverage of skill primitives: ``python -m primitives.evaluate --robot ant [--policy PATH]``.
+"""Coverage of skill primitives: ``python -m primitives.evaluate --robot ant [--primitives PATH]``.
 
-Runs ``--rollouts`` deterministic episodes of ``--steps`` steps, each with a skill z drawn
+Runs ``--episodes`` deterministic episodes of ``--max-cycles`` env steps, each with a skill z drawn
 uniformly on the unit sphere, and counts the unique cells visited (METRA's "policy state
 coverage" for the ant: 1 m x 1 m cells of the torso's x-y; CSD's object coverage for the arm:
 0.1 m cells of the box's x-y; the ant's sled with ``--with-object``: 0.5 m cells of its travel from
@@ -11,15 +11,17 @@ its start, and in how many of 8 compass sectors it ended at least one cell away,
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import json
+import sys
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import torch
 
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
 from primitives.robots import ROBOTS, robot_spec
@@ -130,39 +132,60 @@ def plot(result: dict, path: str | Path, title: str) -> None:
     plt.close(fig)
 
 
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--policy": "--primitives", "--rollouts": "--episodes", "--steps": "--max-cycles"}
+
+
+@dataclasses.dataclass
+class EvaluateConfig:
+    """Settings of a coverage evaluation."""
+
+    robot: Literal[tuple(sorted(ROBOTS))]  # type: ignore[valid-type]
+    """which robot"""
+    primitives: str | None = None
+    """the skill primitive to evaluate: a policy.pt; None: the robot's shipped primitive; 'random':
+    uniform random actions"""
+    episodes: int = 48
+    """how many episodes, one skill each"""
+    max_cycles: int = 200
+    """episode length, env steps"""
+    seed: int = 0
+    """seed of the skills and resets"""
+    with_object: bool = False
+    """roll out in the skill env with its object and bin the object (the default for a primitive
+    that observes one; random actions and proprioceptive primitives then act beside the object)"""
+    object_bearing_range: tuple[float, float] | None = None
+    """LOW HIGH: where the object starts, radians around the robot (0: ahead); None: the skill
+    env's (the ant: -0.5 0.5); with the object only"""
+    object_friction: float | None = None
+    """the object's floor friction coefficient; None: the skill env's (the ant's sled: 0.0255);
+    with the object only"""
+    object_mass: float | None = None
+    """the object's mass, kg; None: the skill env's (the ant's sled: 5); with the object only"""
+    start_heading: float | None = None
+    """which way the robot faces at the start, radians (the ant: 0, +x); None: the env's"""
+    plot: Path | None = None
+    """trajectory plot PNG to write"""
+    json: Path | None = None
+    """JSON file for the figures"""
+    title: str | None = None
+    """plot title; None: the primitive's robot and objective"""
+
+    def __post_init__(self) -> None:
+        for flag, value, unit in (("--episodes", self.episodes, "episodes"),
+                                  ("--max-cycles", self.max_cycles, "env steps")):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1 ({unit}), got {value}")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m primitives.evaluate", description=__doc__.split("\n")[0])
-    parser.add_argument("--robot", required=True, choices=sorted(ROBOTS), help="which robot")
-    parser.add_argument("--policy", default=None,
-                        help="a policy.pt; default: the shipped primitive; 'random' for random actions")
-    parser.add_argument("--rollouts", type=int, default=48, help="episodes, one skill each (48)")
-    parser.add_argument("--steps", type=int, default=200, help="env steps per episode (200)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the skills and resets")
-    parser.add_argument("--with-object", action="store_true",
-                        help="roll out in the skill env with its object and bin the object (the "
-                             "default for a policy that observes one; random actions and "
-                             "proprioceptive policies then act beside the object)")
-    parser.add_argument("--object-bearing-range", type=float, nargs=2, default=None,
-                        metavar=("LOW", "HIGH"),
-                        help="where the object starts, radians around the robot (0: ahead); "
-                             "default: the skill env's (the ant: -0.5 0.5); with the object only")
-    parser.add_argument("--object-friction", type=float, default=None,
-                        help="the object's floor friction coefficient; default: the skill env's "
-                             "(the ant's sled: 0.0255); with the object only")
-    parser.add_argument("--object-mass", type=float, default=None,
-                        help="the object's mass, kg; default: the skill env's (the ant's sled: 5); "
-                             "with the object only")
-    parser.add_argument("--start-heading", type=float, default=None,
-                        help="which way the robot faces at the start, radians (the ant: 0, +x)")
-    parser.add_argument("--plot", default=None, help="trajectory plot PNG to write")
-    parser.add_argument("--json", default=None, help="JSON file for the figures")
-    parser.add_argument("--title", default=None, help="plot title")
+    import tyro
+
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
     with usage_errors_on_one_line():
-        args = parser.parse_args(argv)
-    if args.rollouts < 1 or args.steps < 1:
-        raise ValueError(f"--rollouts and --steps must be >= 1, got {args.rollouts}, {args.steps}")
-    policy = None if args.policy == "random" else load(args.policy or args.robot)
-    result = evaluate(args.robot, policy, rollouts=args.rollouts, steps=args.steps, seed=args.seed,
+        args = tyro.cli(EvaluateConfig, args=argv, description=__doc__, prog="python -m primitives.evaluate")
+    policy = None if args.primitives == "random" else load(args.primitives or args.robot)
+    result = evaluate(args.robot, policy, rollouts=args.episodes, steps=args.max_cycles, seed=args.seed,
                       with_object=True if args.with_object else None,
                       object_bearing_range=args.object_bearing_range,
                       object_friction=args.object_friction, object_mass=args.object_mass,

@@ -26,12 +26,12 @@ here: they record runs, not the current code.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
@@ -96,12 +96,12 @@ def doc_images() -> list[DocImage]:
     ))
     coverage = {
         "ant_metra.png": ("--robot", "ant"),
-        "ant_random.png": ("--robot", "ant", "--policy", "random"),
-        "ant_diayn.png": ("--robot", "ant", "--policy", "primitives/weights/ant_diayn.pt"),
-        "arm_metra.png": ("--robot", "arm", "--steps", "100"),
-        "arm_random.png": ("--robot", "arm", "--policy", "random", "--steps", "100"),
-        "arm_object.png": ("--robot", "arm", "--policy", "primitives/weights/arm_object.pt", "--steps", "100",
-                           "--title", "arm METRA, object-aware (arm_object)"),
+        "ant_random.png": ("--robot", "ant", "--primitives", "random"),
+        "ant_diayn.png": ("--robot", "ant", "--primitives", "primitives/weights/ant_diayn.pt"),
+        "arm_metra.png": ("--robot", "arm", "--max-cycles", "100"),
+        "arm_random.png": ("--robot", "arm", "--primitives", "random", "--max-cycles", "100"),
+        "arm_object.png": ("--robot", "arm", "--primitives", "primitives/weights/arm_object.pt",
+                           "--max-cycles", "100", "--title", "arm METRA, object-aware (arm_object)"),
     }
     images.extend(
         DocImage(name, "skills", ("-m", "primitives.evaluate", *args, "--plot", f"{{out}}/{name}"))
@@ -164,13 +164,24 @@ def check(images: list[DocImage]) -> list[str]:
         ]
 
 
+@dataclasses.dataclass
+class BuildDocsConfig:
+    """Which pictures to write or check."""
+
+    group: Literal["envs", "skills"] | None = None
+    """only this group of pictures; None: all"""
+    check: bool = False
+    """compare with the committed images, write nothing (exit status 1 if one differs)"""
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--group", choices=("envs", "skills"), help="only this group (default: all)")
-    parser.add_argument("--check", action="store_true", help="compare with the committed images")
-    args = parser.parse_args(argv)
+    import tyro
+
+    from coopskill_envs.core.cli import usage_errors_on_one_line
+
+    with usage_errors_on_one_line():
+        args = tyro.cli(BuildDocsConfig, args=argv, description=__doc__, prog="python scripts/build_docs.py",
+                        config=(tyro.conf.FlagCreatePairsOff,))
     images = [image for image in doc_images() if args.group in (None, image.group)]
     if args.check:
         stale = check(images)
@@ -185,4 +196,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from coopskill_envs.core.cli import run_main
+
+    run_main(main)

@@ -6,13 +6,13 @@
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import importlib
 import inspect
-import sys
 from pathlib import Path
 
 import coopskill_envs
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "envs"
 
@@ -30,10 +30,20 @@ def card_text(env_name: str) -> tuple[Path, str]:
     return DOCS / f"{task}.md", header + body + "\n"
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--check", action="store_true", help="only check that the cards are current")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class BuildEnvCardsConfig:
+    """Whether to write the cards or check them."""
+
+    check: bool = False
+    """only check that the cards are current, write nothing (exit status 1 if one is not)"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    import tyro
+
+    with usage_errors_on_one_line():
+        args = tyro.cli(BuildEnvCardsConfig, args=argv, description=__doc__,
+                        prog="python scripts/build_env_cards.py", config=(tyro.conf.FlagCreatePairsOff,))
     stale = []
     for name in coopskill_envs.list_envs():
         path, text = card_text(name)
@@ -51,4 +61,4 @@ def main() -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_main(main)

@@ -29,15 +29,17 @@ for several H, and the machine it ran on. The check's :data:`HORIZON` and :data:
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import os
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.files import atomic_path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -147,23 +149,39 @@ def record(tasks: list[str], out: Path) -> None:
     print(f"wrote {out} ({', '.join(tasks)}) on {platform_line()}")
 
 
+@dataclasses.dataclass
+class ToleranceConfig:
+    """What to measure or record."""
+
+    command: Literal["measure", "record", "measure-updates", "record-updates"]
+    """measure: the rollouts' twins table; record: this machine's reference rollouts;
+    measure-updates, record-updates: the same for the skill updates"""
+    tasks: list[str] | None = None
+    """task names; None: every current task (measure, record)"""
+    name: str | None = None
+    """record, record-updates: the machine's short name, e.g. amd_epyc"""
+    out: Path | None = None
+    """record, record-updates: the file to write; None: tests/data/rollouts_NAME.npz
+    (skill_updates_NAME.npz)"""
+
+    def __post_init__(self) -> None:
+        if self.command.startswith("record") and self.out is None and not self.name:
+            raise ValueError(f"{self.command} needs --name or --out, got neither")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("command", choices=("measure", "record", "measure-updates", "record-updates"))
-    parser.add_argument("--tasks", nargs="+", default=None, help="task names (default: every current task)")
-    parser.add_argument("--name", help="record: the machine's short name, e.g. amd_epyc")
-    parser.add_argument("--out", type=Path,
-                        help="record: the file to write (default tests/data/rollouts_NAME.npz)")
-    args = parser.parse_args(argv)
+    import tyro
+
+    with usage_errors_on_one_line():
+        args = tyro.cli(ToleranceConfig, args=argv, description=__doc__,
+                        prog="python scripts/cross_cpu_tolerance.py",
+                        config=(tyro.conf.PositionalRequiredArgs,))
     if args.command == "measure":
         measure(args.tasks or current_tasks())
         return 0
     if args.command == "measure-updates":
         measure_updates()
         return 0
-    if args.out is None and not args.name:
-        parser.error(f"{args.command} needs --name or --out")
     if args.command == "record-updates":
         out = args.out or cross_cpu.DATA / f"skill_updates_{args.name}.npz"
         _write_npz(_updates(), out)
@@ -174,4 +192,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_main(main)

@@ -15,10 +15,13 @@ and says so, and the cross-CPU checks with a tolerance (``tests/cross_cpu.py``,
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
+from typing import Literal
 
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.files import atomic_path
 from coopskill_envs.core.machine import machine_line, platform_fingerprint
 
@@ -101,26 +104,35 @@ def record() -> dict:
     return entry
 
 
-def main(argv: list[str]) -> int:
-    if argv[:1] == ["show"]:
+@dataclasses.dataclass
+class PinsConfig:
+    """What to do with tests/data/pins.json."""
+
+    command: Literal["record", "show"]
+    """record: add this platform's digests (replacing its entry); show: this platform and its entries"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    import tyro
+
+    with usage_errors_on_one_line():
+        args = tyro.cli(PinsConfig, args=argv, description=__doc__, prog="python tests/pins.py",
+                        config=(tyro.conf.PositionalRequiredArgs,))
+    if args.command == "show":
         print(platform_line())
         for entry in load_pins():
             print(("matches: " if matches(entry["platform"], platform_fingerprint()) else "other:   ")
                   + json.dumps(entry["platform"]))
         return 0
-    if argv[:1] == ["record"]:
-        entry = record()
-        with open(PINS_FILE) as f:
-            pins = json.load(f)
-        pins["entries"] = [old for old in pins["entries"] if old["platform"] != entry["platform"]] + [entry]
-        with atomic_path(PINS_FILE) as temp:
-            temp.write_text(json.dumps(pins, indent=1) + "\n")
-        print(f"recorded {sum(len(entry[kind]) for kind in KINDS)} digests for {platform_line()}")
-        return 0
-    print(__doc__)
-    return 2
-
+    entry = record()
+    with open(PINS_FILE) as f:
+        pins = json.load(f)
+    pins["entries"] = [old for old in pins["entries"] if old["platform"] != entry["platform"]] + [entry]
+    with atomic_path(PINS_FILE) as temp:
+        temp.write_text(json.dumps(pins, indent=1) + "\n")
+    print(f"recorded {sum(len(entry[kind]) for kind in KINDS)} digests for {platform_line()}")
+    return 0
 
 if __name__ == "__main__":
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    sys.exit(main(sys.argv[1:]))
+    run_main(main)

@@ -27,7 +27,7 @@ ENV_FOLDERS = ("core", "arenas", "robots", "skill_envs", "tasks", "scripted")
 #: (the package's top-level modules, one per ``python -m baselines.<method>``).
 BASELINE_FLOORS = {"run": 0, "envs": 1, "sac": 2, "ppo": 2}
 #: Libraries of the trainers, which the env layer must not import anywhere.
-TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray", "tyro")
+TRAINER_LIBRARIES = ("torch", "stable_baselines3", "sb3_contrib", "supersuit", "ray")
 
 
 def project_modules() -> dict[str, Path]:
