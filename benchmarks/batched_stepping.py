@@ -1,6 +1,6 @@
 """Throughput of `coopskill_envs.vector.BatchedParallelEnv` with threads against sequential copies.
 
-In one process and interleaved in rounds (so machine noise hits all alike), for each task:
+In one process and interleaved in repeats (so machine noise hits all alike), for each task:
 
 * **sequential**: ``copies`` plain task instances, ``env.step(actions)`` one after another (and
   ``env.reset()`` when an episode ends), the baseline;
@@ -9,24 +9,30 @@ In one process and interleaved in rounds (so machine noise hits all alike), for 
 * **batched, N threads**: ``BatchedParallelEnv(num_threads=N)``.
 
 Actions are drawn before timing. Prints env steps per second (copies x batched steps / time),
-medians over rounds, the ratio of each against the sequential baseline, and the CPU cores the
+medians over repeats, the ratio of each against the sequential baseline, and the CPU cores the
 process got meanwhile (CPU time / wall time): threads need idle cores, and on a machine shared with
 other busy processes (Linux's autogroup scheduler shares the CPUs between sessions, not threads)
 the threaded way gets no more than its share. The load average is printed before and after.
 
-    python benchmarks/batched_stepping.py [--copies 16] [--threads 2] [--steps 200] [--rounds 5]
+    python benchmarks/batched_stepping.py [--copies 16] [--threads 2] [--env-steps 200] [--repeats 5]
+
+``--env-steps`` counts the steps of each copy (batched steps), so a repeat runs
+``copies x env-steps`` env steps in all.
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import os
 import statistics
+import sys
 import time
 
 import numpy as np
+import tyro
 
 import coopskill_envs
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.vector import BatchedParallelEnv
 
@@ -92,27 +98,52 @@ def bench_task(name: str, *, copies: int, threads: int, steps: int, rounds: int,
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--copies", type=int, default=16, help="copies of the task")
-    parser.add_argument("--threads", type=int, default=2, help="threads of the batched env")
-    parser.add_argument("--steps", type=int, default=200, help="batched steps per timed round")
-    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds; medians are reported")
-    parser.add_argument("--max-cycles", type=int, default=500, help="episode length, env steps")
-    parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
-    args = parser.parse_args()
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks"}
+
+
+@dataclasses.dataclass
+class BatchedConfig:
+    """What to time, and how often."""
+
+    copies: int = 16
+    """copies of the task"""
+    threads: int = 2
+    """threads of the batched env"""
+    env_steps: int = 200
+    """env steps per copy per timed repeat (batched steps)"""
+    repeats: int = 5
+    """interleaved repeats of each measurement; medians are reported"""
+    max_cycles: int = 500
+    """episode length, env steps"""
+    tasks: list[str] = dataclasses.field(default_factory=coopskill_envs.list_envs)
+    """tasks to measure; the default: every registered task"""
+
+    def __post_init__(self) -> None:
+        for task in self.tasks:
+            coopskill_envs.check_env_name(task)
+        for flag, value in (("--copies", self.copies), ("--threads", self.threads),
+                            ("--env-steps", self.env_steps), ("--repeats", self.repeats),
+                            ("--max-cycles", self.max_cycles)):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1, got {value}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    with usage_errors_on_one_line():
+        args = tyro.cli(BatchedConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/batched_stepping.py")
 
     print(
         f"machine: {machine_line()}; copies={args.copies} threads={args.threads} "
-        f"steps/round={args.steps} rounds={args.rounds} (medians; min-max in brackets)"
+        f"env steps per copy/repeat={args.env_steps} repeats={args.repeats} (medians; min-max in brackets)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     rows = [
-        bench_task(name, copies=args.copies, threads=args.threads, steps=args.steps,
-                   rounds=args.rounds, max_cycles=args.max_cycles)
-        for name in args.envs
+        bench_task(name, copies=args.copies, threads=args.threads, steps=args.env_steps,
+                   rounds=args.repeats, max_cycles=args.max_cycles)
+        for name in args.tasks
     ]
     print("load average (1, 5, 15 min) after: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     print("| task | way | env steps/s | ratio to sequential | CPU cores used |")
@@ -126,4 +157,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

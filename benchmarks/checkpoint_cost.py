@@ -16,16 +16,19 @@ slots are written). Prints one line per checkpoint, the ratio and the machine.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import statistics
 import tempfile
 import time
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
+import tyro
 
 from baselines import flat_her, flat_marl, hier_her
 from baselines.run import checkpoints
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -51,13 +54,26 @@ def recording_overhead(*, steps: int = 500, repeats: int = 5) -> None:
     print(f"recorded / not recorded: {medians['recorded'] / medians['not recorded']:.3f}")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--method", choices=("hier_her", "flat_her"), default="hier_her")
-    parser.add_argument("--checkpoints", type=int, default=2, help="checkpoint intervals to run")
-    parser.add_argument("--recording-overhead", action="store_true",
-                        help="measure flat_marl's episode recording instead")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class CheckpointCostConfig:
+    """Which trainer's checkpoints to time, or the recording overhead instead."""
+
+    method: Literal["hier_her", "flat_her"] = "hier_her"
+    """the trainer whose checkpoints are timed"""
+    checkpoints: int = 2
+    """checkpoint intervals to run (each the trainer's default eval_freq)"""
+    recording_overhead: bool = False
+    """measure flat_marl's episode recording instead"""
+
+    def __post_init__(self) -> None:
+        if self.checkpoints < 1:
+            raise ValueError(f"--checkpoints must be >= 1, got {self.checkpoints}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(CheckpointCostConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/checkpoint_cost.py", config=(tyro.conf.FlagCreatePairsOff,))
     if args.recording_overhead:
         recording_overhead()
         print(f"machine: {machine_line()}")
@@ -91,4 +107,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -11,20 +11,23 @@ interleaved in rounds so machine noise hits both alike:
 and prints the median steps/s of each and their ratio (env / raw). Episodes are made long enough
 (``max_cycles``) that resets are not part of the timing; resets are timed separately.
 
-    python benchmarks/env_throughput.py [--steps 2000] [--rounds 5] [--envs two_ant_reach_v0 ...]
+    python benchmarks/env_throughput.py [--env-steps 2000] [--repeats 5] [--tasks two_ant_reach_v0 ...]
 """
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import statistics
+import sys
 import time
 
 import gymnasium
 import mujoco
 import numpy as np
+import tyro
 
 import coopskill_envs
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -126,23 +129,44 @@ def _row(name, env_rates, raw_rates, resets) -> dict:
     return {"name": name, "env": env_rate, "raw": raw_rate, "ratio": env_rate / raw_rate, "resets": resets}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--steps", type=int, default=2000, help="env steps per timed round")
-    parser.add_argument("--rounds", type=int, default=5, help="interleaved rounds; medians are reported")
-    parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
-    parser.add_argument("--no-peer", action="store_true", help="skip Gymnasium Ant-v5")
-    args = parser.parse_args()
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks"}
+
+
+@dataclasses.dataclass
+class ThroughputConfig:
+    """What to time, and how often."""
+
+    env_steps: int = 2000
+    """env steps per timed repeat, per task"""
+    repeats: int = 5
+    """interleaved repeats of each measurement; medians are reported"""
+    tasks: list[str] = dataclasses.field(default_factory=coopskill_envs.list_envs)
+    """tasks to measure; the default: every registered task"""
+    peer: bool = True
+    """also time Gymnasium's Ant-v5 (--no-peer: skip it)"""
+
+    def __post_init__(self) -> None:
+        for task in self.tasks:
+            coopskill_envs.check_env_name(task)
+        if self.env_steps < 1 or self.repeats < 1:
+            raise ValueError(f"--env-steps (env steps) and --repeats must be >= 1, got "
+                             f"{self.env_steps}, {self.repeats}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    with usage_errors_on_one_line():
+        args = tyro.cli(ThroughputConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/env_throughput.py")
 
     print(
         f"machine: {machine_line()}; "
-        f"steps/round={args.steps} rounds={args.rounds} (medians)"
+        f"env steps/repeat={args.env_steps} repeats={args.repeats} (medians)"
     )
-    rows = [bench_task(name, args.steps, args.rounds) for name in args.envs]
-    if not args.no_peer:
-        rows.append(bench_gymnasium_ant(args.steps, args.rounds))
+    rows = [bench_task(name, args.env_steps, args.repeats) for name in args.tasks]
+    if args.peer:
+        rows.append(bench_gymnasium_ant(args.env_steps, args.repeats))
     print("| env | env steps/s | raw mj_step steps/s | ratio env/raw | resets/s |")
     print("|---|---:|---:|---:|---:|")
     for row in rows:
@@ -153,4 +177,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

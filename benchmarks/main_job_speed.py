@@ -32,15 +32,18 @@ evaluation process then runs on the other core, and the training process never w
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import os
 import resource
 import statistics
-import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Literal
 
+import tyro
+
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from primitives.precision import machine_line
 
 #: The main job's schedule, in skill choices (baselines.hier_her's defaults).
@@ -89,20 +92,36 @@ def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path
     }
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--skill-choices", type=int, default=3000, help="skill choices per run")
-    parser.add_argument("--repeats", type=int, default=2, help="runs per variant (median reported)")
-    parser.add_argument("--task", default="two_ant_reach_v0",
-                        help="a hierarchy task, e.g. two_ant_bar_push_v1")
-    parser.add_argument("--variants", nargs="+", default=["today", "fast"], choices=list(VARIANTS),
-                        help="configurations to time; the first is the baseline of the ratios")
-    parser.add_argument("--seed", type=int, default=0, help="seed of every run")
-    parser.add_argument("--eval-freq", type=int, default=MAIN_JOB["eval_freq"],
-                        help="skill choices between evaluations (the main job's 1500)")
-    args = parser.parse_args()
-    if min(args.skill_choices, args.repeats, args.eval_freq) <= 0:
-        parser.error("--skill-choices, --repeats and --eval-freq must be positive")
+@dataclasses.dataclass
+class MainJobSpeedConfig:
+    """Which variants to time, on how long a run."""
+
+    skill_choices: int = 3000
+    """skill choices per run (the main job makes 15,000)"""
+    repeats: int = 2
+    """runs per variant, interleaved (median reported)"""
+    task: str = "two_ant_reach_v0"
+    """a hierarchy task, e.g. two_ant_bar_push_v1"""
+    variants: list[Literal[tuple(VARIANTS)]] = dataclasses.field(  # type: ignore[valid-type]
+        default_factory=lambda: ["today", "fast"])
+    """configurations to time; the first is the baseline of the ratios"""
+    seed: int = 0
+    """seed of every run"""
+    eval_freq: int = MAIN_JOB["eval_freq"]
+    """skill choices between evaluations (the main job's 1500)"""
+
+    def __post_init__(self) -> None:
+        if min(self.skill_choices, self.repeats, self.eval_freq) <= 0:
+            raise ValueError(f"--skill-choices, --repeats and --eval-freq must be positive, got "
+                             f"{self.skill_choices}, {self.repeats}, {self.eval_freq}")
+        if not self.variants:
+            raise ValueError("--variants expects one variant or more, got none")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(MainJobSpeedConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/main_job_speed.py")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {machine_line()}; load average {load:.2f} at start")
     print(f"task {args.task}, {args.skill_choices} skill choices per run (eval every "
@@ -131,4 +150,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run_main(main)

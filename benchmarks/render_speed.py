@@ -1,11 +1,11 @@
 """Frames per second of ``env.render()`` with the ``default`` and ``fast`` render presets.
 
-For each task, in the same process and interleaved in rounds, two envs (one per preset) at the
+For each task, in the same process and interleaved in repeats, two envs (one per preset) at the
 same size render after every env step of the same seeded random actions; only ``render()`` is
 timed. Prints the median fps of each preset and their ratio (fast / default), with the OpenGL
 renderer that did the work (``llvmpipe`` is Mesa's software rasteriser).
 
-    MUJOCO_GL=egl python benchmarks/render_speed.py [--size 480] [--frames 20] [--rounds 3]
+    MUJOCO_GL=egl python benchmarks/render_speed.py [--width 480] [--height 480] [--frames 20] [--repeats 3]
 
 ``fast`` switches off MuJoCo's shadow map (4096x4096 by default), the reflection pass and
 multisampling; see `MultiRobotEnv.render_preset`.
@@ -13,14 +13,22 @@ multisampling; see `MultiRobotEnv.render_preset`.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import os
 import statistics
+import sys
 import time
 
 import numpy as np
+import tyro
 
 import coopskill_envs
+from coopskill_envs.core.cli import (
+    rename_deprecated_flags,
+    run_main,
+    usage_errors_on_one_line,
+    warn_deprecated,
+)
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
@@ -47,11 +55,11 @@ def time_render(env, actions: list[dict]) -> float:
     return len(actions) / elapsed
 
 
-def bench_task(name: str, *, size: int, frames: int, rounds: int) -> tuple[dict, str]:
+def bench_task(name: str, *, width: int, height: int, frames: int, rounds: int) -> tuple[dict, str]:
     module = coopskill_envs.load_env_module(name)
     envs = {}
     for preset in RENDER_PRESETS:
-        env = module.parallel_env(render_mode="rgb_array", width=size, height=size, max_cycles=10**6)
+        env = module.parallel_env(render_mode="rgb_array", width=width, height=height, max_cycles=10**6)
         env.render_preset = preset
         env.reset(seed=0)
         env.render()  # make the GL context and upload the model before timing
@@ -70,23 +78,63 @@ def bench_task(name: str, *, size: int, frames: int, rounds: int) -> tuple[dict,
     return {preset: statistics.median(values) for preset, values in rates.items()}, renderer
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--size", type=int, default=480, help="frame width and height, pixels")
-    parser.add_argument("--frames", type=int, default=20, help="frames per preset per round")
-    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds; medians are reported")
-    parser.add_argument("--envs", nargs="*", default=coopskill_envs.list_envs(), help="tasks to measure")
-    args = parser.parse_args()
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--rounds": "--repeats", "--envs": "--tasks"}
+
+
+def _size_as_width_and_height(argv: list[str]) -> list[str]:
+    """``argv`` with the deprecated ``--size N`` (``--size=N``) as ``--width N --height N``."""
+    out, args = [], iter(argv)
+    for arg in args:
+        name, eq, value = arg.partition("=")
+        if name != "--size":
+            out.append(arg)
+            continue
+        warn_deprecated("--size", "--width and --height", note=" (the same number of pixels each)")
+        value = value if eq else next(args, "")
+        out += ["--width", value, "--height", value]
+    return out
+
+
+@dataclasses.dataclass
+class RenderConfig:
+    """What to render, and how often."""
+
+    width: int = 480
+    """frame width, pixels"""
+    height: int = 480
+    """frame height, pixels"""
+    frames: int = 20
+    """frames per preset per repeat"""
+    repeats: int = 3
+    """interleaved repeats of each measurement; medians are reported"""
+    tasks: list[str] = dataclasses.field(default_factory=coopskill_envs.list_envs)
+    """tasks to measure; the default: every registered task"""
+
+    def __post_init__(self) -> None:
+        for task in self.tasks:
+            coopskill_envs.check_env_name(task)
+        for flag, value in (("--width", self.width), ("--height", self.height), ("--frames", self.frames),
+                            ("--repeats", self.repeats)):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1, got {value}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = _size_as_width_and_height(
+        rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS))
+    with usage_errors_on_one_line():
+        args = tyro.cli(RenderConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/render_speed.py")
 
     print(
         f"machine: {machine_line()}; MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset)')}; "
-        f"{args.size}x{args.size}, frames/round={args.frames} rounds={args.rounds} (medians)"
+        f"{args.width}x{args.height}, frames/repeat={args.frames} repeats={args.repeats} (medians)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
-    rows = [(name, *bench_task(name, size=args.size, frames=args.frames, rounds=args.rounds))
-            for name in args.envs]
+    rows = [(name, *bench_task(name, width=args.width, height=args.height, frames=args.frames,
+                               rounds=args.repeats))
+            for name in args.tasks]
     print("load average (1, 5, 15 min) after: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     print(f"OpenGL renderer: {rows[0][2]}")
     print("| task | default fps | fast fps | ratio fast/default |")
@@ -97,4 +145,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

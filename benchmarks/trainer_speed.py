@@ -1,10 +1,10 @@
 """Gradient steps per second: our fused METRA update next to Stable-Baselines3's SAC train step.
 
-Both learners get the same widths (two hidden layers of ``--width``), the same batch size, the
+Both learners get the same widths (two hidden layers of ``--hidden-size``), the same batch size, the
 same observation/action sizes (the ant's: 27 and 8) and the same torch thread count, and train
 on a replay buffer pre-filled with random transitions (environment stepping is not timed).
 Our METRA step updates strictly more than SB3's SAC step: the policy, the twin critics and the
-temperature *plus* phi (here also ``--width`` wide) and the dual variable lambda, with the skill
+temperature *plus* phi (here also ``--hidden-size`` wide) and the dual variable lambda, with the skill
 reward recomputed from phi on every minibatch.
 
 Each learner runs in fp32 and with its gradient steps under bf16 autocast (`primitives.precision`:
@@ -13,8 +13,10 @@ of CPUs with AMX; the machine line says whether this one has them. Beside them, 
 SAC learner, `baselines.sac.fused_sac.FusedSAC` (SB3's SAC with its three losses in one graph and one
 backward pass; `FusedBF16SAC`: hidden layers in bf16), the same networks as SB3 SAC's.
 
-Usage: ``python benchmarks/trainer_speed.py [--width 256] [--batch 256] [--steps 300] [--repeats 3]
-[--threads 1] [--compile] [--no-bf16] [--clock wall|cpu]``. ``--clock cpu`` times each repeat in
+Usage: ``python benchmarks/trainer_speed.py [--hidden-size 256] [--batch 256] [--updates 300]
+[--repeats 3] [--threads 1] [--compile] [--bf16 on|auto|off] [--clock wall|cpu]``. ``--bf16 off``
+times the fp32 learners only, ``auto`` adds the bf16 ones where the CPU has AMX, ``on`` (the
+default) everywhere. ``--clock cpu`` times each repeat in
 this process's CPU time, which on cores shared with other jobs is the better guide to the rate
 on idle ones (with one thread).
 Prints one line per learner (the median over repeats) and its ratio to SB3's fp32 SAC, plus the
@@ -26,14 +28,23 @@ reach if it did nothing but its matrix products at that rate.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import statistics
+import sys
 import time
+from typing import Literal
 
 import numpy as np
 import torch
+import tyro
 
-from primitives.precision import machine_line
+from coopskill_envs.core.cli import (
+    rename_deprecated_flags,
+    run_main,
+    usage_errors_on_one_line,
+    warn_deprecated,
+)
+from primitives.precision import machine_line, resolve_bf16
 
 OBS, ACT, SKILL_DIM = 27, 8, 2
 OURS = "ours METRA (SAC + phi + lambda)"
@@ -136,35 +147,69 @@ def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype
     return n * batch * width * width / (clock() - start)
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--width", type=int, default=256, help="hidden width of every network")
-    parser.add_argument("--batch", type=int, default=256, help="minibatch size")
-    parser.add_argument("--steps", type=int, default=300, help="gradient steps per repeat")
-    parser.add_argument("--repeats", type=int, default=3, help="timed repeats (median reported)")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads for all learners")
-    parser.add_argument("--compile", action="store_true",
-                        help="also time ours with torch.compile (compiling takes about a minute)")
-    parser.add_argument("--no-bf16", dest="bf16", action="store_false",
-                        help="time the fp32 learners only")
-    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                        help="time repeats by the wall clock or by this process's CPU time")
-    args = parser.parse_args()
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--width": "--hidden-size", "--steps": "--updates"}
+
+
+@dataclasses.dataclass
+class TrainerSpeedConfig:
+    """The learners' sizes and how long to time them."""
+
+    hidden_size: int = 256
+    """hidden width of every network (two hidden layers), units"""
+    batch: int = 256
+    """minibatch size, transitions"""
+    updates: int = 300
+    """gradient steps per repeat"""
+    repeats: int = 3
+    """timed repeats, interleaved (median reported)"""
+    threads: int = 1
+    """torch threads for all learners"""
+    compile: bool = False
+    """also time ours with torch.compile (compiling takes about a minute)"""
+    bf16: Literal["on", "auto", "off"] = "on"
+    """also time the learners under bf16 autocast: on; auto: where the CPU has AMX; off: fp32 only"""
+    clock: Literal["wall", "cpu"] = "wall"
+    """time repeats by the wall clock or by this process's CPU time"""
+
+    def __post_init__(self) -> None:
+        for flag, value in (("--hidden-size", self.hidden_size), ("--batch", self.batch),
+                            ("--updates", self.updates), ("--repeats", self.repeats),
+                            ("--threads", self.threads)):
+            if value < 1:
+                raise ValueError(f"{flag} must be >= 1, got {value}")
+
+
+def _no_bf16_as_bf16_off(argv: list[str]) -> list[str]:
+    """``argv`` with the deprecated ``--no-bf16`` as ``--bf16 off``."""
+    if "--no-bf16" not in argv:
+        return list(argv)
+    warn_deprecated("--no-bf16", "--bf16 off")
+    return [part for arg in argv for part in (["--bf16", "off"] if arg == "--no-bf16" else [arg])]
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = _no_bf16_as_bf16_off(argv)
+    with usage_errors_on_one_line():
+        args = tyro.cli(TrainerSpeedConfig, args=argv, description=__doc__,
+                        prog="python benchmarks/trainer_speed.py", config=(tyro.conf.FlagCreatePairsOff,))
+    width, with_bf16 = args.hidden_size, resolve_bf16(args.bf16)
     torch.set_num_threads(args.threads)
     clock = time.perf_counter if args.clock == "wall" else time.process_time
-    print(f"machine: {machine_line()}; {args.threads} threads; width {args.width}x2, batch "
-          f"{args.batch}, {args.steps} steps x {args.repeats} repeats (median), interleaved, "
+    print(f"machine: {machine_line()}; {args.threads} threads; width {width}x2, batch "
+          f"{args.batch}, {args.updates} gradient steps x {args.repeats} repeats (median), interleaved, "
           f"{args.clock} clock")
-    learners = {"SB3 SAC": sb3_sac(args.width, args.batch), OURS: ours(args.width, args.batch)}
-    learners[FUSED] = sb3_sac(args.width, args.batch, fused=True)
-    if args.bf16:
-        learners["SB3 SAC bf16"] = sb3_sac(args.width, args.batch, bf16=True)
-        learners[FUSED + " bf16"] = sb3_sac(args.width, args.batch, bf16=True, fused=True)
-        learners[OURS + " bf16"] = ours(args.width, args.batch, bf16=True)
+    learners = {"SB3 SAC": sb3_sac(width, args.batch), OURS: ours(width, args.batch)}
+    learners[FUSED] = sb3_sac(width, args.batch, fused=True)
+    if with_bf16:
+        learners["SB3 SAC bf16"] = sb3_sac(width, args.batch, bf16=True)
+        learners[FUSED + " bf16"] = sb3_sac(width, args.batch, bf16=True, fused=True)
+        learners[OURS + " bf16"] = ours(width, args.batch, bf16=True)
     if args.compile:
-        learners[OURS + " compiled"] = ours(args.width, args.batch, compile=True)
-        if args.bf16:
-            learners[OURS + " compiled bf16"] = ours(args.width, args.batch, compile=True, bf16=True)
+        learners[OURS + " compiled"] = ours(width, args.batch, compile=True)
+        if with_bf16:
+            learners[OURS + " compiled bf16"] = ours(width, args.batch, compile=True, bf16=True)
     results = {name: [] for name in learners}
     # Interleave repeats so that load from other processes hits both learners alike.
     for step in learners.values():
@@ -172,8 +217,8 @@ def main() -> None:
     for _ in range(args.repeats):
         for name, step in learners.items():
             start = clock()
-            step(args.steps)
-            results[name].append(args.steps / (clock() - start))
+            step(args.updates)
+            results[name].append(args.updates / (clock() - start))
     medians = {name: statistics.median(r) for name, r in results.items()}
     for name, r in results.items():
         print(f"{name:47s} {medians[name]:8.1f} steps/s   (repeats: "
@@ -182,13 +227,13 @@ def main() -> None:
     for name in learners:
         if name != "SB3 SAC":
             print(f"ratio {name} / SB3 SAC (fp32): {medians[name] / base:.2f}x")
-    precisions = {"fp32": torch.float32, **({"bf16": torch.bfloat16} if args.bf16 else {})}
+    precisions = {"fp32": torch.float32, **({"bf16": torch.bfloat16} if with_bf16 else {})}
     for precision, dtype in precisions.items():
-        rate = matmul_rate(args.width, args.batch, dtype=dtype, clock=clock)
-        print(f"matmul {args.batch}x{args.width}x{args.width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
+        rate = matmul_rate(width, args.batch, dtype=dtype, clock=clock)
+        print(f"matmul {args.batch}x{width}x{width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
         for name, with_phi in (("SB3 SAC", False), (FUSED, False), (OURS, True)):
             learner = name if precision == "fp32" else f"{name} bf16"
-            macs = update_macs(args.width, args.batch, with_phi)
+            macs = update_macs(width, args.batch, with_phi)
             ceiling = rate / macs
             print(f"compute ceiling {learner:47s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP "
                   f"per update; {ceiling / base:.2f}x SB3's measured fp32 rate; measured "
@@ -196,4 +241,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -23,7 +23,7 @@ changed, ``--check`` verifies them, ``--add-checksum FILE...`` adds a checksum t
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import glob
 import hashlib
 import os
@@ -420,21 +420,38 @@ def add_checksum(path: str | os.PathLike) -> str:
 
 
 # --- CLI ---------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class CheckpointToolConfig:
+    """One of --manifest, --check or --add-checksum."""
+
+    manifest: bool = False
+    """rewrite primitives/weights/SHA256SUMS from the .pt files there"""
+    check: bool = False
+    """verify every shipped weight file against the manifest and its checksum"""
+    add_checksum: list[Path] | None = None
+    """FILE ...: rewrite policy files or checkpoints written without a checksum with one"""
+    weights_dir: Path | None = None
+    """the folder for --manifest and --check; None: the package's weights"""
+
+    def __post_init__(self) -> None:
+        given = [flag for flag, on in (("--manifest", self.manifest), ("--check", self.check),
+                                       ("--add-checksum", self.add_checksum is not None)) if on]
+        if len(given) != 1:
+            raise ValueError(f"expected one of --manifest, --check, --add-checksum FILE..., got "
+                             f"{' and '.join(given) or 'none'}")
+        if self.add_checksum is not None and not self.add_checksum:
+            raise ValueError("--add-checksum expects one file or more, got none")
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(
-        prog="python -m primitives.checkpoint",
-        description="Verify the shipped weights, rewrite their SHA256SUMS manifest, or add checksums.",
-    )
-    action = parser.add_mutually_exclusive_group(required=True)
-    action.add_argument("--manifest", action="store_true",
-                        help="rewrite primitives/weights/SHA256SUMS from the .pt files there")
-    action.add_argument("--check", action="store_true",
-                        help="verify every shipped weight file against the manifest and its checksum")
-    action.add_argument("--add-checksum", nargs="+", metavar="FILE",
-                        help="rewrite policy files or checkpoints written without a checksum with one")
-    parser.add_argument("--weights-dir", default=None,
-                        help="the folder for --manifest and --check (default: the package's weights)")
-    args = parser.parse_args(argv)
+    import tyro
+
+    from coopskill_envs.core.cli import usage_errors_on_one_line
+
+    with usage_errors_on_one_line():
+        args = tyro.cli(CheckpointToolConfig, args=argv, prog="python -m primitives.checkpoint",
+                        description="Verify the shipped weights, rewrite their SHA256SUMS manifest, or "
+                                    "add checksums.", config=(tyro.conf.FlagCreatePairsOff,))
     try:
         if args.manifest:
             manifest = write_manifest(args.weights_dir)
@@ -452,7 +469,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    # Run the imported module's main, so that its CheckpointError is the one callers catch.
-    from primitives.checkpoint import main as _main
+    from coopskill_envs.core.cli import run_main
 
-    raise SystemExit(_main())
+    # run_main runs the imported module's main, so that its CheckpointError is the one callers catch.
+    run_main(main)
