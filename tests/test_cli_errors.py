@@ -32,7 +32,7 @@ USER_ERRORS = [
     ("baselines.compare", ["--methods", "magic"], "magic"),
     ("baselines.rllib_ppo", ["--task", "three_ant_dance_v0"], "three_ant_dance_v0"),
     ("primitives.train", ["--resume", "missing.pt"], "missing.pt"),
-    ("primitives.evaluate", ["--robot", "ant", "--policy", "missing.pt"], "missing.pt"),
+    ("primitives.evaluate", ["--robot", "ant", "--primitives", "missing.pt"], "missing.pt"),
     ("baselines.hier_her", ["--env-steps", "many"], "many"),  # tyro's own parse error
     ("coopskill_envs.play", ["--task", "three_ant_dance_v0", "--video", "out.mp4"], "three_ant_dance_v0"),
 ]
@@ -58,7 +58,7 @@ def test_user_error_is_one_line_and_status_2(tmp_path, module, arguments, named)
 def test_debug_flag_and_variable_show_the_traceback(tmp_path):
     flagged = _run(tmp_path, "baselines.flat_her", ["--eval", "missing.zip", "--debug"])
     assert "Traceback" in flagged.stderr and "no saved model at missing.zip" in flagged.stderr
-    variable = _run(tmp_path, "primitives.evaluate", ["--robot", "ant", "--policy", "missing.pt"],
+    variable = _run(tmp_path, "primitives.evaluate", ["--robot", "ant", "--primitives", "missing.pt"],
                     COOPSKILL_DEBUG="1")
     assert "Traceback" in variable.stderr and variable.returncode != 0
 

@@ -368,8 +368,8 @@ def test_object_bearing_range_places_the_sled_in_training_and_in_evaluation(tmp_
     from primitives.evaluate import main as evaluate_main
 
     out = tmp_path / "coverage.json"
-    evaluate_main(["--robot", "ant", "--policy", "random", "--with-object", "--rollouts", "2",
-                   "--steps", "2", "--object-bearing-range", "-3.1416", "3.1416", "--object-mass",
+    evaluate_main(["--robot", "ant", "--primitives", "random", "--with-object", "--episodes", "2",
+                   "--max-cycles", "2", "--object-bearing-range", "-3.1416", "3.1416", "--object-mass",
                    "15", "--start-heading", "1.5708", "--json", str(out)])
     written = json.loads(out.read_text())
     assert (written["object_bearing_range"], written["object_mass_kg"], written["start_heading"]) == (
