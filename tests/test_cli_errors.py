@@ -33,6 +33,8 @@ USER_ERRORS = [
     ("baselines.rllib_ppo", ["--task", "three_ant_dance_v0"], "three_ant_dance_v0"),
     ("primitives.train", ["--resume", "missing.pt"], "missing.pt"),
     ("primitives.evaluate", ["--robot", "ant", "--primitives", "missing.pt"], "missing.pt"),
+    ("primitives.checkpoint", ["--add-checksum", "missing.pt"], "missing.pt"),
+    ("primitives.checkpoint", ["--check", "--manifest"], "--manifest and --check"),
     ("baselines.hier_her", ["--env-steps", "many"], "many"),  # tyro's own parse error
     ("coopskill_envs.play", ["--task", "three_ant_dance_v0", "--video", "out.mp4"], "three_ant_dance_v0"),
 ]
