@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint
 from primitives.checkpoint import POLICY_FORMAT, CheckpointError
@@ -53,6 +54,9 @@ class SkillPolicy:
         checkpoint.load_module_state(self._net, state["policy"], path=source, what="policy")
         self._net.requires_grad_(False)
         self._net.eval()
+        # The frozen layers as plain tensors, for `act` (no module calls on the way).
+        layers = list(zip(self._net.net.weights, self._net.net.biases))
+        self._hidden_layers, self._output_layer = layers[:-1], layers[-1]
 
     def __call__(self, observation: np.ndarray, z: np.ndarray) -> np.ndarray:
         obs = np.asarray(observation, dtype=np.float32)
@@ -73,10 +77,30 @@ class SkillPolicy:
                 f"{self.robot} primitive: z has shape {skill.shape}, expected ({self.skill_dim},)"
                 + ("" if single else f" or ({obs2.shape[0]}, {self.skill_dim})")
             )
-        with torch.no_grad():
-            x = torch.from_numpy(np.concatenate((obs2, skill2), axis=1))
-            action = self._net.deterministic(x).numpy()
+        action = self.act(obs2, skill2)
         return action[0] if single else action
+
+    def _plain_act(self, observations: np.ndarray, skills: np.ndarray) -> np.ndarray:
+        """The definition of `act`: the policy network's deterministic action."""
+        with torch.no_grad():
+            x = torch.from_numpy(np.concatenate((observations, skills), axis=1, dtype=np.float32))
+            return self._net.deterministic(x).numpy()
+
+    @fast_path_of("_plain_act")
+    def act(self, observations: np.ndarray, skills: np.ndarray) -> np.ndarray:
+        """The actions, ``(n, action_size)`` float32, for ``observations`` ``(n, obs_size)`` and
+        ``skills`` ``(n, skill_dim)``, unchecked (what a caller that checked the shapes once calls
+        at every step, as the skill hierarchy does); ``__call__`` checks, then calls this.
+
+        The network's ops on its frozen tensors, without the modules' calls: the same ops in the
+        same order as `_plain_act`, so the same bits (`tests/test_fast_paths.py`).
+        """
+        with torch.no_grad():
+            x = torch.from_numpy(np.concatenate((observations, skills), axis=1, dtype=np.float32))
+            for weight, bias in self._hidden_layers:
+                x = torch.relu(torch.addmm(bias, x, weight))
+            weight, bias = self._output_layer
+            return torch.tanh(torch.addmm(bias, x, weight)[:, : self.action_size]).numpy()
 
     @property
     def observes_object(self) -> bool:

@@ -158,6 +158,54 @@ def test_same_seed_same_trajectory_bitwise(env_module):
         env.close()
 
 
+def test_the_lean_step_is_step_without_its_dicts(env_module):
+    """`step_rows` (what the baselines' wrappers step) follows `step`'s trajectory bit for bit, and
+    its `proprioception`, `observations` and `infos` are what `step` returns; 300 steps, with
+    episodes ending on the way."""
+    envs = [env_module.parallel_env(max_cycles=60), env_module.parallel_env(max_cycles=60)]
+    rngs = [np.random.default_rng(3), np.random.default_rng(3)]
+    for env in envs:
+        env.reset(seed=9)
+    full, lean = envs
+    size = full.robots[0].proprioception_size
+    for step in range(300):
+        if not full.agents:
+            for env in envs:
+                env.reset(seed=9 + step)
+        actions = random_actions(full, rngs[0])
+        drawn = random_actions(lean, rngs[1])
+        rows = np.stack([drawn[agent] for agent in lean.possible_agents])
+        observations, rewards, terminations, truncations, infos = full.step(actions)
+        success, terminated, truncated = lean.step_rows(rows)
+        first = full.possible_agents[0]
+        assert (success, terminated, truncated) == (
+            rewards[first] > 0, terminations[first], truncations[first])
+        assert lean.agents == full.agents
+        lean_observations, lean_infos = lean.observations(), lean.infos()
+        for i, agent in enumerate(full.possible_agents):
+            assert observations[agent].tobytes() == lean_observations[agent].tobytes()
+            assert lean.proprioception()[i].tobytes() == observations[agent][:size].tobytes()
+            assert info_fingerprint(infos[agent]) == info_fingerprint(lean_infos[agent])
+    for env in envs:
+        env.close()
+
+
+@pytest.mark.parametrize("rows, message", [
+    ("list", r"one array of shape \(2, \d+\)"), ("shape", r"one array of shape"),
+    ("nan", "agent '.*': action has non-finite values"), ("text", "dtype <U1"),
+])
+def test_the_lean_step_refuses_bad_rows_before_anything_changes(parallel_env, rows, message):
+    parallel_env.reset(seed=0)
+    before = parallel_env.state().tobytes()
+    n, size = len(parallel_env.possible_agents), parallel_env.robots[0].action_size
+    bad = {"list": [[0.0] * size] * n, "shape": np.zeros((n, size + 1)),
+           "nan": np.where(np.arange(size) == 1, np.nan, np.zeros((n, size))),
+           "text": np.full((n, size), "a")}[rows]
+    with pytest.raises(ActionError, match=message):
+        parallel_env.step_rows(bad)
+    assert parallel_env.state().tobytes() == before
+
+
 def test_same_seed_same_trajectory_in_another_process(env_module):
     script = textwrap.dedent(
         f"""

@@ -85,3 +85,17 @@ def test_a_drifted_fast_path_is_reported(monkeypatch):
     assert [p.split(":")[0] for p in mismatches(env)] == [
         "TwoAntReachEnv._observations differs from _plain_observations"
     ]
+
+
+@pytest.mark.parametrize("name", ["ant", "arm", "arm_object", "ant_diayn"])
+def test_a_primitives_unchecked_act_is_its_network(name):
+    """`SkillPolicy.act`, the skill hierarchy's per-step call, on the network's frozen tensors."""
+    import primitives
+
+    policy = primitives.load(name)
+    rng = np.random.default_rng(4)
+    for n in (1, 2, 5):
+        observations = rng.normal(size=(n, policy.obs_size)).astype(np.float32)
+        skills = rng.normal(size=(n, policy.skill_dim)).astype(np.float32)
+        assert fast_path_mismatches(policy, observations=observations, skills=skills) == []
+        assert policy(observations, skills).tobytes() == policy.act(observations, skills).tobytes()

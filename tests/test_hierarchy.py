@@ -109,11 +109,11 @@ def test_same_seed_same_trajectory():
 def test_skills_are_normalised_per_robot():
     env = make()
     env.reset(seed=0)
-    parts = env._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
-    np.testing.assert_allclose(parts[0], [1.0, 0.0])
-    np.testing.assert_allclose(parts[1], [0.0, -1.0])
-    raw = make(normalize_skills=False)._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
-    np.testing.assert_allclose(raw[0], [0.5, 0.0])
+    # One primitive for both ants: one group, its skills stacked in agent order.
+    (skills,) = env._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    np.testing.assert_allclose(skills, [[1.0, 0.0], [0.0, -1.0]])
+    (raw,) = make(normalize_skills=False)._prepare_action(np.array([0.5, 0.0, 0.0, -0.2], np.float32))
+    np.testing.assert_allclose(raw, [[0.5, 0.0], [0.0, -0.2]])
 
 
 @pytest.mark.parametrize(
@@ -169,9 +169,9 @@ def test_action_scale_multiplies_every_primitive_action():
         env.reset(seed=2)
     parts = full._prepare_action(skills)
     unscaled, reduced = full._act_one_step(parts), scaled._act_one_step(parts)
-    for agent in full.task.possible_agents:
-        assert np.abs(unscaled[agent]).max() > 0.1
-        np.testing.assert_array_equal(reduced[agent], unscaled[agent] * 0.6)
+    assert unscaled.shape == (len(full.task.possible_agents), full.task.robots[0].action_size)
+    assert (np.abs(unscaled).max(axis=1) > 0.1).all()  # a row per agent
+    np.testing.assert_allclose(reduced, unscaled * 0.6, rtol=1e-6)
     full.close()
     scaled.close()
 

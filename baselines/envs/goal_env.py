@@ -70,12 +70,12 @@ class TaskGoalEnv(gymnasium.Env):
             }
         )
         self._low_level_steps = 0
-        self._observations: dict[str, np.ndarray] = {}
         #: Called after every low-level step (e.g. to grab video frames at the task's frame rate).
         self.low_level_hook: Callable[[], None] | None = None
 
-    def _act_one_step(self, action: Any) -> dict[str, np.ndarray]:
-        """The low-level actions of every agent for one task step, given the prepared action."""
+    def _act_one_step(self, action: Any) -> np.ndarray:
+        """The low-level actions of every agent for one task step, given the prepared action: the
+        rows of one ``(num_agents, action_size)`` array in agent order (`MultiRobotEnv.step_rows`)."""
         raise NotImplementedError
 
     def _prepare_action(self, action: Any) -> Any:
@@ -84,7 +84,7 @@ class TaskGoalEnv(gymnasium.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        self._observations, infos = self.task.reset(seed=seed, options=options)
+        _, infos = self.task.reset(seed=seed, options=options)
         self._low_level_steps = 0
         info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
         info["success_during_interval"] = False
@@ -96,22 +96,22 @@ class TaskGoalEnv(gymnasium.Env):
         prepared = self._prepare_action(action)
         success_during_interval = False
         terminated = truncated = False
-        infos: dict[str, dict] = {}
-        first = self.task.possible_agents[0]
+        # The task's lean step: no observation or info dicts at each low-level step, only the
+        # outcome; the infos of the interval's last step are built once, below.
         for _ in range(self.steps_per_action):
-            self._observations, _, terms, truncs, infos = self.task.step(self._act_one_step(prepared))
+            success, task_terminated, task_truncated = self.task.step_rows(self._act_one_step(prepared))
             self._low_level_steps += 1
             if self.low_level_hook is not None:
                 self.low_level_hook()
-            success_during_interval |= bool(infos[first]["is_success"])
-            if self.terminate_on_success and infos[first]["is_success"]:
+            success_during_interval |= success
+            if self.terminate_on_success and success:
                 terminated = True
                 break
-            if truncs[first] or terms[first]:
+            if task_truncated or task_terminated:
                 truncated = True
                 break
         observation = self._goal_observation()
-        info = self._info(infos, success=None)
+        info = self._info(self.task.infos(), success=None)
         info["success_during_interval"] = success_during_interval
         reward = float(
             self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
@@ -181,17 +181,15 @@ class JointActionGoalEnv(TaskGoalEnv):
             dtype=np.float32,
         )
 
-    def _prepare_action(self, action: Any) -> dict[str, np.ndarray]:
+    def _prepare_action(self, action: Any) -> np.ndarray:
         joint = np.asarray(action)
         if joint.shape != self.action_space.shape:
             raise ActionError(
                 f"joint action has shape {joint.shape}, expected {self.action_space.shape} "
                 f"(the actions of {self.task.possible_agents}, concatenated)"
             )
-        return {
-            agent: joint[lo:hi]
-            for agent, lo, hi in zip(self.task.possible_agents, self._bounds[:-1], self._bounds[1:])
-        }
+        # The robots of a task share one action size, so each agent's part is one row.
+        return joint.reshape(len(self.task.possible_agents), -1)
 
-    def _act_one_step(self, actions: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    def _act_one_step(self, actions: np.ndarray) -> np.ndarray:
         return actions

@@ -137,6 +137,10 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self._groups = self._group_agents_by_policy()
         self._group_objects = [self._object_robots(policy, agents) for policy, _, agents in self._groups]
         self._group_scales = [self._group_scale(agents) for _, _, agents in self._groups]
+        # Each group's batched call: the policy's unchecked ``act`` where it has one (the shapes
+        # were checked above, the skills are checked once per skill choice), else the policy.
+        self._group_calls = [getattr(policy, "act", policy) for policy, _, _ in self._groups]
+        self._controls = np.zeros((len(self.task.possible_agents), self.task.robots[0].action_size))
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
@@ -204,7 +208,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
 
     # --- internals ------------------------------------------------------------------------------
     def _prepare_action(self, action: Any) -> list[np.ndarray]:
-        """Check the skill action and split it into one (normalised) skill per robot."""
+        """Check the skill action and split it into one (normalised) skill per robot, stacked for
+        each group of robots that share a primitive."""
         skills = np.asarray(action)
         if skills.shape != self.action_space.shape:
             raise ActionError(
@@ -217,26 +222,26 @@ class SkillHierarchyEnv(TaskGoalEnv):
         parts = [skills[a:b] for a, b in zip(self._skill_slices[:-1], self._skill_slices[1:])]
         if self.normalize_skills:
             parts = [_to_unit_sphere(z) for z in parts]
-        return parts
+        return [np.stack([parts[i] for i in indices]) for _, indices, _ in self._groups]
 
-    def _act_one_step(self, skills: Sequence[np.ndarray]) -> dict[str, np.ndarray]:
-        actions = {}
-        for (policy, indices, agents), scales, objects in zip(
-            self._groups, self._group_scales, self._group_objects
+    def _act_one_step(self, group_skills: Sequence[np.ndarray]) -> np.ndarray:
+        proprioception = self.task.proprioception()
+        controls = self._controls
+        for (policy, indices, _), call, scale, objects, z in zip(
+            self._groups, self._group_calls, self._group_scales, self._group_objects, group_skills
         ):
             if objects is None:
-                observations = np.stack([self._observations[a][: policy.obs_size] for a in agents])
+                observations = proprioception[indices, : policy.obs_size]
             else:
                 observations = np.stack([
-                    object_aware_observation(self.task, r, self._observations[r.name]) for r in objects
+                    object_aware_observation(self.task, robot, proprioception[i])
+                    for robot, i in zip(objects, indices)
                 ])
-            z = np.stack([skills[i] for i in indices])
-            low_level = policy(observations, z)
-            if scales is not None:
-                low_level = low_level * scales
-            for agent, act in zip(agents, low_level):
-                actions[agent] = act
-        return actions
+            low_level = call(observations, z)
+            if scale is not None:
+                low_level = low_level * scale
+            controls[indices] = low_level
+        return controls
 
 
 def _as_policy(primitive: Any):

@@ -340,7 +340,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._warning_counts = self._instability_warning_count()
         self._cycle = 0
         self.agents = list(self.possible_agents)
-        infos = self._infos(success=self._evaluate_success(), physics_unstable=False)
+        self._outcome = (self._evaluate_success(), False)
+        infos = self._infos(success=self._outcome[0], physics_unstable=False)
         if self.render_mode == "human":
             self.render()
         return self._observations(), infos
@@ -367,29 +368,65 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     def end_step(self) -> tuple[dict, dict, dict, dict, dict]:
         """Last phase of `step`, after `step_physics`: instability check, task bookkeeping,
         success, and what `step` returns."""
-        self._cycle += 1
+        success, terminated, truncated = self._finish_step()
+        agents = self.possible_agents
+        return (
+            self._observations(),
+            dict.fromkeys(agents, 1.0 if success else 0.0),
+            dict.fromkeys(agents, terminated),
+            dict.fromkeys(agents, truncated),
+            self.infos(),
+        )
 
+    def step_rows(self, actions: np.ndarray) -> tuple[bool, bool, bool]:
+        """`step` for a wrapper that acts for every robot and reads only what it needs (the skill
+        hierarchy, the joint-action goal env of the baselines): ``actions`` are the agents'
+        actions as the rows of one ``(num_agents, action_size)`` array, in agent order; the return
+        is the step's ``(success, terminated, truncated)``, the same for every agent.
+
+        It checks, clips and simulates exactly as `step` (the same trajectory, bit for bit:
+        `tests/test_env_contract.py`), but builds no observation and info dicts; `proprioception`,
+        `observations` and `infos` give them afterwards, where the caller needs them.
+        """
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        self._validate_action_rows(actions)
+        self._write_actions(self.data, self._action_buffer)
+        self.step_physics()
+        return self._finish_step()
+
+    def _finish_step(self) -> tuple[bool, bool, bool]:
+        """The bookkeeping after the physics of a step: the cycle, the instability check, the
+        task's own (`_after_physics_step`), success once, and the end of the episode."""
+        self._cycle += 1
         warnings = self._instability_warning_count()
         physics_unstable = warnings != self._warning_counts
         self._warning_counts = warnings
         if not physics_unstable:
             self._after_physics_step()
         success = self._evaluate_success() and not physics_unstable
-        reward = 1.0 if success else 0.0
         terminated = success and self.terminate_on_success
         truncated = physics_unstable or (self._cycle >= self._cycle_limit and not terminated)
-
-        agents = self.possible_agents
-        observations = self._observations()
-        rewards = dict.fromkeys(agents, reward)
-        terminations = dict.fromkeys(agents, terminated)
-        truncations = dict.fromkeys(agents, truncated)
-        infos = self._infos(success=success, physics_unstable=physics_unstable)
+        self._outcome = (success, physics_unstable)
         if terminated or truncated:
             self.agents = []
         if self.render_mode == "human":
             self.render()
-        return observations, rewards, terminations, truncations, infos
+        return success, terminated, truncated
+
+    def proprioception(self) -> np.ndarray:
+        """Every robot's proprioception now, as the rows of one ``(num_agents, proprioception_size)``
+        array in agent order: the first part of each agent's observation."""
+        return self._read_proprioception(self.data)
+
+    def observations(self) -> dict[str, np.ndarray]:
+        """Each agent's observation now: what the last `reset` or `step` returned."""
+        return self._observations()
+
+    def infos(self) -> dict[str, dict[str, Any]]:
+        """Each agent's info for the last `reset`, `step` or `step_rows`: what `step` returned."""
+        success, physics_unstable = self._outcome
+        return self._infos(success=success, physics_unstable=physics_unstable)
 
     def state(self) -> np.ndarray:
         return np.concatenate((self.data.qpos, self.data.qvel, self._task_state()))
@@ -533,6 +570,27 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
                     "type that casts safely to float64"
                 )
             buffer[i] = action
+        self._check_action_buffer()
+
+    def _validate_action_rows(self, actions: np.ndarray) -> None:
+        """`_validate_actions` for the rows of one array (`step_rows`)."""
+        if type(actions) is not np.ndarray or actions.shape != self._action_buffer.shape:
+            shape = getattr(actions, "shape", None)
+            raise ActionError(
+                f"actions must be one array of shape {self._action_buffer.shape} (the rows of "
+                f"{self.possible_agents}), got {type(actions).__name__} of shape {shape}"
+            )
+        dtype = actions.dtype
+        if dtype not in _SAFE_DTYPES and (dtype.kind not in _CASTABLE_KINDS or dtype.itemsize > 8):
+            raise ActionError(
+                f"actions have dtype {dtype}, expected a real number type that casts safely to float64"
+            )
+        np.copyto(self._action_buffer, actions)
+        self._check_action_buffer()
+
+    def _check_action_buffer(self) -> None:
+        """Refuse a non-finite action (naming its agent), and clip the buffer to the action space."""
+        buffer = self._action_buffer
         # One sum finds any NaN/inf (a finite sum can also overflow, hence the second look); a
         # Python sum of the few numbers costs a fifth of numpy's reduction machinery.
         values = buffer.ravel().tolist()
