@@ -4,6 +4,8 @@ For each task (and for Gymnasium's ``Ant-v5`` as a peer) this measures, in the s
 interleaved in rounds so machine noise hits both alike:
 
 * **env**: ``env.step(actions)`` with pre-drawn uniform random actions (drawing is not timed);
+* **lean**: ``env.step_rows(rows)``, the same actions as one array per step, with the infos built
+  once every ``--skill-interval`` steps (``env.infos()``), as the baselines' goal envs step a task;
 * **raw**: the same control inputs written straight into a fresh `MjData` of the *same*
   compiled model (``ctrl`` and, for mocap-driven arms, ``mocap_pos``/``mocap_quat``, as the
   robots' ``apply_action`` would write them), then ``mujoco.mj_step(model, data, nstep=frame_skip)``.
@@ -47,6 +49,18 @@ def time_env(env, bank: list[dict]) -> float:
     return len(bank) / (time.perf_counter() - start)
 
 
+def time_lean(env, rows: list[np.ndarray], interval: int) -> float:
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for t, actions in enumerate(rows):
+        env.step_rows(actions)
+        if (t + 1) % interval == 0:
+            env.infos()
+        if not env.agents:
+            env.reset()
+    return len(rows) / (time.perf_counter() - start)
+
+
 def time_raw(model: mujoco.MjModel, frame_skip: int, controls: np.ndarray,
              mocap_pos: np.ndarray | None = None, mocap_quat: np.ndarray | None = None) -> float:
     data = mujoco.MjData(model)
@@ -69,7 +83,7 @@ def time_reset(env, repeats: int) -> float:
     return repeats / (time.perf_counter() - start)
 
 
-def bench_task(name: str, steps: int, rounds: int) -> dict:
+def bench_task(name: str, steps: int, rounds: int, interval: int) -> dict:
     module = coopskill_envs.load_env_module(name)
     env = module.parallel_env(max_cycles=10**9)
     env.reset(seed=0)
@@ -87,14 +101,16 @@ def bench_task(name: str, steps: int, rounds: int) -> dict:
             robot.apply_action(data, np.asarray(actions[robot.name], np.float64))
         controls[t], mocap_pos[t], mocap_quat[t] = data.ctrl, data.mocap_pos, data.mocap_quat
         mujoco.mj_step(env.model, data, nstep=env.frame_skip)
-    env_rates, raw_rates = [], []
+    rows = [np.stack([actions[agent] for agent in env.possible_agents]) for actions in bank]
+    env_rates, lean_rates, raw_rates = [], [], []
     time_env(env, bank[: steps // 10])  # warm-up
     for _ in range(rounds):
         env_rates.append(time_env(env, bank))
+        lean_rates.append(time_lean(env, rows, interval))
         raw_rates.append(time_raw(env.model, env.frame_skip, controls, mocap_pos, mocap_quat))
     resets = time_reset(env, 50)
     env.close()
-    return _row(name, env_rates, raw_rates, resets)
+    return _row(name, env_rates, raw_rates, resets, lean_rates)
 
 
 def bench_gymnasium_ant(steps: int, rounds: int) -> dict:
@@ -124,9 +140,11 @@ def bench_gymnasium_ant(steps: int, rounds: int) -> dict:
     return _row("gymnasium Ant-v5 (peer)", env_rates, raw_rates, resets)
 
 
-def _row(name, env_rates, raw_rates, resets) -> dict:
+def _row(name, env_rates, raw_rates, resets, lean_rates=None) -> dict:
     env_rate, raw_rate = statistics.median(env_rates), statistics.median(raw_rates)
-    return {"name": name, "env": env_rate, "raw": raw_rate, "ratio": env_rate / raw_rate, "resets": resets}
+    lean_rate = statistics.median(lean_rates) if lean_rates else None
+    return {"name": name, "env": env_rate, "raw": raw_rate, "ratio": env_rate / raw_rate, "resets": resets,
+            "lean": lean_rate, "lean_ratio": None if lean_rate is None else lean_rate / raw_rate}
 
 
 #: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
@@ -145,13 +163,15 @@ class ThroughputConfig:
     """tasks to measure; the default: every registered task"""
     peer: bool = True
     """also time Gymnasium's Ant-v5 (--no-peer: skip it)"""
+    skill_interval: int = 10
+    """env steps between the lean loop's info builds (the hierarchy's default skill interval)"""
 
     def __post_init__(self) -> None:
         for task in self.tasks:
             coopskill_envs.check_env_name(task)
-        if self.env_steps < 1 or self.repeats < 1:
-            raise ValueError(f"--env-steps (env steps) and --repeats must be >= 1, got "
-                             f"{self.env_steps}, {self.repeats}")
+        if self.env_steps < 1 or self.repeats < 1 or self.skill_interval < 1:
+            raise ValueError(f"--env-steps (env steps), --repeats and --skill-interval must be >= 1, got "
+                             f"{self.env_steps}, {self.repeats}, {self.skill_interval}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -164,15 +184,18 @@ def main(argv: list[str] | None = None) -> None:
         f"machine: {machine_line()}; "
         f"env steps/repeat={args.env_steps} repeats={args.repeats} (medians)"
     )
-    rows = [bench_task(name, args.env_steps, args.repeats) for name in args.tasks]
+    rows = [bench_task(name, args.env_steps, args.repeats, args.skill_interval) for name in args.tasks]
     if args.peer:
         rows.append(bench_gymnasium_ant(args.env_steps, args.repeats))
-    print("| env | env steps/s | raw mj_step steps/s | ratio env/raw | resets/s |")
-    print("|---|---:|---:|---:|---:|")
+    print("| env | env steps/s | lean steps/s | raw mj_step steps/s | ratio env/raw | ratio lean/raw | "
+          "resets/s |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
     for row in rows:
+        lean = "-" if row["lean"] is None else f"{row['lean']:,.0f}"
+        lean_ratio = "-" if row["lean_ratio"] is None else f"{row['lean_ratio']:.3f}"
         print(
-            f"| {row['name']} | {row['env']:,.0f} | {row['raw']:,.0f} | {row['ratio']:.3f} | "
-            f"{row['resets']:,.0f} |"
+            f"| {row['name']} | {row['env']:,.0f} | {lean} | {row['raw']:,.0f} | {row['ratio']:.3f} | "
+            f"{lean_ratio} | {row['resets']:,.0f} |"
         )
 
 
