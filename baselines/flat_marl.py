@@ -97,7 +97,7 @@ class FlatMarlConfig:
     """discount per env step"""
     batch_size: int = 256
     """minibatch size of each gradient step, agent transitions"""
-    net_width: int = 256
+    hidden_size: int = 256
     """hidden units per layer of the policy and value networks (two layers)"""
     n_steps: int = 256
     """ppo: env steps per copy between updates (the rollout is n_steps * sub-envs transitions)"""
@@ -138,11 +138,11 @@ class FlatMarlConfig:
     #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
     RENAMED_FLAGS: ClassVar[dict[str, str]] = {
         "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
-        "--num-threads": "--step-threads",
+        "--num-threads": "--step-threads", "--net-width": "--hidden-size",
     }
     #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
     RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads",
-                                                 "num_threads": "step_threads"}
+                                                 "num_threads": "step_threads", "net_width": "hidden_size"}
     #: What a checkpoint's run did before this field existed: the networks on the CPU.
     OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, str]] = {"device": "cpu"}
 
@@ -151,7 +151,7 @@ class FlatMarlConfig:
         if self.timesteps is not None:
             warn_deprecated("--timesteps", "--env-steps")
             self.env_steps, self.timesteps = self.timesteps, None
-        for name in ("env_steps", "num_copies", "step_threads", "batch_size", "net_width", "n_steps",
+        for name in ("env_steps", "num_copies", "step_threads", "batch_size", "hidden_size", "n_steps",
                      "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
@@ -246,7 +246,7 @@ def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> 
 def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
     common = dict(
         learning_rate=config.learning_rate, gamma=config.gamma, batch_size=config.batch_size,
-        policy_kwargs={"net_arch": [config.net_width, config.net_width]},
+        policy_kwargs={"net_arch": [config.hidden_size, config.hidden_size]},
         tensorboard_log=str(config.run_dir / "tb"), seed=config.seed,
         device=resolve_device(config.device), verbose=0,
     )

@@ -68,7 +68,7 @@ class RllibPpoConfig:
     """Adam learning rate"""
     gamma: float = 0.99
     """discount per env step"""
-    net_width: int = 256
+    hidden_size: int = 256
     """hidden units per layer of the policy and value networks (two layers)"""
     max_cycles: int | None = None
     """override the task's episode length, env steps (None: the task's default)"""
@@ -96,7 +96,7 @@ class RllibPpoConfig:
                 raise ValueError(f"env_steps and train_batch_size must be positive, got {self.env_steps} "
                                  f"and {self.train_batch_size}")
             self.iterations = -(-self.env_steps // self.train_batch_size)
-        for name in ("iterations", "train_batch_size", "minibatch_size", "num_epochs", "net_width",
+        for name in ("iterations", "train_batch_size", "minibatch_size", "num_epochs", "hidden_size",
                      "num_envs_per_env_runner", "eval_every", "eval_episodes"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
@@ -166,7 +166,7 @@ def build_algorithm(config: RllibPpoConfig):
         .environment(config.env_name, env_config=config.env_config)
         .multi_agent(policies={SHARED_POLICY}, policy_mapping_fn=_shared_policy)
         .rl_module(rl_module_spec=MultiRLModuleSpec(rl_module_specs={
-            SHARED_POLICY: RLModuleSpec(model_config={"fcnet_hiddens": [config.net_width] * 2}),
+            SHARED_POLICY: RLModuleSpec(model_config={"fcnet_hiddens": [config.hidden_size] * 2}),
         }))
         .env_runners(num_env_runners=config.num_env_runners,
                      num_envs_per_env_runner=config.num_envs_per_env_runner)
@@ -242,7 +242,8 @@ def train(config: RllibPpoConfig) -> dict:
 def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(RllibPpoConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], {"--lr": "--learning-rate"}))
+                          args=rename_deprecated_flags(sys.argv[1:], {"--lr": "--learning-rate",
+                                                                       "--net-width": "--hidden-size"}))
     summary = train(config)
     final = summary["final_eval"]
     print(

@@ -14,7 +14,7 @@ process got meanwhile (CPU time / wall time): threads need idle cores, and on a 
 other busy processes (Linux's autogroup scheduler shares the CPUs between sessions, not threads)
 the threaded way gets no more than its share. The load average is printed before and after.
 
-    python benchmarks/batched_stepping.py [--copies 16] [--threads 2] [--env-steps 200] [--repeats 5]
+    python benchmarks/batched_stepping.py [--copies 16] [--step-threads 2] [--env-steps 200] [--repeats 5]
 
 ``--env-steps`` counts the steps of each copy (batched steps), so a repeat runs
 ``copies x env-steps`` env steps in all.
@@ -99,7 +99,8 @@ def bench_task(name: str, *, copies: int, threads: int, steps: int, rounds: int,
 
 
 #: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks"}
+RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks",
+                 "--threads": "--step-threads"}
 
 
 @dataclasses.dataclass
@@ -108,7 +109,7 @@ class BatchedConfig:
 
     copies: int = 16
     """copies of the task"""
-    threads: int = 2
+    step_threads: int = 2
     """threads of the batched env"""
     env_steps: int = 200
     """env steps per copy per timed repeat (batched steps)"""
@@ -122,7 +123,7 @@ class BatchedConfig:
     def __post_init__(self) -> None:
         for task in self.tasks:
             coopskill_envs.check_env_name(task)
-        for flag, value in (("--copies", self.copies), ("--threads", self.threads),
+        for flag, value in (("--copies", self.copies), ("--step-threads", self.step_threads),
                             ("--env-steps", self.env_steps), ("--repeats", self.repeats),
                             ("--max-cycles", self.max_cycles)):
             if value < 1:
@@ -136,12 +137,12 @@ def main(argv: list[str] | None = None) -> None:
                         prog="python benchmarks/batched_stepping.py")
 
     print(
-        f"machine: {machine_line()}; copies={args.copies} threads={args.threads} "
+        f"machine: {machine_line()}; copies={args.copies} threads={args.step_threads} "
         f"env steps per copy/repeat={args.env_steps} repeats={args.repeats} (medians; min-max in brackets)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     rows = [
-        bench_task(name, copies=args.copies, threads=args.threads, steps=args.env_steps,
+        bench_task(name, copies=args.copies, threads=args.step_threads, steps=args.env_steps,
                    rounds=args.repeats, max_cycles=args.max_cycles)
         for name in args.tasks
     ]

@@ -1,7 +1,8 @@
 """Wall time of the main job (``python -m baselines.hier_her``) with the speedups off and on.
 
-Runs the default hierarchical SAC + HER training for ``--skill-choices`` skill choices (the main
-job makes 15,000) with the main job's evaluations (every 1,500 choices, 20 episodes of 500
+Runs the default hierarchical SAC + HER training for ``--env-steps`` env steps (skill choices of 10
+steps; the main job makes 150,000) with the main job's evaluations (every 15,000 env steps, 1,500
+choices, 20 episodes of 500
 steps, plus one at the start) and its random-action warm-up scaled to that length (the main job:
 1,000 of 15,000 choices), so that training, updates and evaluation keep about their shares of
 the main job's time, once per variant per repeat, the variants interleaved (A B A B ...) so
@@ -21,8 +22,8 @@ Variants (``--variants``; the first is the baseline of the ratios):
   one speedup each; ``fast-no-env-process``, ``fast-no-fused-updates``: ``fast`` without that
   one; ``fast-2threads``: ``fast`` with 2 torch threads.
 
-Usage: ``python benchmarks/main_job_speed.py [--skill-choices 3000] [--repeats 2]
-[--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 1500]``.
+Usage: ``python benchmarks/main_job_speed.py [--env-steps 30000] [--repeats 2]
+[--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 15000]``.
 Prints the machine (CPU model, usable cores, AMX, avx512_bf16), each run's wall time, CPU time
 of the training process and of the evaluation process, and final success rate, and each
 variant's median wall time as a ratio to the first's. On a machine shared with other jobs the
@@ -43,11 +44,12 @@ from typing import Literal
 
 import tyro
 
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line, warn_deprecated
 from primitives.precision import machine_line
 
-#: The main job's schedule, in skill choices (baselines.hier_her's defaults).
-MAIN_JOB = {"timesteps": 15_000, "eval_freq": 1_500, "learning_starts": 1_000}
+#: The main job's schedule, in env steps (baselines.hier_her's defaults: 15,000 skill choices of 10
+#: steps, an evaluation every 1,500 of them, 1,000 of random actions first).
+MAIN_JOB = {"env_steps": 150_000, "eval_freq": 15_000, "learning_starts": 10_000}
 
 #: The path before issue 15: every speedup off.
 TODAY = {"bf16": "off", "eval_process": False, "env_process": False, "fused_adam": False,
@@ -66,15 +68,16 @@ VARIANTS = {
 }
 
 
-def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path,
+def run_once(task: str, env_steps: int, eval_freq: int, seed: int, out: Path,
              overrides: dict) -> dict[str, float]:
     """One training; returns its wall time, CPU times (s) and final success rate."""
     from baselines import hier_her
 
-    interval = hier_her.HierHerConfig.skill_interval  # the config counts env steps
+    interval = hier_her.HierHerConfig.skill_interval
+    # The warm-up keeps its share of the main job's, in whole skill choices.
+    warm_up = round(MAIN_JOB["learning_starts"] * env_steps / MAIN_JOB["env_steps"] / interval) * interval
     config = hier_her.HierHerConfig(
-        task=task, seed=seed, env_steps=skill_choices * interval, eval_freq=eval_freq * interval,
-        learning_starts=round(MAIN_JOB["learning_starts"] * skill_choices / MAIN_JOB["timesteps"]) * interval,
+        task=task, seed=seed, env_steps=env_steps, eval_freq=eval_freq, learning_starts=warm_up,
         out=out, progress=False, **overrides,
     )
     own, children = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -96,8 +99,8 @@ def run_once(task: str, skill_choices: int, eval_freq: int, seed: int, out: Path
 class MainJobSpeedConfig:
     """Which variants to time, on how long a run."""
 
-    skill_choices: int = 3000
-    """skill choices per run (the main job makes 15,000)"""
+    env_steps: int = 30_000
+    """env steps per run (the main job's 150,000: 15,000 skill choices of 10 steps)"""
     repeats: int = 2
     """runs per variant, interleaved (median reported)"""
     task: str = "two_ant_reach_v0"
@@ -108,12 +111,18 @@ class MainJobSpeedConfig:
     seed: int = 0
     """seed of every run"""
     eval_freq: int = MAIN_JOB["eval_freq"]
-    """skill choices between evaluations (the main job's 1500)"""
+    """env steps between evaluations (the main job's 15,000)"""
+    skill_choices: int | None = None
+    """deprecated alias of --env-steps in skill choices of 10 steps (env_steps = 10 x skill_choices);
+    goes in the next version"""
 
     def __post_init__(self) -> None:
-        if min(self.skill_choices, self.repeats, self.eval_freq) <= 0:
-            raise ValueError(f"--skill-choices, --repeats and --eval-freq must be positive, got "
-                             f"{self.skill_choices}, {self.repeats}, {self.eval_freq}")
+        if self.skill_choices is not None:
+            warn_deprecated("--skill-choices", "--env-steps", note=" (x 10, the skill interval)")
+            self.env_steps, self.skill_choices = 10 * self.skill_choices, None
+        if min(self.env_steps, self.repeats, self.eval_freq) <= 0:
+            raise ValueError(f"--env-steps, --repeats and --eval-freq must be positive, got "
+                             f"{self.env_steps}, {self.repeats}, {self.eval_freq}")
         if not self.variants:
             raise ValueError("--variants expects one variant or more, got none")
 
@@ -124,7 +133,7 @@ def main(argv: list[str] | None = None) -> None:
                         prog="python benchmarks/main_job_speed.py")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"machine: {machine_line()}; load average {load:.2f} at start")
-    print(f"task {args.task}, {args.skill_choices} skill choices per run (eval every "
+    print(f"task {args.task}, {args.env_steps} env steps per run (eval every "
           f"{args.eval_freq}, 20 episodes), "
           f"seed {args.seed}, {args.repeats} repeats, variants interleaved: {', '.join(args.variants)}",
           flush=True)
@@ -133,7 +142,7 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory(prefix="main_job_speed_") as tmp:
         for repeat in range(args.repeats):
             for name in args.variants:
-                run = run_once(args.task, args.skill_choices, args.eval_freq, args.seed,
+                run = run_once(args.task, args.env_steps, args.eval_freq, args.seed,
                                Path(tmp) / f"{name}_{repeat}", VARIANTS[name])
                 walls[name].append(run["wall"])
                 cpus[name].append(run["cpu"])

@@ -13,7 +13,7 @@ of CPUs with AMX; the machine line says whether this one has them. Beside them, 
 SAC learner, `baselines.sac.fused_sac.FusedSAC` (SB3's SAC with its three losses in one graph and one
 backward pass; `FusedBF16SAC`: hidden layers in bf16), the same networks as SB3 SAC's.
 
-Usage: ``python benchmarks/trainer_speed.py [--hidden-size 256] [--batch 256] [--updates 300]
+Usage: ``python benchmarks/trainer_speed.py [--hidden-size 256] [--batch-size 256] [--updates 300]
 [--repeats 3] [--threads 1] [--compile] [--bf16 on|auto|off] [--clock wall|cpu]``. ``--bf16 off``
 times the fp32 learners only, ``auto`` adds the bf16 ones where the CPU has AMX, ``on`` (the
 default) everywhere. ``--clock cpu`` times each repeat in
@@ -148,7 +148,7 @@ def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype
 
 
 #: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--width": "--hidden-size", "--steps": "--updates"}
+RENAMED_FLAGS = {"--width": "--hidden-size", "--steps": "--updates", "--batch": "--batch-size"}
 
 
 @dataclasses.dataclass
@@ -157,7 +157,7 @@ class TrainerSpeedConfig:
 
     hidden_size: int = 256
     """hidden width of every network (two hidden layers), units"""
-    batch: int = 256
+    batch_size: int = 256
     """minibatch size, transitions"""
     updates: int = 300
     """gradient steps per repeat"""
@@ -173,7 +173,7 @@ class TrainerSpeedConfig:
     """time repeats by the wall clock or by this process's CPU time"""
 
     def __post_init__(self) -> None:
-        for flag, value in (("--hidden-size", self.hidden_size), ("--batch", self.batch),
+        for flag, value in (("--hidden-size", self.hidden_size), ("--batch-size", self.batch_size),
                             ("--updates", self.updates), ("--repeats", self.repeats),
                             ("--threads", self.threads)):
             if value < 1:
@@ -198,18 +198,18 @@ def main(argv: list[str] | None = None) -> None:
     torch.set_num_threads(args.threads)
     clock = time.perf_counter if args.clock == "wall" else time.process_time
     print(f"machine: {machine_line()}; {args.threads} threads; width {width}x2, batch "
-          f"{args.batch}, {args.updates} gradient steps x {args.repeats} repeats (median), interleaved, "
+          f"{args.batch_size}, {args.updates} gradient steps x {args.repeats} repeats (median), interleaved, "
           f"{args.clock} clock")
-    learners = {"SB3 SAC": sb3_sac(width, args.batch), OURS: ours(width, args.batch)}
-    learners[FUSED] = sb3_sac(width, args.batch, fused=True)
+    learners = {"SB3 SAC": sb3_sac(width, args.batch_size), OURS: ours(width, args.batch_size)}
+    learners[FUSED] = sb3_sac(width, args.batch_size, fused=True)
     if with_bf16:
-        learners["SB3 SAC bf16"] = sb3_sac(width, args.batch, bf16=True)
-        learners[FUSED + " bf16"] = sb3_sac(width, args.batch, bf16=True, fused=True)
-        learners[OURS + " bf16"] = ours(width, args.batch, bf16=True)
+        learners["SB3 SAC bf16"] = sb3_sac(width, args.batch_size, bf16=True)
+        learners[FUSED + " bf16"] = sb3_sac(width, args.batch_size, bf16=True, fused=True)
+        learners[OURS + " bf16"] = ours(width, args.batch_size, bf16=True)
     if args.compile:
-        learners[OURS + " compiled"] = ours(width, args.batch, compile=True)
+        learners[OURS + " compiled"] = ours(width, args.batch_size, compile=True)
         if with_bf16:
-            learners[OURS + " compiled bf16"] = ours(width, args.batch, compile=True, bf16=True)
+            learners[OURS + " compiled bf16"] = ours(width, args.batch_size, compile=True, bf16=True)
     results = {name: [] for name in learners}
     # Interleave repeats so that load from other processes hits both learners alike.
     for step in learners.values():
@@ -229,11 +229,11 @@ def main(argv: list[str] | None = None) -> None:
             print(f"ratio {name} / SB3 SAC (fp32): {medians[name] / base:.2f}x")
     precisions = {"fp32": torch.float32, **({"bf16": torch.bfloat16} if with_bf16 else {})}
     for precision, dtype in precisions.items():
-        rate = matmul_rate(width, args.batch, dtype=dtype, clock=clock)
-        print(f"matmul {args.batch}x{width}x{width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
+        rate = matmul_rate(width, args.batch_size, dtype=dtype, clock=clock)
+        print(f"matmul {args.batch_size}x{width}x{width} {precision}: {2 * rate / 1e9:.1f} GFLOP/s")
         for name, with_phi in (("SB3 SAC", False), (FUSED, False), (OURS, True)):
             learner = name if precision == "fp32" else f"{name} bf16"
-            macs = update_macs(width, args.batch, with_phi)
+            macs = update_macs(width, args.batch_size, with_phi)
             ceiling = rate / macs
             print(f"compute ceiling {learner:47s} {ceiling:8.1f} steps/s ({2 * macs / 1e9:.2f} GFLOP "
                   f"per update; {ceiling / base:.2f}x SB3's measured fp32 rate; measured "

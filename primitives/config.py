@@ -15,7 +15,7 @@ ALGOS = tuple(OBJECTIVES)
 SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "object_bearing_range": check_range,
                            "object_friction": check_non_negative, "object_mass": check_positive}
 #: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
-RENAMED_FIELDS = {"lr": "learning_rate"}
+RENAMED_FIELDS = {"lr": "learning_rate", "episode_length": "max_cycles"}
 
 
 @dataclass
@@ -61,7 +61,7 @@ class TrainConfig:
     The critics and the objective's networks start afresh. Used only when a run starts."""
     num_envs: int = 8
     """Episodes collected per epoch, one per env copy, each with its own z; >= 1."""
-    episode_length: int = 200
+    max_cycles: int = 200
     """Env steps per episode (the coverage metric's rollout length); >= 2."""
     terminate_on_flip: bool = False
     """End a robot's episode when it falls over (the ant on its back) as a terminal transition,
@@ -141,7 +141,7 @@ class TrainConfig:
             raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {self.robot!r}")
         if self.algo not in ALGOS:
             raise ValueError(f"algo must be one of {list(ALGOS)}, got {self.algo!r}")
-        for name, low in (("skill_dim", 2), ("num_envs", 1), ("episode_length", 2),
+        for name, low in (("skill_dim", 2), ("num_envs", 1), ("max_cycles", 2),
                           ("skill_switch_every", 0), ("epochs", 0), ("actor_warmup_updates", 0),
                           ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
                           ("hidden_layers", 1), ("skill_hidden_size", 1),

@@ -1,6 +1,6 @@
 """Train skill primitives: ``python -m primitives.train --robot ant --algo metra``.
 
-One epoch collects ``num_envs`` episodes of ``episode_length`` steps (each with its own skill z,
+One epoch collects ``num_envs`` episodes of ``max_cycles`` steps (each with its own skill z,
 uniform on the unit sphere, sampling the stochastic policy), then takes ``updates_per_epoch``
 gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_every`` epochs
 the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
@@ -100,7 +100,7 @@ class Trainer:
     def collect(self) -> dict[str, float]:
         """One episode per env with fresh skills (and fresh ones every ``skill_switch_every``
         steps if set); the transitions go to the replay buffer."""
-        cfg, n, steps = self.config, self.config.num_envs, self.config.episode_length
+        cfg, n, steps = self.config, self.config.num_envs, self.config.max_cycles
         # Acting is a batch of num_envs rows: one thread avoids OpenMP's fork/join cost, which
         # on a shared 2-core machine costs more than the matmul itself.
         torch.set_num_threads(1)
@@ -176,7 +176,7 @@ class Trainer:
             x = torch.as_tensor(obs, dtype=torch.float32)
             return self.agent.act(x, torch.as_tensor(z), deterministic=True).numpy()
 
-        positions = rollout(self._eval_envs, policy, skills, self.config.episode_length,
+        positions = rollout(self._eval_envs, policy, skills, self.config.max_cycles,
                             self.coverage_key, seeds)
         return coverage(positions, self.coverage_cell, from_start=self.coverage_from_start)
 
@@ -363,7 +363,7 @@ class TrainArgs(TrainConfig):
 
     env_steps: int | None = None
     """Training budget in env steps, the baselines' unit, instead of --epochs: epochs =
-    env_steps // (num_envs * episode_length) (an epoch ends at episode boundaries). None: --epochs."""
+    env_steps // (num_envs * max_cycles) (an epoch ends at episode boundaries). None: --epochs."""
     resume: str | None = None
     """Continue the run saved in this checkpoint.pt (only --epochs / --env-steps may change)."""
     init_from: str | None = None
@@ -374,7 +374,7 @@ class TrainArgs(TrainConfig):
 
 
 #: Deprecated flags of the same unit as their new names (docs/index.md "Command-line vocabulary").
-RENAMED_FLAGS = {"--lr": "--learning-rate"}
+RENAMED_FLAGS = {"--lr": "--learning-rate", "--episode-length": "--max-cycles"}
 _COMMAND_FIELDS = ("env_steps", "resume", "init_from", "progress")
 
 
@@ -388,10 +388,10 @@ def _given_fields(argv: list[str]) -> set[str]:
     return {flags[arg.partition("=")[0]] for arg in argv if arg.partition("=")[0] in flags}
 
 
-def _epochs_of(env_steps: int, num_envs: int, episode_length: int) -> int:
+def _epochs_of(env_steps: int, num_envs: int, max_cycles: int) -> int:
     if env_steps <= 0:
         raise ValueError(f"env_steps must be positive, got {env_steps}")
-    return env_steps // (num_envs * episode_length)
+    return env_steps // (num_envs * max_cycles)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -413,7 +413,7 @@ def main(argv: list[str] | None = None) -> int:
         saved = load_checkpoint(source)["config"] if source else {}
         given["epochs"] = _epochs_of(
             args.env_steps, given.get("num_envs", saved.get("num_envs", args.num_envs)),
-            given.get("episode_length", saved.get("episode_length", args.episode_length)),
+            given.get("max_cycles", saved.get("max_cycles", saved.get("episode_length", args.max_cycles))),
         )
     if args.init_from:
         trainer = Trainer.fine_tune_from(args.init_from, **given)

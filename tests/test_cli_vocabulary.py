@@ -37,7 +37,8 @@ EXPECTED = {
 }
 #: Old names that no command may list any more (``--timesteps`` stays listed as a documented
 #: deprecated field: its unit conversion needs the parsed skill interval).
-RETIRED = {"--lr", "--torch-threads", "--num-threads", "--progress-bar", "--no-progress-bar",
+RETIRED = {"--lr", "--torch-threads", "--num-threads", "--progress-bar", "--no-progress-bar", "--net-width",
+           "--net-depth",
            "--low-level-steps", "--env"}
 
 
@@ -107,6 +108,9 @@ def test_the_main_job_is_unchanged():
 
     config = hier_her.HierHerConfig()
     assert (config.env_steps, config.skill_interval, config.trainer_steps) == (150_000, 10, 15_000)
+    # Replay, warm-up, updates, evaluations and checkpoints, counted in env steps, in skill choices.
+    assert [config.in_trainer_steps(name) for name in config.ENV_STEP_FIELDS] == [300_000, 1_000, 1, 1_500,
+                                                                                  None]
 
 
 @pytest.mark.parametrize("module, attribute, argv, field, value", [
@@ -118,6 +122,10 @@ def test_the_main_job_is_unchanged():
     ("baselines.flat_marl", "train", ["--num-threads", "2"], "step_threads", 2),
     ("baselines.flat_marl", "train", ["--torch-threads", "2"], "threads", 2),
     ("baselines.compare", "run", ["--low-level-steps", "2000"], "env_steps", 2000),
+    ("baselines.hier_her", "baselines.sac.sac_her:run_cli", ["--net-width", "64"], "hidden_size", 64),
+    ("baselines.flat_marl", "train", ["--net-width=64"], "hidden_size", 64),
+    ("baselines.mappo", "baselines.ppo.torchrl_ppo:train", ["--net-width", "64"], "hidden_size", 64),
+    ("baselines.ippo", "baselines.ppo.torchrl_ppo:train", ["--net-depth", "3"], "hidden_layers", 3),
 ])
 def test_deprecated_flags_warn_and_map(module, attribute, argv, field, value, monkeypatch):
     old = argv[0].partition("=")[0]
@@ -139,9 +147,20 @@ def test_primitives_train_lr_and_env_steps(monkeypatch):
     monkeypatch.setattr(train, "Trainer", _raise_parsed)
     with pytest.warns(FutureWarning, match="--lr is deprecated.*--learning-rate"):
         with pytest.raises(_Parsed) as parsed:
-            train.main(["--lr", "0.01", "--env-steps", "16000", "--num-envs", "4", "--episode-length", "100"])
+            train.main(["--lr", "0.01", "--env-steps", "16000", "--num-envs", "4", "--max-cycles", "100"])
     config = parsed.value.value
     assert config.learning_rate == 0.01 and config.epochs == 40  # 16000 // (4 * 100)
+    with pytest.warns(FutureWarning, match="--episode-length is deprecated.*--max-cycles"):
+        with pytest.raises(_Parsed) as parsed:
+            train.main(["--episode-length", "50", "--env-steps", "1000", "--num-envs", "4"])
+    assert (parsed.value.value.max_cycles, parsed.value.value.epochs) == (50, 5)
+    with pytest.warns(FutureWarning, match="--run-dir is deprecated.*--out"):
+        with pytest.raises(_Parsed) as parsed:
+            train.main(["--run-dir", "runs/mine"])
+    assert parsed.value.value.resolved_run_dir() == "runs/mine"
+    with pytest.raises(_Parsed) as parsed:
+        train.main(["--out", "elsewhere", "--robot", "arm", "--seed", "3"])
+    assert parsed.value.value.resolved_run_dir() == "elsewhere/arm_metra_s3"
     with pytest.raises(ValueError, match="--epochs or --env-steps, not both"):
         train.main(["--epochs", "3", "--env-steps", "1000"])
 
@@ -151,7 +170,10 @@ def test_primitives_old_checkpoint_config_reads_lr():
 
     values = dataclasses.asdict(TrainConfig())
     values["lr"] = values.pop("learning_rate") * 2
-    assert TrainConfig.from_dict(values).learning_rate == TrainConfig().learning_rate * 2
+    values["episode_length"] = values.pop("max_cycles") + 1
+    old = TrainConfig.from_dict(values)
+    default = TrainConfig()
+    assert (old.learning_rate, old.max_cycles) == (default.learning_rate * 2, default.max_cycles + 1)
 
 
 @pytest.mark.parametrize("main, target", [(rollout.main, "random_rollouts"), (env_play.main, None)])
@@ -197,3 +219,86 @@ def test_a_checkpoint_config_from_before_the_renames_resumes(tmp_path, monkeypat
     state["unknown_field"] = 1
     with pytest.raises(files.RunError, match="unknown_field"):
         checkpoints.current_config(old)
+
+
+ROOT = Path(__file__).resolve().parent.parent
+#: Files with a ``__main__`` block that are not commands: the evaluation worker's process entry,
+#: and the usage example in the docstring of `coopskill_envs.core.cli`.
+NOT_COMMANDS = {"baselines/run/eval_worker.py", "coopskill_envs/core/cli.py"}
+#: Where the project keeps its code: every command is in one of these.
+CODE_FOLDERS = ("coopskill_envs", "primitives", "baselines", "benchmarks", "experiments", "scripts", "tests")
+
+
+def entry_points() -> set[str]:
+    """Every file of the project that runs as a command (``if __name__ == "__main__":``)."""
+    return {
+        path.relative_to(ROOT).as_posix()
+        for folder in CODE_FOLDERS for path in sorted((ROOT / folder).rglob("*.py"))
+        if re.search(r"^if __name__ == .__main__.:", path.read_text(), re.M)
+    } - NOT_COMMANDS
+
+
+def command_file(command: str) -> str:
+    """``baselines.hier_her`` -> ``baselines/hier_her.py``; a script's path as it is."""
+    return command if command.endswith(".py") else command.replace(".", "/") + ".py"
+
+
+def test_every_entry_point_is_checked_and_parses_with_tyro():
+    """The trainers' flags are checked here (EXPECTED), the other commands' in
+    tests/test_command_lines.py; a command added anywhere must join one of them."""
+    from test_command_lines import COMMANDS
+
+    checked = {command_file(command) for command in (*EXPECTED, *COMMANDS)}
+    assert entry_points() == checked, sorted(entry_points() ^ checked)
+    on_argparse = sorted(
+        path for path in entry_points()
+        if re.search(r"^\s*(import argparse|from argparse)", (ROOT / path).read_text(), re.M)
+    )
+    assert on_argparse == []
+
+
+def vocabulary_table() -> list[tuple[set[str], list[str]]]:
+    """docs/index.md's "Command-line vocabulary" table: each row's flags and commands."""
+    text = (ROOT / "docs" / "index.md").read_text()
+    section = text.split("## Command-line vocabulary", 1)[1].split("\n## ", 1)[0]
+    rows = []
+    for line in section.splitlines():
+        cells = [cell.strip() for cell in line.strip().strip("|").split("|")]
+        if len(cells) != 3 or not cells[0].startswith("`--"):
+            continue
+        flags = set(re.findall(r"--[a-z][a-z0-9-]*", cells[0]))
+        commands = re.findall(r"`([\w./]+)`", cells[2])
+        rows.append((flags, commands))
+    return rows
+
+
+def documented_command(name: str) -> str:
+    """A command as the table names it: a method of `baselines` by its short name."""
+    if "/" in name or "." in name:
+        return name
+    return f"baselines.{name}"
+
+
+def test_the_vocabulary_table_is_what_the_commands_parse(monkeypatch, capsys):
+    """Every flag of a row is in the ``--help`` of every command of that row."""
+    from test_command_lines import command_module
+
+    rows = vocabulary_table()
+    assert len(rows) >= 10
+    flags_of: dict[str, set[str]] = {}
+    for flags, commands in rows:
+        for name in commands:
+            command = documented_command(name)
+            if command not in flags_of:
+                if command.endswith(".py") or command in {"coopskill_envs.rollout", "coopskill_envs.play",
+                                                          "baselines.play", "primitives.evaluate",
+                                                          "primitives.checkpoint"}:
+                    module = command_module(command, monkeypatch)
+                    monkeypatch.setenv("COLUMNS", "200")
+                    with pytest.raises(SystemExit):
+                        module.main(["--help"])
+                    text = capsys.readouterr().out
+                else:
+                    text = _help(command, monkeypatch, capsys)
+                flags_of[command] = set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", text))
+            assert flags <= flags_of[command], (name, sorted(flags - flags_of[command]))

@@ -30,10 +30,11 @@ COMMANDS = {
     "experiments/hierarchy_failures.py": {"--task", "--episodes", "--primitives", "--skill-interval"},
     "experiments/skill_flips.py": {"--primitives", "--episodes", "--max-cycles", "--seed"},
     "experiments/skill_oracle.py": {"--primitives", "--episodes", "--skill-interval"},
-    "benchmarks/batched_stepping.py": {"--tasks", "--env-steps", "--repeats", "--threads", "--max-cycles"},
+    "benchmarks/batched_stepping.py": {"--tasks", "--env-steps", "--repeats", "--step-threads",
+                                       "--max-cycles"},
     "benchmarks/checkpoint_cost.py": {"--method", "--checkpoints"},
     "benchmarks/env_throughput.py": {"--tasks", "--env-steps", "--repeats"},
-    "benchmarks/main_job_speed.py": {"--task", "--seed", "--repeats", "--eval-freq"},
+    "benchmarks/main_job_speed.py": {"--task", "--seed", "--repeats", "--eval-freq", "--env-steps"},
     "benchmarks/render_speed.py": {"--tasks", "--width", "--height", "--repeats"},
     "benchmarks/trainer_speed.py": {"--hidden-size", "--updates", "--repeats", "--threads", "--bf16"},
 }
@@ -106,12 +107,13 @@ TASK = "two_ant_reach_v0"
      {"episodes": 2, "max_cycles": 9}),
     ("benchmarks/env_throughput.py", ["--steps", "50", "--rounds", "2", "--envs", TASK],
      {"env_steps": 50, "repeats": 2, "tasks": [TASK]}),
-    ("benchmarks/batched_stepping.py", ["--steps=50", "--rounds", "2", "--envs", TASK],
-     {"env_steps": 50, "repeats": 2, "tasks": [TASK]}),
+    ("benchmarks/batched_stepping.py", ["--steps=50", "--rounds", "2", "--envs", TASK, "--threads", "3"],
+     {"env_steps": 50, "repeats": 2, "tasks": [TASK], "step_threads": 3}),
     ("benchmarks/render_speed.py", ["--size", "64", "--rounds", "2", "--envs", TASK],
      {"width": 64, "height": 64, "repeats": 2, "tasks": [TASK]}),
-    ("benchmarks/trainer_speed.py", ["--width", "32", "--steps", "5", "--no-bf16"],
-     {"hidden_size": 32, "updates": 5, "bf16": "off"}),
+    ("benchmarks/trainer_speed.py", ["--width", "32", "--steps", "5", "--no-bf16", "--batch", "64"],
+     {"hidden_size": 32, "updates": 5, "bf16": "off", "batch_size": 64}),
+    ("benchmarks/main_job_speed.py", ["--skill-choices", "300"], {"env_steps": 3000}),
 ])
 def test_a_renamed_flag_warns_and_lands_on_the_new_field(command, argv, expected, monkeypatch):
     config, messages = parsed_config(command, argv, monkeypatch)

@@ -60,7 +60,7 @@ def hier_her_digest(out: Path, **overrides) -> str:
 
     config = hier_her.HierHerConfig(out=out, env_steps=150, learning_starts=500, eval_freq=1500,
                                     eval_episodes=1,
-                                    batch_size=32, max_cycles=50, net_width=32, checkpoint_every=0,
+                                    batch_size=32, max_cycles=50, hidden_size=32, checkpoint_every=0,
                                     progress=False, env_process=False, eval_process=False,
                                     # fp32 on every CPU: on AMX (bf16 auto) the tile GEMMs were not
                                     # measured against a second thread, so the claim is fp32's.

@@ -16,7 +16,7 @@ from baselines.run.evaluation import StackedAgentsEnv
 def _smoke_config(task: str, tmp_path, **overrides) -> flat_marl.FlatMarlConfig:
     settings = dict(
         task=task, env_steps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1,
-        eval_freq=150, eval_episodes=2, max_cycles=50, net_width=32, out=tmp_path,
+        eval_freq=150, eval_episodes=2, max_cycles=50, hidden_size=32, out=tmp_path,
         progress=False,
     )
     settings.update(overrides)

@@ -20,7 +20,7 @@ from primitives.train import CheckpointError, Trainer, load_checkpoint, main
 
 
 def tiny_config(tmp_path, **overrides) -> TrainConfig:
-    values = {"num_envs": 2, "episode_length": 16, "epochs": 3, "updates_per_epoch": 4,
+    values = {"num_envs": 2, "max_cycles": 16, "epochs": 3, "updates_per_epoch": 4,
               "batch_size": 16, "hidden_size": 16, "skill_hidden_size": 16, "buffer_size": 500,
               "checkpoint_every": 1, "eval_every": 0, "threads": 1, "run_dir": str(tmp_path / "run")}
     values.update(overrides)

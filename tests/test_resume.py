@@ -79,7 +79,7 @@ def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
 def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):
     # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
     settings = dict(env_steps=2000, learning_starts=500, eval_freq=1000, eval_episodes=1, batch_size=32,
-                    max_cycles=50, net_width=32, checkpoint_every=730, progress=False)
+                    max_cycles=50, hidden_size=32, checkpoint_every=730, progress=False)
     # The uninterrupted run writes no checkpoint: writing them changes nothing in the training.
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
@@ -99,7 +99,7 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     # The replayed episode is the second one after the seeded reset: on every task, an episode
     # rebuilt in a fresh env from the generator state before its reset is the one that was cut.
     settings = dict(task=env_module.__name__.rpartition(".")[2], env_steps=200, learning_starts=50,
-                    eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, net_width=32,
+                    eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, hidden_size=32,
                     checkpoint_every=73, progress=False)
     whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_her.train(whole)
@@ -113,7 +113,7 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
 
 
 _MARL_SETTINGS = dict(env_steps=300, num_copies=2, n_steps=50, batch_size=100, n_epochs=1, eval_freq=100,
-                      eval_episodes=1, max_cycles=40, net_width=32, checkpoint_every=100, progress=False)
+                      eval_episodes=1, max_cycles=40, hidden_size=32, checkpoint_every=100, progress=False)
 
 
 @pytest.mark.parametrize("variant", [
@@ -166,7 +166,7 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
     # In env steps: 400 skill choices, learning after 50, evaluations every 200, checkpoints every 50.
     command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "4000", "--learning-starts", "500",
                "--eval-freq", "2000", "--eval-episodes", "1", "--checkpoint-every", "500",
-               "--max-cycles", "50", "--batch-size", "32", "--net-width", "32", "--no-progress",
+               "--max-cycles", "50", "--batch-size", "32", "--hidden-size", "32", "--no-progress",
                "--out", str(out)]
     environment = {**os.environ, "PYTHONPATH": str(REPO)}
     process = subprocess.Popen(command, cwd=tmp_path, env=environment, stdout=subprocess.DEVNULL,
@@ -214,7 +214,7 @@ def test_run_folder_rules(tmp_path):
 
 def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
     config = flat_her.FlatHerConfig(env_steps=100, learning_starts=20, eval_freq=50, eval_episodes=1,
-                                    batch_size=16, max_cycles=20, net_width=16, out=tmp_path,
+                                    batch_size=16, max_cycles=20, hidden_size=16, out=tmp_path,
                                     progress=False)
     with _killed_after_first_checkpoint():
         flat_her.train(config)

@@ -175,7 +175,7 @@ def test_a_new_robot_is_one_module(tmp_path):
         "kinds": ["ant", "arm", "toy"], "spec_is_the_class_spec": True, "env_class": True,
         "observation": [27], "steps": 10, "skill_input": [2],
     }
-    run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--episode-length", "4",
+    run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--max-cycles", "4",
         "--epochs", "2", "--updates-per-epoch", "1", "--batch-size", "4", "--hidden-size", "8",
         "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-every", "0", "--device", "cpu",
         "--no-progress", "--out", str(tmp_path))

@@ -22,8 +22,8 @@ CONFIGS = {"mappo": mappo.MappoConfig, "ippo": ippo.IppoConfig}
 def _tiny(method: str, task: str, tmp_path, **overrides) -> torchrl_ppo.TorchRLPpoConfig:
     """A run of a few seconds: 2 batches of 50 team steps, 25-step episodes, one eval episode."""
     settings = dict(task=task, env_steps=100, num_copies=1, rollout_steps=50, minibatches=1, n_epochs=1,
-                    net_width=16, max_cycles=25, eval_freq=50, eval_episodes=1, out=tmp_path, progress=False,
-                    device="cpu")
+                    hidden_size=16, max_cycles=25, eval_freq=50, eval_episodes=1, out=tmp_path,
+                    progress=False, device="cpu")
     settings.update(overrides)
     return CONFIGS[method](**settings)
 

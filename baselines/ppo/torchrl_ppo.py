@@ -64,7 +64,7 @@ from baselines.run.evaluation import (
 from baselines.run.method import Budget
 from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int, check_within
-from coopskill_envs.core.cli import usage_errors_on_one_line
+from coopskill_envs.core.cli import rename_deprecated_flags, usage_errors_on_one_line
 from primitives.checkpoint import load_module_state
 from primitives.precision import resolve_device
 
@@ -115,9 +115,9 @@ class TorchRLPpoConfig:
     """passes over each batch"""
     minibatches: int = 4
     """gradient steps per pass over a batch, each on an equal share of it (at most a batch's size)"""
-    net_width: int = 256
+    hidden_size: int = 256
     """hidden units per layer of the policy and the critic"""
-    net_depth: int = 2
+    hidden_layers: int = 2
     """hidden layers of the policy and the critic"""
     eval_freq: int = 15_000
     """env steps of the team between evaluations (taken at the first batch end after each)"""
@@ -147,12 +147,17 @@ class TorchRLPpoConfig:
 
     #: The method's name (the subclass's): in the summary, the progress lines and compare.
     method: ClassVar[str] = "torchrl_ppo"
+    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
+    RENAMED_FLAGS: ClassVar[dict[str, str]] = {"--net-width": "--hidden-size",
+                                               "--net-depth": "--hidden-layers"}
+    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"net_width": "hidden_size", "net_depth": "hidden_layers"}
     #: What the critic sees, one of `CRITICS` (the subclass's).
     critic: ClassVar[str] = "state"
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
-        for name in ("env_steps", "num_copies", "n_epochs", "minibatches", "net_width", "net_depth",
+        for name in ("env_steps", "num_copies", "n_epochs", "minibatches", "hidden_size", "hidden_layers",
                      "eval_freq", "eval_episodes", "threads"):
             check_positive_int(name, getattr(self, name))
         for name in ("rollout_steps", "max_cycles"):
@@ -317,7 +322,8 @@ def build_policy(shapes: Shapes, config: TorchRLPpoConfig, device: torch.device)
     net = torch.nn.Sequential(
         MultiAgentMLP(n_agent_inputs=shapes.observation_size, n_agent_outputs=2 * shapes.action_size,
                       n_agents=shapes.n_agents, centralized=False, share_params=True, device=device,
-                      depth=config.net_depth, num_cells=config.net_width, activation_class=torch.nn.Tanh),
+                      depth=config.hidden_layers, num_cells=config.hidden_size,
+                      activation_class=torch.nn.Tanh),
         NormalParamExtractor(),
     )
     module = TensorDictModule(net, in_keys=[(g, "observation")], out_keys=[(g, "loc"), (g, "scale")])
@@ -334,12 +340,12 @@ def build_critic(shapes: Shapes, config: TorchRLPpoConfig, device: torch.device)
 
     g = shapes.group
     if config.critic == "state":
-        net = StateCritic(shapes.state_size, shapes.n_agents, width=config.net_width,
-                          depth=config.net_depth).to(device)
+        net = StateCritic(shapes.state_size, shapes.n_agents, width=config.hidden_size,
+                          depth=config.hidden_layers).to(device)
         return TensorDictModule(net, in_keys=["state"], out_keys=[(g, "state_value")])
     net = MultiAgentMLP(n_agent_inputs=shapes.observation_size, n_agent_outputs=1, n_agents=shapes.n_agents,
-                        centralized=False, share_params=True, device=device, depth=config.net_depth,
-                        num_cells=config.net_width, activation_class=torch.nn.Tanh)
+                        centralized=False, share_params=True, device=device, depth=config.hidden_layers,
+                        num_cells=config.hidden_size, activation_class=torch.nn.Tanh)
     return TensorDictModule(net, in_keys=[(g, "observation")], out_keys=[(g, "state_value")])
 
 
@@ -411,7 +417,8 @@ def save_model(path: Path, policy, critic, shapes: Shapes, config: TorchRLPpoCon
     """``model.pt``: the networks and what they were built for, written atomically."""
     state = {
         "format": MODEL_FORMAT, "method": config.method, "task": config.task,
-        "shapes": dataclasses.asdict(shapes), "net_width": config.net_width, "net_depth": config.net_depth,
+        "shapes": dataclasses.asdict(shapes), "hidden_size": config.hidden_size,
+        "hidden_layers": config.hidden_layers,
         "policy": policy.state_dict(), "critic": critic.state_dict(), "config": files.config_values(config),
     }
     with files.atomic_path(path) as temp:
@@ -438,7 +445,9 @@ def load_model(path: Path, config: TorchRLPpoConfig) -> tuple[Any, Shapes, dict[
     if saved != expected:
         raise files.RunError(f"--eval: {path} was built for {saved}, expected {config.task}'s {expected} "
                              f"(was the task changed since?)")
-    built = dataclasses.replace(config, net_width=state["net_width"], net_depth=state["net_depth"])
+    # A model.pt saved before the networks' sizes took the vocabulary's names holds the old keys.
+    built = dataclasses.replace(config, hidden_size=state.get("hidden_size", state.get("net_width")),
+                                hidden_layers=state.get("hidden_layers", state.get("net_depth")))
     policy = build_policy(saved, built, torch.device("cpu"))
     load_module_state(policy, state["policy"], path=path, what="the policy")
     return policy, saved, state["config"]
@@ -656,8 +665,9 @@ def compare_config(config_class: type[TorchRLPpoConfig], task: str, seed: int, b
 
 def run_cli(config_class: type[TorchRLPpoConfig], description: str) -> None:
     """``python -m baselines.<method>``: train, or with ``--eval MODEL`` evaluate a saved model."""
+    argv = rename_deprecated_flags(sys.argv[1:], config_class.RENAMED_FLAGS)
     with usage_errors_on_one_line():
-        config = tyro.cli(config_class, description=description, args=sys.argv[1:])
+        config = tyro.cli(config_class, description=description, args=argv)
     config = checkpoints.resumed_config(config)
     if config.eval is not None:
         print(json.dumps(evaluate_saved(config), indent=2))

@@ -90,7 +90,7 @@ class SacHerConfig:
     to whole skill choices, at least one; 10 = every skill choice at skill_interval 10)"""
     gradient_steps: int = 1
     """gradient steps per update"""
-    net_width: int = 256
+    hidden_size: int = 256
     """hidden units per layer of actor and critics (two layers)"""
     eval_freq: int = 15_000
     """env steps between evaluations (the hierarchy: rounded down to whole skill choices, at least one)"""
@@ -149,9 +149,11 @@ class SacHerConfig:
     #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
     RENAMED_FLAGS: ClassVar[dict[str, str]] = {
         "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
+        "--net-width": "--hidden-size",
     }
     #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
-    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads"}
+    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads",
+                                                 "net_width": "hidden_size"}
     #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
     OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {
         "bf16": "off", "device": "cpu", "env_process": False, "fused_adam": False,
@@ -178,7 +180,7 @@ class SacHerConfig:
                     setattr(self, name, getattr(self, name) * self.steps_per_trainer_step)
             self.step_unit = "env_steps"
         for name in ("env_steps", "trainer_steps", "strip_frames", "batch_size", "buffer_size", "eval_freq",
-                     "eval_episodes", "train_freq", "gradient_steps", "net_width", "threads"):
+                     "eval_episodes", "train_freq", "gradient_steps", "hidden_size", "threads"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if self.max_cycles is not None and self.max_cycles <= 0:
@@ -285,7 +287,7 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
         learning_starts=config.in_trainer_steps("learning_starts"),
         train_freq=config.in_trainer_steps("train_freq"),
         gradient_steps=config.gradient_steps,
-        policy_kwargs={"net_arch": [config.net_width, config.net_width],
+        policy_kwargs={"net_arch": [config.hidden_size, config.hidden_size],
                        **fused_adam_kwargs(config.fused_adam, device)},
         tensorboard_log=str(config.run_dir / "tb"),
         seed=config.seed,
