@@ -27,14 +27,18 @@ each arm alone.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
+import sys
 import time
 from pathlib import Path
+from typing import Literal
 
 import mujoco
 import numpy as np
+import tyro
 
 from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
+from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
@@ -198,24 +202,44 @@ def render_images(images: Path = DOC_IMAGES) -> None:
         print(f"wrote {path} ({path.stat().st_size // 1024} KB) and its states")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    parser.add_argument("task", choices=["ant", "ant-v0", "arm", "images"])
-    parser.add_argument("--search", action="store_true", help="rerun the ant gait searches")
-    parser.add_argument("--seeds", type=int, default=None, help="episodes per controller")
-    parser.add_argument("--out", type=Path, default=DOC_IMAGES, help="images: the folder to write to")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class CalibrationConfig:
+    """Which measurement to print (the module docstring lists them)."""
+
+    measurement: tyro.conf.Positional[Literal["ant", "ant-v0", "arm", "images"]]
+    """ant: v1's sled; ant-v0: the retired free bar; arm: the scripted pushers; images: the card pictures"""
+    search: bool = False
+    """rerun the ant gait searches"""
+    episodes: int | None = None
+    """episodes per controller (None: ant 10, ant-v0 50, arm 100)"""
+    out: Path = DOC_IMAGES
+    """images: the folder to write to"""
+
+    def __post_init__(self) -> None:
+        if self.episodes is not None and self.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
+
+
+#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
+RENAMED_FLAGS = {"--seeds": "--episodes"}
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    with usage_errors_on_one_line():
+        args = tyro.cli(CalibrationConfig, args=argv, description=__doc__,
+                        prog="python experiments/bar_push_calibration.py")
     start = time.perf_counter()
-    if args.task == "ant":
-        calibrate_ant(search=args.search, seeds=args.seeds or 10)
-    elif args.task == "ant-v0":
-        calibrate_ant_v0(search=args.search, seeds=args.seeds or 50)
-    elif args.task == "arm":
-        calibrate_arm(seeds=args.seeds or 100)
+    if args.measurement == "ant":
+        calibrate_ant(search=args.search, seeds=args.episodes or 10)
+    elif args.measurement == "ant-v0":
+        calibrate_ant_v0(search=args.search, seeds=args.episodes or 50)
+    elif args.measurement == "arm":
+        calibrate_arm(seeds=args.episodes or 100)
     else:
         render_images(args.out)
     print(f"({time.perf_counter() - start:.0f} s)")
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

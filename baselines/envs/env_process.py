@@ -53,13 +53,17 @@ class EnvProcess(gymnasium.Env):
     Args:
         make_env: builds the env; must pickle (a module-level function or a `functools.partial`
             of one), since the worker is started with ``spawn``.
+        local: an env of this process that ``make_env`` built, read for the spaces, the skill
+            interval and the stateless ``compute_reward`` only (the trainer's evaluation env, so
+            that this process builds one env, not two); None: built here, and closed with this.
     """
 
-    def __init__(self, make_env: Callable[[], gymnasium.Env]) -> None:
+    def __init__(self, make_env: Callable[[], gymnasium.Env], *, local: gymnasium.Env | None = None) -> None:
         self._conn, self._process = start_worker(_serve, make_env, name="coopskill-env",
                                                  what="the env process", flag="env_process")
+        self._owns_local = local is None
         try:  # built while the worker starts and builds its own
-            self.local = make_env()
+            self.local = make_env() if local is None else local
         except BaseException:
             self._process.kill()
             raise
@@ -122,7 +126,8 @@ class EnvProcess(gymnasium.Env):
 
     def close(self) -> None:
         stop_worker(self._conn, self._process)
-        self.local.close()
+        if self._owns_local:
+            self.local.close()
 
     # --- the pipe ----------------------------------------------------------------------------
     def _in_flight_answer(self) -> tuple[str, Any]:

@@ -112,7 +112,7 @@ class VecEpisodeRecorder(VecEnvWrapper):
         # A seeded reset leaves each copy's seed in the copy (how the vec env spreads the seed
         # over copies is its own rule).
         self.records = [
-            EpisodeRecord(task._np_random_seed if self._seeded else None, None, state, [])
+            EpisodeRecord(task.np_random_seed if self._seeded else None, None, state, [])
             for task, state in zip(self.copies, states)
         ]
         self._seeded = False

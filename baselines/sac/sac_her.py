@@ -322,9 +322,12 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
     files.prepare_run_dir(run_dir, resuming=config.resume is not None)
-    recorder = EnvProcess(make_env) if config.env_process else episodes.EpisodeRecorder(make_env())
-    env = Monitor(recorder)
     eval_env = make_env()
+    # One env per process that steps it: the env process's local view (spaces, compute_reward)
+    # is the evaluation env.
+    recorder = (EnvProcess(make_env, local=eval_env) if config.env_process
+                else episodes.EpisodeRecorder(make_env()))
+    env = Monitor(recorder)
     steps_per_action = eval_env.steps_per_action
     if config.resume is None:
         checkpoint = None

@@ -324,6 +324,12 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """The generator that ``reset(seed=...)`` sets; all of the env's randomness comes from it."""
         return self._np_random
 
+    @property
+    def np_random_seed(self) -> int | None:
+        """The seed of :attr:`np_random` (Gymnasium's ``Env.np_random_seed``): the last seeded
+        ``reset``'s, or the one drawn from the OS's entropy before any."""
+        return self._np_random_seed
+
     def reset(
         self, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
