@@ -35,6 +35,7 @@ COMMANDS = {
                                        "--max-cycles"},
     "benchmarks/checkpoint_cost.py": {"--method", "--checkpoints"},
     "benchmarks/env_throughput.py": {"--tasks", "--env-steps", "--repeats"},
+    "benchmarks/hierarchy_speed.py": {"--tasks", "--env-steps", "--skill-interval", "--repeats"},
     "benchmarks/main_job_speed.py": {"--task", "--seed", "--repeats", "--eval-freq", "--env-steps"},
     "benchmarks/render_speed.py": {"--tasks", "--width", "--height", "--repeats"},
     "benchmarks/trainer_speed.py": {"--hidden-size", "--updates", "--repeats", "--threads", "--bf16"},
