@@ -126,7 +126,7 @@ def _policy_tensors(run_dir) -> dict[str, torch.Tensor]:
 
 
 _SETTINGS = dict(env_steps=1500, learning_starts=400, eval_freq=500, eval_episodes=1, batch_size=32,
-                 max_cycles=50, hidden_size=32, progress=False, eval_process=False)
+                 max_cycles=50, hidden_size=32, progress=False, eval_process=False, buffer_size=20_000)
 
 
 def test_training_with_the_env_process_is_deterministic_and_prefetches(tmp_path):

@@ -78,8 +78,11 @@ def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
 
 def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):
     # 73 skill choices is inside the 15th episode (5 choices of 10 steps each at max_cycles 50).
+    # In this process (the env process's resume is tests/test_env_process.py's; the CLI test below
+    # resumes with both processes); a small buffer, since SB3 allocates all of it.
     settings = dict(env_steps=2000, learning_starts=500, eval_freq=1000, eval_episodes=1, batch_size=32,
-                    max_cycles=50, hidden_size=32, checkpoint_every=730, progress=False)
+                    max_cycles=50, hidden_size=32, checkpoint_every=730, progress=False,
+                    buffer_size=20_000, eval_process=False, env_process=False)
     # The uninterrupted run writes no checkpoint: writing them changes nothing in the training.
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
@@ -100,7 +103,7 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     # rebuilt in a fresh env from the generator state before its reset is the one that was cut.
     settings = dict(task=env_module.__name__.rpartition(".")[2], env_steps=200, learning_starts=50,
                     eval_freq=100, eval_episodes=1, batch_size=32, max_cycles=60, hidden_size=32,
-                    checkpoint_every=73, progress=False)
+                    checkpoint_every=73, progress=False, buffer_size=1_000, eval_process=False)
     whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_her.train(whole)
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
@@ -163,9 +166,10 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
 
     out = tmp_path / "runs"
     run_dir = out / "hier_her" / "two_ant_reach_v0_s0"
-    # In env steps: 400 skill choices, learning after 50, evaluations every 200, checkpoints every 50.
-    command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "4000", "--learning-starts", "500",
-               "--eval-freq", "2000", "--eval-episodes", "1", "--checkpoint-every", "500",
+    # In env steps: 200 skill choices, learning after 50, evaluations every 100, checkpoints every 50.
+    command = [sys.executable, "-m", "baselines.hier_her", "--env-steps", "2000", "--learning-starts", "500",
+               "--eval-freq", "1000", "--eval-episodes", "1", "--checkpoint-every", "500",
+               "--buffer-size", "20000",
                "--max-cycles", "50", "--batch-size", "32", "--hidden-size", "32", "--no-progress",
                "--out", str(out)]
     environment = {**os.environ, "PYTHONPATH": str(REPO)}
@@ -188,12 +192,12 @@ def test_hier_her_cli_killed_mid_training_resumes_and_finishes(tmp_path):
                              text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
     assert not list(run_dir.glob("*.tmp*")) and not (run_dir / files.CHECKPOINT).exists()
-    assert [int(r["timesteps"]) for r in _curve(run_dir)] == [0, 200, 400]
+    assert [int(r["timesteps"]) for r in _curve(run_dir)] == [0, 100, 200]
     summary = json.loads((run_dir / "summary.json").read_text())
-    assert summary["trainer_steps"] == 400 and summary["config"]["seed"] == 0
+    assert summary["trainer_steps"] == 200 and summary["config"]["seed"] == 0
     config = hier_her.HierHerConfig(max_cycles=50)
     model = SAC.load(run_dir / "model.zip", env=hier_her.make_env(config), device="cpu")
-    assert model.num_timesteps == 400
+    assert model.num_timesteps == 200
 
 
 def test_run_folder_rules(tmp_path):

@@ -253,7 +253,7 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
         config = hier_her.HierHerConfig(
             env_steps=2000, learning_starts=500, eval_freq=500, eval_episodes=2, batch_size=32,
             out=tmp_path / str(eval_process), progress=False, max_cycles=60, bf16="on",
-            eval_process=eval_process,
+            eval_process=eval_process, env_process=False, buffer_size=20_000,
         )
         summary = hier_her.train(config, primitives=LinearPrimitive())
         assert summary["bf16"] is True and summary["device"] == "cpu"
@@ -265,7 +265,8 @@ def test_training_with_the_evaluation_process_gives_the_same_curve(tmp_path):
 def test_plain_progress_lines_when_stdout_is_not_a_terminal(tmp_path, capsys):
     config = hier_her.HierHerConfig(
         env_steps=1200, learning_starts=400, eval_freq=600, eval_episodes=1, batch_size=16,
-        out=tmp_path, max_cycles=40, log_every_s=1e-3, eval_process=False,
+        out=tmp_path, max_cycles=40, log_every_s=1e-3, eval_process=False, env_process=False,
+        buffer_size=20_000,
     )
     hier_her.train(config, primitives=LinearPrimitive())
     lines = capsys.readouterr().out.splitlines()

@@ -68,7 +68,10 @@ def test_cooperative_success_reads_the_shares_at_the_first_success():
 def test_hier_her_smoke(tmp_path):
     config = hier_her.HierHerConfig(
         env_steps=3000, learning_starts=1000, eval_freq=1500, eval_episodes=2, batch_size=32,
-        out=tmp_path, progress=False, max_cycles=100,
+        out=tmp_path, progress=False, max_cycles=100, buffer_size=10_000,
+        # In this process: the evaluation and env processes have tests of their own, and
+        # starting them is most of a small run's time.
+        eval_process=False, env_process=False,
     )
     summary = hier_her.train(config, primitives=LinearPrimitive())
     run = config.run_dir
@@ -89,7 +92,7 @@ def test_hier_her_smoke(tmp_path):
     video = tmp_path / "rollout.gif"
     evaluated = hier_her.evaluate_saved(
         hier_her.HierHerConfig(eval=run / "model.zip", video=video, eval_episodes=2,
-                               max_cycles=100),
+                               max_cycles=30),  # 30 frames: rendering is most of the time
         primitives=LinearPrimitive(),
     )
     assert set(evaluated) >= {"success_rate", "final_success_rate", "episodes"}
@@ -144,7 +147,7 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
 def test_flat_her_smoke(tmp_path):
     config = flat_her.FlatHerConfig(
         env_steps=300, learning_starts=100, eval_freq=300, eval_episodes=1, batch_size=32,
-        out=tmp_path, progress=False, max_cycles=60,
+        out=tmp_path, progress=False, max_cycles=60, buffer_size=1_000, eval_process=False,
     )
     summary = flat_her.train(config)
     assert (config.run_dir / "model.zip").is_file()
@@ -204,7 +207,8 @@ def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
 
     config = hier_her.HierHerConfig(
         algo="tqc", tau=0.05, bf16=bf16, env_steps=1500, learning_starts=500, eval_freq=750, eval_episodes=1,
-        batch_size=32, out=tmp_path, progress=False, max_cycles=100,
+        batch_size=32, out=tmp_path, progress=False, max_cycles=100, buffer_size=10_000,
+        eval_process=False, env_process=False,
     )
     summary = hier_her.train(config, primitives=LinearPrimitive())
     assert (summary["algo"], summary["bf16"]) == ("tqc", bf16 == "on")

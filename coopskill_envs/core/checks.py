@@ -28,11 +28,14 @@ def check_finite(name: str, value: Any) -> float:
     return float(value)
 
 
-def check_range(name: str, value: Any) -> tuple[float, float]:
-    """A pair ``(low, high)`` of finite real numbers with ``low <= high``."""
+def check_range(name: str, value: Any, *, minimum: float | None = None) -> tuple[float, float]:
+    """A pair ``(low, high)`` of finite real numbers with ``low <= high`` (and ``minimum <= low``
+    where a ``minimum`` is given: a range of distances or of angles' sizes starts at 0)."""
     pair = tuple(value) if isinstance(value, (tuple, list, np.ndarray)) else ()
-    if len(pair) != 2 or not all(_is_real(v) and np.isfinite(v) for v in pair) or pair[0] > pair[1]:
-        raise ValueError(f"{name} must be finite (low, high) with low <= high, got {value!r}")
+    bound = "" if minimum is None else f"{minimum} <= "
+    if (len(pair) != 2 or not all(_is_real(v) and np.isfinite(v) for v in pair) or pair[0] > pair[1]
+            or (minimum is not None and pair[0] < minimum)):
+        raise ValueError(f"{name} must be finite (low, high) with {bound}low <= high, got {value!r}")
     return float(pair[0]), float(pair[1])
 
 
