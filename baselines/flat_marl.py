@@ -59,6 +59,7 @@ from baselines.run.evaluation import (
     write_video,
 )
 from baselines.run.method import Budget, Method
+from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.cli import (
     rename_deprecated_flags,
@@ -70,15 +71,11 @@ from primitives.precision import resolve_device
 
 
 @dataclasses.dataclass
-class FlatMarlConfig:
+class FlatMarlConfig(RunOptions):
     """Settings of one parameter-shared flat MARL run."""
 
-    task: str = "two_ant_reach_v0"
-    """task name, one of coopskill_envs.list_envs()"""
     algo: Literal["ppo", "sac"] = "ppo"
     """SB3 algorithm of the shared policy"""
-    seed: int = 0
-    """seed of the networks, the exploration and the training episodes"""
     env_steps: int = 150_000
     """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 8
@@ -109,29 +106,15 @@ class FlatMarlConfig:
     """sac: agent transitions of random actions before learning"""
     eval_freq: int = 15_000
     """env steps of the team between evaluations"""
-    eval_episodes: int = 20
-    """evaluation episodes (fixed seeds, deterministic actions)"""
     out: Path = Path("runs/flat_marl")
     """output folder; the run goes to out/<task>_<algo>_s<seed>"""
     checkpoint_every: int | None = None
     """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
-    resume: Path | None = None
-    """continue the run in this folder from its checkpoint, with its saved settings"""
-    eval: Path | None = None
-    """evaluate this saved model instead of training"""
-    video: Path | None = None
-    """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
     progress: bool = True
     """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
     after each evaluation when stdout is not a terminal (a log file)"""
-    log_every_s: float = 60.0
-    """seconds between plain progress lines when stdout is not a terminal"""
-    threads: int = 1
-    """torch intra-op threads (1 is fastest for these small networks)"""
-    device: Literal["auto", "cpu", "cuda"] = "auto"
-    """where the networks run: auto = cuda if torch sees a GPU, else cpu"""
     timesteps: int | None = None
     """deprecated alias of --env-steps (the same unit); goes in the next version"""
 
@@ -163,7 +146,7 @@ class FlatMarlConfig:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
         if self.max_cycles is not None and self.max_cycles <= 0:
             raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
-        files.check_run_options(self)
+        self.check_run_options()
 
     @property
     def run_dir(self) -> Path:

@@ -62,6 +62,7 @@ from baselines.run.evaluation import (
     write_video,
 )
 from baselines.run.method import Budget
+from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int, check_within
 from coopskill_envs.core.cli import rename_deprecated_flags, usage_errors_on_one_line
@@ -79,13 +80,9 @@ CRITICS = ("state", "observation")
 
 
 @dataclasses.dataclass
-class TorchRLPpoConfig:
+class TorchRLPpoConfig(RunOptions):
     """Settings of one multi-agent PPO run on TorchRL (MAPPO and IPPO alike)."""
 
-    task: str = "two_ant_reach_v0"
-    """task name, one of coopskill_envs.list_envs()"""
-    seed: int = 0
-    """seed of the networks, the exploration and the training episodes"""
     env_steps: int = 150_000
     """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 4
@@ -121,29 +118,17 @@ class TorchRLPpoConfig:
     """hidden layers of the policy and the critic"""
     eval_freq: int = 15_000
     """env steps of the team between evaluations (taken at the first batch end after each)"""
-    eval_episodes: int = 20
-    """evaluation episodes (fixed seeds, deterministic actions)"""
     out: Path = Path("runs/torchrl_ppo")
     """output folder; the run goes to out/<task>_s<seed>"""
     checkpoint_every: int | None = None
     """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
-    resume: Path | None = None
-    """continue the run in this folder from its checkpoint, with its saved settings"""
     eval: Path | None = None
     """evaluate this saved model.pt instead of training"""
-    video: Path | None = None
-    """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
     progress: bool = True
     """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
     after each evaluation when stdout is not a terminal (a log file)"""
-    log_every_s: float = 60.0
-    """seconds between plain progress lines when stdout is not a terminal"""
-    threads: int = 1
-    """torch intra-op threads (1 is fastest for these small networks)"""
-    device: Literal["auto", "cpu", "cuda"] = "auto"
-    """where the networks run: auto = cuda if torch sees a GPU, else cpu"""
 
     #: The method's name (the subclass's): in the summary, the progress lines and compare.
     method: ClassVar[str] = "torchrl_ppo"
@@ -175,7 +160,7 @@ class TorchRLPpoConfig:
         check_non_negative("entropy_coef", self.entropy_coef)
         if self.critic not in CRITICS:
             raise ValueError(f"{type(self).__name__}.critic must be one of {CRITICS}, got {self.critic!r}")
-        files.check_run_options(self)
+        self.check_run_options()
 
     @property
     def episode_steps(self) -> int:

@@ -6,6 +6,7 @@
 * :mod:`baselines.run.evaluation`: the fixed evaluation seeds, success once and at the end.
 * :mod:`baselines.run.eval_worker`: evaluation in a second process while training goes on.
 * :mod:`baselines.run.progress`: progress lines in the log file.
+* :mod:`baselines.run.options`: `RunOptions`, the settings every trainer's config extends.
 
 Nothing here knows a task, a skill or an algorithm's update: the envs that wrap the tasks
 (:mod:`baselines.envs`), the SAC parts (:mod:`baselines.sac`), the PPO trainer

@@ -39,6 +39,7 @@ from baselines.run.evaluation import (
     plot_curve,
     write_video,
 )
+from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
 from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
 from baselines.sac.her import UnreachedGoalHerReplayBuffer
@@ -49,13 +50,9 @@ from primitives.precision import machine_line, resolve_bf16, resolve_device
 
 
 @dataclasses.dataclass
-class SacHerConfig:
+class SacHerConfig(RunOptions):
     """Settings shared by the SAC + HER trainers."""
 
-    task: str = "two_ant_reach_v0"
-    """task name, one of coopskill_envs.list_envs()"""
-    seed: int = 0
-    """seed of the networks, the exploration and the training episodes"""
     env_steps: int = 150_000
     """training budget, low-level task steps (the hierarchy makes env_steps // skill_interval
     skill choices)"""
@@ -94,38 +91,18 @@ class SacHerConfig:
     """hidden units per layer of actor and critics (two layers)"""
     eval_freq: int = 15_000
     """env steps between evaluations (the hierarchy: rounded down to whole skill choices, at least one)"""
-    eval_episodes: int = 20
-    """evaluation episodes (fixed seeds, deterministic actions)"""
     terminate_on_success: bool = False
     """end episodes at success (biases HER's relabelled targets; see baselines.envs.hierarchy)"""
     out: Path = Path("runs")
     """output folder; the run goes to out/<method>/<task>_s<seed>"""
-    checkpoint_every: int | None = None
-    """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none;
-    the hierarchy: rounded down to whole skill choices, at least one)"""
-    resume: Path | None = None
-    """continue the run in this folder from its checkpoint, with its saved settings"""
-    eval: Path | None = None
-    """evaluate this saved model instead of training"""
-    video: Path | None = None
-    """with --eval: write one evaluation episode as a video (.mp4 or .gif)"""
     strip: Path | None = None
     """with --eval: write a PNG strip of frames of the first successful evaluation episode, from
     its start to its first success"""
     strip_frames: int = 5
     """frames in the --strip picture"""
-    progress: bool = True
-    """show progress: a bar in a terminal, a plain line every log_every_s seconds and after each
-    evaluation when stdout is not a terminal (a log file)"""
-    log_every_s: float = 60.0
-    """seconds between plain progress lines when stdout is not a terminal"""
-    threads: int = 1
-    """torch intra-op threads (1 is fastest for these small networks)"""
     bf16: Literal["auto", "on", "off"] = "auto"
     """SAC's gradient steps in bf16 autocast (baselines.sac.precision.BF16SAC): auto = on where the CPU
     has AMX; weights, optimiser and losses stay fp32"""
-    device: Literal["auto", "cpu", "cuda"] = "auto"
-    """where SAC's networks run: auto = cuda if torch sees a GPU, else cpu"""
     eval_process: bool = True
     """run the evaluations (all but the final one) in a second process on snapshots of the policy,
     concurrently with training (baselines.run.eval_worker); the curve is the same either way"""
@@ -193,7 +170,7 @@ class SacHerConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
-        files.check_run_options(self)
+        self.check_run_options()
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
 
     @property
