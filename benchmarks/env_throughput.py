@@ -6,7 +6,8 @@ interleaved in rounds so machine noise hits both alike:
 * **env**: ``env.step(actions)`` with pre-drawn uniform random actions (drawing is not timed);
 * **lean**: ``env.step_rows(rows)``, the same actions as one array per step, with the infos built
   once every ``--skill-interval`` steps (``env.infos()``), as the baselines' goal envs step a task;
-* **raw**: the same control inputs written straight into a fresh `MjData` of the *same*
+* **raw**: the same control inputs written straight into a copy of the env's state after its
+  seeded reset (so both loops simulate the same states), in an `MjData` of the *same*
   compiled model (``ctrl`` and, for mocap-driven arms, ``mocap_pos``/``mocap_quat``, as the
   robots' ``apply_action`` would write them), then ``mujoco.mj_step(model, data, nstep=frame_skip)``.
 
@@ -62,9 +63,15 @@ def time_lean(env, rows: list[np.ndarray], interval: int) -> float:
 
 
 def time_raw(model: mujoco.MjModel, frame_skip: int, controls: np.ndarray,
-             mocap_pos: np.ndarray | None = None, mocap_quat: np.ndarray | None = None) -> float:
+             mocap_pos: np.ndarray | None = None, mocap_quat: np.ndarray | None = None,
+             start: mujoco.MjData | None = None) -> float:
+    """Raw physics of ``controls`` from ``start`` (the env's state after its seeded reset, so that
+    both loops simulate the same states), or from the model's initial state."""
     data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
+    if start is None:
+        mujoco.mj_forward(model, data)
+    else:
+        mujoco.mj_copyData(data, model, start)
     has_mocap = mocap_pos is not None and model.nmocap > 0
     start = time.perf_counter()
     for t, u in enumerate(controls):
@@ -94,6 +101,8 @@ def bench_task(name: str, steps: int, rounds: int, interval: int) -> dict:
     controls = np.zeros((steps, env.model.nu))
     mocap_pos = np.zeros((steps, env.model.nmocap, 3))
     mocap_quat = np.zeros((steps, env.model.nmocap, 4))
+    start = mujoco.MjData(env.model)
+    mujoco.mj_copyData(start, env.model, env.data)
     data = mujoco.MjData(env.model)
     mujoco.mj_copyData(data, env.model, env.data)
     for t, actions in enumerate(bank):
@@ -107,7 +116,7 @@ def bench_task(name: str, steps: int, rounds: int, interval: int) -> dict:
     for _ in range(rounds):
         env_rates.append(time_env(env, bank))
         lean_rates.append(time_lean(env, rows, interval))
-        raw_rates.append(time_raw(env.model, env.frame_skip, controls, mocap_pos, mocap_quat))
+        raw_rates.append(time_raw(env.model, env.frame_skip, controls, mocap_pos, mocap_quat, start))
     resets = time_reset(env, 50)
     env.close()
     return _row(name, env_rates, raw_rates, resets, lean_rates)
