@@ -19,10 +19,22 @@ Floors (the arm task's actions: the gripper's step in its base frame, x forward)
 * ``random_skills``: the shipped skills chosen at random every skill interval (the hierarchy's
   action scale, :func:`baselines.random_skills.random_skill_policy`, skill seed 0).
 
-For a grid the table gives the best policy of the grid and how many of its policies exceed 0.05.
+On the ant task (8 joint torques per ant) the grid and the schedules are the ant's:
+
+* constant actions: every joint at c, the hips alone at c, or the ankles alone at c, for c in
+  {-1, -0.5, 0.5, 1}, for both ants at once and for ``ant_0`` alone (24 policies; the ants are
+  mirror images of each other about the bar's normal);
+* open-loop schedules: both ants play the push gait (:data:`ANT_SLED_GAIT` in its quarter turn,
+  unsteered, :func:`coopskill_envs.scripted.open_loop_gait`) for T in {40, 80, 120, 200} steps,
+  then hold still, and for the whole episode, at full action scale and at the hierarchy's 0.6
+  (10 policies).
+
+For a grid the table gives the best policy of the grid and how many of its policies exceed 0.05;
+``--verbose`` prints every policy's row too.
 
     python experiments/bar_floors.py [--task two_manipulator_bar_push_v2] [--episodes 20]
-        [--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"] [--uneven] [--no-skills]
+        [--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"] [--uneven] [--no-skills] [--verbose]
+    python experiments/bar_floors.py --task two_ant_gate_candidate
 
 Prints one row per floor (a table of the env card) and the machine line.
 """
@@ -41,7 +53,10 @@ from bar_planner import make_task, task_kwargs  # the sibling script: one task m
 
 from baselines.evaluation import eval_seeds
 from coopskill_envs.scripted import (
+    ANT_SLED_GAIT,
+    ANT_SLED_GAIT_TURNS,
     constant_actions,
+    open_loop_gait,
     open_loop_push,
     random_actions,
     run_episode,
@@ -61,6 +76,18 @@ SCHEDULE_STEPS = (5, 10, 15, 20, 30, 40)
 #: The uneven schedules: one speed, each arm's own push length (env steps).
 UNEVEN_SPEED = 0.3
 UNEVEN_STEPS = (0, 5, 10, 15, 20, 25, 30)
+#: The ants' constant actions: levels, and the joints they are applied to (Gymnasium's order:
+#: hip, ankle of each leg in turn).
+ANT_GRID_LEVELS = (-1.0, -0.5, 0.5, 1.0)
+ANT_GRID_JOINTS = {
+    "every joint": np.ones(8), "hips": np.tile([1.0, 0.0], 4), "ankles": np.tile([0.0, 1.0], 4),
+}
+#: The ants' open-loop schedules: env steps of the push gait before holding still (None: the
+#: whole episode), and the action scales.
+ANT_SCHEDULE_STEPS = (40, 80, 120, 200, None)
+ANT_SCHEDULE_SCALES = (1.0, 0.6)
+#: The push gait the schedules play: the pair's searched gait in its own quarter turn, unmirrored.
+ANT_PUSH_GAIT_UNSTEERED = (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)
 
 
 @dataclass(frozen=True)
@@ -123,12 +150,29 @@ def uneven_schedules() -> list[tuple[str, Callable[[int], Callable]]]:
     ]
 
 
+def ant_constant_grid() -> list[tuple[str, Callable[[int], Callable]]]:
+    modes = {"both ants": (True, True), "ant_0 alone": (True, False)}
+    return [
+        (f"{mode}, {joints} at {c}", lambda _seed, a=c * mask, m=active: constant_actions(a, m))
+        for mode, active in modes.items() for joints, mask in ANT_GRID_JOINTS.items()
+        for c in ANT_GRID_LEVELS
+    ]
+
+
+def ant_schedules() -> list[tuple[str, Callable[[int], Callable]]]:
+    return [
+        (f"both play the push gait {'always' if t is None else f'for {t} steps'}, scale {scale}",
+         lambda _seed, t=t, scale=scale: open_loop_gait(ANT_PUSH_GAIT_UNSTEERED, t, scale=scale))
+        for scale in ANT_SCHEDULE_SCALES for t in ANT_SCHEDULE_STEPS
+    ]
+
+
 def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int]) -> FloorResult:
     """The shipped skills at random (``baselines.random_skills``), the hierarchy's defaults."""
     from baselines.hierarchy import SkillHierarchyEnv
     from baselines.random_skills import random_skill_policy
 
-    env = SkillHierarchyEnv(task, task_kwargs={**kwargs, "terminate_on_success": False})
+    env = SkillHierarchyEnv(make_task(task, kwargs))
     policy = random_skill_policy(env.skill_dims, 0)
     once, end, moved = [], [], []
     for seed in seeds:
@@ -157,11 +201,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v2")
+    parser.add_argument("--task", default="two_manipulator_bar_push_v2",
+                        help="a public task, a retired one or a candidate of bar_planner.py")
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
     parser.add_argument("--task-kwargs", default="{}", help="task arguments, a Python dict literal")
     parser.add_argument("--uneven", action="store_true", help="also the uneven two-push schedules")
     parser.add_argument("--no-skills", action="store_true", help="leave random_skills out (needs torch)")
+    parser.add_argument("--verbose", action="store_true", help="also one row per policy of each grid")
     args = parser.parse_args()
     kwargs = task_kwargs(args.task_kwargs)
     env = make_task(args.task, kwargs)
@@ -173,11 +219,19 @@ def main() -> None:
                          ("random actions", random_actions)):
         r = run_floor(env, name, policy, seeds)
         print(f"| {name} | {r.success_once:.2f} | {r.success_at_end:.2f} | {r.moved:.2f} | |", flush=True)
-    grids = [("constant actions", constant_grid()), ("open-loop schedules, both arms", schedules())]
-    if args.uneven:
+    ants = env.robots[0].kind == "ant"
+    if ants:
+        grids = [("constant actions", ant_constant_grid()),
+                 ("open-loop schedules: the push gait, both ants", ant_schedules())]
+    else:
+        grids = [("constant actions", constant_grid()), ("open-loop schedules, both arms", schedules())]
+    if args.uneven and not ants:
         grids.append(("uneven open-loop schedules", uneven_schedules()))
     for label, policies in grids:
         results = [run_floor(env, name, policy, seeds) for name, policy in policies]
+        if args.verbose:
+            for r in results:
+                print(f"|   {r.name} | {r.success_once:.2f} | {r.success_at_end:.2f} | {r.moved:.2f} | |")
         print(grid_row(label, results), flush=True)
     if not args.no_skills:
         r = random_skills_floor(args.task, kwargs, seeds)

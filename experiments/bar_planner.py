@@ -28,6 +28,8 @@ given up after 15 steps.
         [--task-kwargs "{'goal_heading_change': (0.05, 0.2)}"]
     python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
+    python experiments/bar_planner.py --task two_ant_gate_candidate --robots both|0|1
+        [--spot centre|end0|end1|walk] [--action-scale 0.6] [--amplitudes 0.6 1.0]
     python experiments/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
         [--action-scale S]
 
@@ -38,7 +40,12 @@ to its pushing spot behind the bar. Two ants: the pair's gait, spots 0.4 of the 
 each half, 64 pairs per choice. A lone ant: its own searched gait and the pair's, each also steered
 by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too), pushing at the
 bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
-100 steps each (``walk``).
+100 steps each (``walk``). On a task with turning goals and a rest rule (``two_ant_gate_candidate``,
+issue 24's candidate for v2) the score is the two ends' distances to the goal's ends, the pair
+pushes at the gate's posts, every choice may also hold both ants still, and a macro stops at a
+success step (:func:`~coopskill_envs.scripted.ant_push_planner`); ``--action-scale`` multiplies
+every gait action (the hierarchy's 0.6) and ``--amplitudes`` plays every gait at several fractions
+of its range.
 
 ``--task two_manipulator_bar_push_v0`` (or ``_v1``) runs a retired version (its task class).
 ``--over skills``:
@@ -65,7 +72,12 @@ import coopskill_envs
 from baselines.evaluation import eval_seeds
 from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
 from primitives.precision import machine_line
+
+#: Candidate tasks that are not public (no task name, no version module), by the name ``--task``
+#: gives them: issue 24's measured candidate for two_ant_bar_push_v2 (docs/results.md).
+CANDIDATE_TASKS = {"two_ant_gate_candidate": TwoAntGatePushEnv}
 
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
 #: toward its +x end, and how often it switches ends (env steps; 0: never).
@@ -146,7 +158,8 @@ def make_task(name: str, kwargs: dict):
     """The task ``name`` (a public one, or a retired one through its class) with termination off:
     an episode runs to its end, so that the success once (the step at which the task ends it by
     default) and the success at the end are both read from it."""
-    return coopskill_envs.task_class(name)(**{**kwargs, "terminate_on_success": False})
+    cls = CANDIDATE_TASKS[name] if name in CANDIDATE_TASKS else coopskill_envs.task_class(name)
+    return cls(**{**kwargs, "terminate_on_success": False})
 
 
 def main() -> None:
@@ -154,7 +167,8 @@ def main() -> None:
         description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
     )
     parser.add_argument("--task", default="two_manipulator_bar_push_v2",
-                        choices=[*coopskill_envs.list_envs(), *coopskill_envs.retired_envs()])
+                        choices=[*coopskill_envs.list_envs(), *coopskill_envs.retired_envs(),
+                                 *CANDIDATE_TASKS])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
     parser.add_argument("--beam", type=int, default=None,
@@ -171,11 +185,14 @@ def main() -> None:
                              "(default: each kind's shipped one)")
     parser.add_argument("--action-scale", type=float, default=None,
                         help="factor on every robot's actions: --over skills, on the primitives' "
-                             "(default: the robot kind's, as in the hierarchy); arm pushes, on the "
-                             "pushes' (default 1)")
+                             "(default: the robot kind's, as in the hierarchy); arm pushes and ant "
+                             "gaits, on theirs (default 1)")
     parser.add_argument("--task-kwargs", default="{}",
                         help="task arguments as a Python dict literal, e.g. "
                              "\"{'goal_heading_change': (0.05, 0.15)}\" (a level of the ladder)")
+    parser.add_argument("--amplitudes", type=float, nargs="+", default=[1.0],
+                        help="ant task, over pushes: the planner plays every gait at each of these "
+                             "fractions of its actions (before --action-scale)")
     parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
                         help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
                              "ends in turn, 5 s each)")
@@ -190,10 +207,14 @@ def main() -> None:
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval,
                                   primitive=args.primitives, action_scale=args.action_scale)
     elif all(robot.kind == "ant" for robot in env.robots):
+        from baselines.hierarchy import check_action_scale
+
         spot, period = LONE_ANT_SPOTS[args.spot]
         planner = ant_push_planner(
             env, arms, beam=args.beam, walk_period=period,
             spots=None if len(arms) == 2 else [spot] * len(env.robots),
+            action_scale=1.0 if args.action_scale is None else check_action_scale(args.action_scale),
+            amplitudes=args.amplitudes,
         )
         beam = planner.beam
     else:
@@ -213,7 +234,7 @@ def main() -> None:
         results.append(result)
         shares = np.round(result.info["contact_impulse_shares"], 2).tolist()
         print(f"seed {seed}: success once {result.success_once}, at the end {result.success}, "
-              f"{result.steps} steps, "
+              f"{result.steps} steps (first success at {result.first_success_step}), "
               f"bar distance {result.info['bar_distance']:.3f} m, heading error "
               f"{result.info['heading_error']:.3f} rad, contact shares {shares}, "
               f"{len(result.macros)} macros, {result.simulated_steps} steps simulated", flush=True)
@@ -221,13 +242,15 @@ def main() -> None:
     successes = [r.success for r in results]
     once = [r.success_once for r in results]
     shares = np.array([r.info["contact_impulse_shares"] for r in results])
-    lone_ant = env.robots[0].kind == "ant" and args.over == "pushes" and len(arms) == 1
+    ant_pushes = env.robots[0].kind == "ant" and args.over == "pushes"
+    lone_ant = ant_pushes and len(arms) == 1
     print(
         f"{args.task}, robots {args.robots}, over {args.over}, beam {beam}"
         f"{f', spot {args.spot}' if lone_ant else ''}"
         f"{', no presses' if args.no_press else ''}"
         f"{f', primitives {args.primitives}' if args.primitives else ''}"
-        f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}: "
+        f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}"
+        f"{f', amplitudes {args.amplitudes}' if ant_pushes else ''}: "
         f"success once {np.mean(once):.2f} ({sum(once)}/{len(results)}), at the end "
         f"{np.mean(successes):.2f} ({sum(successes)}/{len(results)}); final bar distance "
         f"median {np.median([r.info['bar_distance'] for r in results]):.3f} m, heading error median "

@@ -34,7 +34,7 @@ from coopskill_envs.scripted import (
     wall_push_scene,
 )
 from coopskill_envs.tasks.bar import heading_error, heading_features
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env, TwoAntGatePushEnv
 
 GRAVITY = 9.81
 
@@ -173,18 +173,20 @@ def test_arm_floors_fail_on_the_evaluation_seeds(name):
     env.close()
 
 
-def test_the_rest_rule_is_in_compute_reward():
+@pytest.mark.parametrize("make", [two_manipulator_bar_push_v2.parallel_env, TwoAntGatePushEnv])
+def test_the_rest_rule_is_in_compute_reward(make):
     """On the goal pose and moving: reward 0; on it at rest: 1; the env's reward is compute_reward's."""
-    env = two_manipulator_bar_push_v2.parallel_env(terminate_on_success=False)
+    env = make(terminate_on_success=False)
     env.reset(seed=0)
-    zero = {a: np.zeros(3) for a in env.agents}
+    agent = env.possible_agents[0]
+    zero = {a: np.zeros(env.action_space(a).shape) for a in env.agents}
     for speed, expected in ((0.3, 0.0), (0.0, 1.0)):
         env._set_bar_pose(env.goal_pose)
-        env.data.qvel[env._bar_qvel][0] = speed  # m/s along x: the bar slides on through the goal
+        env.data.qvel[env._bar_qvel.start] = speed  # m/s along x: the bar slides on through the goal
         _, rewards, _, _, infos = env.step(zero)
-        info = infos["arm_0"]
+        info = infos[agent]
         assert info["bar_distance"] < env.position_tolerance  # the pose holds either way
-        assert rewards["arm_0"] == expected == float(info["is_success"])
+        assert rewards[agent] == expected == float(info["is_success"])
         assert env.compute_reward(env.achieved_goal(), env.desired_goal(), info) == expected
     moving = env.achieved_goal()
     moving[4] = 2.0 * env.rest.max_speed
@@ -194,6 +196,77 @@ def test_the_rest_rule_is_in_compute_reward():
     assert env.compute_reward(batch, env.desired_goal(), None).tolist() == [1.0, 0.0, 0.0]
     np.testing.assert_array_equal(env.desired_goal()[4:], 0.0)
     env.close()
+
+
+# --- two ants, v2: a gate on a turning sled ---------------------------------------------------
+@pytest.fixture(scope="module")
+def gate_env():
+    env = TwoAntGatePushEnv(terminate_on_success=False)
+    yield env
+    env.close()
+
+
+def test_the_gate_turns_about_its_centre_and_a_push_at_one_post_mostly_turns_it(gate_env):
+    """External pushes (ANT_MAX_PUSH toward each end's goal) at one post turn the gate far more
+    than they move its centre; at both posts they move it."""
+    model = gate_env.model
+    joints = [model.joint(j).name for j in range(model.njnt) if model.jnt_bodyid[j] == gate_env._bar_body]
+    assert joints == ["bar_x", "bar_y", "bar_yaw"]
+    assert model.body_inertia[gate_env._bar_body][2] == pytest.approx(gate_env.bar.yaw_inertia)
+    moved = {}
+    for ends in ((0,), (0, 1)):
+        gate_env.reset(seed=0)
+        start = gate_env.bar_pose()
+        for _ in range(40):
+            push_bar_ends(gate_env, ends=ends, max_force=ANT_MAX_PUSH, speed=1.0, stop_distance=0.0)
+            gate_env.step({a: np.zeros(8) for a in gate_env.agents})
+        gate_env.data.xfrc_applied[:] = 0.0
+        pose = gate_env.bar_pose()
+        moved[ends] = (float(np.hypot(*(pose[:2] - start[:2]))), abs(float(pose[2] - start[2])))
+    (one_shift, one_turn), (two_shift, _) = moved[(0,)], moved[(0, 1)]
+    assert one_turn > 0.3 and one_shift < 0.1 * gate_env.bar.length / 2 * one_turn, moved
+    assert two_shift > 0.3 and two_shift > 3 * one_shift, moved
+
+
+def test_an_ant_walks_under_the_gates_beam(gate_env):
+    """The beam's underside is above a walking ant's torso: no ant can push the gate between
+    its posts."""
+    from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, gait_action
+
+    beam = gate_env.model.geom("bar_2").id
+    torso_radius = float(gate_env.model.geom_size[gate_env.model.geom("ant_0/torso_geom").id][0])
+    gate_env.reset(seed=0, options={"bar": (0.0, 0.0, 0.0), "goal": (0.0, 2.0, 0.3)})
+    # ant_0 starts behind the -x post; turned a quarter, the gait walks it along the bar's axis.
+    highest = 0.0
+    for _ in range(200):
+        action = gait_action((ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False), gate_env._cycle * gate_env.dt)
+        gate_env.step({"ant_0": action, "ant_1": np.zeros(8)})
+        data = gate_env.data
+        assert not any(beam in (c.geom1, c.geom2) for c in data.contact[:data.ncon])
+        highest = max(highest, float(data.xpos[gate_env.model.body("ant_0/torso").id][2]))
+    assert highest + torso_radius < gate_env.bar.span_clearance
+
+
+#: The ants' floors (a few of `experiments/bar_floors.py`'s): constant actions for both ants and
+#: one alone, and the push gait played open loop by both ants for a fixed time, then still.
+def _ant_floors():
+    from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, open_loop_gait
+
+    gait = (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)
+    return {
+        "both, every joint at 0.5": constant_actions(np.full(8, 0.5), (True, True)),
+        "ant_0 alone, hips at -1": constant_actions(np.tile([-1.0, 0.0], 4), (True, False)),
+        "both play the gait for 120 steps at 0.6": open_loop_gait(gait, 120, scale=0.6),
+        "both play the gait for 200 steps": open_loop_gait(gait, 200),
+    }
+
+
+@pytest.mark.parametrize("name", sorted(_ant_floors()))
+def test_ant_floors_fail_on_the_evaluation_seeds(name, gate_env):
+    """Each succeeds in at most 1 of 10 evaluation episodes, once or at the end (termination off)."""
+    runs = [run_episode(gate_env, seed=s, actions=_ant_floors()[name]) for s in eval_seeds(10)]
+    assert sum(r["success_once"] for r in runs) <= 1, name
+    assert sum(r["is_success"] for r in runs) <= 1, name
 
 
 # --- goal view: headings modulo pi --------------------------------------------------------------

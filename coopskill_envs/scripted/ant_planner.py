@@ -17,7 +17,7 @@ from coopskill_envs.scripted.ant_gaits import (
     ANT_SLED_GAIT,
     ant_gait,
 )
-from coopskill_envs.scripted.planner import MACRO_STEP_LIMIT, PushPlanner
+from coopskill_envs.scripted.planner import MACRO_STEP_LIMIT, PushPlanner, ScaledMacro
 from coopskill_envs.tasks.bar import BarPushEnv
 
 # ----------------------------------------------------------------------------------------------
@@ -72,6 +72,22 @@ def mirror_ant_action(action: np.ndarray) -> np.ndarray:
         mirrored[target] = -action[source]
         mirrored[target + 1] = action[source + 1] if leg == image else -action[source + 1]
     return mirrored
+
+
+def open_loop_gait(
+    gait: tuple[np.ndarray, int, bool], steps: int | None, *, scale: float = 1.0
+):
+    """Every ant plays ``gait`` (``(params, quarter_turns, mirrored)``, :func:`gait_action`, on the
+    episode's clock), unsteered, times ``scale``, for the first ``steps`` steps (``None``: the whole
+    episode), then holds still: the ants' open-loop schedule, a floor that looks at nothing."""
+    idle = np.zeros(ANT_ACTION_DIM)
+
+    def actions(env: BarPushEnv) -> dict[str, np.ndarray]:
+        on = steps is None or env._cycle < steps
+        action = scale * gait_action(gait, env._cycle * env.dt) if on else idle
+        return {agent: action for agent in env.possible_agents}
+
+    return actions
 
 
 class AntGaitMacro:
@@ -134,6 +150,9 @@ class AntPushScore:
     centre (-1: the local -x end, 0: the centre, +1: the +x end), or ``None`` for an inert ant.
     ``walk_period`` (env steps; 0: never) alternates every active spot between ``s`` and ``-s`` in
     periods of that length: a lone ant walking the bar by its two ends in turn.
+    With ``ends`` the bar's part of the score is its two ends' distances to the goal's ends (their
+    sum over ``position_tolerance``): a goal that turns the bar (v2) needs each end's own push,
+    which the centre's distance alone does not tell apart.
     """
 
     spots: tuple[float | None, ...]
@@ -147,6 +166,15 @@ class AntPushScore:
     """Added for each flipped ant."""
     walk_period: int = 0
     """Env steps after which every spot switches to the other end (0: fixed spots)."""
+    ends: bool = False
+    """Score the bar's two ends against the goal's ends (True) or its centre against the goal's."""
+
+    def bar_score(self, env: BarPushEnv, info: dict) -> float:
+        """The bar's part of the score: its distance to the goal in position tolerances."""
+        if self.ends:
+            distance = float(np.linalg.norm(env.bar_ends() - env.goal_ends(), axis=1).sum())
+            return distance / env.position_tolerance
+        return info["bar_distance"] / env.position_tolerance
 
     def spot_points(self, env: BarPushEnv) -> list[np.ndarray | None]:
         """World x-y of every ant's spot now (``None`` for inert ants)."""
@@ -164,7 +192,7 @@ class AntPushScore:
         ]
 
     def __call__(self, env: BarPushEnv, info: dict) -> float:
-        score = info["bar_distance"] / env.position_tolerance
+        score = self.bar_score(env, info)
         for robot, spot in zip(env.robots, self.spot_points(env)):
             if spot is None:
                 continue
@@ -191,7 +219,7 @@ def ant_push_planner(
     env: BarPushEnv, ants: Sequence[int], *, gaits: Sequence[np.ndarray] | None = None,
     hip_offsets: Sequence[float] = (0.0,), beam: int | None = None,
     spots: Sequence[float | None] | None = None, walk_period: int = 0, steps: int = MACRO_STEP_LIMIT,
-    approach: float = 0.3,
+    approach: float = 0.3, action_scale: float = 1.0, amplitudes: Sequence[float] = (1.0,),
 ) -> PushPlanner:
     """The low-level ant planner of ``experiments/bar_planner.py``: :class:`PushPlanner` over
     :class:`AntGaitMacro` of ``steps`` env steps, every combination of :func:`sled_gaits` over the
@@ -202,8 +230,18 @@ def ant_push_planner(
     a lone ant gets both searched gaits (:data:`ANT_LONE_SLED_GAIT` and :data:`ANT_SLED_GAIT`),
     each also steered by a hip offset of 0.4, pushes at the centre, and ``beam`` 1 (32 macros and
     the best one's 32 continuations per choice, the two ants' 64 or more).
+
+    On a task whose goals turn the bar (``env.goals``, v2) the score is the bar's two ends'
+    (``AntPushScore.ends``) and the two ants push 0.6 of the half-length out (``spots`` (-0.6,
+    0.6): nearer the ends, whose difference turns the bar); where success needs the bar at rest
+    (``env.rest``) every choice may also hold every ant still for ``steps``, and a macro stops at a
+    success step (the planner then holds the bar there). ``amplitudes``: every macro is played at
+    each of these fractions of its actions (a planner may use less than its range: a light bar is
+    kicked about by the full gait); ``action_scale``: every action times this on top (the
+    hierarchy drives the ant at 0.6), :class:`ScaledMacro`.
     """
     ants = list(ants)
+    turning_goals = getattr(env, "goals", None) is not None
     lone = len(ants) == 1
     if gaits is None:
         gaits = [ANT_LONE_SLED_GAIT, ANT_SLED_GAIT] if lone else [ANT_SLED_GAIT]
@@ -211,13 +249,26 @@ def ant_push_planner(
     if beam is None:
         beam = 1 if lone else 0
     if spots is None:
-        spots = [0.0 if lone else (-0.4, 0.4)[i] for i in range(len(env.robots))]
+        # A gate's posts (its only pushing surfaces) are centred 1 - post_length / length of the
+        # half-length out.
+        gate = getattr(env.bar, "span_clearance", None) is not None
+        post = 1.0 - env.bar.post_length / env.bar.length
+        pair_spots = (-post, post) if gate else (-0.6, 0.6) if turning_goals else (-0.4, 0.4)
+        spots = [0.0 if lone else pair_spots[i] for i in range(len(env.robots))]
     spots = tuple(s if i in ants else None for i, s in enumerate(spots))
     options = sled_gaits(gaits, hip_offsets=hip_offsets)
-    score = AntPushScore(spots, approach=approach, walk_period=walk_period)
-    return PushPlanner(
-        env, lambda e: ant_gait_macros(e, ants, options, steps=steps), beam=beam, score=score
-    )
+    score = AntPushScore(spots, approach=approach, walk_period=walk_period, ends=turning_goals)
+    rest = getattr(env, "rest", None) is not None
+    scales = [float(a) * float(action_scale) for a in amplitudes]
+
+    def candidates(e: BarPushEnv) -> list:
+        macros = ant_gait_macros(e, ants, options, steps=steps)
+        played = [m if scale == 1.0 else ScaledMacro(m, scale) for scale in scales for m in macros]
+        if rest:
+            played.append(AntGaitMacro([None] * len(e.robots), steps))
+        return played
+
+    return PushPlanner(env, candidates, beam=beam, score=score, stop_on_success=rest)
 
 
 def search_sled_gait(

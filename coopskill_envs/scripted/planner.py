@@ -314,6 +314,8 @@ class PlanResult:
     """Env steps simulated on the scratch copy while planning."""
     macros: list
     """The macros executed, in order."""
+    first_success_step: int | None = None
+    """The env step (1-based) of the first success, ``None`` if none."""
 
 
 class PushPlanner:
@@ -335,13 +337,17 @@ class PushPlanner:
         score: ``score(env, info) -> float`` of a macro's outcome, lower is better, from the
             scratch env and its first agent's info (``None``: the distance and heading score
             above; :class:`AntPushScore` for the ants, whose pushes must first walk to the bar).
+        stop_on_success: end the running macro at a success step on the real env and choose
+            again (the hold, tried first, then keeps a bar at rest on the goal); False: every
+            chosen macro runs to its end.
     """
 
     def __init__(
         self, env: BarPushEnv, candidates, *, beam: int = 0,
-        score: Callable[[BarPushEnv, dict], float] | None = None,
+        score: Callable[[BarPushEnv, dict], float] | None = None, stop_on_success: bool = False,
     ) -> None:
         self.env = env
+        self.stop_on_success = bool(stop_on_success)
         self.candidates = candidates
         self.beam = int(beam)
         self.score = score
@@ -425,7 +431,7 @@ class PushPlanner:
         env.reset(seed=seed)
         self.scratch.reset(options={"bar": env.bar_pose(), "goal": env.goal_pose})
         self.simulated_steps = 0
-        info, steps, executed, once = {}, 0, [], False
+        info, steps, executed, once, first = {}, 0, [], False, None
         while env.agents:
             macro = self.choose()
             if macro is None:
@@ -442,6 +448,10 @@ class PushPlanner:
                 once |= bool(info["is_success"])
                 steps += 1
                 moved += 1
+                if once and first is None:
+                    first = steps
+                if self.stop_on_success and info["is_success"]:
+                    break
             if not moved:  # the chosen macro does nothing from here: hold still to the end
                 while env.agents:
                     *_, infos = env.step(zero_actions(env))
@@ -449,5 +459,5 @@ class PushPlanner:
                     steps += 1
         return PlanResult(
             success=bool(info.get("is_success", False)), success_once=once, info=info, steps=steps,
-            simulated_steps=self.simulated_steps, macros=executed,
+            simulated_steps=self.simulated_steps, macros=executed, first_success_step=first,
         )

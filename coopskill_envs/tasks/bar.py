@@ -42,6 +42,12 @@ By default the bar is a free body resting on its support with contact friction. 
 turn nor tip, with the support's friction as each joint's dry friction (``frictionloss``,
 ``friction * mass * g``) and the box floating just above the floor. Nothing pressing on it or
 lifting it changes that friction, and its heading, set at reset, is the one its features report.
+With ``BarConfig.turn_friction`` the sled also turns: a third joint, a hinge about the vertical
+through its centre (``bar_yaw``), with that dry friction torque. Each joint resists on its own, so
+a push anywhere but near the centre turns it about its centre rather than sliding it (a push at
+distance ``a`` from the centre slides it only while ``a`` is below about ``turn_friction`` over the
+slides' friction), and two pushes at its ends slide it by their mean and turn it by their
+difference.
 
 ## Contact impulse
 Each robot's push on the bar is measured by a MuJoCo ``contact`` sensor (robot subtree against the
@@ -116,13 +122,53 @@ class BarConfig:
     """Sliding friction coefficient of the bar against everything it touches (the bar's geom has
     contact priority, so this value is used rather than the other geom's)."""
     sled: bool = False
-    """True: the bar slides on three slide joints along the world x, y and z axes and can neither
-    turn nor tip (its heading is set at reset and stays); False: a free body."""
+    """True: the bar slides on two slide joints along the world x and y axes and cannot tip (nor
+    turn, unless ``turn_friction`` is set; its heading is set at reset); False: a free body."""
+    turn_friction: float | None = None
+    """A sled only: ``None``, it cannot turn; else it also turns about its centre on a vertical
+    hinge whose dry friction torque this is, N m."""
+    span_clearance: float | None = None
+    """``None``: a box. Else the bar is a gate: a post at each end (``post_length`` along the
+    long axis, the full width and height) and a beam between their tops whose underside is this
+    high above the floor, metres (an ant walks under it, so nothing pushes the bar between its
+    posts). ``height`` is then the gate's overall height; the mass is shared by volume."""
+    post_length: float = 0.5
+    """A gate's post length along the long axis, metres."""
+    turn_limit: float | None = None
+    """A turning sled only: ``None``, it turns freely; else its heading stays within this many
+    radians of 0 either way (the hinge's stops)."""
+    yaw_inertia: float | None = None
+    """A turning sled only: ``None``, the boxes' own inertia; else its moment of inertia about the
+    vertical through its centre, kg m^2 (its mass sits near the centre: a push at one end then
+    mostly turns it, and moves its centre little)."""
 
     def __post_init__(self) -> None:
         for name in ("length", "width", "height", "mass"):
             check_positive(f"bar_{name}", getattr(self, name))
         check_non_negative("bar_friction", self.friction)
+        if self.turn_friction is not None:
+            if not self.sled:
+                raise ValueError(
+                    f"bar turn_friction is a sled's (sled=True), got turn_friction="
+                    f"{self.turn_friction!r} on a free bar (sled=False)"
+                )
+            check_non_negative("bar turn_friction (N m)", self.turn_friction)
+        if self.yaw_inertia is not None:
+            if self.turn_friction is None:
+                raise ValueError(
+                    f"bar yaw_inertia is a turning sled's (turn_friction set), got "
+                    f"yaw_inertia={self.yaw_inertia!r} with turn_friction=None"
+                )
+            check_positive("bar yaw_inertia (kg m^2)", self.yaw_inertia)
+        if self.span_clearance is not None:
+            check_positive("bar span_clearance (m)", self.span_clearance)
+            check_positive("bar post_length (m)", self.post_length)
+            if not self.span_clearance < self.height or not 2 * self.post_length < self.length:
+                raise ValueError(
+                    f"a gate needs span_clearance < height and 2 post_length < length, got "
+                    f"span_clearance={self.span_clearance}, height={self.height}, "
+                    f"post_length={self.post_length}, length={self.length} (m)"
+                )
         if self.length <= max(self.width, self.height):
             raise ValueError(
                 f"bar_length ({self.length} m) must exceed bar_width ({self.width} m) and "
@@ -132,6 +178,22 @@ class BarConfig:
     @property
     def half_size(self) -> list[float]:
         return [self.length / 2.0, self.width / 2.0, self.height / 2.0]
+
+    def boxes(self) -> list[tuple[list[float], list[float], float]]:
+        """The bar's boxes as ``(centre in the bar's frame, half sizes, mass)``: the one box, or a
+        gate's two posts and its beam."""
+        if self.span_clearance is None:
+            return [([0.0, 0.0, 0.0], self.half_size, self.mass)]
+        half_length, half_width, half_height = self.half_size
+        post = [self.post_length / 2.0, half_width, half_height]
+        beam = [half_length - self.post_length, half_width, (self.height - self.span_clearance) / 2.0]
+        volumes = [8.0 * math.prod(post), 8.0 * math.prod(post), 8.0 * math.prod(beam)]
+        masses = [self.mass * v / sum(volumes) for v in volumes]
+        along = half_length - self.post_length / 2.0
+        return [
+            ([-along, 0.0, 0.0], post, masses[0]), ([along, 0.0, 0.0], post, masses[1]),
+            ([0.0, 0.0, half_height - beam[2]], beam, masses[2]),
+        ]
 
 
 def heading_features(heading: np.ndarray | float) -> np.ndarray:
@@ -263,8 +325,9 @@ class TurnGoals:
 
 
 def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None:
-    """A ``bar`` body (free, or a sled on slide joints ``bar_x``, ``bar_y``) and a
-    same-sized translucent ``bar_goal`` site (render only).
+    """A ``bar`` body (free, or a sled on slide joints ``bar_x``, ``bar_y``, and with
+    ``bar.turn_friction`` a hinge ``bar_yaw``) and a same-sized translucent ``bar_goal`` site
+    (render only).
 
     Args:
         scene: the scene to add to.
@@ -290,12 +353,28 @@ def add_bar(scene: mujoco.MjSpec, bar: BarConfig, *, rest_height: float) -> None
                 name=f"bar_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis,
                 frictionloss=bar.friction * weight,
             )
+        if bar.turn_friction is not None:
+            # After the slides: it turns about the body's origin, the bar's centre, wherever it is.
+            body.add_joint(
+                name="bar_yaw", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 0.0, 1.0],
+                frictionloss=bar.turn_friction,
+                limited=mujoco.mjtLimited.mjLIMITED_FALSE if bar.turn_limit is None
+                else mujoco.mjtLimited.mjLIMITED_TRUE,
+                range=[0.0, 0.0] if bar.turn_limit is None else [-bar.turn_limit, bar.turn_limit],
+            )
         body.pos[2] += SLED_CLEARANCE
-        body.add_geom(
-            name="bar", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size, mass=bar.mass,
-            friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3, rgba=_BAR_COLOR,
-            contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
-        )
+        if bar.yaw_inertia is not None:
+            # Only the slides and the vertical hinge move it: the other two axes' inertia is unused.
+            body.explicitinertial = True
+            body.mass = bar.mass
+            body.ipos = [0.0, 0.0, 0.0]
+            body.inertia = [bar.yaw_inertia] * 3
+        for k, (pos, size, mass) in enumerate(bar.boxes()):
+            body.add_geom(
+                name="bar" if k == 0 else f"bar_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, pos=pos,
+                size=size, mass=mass, friction=[bar.friction, 0.005, 0.0001], priority=1, condim=3,
+                rgba=_BAR_COLOR, contype=WORLD_COLLISION_BIT, conaffinity=OBJECT_CONAFFINITY,
+            )
     scene.worldbody.add_site(
         name="bar_goal", type=mujoco.mjtGeom.mjGEOM_BOX, size=bar.half_size,
         pos=[0.0, 0.0, rest_height + bar.height / 2.0], rgba=_GOAL_COLOR, group=0,
@@ -498,8 +577,10 @@ class BarPushEnv(MultiRobotEnv):
         qpos, qvel = int(joint.qposadr[0]), int(joint.dofadr[0])
         # A sled's qpos and qvel are its x and y displacements from the body's position (world
         # axes); a free body's its position and quaternion, and 6 velocities.
-        self._bar_qpos = slice(qpos, qpos + (2 if self.bar.sled else 7))
-        self._bar_qvel = slice(qvel, qvel + (2 if self.bar.sled else 6))
+        self._turns = self.bar.turn_friction is not None
+        sled_dofs = 3 if self._turns else 2
+        self._bar_qpos = slice(qpos, qpos + (sled_dofs if self.bar.sled else 7))
+        self._bar_qvel = slice(qvel, qvel + (sled_dofs if self.bar.sled else 6))
         # Every geom of the bar, with its position in the bar's own frame: a sled turns them all
         # about the body's origin to its heading at reset.
         self._bar_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == self._bar_body]
@@ -637,6 +718,12 @@ class BarPushEnv(MultiRobotEnv):
         self._place_robots(rng, start)
 
     def _set_bar_pose(self, pose: np.ndarray) -> None:
+        if self._turns:
+            # The heading is the hinge's; the geoms stay in the body's frame.
+            ox, oy = self._sled_origin
+            self.data.qpos[self._bar_qpos] = (pose[0] - ox, pose[1] - oy, pose[2])
+            self.data.qvel[self._bar_qvel] = 0.0
+            return
         if self.bar.sled:
             # The heading is the geom's: the sled's joints only slide.
             ox, oy = self._sled_origin
@@ -680,9 +767,18 @@ class BarPushEnv(MultiRobotEnv):
         the doubled-angle heading, and the two ends.
 
         Read from ``qpos``/``qvel`` (the integrated state, not the one-substep-old ``xpos``); a
-        sled's axis is the heading it was given at reset, and it does not turn.
+        sled's axis is the heading it was given at reset, and it does not turn, unless it has a
+        hinge (``turn_friction``): then the heading is the hinge's angle, the yaw rate its speed.
         """
         qpos, qvel = self.data.qpos[self._bar_qpos], self.data.qvel[self._bar_qvel]
+        if self._turns:
+            centre = np.asarray(self._sled_origin) + qpos[:2]
+            axis = np.array([math.cos(qpos[2]), math.sin(qpos[2])])
+            half = self._half_length * axis
+            heading = heading_features(qpos[2])
+            return np.concatenate((
+                centre, axis, qvel[:3], heading, centre - half, centre + half
+            )).tolist()
         if self.bar.sled:
             centre = np.asarray(self._sled_origin) + qpos[:2]
             axis = np.asarray(self._sled_axis)
@@ -706,6 +802,16 @@ class BarPushEnv(MultiRobotEnv):
     @fast_path_of("_plain_bar_features", exact=False)
     def _bar_features(self) -> list[float]:
         """The bar's state now (see `_plain_bar_features`), on Python floats."""
+        if self._turns:
+            dx, dy, h = self.data.qpos[self._bar_qpos].tolist()
+            vx, vy, w = self.data.qvel[self._bar_qvel].tolist()
+            px, py = self._sled_origin[0] + dx, self._sled_origin[1] + dy
+            ux, uy = math.cos(h), math.sin(h)
+            hx, hy = self._half_length * ux, self._half_length * uy
+            return [
+                px, py, ux, uy, vx, vy, w, ux * ux - uy * uy, 2.0 * ux * uy,
+                px - hx, py - hy, px + hx, py + hy,
+            ]
         if self.bar.sled:
             dx, dy = self.data.qpos[self._bar_qpos].tolist()
             vx, vy = self.data.qvel[self._bar_qvel].tolist()

@@ -230,12 +230,37 @@ import numpy as np
 
 from coopskill_envs.arenas import floor_arena
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
-from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, DiscRegion, check_range
+from coopskill_envs.tasks.bar import (
+    BarConfig,
+    BarPushEnv,
+    DiscRegion,
+    RestRule,
+    TurnGoals,
+    check_range,
+)
 
 #: Depth of the bar across its long axis, metres (a 0.2 m deep bar tipped over under random kicks).
 BAR_WIDTH = 0.3
 #: Height of the bar, metres: below the standing torso's centre (about 0.55 m).
 BAR_HEIGHT = 0.4
+#: The gate candidate (`TwoAntGatePushEnv`): the beam's underside above the floor (over a walking
+#: ant's torso, whose top stays below 0.9 m), the gate's height and each post's length, metres.
+GATE_CLEARANCE = 1.1
+GATE_HEIGHT = 1.3
+GATE_POST_LENGTH = 0.5
+#: The gate candidate's moment of inertia about the vertical, kg m^2 (a uniform 3 kg gate's: 3.9).
+YAW_INERTIA = 0.3
+#: The gate candidate's ant starts, (along, behind) the bar's start centre, metres: behind the
+#: posts and far enough back that a post the other ant turns back does not reach an ant standing
+#: still (at 1.35 m it did, and a lone ant then walked the gate about the idle ant as a pivot).
+GATE_ANT_OFFSETS = ((-1.25, 2.4), (1.25, 2.4))
+#: The gate candidate's goals: heading changes of 0.15-0.35 rad either way, each end advancing
+#: 0.8-2.2 m.
+GOAL_HEADING_CHANGE = (0.15, 0.35)
+GOAL_END_ADVANCE = (0.8, 2.2)
+#: The gate candidate's rest rule: the centre under 5 cm/s and the yaw rate under 0.05 rad/s.
+REST_SPEED = 0.05
+REST_YAW_RATE = 0.05
 
 
 def default_ant_offsets(bar_length: float) -> tuple[tuple[float, float], tuple[float, float]]:
@@ -249,7 +274,170 @@ def default_ant_offsets(bar_length: float) -> tuple[tuple[float, float], tuple[f
 V0_DEFAULTS = {"sled": False, "bar_mass": 4.0, "bar_friction": 0.25, "goal_heading_range": 0.3}
 
 
-class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v1", render_fps=20):
+def _arguments(local_variables: dict) -> dict:
+    """A public ``__init__``'s arguments, for EzPickle (and the planners' scratch copies)."""
+    return {k: v for k, v in local_variables.items() if k not in ("self", "__class__")}
+
+
+def _check_ant_offsets(ant_start_offsets, bar_length: float) -> np.ndarray:
+    offsets = np.asarray(
+        default_ant_offsets(bar_length) if ant_start_offsets is None else ant_start_offsets,
+        dtype=np.float64,
+    )
+    if offsets.shape != (2, 2) or not np.isfinite(offsets).all():
+        raise ValueError(
+            "ant_start_offsets must be two finite (along, behind) pairs, metres, got "
+            f"{ant_start_offsets!r}"
+        )
+    if np.linalg.norm(offsets[0] - offsets[1]) < 2 * ANT_LEG_REACH:
+        raise ValueError(
+            f"ant_start_offsets must be at least {2 * ANT_LEG_REACH:.2f} m apart so the ants "
+            f"start apart, got {offsets.tolist()}"
+        )
+    if np.any(offsets[:, 1] < BAR_WIDTH / 2.0 + ANT_LEG_REACH):
+        raise ValueError(
+            f"ant_start_offsets 'behind' values must be >= {BAR_WIDTH / 2 + ANT_LEG_REACH:.2f} m "
+            f"so the ants start clear of the bar, got {offsets[:, 1].tolist()}"
+        )
+    return offsets
+
+
+class _AntBarPush(BarPushEnv):
+    """The floor, the ants and the bar of every version; the versions differ in the bar's joints
+    and in their goal and success rules (their public classes below).
+
+    ``goal_reach``: the farthest goal centre from the start centre that the task draws, metres
+    (the camera's view and the region of poses given in ``reset``'s options).
+    """
+
+    def __init__(
+        self, *, bar: BarConfig, ant_start_offsets, reset_noise_scale: float, goal_reach: float,
+        ezpickle_kwargs: dict, **task_kwargs,
+    ) -> None:
+        offsets = _check_ant_offsets(ant_start_offsets, bar.length)
+        self.ant_start_offsets = offsets
+        # Start layout in the world: bar at the origin along x, ants on its -y side.
+        starts = np.column_stack((offsets[:, 0], -offsets[:, 1]))
+        robots = [
+            Ant(f"ant_{i}", index=i, base_pos=starts[i], base_yaw=math.pi / 2,
+                reset_noise_scale=reset_noise_scale)
+            for i in range(2)
+        ]
+        self._goal_reach = goal_reach
+        self._view_radius = bar.length / 2.0 + goal_reach
+        super().__init__(
+            robots=robots,
+            robot_root_bodies=[f"ant_{i}/torso" for i in range(2)],
+            bar=bar, bar_rest_height=0.0, bar_start=(0.0, 0.0, 0.0), push_direction=math.pi / 2,
+            camera_name="overview", ezpickle_kwargs=ezpickle_kwargs, **task_kwargs,
+        )
+
+    @property
+    def pose_region(self) -> DiscRegion:
+        # Every corner of every pose the task draws: the farthest goal centre, its start noise,
+        # then the bar's half diagonal.
+        reach = self._goal_reach + math.sqrt(2.0) * self.bar_start_noise[0]
+        return DiscRegion(reach + math.hypot(self.bar.length / 2.0, self.bar.width / 2.0))
+
+    def _start_keep_out(self) -> list[tuple[np.ndarray, float]]:
+        # A leg's reach along x or y (its tip is 0.8 m out along both): a bar given closer to an
+        # ant's start would start inside its legs. Every start the task draws keeps farther away.
+        return [(robot.base_pos[:2], ANT_LEG_REACH / math.sqrt(2.0)) for robot in self.robots]
+
+    def _build_scene(self) -> mujoco.MjSpec:
+        scene = floor_arena(view_radius=self._view_radius)
+        # Look at the middle of the push, not at the origin.
+        camera = scene.camera("overview")
+        camera.pos[1] += 0.3 * self._view_radius
+        self._add_bar(scene)
+        return scene
+
+    def _agent_infos(self) -> list[dict]:
+        infos = super()._agent_infos()
+        for info, robot in zip(infos, self.robots):
+            info["flipped"] = robot.is_flipped(self.data)
+            info["torso_xy"] = robot.position(self.data).copy()
+        return infos
+
+
+class TwoAntGatePushEnv(_AntBarPush, render_fps=20):
+    """A candidate for two_ant_bar_push_v2 (issue 24), not a public task: two ants push a gate on
+    a turning sled to a goal pose that turns it and leave it at rest there. Measured in
+    docs/results.md ("two_ant_bar_push_v2: the gate candidate"); it missed the issue's targets, so
+    v1 stays the current version and this class carries no task name (``experiments/bar_planner.py
+    --task two_ant_gate_candidate`` runs it).
+
+    The gate (:class:`~coopskill_envs.tasks.bar.BarConfig`'s ``span_clearance``): a post at each end
+    and a beam 1.1 m up between them, so that an ant walks under it and the posts are the only
+    pushing surfaces; a sled on x and y slides (``bar_friction * bar_mass * g`` each) and a hinge
+    about its centre (``turn_friction``, N m) with a small moment of inertia (``yaw_inertia``): a
+    push at one post turns it about its centre and moves the centre little, pushes at both posts
+    move it. Goals: :class:`~coopskill_envs.tasks.bar.TurnGoals` (each end advances
+    ``goal_end_advance``, heading change ``goal_heading_change``); success: the pose within
+    ``position_tolerance`` / ``heading_tolerance`` and at rest
+    (:class:`~coopskill_envs.tasks.bar.RestRule`, ``rest_speed``, ``rest_yaw_rate``). The ants start
+    2.4 m behind the posts (:data:`GATE_ANT_OFFSETS`)."""
+
+    def __init__(
+        self,
+        *,
+        max_cycles: int = 700,
+        bar_length: float = 3.0,
+        bar_mass: float = 3.0,
+        bar_friction: float = 0.2,
+        turn_friction: float = 0.1,
+        span_clearance: float | None = GATE_CLEARANCE,
+        yaw_inertia: float | None = YAW_INERTIA,
+        turn_limit: float | None = None,
+        goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE,
+        goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE,
+        position_tolerance: float = 0.3,
+        heading_tolerance: float = 0.1,
+        rest_speed: float = REST_SPEED,
+        rest_yaw_rate: float = REST_YAW_RATE,
+        bar_start_noise: tuple[float, float] = (0.1, 0.1),
+        ant_start_offsets: Sequence[Sequence[float]] | None = None,
+        reset_noise_scale: float = 0.1,
+        terminate_on_success: bool = True,
+        frame_skip: int = 5,
+        render_mode: str | None = None,
+        render_preset: str = "default",
+        width: int = 480,
+        height: int = 480,
+    ) -> None:
+        kwargs = _arguments(locals())
+        bar = BarConfig(
+            length=bar_length, width=BAR_WIDTH,
+            height=BAR_HEIGHT if span_clearance is None else GATE_HEIGHT, mass=bar_mass,
+            friction=bar_friction, sled=True, turn_friction=turn_friction,
+            span_clearance=span_clearance, post_length=GATE_POST_LENGTH, yaw_inertia=yaw_inertia,
+            turn_limit=turn_limit,
+        )
+        try:
+            goals = TurnGoals(heading_change=goal_heading_change, end_advance=goal_end_advance)
+            goals.check_fits(bar_length)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"goal_heading_change / goal_end_advance: {error}") from None
+        try:
+            rest = RestRule(max_speed=rest_speed, max_yaw_rate=rest_yaw_rate)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"rest_speed / rest_yaw_rate: {error}") from None
+        # The goal centre advances at most the larger end advance, along a chord that the half
+        # turn tilts.
+        reach = goals.end_advance[1] / math.cos(0.5 * goals.heading_change[1])
+        super().__init__(
+            bar=bar, reset_noise_scale=reset_noise_scale,
+            ant_start_offsets=GATE_ANT_OFFSETS if ant_start_offsets is None else ant_start_offsets,
+            goal_reach=reach, ezpickle_kwargs=kwargs,
+            goal_distance=None, goal_heading_range=None, goals=goals, rest=rest,
+            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
+            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
+            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
+            width=width, height=height, render_preset=render_preset,
+        )
+
+
+class TwoAntBarPushEnv(_AntBarPush, name="two_ant_bar_push_v1", render_fps=20):
     """Two ants push a long bar to a goal pose; see the module docstring for the env card."""
 
     def __init__(
@@ -274,81 +462,21 @@ class TwoAntBarPushEnv(BarPushEnv, name="two_ant_bar_push_v1", render_fps=20):
         width: int = 480,
         height: int = 480,
     ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
+        kwargs = _arguments(locals())
         bar = BarConfig(
             length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
             friction=bar_friction, sled=bool(sled),
         )
-        offsets = np.asarray(
-            default_ant_offsets(bar.length) if ant_start_offsets is None else ant_start_offsets,
-            dtype=np.float64,
-        )
-        if offsets.shape != (2, 2) or not np.isfinite(offsets).all():
-            raise ValueError(
-                "ant_start_offsets must be two finite (along, behind) pairs, metres, got "
-                f"{ant_start_offsets!r}"
-            )
-        if np.linalg.norm(offsets[0] - offsets[1]) < 2 * ANT_LEG_REACH:
-            raise ValueError(
-                f"ant_start_offsets must be at least {2 * ANT_LEG_REACH:.2f} m apart so the ants "
-                f"start apart, got {offsets.tolist()}"
-            )
-        if np.any(offsets[:, 1] < BAR_WIDTH / 2.0 + ANT_LEG_REACH):
-            raise ValueError(
-                f"ant_start_offsets 'behind' values must be >= {BAR_WIDTH / 2 + ANT_LEG_REACH:.2f} m "
-                f"so the ants start clear of the bar, got {offsets[:, 1].tolist()}"
-            )
-        self.ant_start_offsets = offsets
-        # Start layout in the world: bar at the origin along x, ants on its -y side.
-        starts = np.column_stack((offsets[:, 0], -offsets[:, 1]))
-        robots = [
-            Ant(f"ant_{i}", index=i, base_pos=starts[i], base_yaw=math.pi / 2,
-                reset_noise_scale=reset_noise_scale)
-            for i in range(2)
-        ]
         goal_distance = check_range("goal_distance", goal_distance)
-        self._view_radius = bar.length / 2.0 + goal_distance[1]
         super().__init__(
-            robots=robots,
-            robot_root_bodies=[f"ant_{i}/torso" for i in range(2)],
-            bar=bar, bar_rest_height=0.0, bar_start=(0.0, 0.0, 0.0),
-            bar_start_noise=bar_start_noise, push_direction=math.pi / 2,
+            bar=bar, ant_start_offsets=ant_start_offsets, reset_noise_scale=reset_noise_scale,
+            goal_reach=goal_distance[1], ezpickle_kwargs=kwargs,
             goal_distance=goal_distance, goal_heading_range=goal_heading_range,
-            position_tolerance=position_tolerance, heading_tolerance=heading_tolerance,
-            terminate_on_success=terminate_on_success,
+            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
+            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
             frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", render_preset=render_preset,
-            ezpickle_kwargs=kwargs,
+            width=width, height=height, render_preset=render_preset,
         )
-
-    @property
-    def pose_region(self) -> DiscRegion:
-        # Every corner of every pose the task draws: the farthest goal centre, its start noise,
-        # then the bar's half diagonal.
-        reach = self.goal_distance[1] + math.sqrt(2.0) * self.bar_start_noise[0]
-        return DiscRegion(reach + math.hypot(self.bar.length / 2.0, self.bar.width / 2.0))
-
-    def _start_keep_out(self) -> list[tuple[np.ndarray, float]]:
-        # A leg's reach along x or y (its tip is 0.8 m out along both): a bar given closer to an
-        # ant's start would start inside its legs. Every start the task draws keeps farther away.
-        return [(robot.base_pos[:2], ANT_LEG_REACH / math.sqrt(2.0)) for robot in self.robots]
-
-    def _build_scene(self) -> mujoco.MjSpec:
-        scene = floor_arena(view_radius=self._view_radius)
-        # Look at the middle of the push, not at the origin.
-        camera = scene.camera("overview")
-        camera.pos[1] += 0.3 * self._view_radius
-        self._add_bar(scene)
-        return scene
-
-    def _agent_infos(self) -> list[dict]:
-        infos = super()._agent_infos()
-        for info, robot in zip(infos, self.robots):
-            info["flipped"] = robot.is_flipped(self.data)
-            info["torso_xy"] = robot.position(self.data).copy()
-        return infos
 
 
 class TwoAntBarPushV0Env(TwoAntBarPushEnv, name="two_ant_bar_push_v0"):
