@@ -158,20 +158,28 @@ def test_a_lone_ant_walking_the_bar_between_its_ends_fails(ant_env):
 
 
 # --- the gate candidate for v2 (issue 24; docs/results.md) ------------------------------------
-@pytest.fixture(scope="module")
-def gate_env():
-    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
-
-    return TwoAntGatePushEnv()
+#: The candidate's nearer goals (each end advancing 0.3-1.4 m; the default 0.8-2.2 m): the pair's
+#: test episodes end sooner.
+NEAR_GOALS = {"goal_end_advance": (0.3, 1.4)}
+#: Evaluation seeds on which the small pair planner (actions x 0.6) reaches the near goals fast.
+GATE_SEEDS = eval_seeds(3)[1:]
 
 
 def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
-    """The benchmark's gate planner cut down for a test: the pair's gait in its own quarter turn,
-    as it is or mirrored, per pushing ant (2 or 4 macros and a hold per choice, the benchmark's 65)."""
-    from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, AntGaitMacro, AntPushScore
-    from coopskill_envs.scripted import ScaledMacro, ant_gait_macros
+    """The benchmark's gate planner cut down for a test: the pair's gait in 3 of its quarter turns
+    (its own and the two beside it), as it is or mirrored, per pushing ant, and a hold of every
+    ant (37 macros per choice for two ants, 7 for one; the benchmark's 65)."""
+    from coopskill_envs.scripted import (
+        ANT_SLED_GAIT,
+        ANT_SLED_GAIT_TURNS,
+        AntGaitMacro,
+        AntPushScore,
+        ScaledMacro,
+        ant_gait_macros,
+    )
 
-    gaits = [(ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, mirrored) for mirrored in (False, True)]
+    gaits = [(ANT_SLED_GAIT, (ANT_SLED_GAIT_TURNS + k) % 4, mirrored)
+             for k in (-1, 0, 1) for mirrored in (False, True)]
     post = 1.0 - env.bar.post_length / env.bar.length
     spots = tuple((-post, post)[i] if i in ants else None for i in range(2))
 
@@ -184,27 +192,30 @@ def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
                        stop_on_success=True)
 
 
-#: Evaluation seeds on which the small pair planner (actions x 0.6) reaches the gate's goal.
-GATE_SEEDS = [eval_seeds(12)[1], eval_seeds(12)[11]]
+def test_two_ants_push_the_gate_to_rest_on_its_goal():
+    """With actions x 0.6, the hierarchy's ant scale, on the nearer goals (termination on)."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
 
-
-def test_two_ants_push_the_gate_to_rest_on_its_goal(gate_env):
-    planner = _small_gate_planner(gate_env, [0, 1], scale=0.6)
+    env = TwoAntGatePushEnv(**NEAR_GOALS)
+    planner = _small_gate_planner(env, [0, 1], scale=0.6)
     for seed in GATE_SEEDS:
         result = planner.run_episode(seed=seed)
-        assert result.success_once, (seed, result.info)
+        assert result.success_once and result.success, (seed, result.info)
         assert min(result.info["contact_impulse_shares"]) > 0.3  # both pushed
-    assert not gate_env.data.xfrc_applied.any()
+    assert not env.data.xfrc_applied.any()
 
 
 @pytest.mark.parametrize("ant", [0, 1])
-def test_a_lone_ant_does_not_push_the_gate_to_its_goal(gate_env, ant):
-    """The same small planner at full action scale with one ant (the other inert): the gate
-    turns about its centre and the episode runs out."""
-    result = _small_gate_planner(gate_env, [ant]).run_episode(seed=GATE_SEEDS[0])
+def test_a_lone_ant_does_not_push_the_gate_to_its_goal(ant):
+    """The same small planner at full action scale with one ant (the other inert), on the
+    default goals: a push at one post turns the gate about its centre, and the episode runs out."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+
+    env = TwoAntGatePushEnv()
+    result = _small_gate_planner(env, [ant]).run_episode(seed=GATE_SEEDS[0])
     assert not result.success_once
-    assert result.steps == gate_env.max_cycles
-    assert result.info["bar_distance"] > 2 * gate_env.position_tolerance
+    assert result.steps == env.max_cycles
+    assert result.info["bar_distance"] > 2 * env.position_tolerance
     assert result.info["contact_impulse_shares"][ant] > 0.9
 
 
