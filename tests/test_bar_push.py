@@ -263,7 +263,9 @@ def _ant_floors():
 
 @pytest.mark.parametrize("name", sorted(_ant_floors()))
 def test_ant_floors_fail_on_the_evaluation_seeds(name, gate_env):
-    """Each succeeds in at most 1 of 10 evaluation episodes, once or at the end (termination off)."""
+    """Each succeeds in at most 1 of the first 10 evaluation episodes, once or at the end
+    (termination off). Not every open-loop schedule fails on the candidate: the gait for 120 steps
+    at full scale, then still, succeeded in 3 of 20 (docs/results.md)."""
     runs = [run_episode(gate_env, seed=s, actions=_ant_floors()[name]) for s in eval_seeds(10)]
     assert sum(r["success_once"] for r in runs) <= 1, name
     assert sum(r["is_success"] for r in runs) <= 1, name

@@ -60,6 +60,26 @@ def test_task_fast_paths_match_their_definitions(name):
     assert mismatches(env) == []
 
 
+def test_the_ant_gate_candidates_fast_paths_match_their_definitions():
+    """The turning sled's branch of the bar features (no public task has it yet)."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+
+    env = TwoAntGatePushEnv()
+    assert _BAR <= {path.name for path in fast_paths(type(env))}
+    rng = np.random.default_rng(7)
+    env.reset(seed=11)
+    for t in range(60):
+        if not env.agents:
+            env.reset(seed=100 + t)
+        env.step(random_actions(env, rng))
+        assert mismatches(env, rng) == [], f"step {t}"
+    env.reset(seed=12)
+    env._set_bar_pose(env.goal_pose)
+    mujoco.mj_forward(env.model, env.data)
+    assert env._plain_success()
+    assert mismatches(env) == []
+
+
 def test_fetch_proprioception_and_action_writer_are_checked():
     env = coopskill_envs.load_env_module("two_manipulator_bar_push_v2").parallel_env()
     assert {path.name for path in fast_paths(type(env.robots[0]))} == {

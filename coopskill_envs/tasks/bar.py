@@ -47,7 +47,11 @@ through its centre (``bar_yaw``), with that dry friction torque. Each joint resi
 a push anywhere but near the centre turns it about its centre rather than sliding it (a push at
 distance ``a`` from the centre slides it only while ``a`` is below about ``turn_friction`` over the
 slides' friction), and two pushes at its ends slide it by their mean and turn it by their
-difference.
+difference. ``BarConfig.yaw_inertia`` sets its moment of inertia about that hinge (a small one: a
+push at one end turns it and moves its centre little), ``BarConfig.turn_limit`` gives the hinge
+stops, and ``BarConfig.span_clearance`` makes the bar a gate: a post at each end and a beam
+between their tops high enough for an ant to walk under (its ends are then its only pushing
+surfaces). The ant task's candidate for v2 (``TwoAntGatePushEnv``) uses all but the stops.
 
 ## Contact impulse
 Each robot's push on the bar is measured by a MuJoCo ``contact`` sensor (robot subtree against the

@@ -360,7 +360,7 @@ class _AntBarPush(BarPushEnv):
         return infos
 
 
-class TwoAntGatePushEnv(_AntBarPush, render_fps=20):
+class TwoAntGatePushEnv(_AntBarPush):
     """A candidate for two_ant_bar_push_v2 (issue 24), not a public task: two ants push a gate on
     a turning sled to a goal pose that turns it and leave it at rest there. Measured in
     docs/results.md ("two_ant_bar_push_v2: the gate candidate"); it missed the issue's targets, so
