@@ -29,7 +29,7 @@ given up after 15 steps.
     python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
     python experiments/bar_planner.py --task two_ant_gate_candidate --robots both|0|1
-        [--spot centre|end0|end1|walk] [--action-scale 0.6] [--amplitudes 0.6 1.0]
+        [--spot centre|end0|end1|walk] [--action-scale 0.6] [--amplitudes 0.6 1.0] [--skip K]
     python experiments/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
         [--action-scale S]
 
@@ -45,7 +45,7 @@ issue 24's candidate for v2) the score is the two ends' distances to the goal's 
 pushes at the gate's posts, every choice may also hold both ants still, and a macro stops at a
 success step (:func:`~coopskill_envs.scripted.ant_push_planner`); ``--action-scale`` multiplies
 every gait action (the hierarchy's 0.6) and ``--amplitudes`` plays every gait at several fractions
-of its range.
+of its range. ``--skip K`` leaves out the first K seeds (one run in two parts).
 
 ``--task two_manipulator_bar_push_v0`` (or ``_v1``) runs a retired version (its task class).
 ``--over skills``:
@@ -171,6 +171,8 @@ def main() -> None:
                                  *CANDIDATE_TASKS])
     parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
     parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
+    parser.add_argument("--skip", type=int, default=0,
+                        help="leave out the first SKIP of those seeds (a run split in parts)")
     parser.add_argument("--beam", type=int, default=None,
                         help="first macros whose continuations are searched (default: 0 for both, 1 alone)")
     parser.add_argument("--no-press", action="store_true",
@@ -229,7 +231,7 @@ def main() -> None:
         planner = PushPlanner(env, candidates, beam=beam)
     start = time.perf_counter()
     results = []
-    for seed in eval_seeds(args.episodes):
+    for seed in eval_seeds(args.episodes)[args.skip:]:
         result = planner.run_episode(seed=seed)
         results.append(result)
         shares = np.round(result.info["contact_impulse_shares"], 2).tolist()
