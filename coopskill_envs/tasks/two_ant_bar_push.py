@@ -363,7 +363,8 @@ class _AntBarPush(BarPushEnv):
 class TwoAntGatePushEnv(_AntBarPush):
     """A candidate for two_ant_bar_push_v2 (issue 24), not a public task: two ants push a gate on
     a turning sled to a goal pose that turns it and leave it at rest there. Measured in
-    docs/results.md ("two_ant_bar_push_v2: the gate candidate"); it missed the issue's targets, so
+    docs/results.md ("two_ant_bar_push_v2: the gate candidate"): its planners meet the issue's
+    targets at their edges, but one open-loop schedule lands 0.15 of the goals (target 0.05), so
     v1 stays the current version and this class carries no task name (``experiments/bar_planner.py
     --task two_ant_gate_candidate`` runs it).
 
