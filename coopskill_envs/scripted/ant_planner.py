@@ -233,7 +233,8 @@ def ant_push_planner(
 
     On a task whose goals turn the bar (``env.goals``, v2) the score is the bar's two ends'
     (``AntPushScore.ends``) and the two ants push 0.6 of the half-length out (``spots`` (-0.6,
-    0.6): nearer the ends, whose difference turns the bar); where success needs the bar at rest
+    0.6): nearer the ends, whose difference turns the bar; on a gate, ``BarConfig.span_clearance``,
+    at its posts' centres); where success needs the bar at rest
     (``env.rest``) every choice may also hold every ant still for ``steps``, and a macro stops at a
     success step (the planner then holds the bar there). ``amplitudes``: every macro is played at
     each of these fractions of its actions (a planner may use less than its range: a light bar is
