@@ -157,6 +157,68 @@ def test_a_lone_ant_walking_the_bar_between_its_ends_fails(ant_env):
     assert result.info["contact_impulse_shares"][1] > 0.9
 
 
+# --- the gate candidate for v2 (issue 24; docs/results.md) ------------------------------------
+#: The candidate's nearer goals (each end advancing 0.3-1.4 m; the default 0.8-2.2 m): the pair's
+#: test episodes end sooner.
+NEAR_GOALS = {"goal_end_advance": (0.3, 1.4)}
+#: Evaluation seeds on which the small pair planner (actions x 0.6) reaches the near goals fast.
+GATE_SEEDS = eval_seeds(3)[1:]
+
+
+def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
+    """The benchmark's gate planner cut down for a test: the pair's gait in 3 of its quarter turns
+    (its own and the two beside it), as it is or mirrored, per pushing ant, and a hold of every
+    ant (37 macros per choice for two ants, 7 for one; the benchmark's 65)."""
+    from coopskill_envs.scripted import (
+        ANT_SLED_GAIT,
+        ANT_SLED_GAIT_TURNS,
+        AntGaitMacro,
+        AntPushScore,
+        ScaledMacro,
+        ant_gait_macros,
+    )
+
+    gaits = [(ANT_SLED_GAIT, (ANT_SLED_GAIT_TURNS + k) % 4, mirrored)
+             for k in (-1, 0, 1) for mirrored in (False, True)]
+    post = 1.0 - env.bar.post_length / env.bar.length
+    spots = tuple((-post, post)[i] if i in ants else None for i in range(2))
+
+    def candidates(e):
+        macros = ant_gait_macros(e, ants, gaits, steps=MACRO_STEP_LIMIT)
+        macros.append(AntGaitMacro([None, None], MACRO_STEP_LIMIT))
+        return [ScaledMacro(m, scale) for m in macros] if scale != 1.0 else macros
+
+    return PushPlanner(env, candidates, score=AntPushScore(spots, approach=0.3, ends=True),
+                       stop_on_success=True)
+
+
+def test_two_ants_push_the_gate_to_rest_on_its_goal():
+    """With actions x 0.6, the hierarchy's ant scale, on the nearer goals (termination on)."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+
+    env = TwoAntGatePushEnv(**NEAR_GOALS)
+    planner = _small_gate_planner(env, [0, 1], scale=0.6)
+    for seed in GATE_SEEDS:
+        result = planner.run_episode(seed=seed)
+        assert result.success_once and result.success, (seed, result.info)
+        assert min(result.info["contact_impulse_shares"]) > 0.3  # both pushed
+    assert not env.data.xfrc_applied.any()
+
+
+@pytest.mark.parametrize("ant", [0, 1])
+def test_a_lone_ant_does_not_push_the_gate_to_its_goal(ant):
+    """The same small planner at full action scale with one ant (the other inert), on the
+    default goals: a push at one post turns the gate about its centre, and the episode runs out."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+
+    env = TwoAntGatePushEnv()
+    result = _small_gate_planner(env, [ant]).run_episode(seed=GATE_SEEDS[0])
+    assert not result.success_once
+    assert result.steps == env.max_cycles
+    assert result.info["bar_distance"] > 2 * env.position_tolerance
+    assert result.info["contact_impulse_shares"][ant] > 0.9
+
+
 def test_the_retired_ant_v0_names_its_successor():
     from coopskill_envs import load_env_module, two_ant_bar_push_v0
     from coopskill_envs.core.errors import RetiredEnvError
