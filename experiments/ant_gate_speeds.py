@@ -14,8 +14,12 @@ Prints the table and the machine line.
 
 from __future__ import annotations
 
-import numpy as np
+import dataclasses
 
+import numpy as np
+import tyro
+
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, gait_action
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
 from primitives.precision import machine_line
@@ -46,7 +50,15 @@ def push(env: TwoAntGatePushEnv, who: str, scale: float) -> tuple[float, float]:
     return float(np.mean(travel)), float(np.mean(turn))
 
 
-def main() -> None:
+@dataclasses.dataclass
+class GateSpeedsConfig:
+    """The table has no settings: its pushers, frictions, stops and seeds are the module's constants."""
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        tyro.cli(GateSpeedsConfig, args=argv, description=__doc__,
+                 prog="python experiments/ant_gate_speeds.py")
     print("| bar_friction (slide friction) | hinge stops | "
           + " | ".join(f"{who} x{scale}" for who, scale in PUSHERS) + " |")
     print("|---|---|" + "---|" * len(PUSHERS))
@@ -63,4 +75,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

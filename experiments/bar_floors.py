@@ -41,7 +41,7 @@ Prints one row per floor (a table of the env card) and the machine line.
 
 from __future__ import annotations
 
-import argparse
+import dataclasses
 import itertools
 import math
 import time
@@ -49,9 +49,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import tyro
 from bar_planner import make_task, task_kwargs  # the sibling script: one task maker for both
 
 from baselines.run.evaluation import eval_seeds
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.scripted import (
     ANT_SLED_GAIT,
     ANT_SLED_GAIT_TURNS,
@@ -197,18 +199,32 @@ def grid_row(label: str, results: list[FloorResult], limit: float = 0.05) -> str
             f"{np.mean([r.moved for r in results]):.2f} | best: {best.name}; {over} above {limit} |")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v2",
-                        help="a public task, a retired one or a candidate of bar_planner.py")
-    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
-    parser.add_argument("--task-kwargs", default="{}", help="task arguments, a Python dict literal")
-    parser.add_argument("--uneven", action="store_true", help="also the uneven two-push schedules")
-    parser.add_argument("--no-skills", action="store_true", help="leave random_skills out (needs torch)")
-    parser.add_argument("--verbose", action="store_true", help="also one row per policy of each grid")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class FloorsConfig:
+    """Which task's floors, over how many evaluation episodes."""
+
+    task: str = "two_manipulator_bar_push_v2"
+    """a public task, a retired one or a candidate of bar_planner.py"""
+    episodes: int = 20
+    """evaluation episodes (fixed seeds)"""
+    task_kwargs: str = "{}"
+    """task arguments, a Python dict literal"""
+    uneven: bool = False
+    """also the uneven two-push schedules"""
+    no_skills: bool = False
+    """leave random_skills out (needs torch)"""
+    verbose: bool = False
+    """also one row per policy of each grid"""
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(FloorsConfig, args=argv, description=__doc__,
+                        prog="python experiments/bar_floors.py")
     kwargs = task_kwargs(args.task_kwargs)
     env = make_task(args.task, kwargs)
     seeds = eval_seeds(args.episodes)
@@ -240,4 +256,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -61,15 +61,18 @@ machine.
 
 from __future__ import annotations
 
-import argparse
 import ast
+import dataclasses
 import itertools
 import time
+from typing import Literal
 
 import numpy as np
+import tyro
 
 import coopskill_envs
 from baselines.run.evaluation import eval_seeds
+from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
 from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
@@ -162,43 +165,59 @@ def make_task(name: str, kwargs: dict):
     return cls(**{**kwargs, "terminate_on_success": False})
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(
-        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
-    )
-    parser.add_argument("--task", default="two_manipulator_bar_push_v2",
-                        choices=[*coopskill_envs.list_envs(), *coopskill_envs.retired_envs(),
-                                 *CANDIDATE_TASKS])
-    parser.add_argument("--robots", default="both", choices=("both", "0", "1"))
-    parser.add_argument("--episodes", type=int, default=20, help="evaluation episodes (fixed seeds)")
-    parser.add_argument("--skip", type=int, default=0,
-                        help="leave out the first SKIP of those seeds (a run split in parts)")
-    parser.add_argument("--beam", type=int, default=None,
-                        help="first macros whose continuations are searched (default: 0 for both, 1 alone)")
-    parser.add_argument("--no-press", action="store_true",
-                        help="leave the presses on the bar's top out of a lone arm's candidates")
-    parser.add_argument("--over", choices=("pushes", "skills"), default="pushes",
-                        help="macros: closed-loop arm pushes, or the shipped primitives' skills")
-    parser.add_argument("--skill-interval", type=int, default=10, help="low-level steps per skill")
-    parser.add_argument("--directions", type=int, default=None,
-                        help="skills per robot per choice (default: 8 for both, 16 alone)")
-    parser.add_argument("--primitives", default=None,
-                        help="--over skills: a shipped primitive's name or a policy.pt for every robot "
-                             "(default: each kind's shipped one)")
-    parser.add_argument("--action-scale", type=float, default=None,
-                        help="factor on every robot's actions: --over skills, on the primitives' "
-                             "(default: the robot kind's, as in the hierarchy); arm pushes and ant "
-                             "gaits, on theirs (default 1)")
-    parser.add_argument("--task-kwargs", default="{}",
-                        help="task arguments as a Python dict literal, e.g. "
-                             "\"{'goal_heading_change': (0.05, 0.15)}\" (a level of the ladder)")
-    parser.add_argument("--amplitudes", type=float, nargs="+", default=[1.0],
-                        help="ant task, over pushes: the planner plays every gait at each of these "
-                             "fractions of its actions (before --action-scale)")
-    parser.add_argument("--spot", choices=sorted(LONE_ANT_SPOTS), default="centre",
-                        help="ant task, one ant, over pushes: where the lone ant pushes (walk: its two "
-                             "ends in turn, 5 s each)")
-    args = parser.parse_args()
+@dataclasses.dataclass
+class PlannerConfig:
+    """Which planner, on which task, over how many evaluation episodes."""
+
+    task: str = "two_manipulator_bar_push_v2"
+    """a public task, a retired one, or a candidate of CANDIDATE_TASKS"""
+    robots: Literal["both", "0", "1"] = "both"
+    """both robots, or robot 0 or 1 alone (the other inert)"""
+    episodes: int = 20
+    """evaluation episodes (fixed seeds)"""
+    skip: int = 0
+    """leave out the first SKIP of those seeds (a run split in parts)"""
+    beam: int | None = None
+    """first macros whose continuations are searched (default: 0 for both, 1 alone)"""
+    no_press: bool = False
+    """leave the presses on the bar's top out of a lone arm's candidates"""
+    over: Literal["pushes", "skills"] = "pushes"
+    """macros: closed-loop arm pushes or ant gaits, or the shipped primitives' skills"""
+    skill_interval: int = 10
+    """env steps per skill (--over skills)"""
+    directions: int | None = None
+    """skills per robot per choice (default: 8 for both, 16 alone)"""
+    primitives: str | None = None
+    """--over skills: a shipped primitive's name or a policy.pt for every robot (default: each
+    kind's shipped one)"""
+    action_scale: float | None = None
+    """factor on every robot's actions: --over skills, on the primitives' (default: the robot
+    kind's, as in the hierarchy); arm pushes and ant gaits, on theirs (default 1)"""
+    task_kwargs: str = "{}"
+    """task arguments as a Python dict literal, e.g. "{'goal_heading_change': (0.05, 0.15)}" (a level
+    of the ladder)"""
+    amplitudes: list[float] = dataclasses.field(default_factory=lambda: [1.0])
+    """ant task, over pushes: the planner plays every gait at each of these fractions of its actions
+    (before --action-scale)"""
+    spot: str = "centre"
+    """ant task, one ant, over pushes: where the lone ant pushes, one of LONE_ANT_SPOTS (walk: its
+    two ends in turn, 5 s each)"""
+
+    def __post_init__(self) -> None:
+        known = [*coopskill_envs.list_envs(), *coopskill_envs.retired_envs(), *CANDIDATE_TASKS]
+        if self.task not in known:
+            raise ValueError(f"--task must be one of {known}, got {self.task!r}")
+        if self.spot not in LONE_ANT_SPOTS:
+            raise ValueError(f"--spot must be one of {sorted(LONE_ANT_SPOTS)}, got {self.spot!r}")
+        if self.episodes < 1 or self.skip < 0 or self.skill_interval < 1:
+            raise ValueError(f"--episodes and --skill-interval must be >= 1 and --skip >= 0, got "
+                             f"{self.episodes}, {self.skill_interval}, {self.skip}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(PlannerConfig, args=argv, description=__doc__,
+                        prog="python experiments/bar_planner.py")
     env = make_task(args.task, task_kwargs(args.task_kwargs))
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
     if args.over == "skills":
@@ -209,7 +228,7 @@ def main() -> None:
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval,
                                   primitive=args.primitives, action_scale=args.action_scale)
     elif all(robot.kind == "ant" for robot in env.robots):
-        from baselines.hierarchy import check_action_scale
+        from baselines.envs.hierarchy import check_action_scale
 
         spot, period = LONE_ANT_SPOTS[args.spot]
         planner = ant_push_planner(
@@ -265,4 +284,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

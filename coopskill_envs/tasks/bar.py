@@ -77,7 +77,7 @@ from typing import Any, NamedTuple
 import mujoco
 import numpy as np
 
-from coopskill_envs.core.checks import check_non_negative, check_positive
+from coopskill_envs.core.checks import check_non_negative, check_positive, check_range
 from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
@@ -284,13 +284,13 @@ class TurnGoals:
     """``(min, max)`` travel of each end of the bar along the push direction, metres."""
 
     def __post_init__(self) -> None:
-        _, high = check_range("goals heading_change (rad)", self.heading_change)
+        _, high = check_range("goals heading_change (rad)", self.heading_change, minimum=0.0)
         if high >= math.pi / 2:
             raise ValueError(
                 f"goals heading_change must stay below pi/2 rad (headings are modulo pi), got "
                 f"{self.heading_change!r}"
             )
-        check_range("goals end_advance (m)", self.end_advance)
+        check_range("goals end_advance (m)", self.end_advance, minimum=0.0)
 
     def check_fits(self, length: float) -> None:
         """ValueError unless the largest heading change leaves room for both ends in
@@ -418,17 +418,6 @@ def _check_pose(name: str, value: Any) -> np.ndarray:
     return pose
 
 
-def check_range(name: str, value: Any) -> tuple[float, float]:
-    """A ``(min, max)`` pair of finite numbers with ``0 <= min <= max``."""
-    try:
-        low, high = (float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a (min, max) pair of numbers, got {value!r}") from None
-    if not (np.isfinite(low) and np.isfinite(high) and 0.0 <= low <= high):
-        raise ValueError(f"{name} must satisfy 0 <= min <= max, finite, got {value!r}")
-    return low, high
-
-
 @dataclass(frozen=True)
 class DiscRegion:
     """A disc of the floor: where the bar of a pose given in ``reset``'s options must lie."""
@@ -533,7 +522,7 @@ class BarPushEnv(MultiRobotEnv):
         )
         self.push_direction = float(push_direction)
         if goals is None:
-            self.goal_distance = check_range("goal_distance", goal_distance)
+            self.goal_distance = check_range("goal_distance", goal_distance, minimum=0.0)
             self.goal_heading_range = check_non_negative("goal_heading_range", goal_heading_range)
         elif not isinstance(goals, TurnGoals) or goal_distance is not None or goal_heading_range is not None:
             raise ValueError(

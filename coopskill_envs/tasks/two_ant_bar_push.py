@@ -229,15 +229,9 @@ import mujoco
 import numpy as np
 
 from coopskill_envs.arenas import floor_arena
+from coopskill_envs.core.checks import check_range
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
-from coopskill_envs.tasks.bar import (
-    BarConfig,
-    BarPushEnv,
-    DiscRegion,
-    RestRule,
-    TurnGoals,
-    check_range,
-)
+from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, DiscRegion, RestRule, TurnGoals
 
 #: Depth of the bar across its long axis, metres (a 0.2 m deep bar tipped over under random kicks).
 BAR_WIDTH = 0.3
@@ -468,7 +462,7 @@ class TwoAntBarPushEnv(_AntBarPush, name="two_ant_bar_push_v1", render_fps=20):
             length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
             friction=bar_friction, sled=bool(sled),
         )
-        goal_distance = check_range("goal_distance", goal_distance)
+        goal_distance = check_range("goal_distance", goal_distance, minimum=0.0)
         super().__init__(
             bar=bar, ant_start_offsets=ant_start_offsets, reset_noise_scale=reset_noise_scale,
             goal_reach=goal_distance[1], ezpickle_kwargs=kwargs,
