@@ -2,7 +2,9 @@
 two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone arm does not,
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
 and the same presses fail on the retired v1. Two ants push two_ant_bar_push_v1's sled to its goal with their
-own gaits, a lone ant does not, pushing at the centre or walking between the ends."""
+own gaits, a lone ant does not, pushing at the centre or walking between the ends; on the gate
+candidate for the ant's v2 (issue 24) two ants with actions x 0.6 leave it at rest on its nearer
+goals, and a lone ant at full scale does not reach its default ones."""
 
 from __future__ import annotations
 
