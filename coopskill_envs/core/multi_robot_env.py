@@ -51,6 +51,7 @@ from coopskill_envs.core.errors import ActionError, UnknownAgentError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.reset_checks import check_options, check_seed, describe, tensor_to_numpy
 from coopskill_envs.core.robot import Robot
+from coopskill_envs.core.task_arguments import TaskArguments
 
 #: MuJoCo warnings that mean the state is no longer physical.
 _BAD_QPOS, _BAD_QVEL, _BAD_QACC = (
@@ -142,14 +143,27 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         "is_parallelizable": True,
     }
 
-    def __init_subclass__(cls, *, name: str | None = None, render_fps: int | None = None, **kwargs):
-        """A public task names itself in its class statement:
-        ``class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20)``."""
+    #: The task's arguments dataclass (`~coopskill_envs.core.task_arguments`), named by
+    #: ``arguments=`` in the class statement; ``None``: a task that spells them in its ``__init__``.
+    Arguments: ClassVar[type[TaskArguments] | None] = None
+    #: The parsed arguments of a task with an `Arguments` dataclass (its ``__init__`` sets them).
+    arguments: TaskArguments
+
+    def __init_subclass__(
+        cls, *, name: str | None = None, render_fps: int | None = None,
+        arguments: type[TaskArguments] | None = None, **kwargs,
+    ):
+        """A public task names itself in its class statement, and the dataclass of its arguments:
+        ``class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20,
+        arguments=TwoAntReachArguments)``; the class's signature is then the dataclass's fields."""
         super().__init_subclass__(**kwargs)
         if name is not None:
             cls.metadata = {**cls.metadata, "name": name}
         if render_fps is not None:
             cls.metadata = {**cls.metadata, "render_fps": render_fps}
+        if arguments is not None:
+            cls.Arguments = arguments
+            cls.__signature__ = arguments.signature()
 
     def __init__(
         self,
