@@ -2,6 +2,13 @@
 
     python scripts/build_env_cards.py          # rewrite the cards
     python scripts/build_env_cards.py --check  # exit 1 if a card is out of date (used by the tests)
+
+Where the task class declares its arguments (``arguments=`` in its class statement, a
+`~coopskill_envs.core.task_arguments.TaskArguments` dataclass), the card's Arguments table is made
+from that dataclass's fields: one row per field, with its name, its default and the docstring under
+it as its meaning. The table goes after the first paragraph of the docstring's ``## Arguments``
+section, which must name the dataclass (in backticks); the rest of that section (notes) follows
+the table. A task without an arguments dataclass keeps the table its docstring writes.
 """
 
 from __future__ import annotations
@@ -13,21 +20,50 @@ from pathlib import Path
 
 import coopskill_envs
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.task_arguments import TaskArguments, field_docs
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "envs"
 
 
 def card_text(env_name: str) -> tuple[Path, str]:
-    shim = coopskill_envs.load_env_module(env_name)
-    task_module = importlib.import_module(inspect.getmodule(shim.raw_env()).__name__)
+    task_class = coopskill_envs.task_class(env_name)
+    task_module = importlib.import_module(task_class.__module__)
     task = task_module.__name__.rpartition(".")[2]
     body = inspect.cleandoc(task_module.__doc__)
+    if task_class.Arguments is not None:
+        body = with_arguments_table(body, task_class.Arguments)
     header = (
         f"# `{env_name}`\n\n"
         f"<!-- generated from {task_module.__name__}'s docstring by scripts/build_env_cards.py -->\n\n"
         f"`from coopskill_envs import {env_name}`\n\n"
     )
     return DOCS / f"{task}.md", header + body + "\n"
+
+
+def arguments_table(arguments: type[TaskArguments]) -> str:
+    """The Markdown table of an arguments dataclass: name, default and meaning of every field."""
+    docs = field_docs(arguments)
+    rows = ["| argument | default | meaning |", "|---|---|---|"]
+    for field in dataclasses.fields(arguments):
+        if field.name not in docs:
+            raise ValueError(f"{arguments.__name__}.{field.name} has no docstring (its meaning in the card)")
+        default = f'`"{field.default}"`' if isinstance(field.default, str) else repr(field.default)
+        rows.append(f"| `{field.name}` | {default} | {docs[field.name]} |")
+    return "\n".join(rows)
+
+
+def with_arguments_table(body: str, arguments: type[TaskArguments]) -> str:
+    """``body`` with the table of ``arguments`` after the first paragraph of its Arguments section."""
+    heading = "## Arguments\n"
+    start = body.index(heading) + len(heading)
+    end = body.find("\n\n", start)
+    end = len(body) if end < 0 else end
+    if f"`{arguments.__name__}`" not in body[start:end]:
+        raise ValueError(
+            f"the first paragraph of the Arguments section must name `{arguments.__name__}`, got "
+            f"{body[start:end]!r}"
+        )
+    return body[:end] + "\n\n" + arguments_table(arguments) + body[end:]
 
 
 @dataclasses.dataclass

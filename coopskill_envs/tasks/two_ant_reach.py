@@ -90,22 +90,9 @@ m), `assignment_distance` (the larger goal-ant distance under the better assignm
 and `cycle` (steps since reset).
 
 ## Arguments
-`parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take:
-
-| argument | default | meaning |
-|---|---|---|
-| `max_cycles` | 500 | steps per episode before truncation (25 s of simulated time) |
-| `arena_radius` | 5.0 | radius of the disc the goals are drawn from, m |
-| `goal_tolerance` | 0.5 | success distance between a goal and its ant's torso, m |
-| `min_goal_separation` | 2.0 | minimum distance between the two goals, m |
-| `min_start_distance` | 2.0 | minimum distance from each goal to each ant's start, m |
-| `ant_spacing` | 3.0 | distance between the two start positions, m (at least 2.26, two leg spans) |
-| `reset_noise_scale` | 0.1 | `Ant-v5`'s reset noise on joint angles and velocities |
-| `terminate_on_success` | True | end the episode at the first success step |
-| `frame_skip` | 5 | physics steps (0.01 s each) per env step |
-| `render_mode` | None | `"rgb_array"` or `"human"` |
-| `render_preset` | `"default"` | `"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame rate of software rendering) |
-| `width`, `height` | 480 | rendered image size, pixels |
+`parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take the fields of
+`TwoAntReachArguments`, which the env keeps as `env.arguments`. A bad value raises a `ValueError`
+naming the argument, what was expected and what came; an unknown name, a `TypeError`.
 
 ## Version history
 * v0: first release.
@@ -113,6 +100,7 @@ and `cycle` (steps since reset).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -126,6 +114,7 @@ from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
+from coopskill_envs.core.task_arguments import TaskArguments
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
 
 _GOAL_COLORS = ([0.95, 0.35, 0.2, 0.6], [0.2, 0.55, 0.95, 0.6])
@@ -165,62 +154,79 @@ def _squared_pairwise_from_goal_view(achieved_goal, desired_goal) -> np.ndarray:
     )
 
 
-class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20):
-    """Two ants must cover two goals between them; see the module docstring for the env card."""
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoAntReachArguments(TaskArguments):
+    """The arguments of `TwoAntReachEnv`: the table of its card."""
 
-    def __init__(
-        self,
-        *,
-        max_cycles: int = 500,
-        arena_radius: float = 5.0,
-        goal_tolerance: float = 0.5,
-        min_goal_separation: float = 2.0,
-        min_start_distance: float = 2.0,
-        ant_spacing: float = 3.0,
-        reset_noise_scale: float = 0.1,
-        terminate_on_success: bool = True,
-        frame_skip: int = 5,
-        render_mode: str | None = None,
-        render_preset: str = "default",
-        width: int = 480,
-        height: int = 480,
-    ) -> None:
-        kwargs = dict(locals())
-        kwargs.pop("self")
-        kwargs.pop("__class__", None)
-        check_positive("arena_radius", arena_radius)
-        check_positive("goal_tolerance", goal_tolerance)
-        check_non_negative("min_goal_separation", min_goal_separation)
-        check_non_negative("min_start_distance", min_start_distance)
-        check_positive("ant_spacing", ant_spacing)
-        if ant_spacing < 2 * ANT_LEG_REACH:
+    max_cycles: int = 500
+    """steps per episode before truncation (25 s of simulated time)"""
+    arena_radius: float = 5.0
+    """radius of the disc the goals are drawn from, m"""
+    goal_tolerance: float = 0.5
+    """success distance between a goal and its ant's torso, m"""
+    min_goal_separation: float = 2.0
+    """minimum distance between the two goals, m"""
+    min_start_distance: float = 2.0
+    """minimum distance from each goal to each ant's start, m"""
+    ant_spacing: float = 3.0
+    """distance between the two start positions, m (at least 2.26, two leg spans)"""
+    reset_noise_scale: float = 0.1
+    """`Ant-v5`'s reset noise on joint angles and velocities"""
+    terminate_on_success: bool = True
+    """end the episode at the first success step"""
+    frame_skip: int = 5
+    """physics steps (0.01 s each) per env step"""
+    render_mode: str | None = None
+    """`"rgb_array"` or `"human"`"""
+    render_preset: str = "default"
+    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x
+    the frame rate of software rendering)"""
+    width: int = 480
+    """rendered image width, pixels"""
+    height: int = 480
+    """rendered image height, pixels"""
+
+    def __post_init__(self) -> None:
+        check_positive("arena_radius", self.arena_radius)
+        check_positive("goal_tolerance", self.goal_tolerance)
+        check_non_negative("min_goal_separation", self.min_goal_separation)
+        check_non_negative("min_start_distance", self.min_start_distance)
+        check_positive("ant_spacing", self.ant_spacing)
+        if self.ant_spacing < 2 * ANT_LEG_REACH:
             raise ValueError(
                 f"ant_spacing must be at least {2 * ANT_LEG_REACH:.2f} m so the ants start apart, "
-                f"got {ant_spacing}"
+                f"got {self.ant_spacing}"
             )
-        if min_goal_separation >= 2 * arena_radius:
+        if self.min_goal_separation >= 2 * self.arena_radius:
             raise ValueError(
-                f"min_goal_separation ({min_goal_separation} m) must be below the arena diameter "
-                f"({2 * arena_radius} m)"
+                f"min_goal_separation ({self.min_goal_separation} m) must be below the arena diameter "
+                f"({2 * self.arena_radius} m)"
             )
-        self.arena_radius = float(arena_radius)
-        self.goal_tolerance = float(goal_tolerance)
+
+
+class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, arguments=TwoAntReachArguments):
+    """Two ants must cover two goals between them; see the module docstring for the env card."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        args = self.arguments = self.Arguments(**kwargs)
+        self.arena_radius = float(args.arena_radius)
+        self.goal_tolerance = float(args.goal_tolerance)
         self._squared_tolerance = self.goal_tolerance**2
-        self.min_goal_separation = float(min_goal_separation)
-        self.min_start_distance = float(min_start_distance)
-        self.terminate_on_success = bool(terminate_on_success)
-        half = ant_spacing / 2.0
+        self.min_goal_separation = float(args.min_goal_separation)
+        self.min_start_distance = float(args.min_start_distance)
+        self.terminate_on_success = bool(args.terminate_on_success)
+        half = args.ant_spacing / 2.0
         self.start_positions = np.array([[-half, 0.0], [half, 0.0]])
         robots = [
             Ant(f"ant_{i}", index=i, base_pos=self.start_positions[i],
-                reset_noise_scale=reset_noise_scale)
+                reset_noise_scale=args.reset_noise_scale)
             for i in range(2)
         ]
         self.goals = np.zeros((2, 2))
         super().__init__(
-            robots=robots, frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, camera_name="overview", render_preset=render_preset,
-            ezpickle_kwargs=kwargs,
+            robots=robots, frame_skip=args.frame_skip, max_cycles=args.max_cycles,
+            render_mode=args.render_mode, width=args.width, height=args.height, camera_name="overview",
+            render_preset=args.render_preset, ezpickle_kwargs=args.as_kwargs(),
         )
 
     # --- scene ----------------------------------------------------------------------------
