@@ -197,30 +197,9 @@ on 20 seeds, the floors of the issue's examples on the evaluation seeds and the 
 (28 s; v1's: 98, 0 and 0 of 100.)
 
 ## Arguments
-`parallel_env(**kwargs)`, `env(**kwargs)`, `raw_env(**kwargs)` take:
-
-| argument | default | meaning |
-|---|---|---|
-| `max_cycles` | 100 | steps per episode before truncation (4 s) |
-| `bar_length` | 0.8 | bar length, m |
-| `bar_mass` | 1.0 | bar mass, kg |
-| `bar_friction` | 0.5 | bar's sliding friction against the table and the grippers |
-| `goal_heading_change` | (0.1, 0.3) | range of the magnitude of the goal's heading change, either way, rad |
-| `goal_end_advance` | (0.08, 0.32) | range of each bar end's advance along the push direction, m (max - min must be at least `bar_length * sin(max heading change)`) |
-| `position_tolerance` | 0.04 | success radius of the bar centre, m |
-| `heading_tolerance` | 0.04 | success bound of the heading error, rad |
-| `rest_speed` | 0.01 | success needs the bar's centre slower than this, m/s |
-| `rest_yaw_rate` | 0.05 | success needs the bar's yaw rate under this in magnitude, rad/s |
-| `bar_start_noise` | (0.02, 0.05) | uniform start noise on the bar's x-y (m) and heading (rad) |
-| `arm_spacing` | 0.8 | distance between the two arm bases along y, m |
-| `arm_workspace` | ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48)) | each arm's gripper-link target box `(low, high)`, base frame, m |
-| `arm_home` | (0.45, 0.0, 0.47) | each arm's gripper-link target at reset, base frame, m |
-| `bar_start_x` | 0.53 | nominal x of the bar's centre at the start (the bases are at x = 0), m |
-| `terminate_on_success` | True | end the episode at the first success step |
-| `frame_skip` | 20 | physics steps (0.002 s each) per env step, `FetchPush`'s |
-| `render_mode` | None | `"rgb_array"` or `"human"` |
-| `render_preset` | `"default"` | `"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame rate of software rendering) |
-| `width`, `height` | 480 | rendered image size, pixels |
+`parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take the fields of
+`TwoManipulatorBarPushArguments`, which the env keeps as `env.arguments`. A bad value raises a
+`ValueError` naming the argument, what was expected and what came; an unknown name, a `TypeError`.
 
 The bar's cross-section is 0.05 m x 0.05 m (`FetchPush`'s block). The table is `FetchPush`'s,
 widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the bases.
@@ -251,11 +230,15 @@ widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the base
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import mujoco
 
 from coopskill_envs.arenas import table_arena
+from coopskill_envs.core.checks import check_finite
+from coopskill_envs.core.task_arguments import TaskArguments
 from coopskill_envs.robots.fetch import (
     FETCH_FRAME_SKIP,
     FETCH_HOME,
@@ -289,47 +272,182 @@ V2_BAR_START_X = 0.53
 #: v2's rest rule: the bar's centre under 1 cm/s and its yaw rate under 0.05 rad/s.
 REST_SPEED = 0.01
 REST_YAW_RATE = 0.05
-#: The v0 defaults that v1 changed (`TwoManipulatorBarPushV0Env` keeps them).
-V0_DEFAULTS = {"arm_workspace": FETCH_WORKSPACE, "arm_home": FETCH_HOME, "bar_start_x": 0.52}
+
+
+def _check_arm_layout(args: TaskArguments) -> None:
+    """Every version's rules for ``arm_spacing`` and ``bar_start_x`` (the arms check their own
+    ``arm_workspace`` and ``arm_home``)."""
+    spacing = args.arm_spacing
+    if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing >= 0.7):
+        raise ValueError(
+            f"arm_spacing must be a finite number >= 0.7 m (the Fetch bases are 0.7 m wide), got {spacing!r}"
+        )
+    check_finite("bar_start_x (m)", args.bar_start_x)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoManipulatorBarPushArguments(TaskArguments):
+    """The arguments of v2 (`TwoManipulatorBarPushEnv`): the table of its card."""
+
+    max_cycles: int = 100
+    """steps per episode before truncation (4 s)"""
+    bar_length: float = 0.8
+    """bar length, m"""
+    bar_mass: float = 1.0
+    """bar mass, kg"""
+    bar_friction: float = 0.5
+    """bar's sliding friction against the table and the grippers"""
+    goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE
+    """range of the magnitude of the goal's heading change, either way, rad"""
+    goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE
+    """range of each bar end's advance along the push direction, m (max - min must be at least
+    `bar_length * sin(max heading change)`)"""
+    position_tolerance: float = 0.04
+    """success radius of the bar centre, m"""
+    heading_tolerance: float = 0.04
+    """success bound of the heading error, rad"""
+    rest_speed: float = REST_SPEED
+    """success needs the bar's centre slower than this, m/s"""
+    rest_yaw_rate: float = REST_YAW_RATE
+    """success needs the bar's yaw rate under this in magnitude, rad/s"""
+    bar_start_noise: tuple[float, float] = (0.02, 0.05)
+    """uniform start noise on the bar's x-y (m) and heading (rad)"""
+    arm_spacing: float = 0.8
+    """distance between the two arm bases along y, m"""
+    arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE
+    """each arm's gripper-link target box `(low, high)`, base frame, m"""
+    arm_home: tuple[float, float, float] = ARM_HOME
+    """each arm's gripper-link target at reset, base frame, m"""
+    bar_start_x: float = V2_BAR_START_X
+    """nominal x of the bar's centre at the start (the bases are at x = 0), m"""
+    terminate_on_success: bool = True
+    """end the episode at the first success step"""
+    frame_skip: int = FETCH_FRAME_SKIP
+    """physics steps (0.002 s each) per env step, `FetchPush`'s"""
+    render_mode: str | None = None
+    """`"rgb_array"` or `"human"`"""
+    render_preset: str = "default"
+    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x
+    the frame rate of software rendering)"""
+    width: int = 480
+    """rendered image width, pixels"""
+    height: int = 480
+    """rendered image height, pixels"""
+
+    def __post_init__(self) -> None:
+        self.goal_rule()
+        _check_arm_layout(self)
+
+    def goal_rule(self) -> dict[str, Any]:
+        """v2's goals and success rule as `BarPushEnv` takes them: turning goals and the rest rule."""
+        try:
+            goals = TurnGoals(heading_change=self.goal_heading_change, end_advance=self.goal_end_advance)
+            goals.check_fits(self.bar_length)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"goal_heading_change / goal_end_advance: {error}") from None
+        try:
+            rest = RestRule(max_speed=self.rest_speed, max_yaw_rate=self.rest_yaw_rate)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"rest_speed / rest_yaw_rate: {error}") from None
+        return {"goals": goals, "rest": rest, "goal_distance": None, "goal_heading_range": None}
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoManipulatorBarPushV1Arguments(TaskArguments):
+    """The arguments of the retired v1 (`TwoManipulatorBarPushV1Env`): goals straight ahead, success
+    at the first step on the goal pose."""
+
+    max_cycles: int = 100
+    """steps per episode before truncation (4 s)"""
+    bar_length: float = 0.8
+    """bar length, m"""
+    bar_mass: float = 1.0
+    """bar mass, kg"""
+    bar_friction: float = 0.5
+    """bar's sliding friction against the table and the grippers"""
+    goal_distance: tuple[float, float] = (0.15, 0.25)
+    """range of the goal centre's distance straight ahead of the start centre, m"""
+    goal_heading_range: float = 0.08
+    """largest change of the goal's heading from the start heading, either way, rad"""
+    position_tolerance: float = 0.04
+    """success radius of the bar centre, m"""
+    heading_tolerance: float = 0.08
+    """success bound of the heading error, rad"""
+    bar_start_noise: tuple[float, float] = (0.02, 0.05)
+    """uniform start noise on the bar's x-y (m) and heading (rad)"""
+    arm_spacing: float = 0.8
+    """distance between the two arm bases along y, m"""
+    arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE
+    """each arm's gripper-link target box `(low, high)`, base frame, m"""
+    arm_home: tuple[float, float, float] = ARM_HOME
+    """each arm's gripper-link target at reset, base frame, m"""
+    bar_start_x: float = BAR_START_X
+    """nominal x of the bar's centre at the start (the bases are at x = 0), m"""
+    terminate_on_success: bool = True
+    """end the episode at the first success step"""
+    frame_skip: int = FETCH_FRAME_SKIP
+    """physics steps (0.002 s each) per env step, `FetchPush`'s"""
+    render_mode: str | None = None
+    """`"rgb_array"` or `"human"`"""
+    render_preset: str = "default"
+    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling)"""
+    width: int = 480
+    """rendered image width, pixels"""
+    height: int = 480
+    """rendered image height, pixels"""
+
+    def __post_init__(self) -> None:
+        _check_arm_layout(self)
+
+    def goal_rule(self) -> dict[str, Any]:
+        """v1's goals and success rule as `BarPushEnv` takes them (it checks them): straight ahead,
+        no rest rule."""
+        return {"goal_distance": self.goal_distance, "goal_heading_range": self.goal_heading_range}
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoManipulatorBarPushV0Arguments(TwoManipulatorBarPushV1Arguments):
+    """The arguments of the retired v0 (`TwoManipulatorBarPushV0Env`): v1's, with the defaults that
+    v1 changed."""
+
+    arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = FETCH_WORKSPACE
+    arm_home: tuple[float, float, float] = FETCH_HOME
+    bar_start_x: float = 0.52
 
 
 class _FetchBarPush(BarPushEnv):
     """The arena, the arms and the bar of every version; the versions differ in their goal and
-    success rules (their public classes below)."""
+    success rules (their arguments' ``goal_rule``) and their defaults (their public classes below)."""
 
-    def __init__(
-        self, *, bar_length: float, bar_mass: float, bar_friction: float, arm_spacing: float,
-        arm_workspace, arm_home, bar_start_x: float, ezpickle_kwargs: dict, **task_kwargs,
-    ) -> None:
+    def __init__(self, **kwargs: Any) -> None:
+        args = self.arguments = self.Arguments(**kwargs)
         bar = BarConfig(
-            length=bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=bar_mass,
-            friction=bar_friction,
+            length=args.bar_length, width=BAR_WIDTH, height=BAR_HEIGHT, mass=args.bar_mass,
+            friction=args.bar_friction,
         )
-        if not (isinstance(arm_spacing, (int, float)) and math.isfinite(arm_spacing)
-                and arm_spacing >= 0.7):
-            raise ValueError(
-                f"arm_spacing must be a finite number >= 0.7 m (the Fetch bases are 0.7 m wide), "
-                f"got {arm_spacing!r}"
-            )
-        self.arm_spacing = float(arm_spacing)
+        self.arm_spacing = float(args.arm_spacing)
         half = self.arm_spacing / 2.0
         try:
             robots = [
-                Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=arm_workspace, home=arm_home)
+                Fetch(f"arm_{i}", index=i, base_pos=(0.0, y), workspace=args.arm_workspace,
+                      home=args.arm_home)
                 for i, y in enumerate((-half, half))
             ]
         except (TypeError, ValueError) as error:
             raise ValueError(f"arm_workspace / arm_home: {error}") from None
-        if not (isinstance(bar_start_x, (int, float)) and math.isfinite(bar_start_x)):
-            raise ValueError(f"bar_start_x must be a finite number of metres, got {bar_start_x!r}")
         self._table_center, _ = fetch_table_layout((0.0, 0.0), 0.0, table_depth=TABLE_DEPTH)
         self._table_half_size = (TABLE_DEPTH / 2.0, half + TABLE_MARGIN, FETCH_TABLE_TOP / 2.0)
         super().__init__(
             robots=robots,
             robot_root_bodies=[f"arm_{i}/robot0:base_link" for i in range(2)],
-            bar=bar, bar_rest_height=FETCH_TABLE_TOP, bar_start=(float(bar_start_x), 0.0, math.pi / 2),
-            push_direction=-math.pi / 2, camera_name="overview", ezpickle_kwargs=ezpickle_kwargs,
-            **task_kwargs,
+            bar=bar, bar_rest_height=FETCH_TABLE_TOP,
+            bar_start=(float(args.bar_start_x), 0.0, math.pi / 2), push_direction=-math.pi / 2,
+            bar_start_noise=args.bar_start_noise, **args.goal_rule(),
+            position_tolerance=args.position_tolerance, heading_tolerance=args.heading_tolerance,
+            terminate_on_success=args.terminate_on_success, frame_skip=args.frame_skip,
+            max_cycles=args.max_cycles, render_mode=args.render_mode, width=args.width,
+            height=args.height, camera_name="overview", render_preset=args.render_preset,
+            ezpickle_kwargs=args.as_kwargs(),
         )
 
     @property
@@ -352,107 +470,28 @@ class _FetchBarPush(BarPushEnv):
         return infos
 
 
-def _arguments(local_variables: dict) -> dict:
-    """A public ``__init__``'s arguments, for EzPickle (and the planners' scratch copies)."""
-    return {k: v for k, v in local_variables.items() if k not in ("self", "__class__")}
-
-
-class TwoManipulatorBarPushEnv(_FetchBarPush, name="two_manipulator_bar_push_v2", render_fps=25):
+class TwoManipulatorBarPushEnv(
+    _FetchBarPush, name="two_manipulator_bar_push_v2", render_fps=25,
+    arguments=TwoManipulatorBarPushArguments,
+):
     """Two Fetch arms push a long bar on a table to a goal pose and leave it at rest there; see the
     module docstring (v2)."""
 
-    def __init__(
-        self,
-        *,
-        max_cycles: int = 100,
-        bar_length: float = 0.8,
-        bar_mass: float = 1.0,
-        bar_friction: float = 0.5,
-        goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE,
-        goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE,
-        position_tolerance: float = 0.04,
-        heading_tolerance: float = 0.04,
-        rest_speed: float = REST_SPEED,
-        rest_yaw_rate: float = REST_YAW_RATE,
-        bar_start_noise: tuple[float, float] = (0.02, 0.05),
-        arm_spacing: float = 0.8,
-        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
-        arm_home: tuple[float, float, float] = ARM_HOME,
-        bar_start_x: float = V2_BAR_START_X,
-        terminate_on_success: bool = True,
-        frame_skip: int = FETCH_FRAME_SKIP,
-        render_mode: str | None = None,
-        render_preset: str = "default",
-        width: int = 480,
-        height: int = 480,
-    ) -> None:
-        kwargs = _arguments(locals())
-        try:
-            goals = TurnGoals(heading_change=goal_heading_change, end_advance=goal_end_advance)
-            goals.check_fits(bar_length)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"goal_heading_change / goal_end_advance: {error}") from None
-        try:
-            rest = RestRule(max_speed=rest_speed, max_yaw_rate=rest_yaw_rate)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"rest_speed / rest_yaw_rate: {error}") from None
-        super().__init__(
-            bar_length=bar_length, bar_mass=bar_mass, bar_friction=bar_friction,
-            arm_spacing=arm_spacing, arm_workspace=arm_workspace, arm_home=arm_home,
-            bar_start_x=bar_start_x, ezpickle_kwargs=kwargs,
-            goal_distance=None, goal_heading_range=None, goals=goals, rest=rest,
-            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
-            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
-            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, render_preset=render_preset,
-        )
 
-
-class TwoManipulatorBarPushV1Env(_FetchBarPush, name="two_manipulator_bar_push_v1", render_fps=25):
+class TwoManipulatorBarPushV1Env(
+    _FetchBarPush, name="two_manipulator_bar_push_v1", render_fps=25,
+    arguments=TwoManipulatorBarPushV1Arguments,
+):
     """The retired v1 of the task: goals straight ahead (``goal_distance``, ``goal_heading_range``)
     and success at the first step on the goal pose, moving or not. Its public module raises; this
     class keeps its dynamics reproducible (its pinned rollout digest, its measurements in
     docs/results.md)."""
 
-    def __init__(
-        self,
-        *,
-        max_cycles: int = 100,
-        bar_length: float = 0.8,
-        bar_mass: float = 1.0,
-        bar_friction: float = 0.5,
-        goal_distance: tuple[float, float] = (0.15, 0.25),
-        goal_heading_range: float = 0.08,
-        position_tolerance: float = 0.04,
-        heading_tolerance: float = 0.08,
-        bar_start_noise: tuple[float, float] = (0.02, 0.05),
-        arm_spacing: float = 0.8,
-        arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE,
-        arm_home: tuple[float, float, float] = ARM_HOME,
-        bar_start_x: float = BAR_START_X,
-        terminate_on_success: bool = True,
-        frame_skip: int = FETCH_FRAME_SKIP,
-        render_mode: str | None = None,
-        render_preset: str = "default",
-        width: int = 480,
-        height: int = 480,
-    ) -> None:
-        kwargs = _arguments(locals())
-        super().__init__(
-            bar_length=bar_length, bar_mass=bar_mass, bar_friction=bar_friction,
-            arm_spacing=arm_spacing, arm_workspace=arm_workspace, arm_home=arm_home,
-            bar_start_x=bar_start_x, ezpickle_kwargs=kwargs,
-            goal_distance=goal_distance, goal_heading_range=goal_heading_range,
-            bar_start_noise=bar_start_noise, position_tolerance=position_tolerance,
-            heading_tolerance=heading_tolerance, terminate_on_success=terminate_on_success,
-            frame_skip=frame_skip, max_cycles=max_cycles, render_mode=render_mode,
-            width=width, height=height, render_preset=render_preset,
-        )
 
-
-class TwoManipulatorBarPushV0Env(TwoManipulatorBarPushV1Env, name="two_manipulator_bar_push_v0"):
-    """The retired v0 of the task (:data:`V0_DEFAULTS`): its public module raises, this class keeps
-    its dynamics reproducible (its pinned rollout digest, its measurements in docs/results.md)."""
-
-    def __init__(self, **kwargs) -> None:
-        super().__init__(**{**V0_DEFAULTS, **kwargs})
+class TwoManipulatorBarPushV0Env(
+    TwoManipulatorBarPushV1Env, name="two_manipulator_bar_push_v0",
+    arguments=TwoManipulatorBarPushV0Arguments,
+):
+    """The retired v0 of the task (`TwoManipulatorBarPushV0Arguments`: v1's with v0's defaults): its
+    public module raises, this class keeps its dynamics reproducible (its pinned rollout digest, its
+    measurements in docs/results.md)."""
