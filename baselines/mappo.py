@@ -1,7 +1,7 @@
 """MAPPO on TorchRL: one policy shared by the robots, a critic centralised over the env's state().
 
     python -m baselines.mappo                                       # two_ant_reach_v0, 150,000 steps
-    python -m baselines.mappo --task two_ant_bar_push_v1 --env-steps 300000 --seed 1
+    python -m baselines.mappo --task two_ant_bar_push_v2 --env-steps 300000 --seed 1
     python -m baselines.mappo --resume runs/mappo/two_ant_reach_v0_s0     # after a kill
     python -m baselines.mappo --eval runs/mappo/two_ant_reach_v0_s0/model.pt
 

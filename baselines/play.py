@@ -1,6 +1,6 @@
 """`coopskill_envs.play` with Stable-Baselines3 models as policies.
 
-    python -m baselines.play --task two_ant_bar_push_v1 --policy MODEL.zip --video out.mp4
+    python -m baselines.play --task two_ant_bar_push_v2 --policy MODEL.zip --video out.mp4
     python -m baselines.play --task two_ant_reach_v0 \\
         --policy runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip --video trained.mp4 --episodes 3
 

@@ -104,7 +104,7 @@ class MainJobSpeedConfig:
     repeats: int = 2
     """runs per variant, interleaved (median reported)"""
     task: str = "two_ant_reach_v0"
-    """a hierarchy task, e.g. two_ant_bar_push_v1"""
+    """a hierarchy task, e.g. two_ant_bar_push_v2"""
     variants: list[Literal[tuple(VARIANTS)]] = dataclasses.field(  # type: ignore[valid-type]
         default_factory=lambda: ["today", "fast"])
     """configurations to time; the first is the baseline of the ratios"""

@@ -26,6 +26,7 @@ _RETIRED_ENV_MODULES = {
     "two_ant_bar_push_v0": "two_ant_bar_push_v1",
     "two_manipulator_bar_push_v0": "two_manipulator_bar_push_v1",
     "two_manipulator_bar_push_v1": "two_manipulator_bar_push_v2",
+    "two_ant_bar_push_v1": "two_ant_bar_push_v2",
 }
 
 #: Public tasks: every versioned module ``<task>_v<N>`` of this package, by name. A new task is

@@ -3,7 +3,7 @@
     python -m coopskill_envs.play --task two_ant_reach_v0 --policy random --video out.mp4
     python -m coopskill_envs.play --policy random --strip docs/images/two_ant_reach_strip.png
     python -m coopskill_envs.play --policy random --video long.mp4 --episodes 5 --render-preset fast
-    python -m baselines.play --task two_ant_bar_push_v1 --policy MODEL.zip --video out.mp4
+    python -m baselines.play --task two_ant_bar_push_v2 --policy MODEL.zip --video out.mp4
 
 ``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``) or ``zero``.
 A policy in code is any callable ``policy(observations) -> actions`` over the agents' dicts

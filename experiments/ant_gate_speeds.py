@@ -1,4 +1,4 @@
-"""How far the ants' open-loop push gait moves the gate candidate (issue 24) in 10 s: the pair or
+"""How far the ants' open-loop push gait moves two_ant_bar_push_v2's gate in 10 s: the pair or
 one ant, at full action scale and at the hierarchy's 0.6, with the hinge free or stopped.
 
 Both ants (or ``ant_0`` alone, ``ant_1`` inert) play :data:`coopskill_envs.scripted.ANT_SLED_GAIT`
@@ -21,7 +21,7 @@ import tyro
 
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, gait_action
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushEnv
 from primitives.precision import machine_line
 
 #: Env steps of each push (10 s), the seeds, the slide friction coefficients and the stops (rad).
@@ -33,7 +33,7 @@ STOPS = (None, 0.6)
 PUSHERS = (("pair", 1.0), ("pair", 0.6), ("ant_0 alone", 1.0), ("ant_0 alone", 0.6))
 
 
-def push(env: TwoAntGatePushEnv, who: str, scale: float) -> tuple[float, float]:
+def push(env: TwoAntBarPushEnv, who: str, scale: float) -> tuple[float, float]:
     """Mean travel along +y (m) and mean |heading change| (rad) over :data:`SEEDS`."""
     gait = (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)
     travel, turn = [], []
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---|" + "---|" * len(PUSHERS))
     for friction in FRICTIONS:
         for stop in STOPS:
-            env = TwoAntGatePushEnv(terminate_on_success=False, bar_friction=friction, turn_limit=stop,
+            env = TwoAntBarPushEnv(terminate_on_success=False, bar_friction=friction, turn_limit=stop,
                                     ant_start_offsets=((-1.25, 1.35), (1.25, 1.35)))
             weight = env.bar.mass * 9.81
             cells = [f"{t:.2f} m, {h:.2f} rad" for t, h in (push(env, w, s) for w, s in PUSHERS)]

@@ -24,17 +24,18 @@ On the ant task (8 joint torques per ant) the grid and the schedules are the ant
 * constant actions: every joint at c, the hips alone at c, or the ankles alone at c, for c in
   {-1, -0.5, 0.5, 1}, for both ants at once and for ``ant_0`` alone (24 policies; the ants are
   mirror images of each other about the bar's normal);
-* open-loop schedules: both ants play the push gait (:data:`ANT_SLED_GAIT` in its quarter turn,
-  unsteered, :func:`coopskill_envs.scripted.open_loop_gait`) for T in {40, 80, 120, 200} steps,
-  then hold still, and for the whole episode, at full action scale and at the hierarchy's 0.6
-  (10 policies).
+* open-loop schedules: both ants play a push gait (:data:`ANT_SLED_GAIT`, and on a gate
+  :data:`ANT_GATE_GAIT` too, each in its quarter turn, unsteered,
+  :func:`coopskill_envs.scripted.open_loop_gait`) for T in {40, 80, 120, 200} steps, then hold
+  still, and for the whole episode, at full action scale and at the hierarchy's 0.6 (10 policies
+  per gait).
 
 For a grid the table gives the best policy of the grid and how many of its policies exceed 0.05;
 ``--verbose`` prints every policy's row too.
 
     python experiments/bar_floors.py [--task two_manipulator_bar_push_v2] [--episodes 20]
         [--task-kwargs "{'goal_heading_change': (0.0, 0.1)}"] [--uneven] [--no-skills] [--verbose]
-    python experiments/bar_floors.py --task two_ant_gate_candidate
+    python experiments/bar_floors.py --task two_ant_bar_push_v2
 
 Prints one row per floor (a table of the env card) and the machine line.
 """
@@ -55,6 +56,8 @@ from bar_planner import make_task, task_kwargs  # the sibling script: one task m
 from baselines.run.evaluation import eval_seeds
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.scripted import (
+    ANT_GATE_GAIT,
+    ANT_GATE_GAIT_TURNS,
     ANT_SLED_GAIT,
     ANT_SLED_GAIT_TURNS,
     constant_actions,
@@ -88,8 +91,12 @@ ANT_GRID_JOINTS = {
 #: whole episode), and the action scales.
 ANT_SCHEDULE_STEPS = (40, 80, 120, 200, None)
 ANT_SCHEDULE_SCALES = (1.0, 0.6)
-#: The push gait the schedules play: the pair's searched gait in its own quarter turn, unmirrored.
-ANT_PUSH_GAIT_UNSTEERED = (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)
+#: The push gaits the schedules play: the pairs' searched gaits in their own quarter turns,
+#: unmirrored (the gate's only on a gate).
+ANT_PUSH_GAITS_UNSTEERED = {
+    "the sled gait": (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False),
+    "the gate gait": (ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, False),
+}
 
 
 @dataclass(frozen=True)
@@ -161,11 +168,12 @@ def ant_constant_grid() -> list[tuple[str, Callable[[int], Callable]]]:
     ]
 
 
-def ant_schedules() -> list[tuple[str, Callable[[int], Callable]]]:
+def ant_schedules(*, gate: bool = True) -> list[tuple[str, Callable[[int], Callable]]]:
+    gaits = {name: gait for name, gait in ANT_PUSH_GAITS_UNSTEERED.items() if gate or name == "the sled gait"}
     return [
-        (f"both play the push gait {'always' if t is None else f'for {t} steps'}, scale {scale}",
-         lambda _seed, t=t, scale=scale: open_loop_gait(ANT_PUSH_GAIT_UNSTEERED, t, scale=scale))
-        for scale in ANT_SCHEDULE_SCALES for t in ANT_SCHEDULE_STEPS
+        (f"both play {name} {'always' if t is None else f'for {t} steps'}, scale {scale}",
+         lambda _seed, t=t, scale=scale, gait=gait: open_loop_gait(gait, t, scale=scale))
+        for name, gait in gaits.items() for scale in ANT_SCHEDULE_SCALES for t in ANT_SCHEDULE_STEPS
     ]
 
 
@@ -204,7 +212,7 @@ class FloorsConfig:
     """Which task's floors, over how many evaluation episodes."""
 
     task: str = "two_manipulator_bar_push_v2"
-    """a public task, a retired one or a candidate of bar_planner.py"""
+    """a public task or a retired one"""
     episodes: int = 20
     """evaluation episodes (fixed seeds)"""
     task_kwargs: str = "{}"
@@ -238,7 +246,8 @@ def main(argv: list[str] | None = None) -> None:
     ants = env.robots[0].kind == "ant"
     if ants:
         grids = [("constant actions", ant_constant_grid()),
-                 ("open-loop schedules: the push gait, both ants", ant_schedules())]
+                 ("open-loop schedules: the push gaits, both ants",
+                  ant_schedules(gate=env.bar.span_clearance is not None))]
     else:
         grids = [("constant actions", constant_grid()), ("open-loop schedules, both arms", schedules())]
     if args.uneven and not ants:

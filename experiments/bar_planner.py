@@ -26,10 +26,10 @@ given up after 15 steps.
     python experiments/bar_planner.py [--task two_manipulator_bar_push_v2] --robots both|0|1
         [--over pushes|skills] [--episodes 20] [--beam B] [--no-press] [--action-scale S]
         [--task-kwargs "{'goal_heading_change': (0.05, 0.2)}"]
+    python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both|0|1
+        [--spot centre|end0|end1|walk] [--action-scale 0.6] [--amplitudes 0.6 1.0] [--skip K]
     python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
-    python experiments/bar_planner.py --task two_ant_gate_candidate --robots both|0|1
-        [--spot centre|end0|end1|walk] [--action-scale 0.6] [--amplitudes 0.6 1.0] [--skip K]
     python experiments/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
         [--action-scale S]
 
@@ -40,8 +40,8 @@ to its pushing spot behind the bar. Two ants: the pair's gait, spots 0.4 of the 
 each half, 64 pairs per choice. A lone ant: its own searched gait and the pair's, each also steered
 by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too), pushing at the
 bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
-100 steps each (``walk``). On a task with turning goals and a rest rule (``two_ant_gate_candidate``,
-issue 24's candidate for v2) the score is the two ends' distances to the goal's ends, the pair
+100 steps each (``walk``). On a task with turning goals and a rest rule (``two_ant_bar_push_v2``,
+issue 24's v2) the score is the two ends' distances to the goal's ends, the pair
 pushes at the gate's posts, every choice may also hold both ants still, and a macro stops at a
 success step (:func:`~coopskill_envs.scripted.ant_push_planner`); ``--action-scale`` multiplies
 every gait action (the hierarchy's 0.6) and ``--amplitudes`` plays every gait at several fractions
@@ -74,13 +74,20 @@ import coopskill_envs
 from baselines.run.evaluation import eval_seeds
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.robots.object_features import object_aware_observation
-from coopskill_envs.scripted import PushPlanner, ScaledMacro, ant_push_planner, arm_macros
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+from coopskill_envs.scripted import (
+    ANT_GATE_GAIT,
+    ANT_LONE_SLED_GAIT,
+    ANT_SLED_GAIT,
+    MACRO_STEP_LIMIT,
+    PushPlanner,
+    ScaledMacro,
+    ant_push_planner,
+    arm_macros,
+)
 from primitives.precision import machine_line
 
-#: Candidate tasks that are not public (no task name, no version module), by the name ``--task``
-#: gives them: issue 24's measured candidate for two_ant_bar_push_v2 (docs/results.md).
-CANDIDATE_TASKS = {"two_ant_gate_candidate": TwoAntGatePushEnv}
+#: ``--gaits``: the searched push gaits by name.
+ANT_GAITS = {"sled": ANT_SLED_GAIT, "lone-sled": ANT_LONE_SLED_GAIT, "gate": ANT_GATE_GAIT}
 
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
 #: toward its +x end, and how often it switches ends (env steps; 0: never).
@@ -161,8 +168,7 @@ def make_task(name: str, kwargs: dict):
     """The task ``name`` (a public one, or a retired one through its class) with termination off:
     an episode runs to its end, so that the success once (the step at which the task ends it by
     default) and the success at the end are both read from it."""
-    cls = CANDIDATE_TASKS[name] if name in CANDIDATE_TASKS else coopskill_envs.task_class(name)
-    return cls(**{**kwargs, "terminate_on_success": False})
+    return coopskill_envs.task_class(name)(**{**kwargs, "terminate_on_success": False})
 
 
 @dataclasses.dataclass
@@ -170,7 +176,7 @@ class PlannerConfig:
     """Which planner, on which task, over how many evaluation episodes."""
 
     task: str = "two_manipulator_bar_push_v2"
-    """a public task, a retired one, or a candidate of CANDIDATE_TASKS"""
+    """a public task or a retired one"""
     robots: Literal["both", "0", "1"] = "both"
     """both robots, or robot 0 or 1 alone (the other inert)"""
     episodes: int = 20
@@ -202,13 +208,23 @@ class PlannerConfig:
     spot: str = "centre"
     """ant task, one ant, over pushes: where the lone ant pushes, one of LONE_ANT_SPOTS (walk: its
     two ends in turn, 5 s each)"""
+    gaits: list[str] | None = None
+    """ant task, over pushes: the searched gaits every pushing ant may play, names of ANT_GAITS
+    (default: the planner's, ``ant_push_planner``)"""
+    macro_steps: int | None = None
+    """ant task, over pushes: env steps of each gait macro (default: 10 on a gate, whose gait
+    pushes it about 0.3 m in 10 steps at x 0.6; else 40)"""
 
     def __post_init__(self) -> None:
-        known = [*coopskill_envs.list_envs(), *coopskill_envs.retired_envs(), *CANDIDATE_TASKS]
+        known = [*coopskill_envs.list_envs(), *coopskill_envs.retired_envs()]
         if self.task not in known:
             raise ValueError(f"--task must be one of {known}, got {self.task!r}")
         if self.spot not in LONE_ANT_SPOTS:
             raise ValueError(f"--spot must be one of {sorted(LONE_ANT_SPOTS)}, got {self.spot!r}")
+        if self.gaits is not None and (not self.gaits or set(self.gaits) - set(ANT_GAITS)):
+            raise ValueError(f"--gaits must name some of {sorted(ANT_GAITS)}, got {self.gaits}")
+        if self.macro_steps is not None and not 1 <= self.macro_steps <= MACRO_STEP_LIMIT:
+            raise ValueError(f"--macro-steps must be in [1, {MACRO_STEP_LIMIT}], got {self.macro_steps}")
         if self.episodes < 1 or self.skip < 0 or self.skill_interval < 1:
             raise ValueError(f"--episodes and --skill-interval must be >= 1 and --skip >= 0, got "
                              f"{self.episodes}, {self.skill_interval}, {self.skip}")
@@ -235,7 +251,8 @@ def main(argv: list[str] | None = None) -> None:
             env, arms, beam=args.beam, walk_period=period,
             spots=None if len(arms) == 2 else [spot] * len(env.robots),
             action_scale=1.0 if args.action_scale is None else check_action_scale(args.action_scale),
-            amplitudes=args.amplitudes,
+            amplitudes=args.amplitudes, steps=args.macro_steps,
+            gaits=None if args.gaits is None else [ANT_GAITS[name] for name in args.gaits],
         )
         beam = planner.beam
     else:

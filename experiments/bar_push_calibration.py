@@ -1,6 +1,6 @@
 """The measurements behind the bar-push defaults, printed as the tables of the env cards.
 
-    python experiments/bar_push_calibration.py ant            # v1's sled, about 1 minute on one core
+    python experiments/bar_push_calibration.py ant            # the retired v1's sled, about 1 minute
     python experiments/bar_push_calibration.py ant --search   # also rerun the sled gait searches (~2 min)
     python experiments/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
     python experiments/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
@@ -37,7 +37,7 @@ import mujoco
 import numpy as np
 import tyro
 
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
+from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.play import SceneStates, strip_image, write_png
@@ -61,7 +61,7 @@ from coopskill_envs.scripted import (
     wall_push_force,
     wall_push_scene,
 )
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env, TwoAntBarPushV1Env
 
 _GRAVITY = 9.81
 DOC_IMAGES = Path(__file__).resolve().parent.parent / "docs" / "images"
@@ -89,7 +89,7 @@ def calibrate_ant(*, search: bool, seeds: int) -> None:
     """v1's sled."""
     print(f"machine: {machine_line()}")
     print("| quantity | value |\n|---|---|")
-    env = two_ant_bar_push_v1.parallel_env(terminate_on_success=False)
+    env = TwoAntBarPushV1Env(terminate_on_success=False)
     friction = env.bar.friction * env.bar.mass * _GRAVITY
     _row(f"sled friction at the defaults ({env.bar.friction} x {env.bar.mass} kg x g, each slide joint's "
          "dry friction)", f"{friction:.2f} N = {friction / ANT_MAX_PUSH:.2f} x one ant's best wall push "
@@ -178,17 +178,19 @@ def calibrate_arm(*, seeds: int) -> None:
 
 def render_images(images: Path = DOC_IMAGES) -> None:
     """``images/<task>.png`` (docs/images by default): the start (bar and its translucent goal)
-    beside the end of a success: the two ants' planner (`coopskill_envs.scripted.ant_push_planner`),
+    beside the end of a success: the two ants' planner (`coopskill_envs.scripted.ant_push_planner`,
+    actions x 0.6),
     the two scripted arm pushers. ``images/states/<task>.npz`` holds the two frames' physics states
     (`coopskill_envs.play.SceneStates`), from which ``scripts/build_docs.py --check`` draws them again."""
     images.mkdir(parents=True, exist_ok=True)
-    for name, module in (("two_ant_bar_push", two_ant_bar_push_v1),
+    for name, module in (("two_ant_bar_push", two_ant_bar_push_v2),
                          ("two_manipulator_bar_push", two_manipulator_bar_push_v2)):
         env = module.parallel_env(render_mode="rgb_array", width=480, height=360)
         env.reset(seed=3)
         start, start_state = env.render().copy(), SceneStates.frame_of(env)
         if name == "two_ant_bar_push":
-            if not ant_push_planner(env, [0, 1]).run_episode(seed=3).success:
+            # At the hierarchy's action scale, as the card's planner figures.
+            if not ant_push_planner(env, [0, 1], action_scale=0.6).run_episode(seed=3).success:
                 raise RuntimeError("the two ants' planner did not reach the goal of seed 3")
         else:
             while env.agents:

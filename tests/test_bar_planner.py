@@ -1,10 +1,10 @@
 """The bar-push planner of `coopskill_envs.scripted` (the figures of `experiments/bar_planner.py`):
 two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone arm does not,
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
-and the same presses fail on the retired v1. Two ants push two_ant_bar_push_v1's sled to its goal with their
-own gaits, a lone ant does not, pushing at the centre or walking between the ends; on the gate
-candidate for the ant's v2 (issue 24) two ants with actions x 0.6 leave it at rest on its nearer
-goals, and a lone ant at full scale does not reach its default ones."""
+and the same presses fail on the retired v1. On two_ant_bar_push_v2's gate two ants with actions
+x 0.6 leave it at rest on its goal through their own gaits, and a lone ant at full scale does not.
+(The retired ant v1's planner figures are in docs/results.md; its dynamics are pinned by its
+rollout digest.)"""
 
 from __future__ import annotations
 
@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 
 from baselines.run.evaluation import eval_seeds
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
+from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
 from coopskill_envs.scripted import (
-    ANT_LONE_SLED_GAIT,
     MACRO_STEP_LIMIT,
     ArmMacro,
     ArmPush,
@@ -30,8 +29,6 @@ from coopskill_envs.tasks.two_manipulator_bar_push import (
 )
 
 SEEDS = eval_seeds(2)
-#: Evaluation seeds on which the two ants' planner finishes fast (under 200 steps).
-ANT_SEEDS = [eval_seeds(5)[1], eval_seeds(5)[4]]
 
 
 @pytest.fixture(scope="module")
@@ -115,11 +112,6 @@ def test_the_retired_v1_names_v2():
         load_env_module("two_manipulator_bar_push_v1")
 
 
-@pytest.fixture(scope="module")
-def ant_env():
-    return two_ant_bar_push_v1.parallel_env()
-
-
 def test_ant_gait_turns_and_mirror_are_symmetries():
     action = np.random.default_rng(0).uniform(-1, 1, 8)
     np.testing.assert_array_equal(turn_ant_action(action, 4), action)
@@ -129,65 +121,32 @@ def test_ant_gait_turns_and_mirror_are_symmetries():
     assert turned[4] == action[2] and turned[5] == -action[3]
 
 
-def test_two_ants_push_the_sled_to_its_goal_through_their_actuators(ant_env):
-    planner = ant_push_planner(ant_env, [0, 1])
-    for seed in ANT_SEEDS:
-        result = planner.run_episode(seed=seed)
-        assert result.success, (seed, result.info)
-        assert min(result.info["contact_impulse_shares"]) > 0.3  # both pushed
-    assert not ant_env.data.xfrc_applied.any()
-
-
-def test_a_lone_ant_planner_fails_on_the_same_seeds(ant_env):
-    # Its own searched gait only, one macro ahead: a smaller search than the benchmark's, which
-    # fails too (docs/results.md).
-    planner = ant_push_planner(ant_env, [0], gaits=[ANT_LONE_SLED_GAIT], hip_offsets=(0.0,), beam=0)
-    result = planner.run_episode(seed=ANT_SEEDS[0])
-    assert not result.success
-    assert result.steps == ant_env.max_cycles
-    assert result.info["bar_distance"] > 2 * ant_env.position_tolerance
-    assert result.info["contact_impulse_shares"][0] > 0.9
-
-
-def test_a_lone_ant_walking_the_bar_between_its_ends_fails(ant_env):
-    """Push at the -x end, then at the +x end, 5 s each, again and again."""
-    planner = ant_push_planner(ant_env, [1], gaits=[ANT_LONE_SLED_GAIT], hip_offsets=(0.0,), beam=0,
-                               spots=[0.8, 0.8], walk_period=100)
-    result = planner.run_episode(seed=ANT_SEEDS[1])
-    assert not result.success
-    assert result.info["bar_distance"] > 2 * ant_env.position_tolerance
-    assert result.info["contact_impulse_shares"][1] > 0.9
-
-
-# --- the gate candidate for v2 (issue 24; docs/results.md) ------------------------------------
-#: The candidate's nearer goals (each end advancing 0.3-1.4 m; the default 0.8-2.2 m): the pair's
-#: test episodes end sooner.
-NEAR_GOALS = {"goal_end_advance": (0.3, 1.4)}
-#: Evaluation seeds on which the small pair planner (actions x 0.6) reaches the near goals fast.
-GATE_SEEDS = eval_seeds(3)[1:]
+# --- v2: the gate (issue 24; the env card) ----------------------------------------------------
+#: Evaluation seeds on which the benchmark's pair planner at x 0.6 reaches the goal early (at
+#: steps 290 and 239 of 600; docs/envs/two_ant_bar_push.md).
+GATE_SEEDS = [eval_seeds(20)[3], eval_seeds(20)[6]]
 
 
 def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
-    """The benchmark's gate planner cut down for a test: the pair's gait in 3 of its quarter turns
-    (its own and the two beside it), as it is or mirrored, per pushing ant, and a hold of every
-    ant (37 macros per choice for two ants, 7 for one; the benchmark's 65)."""
+    """The benchmark's gate planner cut down for a test: the gate's gait in 3 of its quarter turns
+    (its own and the two beside it), as it is or mirrored, or standing still, per pushing ant, in
+    macros of 10 steps (49 macros per choice for two ants, 7 for one; the benchmark's 121)."""
     from coopskill_envs.scripted import (
-        ANT_SLED_GAIT,
-        ANT_SLED_GAIT_TURNS,
-        AntGaitMacro,
+        ANT_GATE_GAIT,
+        ANT_GATE_GAIT_TURNS,
         AntPushScore,
         ScaledMacro,
         ant_gait_macros,
     )
+    from coopskill_envs.scripted.ant_planner import GATE_MACRO_STEPS
 
-    gaits = [(ANT_SLED_GAIT, (ANT_SLED_GAIT_TURNS + k) % 4, mirrored)
+    gaits = [(ANT_GATE_GAIT, (ANT_GATE_GAIT_TURNS + k) % 4, mirrored)
              for k in (-1, 0, 1) for mirrored in (False, True)]
     post = 1.0 - env.bar.post_length / env.bar.length
     spots = tuple((-post, post)[i] if i in ants else None for i in range(2))
 
     def candidates(e):
-        macros = ant_gait_macros(e, ants, gaits, steps=MACRO_STEP_LIMIT)
-        macros.append(AntGaitMacro([None, None], MACRO_STEP_LIMIT))
+        macros = ant_gait_macros(e, ants, gaits, steps=GATE_MACRO_STEPS, idle=True)
         return [ScaledMacro(m, scale) for m in macros] if scale != 1.0 else macros
 
     return PushPlanner(env, candidates, score=AntPushScore(spots, approach=0.3, ends=True),
@@ -195,11 +154,10 @@ def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
 
 
 def test_two_ants_push_the_gate_to_rest_on_its_goal():
-    """With actions x 0.6, the hierarchy's ant scale, on the nearer goals (termination on)."""
-    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
-
-    env = TwoAntGatePushEnv(**NEAR_GOALS)
-    planner = _small_gate_planner(env, [0, 1], scale=0.6)
+    """The benchmark's planner (`ant_push_planner`) with actions x 0.6, the hierarchy's ant scale
+    (termination on)."""
+    env = two_ant_bar_push_v2.parallel_env()
+    planner = ant_push_planner(env, [0, 1], action_scale=0.6)
     for seed in GATE_SEEDS:
         result = planner.run_episode(seed=seed)
         assert result.success_once and result.success, (seed, result.info)
@@ -209,11 +167,9 @@ def test_two_ants_push_the_gate_to_rest_on_its_goal():
 
 @pytest.mark.parametrize("ant", [0, 1])
 def test_a_lone_ant_does_not_push_the_gate_to_its_goal(ant):
-    """The same small planner at full action scale with one ant (the other inert), on the
-    default goals: a push at one post turns the gate about its centre, and the episode runs out."""
-    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
-
-    env = TwoAntGatePushEnv()
+    """The same small planner at full action scale with one ant (the other inert): a push at one
+    post turns the gate about its centre, and the episode runs out."""
+    env = two_ant_bar_push_v2.parallel_env()
     result = _small_gate_planner(env, [ant]).run_episode(seed=GATE_SEEDS[0])
     assert not result.success_once
     assert result.steps == env.max_cycles
@@ -221,15 +177,21 @@ def test_a_lone_ant_does_not_push_the_gate_to_its_goal(ant):
     assert result.info["contact_impulse_shares"][ant] > 0.9
 
 
-def test_the_retired_ant_v0_names_its_successor():
-    from coopskill_envs import load_env_module, two_ant_bar_push_v0
+@pytest.mark.parametrize(("retired", "successor"), [
+    ("two_ant_bar_push_v0", "two_ant_bar_push_v1"), ("two_ant_bar_push_v1", "two_ant_bar_push_v2"),
+])
+def test_the_retired_ant_versions_name_their_successors(retired, successor):
+    import importlib
+
+    from coopskill_envs import load_env_module
     from coopskill_envs.core.errors import RetiredEnvError
 
-    for make in (two_ant_bar_push_v0.parallel_env, two_ant_bar_push_v0.env, two_ant_bar_push_v0.raw_env):
-        with pytest.raises(RetiredEnvError, match="two_ant_bar_push_v1"):
+    module = importlib.import_module(f"coopskill_envs.{retired}")
+    for make in (module.parallel_env, module.env, module.raw_env):
+        with pytest.raises(RetiredEnvError, match=f"use {successor}"):
             make()
-    with pytest.raises(ImportError, match="use two_ant_bar_push_v1"):
-        load_env_module("two_ant_bar_push_v0")
+    with pytest.raises(ImportError, match=f"use {successor}"):
+        load_env_module(retired)
 
 
 def test_every_retired_version_keeps_its_task_class_and_current_ones_are_found_too():
@@ -237,8 +199,8 @@ def test_every_retired_version_keeps_its_task_class_and_current_ones_are_found_t
     from coopskill_envs.core.errors import RetiredEnvError
 
     retired = coopskill_envs.retired_envs()
-    assert {"two_ant_bar_push_v0", "two_manipulator_bar_push_v0", "two_manipulator_bar_push_v1"} <= set(
-        retired)
+    assert {"two_ant_bar_push_v0", "two_ant_bar_push_v1", "two_manipulator_bar_push_v0",
+            "two_manipulator_bar_push_v1"} <= set(retired)
     assert not set(retired) & set(coopskill_envs.list_envs())
     for name in retired:
         with pytest.raises(RetiredEnvError):

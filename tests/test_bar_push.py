@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from baselines.run.evaluation import eval_seeds
-from coopskill_envs import two_ant_bar_push_v1, two_manipulator_bar_push_v2
+from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.robots.fetch import (
     FETCH_ACTION_SCALE,
@@ -34,14 +34,17 @@ from coopskill_envs.scripted import (
     wall_push_scene,
 )
 from coopskill_envs.tasks.bar import heading_error, heading_features
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env, TwoAntGatePushEnv
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env, TwoAntBarPushV1Env
 
 GRAVITY = 9.81
+#: The current bar tasks and the retired ant v1 (a sled without a hinge), for the shared rules.
+BAR_TASKS = [two_ant_bar_push_v2.parallel_env, TwoAntBarPushV1Env, two_manipulator_bar_push_v2.parallel_env]
 
 
 @pytest.fixture(scope="module")
 def ant_env():
-    env = two_ant_bar_push_v1.parallel_env()
+    """The retired v1 (a 30 kg sled), whose claims stay true of its task class."""
+    env = TwoAntBarPushV1Env()
     yield env
     env.close()
 
@@ -73,7 +76,7 @@ def test_the_sled_slides_only_and_its_friction_is_its_joints(ant_env):
 
 def test_one_ants_push_cannot_slide_the_sled_but_two_can():
     """External pushes of one ant's strongest measured push (ANT_MAX_PUSH) at one end, or at both."""
-    env = two_ant_bar_push_v1.parallel_env(terminate_on_success=False)
+    env = TwoAntBarPushV1Env(terminate_on_success=False)
     for ends, moves in (((0,), False), ((1,), False), ((0, 1), True)):
         env.reset(seed=0)
         start = env.bar_pose()
@@ -173,7 +176,7 @@ def test_arm_floors_fail_on_the_evaluation_seeds(name):
     env.close()
 
 
-@pytest.mark.parametrize("make", [two_manipulator_bar_push_v2.parallel_env, TwoAntGatePushEnv])
+@pytest.mark.parametrize("make", [two_manipulator_bar_push_v2.parallel_env, two_ant_bar_push_v2.parallel_env])
 def test_the_rest_rule_is_in_compute_reward(make):
     """On the goal pose and moving: reward 0; on it at rest: 1; the env's reward is compute_reward's."""
     env = make(terminate_on_success=False)
@@ -201,7 +204,7 @@ def test_the_rest_rule_is_in_compute_reward(make):
 # --- two ants, v2: a gate on a turning sled ---------------------------------------------------
 @pytest.fixture(scope="module")
 def gate_env():
-    env = TwoAntGatePushEnv(terminate_on_success=False)
+    env = two_ant_bar_push_v2.parallel_env(terminate_on_success=False)
     yield env
     env.close()
 
@@ -248,31 +251,31 @@ def test_an_ant_walks_under_the_gates_beam(gate_env):
 
 
 #: The ants' floors (a few of `experiments/bar_floors.py`'s): constant actions for both ants and
-#: one alone, and the push gait played open loop by both ants for a fixed time, then still.
+#: one alone, and the push gait played open loop by both ants, for a fixed time then still, or
+#: throughout.
 def _ant_floors():
     from coopskill_envs.scripted import ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, open_loop_gait
 
     gait = (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)
     return {
         "both, every joint at 0.5": constant_actions(np.full(8, 0.5), (True, True)),
-        "ant_0 alone, hips at -1": constant_actions(np.tile([-1.0, 0.0], 4), (True, False)),
-        "both play the gait for 120 steps at 0.6": open_loop_gait(gait, 120, scale=0.6),
-        "both play the gait for 200 steps": open_loop_gait(gait, 200),
+        "both play the gait for 120 steps": open_loop_gait(gait, 120),
+        "both play the gait throughout at 0.6": open_loop_gait(gait, None, scale=0.6),
     }
 
 
 @pytest.mark.parametrize("name", sorted(_ant_floors()))
 def test_ant_floors_fail_on_the_evaluation_seeds(name, gate_env):
-    """Each succeeds in at most 1 of the first 10 evaluation episodes, once or at the end
-    (termination off). Not every open-loop schedule fails on the candidate: the gait for 120 steps
-    at full scale, then still, succeeded in 3 of 20 (docs/results.md)."""
-    runs = [run_episode(gate_env, seed=s, actions=_ant_floors()[name]) for s in eval_seeds(10)]
+    """Each succeeds in at most 1 of the 20 evaluation episodes, once or at the end (termination
+    off): the issue's floor is 0.05. The two schedules are those that landed 0.15 and 0.10 of the
+    narrower goals of the candidate before v2 (docs/results.md)."""
+    runs = [run_episode(gate_env, seed=s, actions=_ant_floors()[name]) for s in eval_seeds(20)]
     assert sum(r["success_once"] for r in runs) <= 1, name
     assert sum(r["is_success"] for r in runs) <= 1, name
 
 
 # --- goal view: headings modulo pi --------------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v2.parallel_env])
+@pytest.mark.parametrize("make", BAR_TASKS)
 def test_heading_is_defined_modulo_pi(make):
     env = make()
     env.reset(seed=0)
@@ -322,7 +325,7 @@ def test_compute_reward_is_vectorised_and_uses_both_tolerances(ant_env):
 
 
 # --- observations, options and arguments ------------------------------------------------------
-@pytest.mark.parametrize("make", [two_ant_bar_push_v1.parallel_env, two_manipulator_bar_push_v2.parallel_env])
+@pytest.mark.parametrize("make", BAR_TASKS)
 def test_task_observation_layout(make):
     env = make()
     observations, _ = env.reset(seed=4)
@@ -360,10 +363,9 @@ def test_fixed_layout_options(ant_env):
     ("goal_distance", (2.0, 1.0)), ("goal_heading_range", -0.1), ("position_tolerance", 0.0),
     ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
 ])
-@pytest.mark.parametrize("module", [two_ant_bar_push_v1])
-def test_bad_task_arguments_raise(module, argument, value):
+def test_bad_v1_task_arguments_raise(argument, value):
     with pytest.raises(ValueError, match=argument):
-        module.parallel_env(**{argument: value})
+        TwoAntBarPushV1Env(**{argument: value})
 
 
 @pytest.mark.parametrize(("argument", "value"), [
@@ -380,9 +382,23 @@ def test_bad_arm_task_arguments_raise(argument, value):
         two_manipulator_bar_push_v2.parallel_env(**{argument: value})
 
 
+@pytest.mark.parametrize(("argument", "value"), [
+    ("bar_length", 0.0), ("bar_mass", -1.0), ("bar_friction", float("nan")), ("turn_friction", -0.1),
+    ("goal_heading_change", (0.6, 0.3)), ("goal_heading_change", (0.1, 2.0)),
+    ("goal_end_advance", (-0.1, 3.0)), ("goal_end_advance", (0.8, 2.0)),
+    ("position_tolerance", 0.0), ("heading_tolerance", 2.0), ("bar_start_noise", (-0.1, 0.0)),
+    ("rest_speed", 0.0), ("rest_yaw_rate", float("inf")),
+])
+def test_bad_ant_task_arguments_raise(argument, value):
+    """v2's arguments, each refused with its name (goal_end_advance (0.8, 2.0): too narrow for the
+    largest heading change, 0.6 rad on the 3 m gate)."""
+    with pytest.raises(ValueError, match=argument):
+        two_ant_bar_push_v2.parallel_env(**{argument: value})
+
+
 def test_bad_layout_arguments_raise():
     with pytest.raises(ValueError, match="ant_start_offsets"):
-        two_ant_bar_push_v1.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
+        two_ant_bar_push_v2.parallel_env(ant_start_offsets=((0.0, 1.4), (0.5, 1.4)))
     with pytest.raises(ValueError, match="arm_spacing"):
         two_manipulator_bar_push_v2.parallel_env(arm_spacing=0.3)
     with pytest.raises(ValueError, match="arm_workspace"):

@@ -184,9 +184,9 @@ def test_env_is_a_deprecated_task(main, target, monkeypatch, tmp_path):
         monkeypatch.setattr(rollout, target, _raise_parsed)
     with pytest.warns(FutureWarning, match="--env is deprecated.*--task"):
         with pytest.raises(_Parsed) as parsed:
-            main(["--env", "two_ant_bar_push_v1", "--strip", str(tmp_path / "s.png")] if target is None
-                 else ["--env", "two_ant_bar_push_v1"])
-    assert parsed.value.value == "two_ant_bar_push_v1"
+            main(["--env", "two_ant_bar_push_v2", "--strip", str(tmp_path / "s.png")] if target is None
+                 else ["--env", "two_ant_bar_push_v2"])
+    assert parsed.value.value == "two_ant_bar_push_v2"
 
 
 def test_a_checkpoint_config_from_before_the_renames_resumes(tmp_path, monkeypatch):

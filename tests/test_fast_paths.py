@@ -18,7 +18,7 @@ from coopskill_envs.tasks.bar import BarPushEnv
 _BAR = {"_bar_features", "_evaluate_success", "_observations", "_task_info", "_task_observations"}
 EXPECTED = {
     "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_observations", "_task_info"},
-    "two_ant_bar_push_v1": _BAR,
+    "two_ant_bar_push_v2": _BAR,
     "two_manipulator_bar_push_v2": _BAR,
 }
 
@@ -60,11 +60,11 @@ def test_task_fast_paths_match_their_definitions(name):
     assert mismatches(env) == []
 
 
-def test_the_ant_gate_candidates_fast_paths_match_their_definitions():
-    """The turning sled's branch of the bar features (no public task has it yet)."""
-    from coopskill_envs.tasks.two_ant_bar_push import TwoAntGatePushEnv
+def test_the_retired_ant_v1s_fast_paths_match_their_definitions():
+    """The sled without a hinge: its branch of the bar features (no public task has it now)."""
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV1Env
 
-    env = TwoAntGatePushEnv()
+    env = TwoAntBarPushV1Env()
     assert _BAR <= {path.name for path in fast_paths(type(env))}
     rng = np.random.default_rng(7)
     env.reset(seed=11)

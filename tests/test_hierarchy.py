@@ -261,14 +261,15 @@ def test_object_aware_primitive_gets_the_bars_features():
 
 
 def test_object_aware_ant_primitive_gets_the_sleds_features():
-    """On two_ant_bar_push_v1 an ant primitive that observes an object gets the bar's 6 features
+    """On two_ant_bar_push_v2 an ant primitive that observes an object gets the gate's 6 features
     from the torso (world frame), the definition of the ant's skill env."""
     seen, expected = _first_observations_seen(
-        "two_ant_bar_push_v1", _RecordingObjectPrimitive(robot="ant", obs_size=33, action_size=8))
+        "two_ant_bar_push_v2", _RecordingObjectPrimitive(robot="ant", obs_size=33, action_size=8))
     np.testing.assert_array_equal(seen, expected)
-    # The bar lies ahead of both ants (+y), its near face 1.2 m from each torso.
+    # The gate's posts lie ahead of the ants (+y), each post's near face about 2.25 m from the
+    # torso behind it (2.4 m behind the centre line, less half the gate's depth).
     for features in expected[:, 27:]:
-        assert 1.0 < features[1] < 1.4 and abs(features[0]) < 1e-9
+        assert 2.1 < features[1] < 2.4 and abs(features[0]) < 1e-9
 
 
 def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():

@@ -261,7 +261,7 @@ def test_goals_on_the_start_are_refused(swap):
     env.close()
 
 
-@pytest.mark.parametrize("name", ["two_ant_bar_push_v1", "two_manipulator_bar_push_v2"])
+@pytest.mark.parametrize("name", ["two_ant_bar_push_v2", "two_manipulator_bar_push_v2"])
 def test_bar_goal_on_the_start_is_refused_and_region_kept(name):
     env = coopskill_envs.load_env_module(name).parallel_env()
     with pytest.raises(ResetOptionError, match=r"options\['goal'\].*would start solved"):

@@ -117,8 +117,8 @@ def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_pat
     torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=model, video=video, eval_episodes=1, max_cycles=5,
                                                render_preset="fast"))
     assert video.stat().st_size > 1000
-    with pytest.raises(files.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v1"):
-        torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v1", eval=model))
+    with pytest.raises(files.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v2"):
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v2", eval=model))
     with pytest.raises(files.RunError, match="no saved model"):
         torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "missing.pt"))
     (tmp_path / "other.pt").write_bytes(b"not a model")
@@ -147,7 +147,7 @@ def test_bad_config_values_are_named(overrides, message):
 def test_a_batch_holds_whole_episodes_by_default():
     """Each batch starts new episodes: the default rollout is one episode of the task, so the
     learner sees every step of an episode (the bar push's 1,000, not 500)."""
-    for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v1", 1000),
+    for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v2", 1000),
                         ("two_manipulator_bar_push_v2", 100)):
         config = mappo.MappoConfig(task=task)
         assert (config.frames_per_batch, config.minibatch_size) == (4 * steps, steps)

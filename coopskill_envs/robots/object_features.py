@@ -12,13 +12,13 @@ against 8 for random actions). An object-aware primitive also observes
 in the frame of the robot's proprioception. The reference point and the frame are the robot's
 (:meth:`~coopskill_envs.core.robot.Robot.object_reference_point`,
 :meth:`~coopskill_envs.core.robot.Robot.to_observation_frame`): the arm's grip site in its base
-frame, the ant's torso centre in the world frame. The object is one box-shaped geom (its body's
-first geom, in that geom's own frame, so that a sled whose geom carries the heading is read
-right): a skill env's box or sled, or a bar-push task's bar, for which the nearest point is the
-part of the bar this robot can push. One definition serves both, :func:`object_features`, so a
-primitive learnt in its skill env acts unchanged on the bar (`baselines.envs.hierarchy` builds these
-numbers from the task for a primitive whose policy file records
-``observation == OBJECT_OBSERVATION``).
+frame, the ant's torso centre in the world frame. The object is its body's box-shaped geoms (each
+in its own frame, so that a sled whose geom carries the heading is read right; of several, as a
+gate's posts and beam, the nearest point of any): a skill env's box or sled, or a bar-push task's
+bar, for which the nearest point is the part of the bar this robot can push. One definition
+serves both, :func:`object_features`, so a primitive learnt in its skill env acts unchanged on
+the bar (`baselines.envs.hierarchy` builds these numbers from the task for a primitive whose
+policy file records ``observation == OBJECT_OBSERVATION``).
 """
 
 from __future__ import annotations
@@ -61,14 +61,19 @@ def object_features(robot: Robot, model: mujoco.MjModel, data: mujoco.MjData, bo
     describe the state at the start of the last physics substep, so position and velocity belong
     to one instant.
     """
-    geom = int(model.body_geomadr[body])
-    if geom < 0 or model.geom_type[geom] != mujoco.mjtGeom.mjGEOM_BOX:
-        raise ValueError(f"object body {model.body(body).name!r}: expected a box geom as its first "
-                         f"geom, got {'none' if geom < 0 else mujoco.mjtGeom(model.geom_type[geom]).name}")
-    center = data.geom_xpos[geom]
+    first, count = int(model.body_geomadr[body]), int(model.body_geomnum[body])
+    boxes = [g for g in range(first, first + count) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
+    if first < 0 or not boxes:
+        raise ValueError(f"object body {model.body(body).name!r}: expected a box geom, got "
+                         f"{'none' if first < 0 else mujoco.mjtGeom(model.geom_type[first]).name}")
     reference = robot.object_reference_point(data)
-    point = nearest_point_on_box(center, data.geom_xmat[geom].reshape(3, 3), model.geom_size[geom],
-                                 reference)
+    # A gate is several boxes (two posts, a beam): the nearest point of any of them.
+    candidates = [
+        nearest_point_on_box(data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3), model.geom_size[g],
+                             reference)
+        for g in boxes
+    ]
+    point = min(candidates, key=lambda p: float(np.dot(p - reference, p - reference)))
     velocity = np.empty(6)  # angular then linear, world axes, at the body's origin
     mujoco.mj_objectVelocity(model, data, mujoco.mjtObj.mjOBJ_BODY, body, velocity, 0)
     point_velocity = velocity[3:] + np.cross(velocity[:3], point - data.xpos[body])

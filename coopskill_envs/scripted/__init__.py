@@ -26,6 +26,8 @@ from __future__ import annotations
 
 from coopskill_envs.scripted.ant_gaits import (
     ANT_GAIT_SIZE,
+    ANT_GATE_GAIT,
+    ANT_GATE_GAIT_TURNS,
     ANT_LONE_SLED_GAIT,
     ANT_LONE_SLED_GAIT_TURNS,
     ANT_MAX_PUSH,
@@ -83,6 +85,8 @@ from coopskill_envs.scripted.pushers import (
 
 __all__ = [
     "ANT_GAIT_SIZE",
+    "ANT_GATE_GAIT",
+    "ANT_GATE_GAIT_TURNS",
     "ANT_LONE_SLED_GAIT",
     "ANT_LONE_SLED_GAIT_TURNS",
     "ANT_MAX_PUSH",

@@ -12,9 +12,11 @@ import numpy as np
 from coopskill_envs.robots.ant import ANT_ACTION_DIM
 from coopskill_envs.scripted.ant_gaits import (
     ANT_GAIT_SIZE,
+    ANT_GATE_GAIT,
     ANT_LONE_SLED_GAIT,
     ANT_PUSH_GAIT,
     ANT_SLED_GAIT,
+    ANT_SLED_GAIT_TURNS,
     ant_gait,
 )
 from coopskill_envs.scripted.planner import MACRO_STEP_LIMIT, PushPlanner, ScaledMacro
@@ -129,12 +131,15 @@ def steered_gait(params: np.ndarray, hip_offset: float) -> np.ndarray:
 
 def ant_gait_macros(
     env: BarPushEnv, ants: Sequence[int], gaits: Sequence[tuple[np.ndarray, int, bool]], *,
-    steps: int = 10,
+    steps: int = 10, idle: bool = False,
 ) -> list[AntGaitMacro]:
     """Every combination, over the ants ``ants`` (the others inert), of the ``(params,
     quarter_turns, mirrored)`` gaits in ``gaits``, held ``steps`` env steps:
-    ``len(gaits)**len(ants)`` macros."""
-    options = [list(gaits) if i in ants else [None] for i in range(len(env.robots))]
+    ``len(gaits)**len(ants)`` macros. With ``idle`` each of those ants may also stand still
+    (``(len(gaits) + 1)**len(ants)`` macros, the last one every ant still): one ant pushing while
+    the other holds turns a bar."""
+    own = list(gaits) + [None] if idle else list(gaits)
+    options = [own if i in ants else [None] for i in range(len(env.robots))]
     return [AntGaitMacro(combo, steps) for combo in itertools.product(*options)]
 
 
@@ -215,19 +220,27 @@ def sled_gaits(
     ]
 
 
+#: Env steps of an ant macro on a gate (elsewhere ``MACRO_STEP_LIMIT``).
+GATE_MACRO_STEPS = 10
+
+
 def ant_push_planner(
     env: BarPushEnv, ants: Sequence[int], *, gaits: Sequence[np.ndarray] | None = None,
-    hip_offsets: Sequence[float] = (0.0,), beam: int | None = None,
-    spots: Sequence[float | None] | None = None, walk_period: int = 0, steps: int = MACRO_STEP_LIMIT,
+    hip_offsets: Sequence[float] | None = None, beam: int | None = None,
+    spots: Sequence[float | None] | None = None, walk_period: int = 0, steps: int | None = None,
     approach: float = 0.3, action_scale: float = 1.0, amplitudes: Sequence[float] = (1.0,),
+    fine: bool | None = None,
 ) -> PushPlanner:
     """The low-level ant planner of ``experiments/bar_planner.py``: :class:`PushPlanner` over
-    :class:`AntGaitMacro` of ``steps`` env steps, every combination of :func:`sled_gaits` over the
+    :class:`AntGaitMacro` of ``steps`` env steps (None: :data:`GATE_MACRO_STEPS` on a gate, else
+    ``MACRO_STEP_LIMIT``), every combination of :func:`sled_gaits` over the
     ants ``ants`` (the others inert), scored by :class:`AntPushScore`.
 
-    Defaults: two ants play :data:`ANT_SLED_GAIT`, each pushing 0.4 of the half-length in from
+    Defaults: two ants play :data:`ANT_SLED_GAIT` (on a gate, ``BarConfig.span_clearance``:
+    :data:`ANT_GATE_GAIT`), each pushing 0.4 of the half-length in from
     the centre on its own half (``spots`` (-0.4, 0.4)), one macro ahead (64 macros per choice);
-    a lone ant gets both searched gaits (:data:`ANT_LONE_SLED_GAIT` and :data:`ANT_SLED_GAIT`),
+    a lone ant gets every searched gait (:data:`ANT_LONE_SLED_GAIT` and :data:`ANT_SLED_GAIT`, on a
+    gate :data:`ANT_GATE_GAIT` too),
     each also steered by a hip offset of 0.4, pushes at the centre, and ``beam`` 1 (32 macros and
     the best one's 32 continuations per choice, the two ants' 64 or more).
 
@@ -235,37 +248,54 @@ def ant_push_planner(
     (``AntPushScore.ends``) and the two ants push 0.6 of the half-length out (``spots`` (-0.6,
     0.6): nearer the ends, whose difference turns the bar; on a gate, ``BarConfig.span_clearance``,
     at its posts' centres); where success needs the bar at rest
-    (``env.rest``) every choice may also hold every ant still for ``steps``, and a macro stops at a
-    success step (the planner then holds the bar there). ``amplitudes``: every macro is played at
-    each of these fractions of its actions (a planner may use less than its range: a light bar is
-    kicked about by the full gait); ``action_scale``: every action times this on top (the
-    hierarchy drives the ant at 0.6), :class:`ScaledMacro`.
+    (``env.rest``) every pushing ant may also stand still for ``steps`` while the others push (one
+    pushing turns the bar), every choice may hold every ant still, and a macro stops at a success
+    step (the planner then holds the bar there). ``fine`` (None: on a gate, for two ants): each
+    pushing ant may also play the slow :data:`ANT_SLED_GAIT` straight ahead, as it is or mirrored,
+    for the last centimetres: two ants on a gate, ``(8 + 2 + 1)**2`` = 121 macros per choice.
+    ``amplitudes``: every macro is played at each of these fractions of its actions (a planner may
+    use less than its range: a light bar is kicked about by the full gait); ``action_scale``: every
+    action times this on top (the hierarchy drives the ant at 0.6), :class:`ScaledMacro`.
     """
     ants = list(ants)
     turning_goals = getattr(env, "goals", None) is not None
     lone = len(ants) == 1
+    gate = getattr(env.bar, "span_clearance", None) is not None
+    if steps is None:
+        # The gate's gait pushes it about 0.3 m in 10 steps at x 0.6: a 40-step macro overshoots.
+        steps = GATE_MACRO_STEPS if gate else MACRO_STEP_LIMIT
     if gaits is None:
-        gaits = [ANT_LONE_SLED_GAIT, ANT_SLED_GAIT] if lone else [ANT_SLED_GAIT]
-        hip_offsets = (0.0, 0.4) if lone else hip_offsets
+        # On the gate the pair plays the gait searched on it; a lone ant gets every searched gait.
+        pair_gaits = [ANT_GATE_GAIT] if gate else [ANT_SLED_GAIT]
+        lone_gaits = [ANT_LONE_SLED_GAIT, ANT_SLED_GAIT] + ([ANT_GATE_GAIT] if gate else [])
+        gaits = lone_gaits if lone else pair_gaits
+    if hip_offsets is None:
+        hip_offsets = (0.0, 0.4) if lone else (0.0,)
     if beam is None:
         beam = 1 if lone else 0
     if spots is None:
         # A gate's posts (its only pushing surfaces) are centred 1 - post_length / length of the
         # half-length out.
-        gate = getattr(env.bar, "span_clearance", None) is not None
         post = 1.0 - env.bar.post_length / env.bar.length
         pair_spots = (-post, post) if gate else (-0.6, 0.6) if turning_goals else (-0.4, 0.4)
         spots = [0.0 if lone else pair_spots[i] for i in range(len(env.robots))]
     spots = tuple(s if i in ants else None for i, s in enumerate(spots))
     options = sled_gaits(gaits, hip_offsets=hip_offsets)
+    if fine is None:
+        fine = gate and not lone
+    if fine:
+        # The slow sled gait straight ahead (as it is or mirrored) beside the fast gaits: a push of a
+        # few centimetres per macro for the last of the way.
+        options += [(ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, mirrored) for mirrored in (False, True)]
     score = AntPushScore(spots, approach=approach, walk_period=walk_period, ends=turning_goals)
     rest = getattr(env, "rest", None) is not None
     scales = [float(a) * float(action_scale) for a in amplitudes]
 
     def candidates(e: BarPushEnv) -> list:
-        macros = ant_gait_macros(e, ants, options, steps=steps)
-        played = [m if scale == 1.0 else ScaledMacro(m, scale) for scale in scales for m in macros]
-        if rest:
+        macros = ant_gait_macros(e, ants, options, steps=steps, idle=rest)
+        moving = [m for m in macros if any(g is not None for g in m.gaits)]
+        played = [m if scale == 1.0 else ScaledMacro(m, scale) for scale in scales for m in moving]
+        if rest:  # every ant still, once (its scale does not matter)
             played.append(AntGaitMacro([None] * len(e.robots), steps))
         return played
 
@@ -274,15 +304,16 @@ def ant_push_planner(
 
 def search_sled_gait(
     env: BarPushEnv, *, ants: Sequence[int], seed: int, iterations: int, population: int = 16,
-    elite: int = 4, steps: int = 160, episodes: Sequence[int] = (100, 101),
+    elite: int = 4, steps: int = 160, episodes: Sequence[int] = (100, 101), scale: float = 1.0,
 ) -> tuple[np.ndarray, int, float]:
     """Cross-entropy search for the open-loop gait that, played by the ants ``ants`` at once (the
     others inert) from the task's start, moves the bar furthest along +y in ``steps`` env steps.
 
     ``env`` is the task with ``terminate_on_success=False``. The search starts from
     :data:`ANT_PUSH_GAIT` in the best of its 4 quarter turns and keeps that turn. A gait that
-    flips a pushing ant scores -1 m. Returns the best gait, its quarter turns and its mean push
-    (m, over the seeded episodes ``episodes``).
+    flips a pushing ant scores -1 m. ``scale`` multiplies every action (the hierarchy's 0.6: a
+    gait for weaker pushers). Returns the best gait, its quarter turns and its mean push (m, over
+    the seeded episodes ``episodes``).
     """
     ants = list(ants)
     idle = np.zeros(ANT_ACTION_DIM)
@@ -293,7 +324,7 @@ def search_sled_gait(
             env.reset(seed=episode)
             start = env.bar_pose()[1]
             for k in range(steps):
-                action = turn_ant_action(ant_gait(params, k * env.dt), turns)
+                action = scale * turn_ant_action(ant_gait(params, k * env.dt), turns)
                 *_, infos = env.step({
                     agent: action if i in ants else idle for i, agent in enumerate(env.possible_agents)
                 })

@@ -51,7 +51,7 @@ difference. ``BarConfig.yaw_inertia`` sets its moment of inertia about that hing
 push at one end turns it and moves its centre little), ``BarConfig.turn_limit`` gives the hinge
 stops, and ``BarConfig.span_clearance`` makes the bar a gate: a post at each end and a beam
 between their tops high enough for an ant to walk under (its ends are then its only pushing
-surfaces). The ant task's candidate for v2 (``TwoAntGatePushEnv``) uses all but the stops.
+surfaces). The ant task's v2 (``TwoAntBarPushEnv``) uses all but the stops.
 
 ## Contact impulse
 Each robot's push on the bar is measured by a MuJoCo ``contact`` sensor (robot subtree against the
