@@ -20,7 +20,7 @@ from pathlib import Path
 
 import coopskill_envs
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
-from coopskill_envs.core.task_arguments import TaskArguments, field_docs
+from coopskill_envs.core.task_arguments import TaskArguments, argument_fields, field_docs
 
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "envs"
 
@@ -44,7 +44,7 @@ def arguments_table(arguments: type[TaskArguments]) -> str:
     """The Markdown table of an arguments dataclass: name, default and meaning of every field."""
     docs = field_docs(arguments)
     rows = ["| argument | default | meaning |", "|---|---|---|"]
-    for field in dataclasses.fields(arguments):
+    for field in argument_fields(arguments):
         if field.name not in docs:
             raise ValueError(f"{arguments.__name__}.{field.name} has no docstring (its meaning in the card)")
         default = f'`"{field.default}"`' if isinstance(field.default, str) else repr(field.default)

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import coopskill_envs
-from coopskill_envs.core.task_arguments import field_docs
+from coopskill_envs.core.task_arguments import argument_fields, field_docs
 from coopskill_envs.tasks.two_ant_reach import TwoAntReachArguments
 from coopskill_envs.tasks.two_manipulator_bar_push import (
     TwoManipulatorBarPushArguments,
@@ -47,7 +47,7 @@ def test_every_field_has_a_docstring_and_the_dataclass_is_frozen(name):
 def test_the_env_signature_is_the_fields(name):
     cls = coopskill_envs.task_class(name)
     parameters = inspect.signature(cls).parameters
-    fields = dataclasses.fields(cls.Arguments)
+    fields = argument_fields(cls.Arguments)
     assert list(parameters) == [f.name for f in fields]
     assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in parameters.values())
     assert [p.default for p in parameters.values()] == [f.default for f in fields]
@@ -62,7 +62,7 @@ def test_the_cards_arguments_table_is_the_fields(name):
     section = section[:section.index("\n## ")]
     rows = [[cell.strip() for cell in line.split("|")[1:3]] for line in section.splitlines()
             if line.startswith("| `")]
-    fields = dataclasses.fields(cls.Arguments)
+    fields = argument_fields(cls.Arguments)
     assert [argument.strip("`") for argument, _ in rows] == [f.name for f in fields]
     assert [ast.literal_eval(default.strip("`")) for _, default in rows] == [f.default for f in fields]
     docs = field_docs(cls.Arguments)

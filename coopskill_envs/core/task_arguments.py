@@ -62,8 +62,34 @@ class TaskArguments:
                 field.name, inspect.Parameter.KEYWORD_ONLY, annotation=hints[field.name],
                 default=inspect.Parameter.empty if field.default is dataclasses.MISSING else field.default,
             )
-            for field in dataclasses.fields(cls)
+            for field in argument_fields(cls)
         ])
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class RenderArguments(TaskArguments):
+    """The rendering arguments that every task takes (`MultiRobotEnv` checks them): a task's
+    arguments dataclass derives from this one, and its card and signature list these after the
+    task's own (:func:`argument_fields`)."""
+
+    render_mode: str | None = None
+    """`"rgb_array"` or `"human"`"""
+    render_preset: str = "default"
+    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x
+    the frame rate of software rendering)"""
+    width: int = 480
+    """rendered image width, pixels"""
+    height: int = 480
+    """rendered image height, pixels"""
+
+
+def argument_fields(cls: type) -> list[dataclasses.Field]:
+    """The fields of the arguments dataclass ``cls`` in the order that its card and its env's
+    signature show them: the task's own, then those of :class:`RenderArguments`."""
+    fields = dataclasses.fields(cls)
+    common = ({field.name for field in dataclasses.fields(RenderArguments)}
+              if issubclass(cls, RenderArguments) else set())
+    return [f for f in fields if f.name not in common] + [f for f in fields if f.name in common]
 
 
 def field_docs(cls: type) -> dict[str, str]:

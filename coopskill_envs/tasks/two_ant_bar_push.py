@@ -178,7 +178,7 @@ import numpy as np
 
 from coopskill_envs.arenas import floor_arena
 from coopskill_envs.core.checks import check_range
-from coopskill_envs.core.task_arguments import TaskArguments
+from coopskill_envs.core.task_arguments import RenderArguments
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
 from coopskill_envs.tasks.bar import BarConfig, BarPushEnv, DiscRegion, RestRule, TurnGoals
 
@@ -239,7 +239,7 @@ def _check_ant_offsets(ant_start_offsets, bar_length: float) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoAntBarPushArguments(TaskArguments):
+class TwoAntBarPushArguments(RenderArguments):
     """The arguments of v2 (`TwoAntBarPushEnv`): the table of its card."""
 
     max_cycles: int = 600
@@ -283,15 +283,6 @@ class TwoAntBarPushArguments(TaskArguments):
     """end the episode at the first success step"""
     frame_skip: int = 5
     """physics steps (0.01 s each) per env step"""
-    render_mode: str | None = None
-    """`"rgb_array"` or `"human"`"""
-    render_preset: str = "default"
-    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x the frame
-    rate of software rendering)"""
-    width: int = 480
-    """rendered image width, pixels"""
-    height: int = 480
-    """rendered image height, pixels"""
 
     def __post_init__(self) -> None:
         self.goal_rule()
@@ -326,7 +317,7 @@ class TwoAntBarPushArguments(TaskArguments):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoAntBarPushV1Arguments(TaskArguments):
+class TwoAntBarPushV1Arguments(RenderArguments):
     """The arguments of the retired v1 (`TwoAntBarPushV1Env`): a 30 kg sled that cannot turn, goals
     straight ahead, success at the first step on the goal."""
 
@@ -361,14 +352,6 @@ class TwoAntBarPushV1Arguments(TaskArguments):
     """end the episode at the first success step"""
     frame_skip: int = 5
     """physics steps (0.01 s each) per env step"""
-    render_mode: str | None = None
-    """`"rgb_array"` or `"human"`"""
-    render_preset: str = "default"
-    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling)"""
-    width: int = 480
-    """rendered image width, pixels"""
-    height: int = 480
-    """rendered image height, pixels"""
 
     def __post_init__(self) -> None:
         check_range("goal_distance", self.goal_distance, minimum=0.0)

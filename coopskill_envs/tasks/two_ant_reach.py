@@ -114,7 +114,7 @@ from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
-from coopskill_envs.core.task_arguments import TaskArguments
+from coopskill_envs.core.task_arguments import RenderArguments
 from coopskill_envs.robots.ant import ANT_LEG_REACH, Ant
 
 _GOAL_COLORS = ([0.95, 0.35, 0.2, 0.6], [0.2, 0.55, 0.95, 0.6])
@@ -155,7 +155,7 @@ def _squared_pairwise_from_goal_view(achieved_goal, desired_goal) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoAntReachArguments(TaskArguments):
+class TwoAntReachArguments(RenderArguments):
     """The arguments of `TwoAntReachEnv`: the table of its card."""
 
     max_cycles: int = 500
@@ -176,15 +176,6 @@ class TwoAntReachArguments(TaskArguments):
     """end the episode at the first success step"""
     frame_skip: int = 5
     """physics steps (0.01 s each) per env step"""
-    render_mode: str | None = None
-    """`"rgb_array"` or `"human"`"""
-    render_preset: str = "default"
-    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x
-    the frame rate of software rendering)"""
-    width: int = 480
-    """rendered image width, pixels"""
-    height: int = 480
-    """rendered image height, pixels"""
 
     def __post_init__(self) -> None:
         check_positive("arena_radius", self.arena_radius)

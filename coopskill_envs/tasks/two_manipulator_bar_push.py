@@ -238,7 +238,7 @@ import mujoco
 
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.core.checks import check_finite
-from coopskill_envs.core.task_arguments import TaskArguments
+from coopskill_envs.core.task_arguments import RenderArguments, TaskArguments
 from coopskill_envs.robots.fetch import (
     FETCH_FRAME_SKIP,
     FETCH_HOME,
@@ -286,7 +286,7 @@ def _check_arm_layout(args: TaskArguments) -> None:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoManipulatorBarPushArguments(TaskArguments):
+class TwoManipulatorBarPushArguments(RenderArguments):
     """The arguments of v2 (`TwoManipulatorBarPushEnv`): the table of its card."""
 
     max_cycles: int = 100
@@ -324,15 +324,6 @@ class TwoManipulatorBarPushArguments(TaskArguments):
     """end the episode at the first success step"""
     frame_skip: int = FETCH_FRAME_SKIP
     """physics steps (0.002 s each) per env step, `FetchPush`'s"""
-    render_mode: str | None = None
-    """`"rgb_array"` or `"human"`"""
-    render_preset: str = "default"
-    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling: about 10x
-    the frame rate of software rendering)"""
-    width: int = 480
-    """rendered image width, pixels"""
-    height: int = 480
-    """rendered image height, pixels"""
 
     def __post_init__(self) -> None:
         self.goal_rule()
@@ -353,7 +344,7 @@ class TwoManipulatorBarPushArguments(TaskArguments):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoManipulatorBarPushV1Arguments(TaskArguments):
+class TwoManipulatorBarPushV1Arguments(RenderArguments):
     """The arguments of the retired v1 (`TwoManipulatorBarPushV1Env`): goals straight ahead, success
     at the first step on the goal pose."""
 
@@ -387,14 +378,6 @@ class TwoManipulatorBarPushV1Arguments(TaskArguments):
     """end the episode at the first success step"""
     frame_skip: int = FETCH_FRAME_SKIP
     """physics steps (0.002 s each) per env step, `FetchPush`'s"""
-    render_mode: str | None = None
-    """`"rgb_array"` or `"human"`"""
-    render_preset: str = "default"
-    """`"default"` (MuJoCo's look) or `"fast"` (no shadows, reflections or multisampling)"""
-    width: int = 480
-    """rendered image width, pixels"""
-    height: int = 480
-    """rendered image height, pixels"""
 
     def __post_init__(self) -> None:
         _check_arm_layout(self)
