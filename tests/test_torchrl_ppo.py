@@ -146,8 +146,8 @@ def test_bad_config_values_are_named(overrides, message):
 
 def test_a_batch_holds_whole_episodes_by_default():
     """Each batch starts new episodes: the default rollout is one episode of the task, so the
-    learner sees every step of an episode (the bar push's 1,000, not 500)."""
-    for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v2", 1000),
+    learner sees every step of an episode (the ant bar push's 600, not the reach's 500)."""
+    for task, steps in (("two_ant_reach_v0", 500), ("two_ant_bar_push_v2", 600),
                         ("two_manipulator_bar_push_v2", 100)):
         config = mappo.MappoConfig(task=task)
         assert (config.frames_per_batch, config.minibatch_size) == (4 * steps, steps)
