@@ -130,7 +130,84 @@ every physics step), `contact_impulse_share` (its fraction of the team's; 0 befo
 `contact_impulse_shares` (every ant's share, in agent order), `flipped`, `torso_xy`, `physics_unstable` and `cycle`.
 
 ## Measurements behind the defaults
-MEASUREMENTS-TO-FILL
+Every figure below on the 20 evaluation seeds (`baselines.run.evaluation.eval_seeds(20)`,
+1000000-1000019) unless a row says fewer, the task run with termination off so that one episode
+gives "once" (success at some step, where the episode ends by default) and "at the end" (at its
+last step). Machine: AMD EPYC, 2 cores usable (shared by two such runs), AMX no, Python 3.11,
+MuJoCo 4.2.0, numpy 2.4.6, torch 2.13.0+cpu, 2026-12-24, at the commit that added this card. How
+the defaults were reached, with every screen run on the way: docs/results.md ("two_ant_bar_push_v2:
+from the gate candidate to the task").
+
+**Planners** (`experiments/bar_planner.py`, `coopskill_envs.scripted.ant_push_planner`): a
+`PushPlanner` over *gait macros* of 10 steps, each candidate simulated on a scratch copy of the
+env's `MjData`, the best executed on the real env, then it plans again; the ants act only through
+their own actuators (nothing writes forces or the gate's state), and a lone ant's partner is
+inert (zero action). Score: the gate's two ends' distances to the goal's ends, plus 0.3 per metre
+of each pushing ant's distance to its spot behind its post. A macro stops at a success step, and
+the planner then holds. Two ants: each plays `ANT_GATE_GAIT` (searched on this gate at the
+hierarchy's action scale 0.6) in 8 ways (as it is or mirrored, in each of its 4 quarter turns),
+or the slow `ANT_SLED_GAIT` straight ahead (as it is or mirrored), or stands still: 11 x 11 = 121
+macros per choice. A lone ant: every searched gait (`ANT_LONE_SLED_GAIT`, `ANT_SLED_GAIT`,
+`ANT_GATE_GAIT`), each also steered by a hip offset of 0.4, in 8 ways, played at 0.6 and at 1.0 of
+its actions (`--amplitudes 0.6 1.0`), with `--beam 1` (every first macro's best continuation
+searched too): 194 macros per choice, pushing at its post, at the centre (under the beam), or at
+each post in turn for 100 steps (`--spot end0|centre|walk`). "budget": env steps simulated per
+episode.
+
+| planner | command | once | at the end | final distance / heading error (median) | contact shares | budget per episode | wall |
+|---|---|---:|---:|---:|---:|---:|---:|
+| both ants, every action x 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6` | **0.85** (17/20) | **0.85** (17/20) | 0.287 m / 0.046 rad | 0.49 / 0.51 | 55,858 | 690 s |
+| both ants, full scale, every gait at 0.6 and 1.0 of its actions (241 macros per choice) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --amplitudes 0.6 1.0`, as `--episodes 10` and `--episodes 20 --skip 10` | **0.90** (18/20) | 0.85 (17/20) | 0.265 m / 0.059 rad | 0.48 / 0.52 | 94,653 | 1,066 s |
+| `ant_0` alone, walking (each post in turn, 100 steps) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots 0 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.474 m / 0.198 rad (closest 0.384 m) | 0.99 / 0.01 | 126,430 (2.3x the pair x 0.6's, 1.3x the full-scale pair's) | 1,619 s |
+| `ant_1` alone, walking, 6 episodes | `... --robots 1 --spot walk --amplitudes 0.6 1.0 --episodes 6` | 0.00 (0/6) | 0.00 (0/6) | 1.636 m / 0.837 rad | 0.00 / 1.00 | 123,026 | 376 s |
+| `ant_0` alone, at the centre, 4 episodes | `... --robots 0 --spot centre --amplitudes 0.6 1.0 --episodes 4` | 0.00 (0/4) | 0.00 (0/4) | 1.166 m / 0.090 rad | 1.00 / 0.00 | 120,838 | 238 s |
+| `ant_0` alone, at its post, 4 episodes | `... --robots 0 --spot end0 --amplitudes 0.6 1.0 --episodes 4` | 0.00 (0/4) | 0.00 (0/4) | 2.112 m / 0.573 rad | 1.00 / 0.00 | 127,401 | 301 s |
+
+The pair at x 0.6 first succeeds at step 239-543 (median 440); its failures end 0.90 m (seeds
+1000005 and 1000009) and 0.28 m off (1000016: on the pose but still moving at step 600; a
+1,000-step run had it at rest at step 602). At full scale the first success comes at 219-599
+(median 322); 1000012 and 1000015 end 0.63 m and 0.37 m off, and 1000002 succeeded at step 534
+but ended 1.0 rad off. Not measured yet: a lone ant with twice the full-scale pair's budget
+(`--amplitudes 0.4 0.6 0.8 1.0`, about 70 minutes for 20 episodes here), and `ant_1`, the centre
+and the post pushes over all 20 seeds.
+
+**Floors** (`python experiments/bar_floors.py --task two_ant_bar_push_v2 --verbose`): policies
+that look at nothing. "moved": the fraction of episodes whose gate ends >= 0.1 m or >= 0.1 rad
+from its start. Constant actions: every joint, the hips alone or the ankles alone at -1, -0.5,
+0.5 or 1, for both ants and for `ant_0` alone (the ants are mirror images about the gate's normal;
+24 policies: none reaches the gate). Open-loop schedules: both ants play the sled gait or the gate
+gait unsteered, in its own quarter turn, for 40, 80, 120 or 200 steps then hold still, or for the
+whole episode, at full scale and at 0.6 (20 policies).
+
+| floor (20 episodes) | success once | at the end | moved | note |
+|---|---:|---:|---:|---|
+| zero actions | 0.00 | 0.00 | 0.00 | |
+| random actions (uniform, seeded by the episode) | 0.00 | 0.00 | 0.50 | |
+| constant actions (24 policies) | 0.00 | 0.00 | 0.00 | none above 0.05 |
+| open-loop schedules, both ants (20 policies) | **0.05** | 0.00 | 0.89 (mean) | best: the sled gait throughout at 0.6 (1 of 20, passing at rest on its way); every other 0.00 |
+| `random_skills` (the shipped `ant` skills drawn at random every 10 steps at the hierarchy's scale 0.6, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **0.90** | |
+
+(318 s beside one other job.) The shipped skills move the gate in 0.90 of the episodes (v1's sled:
+0.05), so HER has moved goals to relabel.
+
+**Difficulty ladder**: the main knob is the goals' spread (`goal_heading_change`, with
+`goal_end_advance` wide enough for it); the default is the level that meets the planner, need-two
+and floor targets of issue 24.
+
+| level | pair x 0.6, once / at the end | worst floor (zero, random, 24 constant actions, 20 open-loop schedules), once / at the end |
+|---|---:|---:|
+| easier: turns 0.15-0.35 rad, each end 0.8-2.2 m (the gate candidate's goals) | 0.90 / 0.90 (10 seeds; first success at 157-438) | **0.10** / 0.00 (the gate gait throughout at 0.6; 1 of 20 schedules above 0.05) |
+| **default: turns 0.3-0.6 rad, each end 0.8-3.0 m** | **0.85 / 0.85** | **0.05** / 0.00 (none above 0.05) |
+
+(`python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6
+--episodes 10 --task-kwargs "{'goal_heading_change': (0.15, 0.35), 'goal_end_advance': (0.8,
+2.2)}"`, 228 s, and `python experiments/bar_floors.py --task two_ant_bar_push_v2 --no-skills
+--task-kwargs "{...}"`, 204 s.) At the easier level an open-loop push lands more goals, since
+the unsteered pair turns the gate by about as much as those goals ask.
+
+`tests/test_bar_push.py` checks the gate's turn and its beam, the rest rule in `compute_reward`,
+and four of the floors on the 20 evaluation seeds; `tests/test_bar_planner.py` the pair's planner
+on 2 seeds and a lone ant's (a smaller search) on one.
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take the fields of
