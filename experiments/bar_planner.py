@@ -40,12 +40,15 @@ to its pushing spot behind the bar. Two ants: the pair's gait, spots 0.4 of the 
 each half, 64 pairs per choice. A lone ant: its own searched gait and the pair's, each also steered
 by a hip offset (32 macros), ``--beam 1`` (the best one's 32 continuations too), pushing at the
 bar's centre, near one end (``end0``, ``end1``: 0.8 of the half-length out) or at both ends in turn,
-100 steps each (``walk``). On a task with turning goals and a rest rule (``two_ant_bar_push_v2``,
-issue 24's v2) the score is the two ends' distances to the goal's ends, the pair
-pushes at the gate's posts, every choice may also hold both ants still, and a macro stops at a
-success step (:func:`~coopskill_envs.scripted.ant_push_planner`); ``--action-scale`` multiplies
-every gait action (the hierarchy's 0.6) and ``--amplitudes`` plays every gait at several fractions
-of its range. ``--skip K`` leaves out the first K seeds (one run in two parts).
+100 steps each (``walk``). On a task with turning goals and a rest rule (``two_ant_bar_push_v2``)
+the score is the two ends' distances to the goal's ends, every pushing ant may also stand still,
+every choice may hold both ants still, and a macro stops at a success step; on its gate the macros
+are 10 steps long (``--macro-steps``), the pair pushes at the posts with the gate's own gait
+(``ANT_GATE_GAIT``) or the slow sled gait straight ahead (121 macros per choice), and a lone ant
+gets every searched gait (:func:`~coopskill_envs.scripted.ant_push_planner`). ``--gaits`` replaces
+the gaits by name, ``--action-scale`` multiplies every gait action (the hierarchy's 0.6) and
+``--amplitudes`` plays every gait at several fractions of its range. ``--skip K`` leaves out the
+first K seeds (one run in two parts).
 
 ``--task two_manipulator_bar_push_v0`` (or ``_v1``) runs a retired version (its task class).
 ``--over skills``:
