@@ -267,10 +267,11 @@ def test_object_aware_ant_primitive_gets_the_sleds_features():
         "two_ant_bar_push_v2", _RecordingObjectPrimitive(robot="ant", obs_size=33, action_size=8))
     np.testing.assert_array_equal(seen, expected)
     # The gate's posts lie ahead of the ants (+y), each post's near face about 2.25 m from the
-    # torso behind it (2.4 m behind the centre line, less half the gate's depth), the nearest
-    # point off straight ahead by the start's heading noise (0.1 rad at most: 0.23 m).
+    # torso behind it (2.4 m behind the centre line, less half the gate's depth), give or take the
+    # start noise (0.1 m of the gate's x-y; its 0.1 rad of heading moves a post by up to 0.13 m,
+    # and the nearest point off straight ahead by up to 0.23 m).
     for features in expected[:, 27:]:
-        assert 2.1 < features[1] < 2.4 and abs(features[0]) < 0.25
+        assert 1.9 < features[1] < 2.6 and abs(features[0]) < 0.25
 
 
 def test_shipped_object_aware_arm_primitive_drives_the_arm_bar_push():
