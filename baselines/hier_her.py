@@ -92,7 +92,7 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
     },
     # v2: untuned (no run yet; the learners are issue 25). The class defaults (the shipped ant
     # skills at the hierarchy's x 0.6, SAC, d = 10) with twice the reach's budget, as for the arm,
-    # and a gate that needs tens of seconds of pushing: episodes of 1,000 steps are 100 choices.
+    # and a gate that needs tens of seconds of pushing: an episode of 600 steps is 60 choices.
     "two_ant_bar_push_v2": {"env_steps": 300_000},
 }
 
