@@ -29,10 +29,13 @@ and its yaw rate under `rest_yaw_rate` in magnitude (`coopskill_envs.tasks.bar.R
 ManiSkill's `is_static`). A gate pushed through the goal pose does not succeed; one that stops on
 it does. The reward is sparse and shared.
 
-Why one ant is not enough, measured (tables below): a push at one post turns the gate about its
-centre and moves the centre little (the hinge gives way long before the slides do: 0.5 N m at
+Why one ant is mostly not enough, measured (tables below): a push at one post turns the gate about
+its centre and moves the centre little (the hinge gives way long before the slides do: 0.5 N m at
 1.25 m is 0.4 N at a post, against 5.9 N of slide friction), so a lone ant that pushes one post, the
-other, or both in turn swings the gate about; pushes at both posts at once slide it. Why a policy
+other, or both in turn swings the gate about (0 of 20 for each ant walking it by its posts); pushes
+at both posts at once slide it. But a lone ant that works from the centre, under the beam,
+reached the goal in 2 of 20 planned episodes, so the need for two is not yet what issue 24 asks
+(<= 0.05). Why a policy
 that looks at nothing does not win it, measured (`experiments/bar_floors.py`): the goals spread
 over 0.6 rad of turn, either way, and 2.2 m of advance for each end, against 0.3 m and 0.1 rad of
 tolerance, so no fixed push lands many of them, and a gate still being pushed is not at rest.
@@ -159,17 +162,20 @@ episode.
 | both ants, every action x 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6` | **0.85** (17/20) | **0.85** (17/20) | 0.287 m / 0.046 rad | 0.49 / 0.51 | 55,858 | 690 s |
 | both ants, full scale, every gait at 0.6 and 1.0 of its actions (241 macros per choice) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --amplitudes 0.6 1.0`, as `--episodes 10` and `--episodes 20 --skip 10` | **0.90** (18/20) | 0.85 (17/20) | 0.265 m / 0.059 rad | 0.48 / 0.52 | 94,653 | 1,066 s |
 | `ant_0` alone, walking (each post in turn, 100 steps) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots 0 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.474 m / 0.198 rad (closest 0.384 m) | 0.99 / 0.01 | 126,430 (2.3x the pair x 0.6's, 1.3x the full-scale pair's) | 1,619 s |
-| `ant_1` alone, walking, 6 episodes | `... --robots 1 --spot walk --amplitudes 0.6 1.0 --episodes 6` | 0.00 (0/6) | 0.00 (0/6) | 1.636 m / 0.837 rad | 0.00 / 1.00 | 123,026 | 376 s |
-| `ant_0` alone, at the centre, 4 episodes | `... --robots 0 --spot centre --amplitudes 0.6 1.0 --episodes 4` | 0.00 (0/4) | 0.00 (0/4) | 1.166 m / 0.090 rad | 1.00 / 0.00 | 120,838 | 238 s |
+| `ant_1` alone, walking | `... --robots 1 --spot walk --amplitudes 0.6 1.0`, as `--episodes 6` and `--episodes 20 --skip 6` | **0.00** (0/20) | **0.00** (0/20) | 1.413 m / 0.456 rad (closest 0.925 m) | 0.00 / 1.00 | 124,825 | 1,161 s |
+| `ant_0` alone, at the centre (under the beam) | `... --robots 0 --spot centre --amplitudes 0.6 1.0`, as `--episodes 4` and `--episodes 20 --skip 4` | **0.10** (2/20) | **0.10** (2/20) | 0.847 m | 1.00 / 0.00 | 119,050 | 1,140 s |
 | `ant_0` alone, at its post, 4 episodes | `... --robots 0 --spot end0 --amplitudes 0.6 1.0 --episodes 4` | 0.00 (0/4) | 0.00 (0/4) | 2.112 m / 0.573 rad | 1.00 / 0.00 | 127,401 | 301 s |
 
 The pair at x 0.6 first succeeds at step 239-543 (median 440); its failures end 0.90 m (seeds
 1000005 and 1000009) and 0.28 m off (1000016: on the pose but still moving at step 600; a
 1,000-step run had it at rest at step 602). At full scale the first success comes at 219-599
 (median 322); 1000012 and 1000015 end 0.63 m and 0.37 m off, and 1000002 succeeded at step 534
-but ended 1.0 rad off. Not measured yet: a lone ant with twice the full-scale pair's budget
-(`--amplitudes 0.4 0.6 0.8 1.0`, about 70 minutes for 20 episodes here), and `ant_1`, the centre
-and the post pushes over all 20 seeds.
+but ended 1.0 rad off. **A lone ant at the centre succeeded in 2 of 20 episodes** (seeds 1000008
+and 1000018, at steps 567 and 519, its partner's contact share 0.00): above issue 24's 0.05, so
+need-two does not hold for that strategy at this budget; the walks of either ant and the post
+push did not succeed. Not measured yet: a lone ant with twice the full-scale pair's budget
+(`--amplitudes 0.4 0.6 0.8 1.0`, about 70 minutes for 20 episodes here), `ant_1` at the centre,
+and the post push over all 20 seeds.
 
 **Floors** (`python experiments/bar_floors.py --task two_ant_bar_push_v2 --verbose`): policies
 that look at nothing. "moved": the fraction of episodes whose gate ends >= 0.1 m or >= 0.1 rad
