@@ -92,10 +92,10 @@ ANT_GRID_JOINTS = {
 ANT_SCHEDULE_STEPS = (40, 80, 120, 200, None)
 ANT_SCHEDULE_SCALES = (1.0, 0.6)
 #: The push gaits the schedules play: the pairs' searched gaits in their own quarter turns,
-#: unmirrored (the gate's only on a gate).
-ANT_PUSH_GAITS_UNSTEERED = {
-    "the sled gait": (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False),
-    "the gate gait": (ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, False),
+#: unmirrored; on a gate its own gait too.
+ANT_PUSH_GAITS_UNSTEERED = {"the sled gait": (ANT_SLED_GAIT, ANT_SLED_GAIT_TURNS, False)}
+ANT_GATE_PUSH_GAITS_UNSTEERED = {
+    **ANT_PUSH_GAITS_UNSTEERED, "the gate gait": (ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, False),
 }
 
 
@@ -169,7 +169,7 @@ def ant_constant_grid() -> list[tuple[str, Callable[[int], Callable]]]:
 
 
 def ant_schedules(*, gate: bool = True) -> list[tuple[str, Callable[[int], Callable]]]:
-    gaits = {name: gait for name, gait in ANT_PUSH_GAITS_UNSTEERED.items() if gate or name == "the sled gait"}
+    gaits = ANT_GATE_PUSH_GAITS_UNSTEERED if gate else ANT_PUSH_GAITS_UNSTEERED
     return [
         (f"both play {name} {'always' if t is None else f'for {t} steps'}, scale {scale}",
          lambda _seed, t=t, scale=scale, gait=gait: open_loop_gait(gait, t, scale=scale))

@@ -437,7 +437,7 @@ class TwoAntBarPushV1Arguments(RenderArguments):
     """physics steps (0.01 s each) per env step"""
 
     def __post_init__(self) -> None:
-        check_range("goal_distance", self.goal_distance, minimum=0.0)
+        self.goal_rule()
 
     def bar_config(self) -> BarConfig:
         """The bar as :class:`~coopskill_envs.tasks.bar.BarConfig` (which checks its numbers)."""
