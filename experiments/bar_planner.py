@@ -57,7 +57,8 @@ hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 
 continuations after the best 3 for a lone one (64 per choice); they run on the ant task too (the
 push macros are the arms' only).
 
-Prints every episode (success, final bar distance and heading error, contact shares, steps,
+``--trace DIR`` writes every episode step by step (how it succeeded). Prints every episode
+(success, final bar distance and heading error, contact shares, steps,
 macros) and the summary with the search budget (env steps simulated on the scratch copy) and the
 machine.
 """
@@ -67,9 +68,11 @@ from __future__ import annotations
 import ast
 import dataclasses
 import itertools
+import pathlib
 import time
 from typing import Literal
 
+import mujoco
 import numpy as np
 import tyro
 
@@ -167,6 +170,60 @@ def task_kwargs(text: str) -> dict:
     return value
 
 
+class StepTrace:
+    """Records, after every ``env.step`` of the real env, the bar's pose, each robot's base x-y,
+    each robot's contact impulse on the bar during the step (``info["contact_impulse"]``'s
+    increase: every physics step of it) and, at the step's end, the normal force of each robot's
+    contacts on each of the bar's geoms (``mj_contactForce``, summed, N: which part it touches),
+    and writes them as a CSV: the trace of how an episode went."""
+
+    def __init__(self, env) -> None:
+        model = env.model
+        self.env, self.rows = env, []
+        bar = model.body("bar").id
+        self.bar_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == bar]
+        self.geom_names = [model.geom(g).name or f"geom{g}" for g in self.bar_geoms]
+        # A robot is the subtree under its root body, the one named bodies of its prefix hang from.
+        self.bases = [int(model.body_rootid[next(b for b in range(model.nbody)
+                                                 if model.body(b).name.startswith(robot.prefix))])
+                      for robot in env.robots]
+        self.robot_of_body = {b: self.bases.index(int(model.body_rootid[b])) for b in range(model.nbody)
+                              if int(model.body_rootid[b]) in self.bases}
+        self.impulse = np.zeros(len(env.robots))
+        self._step = env.step
+        env.step = self.step
+
+    def step(self, actions):
+        result = self._step(actions)
+        env, model, data = self.env, self.env.model, self.env.data
+        forces = np.zeros((len(env.robots), len(self.bar_geoms)))
+        force = np.zeros(6)
+        for i in range(data.ncon):
+            contact = data.contact[i]
+            for own, other in ((contact.geom1, contact.geom2), (contact.geom2, contact.geom1)):
+                robot = self.robot_of_body.get(int(model.geom_bodyid[other]))
+                if own in self.bar_geoms and robot is not None:
+                    mujoco.mj_contactForce(model, data, i, force)
+                    forces[robot, self.bar_geoms.index(own)] += abs(force[0])
+        bases = [data.xpos[root][:2] for root in self.bases]
+        infos = result[-1]
+        impulse = np.array([infos[agent]["contact_impulse"] for agent in env.possible_agents])
+        step_impulse, self.impulse = impulse - self.impulse if self.rows else impulse, impulse
+        self.rows.append([len(self.rows) + 1, *env.bar_pose(), *np.concatenate(bases), *step_impulse,
+                          *forces.ravel()])
+        return result
+
+    def write(self, path) -> None:
+        agents = self.env.possible_agents
+        header = ["step", "bar_x", "bar_y", "bar_heading",
+                  *[f"{a}_{c}" for a in agents for c in ("x", "y")],
+                  *[f"{a}_impulse_Ns" for a in agents],
+                  *[f"{a}_on_{g}_N" for a in agents for g in self.geom_names]]
+        np.savetxt(path, np.array(self.rows), delimiter=",", header=",".join(header), comments="",
+                   fmt=["%d"] + ["%.4f"] * (len(header) - 1))
+        self.rows = []
+
+
 def make_task(name: str, kwargs: dict):
     """The task ``name`` (a public one, or a retired one through its class) with termination off:
     an episode runs to its end, so that the success once (the step at which the task ends it by
@@ -217,6 +274,10 @@ class PlannerConfig:
     macro_steps: int | None = None
     """ant task, over pushes: env steps of each gait macro (default: 10 on a gate, whose gait
     pushes it about 0.3 m in 10 steps at x 0.6; else 40)"""
+    trace: str | None = None
+    """a folder: write every episode's steps there as ``<task>_robots<R>_<seed>.csv`` (the bar's
+    pose, each robot's base x-y, its contact impulse on the bar in the step and its contact force
+    on each of the bar's geoms at the step's end): how an episode succeeded"""
 
     def __post_init__(self) -> None:
         known = [*coopskill_envs.list_envs(), *coopskill_envs.retired_envs()]
@@ -268,11 +329,17 @@ def main(argv: list[str] | None = None) -> None:
         ]
     if args.over == "skills" or env.robots[0].kind == "arm":
         planner = PushPlanner(env, candidates, beam=beam)
+    trace = None
+    if args.trace is not None:
+        pathlib.Path(args.trace).mkdir(parents=True, exist_ok=True)
+        trace = StepTrace(env)
     start = time.perf_counter()
     results = []
     for seed in eval_seeds(args.episodes)[args.skip:]:
         result = planner.run_episode(seed=seed)
         results.append(result)
+        if trace is not None:
+            trace.write(pathlib.Path(args.trace) / f"{args.task}_robots{args.robots}_{seed}.csv")
         shares = np.round(result.info["contact_impulse_shares"], 2).tolist()
         print(f"seed {seed}: success once {result.success_once}, at the end {result.success}, "
               f"{result.steps} steps (first success at {result.first_success_step}), "

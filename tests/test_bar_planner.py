@@ -210,3 +210,40 @@ def test_every_retired_version_keeps_its_task_class_and_current_ones_are_found_t
         assert coopskill_envs.task_class(name) is type(coopskill_envs.load_env_module(name).parallel_env())
     with pytest.raises(ValueError, match="task must be one of .*got 'two_ant_dance_v9'"):
         coopskill_envs.task_class("two_ant_dance_v9")
+
+
+def test_the_planners_step_trace_records_the_gate_the_ants_and_their_impulses(tmp_path, monkeypatch):
+    """``experiments/bar_planner.py --trace``: one row per real env step with the gate's pose, each
+    ant's base, each ant's contact impulse in that step (the increase of the env's own
+    ``contact_impulse``) and its contact forces on the gate's posts and beam."""
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "experiments" / "bar_planner.py"
+    spec = importlib.util.spec_from_file_location("command_bar_planner_trace", path)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)
+    spec.loader.exec_module(module)
+    env = module.make_task("two_ant_bar_push_v2", {})
+    trace = module.StepTrace(env)
+    env.reset(seed=3, options={"bar": (0.0, -1.2, 0.0)})  # the gate's back face within ant_0's legs
+    rng = np.random.default_rng(0)
+    impulses = []
+    for _ in range(30):
+        *_, infos = env.step({a: rng.uniform(-1, 1, 8) for a in env.possible_agents})
+        impulses.append([infos[a]["contact_impulse"] for a in env.possible_agents])
+    out = tmp_path / "trace.csv"
+    trace.write(out)
+    header = out.read_text().splitlines()[0].split(",")
+    rows = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert header[:4] == ["step", "bar_x", "bar_y", "bar_heading"]
+    assert header[-6:] == [f"ant_{i}_on_bar{suffix}_N" for i in (0, 1) for suffix in ("", "_1", "_2")]
+    assert rows.shape == (30, len(header))
+    np.testing.assert_array_equal(rows[:, 0], np.arange(1, 31))
+    np.testing.assert_allclose(rows[-1, 1:4], env.bar_pose(), atol=1e-4)
+    np.testing.assert_allclose(rows[:, 4:6][-1], env.data.body("ant_0/torso").xpos[:2], atol=1e-4)
+    np.testing.assert_allclose(np.cumsum(rows[:, 8:10], axis=0), impulses, atol=1e-3)
+    # ant_0 reaches its post (the gate's local -x end, "bar"); ant_1, 2.6 m away, touches nothing.
+    assert rows[:, 8].sum() > 0.0 and rows[:, 9].sum() == 0.0
+    assert (rows[:, 10] > 0).any() and not (rows[:, 13:] > 0).any()

@@ -173,7 +173,13 @@ The pair at x 0.6 first succeeds at step 239-543 (median 440); its failures end 
 but ended 1.0 rad off. **A lone ant at the centre succeeded in 2 of 20 episodes** (seeds 1000008
 and 1000018, at steps 567 and 519, its partner's contact share 0.00): above issue 24's 0.05, so
 need-two does not hold for that strategy at this budget; the walks of either ant and the post
-push did not succeed. Not measured yet: a lone ant with twice the full-scale pair's budget
+push did not succeed. How it succeeds (both episodes traced step by step, `--trace`, in
+docs/results.md): the ant walks under the beam into the gate's span and strikes the posts with its
+feet, and the light gate advances in bursts, 0.3 m in 10 steps after strikes of 1-3 N s (on
+1000008 with the gate turned 1.09 rad, past its goal's 0.58, so that a strike on a post from
+inside slides it along its own axis, mostly ahead; later strikes turn it back). A hinge stop at
+0.75 rad did not stop it; a 9 kg gate or a 3.6 m one cost the pair too much (screens in
+docs/results.md). Not measured yet: a lone ant with twice the full-scale pair's budget
 (`--amplitudes 0.4 0.6 0.8 1.0`, about 70 minutes for 20 episodes here), `ant_1` at the centre,
 and the post push over all 20 seeds.
 
