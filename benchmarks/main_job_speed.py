@@ -14,13 +14,15 @@ Variants (``--variants``; the first is the baseline of the ratios):
 * ``today``: the path before issue 15: fp32 updates with SB3's default Adam, evaluation and the
   env in the training process;
 * ``fast``: the defaults: SAC's losses in one graph with one backward pass (``--fused-updates``,
-  `baselines.sac.fused_sac`), bf16 hidden layers where the CPU has AMX (``--bf16 auto``), Adam's
+  `baselines.sac.fused_sac`), bf16 hidden layers where the CPU has bf16 units, AMX or avx512_bf16
+  (``--bf16 auto``), Adam's
   fused kernel (``--fused-adam``), evaluations in a second process (``--eval-process``), and the
   training env in a third, each env step overlapping the gradient step before it
   (``--env-process``, `baselines.envs.env_process`);
 * ``bf16``, ``eval-process``, ``env-process``, ``fused-adam``, ``fused-updates``: ``today`` with
   one speedup each; ``fast-no-env-process``, ``fast-no-fused-updates``: ``fast`` without that
-  one; ``fast-2threads``: ``fast`` with 2 torch threads.
+  one; ``fast-fp32``: ``fast`` with bf16 off (the defaults on a CPU without bf16 units);
+  ``fast-2threads``: ``fast`` with 2 torch threads.
 
 Usage: ``python benchmarks/main_job_speed.py [--env-steps 30000] [--repeats 2]
 [--task two_ant_reach_v0] [--variants today fast] [--seed 0] [--eval-freq 15000]``.
@@ -64,6 +66,7 @@ VARIANTS = {
     "fused-updates": {**TODAY, "fused_updates": True},
     "fast-no-env-process": {"env_process": False},
     "fast-no-fused-updates": {"fused_updates": False},
+    "fast-fp32": {"bf16": "off"},
     "fast-2threads": {"threads": 2},
 }
 

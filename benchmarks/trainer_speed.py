@@ -15,8 +15,8 @@ backward pass; `FusedBF16SAC`: hidden layers in bf16), the same networks as SB3 
 
 Usage: ``python benchmarks/trainer_speed.py [--hidden-size 256] [--batch-size 256] [--updates 300]
 [--repeats 3] [--threads 1] [--compile] [--bf16 on|auto|off] [--clock wall|cpu]``. ``--bf16 off``
-times the fp32 learners only, ``auto`` adds the bf16 ones where the CPU has AMX, ``on`` (the
-default) everywhere. ``--clock cpu`` times each repeat in
+times the fp32 learners only, ``auto`` adds the bf16 ones where the CPU has bf16 units (AMX or
+avx512_bf16), ``on`` (the default) everywhere. ``--clock cpu`` times each repeat in
 this process's CPU time, which on cores shared with other jobs is the better guide to the rate
 on idle ones (with one thread).
 Prints one line per learner (the median over repeats) and its ratio to SB3's fp32 SAC, plus the
@@ -168,7 +168,8 @@ class TrainerSpeedConfig:
     compile: bool = False
     """also time ours with torch.compile (compiling takes about a minute)"""
     bf16: Literal["on", "auto", "off"] = "on"
-    """also time the learners under bf16 autocast: on; auto: where the CPU has AMX; off: fp32 only"""
+    """also time the learners under bf16 autocast: on; auto: where the CPU has AMX or avx512_bf16;
+    off: fp32 only"""
     clock: Literal["wall", "cpu"] = "wall"
     """time repeats by the wall clock or by this process's CPU time"""
 

@@ -119,9 +119,10 @@ class TrainConfig:
     compile: bool = False
     """Run the loss computation through torch.compile (see docs/benchmarks.md for its effect)."""
     bf16: str = "off"
-    """Gradient steps in bf16 autocast: "auto" (on where the CPU has AMX), "on", "off" (see
-    primitives.precision; fp32 weights and losses either way). Off by default: in two seeds of 20
-    epochs bf16 reached a lower coverage (docs/benchmarks.md), and fp32 runs do not depend on the CPU."""
+    """Gradient steps in bf16 autocast: "auto" (on where the CPU has bf16 units: AMX or
+    avx512_bf16), "on", "off" (see primitives.precision; fp32 weights and losses either way). Off by
+    default: in two seeds of 20 epochs bf16 reached a lower coverage (docs/benchmarks.md), and fp32
+    runs do not depend on the CPU."""
     device: str = "auto"
     """Where the networks and updates run: "auto" (cuda if torch sees a GPU), "cpu", "cuda"."""
     threads: int = 1

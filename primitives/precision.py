@@ -1,8 +1,11 @@
 """Which precision and device the trainers compute in: bf16 on CPUs with matrix units, cuda if lent.
 
 On CPUs with AMX (Intel Sapphire Rapids and later: ``amx_tile``, ``amx_bf16``) a bf16 matmul
-runs on the tile units, several times the fp32 rate (docs/benchmarks.md); ``avx512_bf16`` alone
-(dot-product instructions, no tiles) helps much less. Both trainers (this package's METRA
+runs on the tile units, several times the fp32 rate; ``avx512_bf16`` alone (dot-product
+instructions, no tiles: AMD Zen 4, Intel Cooper Lake) helps too: on the 2-core AMD EPYC VM a
+256x256x256 bf16 matmul ran at 4.1x the fp32 rate and the hierarchy's fused SAC step at 1.82x
+(`benchmarks/trainer_speed.py`, docs/benchmarks.md). Elsewhere bf16 is emulated and slower, so
+``auto`` turns it on exactly where :func:`has_bf16_units` says. Both trainers (this package's METRA
 trainer and the SAC of `baselines`) use :func:`resolve_bf16` and :func:`resolve_device`, and run
 their forward and backward passes under :func:`autocast`: weights, optimiser state and targets
 stay fp32, only the matmuls take bf16 inputs.
@@ -17,7 +20,7 @@ import torch
 from coopskill_envs.core.machine import cpu_flags
 from coopskill_envs.core.machine import machine_line as core_machine_line
 
-#: Values of the ``--bf16`` flag: ``auto`` is on exactly where :func:`has_amx` says so (CPU only).
+#: Values of the ``--bf16`` flag: ``auto`` is on exactly where :func:`has_bf16_units` says so (CPU only).
 BF16_MODES = ("auto", "on", "off")
 #: Values of the ``--device`` flag: ``auto`` is cuda where torch sees a GPU, else cpu.
 DEVICES = ("auto", "cpu", "cuda")
@@ -35,6 +38,12 @@ def has_avx512_bf16() -> bool:
     """Whether this CPU has the AVX-512 bf16 dot-product instructions."""
     probe = getattr(torch.cpu, "_is_avx512_bf16_supported", None)
     return bool(probe()) if probe is not None else "avx512_bf16" in cpu_flags()
+
+
+def has_bf16_units() -> bool:
+    """Whether this CPU computes bf16 matmuls natively, faster than fp32: AMX tiles or the
+    AVX-512 bf16 dot products (:func:`has_amx`, :func:`has_avx512_bf16`)."""
+    return has_amx() or has_avx512_bf16()
 
 
 def machine_line() -> str:
@@ -60,10 +69,11 @@ def resolve_device(device: str) -> torch.device:
 
 
 def resolve_bf16(mode: str, device: torch.device | str = "cpu") -> bool:
-    """Whether to compute in bf16: ``"on"``/``"off"`` as given; ``"auto"`` on a CPU with AMX.
+    """Whether to compute in bf16: ``"on"``/``"off"`` as given; ``"auto"`` on a CPU with bf16
+    units (AMX or avx512_bf16, :func:`has_bf16_units`).
 
     On a GPU ``auto`` stays fp32: these networks are too small for its tensor cores to matter.
-    ``"on"`` on a CPU without AMX still runs (emulated or on avx512_bf16, slower than fp32).
+    ``"on"`` on a CPU without either still runs (emulated, slower than fp32).
 
     Raises:
         ValueError: a mode not in :data:`BF16_MODES`.
@@ -71,7 +81,7 @@ def resolve_bf16(mode: str, device: torch.device | str = "cpu") -> bool:
     if mode not in BF16_MODES:
         raise ValueError(f"bf16 must be one of {list(BF16_MODES)}, got {mode!r}")
     if mode == "auto":
-        return torch.device(device).type == "cpu" and has_amx()
+        return torch.device(device).type == "cpu" and has_bf16_units()
     return mode == "on"
 
 

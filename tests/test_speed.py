@@ -157,12 +157,14 @@ def test_bf16_runs_where_onednn_may_not_use_amx():
     assert done.stdout.strip().endswith("ok")
 
 
-def test_bf16_auto_follows_amx_and_flags_are_validated(monkeypatch):
-    monkeypatch.setattr(precision, "has_amx", lambda: False)
-    assert precision.resolve_bf16("auto") is False
+@pytest.mark.parametrize("amx, avx512_bf16", [(False, False), (True, False), (False, True), (True, True)])
+def test_bf16_auto_follows_the_cpus_bf16_units_and_flags_are_validated(monkeypatch, amx, avx512_bf16):
+    """auto: bf16 where the CPU has AMX tiles or AVX-512 bf16 dot products, fp32 elsewhere."""
+    monkeypatch.setattr(precision, "has_amx", lambda: amx)
+    monkeypatch.setattr(precision, "has_avx512_bf16", lambda: avx512_bf16)
+    assert precision.has_bf16_units() is (amx or avx512_bf16)
+    assert precision.resolve_bf16("auto") is (amx or avx512_bf16)
     assert precision.resolve_bf16("on") is True
-    monkeypatch.setattr(precision, "has_amx", lambda: True)
-    assert precision.resolve_bf16("auto") is True
     assert precision.resolve_bf16("auto", "cuda") is False
     assert precision.resolve_bf16("off") is False
     with pytest.raises(ValueError, match=r"bf16 must be one of \['auto', 'on', 'off'\], got 'yes'"):

@@ -1,5 +1,5 @@
-"""SB3's SAC and sb3-contrib's TQC with their gradient steps in bf16 autocast, for CPUs with AMX
-(see `primitives.precision`).
+"""SB3's SAC and sb3-contrib's TQC with their gradient steps in bf16 autocast, for CPUs with bf16
+units, AMX or avx512_bf16 (see `primitives.precision`).
 
 `BF16SAC` is `stable_baselines3.SAC` (`BF16TQC`: `sb3_contrib.TQC`) whose ``train`` (the gradient
 steps, forward and backward) runs under ``torch.autocast(dtype=bfloat16)``. Weights, Adam state and

@@ -102,7 +102,7 @@ class SacHerConfig(RunOptions):
     """frames in the --strip picture"""
     bf16: Literal["auto", "on", "off"] = "auto"
     """SAC's gradient steps in bf16 autocast (baselines.sac.precision.BF16SAC): auto = on where the CPU
-    has AMX; weights, optimiser and losses stay fp32"""
+    has bf16 units (AMX or avx512_bf16); weights, optimiser and losses stay fp32"""
     eval_process: bool = True
     """run the evaluations (all but the final one) in a second process on snapshots of the policy,
     concurrently with training (baselines.run.eval_worker); the curve is the same either way"""
