@@ -3,6 +3,11 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
+import importlib.util
+import re
+import sys
+from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -93,3 +98,17 @@ class LinearPrimitive:
         skill = np.broadcast_to(np.atleast_2d(z), (obs.shape[0], self.skill_dim))
         action = np.tanh(np.concatenate((obs, skill), axis=1) @ self.weights).astype(np.float32)
         return action[0] if np.ndim(observation) == 1 else action
+
+
+def command_module(command: str, monkeypatch):
+    """The module of ``command``: imported by name, or loaded from its script's path."""
+    if not command.endswith(".py"):
+        return importlib.import_module(command)
+    path = Path(__file__).resolve().parent.parent / command
+    name = "command_" + re.sub(r"\W", "_", command[:-3])
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, name, module)  # tyro reads the config's hints from its module
+    monkeypatch.syspath_prepend(str(path.parent))
+    spec.loader.exec_module(module)
+    return module

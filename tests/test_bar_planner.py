@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import command_module
 
 from baselines.run.evaluation import eval_seeds
 from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
@@ -216,15 +217,7 @@ def test_the_planners_step_trace_records_the_gate_the_ants_and_their_impulses(tm
     """``experiments/bar_planner.py --trace``: one row per real env step with the gate's pose, each
     ant's base, each ant's contact impulse in that step (the increase of the env's own
     ``contact_impulse``) and its contact forces on the gate's posts and beam."""
-    import importlib.util
-    import sys
-    from pathlib import Path
-
-    path = Path(__file__).resolve().parent.parent / "experiments" / "bar_planner.py"
-    spec = importlib.util.spec_from_file_location("command_bar_planner_trace", path)
-    module = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, spec.name, module)
-    spec.loader.exec_module(module)
+    module = command_module("experiments/bar_planner.py", monkeypatch)
     env = module.make_task("two_ant_bar_push_v2", {})
     trace = module.StepTrace(env)
     env.reset(seed=3, options={"bar": (0.0, -1.2, 0.0)})  # the gate's back face within ant_0's legs

@@ -4,14 +4,12 @@ warning and naming its replacement."""
 
 from __future__ import annotations
 
-import importlib
-import importlib.util
 import re
-import sys
 import warnings
 from pathlib import Path
 
 import pytest
+from helpers import command_module
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -46,20 +44,6 @@ COMMANDS = {
 }
 #: Names the commands above no longer list (each still read, with a warning).
 RETIRED = {"--rollouts", "--rounds", "--envs", "--steps", "--size", "--no-bf16", "--env"}
-
-
-def command_module(command: str, monkeypatch):
-    """The module of ``command``: imported by name, or loaded from its script's path."""
-    if not command.endswith(".py"):
-        return importlib.import_module(command)
-    path = ROOT / command
-    name = "command_" + re.sub(r"\W", "_", command[:-3])
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    monkeypatch.setitem(sys.modules, name, module)  # tyro reads the config's hints from its module
-    monkeypatch.syspath_prepend(str(path.parent))
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))
