@@ -189,7 +189,6 @@ class StepTrace:
                       for robot in env.robots]
         self.robot_of_body = {b: self.bases.index(int(model.body_rootid[b])) for b in range(model.nbody)
                               if int(model.body_rootid[b]) in self.bases}
-        self.impulse = np.zeros(len(env.robots))
         self._step = env.step
         env.step = self.step
 
@@ -206,10 +205,9 @@ class StepTrace:
                     mujoco.mj_contactForce(model, data, i, force)
                     forces[robot, self.bar_geoms.index(own)] += abs(force[0])
         bases = [data.xpos[root][:2] for root in self.bases]
-        infos = result[-1]
-        impulse = np.array([infos[agent]["contact_impulse"] for agent in env.possible_agents])
-        step_impulse, self.impulse = impulse - self.impulse if self.rows else impulse, impulse
-        self.rows.append([len(self.rows) + 1, *env.bar_pose(), *np.concatenate(bases), *step_impulse,
+        # The env's impulse since reset; `write` takes its increase per step.
+        impulse = [result[-1][agent]["contact_impulse"] for agent in env.possible_agents]
+        self.rows.append([len(self.rows) + 1, *env.bar_pose(), *np.concatenate(bases), *impulse,
                           *forces.ravel()])
         return result
 
@@ -219,7 +217,10 @@ class StepTrace:
                   *[f"{a}_{c}" for a in agents for c in ("x", "y")],
                   *[f"{a}_impulse_Ns" for a in agents],
                   *[f"{a}_on_{g}_N" for a in agents for g in self.geom_names]]
-        np.savetxt(path, np.array(self.rows), delimiter=",", header=",".join(header), comments="",
+        rows = np.array(self.rows)
+        impulses = slice(4 + 2 * len(agents), 4 + 3 * len(agents))
+        rows[:, impulses] = np.diff(rows[:, impulses], axis=0, prepend=0.0)
+        np.savetxt(path, rows, delimiter=",", header=",".join(header), comments="",
                    fmt=["%d"] + ["%.4f"] * (len(header) - 1))
         self.rows = []
 
