@@ -68,6 +68,7 @@ from __future__ import annotations
 import ast
 import dataclasses
 import itertools
+import math
 import pathlib
 import time
 from typing import Literal
@@ -96,7 +97,8 @@ from primitives.precision import machine_line
 ANT_GAITS = {"sled": ANT_SLED_GAIT, "lone-sled": ANT_LONE_SLED_GAIT, "gate": ANT_GATE_GAIT}
 
 #: ``--spot``: where a lone ant pushes, as a fraction of the bar's half-length from its centre
-#: toward its +x end, and how often it switches ends (env steps; 0: never).
+#: toward its +x end (on a gate, an end's spot is its post's centre), and how often it switches
+#: ends (env steps; 0: never).
 LONE_ANT_SPOTS = {"centre": (0.0, 0), "end0": (-0.8, 0), "end1": (0.8, 0), "walk": (0.8, 100)}
 
 
@@ -312,6 +314,9 @@ def main(argv: list[str] | None = None) -> None:
         from baselines.envs.hierarchy import check_action_scale
 
         spot, period = LONE_ANT_SPOTS[args.spot]
+        if spot and getattr(env.bar, "span_clearance", None) is not None:
+            # On a gate the posts are the only pushing surfaces: an end spot is its post's centre.
+            spot = math.copysign(1.0 - env.bar.post_length / env.bar.length, spot)
         planner = ant_push_planner(
             env, arms, beam=args.beam, walk_period=period,
             spots=None if len(arms) == 2 else [spot] * len(env.robots),

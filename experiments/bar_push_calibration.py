@@ -4,6 +4,8 @@
     python experiments/bar_push_calibration.py ant --search   # also rerun the sled gait searches (~2 min)
     python experiments/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
     python experiments/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
+    python experiments/bar_push_calibration.py ant-gate       # v2's gate, a few seconds
+    python experiments/bar_push_calibration.py ant-gate --search  # also rerun its gate gait searches (~1 min)
     python experiments/bar_push_calibration.py arm            # about 1.5 minutes
     MUJOCO_GL=egl python experiments/bar_push_calibration.py images   # the env-card pictures
                                            (scripts/build_docs.py renders every doc image)
@@ -20,6 +22,10 @@ ant-v0: the retired v0's free bar: one ant's strongest push (the gait search of
 :func:`coopskill_envs.scripted.search_push_gait`, or its stored result
 :data:`~coopskill_envs.scripted.ANT_PUSH_GAIT`), what an ant running into the bar does to it
 (default bar and a 0.1 kg one), and external pushes of that strength at one end or at both ends.
+
+ant-gate: v2's gate: the pair's gate gait searches at the hierarchy's action scale 0.6 (the ants
+1.35 m behind the posts, as :data:`~coopskill_envs.scripted.ANT_GATE_GAIT` was searched), or the
+stored gait's push.
 
 arm: the scripted Fetch pushers of :func:`~coopskill_envs.scripted.arm_pushers`, both arms and
 each arm alone.
@@ -43,6 +49,8 @@ from coopskill_envs.core.machine import machine_line
 from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
 from coopskill_envs.scripted import (
+    ANT_GATE_GAIT,
+    ANT_GATE_GAIT_TURNS,
     ANT_LONE_SLED_GAIT,
     ANT_LONE_SLED_GAIT_TURNS,
     ANT_MAX_PUSH,
@@ -61,7 +69,7 @@ from coopskill_envs.scripted import (
     wall_push_force,
     wall_push_scene,
 )
-from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushV0Env, TwoAntBarPushV1Env
+from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushEnv, TwoAntBarPushV0Env, TwoAntBarPushV1Env
 
 _GRAVITY = 9.81
 DOC_IMAGES = Path(__file__).resolve().parent.parent / "docs" / "images"
@@ -71,15 +79,16 @@ def _row(quantity: str, value: str) -> None:
     print(f"| {quantity} | {value} |")
 
 
-def _sled_push(env, gait: np.ndarray, turns: int, ants: tuple[int, ...], *, steps: int = 160) -> float:
+def _sled_push(env, gait: np.ndarray, turns: int, ants: tuple[int, ...], *, steps: int = 160,
+               scale: float = 1.0) -> float:
     """Mean +y travel of the sled (m) in ``steps`` env steps of ``gait`` played open loop by
-    ``ants``, over the two episodes the sled gait search scores on."""
+    ``ants`` (every action times ``scale``), over the two episodes the sled gait search scores on."""
     moved = []
     for episode in (100, 101):
         env.reset(seed=episode)
         start = env.bar_pose()[1]
         for k in range(steps):
-            action = turn_ant_action(ant_gait(gait, k * env.dt), turns)
+            action = scale * turn_ant_action(ant_gait(gait, k * env.dt), turns)
             env.step({a: action if i in ants else np.zeros(8) for i, a in enumerate(env.possible_agents)})
         moved.append(env.bar_pose()[1] - start)
     return float(np.mean(moved))
@@ -123,6 +132,27 @@ def calibrate_ant(*, search: bool, seeds: int) -> None:
          "sled's largest shift / speed / ants flipped",
          f"{max(r['shift'] for r in runs):.2f} m / {max(r['speed'] for r in runs):.2f} m/s / "
          f"{sum(r['flipped'] for r in runs)}")
+
+
+#: Where the ants stand while the gate gait is searched, (along, behind) the gate's centre, m: behind
+#: the posts' centres, nearer than the task's 2.4 m so that every candidate reaches the gate.
+GATE_SEARCH_OFFSETS = ((-1.4, 1.35), (1.4, 1.35))
+
+
+def calibrate_ant_gate(*, search: bool) -> None:
+    """v2's gate: the pair's gait at the hierarchy's action scale."""
+    print(f"machine: {machine_line()}")
+    print("| quantity | value |\n|---|---|")
+    env = TwoAntBarPushEnv(terminate_on_success=False, ant_start_offsets=GATE_SEARCH_OFFSETS)
+    if search:
+        for seed in (0, 1):
+            gait, turns, moved = search_sled_gait(env, ants=(0, 1), seed=seed, iterations=15, steps=200,
+                                                  scale=0.6)
+            _row(f"gate gait search for both ants at x 0.6, seed {seed}, 15 iterations of 16: best "
+                 "travel in 10 s", f"{moved:.3f} m (turns {turns}; gait {np.round(gait, 3).tolist()})")
+    _row("both ants play ANT_GATE_GAIT at x 0.6 open loop from 1.35 m behind: gate travel in 10 s "
+         "(mean of 2 seeded episodes)",
+         f"{_sled_push(env, ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, (0, 1), steps=200, scale=0.6):.3f} m")
 
 
 def calibrate_ant_v0(*, search: bool, seeds: int) -> None:
@@ -208,8 +238,9 @@ def render_images(images: Path = DOC_IMAGES) -> None:
 class CalibrationConfig:
     """Which measurement to print (the module docstring lists them)."""
 
-    measurement: tyro.conf.Positional[Literal["ant", "ant-v0", "arm", "images"]]
-    """ant: v1's sled; ant-v0: the retired free bar; arm: the scripted pushers; images: the card pictures"""
+    measurement: tyro.conf.Positional[Literal["ant", "ant-gate", "ant-v0", "arm", "images"]]
+    """ant: v1's sled; ant-gate: v2's gate; ant-v0: the retired free bar; arm: the scripted pushers;
+    images: the card pictures"""
     search: bool = False
     """rerun the ant gait searches"""
     episodes: int | None = None
@@ -234,6 +265,8 @@ def main(argv: list[str] | None = None) -> None:
     start = time.perf_counter()
     if args.measurement == "ant":
         calibrate_ant(search=args.search, seeds=args.episodes or 10)
+    elif args.measurement == "ant-gate":
+        calibrate_ant_gate(search=args.search)
     elif args.measurement == "ant-v0":
         calibrate_ant_v0(search=args.search, seeds=args.episodes or 50)
     elif args.measurement == "arm":

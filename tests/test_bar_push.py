@@ -250,6 +250,42 @@ def test_an_ant_walks_under_the_gates_beam(gate_env):
     assert highest + torso_radius < gate_env.bar.span_clearance
 
 
+def test_the_posts_stand_farther_apart_than_an_ants_legs_reach(gate_env):
+    """The posts' inner faces are farther apart than an ant's span from foot to foot, so that a lone
+    ant between them cannot strike both at once: with 0.5 m posts (inner faces 2.0 m apart) a lone
+    ant under the beam struck both and walked the gate to 2 of 20 goals (docs/results.md)."""
+    from coopskill_envs.robots.ant import ANT_LEG_REACH
+
+    model = gate_env.model
+    posts = [model.geom(name).id for name in ("bar", "bar_1")]
+    assert all(model.geom_bodyid[g] == gate_env._bar_body for g in posts)
+    inner = sorted(float(model.geom_pos[g][0]) + (1 if model.geom_pos[g][0] < 0 else -1)
+                   * float(model.geom_size[g][0]) for g in posts)
+    assert inner[1] - inner[0] == pytest.approx(gate_env.bar.length - 2 * gate_env.bar.post_length)
+    assert inner[1] - inner[0] > 2 * ANT_LEG_REACH + 0.2
+
+
+def test_the_stored_gate_gait_pushes_the_gate_as_far_as_searched():
+    """Both ants playing `ANT_GATE_GAIT` at the hierarchy's scale 0.6, open loop from 1.35 m behind
+    the posts, move the gate 6.10 m in 10 s on the search's two episodes (`python
+    experiments/bar_push_calibration.py ant-gate`; the other search seed found 5.07 m). The bound
+    leaves room for another CPU's contacts, not for another gate or gait."""
+    from coopskill_envs.scripted import ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, turn_ant_action
+    from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushEnv
+
+    env = TwoAntBarPushEnv(terminate_on_success=False, ant_start_offsets=((-1.4, 1.35), (1.4, 1.35)))
+    moved = []
+    for episode in (100, 101):
+        env.reset(seed=episode)
+        start = env.bar_pose()[1]
+        for k in range(200):
+            action = 0.6 * turn_ant_action(ant_gait(ANT_GATE_GAIT, k * env.dt), ANT_GATE_GAIT_TURNS)
+            env.step({agent: action for agent in env.possible_agents})
+        moved.append(env.bar_pose()[1] - start)
+    env.close()
+    assert np.mean(moved) > 4.5, moved
+
+
 #: The ants' floors (a few of `experiments/bar_floors.py`'s): constant actions for both ants and
 #: one alone, and the push gait played open loop by both ants, for a fixed time then still, or
 #: throughout.

@@ -61,18 +61,20 @@ ANT_LONE_SLED_GAIT_TURNS = 1
 
 #: Two ants' push gait on two_ant_bar_push_v2's gate at the hierarchy's action scale 0.6, played by
 #: both ants at once: the better of ``search_sled_gait(env, ants=(0, 1), seed=s, iterations=15,
-#: steps=200, scale=0.6)`` for s = 0, 1 (5.0 and 6.6 m in 10 s; seed 1), on the gate with the ants
-#: 1.35 m behind its posts (``ant_start_offsets`` ((-1.25, 1.35), (1.25, 1.35))), with
+#: steps=200, scale=0.6)`` for s = 0, 1 (5.07 and 6.10 m in 10 s; seed 1), on the gate with the ants
+#: 1.35 m behind its posts (``ant_start_offsets`` ((-1.4, 1.35), (1.4, 1.35))), with
 #: ``ANT_GATE_GAIT_TURNS`` quarter turns. The light gate is pushed at the ants' walking pace: the
-#: sled gaits at x 0.6 move it 0.6 m in 10 s (``experiments/ant_gate_speeds.py``).
+#: sled gaits at x 0.6 move it 0.6 m in 10 s (``experiments/ant_gate_speeds.py``). Searched again
+#: when v2's posts became 0.2 m long (they were 0.5 m; the gait searched on those lost the pair a
+#: third of its goals on the new gate).
 ANT_GATE_GAIT = np.array([
-    4.122405548434561, 0.33423975622769875, 1.343681245796901, -1.2871958141377635,
-    0.15149199483298526, 1.8039585288292912, -0.4695764892923374, -1.1734011444410872,
-    0.8648998031460804, -1.238843538061552, -1.551066146319226, 2.428081980487208,
-    5.066362948464202, 1.592671425243142, -0.707224027494566, -1.9920456657628745,
-    -1.1404079444206459, -0.8314567366992156, -0.38379186777195395, -0.5716810464202648,
-    -0.7709407348008889, 0.9864586907732745, 1.657315021880757, -1.1632411646815035,
-    1.1036656387544286,
+    3.770363633031672, 0.22474728775938888, 1.4891012536786354, -1.2975967767695542,
+    0.5506018896974432, 2.0584943582912514, 0.16162788167998457, -0.5592030993021587,
+    0.008378445747364016, 0.08722178789589313, -1.2269143372379114, 2.808496294743822,
+    4.742202266741662, 2.056570680327211, -0.36324152108698193, -2.4756359903018197,
+    -1.5130409393293174, -1.5869956161160164, -0.43133007683419866, -0.4575855431061447,
+    -1.144734013565968, 1.107675760856366, 2.110755953324001, -1.2724836374441437,
+    1.5637396682994906,
 ])
 ANT_GATE_GAIT_TURNS = 1
 

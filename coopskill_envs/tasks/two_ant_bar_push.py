@@ -12,9 +12,11 @@ ants' planner at the hierarchy's action scale 0.6, each ant through its own actu
 (`experiments/bar_push_calibration.py images`).*
 
 ## Description
-Two Gymnasium ants stand behind a 3 m **gate** lying on an open floor: a 0.5 m post at each end and
+Two Gymnasium ants stand behind a 3 m **gate** lying on an open floor: a 0.2 m post at each end and
 a beam between their tops whose underside is 1.1 m up, above a walking ant's torso, so that an ant
 walks under the beam and the posts are the gate's only pushing surfaces (`span_clearance`). The
+posts' inner faces stand 2.6 m apart, farther than an ant's 2.26 m from foot to foot, so that an
+ant between them cannot strike both (`post_length`). The
 gate is a light sled (3 kg): it slides on the floor's x and y (two slide joints, each with the dry
 friction `bar_friction * bar_mass * g`, 5.9 N) and **turns** about its centre on a hinge (dry
 friction `turn_friction`, 0.5 N m) with a small moment of inertia (`yaw_inertia` 0.3 kg m^2; a
@@ -29,13 +31,13 @@ and its yaw rate under `rest_yaw_rate` in magnitude (`coopskill_envs.tasks.bar.R
 ManiSkill's `is_static`). A gate pushed through the goal pose does not succeed; one that stops on
 it does. The reward is sparse and shared.
 
-Why one ant is mostly not enough, measured (tables below): a push at one post turns the gate about
-its centre and moves the centre little (the hinge gives way long before the slides do: 0.5 N m at
-1.25 m is 0.4 N at a post, against 5.9 N of slide friction), so a lone ant that pushes one post, the
-other, or both in turn swings the gate about (0 of 20 for each ant walking it by its posts); pushes
-at both posts at once slide it. But a lone ant that works from the centre, under the beam,
-reached the goal in 2 of 20 planned episodes, so the need for two is not yet what issue 24 asks
-(<= 0.05). Why a policy
+Why one ant is not enough, measured (tables below): a push at one post turns the gate about its
+centre and moves the centre little (the hinge gives way long before the slides do: 0.5 N m at
+1.4 m is 0.36 N at a post, against 5.9 N of slide friction), so a lone ant that pushes one post, the
+other, or both in turn swings the gate about; pushes at both posts at once slide it. A lone ant
+that works from the centre, under the beam, strikes one post at a time: with v2's first posts,
+0.5 m long and 2.0 m apart, its feet struck both and it reached 2 of 20 goals; with these, none
+(0 of 20 for each of five lone strategies, at three times the pair's search). Why a policy
 that looks at nothing does not win it, measured (`experiments/bar_floors.py`): the goals spread
 over 0.6 rad of turn, either way, and 2.2 m of advance for each end, against 0.3 m and 0.1 rad of
 tolerance, so no fixed push lands many of them, and a gate still being pushed is not at rest.
@@ -92,8 +94,8 @@ joint and 8 hinges, then `ant_1`'s), `qvel` (31, same order), then the goal pose
 ## Starting state
 The gate lies at `(0, 0)` with heading 0 (long axis along world x), plus uniform noise of
 `bar_start_noise` (m, rad). `ant_i` stands at `ant_start_offsets[i]` (along the gate, behind it)
-facing it, with `Ant-v5`'s reset noise: by default behind each post, 2.4 m behind the gate's
-centre line (far enough that a post the other ant turns back does not reach an ant standing still;
+facing it, with `Ant-v5`'s reset noise: by default behind each post's centre (1.4 m either side of
+the gate's centre), 2.4 m behind the gate's centre line (far enough that a post the other ant turns back does not reach an ant standing still;
 at v1's 1.35 m it did, and a lone ant then walked the gate about the idle ant as a pivot). The goal
 lies ahead of the gate (its +y side, away from the ants), along the chord of its turn.
 `reset(options={"goal": (x, y, heading)})` fixes the goal pose and
@@ -137,9 +139,10 @@ Every figure below on the 20 evaluation seeds (`baselines.run.evaluation.eval_se
 1000000-1000019) unless a row says fewer, the task run with termination off so that one episode
 gives "once" (success at some step, where the episode ends by default) and "at the end" (at its
 last step). Machine: AMD EPYC, 2 cores usable (shared by two such runs), AMX no, Python 3.11,
-MuJoCo 4.2.0, numpy 2.4.6, torch 2.13.0+cpu, 2026-12-24, at the commit that added this card. How
-the defaults were reached, with every screen run on the way: docs/results.md ("two_ant_bar_push_v2:
-from the gate candidate to the task").
+MuJoCo 4.2.0, numpy 2.4.6, torch 2.13.0+cpu, 2026-12-24, at the commit that gave the gate its
+0.2 m posts. How the defaults were reached, with every screen run on the way: docs/results.md
+("two_ant_bar_push_v2: from the gate candidate to the task", then "two_ant_bar_push_v2: posts
+that a lone ant cannot reach both of").
 
 **Planners** (`experiments/bar_planner.py`, `coopskill_envs.scripted.ant_push_planner`): a
 `PushPlanner` over *gait macros* of 10 steps, each candidate simulated on a scratch copy of the
@@ -148,40 +151,33 @@ their own actuators (nothing writes forces or the gate's state), and a lone ant'
 inert (zero action). Score: the gate's two ends' distances to the goal's ends, plus 0.3 per metre
 of each pushing ant's distance to its spot behind its post. A macro stops at a success step, and
 the planner then holds. Two ants: each plays `ANT_GATE_GAIT` (searched on this gate at the
-hierarchy's action scale 0.6) in 8 ways (as it is or mirrored, in each of its 4 quarter turns),
-or the slow `ANT_SLED_GAIT` straight ahead (as it is or mirrored), or stands still: 11 x 11 = 121
-macros per choice. A lone ant: every searched gait (`ANT_LONE_SLED_GAIT`, `ANT_SLED_GAIT`,
-`ANT_GATE_GAIT`), each also steered by a hip offset of 0.4, in 8 ways, played at 0.6 and at 1.0 of
-its actions (`--amplitudes 0.6 1.0`), with `--beam 1` (every first macro's best continuation
-searched too): 194 macros per choice, pushing at its post, at the centre (under the beam), or at
-each post in turn for 100 steps (`--spot end0|centre|walk`). "budget": env steps simulated per
-episode.
+hierarchy's action scale 0.6, `python experiments/bar_push_calibration.py ant-gate --search`) in
+8 ways (as it is or mirrored, in each of its 4 quarter turns), or the slow `ANT_SLED_GAIT`
+straight ahead (as it is or mirrored), or stands still: 11 x 11 = 121 macros per choice. A lone
+ant: every searched gait (`ANT_LONE_SLED_GAIT`, `ANT_SLED_GAIT`, `ANT_GATE_GAIT`), each also
+steered by a hip offset of 0.4, in 8 ways, played at 0.6 and at 1.0 of its actions
+(`--amplitudes 0.6 1.0`), with `--beam 1` (every first macro's best continuation searched too):
+194 macros per choice, pushing at its post's centre, at the gate's centre (under the beam), or
+at each post in turn for 100 steps (`--spot end0|end1|centre|walk`). "budget": env steps
+simulated per episode; every lone ant's is about 3 times the pair's.
 
 | planner | command | once | at the end | final distance / heading error (median) | contact shares | budget per episode | wall |
 |---|---|---:|---:|---:|---:|---:|---:|
-| both ants, every action x 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6` | **0.85** (17/20) | **0.85** (17/20) | 0.287 m / 0.046 rad | 0.49 / 0.51 | 55,858 | 690 s |
-| both ants, full scale, every gait at 0.6 and 1.0 of its actions (241 macros per choice) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --amplitudes 0.6 1.0`, as `--episodes 10` and `--episodes 20 --skip 10` | **0.90** (18/20) | 0.85 (17/20) | 0.265 m / 0.059 rad | 0.48 / 0.52 | 94,653 | 1,066 s |
-| `ant_0` alone, walking (each post in turn, 100 steps) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots 0 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.474 m / 0.198 rad (closest 0.384 m) | 0.99 / 0.01 | 126,430 (2.3x the pair x 0.6's, 1.3x the full-scale pair's) | 1,619 s |
-| `ant_1` alone, walking | `... --robots 1 --spot walk --amplitudes 0.6 1.0`, as `--episodes 6` and `--episodes 20 --skip 6` | **0.00** (0/20) | **0.00** (0/20) | 1.413 m / 0.456 rad (closest 0.925 m) | 0.00 / 1.00 | 124,825 | 1,161 s |
-| `ant_0` alone, at the centre (under the beam) | `... --robots 0 --spot centre --amplitudes 0.6 1.0`, as `--episodes 4` and `--episodes 20 --skip 4` | **0.10** (2/20) | **0.10** (2/20) | 0.847 m | 1.00 / 0.00 | 119,050 | 1,140 s |
-| `ant_0` alone, at its post, 4 episodes | `... --robots 0 --spot end0 --amplitudes 0.6 1.0 --episodes 4` | 0.00 (0/4) | 0.00 (0/4) | 2.112 m / 0.573 rad | 1.00 / 0.00 | 127,401 | 301 s |
+| both ants, every action x 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6`, as `--episodes 6` and `--episodes 20 --skip 6` | **0.95** (19/20) | **0.95** (19/20) | 0.259 m / 0.051 rad | 0.50 / 0.50 | 41,424 | 338 s |
+| `ant_0` alone, walking (each post in turn, 100 steps) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots 0 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.668 m / 0.488 rad (closest 0.529 m) | 1.00 / 0.00 | 126,576 (3.1x the pair's) | 1,174 s |
+| `ant_1` alone, walking | `... --robots 1 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.559 m / 0.321 rad (closest 1.088 m) | 0.01 / 0.99 | 125,020 (3.0x) | 1,140 s |
+| `ant_0` alone, at the centre (under the beam) | `... --robots 0 --spot centre --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.687 m / 0.240 rad (closest 1.396 m) | 1.00 / 0.00 | 123,414 (3.0x) | 1,130 s |
+| `ant_1` alone, at the centre | `... --robots 1 --spot centre --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.708 m / 0.260 rad (closest: 1000019, 0.272 m and 0.114 rad) | 0.01 / 0.99 | 128,034 (3.1x) | 1,150 s |
+| `ant_0` alone, at its post | `... --robots 0 --spot end0 --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.710 m / 0.528 rad (closest 1.096 m) | 1.00 / 0.00 | 126,478 (3.1x) | 1,146 s |
 
-The pair at x 0.6 first succeeds at step 239-543 (median 440); its failures end 0.90 m (seeds
-1000005 and 1000009) and 0.28 m off (1000016: on the pose but still moving at step 600; a
-1,000-step run had it at rest at step 602). At full scale the first success comes at 219-599
-(median 322); 1000012 and 1000015 end 0.63 m and 0.37 m off, and 1000002 succeeded at step 534
-but ended 1.0 rad off. **A lone ant at the centre succeeded in 2 of 20 episodes** (seeds 1000008
-and 1000018, at steps 567 and 519, its partner's contact share 0.00): above issue 24's 0.05, so
-need-two does not hold for that strategy at this budget; the walks of either ant and the post
-push did not succeed. How it succeeds (both episodes traced step by step, `--trace`, in
-docs/results.md): the ant walks under the beam into the gate's span and strikes the posts with its
-feet, and the light gate advances in bursts, 0.3 m in 10 steps after strikes of 1-3 N s (on
-1000008 with the gate turned 1.09 rad, past its goal's 0.58, so that a strike on a post from
-inside slides it along its own axis, mostly ahead; later strikes turn it back). A hinge stop at
-0.75 rad did not stop it; a 9 kg gate or a 3.6 m one cost the pair too much (screens in
-docs/results.md). Not measured yet: a lone ant with twice the full-scale pair's budget
-(`--amplitudes 0.4 0.6 0.8 1.0`, about 70 minutes for 20 episodes here), `ant_1` at the centre,
-and the post push over all 20 seeds.
+The pair at x 0.6 first succeeds at step 169-479 (median 309); its one failure (1000015) ends
+0.68 m and 0.19 rad off. No lone ant succeeded in any of its 100 planned episodes (five
+strategies, 20 each); the nearest, `ant_1` at the centre on 1000019, ended inside the position
+tolerance but 0.114 rad off the goal heading (tolerance 0.1). With v2's first posts (0.5 m long,
+their inner faces 2.0 m apart, within an ant's reach of both) `ant_0` at the centre succeeded in
+2 of 20 (docs/results.md, "how a lone ant at the centre succeeds"): its feet struck both posts'
+inner faces and the light gate advanced in bursts. The pair at full action scale was not measured
+on this gate (its gait is searched at x 0.6; with the first posts the full-scale pair reached 0.90).
 
 **Floors** (`python experiments/bar_floors.py --task two_ant_bar_push_v2 --verbose`): policies
 that look at nothing. "moved": the fraction of episodes whose gate ends >= 0.1 m or >= 0.1 rad
@@ -194,13 +190,15 @@ whole episode, at full scale and at 0.6 (20 policies).
 | floor (20 episodes) | success once | at the end | moved | note |
 |---|---:|---:|---:|---|
 | zero actions | 0.00 | 0.00 | 0.00 | |
-| random actions (uniform, seeded by the episode) | 0.00 | 0.00 | 0.50 | |
+| random actions (uniform, seeded by the episode) | 0.00 | 0.00 | 0.30 | |
 | constant actions (24 policies) | 0.00 | 0.00 | 0.00 | none above 0.05 |
-| open-loop schedules, both ants (20 policies) | **0.05** | 0.00 | 0.89 (mean) | best: the sled gait throughout at 0.6 (1 of 20, passing at rest on its way); every other 0.00 |
-| `random_skills` (the shipped `ant` skills drawn at random every 10 steps at the hierarchy's scale 0.6, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **0.90** | |
+| open-loop schedules, both ants (20 policies) | **0.00** | 0.00 | 0.89 (mean) | every one 0.00 |
+| `random_skills` (the shipped `ant` skills drawn at random every 10 steps at the hierarchy's scale 0.6, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **0.95** | |
 
-(318 s beside one other job.) The shipped skills move the gate in 0.90 of the episodes (v1's sled:
-0.05), so HER has moved goals to relabel.
+(321 s beside one other job.) The shipped skills move the gate in 0.95 of the episodes (v1's sled:
+0.05), so HER has moved goals to relabel. With the first posts (0.5 m) the best open-loop
+schedule, the sled gait throughout at 0.6, landed 1 of 20 (0.05), and `random_skills` moved the
+gate in 0.90.
 
 **Difficulty ladder**: the main knob is the goals' spread (`goal_heading_change`, with
 `goal_end_advance` wide enough for it); the default is the level that meets the planner, need-two
@@ -208,17 +206,19 @@ and floor targets of issue 24.
 
 | level | pair x 0.6, once / at the end | worst floor (zero, random, 24 constant actions, 20 open-loop schedules), once / at the end |
 |---|---:|---:|
-| easier: turns 0.15-0.35 rad, each end 0.8-2.2 m (the gate candidate's goals) | 0.90 / 0.90 (10 seeds; first success at 157-438) | **0.10** / 0.00 (the gate gait throughout at 0.6; 1 of 20 schedules above 0.05) |
-| **default: turns 0.3-0.6 rad, each end 0.8-3.0 m** | **0.85 / 0.85** | **0.05** / 0.00 (none above 0.05) |
+| easier: turns 0.15-0.35 rad, each end 0.8-2.2 m (the gate candidate's goals) | 0.80 / 0.80 (10 seeds; first success at 199-351) | **0.10** / 0.05 (the sled gait for 120 steps at full scale; 3 of 20 schedules above 0.05) |
+| **default: turns 0.3-0.6 rad, each end 0.8-3.0 m** | **0.95 / 0.95** | **0.00** / 0.00 (every one) |
 
 (`python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6
 --episodes 10 --task-kwargs "{'goal_heading_change': (0.15, 0.35), 'goal_end_advance': (0.8,
-2.2)}"`, 228 s, and `python experiments/bar_floors.py --task two_ant_bar_push_v2 --no-skills
---task-kwargs "{...}"`, 204 s.) At the easier level an open-loop push lands more goals, since
-the unsteered pair turns the gate by about as much as those goals ask.
+2.2)}"`, 209 s, and `python experiments/bar_floors.py --task two_ant_bar_push_v2 --no-skills
+--task-kwargs "{...}"`, 232 s, each beside one other job.) At the easier level an open-loop push
+lands more goals, since the unsteered pair turns the gate by about as much as those goals ask;
+the pair's two failures there (1000001, 1000004) end 0.40 and 0.56 m off.
 
-`tests/test_bar_push.py` checks the gate's turn and its beam, the rest rule in `compute_reward`,
-and four of the floors on the 20 evaluation seeds; `tests/test_bar_planner.py` the pair's planner
+`tests/test_bar_push.py` checks the gate's turn and its beam, the posts' spacing against an ant's
+reach, the stored gate gait's push, the rest rule in `compute_reward`, and four of the floors on
+the 20 evaluation seeds; `tests/test_bar_planner.py` the pair's planner
 on 2 seeds and a lone ant's (a smaller search) on one.
 
 ## Arguments
@@ -226,12 +226,12 @@ on 2 seeds and a lone ant's (a smaller search) on one.
 `TwoAntBarPushArguments`, which the env keeps as `env.arguments`. A bad value raises a
 `ValueError` naming the argument, what was expected and what came; an unknown name, a `TypeError`.
 
-The gate's depth is fixed (`BAR_WIDTH` 0.3 m), its height `GATE_HEIGHT` 1.3 m and its posts
-`GATE_POST_LENGTH` 0.5 m long; `span_clearance=None` gives a solid bar 0.4 m high.
+The gate's depth is fixed (`BAR_WIDTH` 0.3 m) and its height (`GATE_HEIGHT` 1.3 m);
+`span_clearance=None` gives a solid bar 0.4 m high.
 
 ## Version history
 * v2: the bar is a light **gate** on a turning sled (3 kg, slide friction 0.2, 5.9 N; a hinge of
-  0.5 N m with a moment of inertia of 0.3 kg m^2; posts at its ends and a beam 1.1 m up; v1: a
+  0.5 N m with a moment of inertia of 0.3 kg m^2; 0.2 m posts at its ends and a beam 1.1 m up; v1: a
   30 kg sled that could not turn, 7.5 N, a solid 0.4 m bar); goals turn it by 0.3-0.6 rad either
   way with each end advancing 0.8-3.0 m (`goal_heading_change`, `goal_end_advance`; v1:
   `goal_distance` (1.0, 2.0) m straight ahead); success needs it at rest on the goal (`rest_speed`
@@ -244,6 +244,12 @@ The gate's depth is fixed (`BAR_WIDTH` 0.3 m), its height `GATE_HEIGHT` 1.3 m an
   start in 19 of 20 episodes and every learner scored 0.00; both ants playing the open-loop push
   gait scored 0.00 too, so its floors could not be told from its hardest level. The observation
   layout, actions and rewards are unchanged. v1's figures are in docs/results.md, marked v1.
+  **Revised on 2026-12-24, while issue 24 was open**: the posts became 0.2 m long (were 0.5 m:
+  inner faces 2.0 m apart, within an ant's reach of both), the ants' starts moved to behind the
+  posts' centres (+-1.4 m, were +-1.25 m) and `ANT_GATE_GAIT` was searched again on the new gate.
+  Reason: with the first posts a lone ant under the beam struck both with its feet and reached 2
+  of 20 goals, above issue 24's 0.05. The figures of the first gate are in docs/results.md, each
+  marked "0.5 m posts"; the shape of the spaces and every other default are as they were.
 * v1 (retired: `two_ant_bar_push_v1`'s entry points raise an error naming v2;
   `TwoAntBarPushV1Env` keeps its dynamics): the bar is a sled (`sled` True) of 30 kg (v0: 4 kg)
   with a floor friction of 0.0255 (v0: 0.25), 7.5 N; it slides on two joints and cannot turn, and
@@ -276,16 +282,18 @@ BAR_WIDTH = 0.3
 #: Height of the bar, metres: below the standing torso's centre (about 0.55 m).
 BAR_HEIGHT = 0.4
 #: v2's gate: the beam's underside above the floor (over a walking ant's torso, whose top stays
-#: below 0.9 m), the gate's height and each post's length, metres.
+#: below 0.9 m), the gate's height and each post's length, metres. The posts are short so that
+#: their inner faces stand 2.6 m apart, wider than an ant's 2.26 m from foot to foot: with 0.5 m
+#: posts (2.0 m apart) a lone ant between them struck both and walked the gate to its goal.
 GATE_CLEARANCE = 1.1
 GATE_HEIGHT = 1.3
-GATE_POST_LENGTH = 0.5
+GATE_POST_LENGTH = 0.2
 #: v2's gate: its moment of inertia about the vertical, kg m^2 (a uniform 3 kg gate's: 3.9).
 YAW_INERTIA = 0.3
 #: v2's ant starts, (along, behind) the bar's start centre, metres: behind the
-#: posts and far enough back that a post the other ant turns back does not reach an ant standing
+#: posts' centres and far enough back that a post the other ant turns back does not reach an ant standing
 #: still (at 1.35 m it did, and a lone ant then walked the gate about the idle ant as a pivot).
-GATE_ANT_OFFSETS = ((-1.25, 2.4), (1.25, 2.4))
+GATE_ANT_OFFSETS = ((-1.4, 2.4), (1.4, 2.4))
 #: v2's goals: heading changes of 0.3-0.6 rad either way, each end advancing 0.8-3.0 m (the goal
 #: centre 1.25-2.55 m ahead): wide against the tolerances, so that no fixed push lands many.
 GOAL_HEADING_CHANGE = (0.3, 0.6)
@@ -344,6 +352,8 @@ class TwoAntBarPushArguments(RenderArguments):
     """dry friction of the hinge about the gate's centre, N m"""
     span_clearance: float | None = GATE_CLEARANCE
     """height of the beam's underside above the floor, m (`None`: a solid bar, no posts)"""
+    post_length: float = GATE_POST_LENGTH
+    """each post's length along the gate, m (the posts' inner faces are `bar_length - 2 post_length` apart)"""
     yaw_inertia: float | None = YAW_INERTIA
     """the gate's moment of inertia about the vertical, kg m^2 (`None`: its geometry's)"""
     turn_limit: float | None = None
@@ -382,7 +392,7 @@ class TwoAntBarPushArguments(RenderArguments):
             length=self.bar_length, width=BAR_WIDTH,
             height=BAR_HEIGHT if self.span_clearance is None else GATE_HEIGHT, mass=self.bar_mass,
             friction=self.bar_friction, sled=True, turn_friction=self.turn_friction,
-            span_clearance=self.span_clearance, post_length=GATE_POST_LENGTH,
+            span_clearance=self.span_clearance, post_length=self.post_length,
             yaw_inertia=self.yaw_inertia, turn_limit=self.turn_limit,
         )
 
