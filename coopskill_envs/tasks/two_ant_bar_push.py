@@ -35,9 +35,10 @@ Why one ant is not enough, measured (tables below): a push at one post turns the
 centre and moves the centre little (the hinge gives way long before the slides do: 0.5 N m at
 1.4 m is 0.36 N at a post, against 5.9 N of slide friction), so a lone ant that pushes one post, the
 other, or both in turn swings the gate about; pushes at both posts at once slide it. A lone ant
-that works from the centre, under the beam, strikes one post at a time: with v2's first posts,
+that works from the centre, under the beam, can reach one post at a time (`tests/test_bar_push.py`
+checks the spacing against an ant's reach): with v2's first posts,
 0.5 m long and 2.0 m apart, its feet struck both and it reached 2 of 20 goals; with these, none
-(0 of 20 for each of five lone strategies, at three times the pair's search). Why a policy
+(0 of 20 for each of six lone strategies, at three times the pair's search). Why a policy
 that looks at nothing does not win it, measured (`experiments/bar_floors.py`): the goals spread
 over 0.6 rad of turn, either way, and 2.2 m of advance for each end, against 0.3 m and 0.1 rad of
 tolerance, so no fixed push lands many of them, and a gate still being pushed is not at rest.
@@ -169,9 +170,10 @@ simulated per episode; every lone ant's is about 3 times the pair's.
 | `ant_0` alone, at the centre (under the beam) | `... --robots 0 --spot centre --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.687 m / 0.240 rad (closest 1.396 m) | 1.00 / 0.00 | 123,414 (3.0x) | 1,130 s |
 | `ant_1` alone, at the centre | `... --robots 1 --spot centre --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.708 m / 0.260 rad (closest: 1000019, 0.272 m and 0.114 rad) | 0.01 / 0.99 | 128,034 (3.1x) | 1,150 s |
 | `ant_0` alone, at its post | `... --robots 0 --spot end0 --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.710 m / 0.528 rad (closest 1.096 m) | 1.00 / 0.00 | 126,478 (3.1x) | 1,146 s |
+| `ant_1` alone, at its post | `... --robots 1 --spot end1 --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.667 m / 0.629 rad (closest 0.756 m) | 0.00 / 1.00 | 125,408 (3.0x) | 1,337 s |
 
 The pair at x 0.6 first succeeds at step 169-479 (median 309); its one failure (1000015) ends
-0.68 m and 0.19 rad off. No lone ant succeeded in any of its 100 planned episodes (five
+0.68 m and 0.19 rad off. No lone ant succeeded in any of its 120 planned episodes (six
 strategies, 20 each); the nearest, `ant_1` at the centre on 1000019, ended inside the position
 tolerance but 0.114 rad off the goal heading (tolerance 0.1). With v2's first posts (0.5 m long,
 their inner faces 2.0 m apart, within an ant's reach of both) `ant_0` at the centre succeeded in
