@@ -245,7 +245,7 @@ def train(config: FlatMarlConfig) -> dict:
     config = checkpoints.resumed_config(config)
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
-    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=f"flat_marl_{config.algo}")
     venv = make_vec_env(config)
     n_agents = venv.num_envs // config.num_copies
     eval_env = make_eval_env(config)

@@ -210,6 +210,13 @@ def test_run_folder_rules(tmp_path):
         files.prepare_run_dir(config.run_dir, resuming=False)
     with pytest.raises(files.RunError, match="not a readable checkpoint"):
         checkpoints.read_checkpoint(config.run_dir)
+    (config.run_dir / files.CHECKPOINT).unlink()
+    (config.run_dir / "summary.json").write_text('{"method": "mappo", "task": "two_ant_reach_v0"}')
+    with pytest.raises(files.RunError, match=r"holds a finished mappo run: a new hier_her run would replace"):
+        files.prepare_run_dir(config.run_dir, resuming=False, method="hier_her")
+    files.prepare_run_dir(config.run_dir, resuming=False, method="mappo")  # the same method's rerun
+    (config.run_dir / "summary.json").write_text("not json")
+    files.prepare_run_dir(config.run_dir, resuming=False, method="hier_her")  # no readable summary
     with pytest.raises(ValueError, match="not both"):
         hier_her.HierHerConfig(resume=tmp_path, eval=tmp_path / "model.zip")
     with pytest.raises(ValueError, match="checkpoint_every"):

@@ -546,7 +546,7 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     run_dir = config.run_dir
-    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=config.method)
     device = resolve_device(config.device)
 
     env = make_env(config)

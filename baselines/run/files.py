@@ -5,7 +5,9 @@ removed, the summary, the refusal to start over an unfinished run.
 ``checkpoint.zip``) goes to a temp file in the same folder, ``<name>.tmp-<random>``, that is then
 renamed over the target (`atomic_path`): a kill leaves the old file or the new one, never half of
 one. Temp files left by a killed run are removed when a run starts or resumes in the folder
-(`prepare_run_dir`). ``summary.json`` keeps each config value's JSON type (`config_values`).
+(`prepare_run_dir`), which also refuses a new run over another method's finished run (the methods
+lay out ``--out`` differently, so one folder can be two methods' run folder). ``summary.json``
+keeps each config value's JSON type (`config_values`).
 """
 
 from __future__ import annotations
@@ -60,9 +62,21 @@ def check_run_options(config: Any) -> None:
         raise ValueError(f"device must be one of {list(DEVICES)}, got {config.device!r}")
 
 
-def prepare_run_dir(run_dir: Path, *, resuming: bool) -> None:
+def finished_method(run_dir: Path) -> str | None:
+    """The ``method`` of the finished run in ``run_dir`` (its ``summary.json``), or None where there
+    is none or it cannot be read."""
+    try:
+        summary = json.loads((Path(run_dir) / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    method = summary.get("method") if isinstance(summary, dict) else None
+    return method if isinstance(method, str) else None
+
+
+def prepare_run_dir(run_dir: Path, *, resuming: bool, method: str | None = None) -> None:
     """Create ``run_dir`` and clear stale temp files; refuse to start a new run over the
-    checkpoint of an unfinished one (that is what ``--resume`` is for)."""
+    checkpoint of an unfinished one (that is what ``--resume`` is for), or, given this run's
+    ``method``, over a finished run of another method, whose files it would replace."""
     run_dir = Path(run_dir)
     if resuming and not (run_dir / CHECKPOINT).is_file():
         raise RunError(f"--resume: no {CHECKPOINT} in {run_dir} (a finished run deletes its checkpoint)")
@@ -72,6 +86,12 @@ def prepare_run_dir(run_dir: Path, *, resuming: bool) -> None:
         raise RunError(
             f"{run_dir} holds the checkpoint of an unfinished run: pass --resume {run_dir} to "
             f"continue it, or delete {run_dir / CHECKPOINT} to start over"
+        )
+    finished = None if resuming or method is None else finished_method(run_dir)
+    if finished is not None and finished != method:
+        raise RunError(
+            f"{run_dir} holds a finished {finished} run: a new {method} run would replace its files; "
+            f"give it another --out"
         )
 
 

@@ -298,7 +298,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     """
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
-    files.prepare_run_dir(run_dir, resuming=config.resume is not None)
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=config.method)
     eval_env = make_env()
     # One env per process that steps it: the env process's local view (spaces, compute_reward)
     # is the evaluation env.
