@@ -5,7 +5,7 @@
     python experiments/bar_push_calibration.py ant-v0         # the retired v0 (~3 min)
     python experiments/bar_push_calibration.py ant-v0 --search  # also rerun the wall gait search (~5 min)
     python experiments/bar_push_calibration.py ant-gate       # v2's gate, a few seconds
-    python experiments/bar_push_calibration.py ant-gate --search  # also rerun its gate gait searches (~1 min)
+    python experiments/bar_push_calibration.py ant-gate --search  # also rerun its gate gait searches (~2 min)
     python experiments/bar_push_calibration.py arm            # about 1.5 minutes
     MUJOCO_GL=egl python experiments/bar_push_calibration.py images   # the env-card pictures
                                            (scripts/build_docs.py renders every doc image)

@@ -8,6 +8,7 @@ import math
 import mujoco
 import numpy as np
 import pytest
+from helpers import command_module
 
 from baselines.run.evaluation import eval_seeds
 from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
@@ -265,25 +266,19 @@ def test_the_posts_stand_farther_apart_than_an_ants_legs_reach(gate_env):
     assert inner[1] - inner[0] > 2 * ANT_LEG_REACH + 0.2
 
 
-def test_the_stored_gate_gait_pushes_the_gate_as_far_as_searched():
+def test_the_stored_gate_gait_pushes_the_gate_as_far_as_searched(monkeypatch):
     """Both ants playing `ANT_GATE_GAIT` at the hierarchy's scale 0.6, open loop from 1.35 m behind
     the posts, move the gate 6.10 m in 10 s on the search's two episodes (`python
     experiments/bar_push_calibration.py ant-gate`; the other search seed found 5.07 m). The bound
     leaves room for another CPU's contacts, not for another gate or gait."""
-    from coopskill_envs.scripted import ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, turn_ant_action
+    from coopskill_envs.scripted import ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS
     from coopskill_envs.tasks.two_ant_bar_push import TwoAntBarPushEnv
 
-    env = TwoAntBarPushEnv(terminate_on_success=False, ant_start_offsets=((-1.4, 1.35), (1.4, 1.35)))
-    moved = []
-    for episode in (100, 101):
-        env.reset(seed=episode)
-        start = env.bar_pose()[1]
-        for k in range(200):
-            action = 0.6 * turn_ant_action(ant_gait(ANT_GATE_GAIT, k * env.dt), ANT_GATE_GAIT_TURNS)
-            env.step({agent: action for agent in env.possible_agents})
-        moved.append(env.bar_pose()[1] - start)
+    calibration = command_module("experiments/bar_push_calibration.py", monkeypatch)
+    env = TwoAntBarPushEnv(terminate_on_success=False, ant_start_offsets=calibration.GATE_SEARCH_OFFSETS)
+    moved = calibration._sled_push(env, ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, (0, 1), steps=200, scale=0.6)
     env.close()
-    assert np.mean(moved) > 4.5, moved
+    assert moved > 4.5, moved
 
 
 #: The ants' floors (a few of `experiments/bar_floors.py`'s): constant actions for both ants and

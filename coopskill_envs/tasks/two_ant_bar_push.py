@@ -251,7 +251,12 @@ The gate's depth is fixed (`BAR_WIDTH` 0.3 m) and its height (`GATE_HEIGHT` 1.3 
   posts' centres (+-1.4 m, were +-1.25 m) and `ANT_GATE_GAIT` was searched again on the new gate.
   Reason: with the first posts a lone ant under the beam struck both with its feet and reached 2
   of 20 goals, above issue 24's 0.05. The figures of the first gate are in docs/results.md, each
-  marked "0.5 m posts"; the shape of the spaces and every other default are as they were.
+  marked "0.5 m posts"; the shape of the spaces and every other default are as they were. The
+  first gate is still `parallel_env(post_length=0.5, ant_start_offsets=((-1.25, 2.4), (1.25,
+  2.4)))`: its seeded rollout gives the digest pinned for it before the revision (checked on the
+  AMD EPYC VM); its planners used the gate gait searched on it (the git history of
+  `coopskill_envs/scripted/ant_gaits.py`). It stays v2 because issue 24, still open, names v2 as
+  the version that must hold these figures.
 * v1 (retired: `two_ant_bar_push_v1`'s entry points raise an error naming v2;
   `TwoAntBarPushV1Env` keeps its dynamics): the bar is a sled (`sled` True) of 30 kg (v0: 4 kg)
   with a floor friction of 0.0255 (v0: 0.25), 7.5 N; it slides on two joints and cannot turn, and
