@@ -165,6 +165,7 @@ simulated per episode; every lone ant's is about 3 times the pair's.
 | planner | command | once | at the end | final distance / heading error (median) | contact shares | budget per episode | wall |
 |---|---|---:|---:|---:|---:|---:|---:|
 | both ants, every action x 0.6 (the hierarchy's ant scale) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --action-scale 0.6`, as `--episodes 6` and `--episodes 20 --skip 6` | **0.95** (19/20) | **0.95** (19/20) | 0.259 m / 0.051 rad | 0.50 / 0.50 | 41,424 | 338 s |
+| both ants, full scale, every gait at 0.6 and 1.0 of its actions (241 macros per choice), 6 episodes | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots both --amplitudes 0.6 1.0 --episodes 6` | 0.17 (1/6) | 0.17 (1/6) | 0.599 m / 0.155 rad | 0.55 / 0.45 | 152,016 | 500 s |
 | `ant_0` alone, walking (each post in turn, 100 steps) | `python experiments/bar_planner.py --task two_ant_bar_push_v2 --robots 0 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.668 m / 0.488 rad (closest 0.529 m) | 1.00 / 0.00 | 126,576 (3.1x the pair's) | 1,174 s |
 | `ant_1` alone, walking | `... --robots 1 --spot walk --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.559 m / 0.321 rad (closest 1.088 m) | 0.01 / 0.99 | 125,020 (3.0x) | 1,140 s |
 | `ant_0` alone, at the centre (under the beam) | `... --robots 0 --spot centre --amplitudes 0.6 1.0` | **0.00** (0/20) | **0.00** (0/20) | 1.687 m / 0.240 rad (closest 1.396 m) | 1.00 / 0.00 | 123,414 (3.0x) | 1,130 s |
@@ -178,8 +179,11 @@ strategies, 20 each); the nearest, `ant_1` at the centre on 1000019, ended insid
 tolerance but 0.114 rad off the goal heading (tolerance 0.1). With v2's first posts (0.5 m long,
 their inner faces 2.0 m apart, within an ant's reach of both) `ant_0` at the centre succeeded in
 2 of 20 (docs/results.md, "how a lone ant at the centre succeeds"): its feet struck both posts'
-inner faces and the light gate advanced in bursts. The pair at full action scale was not measured
-on this gate (its gait is searched at x 0.6; with the first posts the full-scale pair reached 0.90).
+inner faces and the light gate advanced in bursts. At full action scale (its macros a superset of
+the x 0.6 pair's) the pair reached 1 of the first 6 goals, its failures 0.33-1.66 m off: the gate
+gait is searched at x 0.6, and the one-macro-ahead search, given the full-scale pushes too, ends
+worse (why was not looked into; with the first posts and their gait the full-scale pair reached
+0.90). The task's two-robot reference is the pair at x 0.6.
 
 **Floors** (`python experiments/bar_floors.py --task two_ant_bar_push_v2 --verbose`): policies
 that look at nothing. "moved": the fraction of episodes whose gate ends >= 0.1 m or >= 0.1 rad
