@@ -149,6 +149,11 @@ class FlatMarlConfig(RunOptions):
         self.check_run_options()
 
     @property
+    def method(self) -> str:
+        """The run's method name in its summary and run folder checks: ``flat_marl_<algo>``."""
+        return f"flat_marl_{self.algo}"
+
+    @property
     def run_dir(self) -> Path:
         """The run folder: ``resume`` when resuming, else out/<task>_<algo>_s<seed>."""
         if self.resume is not None:
@@ -245,7 +250,7 @@ def train(config: FlatMarlConfig) -> dict:
     config = checkpoints.resumed_config(config)
     torch.set_num_threads(config.threads)
     run_dir = config.run_dir
-    files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=f"flat_marl_{config.algo}")
+    files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=config.method)
     venv = make_vec_env(config)
     n_agents = venv.num_envs // config.num_copies
     eval_env = make_eval_env(config)
@@ -287,7 +292,7 @@ def train(config: FlatMarlConfig) -> dict:
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
                title=f"flat_marl ({config.algo}) on {config.task}")
     summary = {
-        "method": f"flat_marl_{config.algo}", "task": config.task, "seed": config.seed,
+        "method": config.method, "task": config.task, "seed": config.seed,
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],

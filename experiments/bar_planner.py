@@ -316,7 +316,7 @@ def main(argv: list[str] | None = None) -> None:
         spot, period = LONE_ANT_SPOTS[args.spot]
         if spot and getattr(env.bar, "span_clearance", None) is not None:
             # On a gate the posts are the only pushing surfaces: an end spot is its post's centre.
-            spot = math.copysign(1.0 - env.bar.post_length / env.bar.length, spot)
+            spot = math.copysign(env.bar.post_spot, spot)
         planner = ant_push_planner(
             env, arms, beam=args.beam, walk_period=period,
             spots=None if len(arms) == 2 else [spot] * len(env.robots),

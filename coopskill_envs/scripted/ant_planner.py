@@ -274,9 +274,8 @@ def ant_push_planner(
     if beam is None:
         beam = 1 if lone else 0
     if spots is None:
-        # A gate's posts (its only pushing surfaces) are centred 1 - post_length / length of the
-        # half-length out.
-        post = 1.0 - env.bar.post_length / env.bar.length
+        # A gate's posts are its only pushing surfaces.
+        post = env.bar.post_spot
         pair_spots = (-post, post) if gate else (-0.6, 0.6) if turning_goals else (-0.4, 0.4)
         spots = [0.0 if lone else pair_spots[i] for i in range(len(env.robots))]
     spots = tuple(s if i in ants else None for i, s in enumerate(spots))

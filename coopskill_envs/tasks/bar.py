@@ -183,6 +183,11 @@ class BarConfig:
     def half_size(self) -> list[float]:
         return [self.length / 2.0, self.width / 2.0, self.height / 2.0]
 
+    @property
+    def post_spot(self) -> float:
+        """A gate's post centre, as a fraction of the half-length out from the bar's centre."""
+        return 1.0 - self.post_length / self.length
+
     def boxes(self) -> list[tuple[list[float], list[float], float]]:
         """The bar's boxes as ``(centre in the bar's frame, half sizes, mass)``: the one box, or a
         gate's two posts and its beam."""
