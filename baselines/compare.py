@@ -136,9 +136,10 @@ def write_table(config: CompareConfig, results) -> None:
         f"Budget: {config.env_steps:,} low-level steps per run; evaluation: "
         f"{config.eval_episodes} fixed-seed episodes, deterministic.",
         "",
-        "| task | method | seeds | success rate (mean ± std) | at any low-level step | at episode end "
-        "| cooperative success | min contact share | gradient steps per run | wall time per run (s) |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| task | method | seeds | budget per run (env steps) | success rate (mean ± std) "
+        "| at any low-level step | at episode end | cooperative success | min contact share "
+        "| gradient steps per run | wall time per run (s) |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for (task, method), summaries in results.items():
         rates = np.array([s["final_eval"]["success_rate"] for s in summaries])
@@ -152,12 +153,21 @@ def write_table(config: CompareConfig, results) -> None:
         updates = [s.get("gradient_steps") for s in summaries]
         updates_text = "n/a" if any(u is None for u in updates) else f"{np.mean(updates):,.0f}"
         lines.append(
-            f"| {task} | {method} | {len(summaries)} | {rates.mean():.2f} ± {rates.std():.2f} | "
+            f"| {task} | {method} | {len(summaries)} | {run_budgets(summaries)} | "
+            f"{rates.mean():.2f} ± {rates.std():.2f} | "
             f"{anys.mean():.2f} | {finals.mean():.2f} | {together_text} | {coop_text} | {updates_text} "
             f"| {wall:.0f} |"
         )
     files.atomic_write_text(config.table, "\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def run_budgets(summaries: list[dict[str, Any]]) -> str:
+    """The env steps the runs trained for, as their summaries say (runs linked in from elsewhere
+    may differ from ``--env-steps``; a PPO run rounds up to whole batches): one number, or each
+    distinct one; "0" for a method that trains nothing."""
+    steps = sorted({int(s.get("low_level_steps", s.get("env_steps", 0))) for s in summaries})
+    return ", ".join(f"{n:,}" for n in steps)
 
 
 def write_plot(config: CompareConfig, results) -> None:

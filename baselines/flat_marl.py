@@ -3,8 +3,8 @@
     python -m baselines.flat_marl                                  # PPO on two_ant_reach_v0
     python -m baselines.flat_marl --task two_ant_reach_v0 --env-steps 150000 --algo sac
     python -m baselines.flat_marl --vectorization batched --step-threads 2
-    python -m baselines.flat_marl --eval runs/flat_marl/two_ant_reach_v0_ppo_s0/model.zip
-    python -m baselines.flat_marl --resume runs/flat_marl/two_ant_reach_v0_ppo_s0   # after a kill
+    python -m baselines.flat_marl --eval runs/flat_marl_ppo/two_ant_reach_v0_s0/model.zip
+    python -m baselines.flat_marl --resume runs/flat_marl_ppo/two_ant_reach_v0_s0   # after a kill
     python -m coopskill_envs.play --task two_ant_reach_v0 --policy MODEL --video out.mp4
 
 The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own
@@ -106,8 +106,8 @@ class FlatMarlConfig(RunOptions):
     """sac: agent transitions of random actions before learning"""
     eval_freq: int = 15_000
     """env steps of the team between evaluations"""
-    out: Path = Path("runs/flat_marl")
-    """output folder; the run goes to out/<task>_<algo>_s<seed>"""
+    out: Path = Path("runs")
+    """output folder; the run goes to out/flat_marl_<algo>/<task>_s<seed>"""
     checkpoint_every: int | None = None
     """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
     render_preset: Literal["default", "fast"] = "default"
@@ -155,10 +155,10 @@ class FlatMarlConfig(RunOptions):
 
     @property
     def run_dir(self) -> Path:
-        """The run folder: ``resume`` when resuming, else out/<task>_<algo>_s<seed>."""
+        """The run folder: ``resume`` when resuming, else out/flat_marl_<algo>/<task>_s<seed>."""
         if self.resume is not None:
             return Path(self.resume)
-        return self.out / f"{self.task}_{self.algo}_s{self.seed}"
+        return files.run_folder(self.out, self.method, self.task, self.seed)
 
     @property
     def task_kwargs(self) -> dict:
@@ -328,10 +328,10 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlConfig:
-    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl``."""
+    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl_ppo``."""
     steps = budget.env_steps
     return FlatMarlConfig(
-        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out / "flat_marl",
+        task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out,
         progress=False, env_steps=steps, eval_freq=max(1, steps // budget.evaluations),
     )
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from pathlib import Path
 from typing import ClassVar
 
 from baselines.ppo import torchrl_ppo
@@ -27,9 +26,6 @@ from coopskill_envs.core.cli import run_main
 @dataclasses.dataclass
 class IppoConfig(torchrl_ppo.TorchRLPpoConfig):
     """Settings of one IPPO run (TorchRL; the critic sees each agent's own observation)."""
-
-    out: Path = Path("runs/ippo")
-    """output folder; the run goes to out/<task>_s<seed>"""
 
     method: ClassVar[str] = "ippo"
     critic: ClassVar[str] = "observation"

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from pathlib import Path
 from typing import ClassVar
 
 from baselines.ppo import torchrl_ppo
@@ -29,9 +28,6 @@ from coopskill_envs.core.cli import run_main
 @dataclasses.dataclass
 class MappoConfig(torchrl_ppo.TorchRLPpoConfig):
     """Settings of one MAPPO run (TorchRL; the critic sees the env's state())."""
-
-    out: Path = Path("runs/mappo")
-    """output folder; the run goes to out/<task>_s<seed>"""
 
     method: ClassVar[str] = "mappo"
     critic: ClassVar[str] = "state"

@@ -20,7 +20,7 @@ import tyro
 import coopskill_envs
 from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run.evaluation import evaluate
-from baselines.run.files import write_summary
+from baselines.run.files import run_folder, write_summary
 from baselines.run.method import Budget, Method
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
@@ -56,7 +56,7 @@ class RandomSkillsConfig:
 
     @property
     def run_dir(self) -> Path:
-        return self.out / self.method / f"{self.task}_s{self.seed}"
+        return run_folder(self.out, self.method, self.task, self.seed)
 
 
 def random_skill_policy(sizes: list[int], seed: int) -> Callable[[Any], np.ndarray]:

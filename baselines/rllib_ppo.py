@@ -38,7 +38,7 @@ import tyro
 
 import coopskill_envs
 from baselines.run.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
-from baselines.run.files import config_values, write_summary
+from baselines.run.files import config_values, run_folder, write_summary
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
@@ -86,8 +86,8 @@ class RllibPpoConfig:
     """iterations between evaluations"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
-    out: Path = Path("runs/rllib_ppo")
-    """output folder; the run goes to out/<task>_s<seed>"""
+    out: Path = Path("runs")
+    """output folder; the run goes to out/rllib_ppo/<task>_s<seed>"""
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
@@ -117,7 +117,7 @@ class RllibPpoConfig:
 
     @property
     def run_dir(self) -> Path:
-        return self.out / f"{self.task}_s{self.seed}"
+        return run_folder(self.out, "rllib_ppo", self.task, self.seed)
 
     @property
     def env_name(self) -> str:

@@ -24,6 +24,23 @@ def test_every_method_has_its_own_run_folder(tmp_path):
     assert len(set(folders.values())) == len(folders), folders
 
 
+@pytest.mark.parametrize("name", sorted(compare.METHODS))
+def test_every_trainer_lays_its_run_out_as_out_method_task_seed(name, tmp_path):
+    """One layout for every trainer (docs/index.md, ``--out``): two methods given one ``--out`` never
+    share a folder. hier_her_diayn is hier_her's trainer over other primitives, under out/diayn."""
+    config = compare.METHODS[name].make_config("two_ant_reach_v0", 1, BUDGET, tmp_path)
+    parent = tmp_path / "diayn" if name == "hier_her_diayn" else tmp_path
+    assert Path(config.run_dir) == parent / config.method / "two_ant_reach_v0_s1"
+
+
+def test_rllib_ppo_lays_its_run_out_as_the_other_trainers(tmp_path):
+    from baselines.rllib_ppo import RllibPpoConfig
+
+    config = RllibPpoConfig(task="two_manipulator_bar_push_v2", seed=3, out=tmp_path)
+    assert config.run_dir == tmp_path / "rllib_ppo" / "two_manipulator_bar_push_v2_s3"
+    assert RllibPpoConfig().run_dir == Path("runs/rllib_ppo/two_ant_reach_v0_s0")
+
+
 def test_the_hierarchy_and_the_flat_baseline_get_the_same_budget(tmp_path):
     hier = compare.METHODS["hier_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
     flat = compare.METHODS["flat_her"].make_config("two_ant_reach_v0", 0, BUDGET, tmp_path)
@@ -90,3 +107,22 @@ def test_the_plot_shades_the_seeds_range(tmp_path, monkeypatch):
     assert config.plot.stat().st_size > 1000
     [(low, high)] = bands
     assert list(low) == [0.0, 0.2, 0.6] and list(high) == [0.0, 0.4, 0.8]
+
+
+def test_the_table_gives_each_row_the_budget_its_runs_trained_for(tmp_path):
+    """Runs linked in from elsewhere may have another budget than --env-steps: the row says so."""
+    config = compare.CompareConfig(methods=("mappo",), seeds=(0, 1), out=tmp_path, table=tmp_path / "t.md",
+                                   plot=tmp_path / "p.png")
+    final = {"success_rate": 0.5, "final_success_rate": 0.25, "any_step_success_rate": 0.5}
+
+    def summary(seed, steps):
+        return {"seed": seed, "low_level_steps": steps, "wall_time_s": 10.0, "gradient_steps": 5,
+                "final_eval": final}
+
+    compare.write_table(config, {
+        ("two_ant_reach_v0", "mappo"): [summary(0, 151_200), summary(1, 300_000)],
+        ("two_ant_reach_v0", "random_skills"): [summary(0, 0)],
+    })
+    rows = config.table.read_text().splitlines()
+    assert "| two_ant_reach_v0 | mappo | 2 | 151,200, 300,000 | 0.50 ± 0.00 |" in rows[4]
+    assert "| two_ant_reach_v0 | random_skills | 1 | 0 | 0.50 ± 0.00 |" in rows[5]

@@ -118,8 +118,8 @@ class TorchRLPpoConfig(RunOptions):
     """hidden layers of the policy and the critic"""
     eval_freq: int = 15_000
     """env steps of the team between evaluations (taken at the first batch end after each)"""
-    out: Path = Path("runs/torchrl_ppo")
-    """output folder; the run goes to out/<task>_s<seed>"""
+    out: Path = Path("runs")
+    """output folder; the run goes to out/<method>/<task>_s<seed>"""
     checkpoint_every: int | None = None
     """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
     eval: Path | None = None
@@ -184,10 +184,10 @@ class TorchRLPpoConfig(RunOptions):
 
     @property
     def run_dir(self) -> Path:
-        """The run folder: ``resume`` when resuming, else out/<task>_s<seed>."""
+        """The run folder: ``resume`` when resuming, else out/<method>/<task>_s<seed>."""
         if self.resume is not None:
             return Path(self.resume)
-        return self.out / f"{self.task}_s{self.seed}"
+        return files.run_folder(self.out, self.method, self.task, self.seed)
 
     @property
     def task_kwargs(self) -> dict:
@@ -644,7 +644,7 @@ def compare_config(config_class: type[TorchRLPpoConfig], task: str, seed: int, b
     """The comparison's run of a method: the budget in team steps, under ``out/<method>``."""
     steps = budget.env_steps
     return config_class(task=task, seed=seed, eval_episodes=budget.eval_episodes,
-                        out=out / config_class.method, progress=False, env_steps=steps,
+                        out=out, progress=False, env_steps=steps,
                         eval_freq=max(1, steps // budget.evaluations))
 
 

@@ -62,6 +62,12 @@ def check_run_options(config: Any) -> None:
         raise ValueError(f"device must be one of {list(DEVICES)}, got {config.device!r}")
 
 
+def run_folder(out: Path, method: str, task: str, seed: int) -> Path:
+    """Where a new run goes: ``out/<method>/<task>_s<seed>``, the one layout of every trainer (so two
+    methods given one ``--out`` never share a folder, and `baselines.compare` passes its own)."""
+    return Path(out) / method / f"{task}_s{seed}"
+
+
 def finished_method(run_dir: Path) -> str | None:
     """The ``method`` of the finished run in ``run_dir`` (its ``summary.json``), or None where there
     is none or it cannot be read."""

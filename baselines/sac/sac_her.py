@@ -197,7 +197,7 @@ class SacHerConfig(RunOptions):
         """The run folder: ``resume`` when resuming, else out/<method>/<task>_s<seed>."""
         if self.resume is not None:
             return Path(self.resume)
-        return self.out / self.method / f"{self.task}_s{self.seed}"
+        return files.run_folder(self.out, self.method, self.task, self.seed)
 
     @property
     def task_kwargs(self) -> dict[str, Any]:
