@@ -64,8 +64,10 @@ class CompareConfig:
     """training seeds per method and task"""
     env_steps: int = 150_000
     """training budget of every method, in low-level task steps"""
-    skill_interval: int = 10
-    """skill interval of the hierarchical methods"""
+    skill_interval: int | None = None
+    """skill interval of the hierarchical methods, low-level steps per skill choice (None: each
+    task's recipe's, `baselines.hier_her.TASK_DEFAULTS`: 10 on the ants, 5 on the arms); the flat
+    SAC baseline updates once per as many task steps"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds)"""
     evaluations: int = 10
@@ -83,7 +85,9 @@ class CompareConfig:
         unknown = sorted(set(self.methods) - set(METHODS))
         if unknown:
             raise ValueError(f"unknown methods {unknown}, expected some of {list(METHODS)}")
-        if self.env_steps < self.skill_interval * self.evaluations:
+        if self.skill_interval is not None and self.skill_interval < 1:
+            raise ValueError(f"skill_interval must be >= 1 or None, got {self.skill_interval}")
+        if self.env_steps < (self.skill_interval or 10) * self.evaluations:
             raise ValueError("env_steps must allow at least one skill choice per evaluation")
 
     @property

@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 
 import tyro
 
+from baselines import hier_her
 from baselines.envs.goal_env import JointActionGoalEnv
 from baselines.run import checkpoints
 from baselines.run.method import Budget, Method
@@ -79,7 +80,7 @@ def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatHerCo
         task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out, progress=False,
         env_steps=steps, eval_freq=max(1, steps // budget.evaluations),
         learning_starts=min(10_000, max(steps // 10, budget.episode_steps(task) + 1)),
-        train_freq=budget.skill_interval,
+        train_freq=hier_her.budget_skill_interval(budget, task),
     )
 
 

@@ -146,10 +146,21 @@ def evaluate_saved(config: HierHerConfig, *, primitives: Any = None) -> dict[str
     return sac_her.evaluate_saved(config, lambda **kw: make_env(config, primitives=primitives, **kw))
 
 
+def recipe_skill_interval(task: str) -> int:
+    """The skill interval of ``task``'s recipe (`TASK_DEFAULTS`), low-level steps per skill choice."""
+    return HierHerConfig.for_task(task).skill_interval
+
+
+def budget_skill_interval(budget: Budget, task: str) -> int:
+    """The budget's skill interval on ``task``: its own, or (None) the task's recipe's."""
+    return recipe_skill_interval(task) if budget.skill_interval is None else budget.skill_interval
+
+
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> HierHerConfig:
-    """The comparison's run: ``budget.evaluations`` evaluations, learning from the first finished
-    episode on at the latest (HER samples only from finished episodes), in whole skill choices."""
-    interval = budget.skill_interval
+    """The comparison's run: the task's recipe at ``budget.evaluations`` evaluations, learning from
+    the first finished episode on at the latest (HER samples only from finished episodes), in whole
+    skill choices."""
+    interval = budget_skill_interval(budget, task)
     choices = budget.env_steps // interval
     episode = -(-budget.episode_steps(task) // interval)
     return HierHerConfig.for_task(

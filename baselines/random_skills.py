@@ -18,6 +18,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
+from baselines import hier_her
 from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run.evaluation import evaluate
 from baselines.run.files import run_folder, write_summary
@@ -92,7 +93,8 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> RandomSkillsConfig:
     """The comparison's evaluation: no training, the hierarchy's skill interval."""
-    return RandomSkillsConfig(task=task, seed=seed, skill_interval=budget.skill_interval,
+    interval = hier_her.budget_skill_interval(budget, task)
+    return RandomSkillsConfig(task=task, seed=seed, skill_interval=interval,
                               eval_episodes=budget.eval_episodes, out=out)
 
 

@@ -126,3 +126,23 @@ def test_the_table_gives_each_row_the_budget_its_runs_trained_for(tmp_path):
     rows = config.table.read_text().splitlines()
     assert "| two_ant_reach_v0 | mappo | 2 | 151,200, 300,000 | 0.50 ± 0.00 |" in rows[4]
     assert "| two_ant_reach_v0 | random_skills | 1 | 0 | 0.50 ± 0.00 |" in rows[5]
+
+
+def test_the_comparison_runs_each_tasks_recipe_at_its_own_skill_interval(tmp_path):
+    """By default (skill_interval None) the hierarchy runs the task's recipe (the arm's d = 5, TQC), and
+    the flat SAC baseline and the random skills follow that interval; a given interval overrides it."""
+    from baselines.hier_her import TASK_DEFAULTS
+
+    budget = compare.CompareConfig(env_steps=150_000, out=tmp_path).budget
+    arm, ant = "two_manipulator_bar_push_v2", "two_ant_bar_push_v2"
+    hier = compare.METHODS["hier_her"].make_config(arm, 0, budget, tmp_path)
+    assert (hier.skill_interval, hier.algo, hier.primitives) == (5, "tqc", TASK_DEFAULTS[arm]["primitives"])
+    assert hier.env_steps == 150_000 and hier.train_freq == 5
+    assert compare.METHODS["flat_her"].make_config(arm, 0, budget, tmp_path).train_freq == 5
+    assert compare.METHODS["random_skills"].make_config(arm, 0, budget, tmp_path).skill_interval == 5
+    assert compare.METHODS["hier_her"].make_config(ant, 0, budget, tmp_path).skill_interval == 10
+    fixed = dataclasses.replace(budget, skill_interval=10)
+    assert compare.METHODS["hier_her"].make_config(arm, 0, fixed, tmp_path).skill_interval == 10
+    assert compare.METHODS["flat_her"].make_config(arm, 0, fixed, tmp_path).train_freq == 10
+    with pytest.raises(ValueError, match="skill_interval must be >= 1 or None, got 0"):
+        compare.CompareConfig(skill_interval=0)

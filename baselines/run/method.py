@@ -23,8 +23,9 @@ class Budget:
 
     env_steps: int
     """training budget, low-level task steps"""
-    skill_interval: int
-    """low-level steps per skill choice of the hierarchical methods; the flat ones update as often"""
+    skill_interval: int | None
+    """low-level steps per skill choice of the hierarchical methods; the flat ones update as often
+    (None: each task's own, that of the hierarchy's recipe for it, `baselines.hier_her.TASK_DEFAULTS`)"""
     evaluations: int
     """evaluations along each training run"""
     eval_episodes: int
