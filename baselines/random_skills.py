@@ -35,7 +35,8 @@ class RandomSkillsConfig:
     seed: int = 0
     """seed of the random skills"""
     primitives: str = "shipped"
-    """'shipped' for the package's primitive per robot kind, or a policy.pt path"""
+    """'shipped' for the package's primitive per robot kind, a shipped primitive's name
+    (primitives/weights/<name>.pt, e.g. arm_object) or a policy.pt path"""
     skill_interval: int = 10
     """low-level env steps per skill choice"""
     action_scale: float | None = None
@@ -92,10 +93,13 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
 
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> RandomSkillsConfig:
-    """The comparison's evaluation: no training, the hierarchy's skill interval."""
-    interval = hier_her.budget_skill_interval(budget, task)
-    return RandomSkillsConfig(task=task, seed=seed, skill_interval=interval,
-                              eval_episodes=budget.eval_episodes, out=out)
+    """The comparison's evaluation: no training; the skills, the skill interval and the action
+    scale of the hierarchy's recipe for the task (`baselines.hier_her.TASK_DEFAULTS`; the arm's
+    object-aware skills every 5 steps), so that the row is that hierarchy with its choices random."""
+    recipe = hier_her.HierHerConfig.for_task(task)
+    return RandomSkillsConfig(task=task, seed=seed, primitives=recipe.primitives,
+                              skill_interval=hier_her.budget_skill_interval(budget, task),
+                              action_scale=recipe.action_scale, eval_episodes=budget.eval_episodes, out=out)
 
 
 METHOD = Method("random_skills", compare_config, run)

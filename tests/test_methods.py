@@ -139,7 +139,8 @@ def test_the_comparison_runs_each_tasks_recipe_at_its_own_skill_interval(tmp_pat
     assert (hier.skill_interval, hier.algo, hier.primitives) == (5, "tqc", TASK_DEFAULTS[arm]["primitives"])
     assert hier.env_steps == 150_000 and hier.train_freq == 5
     assert compare.METHODS["flat_her"].make_config(arm, 0, budget, tmp_path).train_freq == 5
-    assert compare.METHODS["random_skills"].make_config(arm, 0, budget, tmp_path).skill_interval == 5
+    random = compare.METHODS["random_skills"].make_config(arm, 0, budget, tmp_path)
+    assert (random.skill_interval, random.primitives) == (5, TASK_DEFAULTS[arm]["primitives"])
     assert compare.METHODS["hier_her"].make_config(ant, 0, budget, tmp_path).skill_interval == 10
     fixed = dataclasses.replace(budget, skill_interval=10)
     assert compare.METHODS["hier_her"].make_config(arm, 0, fixed, tmp_path).skill_interval == 10
