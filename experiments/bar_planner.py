@@ -80,6 +80,7 @@ import tyro
 import coopskill_envs
 from baselines.run.evaluation import eval_seeds
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.robot_spec import WORLD_FRAME
 from coopskill_envs.robots.object_features import object_aware_observation
 from coopskill_envs.scripted import (
     ANT_GATE_GAIT,
@@ -113,10 +114,15 @@ class SkillMacro:
 
     def runner(self, env):
         count = [0]
+        headings = {}
 
         def act(env):
             if count[0] >= self.interval:
                 return {}, True
+            if count[0] == 0:  # the skills start: a primitive of the heading frame sees from here
+                headings.update({robot.name: robot.heading(env.data) for robot, policy
+                                 in zip(env.robots, self.policies)
+                                 if getattr(policy, "frame", WORLD_FRAME) != WORLD_FRAME})
             count[0] += 1
             observations = env._observations()
             actions = {}
@@ -127,6 +133,8 @@ class SkillMacro:
                     robot = env.robots[env.possible_agents.index(agent)]
                     obs = (object_aware_observation(env, robot, observations[agent]) if policy.observes_object
                            else observations[agent][: policy.obs_size])
+                    if agent in headings:
+                        obs = type(robot).to_heading_frame(obs[None], np.array([headings[agent]]))[0]
                     actions[agent] = scale * np.asarray(policy(obs[None], z[None])[0], dtype=np.float64)
             return actions, False
 

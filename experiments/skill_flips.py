@@ -23,6 +23,8 @@ import coopskill_envs
 import primitives
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
+from coopskill_envs.core.robot_spec import WORLD_FRAME
+from coopskill_envs.robots.ant import Ant
 
 
 def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: int,
@@ -43,7 +45,11 @@ def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: in
                 z = rng.standard_normal(2)
                 z /= np.linalg.norm(z)
                 segment_start = info["torso_xy"]
-            observation, _, _, _, info = env.step(action_scale * policy(observation, z))
+                heading = env.robot.heading(env.data)  # where a heading-frame skill starts
+            seen = observation
+            if getattr(policy, "frame", WORLD_FRAME) != WORLD_FRAME:
+                seen = Ant.to_heading_frame(observation[None], np.array([heading]))[0]
+            observation, _, _, _, info = env.step(action_scale * policy(seen, z))
             if info["flipped"] and first is None:
                 first = t
             if (t + 1) % switch_every == 0 and first is None:

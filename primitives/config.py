@@ -6,13 +6,24 @@ import dataclasses
 from dataclasses import dataclass
 
 from coopskill_envs.core.checks import check_finite, check_non_negative, check_positive, check_range
+from coopskill_envs.core.robot_spec import FRAMES, START_HEADING_FRAME
 from primitives.objectives import OBJECTIVES
 
 #: The skill objectives, one module each in `primitives.objectives`.
 ALGOS = tuple(OBJECTIVES)
+
+
+def check_frame(name: str, value: str) -> str:
+    """One of `coopskill_envs.core.robot_spec.FRAMES` (a ValueError naming ``name`` otherwise)."""
+    if value not in FRAMES:
+        raise ValueError(f"{name} must be one of {FRAMES}, got {value!r}")
+    return value
+
+
 #: Config fields that are arguments of the skill env (`RobotSpec.skill_env_options`), and the
 #: check of each value (the skill env's own).
-SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "object_bearing_range": check_range,
+SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "start_heading_range": check_range,
+                           "frame": check_frame, "object_bearing_range": check_range,
                            "object_friction": check_non_negative, "object_mass": check_positive}
 #: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
 RENAMED_FIELDS = {"lr": "learning_rate", "episode_length": "max_cycles"}
@@ -40,6 +51,16 @@ class TrainConfig:
     env's default (the ant: 0). The bar tasks' ants face +y (pi / 2): a primitive whose object
     features and skills are in the world frame is learnt for the heading it will push in. Robots
     whose skill env has the argument (the ant); finite."""
+    start_heading_range: tuple[float, float] | None = None
+    """Draw the start heading per episode, uniformly in (low, high), radians (e.g. ``-3.1416 3.1416``,
+    the whole circle), the whole start (the object too) turned with it; None = always
+    ``start_heading``. Robots whose skill env has the argument (the ant)."""
+    frame: str | None = None
+    """What frame the policy's observation and the skill input are in: "world", or
+    "start_heading", seen from the robot's heading at the episode's start, so that a skill means
+    the same whichever way the robot faces (the hierarchy turns the task's observations the same
+    way at each skill choice); None = the skill env's default ("world"). Recorded in the policy
+    file. Robots whose spec has ``heading_frame`` (the ant); not with ``skill_switch_every``."""
     object_bearing_range: tuple[float, float] | None = None
     """Where the object's start is drawn, radians (low, high) of its bearing from the robot (0:
     where it faces, ``start_heading``); None = the skill env's default (the ant: (-0.5, 0.5), the
@@ -164,6 +185,9 @@ class TrainConfig:
         for name, check in SKILL_ENV_OPTION_CHECKS.items():
             if name in options:
                 check(name, options[name])
+        if self.frame == START_HEADING_FRAME and self.skill_switch_every:
+            raise ValueError("frame 'start_heading' with skill_switch_every: the frame is the "
+                             "episode's start heading, not each skill's; use one skill per episode")
         if self.terminate_on_flip and ROBOTS[self.robot].flip_key is None:
             raise ValueError(f"terminate_on_flip: the {self.robot} cannot fall over (ant only)")
         if self.buffer_size < self.batch_size:

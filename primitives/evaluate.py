@@ -5,8 +5,9 @@ uniformly on the unit sphere, and counts the unique cells visited (METRA's "poli
 coverage" for the ant: 1 m x 1 m cells of the torso's x-y; CSD's object coverage for the arm:
 0.1 m cells of the box's x-y; the ant's sled with ``--with-object``: 0.5 m cells of its travel from
 its start, and in how many of 8 compass sectors it ended at least one cell away,
-``directions_reached_of_8``). Writes a trajectory plot (colour = direction of z) and, with
-``--json``, the figures.
+``directions_reached_of_8``); for a robot that can fall over (the ant), the fraction of episodes
+in which it never did, ``upright_fraction``. Writes a trajectory plot (colour = direction of z)
+and, with ``--json``, the figures.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import numpy as np
 import torch
 
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.robot_spec import WORLD_FRAME
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
 from primitives.robots import ROBOTS, robot_spec
@@ -45,6 +47,7 @@ def evaluate(
     skill_dim: int = 2, parallel: int = 16, with_object: bool | None = None,
     object_bearing_range: tuple[float, float] | None = None, object_friction: float | None = None,
     object_mass: float | None = None, start_heading: float | None = None,
+    start_heading_range: tuple[float, float] | None = None,
 ) -> dict:
     """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths.
 
@@ -54,7 +57,9 @@ def evaluate(
     ``object_bearing_range``: where the object starts (radians around the robot; None: the skill
     env's default, the ant's sled ahead), ``object_friction`` its floor friction coefficient and
     ``object_mass`` its mass (None: the env's), with the object only; ``start_heading``: which
-    way the robot faces at the start (None: the env's default).
+    way the robot faces at the start (None: the env's default), ``start_heading_range`` a range
+    it is drawn from per episode (None: fixed). A policy whose file records a frame other than the
+    world's acts in a skill env of that frame (``frame``).
     """
     spec = robot_spec(robot)
     observes = policy is not None and policy.observes_object
@@ -74,14 +79,20 @@ def evaluate(
     # The env's own skill input unless the policy's fits it (it is only logged here).
     skill_input = None if policy is None or with_object != observes else policy.skill_input
     options = {"object_bearing_range": object_bearing_range, "object_friction": object_friction,
-               "object_mass": object_mass, "start_heading": start_heading}
+               "object_mass": object_mass, "start_heading": start_heading,
+               "start_heading_range": start_heading_range,
+               "frame": None if policy is None or policy.frame == WORLD_FRAME else policy.frame}
     envs = [make_env(spec, skill_input, with_object, **options) for _ in range(min(parallel, rollouts))]
     act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
     if policy is not None and policy.obs_size < envs[0].observation_space.shape[0]:
         act = _first_entries(policy, policy.obs_size)
     start = time.perf_counter()
-    positions = rollout(envs, act, skills, steps, coverage_key, seeds)
+    flipped = np.zeros(rollouts, dtype=bool) if spec.flip_key is not None else None
+    positions = rollout(envs, act, skills, steps, coverage_key, seeds, flipped=flipped,
+                        flip_key=spec.flip_key)
     travel = {}
+    if flipped is not None:  # a robot that can fall over: in how many rollouts it never did
+        travel["upright_fraction"] = float(1.0 - flipped.mean())
     if from_start:  # an object's travel: in which directions it went at least one cell
         travel["directions_reached_of_8"] = directions_reached(positions, cell)
     return {
@@ -89,7 +100,9 @@ def evaluate(
         "with_object": with_object, "object_bearing_range": (
             None if object_bearing_range is None else list(object_bearing_range)),
         "object_friction": object_friction, "object_mass_kg": object_mass,
-        "start_heading": start_heading,
+        "start_heading": start_heading, "start_heading_range": (
+            None if start_heading_range is None else list(start_heading_range)),
+        "frame": options["frame"] or WORLD_FRAME,
         "cell_m": cell, "from_start": from_start, "rollouts": rollouts, "steps": steps, "seed": seed,
         "mean_final_displacement_m": float(np.linalg.norm(positions[:, -1] - positions[:, 0],
                                                           axis=1).mean()),
@@ -164,6 +177,9 @@ class EvaluateConfig:
     """the object's mass, kg; None: the skill env's (the ant's sled: 5); with the object only"""
     start_heading: float | None = None
     """which way the robot faces at the start, radians (the ant: 0, +x); None: the env's"""
+    start_heading_range: tuple[float, float] | None = None
+    """LOW HIGH: draw the start heading per episode in this range, radians, the object turned with
+    the robot (the ant); None: fixed"""
     plot: Path | None = None
     """trajectory plot PNG to write"""
     json: Path | None = None
@@ -189,7 +205,7 @@ def main(argv: list[str] | None = None) -> int:
                       with_object=True if args.with_object else None,
                       object_bearing_range=args.object_bearing_range,
                       object_friction=args.object_friction, object_mass=args.object_mass,
-                      start_heading=args.start_heading)
+                      start_heading=args.start_heading, start_heading_range=args.start_heading_range)
     name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
     summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}
     if policy is not None:

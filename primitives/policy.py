@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from coopskill_envs.core.fast_paths import fast_path_of
+from coopskill_envs.core.robot_spec import FRAMES, WORLD_FRAME
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint
 from primitives.checkpoint import POLICY_FORMAT, CheckpointError
@@ -34,6 +35,9 @@ class SkillPolicy:
         observation: what its observation holds, ``"proprioception"`` or
             ``"proprioception+object"`` (then ``obs_size`` counts the object's features, see
             `coopskill_envs.robots.object_features`).
+        frame: the frame of that observation, ``"world"`` or ``"start_heading"`` (seen from the
+            robot's heading at the skill's start: `coopskill_envs.core.robot.Robot.to_heading_frame`;
+            the hierarchy turns the task's observations so).
         trained: epochs, env steps, updates, wall time and seed of the training run.
     """
 
@@ -46,6 +50,10 @@ class SkillPolicy:
         self.skill_input: str | None = state["skill_input"]
         # Files written before object-aware primitives existed see the proprioception only.
         self.observation: str = state.get("observation", PROPRIOCEPTION)
+        # ... and in the world frame.
+        self.frame: str = state.get("frame", WORLD_FRAME)
+        if self.frame not in FRAMES:
+            raise CheckpointError(f"{source}: frame must be one of {FRAMES}, got {self.frame!r}")
         self.trained: dict = dict(state.get("trained", {}))
         self._net = TanhGaussianPolicy(
             self.obs_size + self.skill_dim, self.action_size, int(state["hidden_size"]),

@@ -35,7 +35,8 @@ def make_env(
 
 def rollout(
     envs: Sequence[gymnasium.Env], policy: PolicyFn, skills: np.ndarray, steps: int,
-    coverage_key: str, seeds: Sequence[int] | None = None,
+    coverage_key: str, seeds: Sequence[int] | None = None, flipped: np.ndarray | None = None,
+    flip_key: str | None = None,
 ) -> np.ndarray:
     """Run one episode per skill, ``len(envs)`` at a time; returns the binned x-y, ``(n, steps + 1, 2)``.
 
@@ -46,6 +47,8 @@ def rollout(
         steps: env steps per episode.
         coverage_key: the ``info`` entry recorded at every step.
         seeds: reset seed per episode (``None``: continue each env's own generator).
+        flipped: a boolean ``(n,)`` array to fill, with ``flip_key``: whether that ``info`` entry
+            was true at some step of the episode (the robot fell over).
     """
     n = len(skills)
     positions = np.zeros((n, steps + 1, 2))
@@ -56,12 +59,16 @@ def rollout(
         for j, (env, k) in enumerate(zip(active, chunk)):
             obs[j], info = env.reset(seed=None if seeds is None else int(seeds[k]))
             positions[k, 0] = info[coverage_key]
+            if flipped is not None:
+                flipped[k] = bool(info[flip_key])
         z = skills[start:start + len(chunk)]
         for t in range(steps):
             actions = policy(obs, z)
             for j, (env, k) in enumerate(zip(active, chunk)):
                 obs[j], _, _, _, info = env.step(actions[j])
                 positions[k, t + 1] = info[coverage_key]
+                if flipped is not None:
+                    flipped[k] |= bool(info[flip_key])
     return positions
 
 

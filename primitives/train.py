@@ -37,6 +37,7 @@ from coopskill_envs.core.cli import (
     usage_errors_on_one_line,
     warn_deprecated,
 )
+from coopskill_envs.core.robot_spec import WORLD_FRAME
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint, objectives
 from primitives.agent import STAT_NAMES, SkillAgent
@@ -347,6 +348,7 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
         "robot": cfg.robot, "algo": cfg.algo, "skill_dim": cfg.skill_dim,
         "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
         "observation": OBJECT_OBSERVATION if cfg.observe_object else PROPRIOCEPTION,
+        "frame": cfg.frame or WORLD_FRAME,
         "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
         "hidden_layers": cfg.hidden_layers,
         "policy": {k: v.detach().cpu().clone() for k, v in trainer.agent.policy.state_dict().items()},

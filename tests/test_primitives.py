@@ -536,3 +536,34 @@ def test_actor_warmup_keeps_the_policy_while_the_critics_learn(tmp_path):
     trainer.config.epochs = 4  # past the warm-up the actor learns
     trainer.run(progress=False)
     assert any(not torch.equal(a, b) for a, b in zip(policy, trainer.agent.policy.parameters()))
+
+
+class _FallingEnv:
+    """A stand-in skill env whose robot falls over at step ``fall_at`` (never: None)."""
+
+    observation_space = gymnasium.spaces.Box(-1.0, 1.0, (1,))
+
+    def __init__(self, fall_at):
+        self.fall_at, self.t = fall_at, 0
+
+    def reset(self, seed=None):
+        self.t = 0
+        return np.zeros(1), {"xy": np.zeros(2), "flipped": False}
+
+    def step(self, action):
+        self.t += 1
+        fallen = self.fall_at is not None and self.t == self.fall_at  # up again at the next step
+        return np.zeros(1), 0.0, False, False, {"xy": np.zeros(2), "flipped": fallen}
+
+
+def test_rollout_counts_the_episodes_in_which_the_robot_fell_at_some_step():
+    from primitives.evaluate import evaluate
+    from primitives.rollout import rollout
+
+    flipped = np.zeros(3, dtype=bool)
+    rollout([_FallingEnv(2), _FallingEnv(None), _FallingEnv(5)], lambda obs, z: np.zeros((len(obs), 1)),
+            np.zeros((3, 2)), 4, "xy", flipped=flipped, flip_key="flipped")
+    assert flipped.tolist() == [True, False, False]
+    shipped = evaluate("ant", primitives.load("ant"), rollouts=2, steps=5)
+    assert shipped["upright_fraction"] == 1.0
+    assert "upright_fraction" not in evaluate("arm", None, rollouts=1, steps=2)  # an arm cannot fall

@@ -18,6 +18,11 @@ single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
   object-aware arm primitive) gets, after the proprioception, the 6 features of the task's
   ``pushed_object`` (the bar), computed from the task's state by
   `coopskill_envs.robots.object_features.task_object_features`, the definition its skill env uses.
+* **Frame**: a primitive whose ``frame`` is ``"start_heading"`` (learnt in its skill env's
+  ``frame="start_heading"``) sees its observation from its robot's heading at the skill's start:
+  at each skill choice the hierarchy reads every such robot's heading (`Robot.heading`) and, for
+  the interval's low-level steps, turns the observation by it (`Robot.to_heading_frame`, the
+  skill env's definition), so a skill means the same whichever way the robot faces.
 * **Action scale**: every low-level action a primitive outputs is multiplied by a factor in
   (0, 1], by default the ``action_scale`` of the robot's spec (`coopskill_envs.robots.RobotSpec`):
   0.6 for the ant, 1.0 (none) for the arm. Measured with the shipped ant, skills switched every
@@ -55,6 +60,7 @@ from baselines.envs.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+from coopskill_envs.core.robot_spec import WORLD_FRAME
 from coopskill_envs.robots.object_features import (
     OBJECT_FEATURES_SIZE,
     OBJECT_OBSERVATION,
@@ -136,6 +142,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self.policies = self._resolve_primitives(primitives)
         self._groups = self._group_agents_by_policy()
         self._group_objects = [self._object_robots(policy, agents) for policy, _, agents in self._groups]
+        self._group_turned = [self._turned_robots(policy, agents) for policy, _, agents in self._groups]
+        self._group_headings: list[np.ndarray | None] = [None] * len(self._groups)
         self._group_scales = [self._group_scale(agents) for _, _, agents in self._groups]
         # Each group's batched call: the policy's unchecked ``act`` where it has one (the shapes
         # were checked above, the skills are checked once per skill choice), else the policy.
@@ -197,6 +205,13 @@ class SkillHierarchyEnv(TaskGoalEnv):
         robots = {robot.name: robot for robot in self.task.robots}
         return [robots[a] for a in agents]
 
+    def _turned_robots(self, policy: Any, agents: Sequence[str]) -> list | None:
+        """The robots whose observations a primitive sees from their heading (None: world frame)."""
+        if getattr(policy, "frame", WORLD_FRAME) == WORLD_FRAME:
+            return None
+        robots = {robot.name: robot for robot in self.task.robots}
+        return [robots[a] for a in agents]
+
     def _group_scale(self, agents: Sequence[str]) -> float | None:
         """What the actions of agents sharing a primitive are multiplied by (None: nothing). One
         Python float: such agents are of one kind, and a float keeps the primitive's dtype."""
@@ -222,13 +237,20 @@ class SkillHierarchyEnv(TaskGoalEnv):
         parts = [skills[a:b] for a, b in zip(self._skill_slices[:-1], self._skill_slices[1:])]
         if self.normalize_skills:
             parts = [_to_unit_sphere(z) for z in parts]
+        # The skills start here: a primitive of the heading frame sees the interval from here.
+        data = self.task.data
+        self._group_headings = [
+            None if robots is None else np.array([robot.heading(data) for robot in robots])
+            for robots in self._group_turned
+        ]
         return [np.stack([parts[i] for i in indices]) for _, indices, _ in self._groups]
 
     def _act_one_step(self, group_skills: Sequence[np.ndarray]) -> np.ndarray:
         proprioception = self.task.proprioception()
         controls = self._controls
-        for (policy, indices, _), call, scale, objects, z in zip(
-            self._groups, self._group_calls, self._group_scales, self._group_objects, group_skills
+        for (policy, indices, _), call, scale, objects, turned, headings, z in zip(
+            self._groups, self._group_calls, self._group_scales, self._group_objects,
+            self._group_turned, self._group_headings, group_skills
         ):
             if objects is None:
                 observations = proprioception[indices, : policy.obs_size]
@@ -237,6 +259,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
                     object_aware_observation(self.task, robot, proprioception[i])
                     for robot, i in zip(objects, indices)
                 ])
+            if turned is not None:
+                observations = type(turned[0]).to_heading_frame(observations, headings)
             low_level = call(observations, z)
             if scale is not None:
                 low_level = low_level * scale
@@ -265,6 +289,12 @@ def _check_fits(robot, policy) -> None:
                 f"{robot.kind!r} has none of (no object features in its spec)"
             )
         expected_obs += OBJECT_FEATURES_SIZE
+    frame = getattr(policy, "frame", WORLD_FRAME)
+    if frame != WORLD_FRAME and not robot.spec.heading_frame:
+        raise PrimitiveMismatchError(
+            f"agent {robot.name!r}: primitive sees its observation in frame {frame!r}, which robot "
+            f"kind {robot.kind!r} has none of (no heading_frame in its spec)"
+        )
     if policy.obs_size != expected_obs:
         raise PrimitiveMismatchError(
             f"agent {robot.name!r}: primitive expects observations of size {policy.obs_size}, "

@@ -154,6 +154,19 @@ class Robot(abc.ABC):
         """A world-frame vector in the frame of this robot's proprioception (a new array)."""
         raise NotImplementedError(f"robot kind {self.kind!r} has no object features")
 
+    # --- the heading frame (a primitive trained with ``frame="start_heading"``) ----------------
+    def heading(self, data: mujoco.MjData) -> float:
+        """The robot's yaw about the world's vertical, radians (0: facing +x); for robots whose
+        spec has ``heading_frame`` (the ant)."""
+        raise NotImplementedError(f"robot kind {self.kind!r} has no heading frame")
+
+    @classmethod
+    def to_heading_frame(cls, observations: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """``observations`` ``(n, k)`` (the proprioception, perhaps then the object's features) as
+        seen in the frame turned by each row's heading ``(n,)``, a new array; for robots whose
+        spec has ``heading_frame``."""
+        raise NotImplementedError(f"robot kind {cls.spec.kind!r} has no heading frame")
+
     def _require_bound(self) -> None:
         if not self._bound:
             raise RuntimeError(f"robot {self.name!r} is not bound to a compiled model yet")

@@ -12,6 +12,13 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+#: A primitive's observation and skill input in the world frame (every primitive before frames).
+WORLD_FRAME = "world"
+#: ... or seen from the robot's heading at the skill's start (`RobotSpec.heading_frame`).
+START_HEADING_FRAME = "start_heading"
+#: The frames a skill env's ``frame=`` and a policy file's ``frame`` take.
+FRAMES = (WORLD_FRAME, START_HEADING_FRAME)
+
 
 @dataclass(frozen=True)
 class RobotSpec:
@@ -46,8 +53,15 @@ class RobotSpec:
     skill_env_options: tuple[str, ...] = ()
     """Arguments of the skill env that a skill run may set (`primitives.config.TrainConfig`); those
     named ``object_*`` only with ``observe_object``. The ant: ``start_heading``, which way it
-    faces at the start, and of its sled ``object_bearing_range`` (where it starts),
-    ``object_friction`` and ``object_mass`` (how hard it is to push)."""
+    faces at the start (``start_heading_range``: drawn per episode), ``frame``, what frame its
+    observation and skill input are in (see :attr:`heading_frame`), and of its sled
+    ``object_bearing_range`` (where it starts), ``object_friction`` and ``object_mass`` (how hard
+    it is to push)."""
+    heading_frame: bool = False
+    """The robot turns as it moves (the ant, not the arm on its fixed base): its skill env takes
+    ``frame="start_heading"``, where the observation and the skill input are seen from the robot's
+    heading at the start, and the hierarchy turns the observation the same way at each skill
+    choice (`Robot.heading`, `Robot.to_heading_frame`)."""
     object_coverage_key: str | None = None
     """``info`` entry binned by the coverage metric in the skill env with ``observe_object``
     (None: :attr:`coverage_key`, as for the arm, whose skill env always has its box)."""

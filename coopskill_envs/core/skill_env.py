@@ -194,6 +194,10 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         """Diagnostics added to ``info``."""
         return {}
 
+    def _in_policy_frame(self, observation: np.ndarray) -> np.ndarray:
+        """The observation as the policy sees it (a skill env with a ``frame`` turns it); as is."""
+        return observation
+
     # --- Gymnasium API -----------------------------------------------------------------------
     # Gymnasium (its np_random property, check_env) reads the generator as ``_np_random``; the
     # task owns it, so that the robot's and the objects' start noise come from one generator.
@@ -221,12 +225,12 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         Both are checked before anything changes: a refused reset raises a
         `~coopskill_envs.core.errors.ResetError` and leaves the env and its RNG as they were."""
         observations, infos = self.task.reset(seed=seed, options=options)
-        return observations[self._agent], infos[self._agent]
+        return self._in_policy_frame(observations[self._agent]), infos[self._agent]
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         agent = self._agent
         observations, _, _, truncations, infos = self.task.step({agent: action})
-        return observations[agent], 0.0, False, truncations[agent], infos[agent]
+        return self._in_policy_frame(observations[agent]), 0.0, False, truncations[agent], infos[agent]
 
     def render(self) -> np.ndarray | None:
         return self.task.render()

@@ -45,7 +45,7 @@ from coopskill_envs.core.checks import (
     check_range,
 )
 from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
-from coopskill_envs.core.robot_spec import RobotSpec
+from coopskill_envs.core.robot_spec import FRAMES, START_HEADING_FRAME, WORLD_FRAME, RobotSpec
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
 
@@ -56,6 +56,35 @@ ANT_PROPRIOCEPTION_SIZE = 27
 ANT_TORSO_HEIGHT = 0.75
 #: Furthest reach of a leg tip from the torso centre in the rest pose, metres (hip + thigh + shin).
 ANT_LEG_REACH = float(np.hypot(0.8, 0.8))
+#: Where the world-frame quantities sit in an ant's observation (the table above; the object's
+#: features of `coopskill_envs.robots.object_features` follow the 27 numbers).
+_QUATERNION = slice(1, 5)
+_LINEAR_VELOCITY_XY = (13, 14)
+_OBJECT_OFFSET_XY = (ANT_PROPRIOCEPTION_SIZE, ANT_PROPRIOCEPTION_SIZE + 1)
+_OBJECT_VELOCITY_XY = (ANT_PROPRIOCEPTION_SIZE + 3, ANT_PROPRIOCEPTION_SIZE + 4)
+
+
+def yaw_of_quaternion(quaternion: np.ndarray) -> np.ndarray:
+    """The yaw about the world's vertical, radians in (-pi, pi], of quaternions ``(..., 4)`` (w, x,
+    y, z), normalised or not (the heading of the body's x axis projected on the floor)."""
+    w, x, y, z = np.moveaxis(np.asarray(quaternion, dtype=np.float64), -1, 0)
+    return np.arctan2(2.0 * (w * z + x * y), w * w + x * x - y * y - z * z)
+
+
+def turn_about_vertical(quaternion: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """``quaternion`` ``(..., 4)`` (w, x, y, z) turned by ``angle`` (radians, broadcast) about the
+    world's vertical: the product q_z(angle) q, a new array."""
+    q = np.asarray(quaternion, dtype=np.float64)
+    c, s = np.cos(np.asarray(angle) / 2.0), np.sin(np.asarray(angle) / 2.0)
+    w, x, y, z = np.moveaxis(q, -1, 0)
+    return np.stack((c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w), axis=-1)
+
+
+def _turn_xy(array: np.ndarray, columns: tuple[int, int], cos: np.ndarray, sin: np.ndarray) -> None:
+    """Turn the x-y pair in ``columns`` of every row of ``array`` by the angle of (cos, sin), in place."""
+    x, y = array[:, columns[0]].copy(), array[:, columns[1]].copy()
+    array[:, columns[0]] = cos * x - sin * y
+    array[:, columns[1]] = sin * x + cos * y
 
 
 SPEC = RobotSpec(
@@ -74,7 +103,9 @@ SPEC = RobotSpec(
     # in none, while a skill still moves it 0.51 m instead of 0.63 m (see baselines.envs.hierarchy).
     action_scale=0.6,
     object_observation=True,
-    skill_env_options=("start_heading", "object_bearing_range", "object_friction", "object_mass"),
+    skill_env_options=("start_heading", "start_heading_range", "frame", "object_bearing_range",
+                       "object_friction", "object_mass"),
+    heading_frame=True,
     # With observe_object the skill env holds a sled, and coverage counts the 0.5 m cells of its
     # travel from its start (a start drawn at a random bearing), on cells centred on the start.
     object_coverage_key="object_xy",
@@ -205,6 +236,45 @@ class Ant(Robot):
         """Torso x-y velocity in the world frame, m/s (a view)."""
         return data.qvel[self.qvel_index[:2]]
 
+    def heading(self, data: mujoco.MjData) -> float:
+        """The torso's yaw, radians in (-pi, pi] (0: facing +x), from its free joint's quaternion."""
+        return float(yaw_of_quaternion(data.qpos[self.qpos_index[3:7]]))
+
+    @classmethod
+    def to_heading_frame(cls, observations: np.ndarray, headings: np.ndarray) -> np.ndarray:
+        """Ant observations ``(n, 27)`` or, with the object's features, ``(n, 33)``, seen from a
+        frame turned by ``headings`` ``(n,)`` about the vertical, a new array: the torso
+        quaternion turned by minus the heading, the x-y of the torso's linear velocity and of the
+        object's offset and velocity rotated into that frame. The rest is frame-free already
+        (height, joint angles and speeds, the angular velocity in the torso's own frame). With
+        each row's heading at the start of a skill, a skill then acts the same whichever way the
+        ant faced when it began: the floor is the same in every direction."""
+        out = np.array(observations, dtype=np.float64, ndmin=2)
+        sizes = (ANT_PROPRIOCEPTION_SIZE, ANT_PROPRIOCEPTION_SIZE + OBJECT_FEATURES_SIZE)
+        if out.ndim != 2 or out.shape[1] not in sizes:
+            raise ValueError(f"ant observations have shape {out.shape}, expected (n, {sizes[0]}) or "
+                             f"(n, {sizes[1]})")
+        turn = -np.asarray(headings, dtype=np.float64).reshape(-1)
+        out[:, _QUATERNION] = turn_about_vertical(out[:, _QUATERNION], turn)
+        cos, sin = np.cos(turn), np.sin(turn)
+        _turn_xy(out, _LINEAR_VELOCITY_XY, cos, sin)
+        if out.shape[1] > ANT_PROPRIOCEPTION_SIZE:
+            _turn_xy(out, _OBJECT_OFFSET_XY, cos, sin)
+            _turn_xy(out, _OBJECT_VELOCITY_XY, cos, sin)
+        return out
+
+    def turn_state(self, data: mujoco.MjData, angle: float) -> None:
+        """Turn the ant's state about the world origin's vertical by ``angle`` radians, in place
+        (before `mj_forward`): its torso's x-y, orientation and linear velocity (the angular
+        velocity is in the torso's own frame, the joints' state frame-free)."""
+        qpos, qvel = self.qpos_index, self.qvel_index
+        cos, sin = np.cos(angle), np.sin(angle)
+        x, y = data.qpos[qpos[0]], data.qpos[qpos[1]]
+        data.qpos[qpos[:2]] = (cos * x - sin * y, sin * x + cos * y)
+        data.qpos[qpos[3:7]] = turn_about_vertical(data.qpos[qpos[3:7]], angle)
+        vx, vy = data.qvel[qvel[0]], data.qvel[qvel[1]]
+        data.qvel[qvel[:2]] = (cos * vx - sin * vy, sin * vx + cos * vy)
+
     def is_flipped(self, data: mujoco.MjData) -> bool:
         """True when the torso's up axis points below the horizon (the ant is on its back).
 
@@ -270,6 +340,24 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ``info["skill_input"]`` after every ``reset`` and ``step``, and described by
     :attr:`AntSkillEnv.skill_input_space`.
 
+    ## Frame
+    ``frame="world"`` (default): the observation and the skill input as above, world frame.
+    ``frame="start_heading"``: both seen from the ant's heading after the reset (its torso's yaw,
+    :attr:`AntSkillEnv.frame_heading`): the observation through :meth:`Ant.to_heading_frame` (the
+    torso quaternion turned back by that heading, the x-y of its linear velocity and of the sled's
+    features rotated into its frame), the skill input's x-y vectors rotated likewise. The floor
+    is the same in every direction, so a skill learnt facing +x then acts the same facing +y: the
+    bar tasks' ants face +y, and the hierarchy turns each ant's observation by its heading at each
+    skill choice for a primitive whose policy file records this frame
+    (`baselines.envs.hierarchy`). The sled's slide joints stay on the world axes (its dry friction
+    is per axis) and its faces stay square to them: with a fixed ``start_heading`` they do not
+    turn with the ant. With ``start_heading_range`` the start heading is drawn per episode,
+    uniformly in that range, and the whole start turns with it: the start drawn facing
+    ``start_heading`` (the same noise), turned about the origin, the sled, its faces and its
+    slides included, so that every heading is the same episode seen from another side (exactly,
+    up to rounding; ``tests/test_heading_frame.py``). The infos (``torso_xy``, ``object_xy``,
+    ``object_travel``) stay in the world frame.
+
     ## Rewards
     Always 0.0 (skill discovery is reward-free).
 
@@ -307,6 +395,9 @@ class AntSkillEnv(SingleRobotSkillEnv):
                                            where the ant faces)
     ``start_heading``     0.0              which way the ant faces at the start, rad (0: +x; the
                                            bar tasks' ants face +y, pi / 2)
+    ``start_heading_range`` None           (low, high), rad: draw the start heading per episode,
+                                           uniformly (None: always ``start_heading``)
+    ``frame``             ``"world"``      ``"world"`` or ``"start_heading"`` (see Frame)
     ``reset_noise_scale`` 0.1              ``Ant-v5``'s reset noise on joints and velocities
     ``frame_skip``        5                physics steps (0.01 s each) per env step
     ``render_mode``       None             ``"rgb_array"`` or ``"human"``
@@ -314,8 +405,8 @@ class AntSkillEnv(SingleRobotSkillEnv):
     ===================== ================ ======================================================
 
     ## Version history
-    * v0: first release; ``observe_object`` (the sled) and ``start_heading`` added later, their
-      defaults leaving the env as it was.
+    * v0: first release; ``observe_object`` (the sled), ``start_heading``, ``start_heading_range``
+      and ``frame`` added later, their defaults leaving the env as it was.
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 20}
@@ -331,6 +422,8 @@ class AntSkillEnv(SingleRobotSkillEnv):
         object_distance: float = 1.5,
         object_bearing_range: Sequence[float] = (-0.5, 0.5),
         start_heading: float = 0.0,
+        start_heading_range: Sequence[float] | None = None,
+        frame: str = WORLD_FRAME,
         reset_noise_scale: float = 0.1,
         frame_skip: int = 5,
         render_mode: str | None = None,
@@ -347,6 +440,12 @@ class AntSkillEnv(SingleRobotSkillEnv):
         check_positive_int("frame_skip", frame_skip)
         self.skill_input_name = skill_input
         self.start_heading = check_finite("start_heading", start_heading)
+        self.start_heading_range = (None if start_heading_range is None
+                                    else check_range("start_heading_range", start_heading_range))
+        if frame not in FRAMES:
+            raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
+        self.frame = frame
+        self._frame_heading = 0.0
         robot = Ant("ant", index=0, base_pos=(0.0, 0.0), base_yaw=self.start_heading,
                     reset_noise_scale=reset_noise_scale)
         scene = floor_arena(view_radius=_VIEW_RADIUS)
@@ -376,12 +475,28 @@ class AntSkillEnv(SingleRobotSkillEnv):
             joint = self.model.joint("object_x")
             self._object_qpos = slice(int(joint.qposadr[0]), int(joint.qposadr[0]) + 2)
             self._object_qvel = slice(int(joint.dofadr[0]), int(joint.dofadr[0]) + 2)
+            #: World-from-slides rotation of the sled's x-y (its slides turn with a drawn heading).
+            self._object_axes = np.eye(2)
 
     def _initialize_episode(self, rng: np.random.Generator) -> None:
+        heading = self.start_heading
+        if self.start_heading_range is not None:
+            heading = rng.uniform(*self.start_heading_range)
+            # The start drawn facing start_heading, turned: the same start seen from another side.
+            self.robot.turn_state(self.data, heading - self.start_heading)
+        self._frame_heading = self.robot.heading(self.data) if self.frame == START_HEADING_FRAME else 0.0
         if self.observe_object:
-            bearing = self.start_heading + rng.uniform(*self.object_bearing_range)
+            bearing = heading + rng.uniform(*self.object_bearing_range)
             self._object_start = self.object_distance * np.array([np.cos(bearing), np.sin(bearing)])
-            self.data.qpos[self._object_qpos] = self._object_start
+            if self.start_heading_range is None:
+                self.data.qpos[self._object_qpos] = self._object_start
+            else:
+                # The sled and its slides turn with the ant, so that the drawn start is the one
+                # facing start_heading seen from another side, friction axes included.
+                turn = heading - self.start_heading
+                self.model.body_quat[self._object_body] = (np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2))
+                self._object_axes = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+                self.data.qpos[self._object_qpos] = self._object_axes.T @ self._object_start
             self.data.qvel[self._object_qvel] = 0.0
 
     def _task_observation(self) -> np.ndarray:
@@ -391,22 +506,46 @@ class AntSkillEnv(SingleRobotSkillEnv):
 
     def object_position(self) -> np.ndarray:
         """World x-y of the sled's centre, metres (a new array)."""
-        return self.data.qpos[self._object_qpos].copy()  # the body stands at the origin
+        if self.start_heading_range is None:
+            return self.data.qpos[self._object_qpos].copy()  # the body stands at the origin
+        return self._object_axes @ self.data.qpos[self._object_qpos]
 
     def object_travel(self) -> np.ndarray:
         """The sled's centre minus its start, x-y, metres (a new array; the object coverage's)."""
-        return self.data.qpos[self._object_qpos] - self._object_start
+        if self.start_heading_range is None:
+            return self.data.qpos[self._object_qpos] - self._object_start
+        return self.object_position() - self._object_start
 
     def skill_input(self) -> np.ndarray:
         """What phi and the discriminator see (see "Skill input" in the class docstring)."""
         if self.skill_input_name == "object":
-            return self.object_travel()
-        xy = self.robot.position(self.data)
+            return self._in_frame(self.object_travel())
+        xy = self._in_frame(self.robot.position(self.data))
         if self.skill_input_name == "xy+object":
-            return np.concatenate((xy, self.object_travel()))
+            return np.concatenate((xy, self._in_frame(self.object_travel())))
         if self.skill_input_name == "xy":
-            return xy.copy()
-        return np.concatenate((xy, self.robot.proprioception(self.data)))
+            return xy
+        proprioception = self.robot.proprioception(self.data)
+        return np.concatenate((xy, self._in_policy_frame(proprioception)))
+
+    def _in_frame(self, world_xy: np.ndarray) -> np.ndarray:
+        """A world x-y vector in the skill's frame (``frame``), a new array."""
+        if self.frame == WORLD_FRAME:
+            return np.array(world_xy, dtype=np.float64)
+        cos, sin = np.cos(self._frame_heading), np.sin(self._frame_heading)
+        x, y = world_xy
+        return np.array((cos * x + sin * y, -sin * x + cos * y))
+
+    def _in_policy_frame(self, observation: np.ndarray) -> np.ndarray:
+        if self.frame == WORLD_FRAME:
+            return observation
+        return Ant.to_heading_frame(observation, np.array([self._frame_heading]))[0]
+
+    @property
+    def frame_heading(self) -> float:
+        """The heading the observation and skill input are seen from (``frame="start_heading"``:
+        the torso's yaw after the reset, rad; ``"world"``: 0)."""
+        return self._frame_heading
 
     def _extra_info(self) -> dict[str, Any]:
         info = {
