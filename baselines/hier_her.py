@@ -20,6 +20,11 @@ Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe
 (budget, learner, primitive, skill interval; docs/results.md has the runs), and every flag given
 overrides it. ``--help`` after ``--task T`` shows T's defaults. In code,
 ``HierHerConfig.for_task(T, **overrides)`` is the same.
+
+``--eval MODEL`` acts over the primitives, skill interval and action scale of the command line,
+which must be those of MODEL's run (its ``summary.json`` beside it): a run made with
+``--primitives P.pt --action-scale 0.6`` is evaluated with the same flags, and other ones are
+refused with the flags to pass (the spaces would fit, and the model act over other skills).
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ class HierHerConfig(sac_her.SacHerConfig):
     """factor in (0, 1] on the primitives' low-level actions; None: each robot kind's measured
     default (its robot spec's action_scale: 0.6 for the ant, 1.0 for the arm)"""
 
+    ENV_FIELDS: ClassVar[tuple[str, ...]] = ("primitives", "skill_interval", "action_scale")
     method: ClassVar[str] = "hier_her"
 
     def __post_init__(self) -> None:

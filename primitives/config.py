@@ -24,7 +24,8 @@ def check_frame(name: str, value: str) -> str:
 #: check of each value (the skill env's own).
 SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "start_heading_range": check_range,
                            "frame": check_frame, "object_bearing_range": check_range,
-                           "object_friction": check_non_negative, "object_mass": check_positive}
+                           "object_friction": check_non_negative, "object_mass": check_positive,
+                           "object_distance": check_positive}
 #: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
 RENAMED_FIELDS = {"lr": "learning_rate", "episode_length": "max_cycles"}
 
@@ -74,6 +75,11 @@ class TrainConfig:
     """The object's mass, kg; None = the skill env's default (the ant's sled: 5 kg). Its dry
     friction scales with it: 15 kg at the default coefficient is half the task's 30 kg sled and
     its 7.5 N, what one of two ants must push. As ``object_friction``; > 0."""
+    object_distance: float | None = None
+    """How far the object's centre starts from the robot's, m; None = the skill env's default (the
+    ant's sled: 1.5, its near face 1.2 m from the torso; the gate's posts in `two_ant_bar_push_v2`
+    stand about 2.25 m ahead of the ants). As ``object_friction``; > 0, and the env refuses a
+    start within the robot's reach."""
     init_policy: str | None = None
     """A policy file (``policy.pt`` or a shipped name, e.g. "ant") whose weights the new run's
     policy starts from; its observation must be the first entries of this run's (e.g. the

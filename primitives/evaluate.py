@@ -47,7 +47,7 @@ def evaluate(
     skill_dim: int = 2, parallel: int = 16, with_object: bool | None = None,
     object_bearing_range: tuple[float, float] | None = None, object_friction: float | None = None,
     object_mass: float | None = None, start_heading: float | None = None,
-    start_heading_range: tuple[float, float] | None = None,
+    start_heading_range: tuple[float, float] | None = None, object_distance: float | None = None,
 ) -> dict:
     """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths.
 
@@ -58,7 +58,8 @@ def evaluate(
     env's default, the ant's sled ahead), ``object_friction`` its floor friction coefficient and
     ``object_mass`` its mass (None: the env's), with the object only; ``start_heading``: which
     way the robot faces at the start (None: the env's default), ``start_heading_range`` a range
-    it is drawn from per episode (None: fixed). A policy whose file records a frame other than the
+    it is drawn from per episode (None: fixed), ``object_distance`` how far the object starts
+    (None: the env's). A policy whose file records a frame other than the
     world's acts in a skill env of that frame (``frame``).
     """
     spec = robot_spec(robot)
@@ -80,7 +81,7 @@ def evaluate(
     skill_input = None if policy is None or with_object != observes else policy.skill_input
     options = {"object_bearing_range": object_bearing_range, "object_friction": object_friction,
                "object_mass": object_mass, "start_heading": start_heading,
-               "start_heading_range": start_heading_range,
+               "start_heading_range": start_heading_range, "object_distance": object_distance,
                "frame": None if policy is None or policy.frame == WORLD_FRAME else policy.frame}
     envs = [make_env(spec, skill_input, with_object, **options) for _ in range(min(parallel, rollouts))]
     act = policy if policy is not None else random_policy(envs[0].action_space.shape[0], rng)
@@ -100,6 +101,7 @@ def evaluate(
         "with_object": with_object, "object_bearing_range": (
             None if object_bearing_range is None else list(object_bearing_range)),
         "object_friction": object_friction, "object_mass_kg": object_mass,
+        "object_distance_m": object_distance,
         "start_heading": start_heading, "start_heading_range": (
             None if start_heading_range is None else list(start_heading_range)),
         "frame": options["frame"] or WORLD_FRAME,
@@ -175,6 +177,9 @@ class EvaluateConfig:
     with the object only"""
     object_mass: float | None = None
     """the object's mass, kg; None: the skill env's (the ant's sled: 5); with the object only"""
+    object_distance: float | None = None
+    """how far the object's centre starts from the robot's, m; None: the skill env's (the ant's
+    sled: 1.5); with the object only"""
     start_heading: float | None = None
     """which way the robot faces at the start, radians (the ant: 0, +x); None: the env's"""
     start_heading_range: tuple[float, float] | None = None
@@ -205,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
                       with_object=True if args.with_object else None,
                       object_bearing_range=args.object_bearing_range,
                       object_friction=args.object_friction, object_mass=args.object_mass,
+                      object_distance=args.object_distance,
                       start_heading=args.start_heading, start_heading_range=args.start_heading_range)
     name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
     summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}

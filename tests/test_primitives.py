@@ -567,3 +567,20 @@ def test_rollout_counts_the_episodes_in_which_the_robot_fell_at_some_step():
     shipped = evaluate("ant", primitives.load("ant"), rollouts=2, steps=5)
     assert shipped["upright_fraction"] == 1.0
     assert "upright_fraction" not in evaluate("arm", None, rollouts=1, steps=2)  # an arm cannot fall
+
+
+def test_object_distance_places_the_sled_in_training_and_in_evaluation(tmp_path):
+    """``object_distance`` (the trainer's and the evaluation's) sets how far ahead the sled starts."""
+    from primitives.evaluate import evaluate
+    from primitives.rollout import make_env
+
+    trainer = Trainer(tiny_config(tmp_path, robot="ant", observe_object=True, object_distance=2.55, epochs=1))
+    for env in (trainer.envs[0], make_env(robot_spec("ant"), None, True, object_distance=2.55)):
+        env.reset(seed=0)
+        assert np.linalg.norm(env.object_position()) == pytest.approx(2.55)
+    far = evaluate("ant", None, rollouts=1, steps=2, with_object=True, object_distance=2.55)
+    assert far["object_distance_m"] == 2.55
+    with pytest.raises(ValueError, match="object_distance needs observe_object"):
+        TrainConfig(robot="ant", object_distance=2.55).validate()
+    with pytest.raises(ValueError, match="object_distance must be a finite number > 0"):
+        TrainConfig(robot="ant", observe_object=True, object_distance=-1.0).validate()

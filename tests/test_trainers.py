@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import os
 
 import numpy as np
 import pytest
@@ -261,3 +262,27 @@ def test_success_strip_shows_the_first_successful_episode_up_to_its_success(tmp_
     assert write_success_strip(lambda observation: 0, _RenderedSuccessAtSeed(), tmp_path / "none.png",
                                episodes=1, frames=3) is None
     assert not (tmp_path / "none.png").exists()
+
+
+def test_eval_refuses_env_settings_other_than_the_runs(tmp_path):
+    """``--eval MODEL`` with other primitives, skill interval or action scale than the run recorded
+    in its summary.json would act over other skills with the same spaces: refused, naming the
+    flags to pass; the run's own settings (a policy path given relative or absolute) pass."""
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"not a model")
+    policy = tmp_path / "K.pt"
+    trained = {"task": "two_ant_bar_push_v2", "primitives": str(policy), "skill_interval": 10,
+               "action_scale": 0.6}
+    (run / "summary.json").write_text(json.dumps({"method": "hier_her", "config": trained}))
+    config = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", eval=run / "model.zip")
+    with pytest.raises(ValueError, match=r"trained with --primitives .*K\.pt --action-scale 0\.6 .*"
+                                         r"primitives='shipped', action_scale=None"):
+        hier_her.evaluate_saved(config)
+    same = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", eval=run / "model.zip",
+                                           primitives=os.path.relpath(policy), action_scale=0.6)
+    with pytest.raises(ValueError, match="is not a readable SB3 model"):  # past the check
+        hier_her.evaluate_saved(same)
+    (run / "summary.json").unlink()  # a model copied alone: nothing to check against
+    with pytest.raises(ValueError, match="is not a readable SB3 model"):
+        hier_her.evaluate_saved(config)

@@ -141,6 +141,11 @@ class SacHerConfig(RunOptions):
         "buffer_size", "learning_starts", "train_freq", "eval_freq", "checkpoint_every",
     )
 
+    #: The fields that shape what a model's actions do (the hierarchy's skills): ``--eval MODEL``
+    #: refuses values other than those its run recorded (`check_eval_settings`). The episode's
+    #: length is not one of them: a shorter evaluation (a video) is a choice, not a mistake.
+    ENV_FIELDS: ClassVar[tuple[str, ...]] = ()
+
     #: Name of the method, the run folder's parent.
     method: ClassVar[str] = "sac_her"
 
@@ -361,6 +366,7 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     path = Path(config.eval)
     if not path.is_file():
         raise ValueError(f"--eval: no saved model at {path}")
+    check_eval_settings(config, path)
     algorithm = ALGORITHMS[saved_algorithm(path)][0]
     env = make_env(render_mode="rgb_array" if config.video or config.strip else None)
     try:
@@ -387,6 +393,36 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     result = evaluate(predict, env, episodes=config.eval_episodes)
     env.close()
     return dataclasses.asdict(result)
+
+
+def check_eval_settings(config: SacHerConfig, model: Path) -> None:
+    """A ValueError where the settings that shape the env (``ENV_FIELDS``: the hierarchy's
+    primitives, skill interval and action scale) differ from those the model's run recorded in its
+    ``summary.json`` beside it: the spaces would still fit, and the model would be evaluated
+    silently over other skills. Nothing to check without a summary (a model copied alone)."""
+    try:
+        trained = json.loads((model.parent / "summary.json").read_text()).get("config", {})
+    except (OSError, ValueError, AttributeError):
+        return
+    if trained.get("task", config.task) != config.task:
+        return  # SB3's space check names another task; a task with the same spaces is the user's call
+    differ = {
+        name: (trained[name], getattr(config, name)) for name in type(config).ENV_FIELDS
+        if name in trained and not _same_setting(trained[name], getattr(config, name))
+    }
+    if differ:
+        flags = " ".join(f"--{name.replace('_', '-')} {was}" for name, (was, _) in differ.items())
+        given = ", ".join(f"{name}={now!r}" for name, (_, now) in differ.items())
+        raise ValueError(f"--eval: {model} was trained with {flags} (its summary.json), this command has "
+                         f"{given}; pass the same flags to evaluate it as it was trained")
+
+
+def _same_setting(trained: Any, given: Any) -> bool:
+    """Equal, a policy file's path compared as an absolute path (the run may have been given a
+    relative one)."""
+    if isinstance(trained, str) and isinstance(given, str) and trained.endswith(".pt"):
+        return Path(trained).resolve() == Path(given).resolve()
+    return trained == given
 
 
 def write_success_strip(predict: Callable[[Any], np.ndarray], env: TaskGoalEnv, path: Path, *, episodes: int,

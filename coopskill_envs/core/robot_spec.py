@@ -55,8 +55,8 @@ class RobotSpec:
     named ``object_*`` only with ``observe_object``. The ant: ``start_heading``, which way it
     faces at the start (``start_heading_range``: drawn per episode), ``frame``, what frame its
     observation and skill input are in (see :attr:`heading_frame`), and of its sled
-    ``object_bearing_range`` (where it starts), ``object_friction`` and ``object_mass`` (how hard
-    it is to push)."""
+    ``object_bearing_range`` and ``object_distance`` (where it starts), ``object_friction`` and
+    ``object_mass`` (how hard it is to push)."""
     heading_frame: bool = False
     """The robot turns as it moves (the ant, not the arm on its fixed base): its skill env takes
     ``frame="start_heading"``, where the observation and the skill input are seen from the robot's

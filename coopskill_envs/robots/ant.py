@@ -104,7 +104,7 @@ SPEC = RobotSpec(
     action_scale=0.6,
     object_observation=True,
     skill_env_options=("start_heading", "start_heading_range", "frame", "object_bearing_range",
-                       "object_friction", "object_mass"),
+                       "object_friction", "object_mass", "object_distance"),
     heading_frame=True,
     # With observe_object the skill env holds a sled, and coverage counts the 0.5 m cells of its
     # travel from its start (a start drawn at a random bearing), on cells centred on the start.
