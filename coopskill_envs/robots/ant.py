@@ -80,6 +80,12 @@ def turn_about_vertical(quaternion: np.ndarray, angle: np.ndarray) -> np.ndarray
     return np.stack((c * w - s * z, c * x - s * y, c * y + s * x, c * z + s * w), axis=-1)
 
 
+def planar_rotation(angle: float) -> np.ndarray:
+    """The ``(2, 2)`` matrix that turns x-y vectors by ``angle`` radians (counter-clockwise)."""
+    cos, sin = np.cos(angle), np.sin(angle)
+    return np.array([[cos, -sin], [sin, cos]])
+
+
 def _turn_xy(array: np.ndarray, columns: tuple[int, int], cos: np.ndarray, sin: np.ndarray) -> None:
     """Turn the x-y pair in ``columns`` of every row of ``array`` by the angle of (cos, sin), in place."""
     x, y = array[:, columns[0]].copy(), array[:, columns[1]].copy()
@@ -267,13 +273,10 @@ class Ant(Robot):
         """Turn the ant's state about the world origin's vertical by ``angle`` radians, in place
         (before `mj_forward`): its torso's x-y, orientation and linear velocity (the angular
         velocity is in the torso's own frame, the joints' state frame-free)."""
-        qpos, qvel = self.qpos_index, self.qvel_index
-        cos, sin = np.cos(angle), np.sin(angle)
-        x, y = data.qpos[qpos[0]], data.qpos[qpos[1]]
-        data.qpos[qpos[:2]] = (cos * x - sin * y, sin * x + cos * y)
+        qpos, qvel, rotation = self.qpos_index, self.qvel_index, planar_rotation(angle)
+        data.qpos[qpos[:2]] = rotation @ data.qpos[qpos[:2]]
         data.qpos[qpos[3:7]] = turn_about_vertical(data.qpos[qpos[3:7]], angle)
-        vx, vy = data.qvel[qvel[0]], data.qvel[qvel[1]]
-        data.qvel[qvel[:2]] = (cos * vx - sin * vy, sin * vx + cos * vy)
+        data.qvel[qvel[:2]] = rotation @ data.qvel[qvel[:2]]
 
     def is_flipped(self, data: mujoco.MjData) -> bool:
         """True when the torso's up axis points below the horizon (the ant is on its back).
@@ -495,7 +498,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
                 # facing start_heading seen from another side, friction axes included.
                 turn = heading - self.start_heading
                 self.model.body_quat[self._object_body] = (np.cos(turn / 2), 0.0, 0.0, np.sin(turn / 2))
-                self._object_axes = np.array([[np.cos(turn), -np.sin(turn)], [np.sin(turn), np.cos(turn)]])
+                self._object_axes = planar_rotation(turn)
                 self.data.qpos[self._object_qpos] = self._object_axes.T @ self._object_start
             self.data.qvel[self._object_qvel] = 0.0
 
@@ -532,9 +535,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
         """A world x-y vector in the skill's frame (``frame``), a new array."""
         if self.frame == WORLD_FRAME:
             return np.array(world_xy, dtype=np.float64)
-        cos, sin = np.cos(self._frame_heading), np.sin(self._frame_heading)
-        x, y = world_xy
-        return np.array((cos * x + sin * y, -sin * x + cos * y))
+        return planar_rotation(-self._frame_heading) @ world_xy
 
     def _in_policy_frame(self, observation: np.ndarray) -> np.ndarray:
         if self.frame == WORLD_FRAME:
