@@ -6,20 +6,11 @@ import dataclasses
 from dataclasses import dataclass
 
 from coopskill_envs.core.checks import check_finite, check_non_negative, check_positive, check_range
-from coopskill_envs.core.robot_spec import FRAMES, START_HEADING_FRAME
+from coopskill_envs.core.robot_spec import START_HEADING_FRAME, check_frame
 from primitives.objectives import OBJECTIVES
 
 #: The skill objectives, one module each in `primitives.objectives`.
 ALGOS = tuple(OBJECTIVES)
-
-
-def check_frame(name: str, value: str) -> str:
-    """One of `coopskill_envs.core.robot_spec.FRAMES` (a ValueError naming ``name`` otherwise)."""
-    if value not in FRAMES:
-        raise ValueError(f"{name} must be one of {FRAMES}, got {value!r}")
-    return value
-
-
 #: Config fields that are arguments of the skill env (`RobotSpec.skill_env_options`), and the
 #: check of each value (the skill env's own).
 SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "start_heading_range": check_range,

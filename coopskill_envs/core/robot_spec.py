@@ -20,6 +20,13 @@ START_HEADING_FRAME = "start_heading"
 FRAMES = (WORLD_FRAME, START_HEADING_FRAME)
 
 
+def check_frame(name: str, value: str) -> str:
+    """One of :data:`FRAMES` (a ValueError naming ``name`` otherwise)."""
+    if value not in FRAMES:
+        raise ValueError(f"{name} must be one of {FRAMES}, got {value!r}")
+    return value
+
+
 @dataclass(frozen=True)
 class RobotSpec:
     """One kind of robot, as the skill envs, the primitives and the hierarchy see it."""

@@ -45,7 +45,7 @@ from coopskill_envs.core.checks import (
     check_range,
 )
 from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
-from coopskill_envs.core.robot_spec import FRAMES, START_HEADING_FRAME, WORLD_FRAME, RobotSpec
+from coopskill_envs.core.robot_spec import START_HEADING_FRAME, WORLD_FRAME, RobotSpec, check_frame
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
 
@@ -445,9 +445,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
         self.start_heading = check_finite("start_heading", start_heading)
         self.start_heading_range = (None if start_heading_range is None
                                     else check_range("start_heading_range", start_heading_range))
-        if frame not in FRAMES:
-            raise ValueError(f"frame must be one of {FRAMES}, got {frame!r}")
-        self.frame = frame
+        self.frame = check_frame("frame", frame)
         self._frame_heading = 0.0
         robot = Ant("ant", index=0, base_pos=(0.0, 0.0), base_yaw=self.start_heading,
                     reset_noise_scale=reset_noise_scale)
