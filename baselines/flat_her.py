@@ -58,10 +58,13 @@ class FlatHerConfig(sac_her.SacHerConfig):
     method: ClassVar[str] = "flat_her"
 
 
-def make_env(config: FlatHerConfig, *, render_mode: str | None = None) -> JointActionGoalEnv:
+def make_env(
+    config: FlatHerConfig, *, render_mode: str | None = None, training: bool = False
+) -> JointActionGoalEnv:
+    """The run's env; ``training``: the training env, with the config's goal curriculum."""
     return JointActionGoalEnv(
         config.task, terminate_on_success=config.terminate_on_success, render_mode=render_mode,
-        task_kwargs=config.task_kwargs,
+        task_kwargs=config.task_kwargs, goal_curriculum=config.curriculum() if training else None,
     )
 
 

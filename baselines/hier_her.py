@@ -6,6 +6,7 @@
     python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
     python -m baselines.hier_her --eval MODEL --video rollout.mp4
     python -m baselines.hier_her --task T --eval MODEL --strip success.png   # frames of a success
+    python -m baselines.hier_her --task two_ant_bar_push_v2 --goal-curriculum   # short pushes first
 
 The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
 makes ``env_steps // skill_interval`` skill choices (15,000 by default). Every ``skill_interval``
@@ -20,6 +21,10 @@ Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe
 (budget, learner, primitive, skill interval; docs/results.md has the runs), and every flag given
 overrides it. ``--help`` after ``--task T`` shows T's defaults. In code,
 ``HierHerConfig.for_task(T, **overrides)`` is the same.
+
+``--goal-curriculum`` trains on goals pulled towards the bar's start, moved out to the task's as the
+training episodes succeed (`baselines.envs.goal_curriculum`; the ``--curriculum-*`` flags set its
+pace); the evaluations use the task's goals and the reward stays the sparse success.
 
 ``--eval MODEL`` acts over the primitives, skill interval and action scale of the command line,
 which must be those of MODEL's run (its ``summary.json`` beside it): a run made with
@@ -128,16 +133,17 @@ def task_in_argv(argv: list[str], default: str) -> str:
 
 
 def make_env(
-    config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None
+    config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None, training: bool = False
 ) -> SkillHierarchyEnv:
-    """The run's hierarchy env; ``primitives`` (policy objects) overrides ``config.primitives``."""
+    """The run's hierarchy env; ``primitives`` (policy objects) overrides ``config.primitives``;
+    ``training``: the training env, with the config's goal curriculum."""
     if primitives is None and config.primitives != "shipped":
         primitives = config.primitives
     return SkillHierarchyEnv(
         config.task, primitives=primitives, skill_interval=config.skill_interval,
         action_scale=config.action_scale,
         terminate_on_success=config.terminate_on_success, render_mode=render_mode,
-        task_kwargs=config.task_kwargs,
+        task_kwargs=config.task_kwargs, goal_curriculum=config.curriculum() if training else None,
     )
 
 

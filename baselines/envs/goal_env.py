@@ -5,7 +5,9 @@
 achieved_goal, desired_goal)`` (the state without the goal, which HER relabels), the reward is
 the task's own vectorised ``compute_reward`` at the end of the env step, and episodes end by
 truncation unless ``terminate_on_success`` is set (see `baselines.envs.hierarchy` for why that is
-the default).
+the default). With a ``goal_curriculum`` (`baselines.envs.goal_curriculum`, a training env's
+option) each episode's goal is the curriculum's pull of the task's goal, and each episode's
+outcome goes back to the curriculum; the info then carries ``goal_fraction``.
 
 `JointActionGoalEnv` is the flat view: the action is every agent's low-level action,
 concatenated in agent order, applied for ``steps_per_action`` task steps (default 1).
@@ -20,6 +22,7 @@ import gymnasium
 import numpy as np
 
 import coopskill_envs
+from baselines.envs.goal_curriculum import GoalCurriculum
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
@@ -32,6 +35,10 @@ class TaskGoalEnv(gymnasium.Env):
     Subclasses set ``action_space`` and implement :meth:`_act_one_step`, which turns the agent's
     action into one low-level ``task.step`` call; this class repeats it ``steps_per_action`` times
     and provides the HER observation, reward, termination and info.
+
+    ``goal_curriculum``: a `GoalCurriculum` for the training episodes' goals, on a task whose goal
+    is a bar pose (``bar_pose()``, ``goal_pose``, the tolerances); a reset given its own
+    ``options["goal"]`` keeps that goal.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
@@ -44,6 +51,7 @@ class TaskGoalEnv(gymnasium.Env):
         terminate_on_success: bool,
         task_kwargs: Mapping[str, Any] | None,
         render_mode: str | None,
+        goal_curriculum: GoalCurriculum | None = None,
     ) -> None:
         self.steps_per_action = check_positive_int("steps_per_action", steps_per_action)
         self.terminate_on_success = bool(terminate_on_success)
@@ -59,6 +67,8 @@ class TaskGoalEnv(gymnasium.Env):
             raise ValueError("pass a task built with terminate_on_success=False; "
                              "the goal env decides whether success ends the episode")
         self.task = task
+        self.goal_curriculum = check_curriculum_fits(goal_curriculum, task)
+        self._episode_succeeded = False
         self.render_mode = task.render_mode
         self.metadata = {**self.metadata, "render_fps": task.metadata["render_fps"]}
         goal_size = task.achieved_goal().shape[0]
@@ -85,10 +95,23 @@ class TaskGoalEnv(gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         _, infos = self.task.reset(seed=seed, options=options)
+        curriculum = self.goal_curriculum
+        if curriculum is not None and not curriculum.done and "goal" not in (options or {}):
+            infos = self._reset_to_curriculum_goal(options)
         self._low_level_steps = 0
+        self._episode_succeeded = False
         info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
         info["success_during_interval"] = False
         return self._goal_observation(), info
+
+    def _reset_to_curriculum_goal(self, options: dict | None) -> dict:
+        """Start the episode again from the bar's drawn start, on the curriculum's pull of the goal
+        the task drew (the generator goes on: the robots' start noise is drawn again)."""
+        task, start = self.task, self.task.bar_pose()
+        goal = self.goal_curriculum.goal(start, task.goal_pose, position_tolerance=task.position_tolerance,
+                                         heading_tolerance=task.heading_tolerance)
+        _, infos = task.reset(options={**(options or {}), "bar": start, "goal": goal})
+        return infos
 
     def step(self, action: Any):
         if not self.task.agents:
@@ -117,6 +140,11 @@ class TaskGoalEnv(gymnasium.Env):
             self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
         )
         info["is_success"] = reward > 0.0
+        if self.goal_curriculum is not None:
+            info["goal_fraction"] = self.goal_curriculum.fraction
+            self._episode_succeeded |= info["is_success"]
+            if terminated or truncated:
+                self.goal_curriculum.episode_ended(self._episode_succeeded)
         if self.render_mode == "human":
             self.task.render()
         return observation, reward, terminated, truncated, info
@@ -150,6 +178,23 @@ class TaskGoalEnv(gymnasium.Env):
         return info
 
 
+def check_curriculum_fits(curriculum: GoalCurriculum | None, task: MultiRobotEnv) -> GoalCurriculum | None:
+    """``curriculum`` itself where ``task`` has what it pulls (a bar pose goal); else a ValueError."""
+    if curriculum is None:
+        return None
+    if not isinstance(curriculum, GoalCurriculum):
+        raise ValueError(f"goal_curriculum must be a GoalCurriculum or None, got {type(curriculum).__name__}")
+    needs = ("bar_pose", "goal_pose", "position_tolerance", "heading_tolerance")
+    missing = [name for name in needs if not hasattr(task, name)]
+    if missing:
+        raise ValueError(
+            f"a goal curriculum pulls a bar pose goal: task "
+            f"{task.metadata.get('name', type(task).__name__)!r} has no {', '.join(missing)} "
+            f"(expected a bar push)"
+        )
+    return curriculum
+
+
 class JointActionGoalEnv(TaskGoalEnv):
     """A task with all agents' low-level actions as one action (the no-skills baseline).
 
@@ -158,6 +203,8 @@ class JointActionGoalEnv(TaskGoalEnv):
         steps_per_action: task steps each action is held for.
         terminate_on_success: end the episode at the first successful task step.
         task_kwargs: keyword arguments of the task (when ``task`` is a name).
+        goal_curriculum: training goals pulled towards the bar's start (`GoalCurriculum`; bar
+            pushes only), or None.
     """
 
     def __init__(
@@ -168,10 +215,11 @@ class JointActionGoalEnv(TaskGoalEnv):
         terminate_on_success: bool = False,
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
+        goal_curriculum: GoalCurriculum | None = None,
     ) -> None:
         super().__init__(
             task, steps_per_action=steps_per_action, terminate_on_success=terminate_on_success,
-            task_kwargs=task_kwargs, render_mode=render_mode,
+            task_kwargs=task_kwargs, render_mode=render_mode, goal_curriculum=goal_curriculum,
         )
         spaces = [self.task.action_space(a) for a in self.task.possible_agents]
         self._bounds = np.cumsum([0, *(space.shape[0] for space in spaces)])

@@ -56,6 +56,7 @@ from typing import Any
 import gymnasium
 import numpy as np
 
+from baselines.envs.goal_curriculum import GoalCurriculum
 from baselines.envs.goal_env import TaskGoalEnv
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
@@ -114,6 +115,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
             ``None`` for each robot kind's measured default (its spec's ``action_scale``); see
             the module docstring.
         task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
+        goal_curriculum: training goals pulled towards the bar's start
+            (`baselines.envs.goal_curriculum.GoalCurriculum`; bar pushes only), or None.
     """
 
     def __init__(
@@ -127,11 +130,12 @@ class SkillHierarchyEnv(TaskGoalEnv):
         action_scale: float | None = None,
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
+        goal_curriculum: GoalCurriculum | None = None,
     ) -> None:
         check_positive_int("skill_interval", skill_interval)
         super().__init__(
             task, steps_per_action=skill_interval, terminate_on_success=terminate_on_success,
-            task_kwargs=task_kwargs, render_mode=render_mode,
+            task_kwargs=task_kwargs, render_mode=render_mode, goal_curriculum=goal_curriculum,
         )
         self.normalize_skills = bool(normalize_skills)
         check_action_scale(action_scale)

@@ -6,7 +6,8 @@ from just before the episode's reset and every action since; the task copies of
 `baselines.flat_marl` are recorded the same way, one record per copy, by a `VecEpisodeRecorder`.
 Since an episode is a deterministic function of those (the tasks' seeded rollouts are pinned bit
 for bit), replaying them on a fresh env rebuilds the simulator, the goals, the step count and the
-hierarchy's state exactly; the replayed observation is checked against the model's saved
+hierarchy's state exactly (a goal curriculum's state, `baselines.envs.goal_curriculum`, is kept
+with the generators); the replayed observation is checked against the model's saved
 ``_last_obs``. So a resumed ``hier_her``, ``flat_her`` or ``flat_marl`` run ends with the same
 ``model.zip`` parameters, bit for bit, as an uninterrupted one with the same seed
 (tests/test_resume.py). One exception: ``flat_marl --num-cpus N`` (N > 0) steps its copies in
@@ -38,6 +39,8 @@ class EpisodeRecord:
     """bit-generator states of the env's generators just before that reset"""
     actions: list[np.ndarray]
     """the actions of its steps so far, in order"""
+    curriculum_state: dict[str, Any] | None = None
+    """the env's goal curriculum's state just before that reset (None: the env has none)"""
 
 
 def _generators(env: gymnasium.Env) -> dict[str, np.random.Generator]:
@@ -51,6 +54,11 @@ def _generators(env: gymnasium.Env) -> dict[str, np.random.Generator]:
     return found
 
 
+def _curriculum(env: gymnasium.Env) -> Any:
+    """The env's goal curriculum (`baselines.envs.goal_curriculum.GoalCurriculum`), or None."""
+    return getattr(env, "goal_curriculum", None)
+
+
 class EpisodeRecorder(gymnasium.Wrapper):
     """Keeps the `EpisodeRecord` of the episode in progress, so that `replay` can rebuild it."""
 
@@ -61,7 +69,9 @@ class EpisodeRecorder(gymnasium.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         generators = _generators(self.env.unwrapped)
         states = {name: copy.deepcopy(g.bit_generator.state) for name, g in generators.items()}
-        self.record = EpisodeRecord(seed, copy.deepcopy(options), states, [])
+        curriculum = _curriculum(self.env.unwrapped)
+        self.record = EpisodeRecord(seed, copy.deepcopy(options), states, [],
+                                    None if curriculum is None else curriculum.state())
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
@@ -73,6 +83,9 @@ class EpisodeRecorder(gymnasium.Wrapper):
         for name, generator in _generators(self.env.unwrapped).items():
             if name in record.generator_states:
                 generator.bit_generator.state = copy.deepcopy(record.generator_states[name])
+        curriculum, state = _curriculum(self.env.unwrapped), getattr(record, "curriculum_state", None)
+        if curriculum is not None and state is not None:
+            curriculum.restore(state)
         observation, _ = self.env.reset(seed=record.seed, options=copy.deepcopy(record.options))
         for action in record.actions:
             observation, *_ = self.env.step(action)

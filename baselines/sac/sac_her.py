@@ -23,10 +23,12 @@ import torch
 import tyro
 from sb3_contrib import TQC
 from stable_baselines3 import SAC, HerReplayBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
 from baselines.envs.env_process import EnvProcess, PrefetchedCollection
+from baselines.envs.goal_curriculum import GoalCurriculum
 from baselines.envs.goal_env import TaskGoalEnv
 from baselines.run import checkpoints, episodes, files
 from baselines.run.eval_worker import ConcurrentSuccessEvalCallback
@@ -65,6 +67,19 @@ class SacHerConfig(RunOptions):
     her_redraws: int = 0
     """HER: draw a relabelled goal again, up to this many times, while the transition's start
     already reaches it (baselines.sac.her; 0: SB3's HerReplayBuffer as is)"""
+    goal_curriculum: bool = False
+    """train on goals pulled towards the bar's start, a fraction of the task goal's offset that
+    rises as the training episodes succeed (baselines.envs.goal_curriculum; bar pushes only);
+    evaluations use the task's goals, the reward stays the sparse success"""
+    curriculum_start: float = 0.2
+    """goal curriculum: the first fraction of the task goal's offset (centre and heading), in (0, 1]"""
+    curriculum_step: float = 0.2
+    """goal curriculum: the fraction's rise at each raise, in (0, 1]"""
+    curriculum_promote_at: float = 0.5
+    """goal curriculum: share of the last curriculum_window training episodes that must succeed
+    for a raise, in (0, 1]"""
+    curriculum_window: int = 10
+    """goal curriculum: training episodes counted for each raise"""
     algo: Literal["sac", "tqc"] = "sac"
     """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
     top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
@@ -177,6 +192,14 @@ class SacHerConfig(RunOptions):
             raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
         self.check_run_options()
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
+        self.curriculum()  # a ValueError naming the field for a bad curriculum value
+
+    def curriculum(self) -> GoalCurriculum | None:
+        """A fresh goal curriculum of these settings for a training env (None: no curriculum)."""
+        if not self.goal_curriculum:
+            return None
+        return GoalCurriculum(start=self.curriculum_start, step=self.curriculum_step,
+                              promote_at=self.curriculum_promote_at, window=self.curriculum_window)
 
     @property
     def steps_per_trainer_step(self) -> int:
@@ -209,7 +232,31 @@ class SacHerConfig(RunOptions):
         return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
 
 
+#: Builds a trainer's env: ``make_env()`` the evaluation env, ``make_env(training=True)`` the
+#: training env (with the config's goal curriculum), ``make_env(render_mode=...)`` a rendering one.
 EnvFactory = Callable[..., TaskGoalEnv]
+
+
+class GoalFractionLog(BaseCallback):
+    """Logs the training env's goal-curriculum fraction (its info's ``goal_fraction``) to
+    tensorboard as ``train/goal_fraction``, and prints a line at each raise."""
+
+    def __init__(self, steps_per_action: int) -> None:
+        super().__init__()
+        self.steps_per_action = steps_per_action
+        self.fraction: float | None = None
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", ()):
+            fraction = info.get("goal_fraction")
+            if fraction is None:
+                continue
+            if self.fraction is not None and fraction != self.fraction:
+                print(f"goal curriculum: fraction {fraction:.2f} from env step "
+                      f"{self.num_timesteps * self.steps_per_action}", flush=True)
+            self.fraction = fraction
+            self.logger.record("train/goal_fraction", fraction)
+        return True
 
 
 #: ``algo`` -> (its fp32 class, its bf16-update class).
@@ -307,8 +354,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     eval_env = make_env()
     # One env per process that steps it: the env process's local view (spaces, compute_reward)
     # is the evaluation env.
-    recorder = (EnvProcess(make_env, local=eval_env) if config.env_process
-                else episodes.EpisodeRecorder(make_env()))
+    make_training_env = functools.partial(make_env, training=True)
+    recorder = (EnvProcess(make_training_env, local=eval_env) if config.env_process
+                else episodes.EpisodeRecorder(make_training_env()))
     env = Monitor(recorder)
     steps_per_action = eval_env.steps_per_action
     if config.resume is None:
@@ -338,7 +386,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
                                 enabled=config.progress, log_every_s=config.log_every_s,
                                 done=model.num_timesteps)
     start = time.perf_counter()
-    model.learn(config.trainer_steps - model.num_timesteps, callback=[progress, callback, checkpointer],
+    fraction_log = GoalFractionLog(steps_per_action)
+    model.learn(config.trainer_steps - model.num_timesteps,
+                callback=[progress, callback, checkpointer, fraction_log],
                 progress_bar=False, tb_log_name="sac_her", reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     progress.close()
@@ -349,6 +399,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "trainer_steps": config.trainer_steps, "low_level_steps": config.trainer_steps * steps_per_action,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        # The goal curriculum's last training fraction (None: no curriculum, or no step this process).
+        "goal_fraction": fraction_log.fraction,
         # What "auto" resolved to here: bf16 updates and the device change the run's numbers.
         "algo": config.algo, "bf16": isinstance(model, (BF16Updates, FusedBF16SAC)),
         "fused_updates": isinstance(model, FusedSAC), "device": str(model.device),

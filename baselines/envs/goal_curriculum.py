@@ -1,0 +1,115 @@
+"""A goal curriculum for the bar pushes: training goals a short push away, moved out as they succeed.
+
+On the v2 bar pushes a learner that never succeeds learns nothing from HER but "leave the bar
+where it lies": every relabelled goal is a pose the bar already had (docs/results.md, "The
+hierarchy over the heading-frame ant"). `GoalCurriculum` gives the training episodes goals that a
+short push reaches first. Each training episode's goal is the task's own goal pulled towards the
+bar's start, a ``fraction`` of the way out:
+
+    centre  = start centre + fraction * (task goal centre - start centre)
+    heading = start heading + fraction * (task goal heading - start heading, modulo pi)
+
+with the fraction raised for that episode where needed so that the start does not already reach
+the goal (the task refuses such a goal: centre beyond ``position_tolerance`` or heading beyond
+``heading_tolerance``, each with a margin of ``MARGIN``). The curriculum starts at ``start``; after
+every ``window`` training episodes of which at least ``promote_at`` succeeded (at the end of some
+env step), the fraction goes up by ``step``, up to 1, the task's own goals. The reward is the
+task's sparse success on the episode's goal, unchanged; evaluations always use the task's goals.
+
+The curriculum's state (its fraction and the outcomes counted since the last raise) is saved with
+the episode in progress (`baselines.run.episodes`), so a resumed run goes on with the same goals.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from coopskill_envs.core.checks import check_positive_int
+
+#: How far beyond the task's tolerances the start must be from the easiest goal (a factor on
+#: them): a goal just outside the tolerance is solved by a nudge.
+MARGIN = 1.5
+
+
+@dataclasses.dataclass
+class GoalCurriculum:
+    """Training goals a ``fraction`` of the task goal's offset from the start; see the module."""
+
+    start: float = 0.2
+    """the first fraction of the task goal's offset from the bar's start, in (0, 1]"""
+    step: float = 0.2
+    """how much the fraction goes up at each raise, in (0, 1]"""
+    promote_at: float = 0.5
+    """the share of the last ``window`` training episodes that must succeed for a raise, in (0, 1]"""
+    window: int = 10
+    """training episodes counted for each raise"""
+    fraction: float = dataclasses.field(init=False)
+    """the fraction now"""
+    outcomes: list[bool] = dataclasses.field(init=False, default_factory=list)
+    """the successes of the training episodes since the last raise (at most ``window``)"""
+
+    def __post_init__(self) -> None:
+        for name in ("start", "step", "promote_at"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and 0.0 < value <= 1.0):
+                raise ValueError(f"goal curriculum {name} must be in (0, 1], got {value!r}")
+        check_positive_int("goal curriculum window", self.window)
+        self.fraction = float(self.start)
+
+    @property
+    def done(self) -> bool:
+        """Whether the goals are the task's own (the fraction reached 1)."""
+        return self.fraction >= 1.0
+
+    def episode_ended(self, success: bool) -> None:
+        """Count one training episode's outcome; raise the fraction after a good enough window."""
+        if self.done:
+            return
+        self.outcomes.append(bool(success))
+        if len(self.outcomes) < self.window:
+            return
+        if sum(self.outcomes) >= self.promote_at * self.window:
+            self.fraction = min(1.0, self.fraction + self.step)
+        self.outcomes = []
+
+    def goal(self, start: np.ndarray, goal: np.ndarray, *, position_tolerance: float,
+             heading_tolerance: float) -> np.ndarray:
+        """The training goal ``(x, y, heading)`` for a bar at ``start`` whose task goal is ``goal``
+        (both ``(x, y, heading)``); ``goal`` itself once the curriculum is done."""
+        if self.done:
+            return np.asarray(goal, dtype=np.float64).copy()
+        return pulled_goal(start, goal, fraction=self.fraction, position_tolerance=position_tolerance,
+                           heading_tolerance=heading_tolerance)
+
+    def state(self) -> dict[str, Any]:
+        """What `restore` needs to go on exactly from here."""
+        return {"fraction": self.fraction, "outcomes": list(self.outcomes)}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.fraction = float(state["fraction"])
+        self.outcomes = [bool(o) for o in state["outcomes"]]
+
+
+def heading_offset(start_heading: float, goal_heading: float) -> float:
+    """``goal_heading - start_heading`` modulo pi, in ``[-pi/2, pi/2)`` (a bar's heading is)."""
+    return (goal_heading - start_heading + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+
+def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, position_tolerance: float,
+                heading_tolerance: float) -> np.ndarray:
+    """``goal`` pulled towards ``start`` to ``fraction`` of its offset (centre and heading), or
+    further out where that goal would lie within ``MARGIN`` times the tolerances of the start
+    (then the least fraction that clears one of them, the centre's or the heading's)."""
+    start = np.asarray(start, dtype=np.float64)
+    goal = np.asarray(goal, dtype=np.float64)
+    shift = goal[:2] - start[:2]
+    turn = heading_offset(float(start[2]), float(goal[2]))
+    distance = float(np.hypot(*shift))
+    clearing = [MARGIN * position_tolerance / distance if distance > 0 else math.inf,
+                MARGIN * heading_tolerance / abs(turn) if turn != 0 else math.inf]
+    fraction = min(1.0, max(fraction, min(clearing)))
+    return np.array([*(start[:2] + fraction * shift), start[2] + fraction * turn])
