@@ -31,6 +31,8 @@ COMMANDS = {
     "experiments/bar_floors.py": {"--task", "--episodes", "--task-kwargs", "--verbose"},
     "experiments/ant_gate_speeds.py": set(),
     "experiments/hierarchy_failures.py": {"--task", "--episodes", "--primitives", "--skill-interval"},
+    "experiments/bar_motion.py": {"--task", "--episodes", "--primitives", "--skill-interval",
+                                  "--action-scale"},
     "experiments/skill_flips.py": {"--primitives", "--episodes", "--max-cycles", "--seed"},
     "experiments/skill_oracle.py": {"--primitives", "--episodes", "--skill-interval"},
     "benchmarks/batched_stepping.py": {"--tasks", "--env-steps", "--repeats", "--step-threads",
@@ -133,6 +135,7 @@ def test_the_new_names_give_no_warning(command, argv, monkeypatch):
     ("scripts/cross_cpu_tolerance.py", ["record"], "record needs --name or --out"),
     ("experiments/hierarchy_failures.py", ["m.zip", "--method", "flat_her", "--action-scale", "0.5"],
      "apply to --method hier_her only"),
+    ("experiments/bar_motion.py", ["--episodes", "0"], "--episodes and --skill-interval must be >= 1"),
 ])
 def test_a_bad_value_is_one_line_naming_the_flag(command, argv, message, monkeypatch, capsys):
     module = command_module(command, monkeypatch)
@@ -141,3 +144,13 @@ def test_a_bad_value_is_one_line_naming_the_flag(command, argv, message, monkeyp
     assert exit_.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0], err
+
+
+def test_bar_motion_prints_each_episode_and_the_shares(monkeypatch, capsys):
+    module = command_module("experiments/bar_motion.py", monkeypatch)
+    module.main(["--task", "two_manipulator_bar_push_v2", "--primitives", "arm_object", "--episodes", "2",
+                 "--skill-interval", "5"])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith("machine: ") and len(lines) == 4
+    assert all("largest travel" in line and "largest turn" in line for line in lines[1:3])
+    assert "random skills: mean largest travel" in lines[3]

@@ -18,8 +18,8 @@ BAR_TASKS = [name for name in coopskill_envs.list_envs() if "bar_push" in name]
 
 
 @pytest.mark.parametrize("field, value", [
-    ("start", 0.0), ("start", 1.5), ("step", -0.1), ("promote_at", 0.0), ("promote_at", float("nan")),
-    ("window", 0),
+    ("start", -0.1), ("start", 1.5), ("step", -0.1), ("step", 0.0), ("promote_at", 0.0),
+    ("promote_at", float("nan")), ("window", 0), ("heading_lead", -0.5), ("heading_lead", 1.5),
 ])
 def test_bad_curriculum_values_are_refused_by_name(field, value):
     with pytest.raises(ValueError, match=field):
@@ -30,8 +30,9 @@ def test_the_config_checks_its_curriculum_fields_and_builds_none_without_the_fla
     with pytest.raises(ValueError, match="start"):
         SacHerConfig(goal_curriculum=True, curriculum_start=2.0)
     assert SacHerConfig().curriculum() is None
-    curriculum = SacHerConfig(goal_curriculum=True, curriculum_start=0.3, curriculum_window=4).curriculum()
-    assert curriculum.fraction == 0.3 and curriculum.window == 4
+    curriculum = SacHerConfig(goal_curriculum=True, curriculum_start=0.3, curriculum_window=4,
+                              curriculum_heading_lead=0.5).curriculum()
+    assert curriculum.fraction == 0.3 and curriculum.window == 4 and curriculum.heading_lead == 0.5
 
 
 def test_the_fraction_rises_after_a_window_with_enough_successes_and_stops_at_one():
@@ -63,7 +64,24 @@ def test_the_pulled_goal_goes_out_until_the_start_no_longer_reaches_it():
     # (0.45 m, 0.225 of the way) than the heading's (0.15 rad, beyond the whole turn).
     pulled = pulled_goal(start, goal, fraction=0.1, position_tolerance=0.3, heading_tolerance=0.1)
     assert math.hypot(*pulled[:2]) == pytest.approx(MARGIN * 0.3)
-    assert pulled[2] == pytest.approx(0.1 * MARGIN * 0.3 / 2.0)
+    assert pulled[2] == pytest.approx(0.01)
+    # With a wide centre tolerance the heading's margin is the cheaper raise.
+    pulled = pulled_goal(start, goal, fraction=0.1, position_tolerance=1.0, heading_tolerance=0.02)
+    np.testing.assert_allclose(pulled, [0.0, 0.2, MARGIN * 0.02])
+
+
+def test_a_heading_lead_turns_the_goal_ahead_of_its_travel():
+    start, goal = np.array([1.0, 0.0, 0.2]), np.array([1.0, 3.0, 0.7])
+    in_place = GoalCurriculum(start=0.0, heading_lead=1.0)
+    np.testing.assert_allclose(in_place.goal(start, goal, position_tolerance=0.3, heading_tolerance=0.1),
+                               [1.0, 0.0, 0.7])
+    ahead = GoalCurriculum(start=0.4, heading_lead=0.2)
+    np.testing.assert_allclose(ahead.goal(start, goal, position_tolerance=0.3, heading_tolerance=0.1),
+                               [1.0, 1.2, 0.2 + 0.6 * 0.5])
+    for _ in range(10):
+        ahead.episode_ended(True)
+    np.testing.assert_allclose(ahead.goal(start, goal, position_tolerance=0.3, heading_tolerance=0.1),
+                               [1.0, 1.8, 0.2 + 0.8 * 0.5])
 
 
 def test_headings_are_pulled_modulo_pi():

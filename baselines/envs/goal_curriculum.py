@@ -7,13 +7,16 @@ short push reaches first. Each training episode's goal is the task's own goal pu
 bar's start, a ``fraction`` of the way out:
 
     centre  = start centre + fraction * (task goal centre - start centre)
-    heading = start heading + fraction * (task goal heading - start heading, modulo pi)
+    heading = start heading + heading fraction * (task goal heading - start heading, modulo pi)
+    heading fraction = min(1, fraction + heading_lead)
 
-with the fraction raised for that episode where needed so that the start does not already reach
-the goal (the task refuses such a goal: centre beyond ``position_tolerance`` or heading beyond
-``heading_tolerance``, each with a margin of ``MARGIN``). The curriculum starts at ``start``; after
-every ``window`` training episodes of which at least ``promote_at`` succeeded (at the end of some
-env step), the fraction goes up by ``step``, up to 1, the task's own goals. The reward is the
+with one of the two fractions raised for that episode where needed (the one that needs the
+smaller raise) so that the start does not already reach the goal (the task refuses such a goal:
+centre beyond ``position_tolerance`` or heading beyond ``heading_tolerance``, each with a margin of
+``MARGIN``). ``heading_lead`` lets the turn run ahead of the travel: with ``start=0`` and
+``heading_lead=1`` the first goals are the task's turns made in place. The curriculum starts at
+``start``; after every ``window`` training episodes of which at least ``promote_at`` succeeded (at
+the end of some env step), the fraction goes up by ``step``, up to 1, the task's own goals. The reward is the
 task's sparse success on the episode's goal, unchanged; evaluations always use the task's goals.
 
 The curriculum's state (its fraction and the outcomes counted since the last raise) is saved with
@@ -40,23 +43,28 @@ class GoalCurriculum:
     """Training goals a ``fraction`` of the task goal's offset from the start; see the module."""
 
     start: float = 0.2
-    """the first fraction of the task goal's offset from the bar's start, in (0, 1]"""
+    """the first fraction of the task goal's offset from the bar's start, in [0, 1]"""
     step: float = 0.2
     """how much the fraction goes up at each raise, in (0, 1]"""
     promote_at: float = 0.5
     """the share of the last ``window`` training episodes that must succeed for a raise, in (0, 1]"""
     window: int = 10
     """training episodes counted for each raise"""
+    heading_lead: float = 0.0
+    """how far the heading's fraction runs ahead of the centre's, in [0, 1]"""
     fraction: float = dataclasses.field(init=False)
     """the fraction now"""
     outcomes: list[bool] = dataclasses.field(init=False, default_factory=list)
     """the successes of the training episodes since the last raise (at most ``window``)"""
 
     def __post_init__(self) -> None:
-        for name in ("start", "step", "promote_at"):
+        for name, low_included in (("start", True), ("step", False), ("promote_at", False),
+                                   ("heading_lead", True)):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 < value <= 1.0):
-                raise ValueError(f"goal curriculum {name} must be in (0, 1], got {value!r}")
+            above_low = value >= 0.0 if low_included else value > 0.0
+            if not (isinstance(value, (int, float)) and above_low and value <= 1.0):
+                interval = "[0, 1]" if low_included else "(0, 1]"
+                raise ValueError(f"goal curriculum {name} must be in {interval}, got {value!r}")
         check_positive_int("goal curriculum window", self.window)
         self.fraction = float(self.start)
 
@@ -82,8 +90,9 @@ class GoalCurriculum:
         (both ``(x, y, heading)``); ``goal`` itself once the curriculum is done."""
         if self.done:
             return np.asarray(goal, dtype=np.float64).copy()
-        return pulled_goal(start, goal, fraction=self.fraction, position_tolerance=position_tolerance,
-                           heading_tolerance=heading_tolerance)
+        return pulled_goal(start, goal, fraction=self.fraction,
+                           heading_fraction=min(1.0, self.fraction + self.heading_lead),
+                           position_tolerance=position_tolerance, heading_tolerance=heading_tolerance)
 
     def state(self) -> dict[str, Any]:
         """What `restore` needs to go on exactly from here."""
@@ -100,16 +109,22 @@ def heading_offset(start_heading: float, goal_heading: float) -> float:
 
 
 def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, position_tolerance: float,
-                heading_tolerance: float) -> np.ndarray:
-    """``goal`` pulled towards ``start`` to ``fraction`` of its offset (centre and heading), or
-    further out where that goal would lie within ``MARGIN`` times the tolerances of the start
-    (then the least fraction that clears one of them, the centre's or the heading's)."""
+                heading_tolerance: float, heading_fraction: float | None = None) -> np.ndarray:
+    """``goal`` pulled towards ``start``: its centre to ``fraction`` of the centre's offset, its
+    heading to ``heading_fraction`` (None: ``fraction``) of the turn. Where that goal would lie
+    within ``MARGIN`` times both tolerances of the start, the fraction that needs the smaller raise
+    to clear its tolerance is raised to do so (up to 1)."""
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
+    heading_fraction = fraction if heading_fraction is None else heading_fraction
     shift = goal[:2] - start[:2]
     turn = heading_offset(float(start[2]), float(goal[2]))
     distance = float(np.hypot(*shift))
-    clearing = [MARGIN * position_tolerance / distance if distance > 0 else math.inf,
-                MARGIN * heading_tolerance / abs(turn) if turn != 0 else math.inf]
-    fraction = min(1.0, max(fraction, min(clearing)))
-    return np.array([*(start[:2] + fraction * shift), start[2] + fraction * turn])
+    centre_clears = MARGIN * position_tolerance / distance if distance > 0 else math.inf
+    heading_clears = MARGIN * heading_tolerance / abs(turn) if turn != 0 else math.inf
+    if fraction < centre_clears and heading_fraction < heading_clears:
+        if centre_clears - fraction <= heading_clears - heading_fraction:
+            fraction = min(1.0, centre_clears)
+        else:
+            heading_fraction = min(1.0, heading_clears)
+    return np.array([*(start[:2] + fraction * shift), start[2] + heading_fraction * turn])

@@ -72,7 +72,7 @@ class SacHerConfig(RunOptions):
     rises as the training episodes succeed (baselines.envs.goal_curriculum; bar pushes only);
     evaluations use the task's goals, the reward stays the sparse success"""
     curriculum_start: float = 0.2
-    """goal curriculum: the first fraction of the task goal's offset (centre and heading), in (0, 1]"""
+    """goal curriculum: the first fraction of the task goal's offset (centre and heading), in [0, 1]"""
     curriculum_step: float = 0.2
     """goal curriculum: the fraction's rise at each raise, in (0, 1]"""
     curriculum_promote_at: float = 0.5
@@ -80,6 +80,9 @@ class SacHerConfig(RunOptions):
     for a raise, in (0, 1]"""
     curriculum_window: int = 10
     """goal curriculum: training episodes counted for each raise"""
+    curriculum_heading_lead: float = 0.0
+    """goal curriculum: how far the heading's fraction runs ahead of the centre's, in [0, 1] (1 with
+    curriculum_start 0: the task's turns made in place first)"""
     algo: Literal["sac", "tqc"] = "sac"
     """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
     top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
@@ -199,7 +202,8 @@ class SacHerConfig(RunOptions):
         if not self.goal_curriculum:
             return None
         return GoalCurriculum(start=self.curriculum_start, step=self.curriculum_step,
-                              promote_at=self.curriculum_promote_at, window=self.curriculum_window)
+                              promote_at=self.curriculum_promote_at, window=self.curriculum_window,
+                              heading_lead=self.curriculum_heading_lead)
 
     @property
     def steps_per_trainer_step(self) -> int:
