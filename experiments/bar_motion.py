@@ -4,12 +4,17 @@ Runs the hierarchy (`baselines.envs.hierarchy.SkillHierarchyEnv`) on a bar push 
 skills, a new one per robot every skill interval (or, with ``--model``, a saved `baselines.hier_her`
 model's deterministic choices), on the trainers' fixed evaluation seeds, and prints per episode
 the largest distance of the bar's centre from its start and the largest heading change (modulo
-pi) over the episode, beside the goal's; then the shares of episodes past ``--travel`` metres and
-``--turn`` radians. It tells which part of a goal the robots' skills produce unaided: on the ant
-gate the gate turns far more easily than it travels (docs/results.md, "The goal curriculum").
+pi) over the episode, beside the goal's, and whether the goal was reached (the task's success at
+the end of some skill interval); then the success rate and the shares of episodes past
+``--travel`` metres and ``--turn`` radians. ``--goal-fraction F`` replaces the task's goals with a
+goal curriculum's at fraction F (`baselines.envs.goal_curriculum`, held there; with
+``--heading-lead``), to measure how often goals nearer the start are reached. It tells which
+part of a goal the robots' skills produce unaided: on the ant gate the gate turns far more easily
+than it travels (docs/results.md, "The goal curriculum on the v2 bar pushes").
 
     python experiments/bar_motion.py --task two_ant_bar_push_v2 --primitives L.pt --action-scale 0.6
         [--episodes 20] [--skill-interval 10] [--model runs/hier_her/two_ant_bar_push_v2_s0/model.zip]
+        [--goal-fraction 0 --heading-lead 1]
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.envs.goal_curriculum import heading_offset
+from baselines.envs.goal_curriculum import GoalCurriculum, heading_offset
 from baselines.envs.hierarchy import SkillHierarchyEnv
 from baselines.run.evaluation import eval_seeds
 from baselines.sac.sac_her import ALGORITHMS, saved_algorithm
@@ -50,28 +55,45 @@ class BarMotionConfig:
     """the travel, metres, whose share of episodes is printed"""
     turn: float = 0.15
     """the heading change, radians, whose share of episodes is printed"""
+    goal_fraction: float | None = None
+    """the goals of a goal curriculum held at this fraction, in [0, 1] (None: the task's goals)"""
+    heading_lead: float = 0.0
+    """with --goal-fraction: how far the heading's fraction runs ahead of the centre's, in [0, 1]"""
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
         if self.episodes < 1 or self.skill_interval < 1:
             raise ValueError(f"--episodes and --skill-interval must be >= 1, got {self.episodes}, "
                              f"{self.skill_interval}")
+        self.curriculum()  # a ValueError naming the bad value
+
+    def curriculum(self) -> GoalCurriculum | None:
+        """A goal curriculum that stays at --goal-fraction (it is never raised), or None."""
+        if self.goal_fraction is None:
+            return None
+        try:
+            return GoalCurriculum(start=self.goal_fraction, heading_lead=self.heading_lead, promote_at=1.0,
+                                  window=2**62)
+        except ValueError as error:
+            raise ValueError(f"--goal-fraction / --heading-lead: {error}") from None
 
 
-def episode_motion(env: SkillHierarchyEnv, choose, seed: int) -> tuple[float, float, float, float]:
-    """``(largest travel, largest turn, goal distance, goal turn)`` of one episode from ``seed``."""
+def episode_motion(env: SkillHierarchyEnv, choose, seed: int) -> tuple[float, float, float, float, bool]:
+    """``(largest travel, largest turn, goal distance, goal turn, reached)`` of one episode from
+    ``seed``."""
     observation, _ = env.reset(seed=seed)
     start, goal = env.task.bar_pose(), env.task.goal_pose
     travel = turn = 0.0
-    done = False
+    done = reached = False
     while not done:
-        observation, _, terminated, truncated, _ = env.step(choose(observation))
+        observation, reward, terminated, truncated, _ = env.step(choose(observation))
+        reached |= reward > 0
         pose = env.task.bar_pose()
         travel = max(travel, math.hypot(pose[0] - start[0], pose[1] - start[1]))
         turn = max(turn, abs(heading_offset(start[2], pose[2])))
         done = terminated or truncated
     goal_distance = math.hypot(goal[0] - start[0], goal[1] - start[1])
-    return travel, turn, goal_distance, heading_offset(start[2], goal[2])
+    return travel, turn, goal_distance, heading_offset(start[2], goal[2]), reached
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -80,7 +102,7 @@ def main(argv: list[str] | None = None) -> None:
                         prog="python experiments/bar_motion.py")
     print(f"machine: {machine_line()}")
     env = SkillHierarchyEnv(args.task, primitives=args.primitives, action_scale=args.action_scale,
-                            skill_interval=args.skill_interval)
+                            skill_interval=args.skill_interval, goal_curriculum=args.curriculum())
     if not hasattr(env.task, "bar_pose"):
         raise ValueError(f"--task {args.task} has no bar (expected a bar push)")
     if args.model is None:
@@ -91,14 +113,17 @@ def main(argv: list[str] | None = None) -> None:
         choose = lambda observation: model.predict(observation, deterministic=True)[0]  # noqa: E731
     motions = []
     for seed in eval_seeds(args.episodes):
-        travel, turn, goal_distance, goal_turn = episode_motion(env, choose, seed)
-        motions.append((travel, turn))
+        travel, turn, goal_distance, goal_turn, reached = episode_motion(env, choose, seed)
+        motions.append((travel, turn, reached))
         print(f"seed {seed}: largest travel {travel:.3f} m, largest turn {turn:.3f} rad "
-              f"(goal {goal_distance:.2f} m, {goal_turn:+.2f} rad)")
+              f"(goal {goal_distance:.2f} m, {goal_turn:+.2f} rad){', reached' if reached else ''}")
     env.close()
-    travels, turns = np.array(motions).T
+    travels, turns, reached = np.array(motions).T
     chooser = "random skills" if args.model is None else args.model
-    print(f"{args.task}, {chooser}: mean largest travel {travels.mean():.3f} m, beyond {args.travel} m "
+    goals = ("the task's goals" if args.goal_fraction is None else
+             f"goals at fraction {args.goal_fraction} (heading lead {args.heading_lead})")
+    print(f"{args.task}, {chooser}, {goals}: success {reached.mean():.2f}; "
+          f"mean largest travel {travels.mean():.3f} m, beyond {args.travel} m "
           f"in {np.mean(travels > args.travel):.2f} of episodes; mean largest turn {turns.mean():.3f} rad, "
           f"beyond {args.turn} rad in {np.mean(turns > args.turn):.2f}")
 

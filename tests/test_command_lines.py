@@ -136,6 +136,7 @@ def test_the_new_names_give_no_warning(command, argv, monkeypatch):
     ("experiments/hierarchy_failures.py", ["m.zip", "--method", "flat_her", "--action-scale", "0.5"],
      "apply to --method hier_her only"),
     ("experiments/bar_motion.py", ["--episodes", "0"], "--episodes and --skill-interval must be >= 1"),
+    ("experiments/bar_motion.py", ["--goal-fraction", "1.5"], "--goal-fraction / --heading-lead"),
 ])
 def test_a_bad_value_is_one_line_naming_the_flag(command, argv, message, monkeypatch, capsys):
     module = command_module(command, monkeypatch)
@@ -153,4 +154,4 @@ def test_bar_motion_prints_each_episode_and_the_shares(monkeypatch, capsys):
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[0].startswith("machine: ") and len(lines) == 4
     assert all("largest travel" in line and "largest turn" in line for line in lines[1:3])
-    assert "random skills: mean largest travel" in lines[3]
+    assert "random skills, the task's goals: success " in lines[3] and "mean largest travel" in lines[3]
