@@ -27,10 +27,11 @@ def test_bad_curriculum_values_are_refused_by_name(field, value):
 
 
 def test_the_config_checks_its_curriculum_fields_and_builds_none_without_the_flag():
+    bar = "two_manipulator_bar_push_v2"
     with pytest.raises(ValueError, match="start"):
-        SacHerConfig(goal_curriculum=True, curriculum_start=2.0)
-    assert SacHerConfig().curriculum() is None
-    curriculum = SacHerConfig(goal_curriculum=True, curriculum_start=0.3, curriculum_window=4,
+        SacHerConfig(task=bar, goal_curriculum=True, curriculum_start=2.0)
+    assert SacHerConfig(task=bar).curriculum() is None
+    curriculum = SacHerConfig(task=bar, goal_curriculum=True, curriculum_start=0.3, curriculum_window=4,
                               curriculum_heading_lead=0.5).curriculum()
     assert curriculum.fraction == 0.3 and curriculum.window == 4 and curriculum.heading_lead == 0.5
 
@@ -118,6 +119,8 @@ def test_a_curriculum_env_starts_every_episode_from_the_drawn_start_on_the_pulle
 def test_a_curriculum_is_refused_on_a_task_without_a_bar_goal():
     with pytest.raises(ValueError, match="bar pose goal.*two_ant_reach_v0"):
         JointActionGoalEnv("two_ant_reach_v0", goal_curriculum=GoalCurriculum())
+    with pytest.raises(ValueError, match="bar pose goal.*two_ant_reach_v0"):
+        hier_her.HierHerConfig(task="two_ant_reach_v0", goal_curriculum=True)
 
 
 class _CountingCurriculum(GoalCurriculum):

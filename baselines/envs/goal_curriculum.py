@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.tasks.bar import BarPushEnv
 
 #: How far beyond the task's tolerances the start must be from the easiest goal (a factor on
 #: them): a goal just outside the tolerance is solved by a nudge.
@@ -128,3 +129,17 @@ def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, positio
         else:
             heading_fraction = min(1.0, heading_clears)
     return np.array([*(start[:2] + fraction * shift), start[2] + heading_fraction * turn])
+
+
+def check_task_fits(task: str | Any) -> None:
+    """A ValueError unless ``task`` (a task name or a task) is a bar push, whose goal a curriculum
+    pulls (`BarPushEnv`: ``bar_pose()``, ``goal_pose`` and the tolerances)."""
+    import coopskill_envs
+
+    if isinstance(task, str):
+        fits, name = issubclass(coopskill_envs.task_class(task), BarPushEnv), task
+    else:
+        fits, name = isinstance(task, BarPushEnv), task.metadata.get("name", type(task).__name__)
+    if not fits:
+        raise ValueError(f"a goal curriculum pulls a bar pose goal: task {name!r} is not a bar push "
+                         f"(expected one of the bar pushes, coopskill_envs.tasks.bar.BarPushEnv)")

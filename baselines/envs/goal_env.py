@@ -22,7 +22,7 @@ import gymnasium
 import numpy as np
 
 import coopskill_envs
-from baselines.envs.goal_curriculum import GoalCurriculum
+from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
@@ -184,14 +184,7 @@ def check_curriculum_fits(curriculum: GoalCurriculum | None, task: MultiRobotEnv
         return None
     if not isinstance(curriculum, GoalCurriculum):
         raise ValueError(f"goal_curriculum must be a GoalCurriculum or None, got {type(curriculum).__name__}")
-    needs = ("bar_pose", "goal_pose", "position_tolerance", "heading_tolerance")
-    missing = [name for name in needs if not hasattr(task, name)]
-    if missing:
-        raise ValueError(
-            f"a goal curriculum pulls a bar pose goal: task "
-            f"{task.metadata.get('name', type(task).__name__)!r} has no {', '.join(missing)} "
-            f"(expected a bar push)"
-        )
+    check_task_fits(task)
     return curriculum
 
 

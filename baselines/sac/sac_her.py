@@ -28,7 +28,7 @@ from stable_baselines3.common.monitor import Monitor
 
 import coopskill_envs
 from baselines.envs.env_process import EnvProcess, PrefetchedCollection
-from baselines.envs.goal_curriculum import GoalCurriculum
+from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from baselines.envs.goal_env import TaskGoalEnv
 from baselines.run import checkpoints, episodes, files
 from baselines.run.eval_worker import ConcurrentSuccessEvalCallback
@@ -201,6 +201,7 @@ class SacHerConfig(RunOptions):
         """A fresh goal curriculum of these settings for a training env (None: no curriculum)."""
         if not self.goal_curriculum:
             return None
+        check_task_fits(self.task)
         return GoalCurriculum(start=self.curriculum_start, step=self.curriculum_step,
                               promote_at=self.curriculum_promote_at, window=self.curriculum_window,
                               heading_lead=self.curriculum_heading_lead)
