@@ -145,11 +145,12 @@ class SkillMacro:
 
 
 def skill_macros(env, robots: list[int], *, directions: int, interval: int, primitive: str | None = None,
-                 action_scale: float | None = None):
+                 action_scale: float | None = None, idle: bool = False):
     """Candidates over the primitives' skills (the shipped ones, or ``primitive``, a shipped name
     or a policy.pt, for every robot) at the hierarchy's action scale (or ``action_scale``):
     ``directions`` unit skills evenly spread on the circle per robot, every combination for two
-    robots."""
+    robots; with ``idle``, each searched robot may also hold still for the interval (zero action:
+    an arm's gripper target stays where the gripper is)."""
     import torch
 
     import primitives
@@ -166,7 +167,7 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     scales = [r.spec.action_scale if action_scale is None else action_scale for r in env.robots]
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
-    options = [[z if i in robots else None for z in circle] if i in robots else [None]
+    options = [[*circle, *([None] if idle else [])] if i in robots else [None]
                for i in range(len(env.robots))]
     macros = [SkillMacro(list(combo), policies, scales, interval) for combo in itertools.product(*options)]
     return lambda _env: macros
@@ -264,6 +265,9 @@ class PlannerConfig:
     """env steps per skill (--over skills)"""
     directions: int | None = None
     """skills per robot per choice (default: 8 for both, 16 alone)"""
+    idle: bool = False
+    """--over skills: each searched robot may also hold still for a skill interval (zero action: an
+    arm's gripper stays where it is), beside its skills"""
     primitives: str | None = None
     """--over skills: a shipped primitive's name or a policy.pt for every robot (default: each
     kind's shipped one)"""
@@ -317,7 +321,7 @@ def main(argv: list[str] | None = None) -> None:
         directions = args.directions or (8 if len(arms) == 2 else 16)
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval,
-                                  primitive=args.primitives, action_scale=args.action_scale)
+                                  primitive=args.primitives, action_scale=args.action_scale, idle=args.idle)
     elif all(robot.kind == "ant" for robot in env.robots):
         from baselines.envs.hierarchy import check_action_scale
 

@@ -240,3 +240,16 @@ def test_the_planners_step_trace_records_the_gate_the_ants_and_their_impulses(tm
     # ant_0 reaches its post (the gate's local -x end, "bar"); ant_1, 2.6 m away, touches nothing.
     assert rows[:, 8].sum() > 0.0 and rows[:, 9].sum() == 0.0
     assert (rows[:, 10] > 0).any() and not (rows[:, 13:] > 0).any()
+
+
+@pytest.mark.parametrize("idle", [False, True])
+def test_skill_macros_spread_the_directions_and_add_an_idle_choice_per_robot(arm_env, idle, monkeypatch):
+    planner = command_module("experiments/bar_planner.py", monkeypatch)
+    macros = planner.skill_macros(arm_env, [0, 1], directions=4, interval=5, primitive="arm_object",
+                                  idle=idle)(arm_env)
+    per_robot = 4 + idle
+    assert len(macros) == per_robot**2
+    assert sum(all(z is None for z in m.skills) for m in macros) == int(idle)  # both idle once
+    lone = planner.skill_macros(arm_env, [1], directions=4, interval=5, primitive="arm_object",
+                                idle=idle)(arm_env)
+    assert len(lone) == per_robot and all(m.skills[0] is None for m in lone)
