@@ -27,7 +27,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.envs.goal_curriculum import GoalCurriculum, heading_offset
+from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits, heading_offset
 from baselines.envs.hierarchy import SkillHierarchyEnv
 from baselines.run.evaluation import eval_seeds
 from baselines.sac.sac_her import ALGORITHMS, saved_algorithm
@@ -62,18 +62,20 @@ class BarMotionConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        check_task_fits(self.task)  # a bar push
         if self.episodes < 1 or self.skill_interval < 1:
             raise ValueError(f"--episodes and --skill-interval must be >= 1, got {self.episodes}, "
                              f"{self.skill_interval}")
         self.curriculum()  # a ValueError naming the bad value
 
     def curriculum(self) -> GoalCurriculum | None:
-        """A goal curriculum that stays at --goal-fraction (it is never raised), or None."""
+        """A goal curriculum that stays at --goal-fraction (its window is longer than the run, so it
+        is never raised), or None."""
         if self.goal_fraction is None:
             return None
         try:
             return GoalCurriculum(start=self.goal_fraction, heading_lead=self.heading_lead, promote_at=1.0,
-                                  window=2**62)
+                                  window=self.episodes + 1)
         except ValueError as error:
             raise ValueError(f"--goal-fraction / --heading-lead: {error}") from None
 
@@ -103,8 +105,6 @@ def main(argv: list[str] | None = None) -> None:
     print(f"machine: {machine_line()}")
     env = SkillHierarchyEnv(args.task, primitives=args.primitives, action_scale=args.action_scale,
                             skill_interval=args.skill_interval, goal_curriculum=args.curriculum())
-    if not hasattr(env.task, "bar_pose"):
-        raise ValueError(f"--task {args.task} has no bar (expected a bar push)")
     if args.model is None:
         rng = np.random.default_rng(0)
         choose = lambda _: rng.uniform(-1.0, 1.0, env.action_space.shape)  # noqa: E731

@@ -137,6 +137,7 @@ def test_the_new_names_give_no_warning(command, argv, monkeypatch):
      "apply to --method hier_her only"),
     ("experiments/bar_motion.py", ["--episodes", "0"], "--episodes and --skill-interval must be >= 1"),
     ("experiments/bar_motion.py", ["--goal-fraction", "1.5"], "--goal-fraction / --heading-lead"),
+    ("experiments/bar_motion.py", ["--task", "two_ant_reach_v0"], "is not a bar push"),
 ])
 def test_a_bad_value_is_one_line_naming_the_flag(command, argv, message, monkeypatch, capsys):
     module = command_module(command, monkeypatch)
