@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -67,6 +66,7 @@ from coopskill_envs.scripted import (
     run_episode,
     zero_actions,
 )
+from coopskill_envs.tasks.bar import heading_offset
 from primitives.precision import machine_line
 
 #: Travel of the bar from its start beyond which an episode counts as "moved": metres, radians.
@@ -114,7 +114,7 @@ class FloorResult:
 
 def bar_moved(start: np.ndarray, end: np.ndarray) -> bool:
     """Whether the bar's pose ``end`` is far from ``start`` (``(x, y, heading)``, heading mod pi)."""
-    turn = abs((float(end[2] - start[2]) + 0.5 * math.pi) % math.pi - 0.5 * math.pi)
+    turn = abs(heading_offset(float(start[2]), float(end[2])))
     return bool(np.hypot(*(end[:2] - start[:2])) >= MOVED_DISTANCE or turn >= MOVED_TURN)
 
 

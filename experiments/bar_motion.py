@@ -27,12 +27,13 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits, heading_offset
+from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from baselines.envs.hierarchy import SkillHierarchyEnv
 from baselines.run.evaluation import eval_seeds
 from baselines.sac.sac_her import ALGORITHMS, saved_algorithm
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
+from coopskill_envs.tasks.bar import heading_offset
 
 
 @dataclasses.dataclass

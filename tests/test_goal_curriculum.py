@@ -9,10 +9,11 @@ import pytest
 
 import coopskill_envs
 from baselines import flat_her, hier_her
-from baselines.envs.goal_curriculum import MARGIN, GoalCurriculum, heading_offset, pulled_goal
+from baselines.envs.goal_curriculum import MARGIN, GoalCurriculum, pulled_goal
 from baselines.envs.goal_env import JointActionGoalEnv
 from baselines.run import checkpoints, episodes
 from baselines.sac.sac_her import SacHerConfig
+from coopskill_envs.tasks.bar import heading_offset
 
 BAR_TASKS = [name for name in coopskill_envs.list_envs() if "bar_push" in name]
 

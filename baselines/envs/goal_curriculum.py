@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from coopskill_envs.core.checks import check_positive_int
-from coopskill_envs.tasks.bar import BarPushEnv
+from coopskill_envs.tasks.bar import BarPushEnv, heading_offset
 
 #: How far beyond the task's tolerances the start must be from the easiest goal (a factor on
 #: them): a goal just outside the tolerance is solved by a nudge.
@@ -102,11 +102,6 @@ class GoalCurriculum:
     def restore(self, state: dict[str, Any]) -> None:
         self.fraction = float(state["fraction"])
         self.outcomes = [bool(o) for o in state["outcomes"]]
-
-
-def heading_offset(start_heading: float, goal_heading: float) -> float:
-    """``goal_heading - start_heading`` modulo pi, in ``[-pi/2, pi/2)`` (a bar's heading is)."""
-    return (goal_heading - start_heading + 0.5 * math.pi) % math.pi - 0.5 * math.pi
 
 
 def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, position_tolerance: float,

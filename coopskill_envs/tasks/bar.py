@@ -211,6 +211,12 @@ def heading_features(heading: np.ndarray | float) -> np.ndarray:
     return np.stack((np.cos(2.0 * heading), np.sin(2.0 * heading)), axis=-1)
 
 
+def heading_offset(start_heading: float, heading: float) -> float:
+    """``heading - start_heading`` modulo pi, in ``[-pi/2, pi/2)`` radians: how far a bar turned
+    from one pose's heading to another's (a bar's heading is meaningful modulo pi)."""
+    return (heading - start_heading + 0.5 * math.pi) % math.pi - 0.5 * math.pi
+
+
 def heading_error(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
     """Heading difference modulo pi, in ``[0, pi/2]`` radians, of two ``(..., 4)`` goal views."""
     a = np.asarray(achieved_goal, dtype=np.float64)
