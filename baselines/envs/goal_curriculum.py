@@ -16,8 +16,9 @@ centre beyond ``position_tolerance`` or heading beyond ``heading_tolerance``, ea
 ``MARGIN``). ``heading_lead`` lets the turn run ahead of the travel: with ``start=0`` and
 ``heading_lead=1`` the first goals are the task's turns made in place. The curriculum starts at
 ``start``; after every ``window`` training episodes of which at least ``promote_at`` succeeded (at
-the end of some env step), the fraction goes up by ``step``, up to 1, the task's own goals. The reward is the
-task's sparse success on the episode's goal, unchanged; evaluations always use the task's goals.
+the end of some env step), the fraction goes up by ``step``, up to 1, the task's own goals. The
+reward is the task's sparse success on the episode's goal, unchanged; evaluations always use the
+task's goals.
 
 The curriculum's state (its fraction and the outcomes counted since the last raise) is saved with
 the episode in progress (`baselines.run.episodes`), so a resumed run goes on with the same goals.
@@ -31,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from coopskill_envs.core.checks import check_positive_int
+import coopskill_envs
+from coopskill_envs.core.checks import check_positive_int, check_within
 from coopskill_envs.tasks.bar import BarPushEnv, heading_offset
 
 #: How far beyond the task's tolerances the start must be from the easiest goal (a factor on
@@ -59,13 +61,9 @@ class GoalCurriculum:
     """the successes of the training episodes since the last raise (at most ``window``)"""
 
     def __post_init__(self) -> None:
-        for name, low_included in (("start", True), ("step", False), ("promote_at", False),
-                                   ("heading_lead", True)):
-            value = getattr(self, name)
-            above_low = value >= 0.0 if low_included else value > 0.0
-            if not (isinstance(value, (int, float)) and above_low and value <= 1.0):
-                interval = "[0, 1]" if low_included else "(0, 1]"
-                raise ValueError(f"goal curriculum {name} must be in {interval}, got {value!r}")
+        for name, low_open in (("start", False), ("step", True), ("promote_at", True),
+                               ("heading_lead", False)):
+            check_within(f"goal curriculum {name}", getattr(self, name), 0.0, 1.0, low_open=low_open)
         check_positive_int("goal curriculum window", self.window)
         self.fraction = float(self.start)
 
@@ -129,8 +127,6 @@ def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, positio
 def check_task_fits(task: str | Any) -> None:
     """A ValueError unless ``task`` (a task name or a task) is a bar push, whose goal a curriculum
     pulls (`BarPushEnv`: ``bar_pose()``, ``goal_pose`` and the tolerances)."""
-    import coopskill_envs
-
     if isinstance(task, str):
         fits, name = issubclass(coopskill_envs.task_class(task), BarPushEnv), task
     else:
