@@ -464,7 +464,7 @@ def test_contact_impulse_counts_every_physics_step(ant_env):
 
 def test_impulse_share_shows_who_pushed(ant_env):
     ram_bar(ant_env, seed=1, speed=2.0)
-    infos = ant_env._infos(success=False, physics_unstable=False)
+    infos = ant_env.infos()
     assert infos["ant_0"]["contact_impulse"] > 0.0
     assert infos["ant_0"]["contact_impulse_share"] == 1.0
     assert infos["ant_1"]["contact_impulse_share"] == 0.0

@@ -15,9 +15,10 @@ from coopskill_envs.skill_envs import SKILL_ENVS
 from coopskill_envs.tasks.bar import BarPushEnv
 
 #: Marked methods each task must have: the fast ones its per-step work goes through.
-_BAR = {"_bar_features", "_evaluate_success", "_observations", "_task_info", "_task_observations"}
+_BAR = {"_agent_infos", "_bar_features", "_evaluate_success", "_infos", "_observations", "_task_info",
+        "_task_observations"}
 EXPECTED = {
-    "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_observations", "_task_info"},
+    "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_infos", "_observations", "_task_info"},
     "two_ant_bar_push_v2": _BAR,
     "two_manipulator_bar_push_v2": _BAR,
 }
@@ -78,6 +79,75 @@ def test_the_retired_ant_v1s_fast_paths_match_their_definitions():
     mujoco.mj_forward(env.model, env.data)
     assert env._plain_success()
     assert mismatches(env) == []
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_the_batched_robot_readers_read_what_each_robot_does(name):
+    """`Robot.sensing_reader`, `info_reader` and `sensing_gather` against each robot's own
+    `position`, `proprioception` and `info`, on random states of every task."""
+    env = coopskill_envs.load_env_module(name).parallel_env()
+    robots, robot_class = env.robots, type(env.robots[0])
+    read_sensing, read_infos = robot_class.sensing_reader(robots), robot_class.info_reader(robots)
+    gather = robot_class.sensing_gather(robots, env.model)
+    assert gather is not None  # every registered task's robots have one
+    rng = np.random.default_rng(5)
+    env.reset(seed=3)
+    for _ in range(20):
+        env.step(random_actions(env, rng))
+        data = env.data
+        positions = [v for robot in robots for v in robot.position(data).tolist()]
+        proprioception = np.stack([robot.proprioception(data) for robot in robots])
+        np.testing.assert_allclose(read_sensing(data), positions + proprioception.ravel().tolist(),
+                                   rtol=1e-12, atol=1e-12)
+        infos = read_infos(data)
+        assert [list(info) for info in infos] == [list(robot.info(data)) for robot in robots]
+        for info, robot in zip(infos, robots):
+            for key, value in robot.info(data).items():
+                np.testing.assert_array_equal(info[key], value)
+        source = np.concatenate((data.qpos, data.qvel, data.sensordata, gather.constants))
+        gathered = source[gather.proprioception_plus] - source[gather.proprioception_minus]
+        np.testing.assert_array_equal(gathered, proprioception)
+        np.testing.assert_array_equal(source[gather.positions].ravel(), positions)
+
+
+def test_a_bar_task_without_a_sensing_gather_observes_the_same():
+    """The bar tasks' other source (`Robot.sensing_reader`), for robots that have no gather (an
+    arm turned from +x, say): the same observations as the plain definition."""
+    for name in ("two_ant_bar_push_v2", "two_manipulator_bar_push_v2"):
+        env = coopskill_envs.load_env_module(name).parallel_env()
+        env._build_observation_gather(None)
+        rng = np.random.default_rng(2)
+        env.reset(seed=4)
+        for _ in range(10):
+            env.step(random_actions(env, rng))
+            fast, plain = env._observations(), env._plain_observations()
+            assert all(np.array_equal(fast[a], plain[a]) for a in env.possible_agents), name
+
+
+def test_an_arm_turned_from_x_has_no_sensing_gather():
+    from coopskill_envs.robots.fetch import Fetch
+
+    env = coopskill_envs.load_env_module("two_manipulator_bar_push_v2").parallel_env()
+    arm = env.robots[0]
+    turned = Fetch(arm.name, index=0, base_pos=arm.base_pos, base_yaw=0.5)
+    assert Fetch.sensing_gather([turned], env.model) is None
+
+
+def test_the_robots_infos_are_new_arrays():
+    """A stored info keeps its value: the robots' arrays in it are not views into the state."""
+    for name in sorted(EXPECTED):
+        env = coopskill_envs.load_env_module(name).parallel_env()
+        env.reset(seed=0)
+        _, _, _, _, infos = env.step(random_actions(env, np.random.default_rng(0)))
+        kept = {agent: {k: np.copy(v) for k, v in info.items() if isinstance(v, np.ndarray)}
+                for agent, info in infos.items()}
+        for _ in range(5):
+            env.step(random_actions(env, np.random.default_rng(1)))
+        for agent, arrays in kept.items():
+            for key, value in arrays.items():
+                np.testing.assert_array_equal(infos[agent][key], value, err_msg=f"{name} {agent} {key}")
+                assert not np.shares_memory(infos[agent][key], env.data.qpos)
+                assert not np.shares_memory(infos[agent][key], env.data.sensordata)
 
 
 def test_fetch_proprioception_and_action_writer_are_checked():

@@ -205,6 +205,14 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._warning_numbers = self.data.warning.number
         for robot in self.robots:
             robot.bind(self.model)
+        # Robots of one class read and write all at once (see Robot.proprioception_reader).
+        robot_class = type(self.robots[0]) if len({type(r) for r in self.robots}) == 1 else Robot
+        self._read_proprioception = robot_class.proprioception_reader(self.robots)
+        self._read_positions = robot_class.position_reader(self.robots)
+        self._write_actions = robot_class.action_writer(self.robots)
+        self._read_robot_infos = robot_class.info_reader(self.robots)
+        self._read_sensing = robot_class.sensing_reader(self.robots)
+        self._sensing_gather = robot_class.sensing_gather(self.robots, self.model)
         self._bind_task()
 
         self.dt = self.model.opt.timestep * self.frame_skip
@@ -220,11 +228,6 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._action_floor = float(self._action_low.max())
         self._action_ceiling = float(self._action_high.min())
         self._action_buffer = np.zeros((len(self.robots), self._action_dim))
-        # Robots of one class read and write all at once (see Robot.proprioception_reader).
-        robot_class = type(self.robots[0]) if len({type(r) for r in self.robots}) == 1 else Robot
-        self._read_proprioception = robot_class.proprioception_reader(self.robots)
-        self._read_positions = robot_class.position_reader(self.robots)
-        self._write_actions = robot_class.action_writer(self.robots)
 
         self._observation_spaces = {
             robot.name: gymnasium.spaces.Box(
@@ -311,7 +314,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """Diagnostics shared by all agents, added to every ``info[agent]``."""
 
     def _agent_infos(self) -> list[dict[str, Any]]:
-        """Diagnostics of each agent: a new dict per agent, in agent order, that becomes its info."""
+        """Diagnostics of each agent: a new dict per agent, in agent order, that becomes its info.
+        A task that reports its robots' own (`Robot.info`) reads them with ``_read_robot_infos``."""
         return [{} for _ in self.robots]
 
     def _agent_label(self, agent: str) -> str:
@@ -361,7 +365,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._cycle = 0
         self.agents = list(self.possible_agents)
         self._outcome = (self._evaluate_success(), False)
-        infos = self._infos(success=self._outcome[0], physics_unstable=False)
+        infos = self._infos()
         if self.render_mode == "human":
             self.render()
         return self._observations(), infos
@@ -395,7 +399,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             dict.fromkeys(agents, 1.0 if success else 0.0),
             dict.fromkeys(agents, terminated),
             dict.fromkeys(agents, truncated),
-            self.infos(),
+            self._infos(),
         )
 
     def step_rows(self, actions: np.ndarray) -> tuple[bool, bool, bool]:
@@ -419,7 +423,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """The bookkeeping after the physics of a step: the cycle, the instability check, the
         task's own (`_after_physics_step`), success once, and the end of the episode."""
         self._cycle += 1
-        warnings = self._instability_warning_count()
+        warnings = instability_warning_count(self._warning_numbers)
         physics_unstable = warnings != self._warning_counts
         self._warning_counts = warnings
         if not physics_unstable:
@@ -445,8 +449,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
 
     def infos(self) -> dict[str, dict[str, Any]]:
         """Each agent's info for the last `reset`, `step` or `step_rows`: what `step` returned."""
-        success, physics_unstable = self._outcome
-        return self._infos(success=success, physics_unstable=physics_unstable)
+        return self._infos()
 
     def state(self) -> np.ndarray:
         return np.concatenate((self.data.qpos, self.data.qvel, self._task_state()))
@@ -542,7 +545,10 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         rows = np.concatenate((self._read_proprioception(self.data), self._task_observations()), axis=1)
         return dict(zip(self.possible_agents, rows))
 
-    def _infos(self, *, success: bool, physics_unstable: bool) -> dict[str, dict[str, Any]]:
+    def _plain_infos(self) -> dict[str, dict[str, Any]]:
+        """The definition of the infos of the last `reset` or step: each agent's own
+        (`_agent_infos`), then the shared ones (`_task_info`), then the outcome and the cycle."""
+        success, physics_unstable = self._outcome
         shared = self._task_info()
         shared["is_success"] = success
         shared["physics_unstable"] = physics_unstable
@@ -552,6 +558,11 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
             own.update(shared)
             infos[agent] = own
         return infos
+
+    @fast_path_of("_plain_infos")
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        """The infos of the last `reset` or step; a task may fuse its hooks into one pass here."""
+        return self._plain_infos()
 
     def _instability_warning_count(self) -> int:
         return instability_warning_count(self._warning_numbers)

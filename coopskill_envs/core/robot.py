@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Callable, Sequence
-from typing import ClassVar
+from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import gymnasium
 import mujoco
@@ -38,6 +39,25 @@ def robot_collision_bits(index: int) -> tuple[int, int]:
 
 #: ``conaffinity`` for world objects (bars, boxes): they touch the floor and every robot.
 OBJECT_CONAFFINITY = WORLD_COLLISION_BIT | sum(1 << (i + 1) for i in range(8))
+
+
+@dataclass(frozen=True)
+class SensingGather:
+    """Robots' proprioception and x-y as gathers from their *sensing source*, the array
+    ``[qpos, qvel, sensordata, constants]`` of one `MjData` (`Robot.sensing_gather`): robot ``i``'s
+    proprioception is ``source[proprioception_plus[i]] - source[proprioception_minus[i]]``, its
+    x-y ``source[positions[i]]``, bit for bit the numbers of its `Robot.proprioception` and
+    `Robot.position` (up to the sign of a zero)."""
+
+    proprioception_plus: np.ndarray
+    """``(n, proprioception_size)`` indices into the source."""
+    proprioception_minus: np.ndarray
+    """``(n, proprioception_size)`` indices into the source (a zero constant where nothing is
+    subtracted)."""
+    positions: np.ndarray
+    """``(n, 2)`` indices into the source."""
+    constants: tuple[float, ...]
+    """The numbers after ``sensordata`` in the source; the first is 0.0."""
 
 
 class Robot(abc.ABC):
@@ -118,6 +138,24 @@ class Robot(abc.ABC):
         return lambda data: [v for robot in robots for v in robot.position(data).tolist()]
 
     @classmethod
+    def sensing_reader(cls, robots: Sequence[Robot]) -> Callable[[mujoco.MjData], list[float]]:
+        """A function of ``data`` that returns what `position_reader` and then
+        `proprioception_reader` read of every one of ``robots`` (bound, all of this class), as one
+        flat list of Python floats ``[x0, y0, x1, y1, ..., proprioception 0, proprioception 1,
+        ...]``, made once per env; a subclass reads both at once."""
+        read_positions, read_proprioception = cls.position_reader(robots), cls.proprioception_reader(robots)
+        return lambda data: read_positions(data) + read_proprioception(data).ravel().tolist()
+
+    @classmethod
+    def sensing_gather(cls, robots: Sequence[Robot], model: mujoco.MjModel) -> SensingGather | None:
+        """The :meth:`proprioception` and :meth:`position` of every one of ``robots`` (bound, all of
+        this class) as differences of entries of their *sensing source* (see `SensingGather`),
+        for robots whose sensing needs no arithmetic beyond that, so that a task can gather whole
+        observations in one go; ``None`` (the default) where it does (a change of frame): a task
+        then uses `sensing_reader`."""
+        return None
+
+    @classmethod
     def action_writer(
         cls, robots: Sequence[Robot]
     ) -> Callable[[mujoco.MjData, np.ndarray], None]:
@@ -132,6 +170,13 @@ class Robot(abc.ABC):
 
         return write
 
+    @classmethod
+    def info_reader(cls, robots: Sequence[Robot]) -> Callable[[mujoco.MjData], list[dict[str, Any]]]:
+        """A function of ``data`` that returns the :meth:`info` of every one of ``robots`` (bound,
+        all of this class), in their order, made once per env. A subclass reads all robots at once."""
+        robots = list(robots)
+        return lambda data: [robot.info(data) for robot in robots]
+
     @abc.abstractmethod
     def apply_action(self, data: mujoco.MjData, action: np.ndarray) -> None:
         """Write an action, already validated and clipped to :attr:`action_space`, into ``data``."""
@@ -143,6 +188,11 @@ class Robot(abc.ABC):
     @abc.abstractmethod
     def position(self, data: mujoco.MjData) -> np.ndarray:
         """World x-y position of the part that does the task (torso, gripper), a view."""
+
+    def info(self, data: mujoco.MjData) -> dict[str, Any]:
+        """The robot's own diagnostics, which a task puts in its agent's ``info`` (new objects, no
+        views into ``data``); none by default."""
+        return {}
 
     # --- what an object-aware primitive sees (`coopskill_envs.robots.object_features`) ---------
     def object_reference_point(self, data: mujoco.MjData) -> np.ndarray:

@@ -112,9 +112,9 @@ class NullTask(MultiRobotEnv, name="null_task"):
     def _task_info(self) -> dict[str, Any]:
         return {}
 
-    def _infos(self, *, success: bool, physics_unstable: bool) -> dict[str, dict[str, Any]]:
+    def _plain_infos(self) -> dict[str, dict[str, Any]]:
         # The skill envs' info is their own (no success, no cycle count): see SingleRobotSkillEnv.
-        return {self.possible_agents[0]: self._skill_env._info(physics_unstable=physics_unstable)}
+        return {self.possible_agents[0]: self._skill_env._info(physics_unstable=self._outcome[1])}
 
     def _agent_label(self, agent: str) -> str:
         return type(self._skill_env).__name__

@@ -44,7 +44,13 @@ from coopskill_envs.core.checks import (
     check_positive_int,
     check_range,
 )
-from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot import (
+    OBJECT_CONAFFINITY,
+    WORLD_COLLISION_BIT,
+    Robot,
+    SensingGather,
+    robot_collision_bits,
+)
 from coopskill_envs.core.robot_spec import START_HEADING_FRAME, WORLD_FRAME, RobotSpec, check_frame
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
@@ -223,9 +229,38 @@ class Ant(Robot):
         return lambda data: np.concatenate((data.qpos[qpos_index], data.qvel[qvel_index]), axis=1)
 
     @classmethod
+    def sensing_gather(cls, robots, model):
+        # The layout of proprioception_reader: qpos after the torso's x-y, then qvel; nothing to
+        # subtract (the zero constant after sensordata).
+        zero = model.nq + model.nv + model.nsensordata
+        plus = np.stack([np.concatenate((r.qpos_index[2:], model.nq + r.qvel_index)) for r in robots])
+        positions = np.stack([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
+        return SensingGather(plus, np.full_like(plus, zero), positions, (0.0,))
+
+    @classmethod
     def position_reader(cls, robots):
         index = np.concatenate([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
         return lambda data: data.qpos[index].tolist()
+
+    def info(self, data: mujoco.MjData) -> dict[str, Any]:
+        """Whether the ant is on its back (`is_flipped`) and its torso's x-y (a copy)."""
+        return {"flipped": self.is_flipped(data), "torso_xy": self.position(data).copy()}
+
+    @classmethod
+    def info_reader(cls, robots):
+        # Two reads for all ants: each torso's up-axis z (element 8 of its row of the row-major
+        # xmat, as in is_flipped) and every torso x-y, whose rows are the new arrays of the infos.
+        up_z = np.array([9 * robot.torso_body + 8 for robot in robots])
+        xy = np.stack([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
+
+        def read(data: mujoco.MjData) -> list[dict[str, Any]]:
+            flat_xmat = data.xmat.reshape(-1)  # a view: MjData's arrays are contiguous
+            return [
+                {"flipped": z < 0.0, "torso_xy": torso_xy}
+                for z, torso_xy in zip(flat_xmat[up_z].tolist(), data.qpos[xy])
+            ]
+
+        return read
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         # The free joint sits at the torso origin, so qpos is the torso position after the step

@@ -69,7 +69,13 @@ import numpy as np
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.core.checks import check_non_negative
 from coopskill_envs.core.fast_paths import fast_path_of
-from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, robot_collision_bits
+from coopskill_envs.core.robot import (
+    OBJECT_CONAFFINITY,
+    WORLD_COLLISION_BIT,
+    Robot,
+    SensingGather,
+    robot_collision_bits,
+)
 from coopskill_envs.core.robot_spec import RobotSpec
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
@@ -355,22 +361,54 @@ class Fetch(Robot):
 
     @classmethod
     def proprioception_reader(cls, robots):
-        # [grip position - base, grip velocity], each turned into its base frame by the yaw only:
-        # twelve numbers for two arms, where Python floats beat numpy's per-call overhead.
+        in_base_frame = cls._proprioception_from_sensors(robots)
+        return lambda data: np.array(in_base_frame(data.sensordata.tolist()))
+
+    @classmethod
+    def sensing_reader(cls, robots):
+        in_base_frame = cls._proprioception_from_sensors(robots)
+        xy = [index for robot in robots for index in (robot._grip_pos.start, robot._grip_pos.start + 1)]
+
+        def read(data: mujoco.MjData) -> list[float]:
+            s = data.sensordata.tolist()  # one read for the positions and the proprioception
+            return [s[i] for i in xy] + [v for row in in_base_frame(s) for v in row]
+
+        return read
+
+    @classmethod
+    def sensing_gather(cls, robots, model):
+        # An arm whose base faces +x (cos 1, sin 0: the turn is the identity) senses [grip
+        # position - base, grip velocity]: sensor entries less constants. Any other yaw turns them.
+        if any(robot._cos_sin != (1.0, 0.0) for robot in robots):
+            return None
+        sensors, zero = model.nq + model.nv, model.nq + model.nv + model.nsensordata
+        constants = (0.0, *(v for robot in robots for v in robot._base_list))
+        bases = [zero + 1 + 3 * i + np.arange(3) for i in range(len(robots))]
+        return SensingGather(
+            proprioception_plus=np.stack([sensors + robot._grip_sensors for robot in robots]),
+            proprioception_minus=np.stack([np.concatenate((base, [zero] * 3)) for base in bases]),
+            positions=np.stack([sensors + robot._grip_pos.start + np.arange(2) for robot in robots]),
+            constants=constants,
+        )
+
+    @classmethod
+    def _proprioception_from_sensors(cls, robots):
+        """A function of ``data.sensordata`` as a list that returns every robot's proprioception
+        as a tuple: [grip position - base, grip velocity], each turned into its base frame by the
+        yaw only (twelve numbers for two arms, where Python floats beat numpy's per-call overhead)."""
         constants = [
             (*robot._grip_sensors.tolist(), *robot._cos_sin, *robot._base_list) for robot in robots
         ]
 
-        def read(data: mujoco.MjData) -> np.ndarray:
-            s = data.sensordata.tolist()
+        def in_base_frame(s: list[float]) -> list[tuple[float, ...]]:
             rows = []
             for p0, p1, p2, v0, v1, v2, cos, sin, bx, by, bz in constants:
                 dx, dy, vx, vy = s[p0] - bx, s[p1] - by, s[v0], s[v1]
                 rows.append((cos * dx + sin * dy, cos * dy - sin * dx, s[p2] - bz,
                              cos * vx + sin * vy, cos * vy - sin * vx, s[v2]))
-            return np.array(rows)
+            return rows
 
-        return read
+        return in_base_frame
 
     @classmethod
     def position_reader(cls, robots):
@@ -379,6 +417,16 @@ class Fetch(Robot):
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         return data.sensordata[self._grip_pos][:2]
+
+    def info(self, data: mujoco.MjData) -> dict[str, Any]:
+        """The grip site's world x-y-z (a copy)."""
+        return {"grip_pos": self.grip_position(data).copy()}
+
+    @classmethod
+    def info_reader(cls, robots):
+        index = np.stack([np.arange(r._grip_pos.start, r._grip_pos.stop) for r in robots])
+        # One read of every grip site: the rows of the new array are the infos' grip_pos.
+        return lambda data: [{"grip_pos": grip} for grip in data.sensordata[index]]
 
     def grip_position(self, data: mujoco.MjData) -> np.ndarray:
         """World x-y-z of the grip site, metres (a view)."""

@@ -82,7 +82,7 @@ from coopskill_envs.core.errors import ResetOptionError
 from coopskill_envs.core.fast_paths import fast_path_of
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
 from coopskill_envs.core.reset_checks import real_array
-from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot
+from coopskill_envs.core.robot import OBJECT_CONAFFINITY, WORLD_COLLISION_BIT, Robot, SensingGather
 
 #: Length of the goal view: bar centre x-y, then cos and sin of twice the heading.
 BAR_GOAL_SIZE = 4
@@ -603,7 +603,13 @@ class BarPushEnv(MultiRobotEnv):
             for i in range(len(self.robots))
         ]
         self._contact_history = np.concatenate([np.arange(a, a + 3 * n) for a in starts])
-        self._build_observation_gather()
+        self._timestep = model.opt.timestep
+        # Views read every step (an MjData's arrays never move; an attribute read makes a new array).
+        data = self.data
+        self._bar_qpos_now, self._bar_qvel_now = data.qpos[self._bar_qpos], data.qvel[self._bar_qvel]
+        self._qpos_now, self._qvel_now, self._history_now = data.qpos, data.qvel, data.history
+        self._sensordata_now = data.sensordata
+        self._build_observation_gather(self._sensing_gather)
 
     @property
     def task_observation_size(self) -> int:
@@ -749,19 +755,16 @@ class BarPushEnv(MultiRobotEnv):
         """Move the robots relative to the bar's start pose, after their own reset (optional)."""
 
     def _after_physics_step(self) -> None:
-        forces = self.data.history.take(self._contact_history).tolist()
+        forces = self._history_now[self._contact_history].tolist()
         if not any(forces):
             return
-        # Sum of each robot's frame_skip contact-force magnitudes times the timestep: the impulse
-        # of this step (Python floats: 30 numbers cost less than numpy's per-call overhead).
-        per_robot = 3 * self.frame_skip
-        dt = self.model.opt.timestep
+        # Each robot's frame_skip contact-force magnitudes, summed, times the timestep: the impulse
+        # of this step (Python floats: these few numbers cost less than numpy's per-call overhead).
+        sqrt, n, dt = math.sqrt, self.frame_skip, self._timestep
+        components = zip(forces[0::3], forces[1::3], forces[2::3])
+        magnitudes = [sqrt(x * x + y * y + z * z) for x, y, z in components]
         for i in range(len(self._impulse)):
-            f = forces[i * per_robot:(i + 1) * per_robot]
-            self._impulse[i] += dt * sum(
-                math.sqrt(f[k] * f[k] + f[k + 1] * f[k + 1] + f[k + 2] * f[k + 2])
-                for k in range(0, per_robot, 3)
-            )
+            self._impulse[i] += dt * sum(magnitudes[i * n:(i + 1) * n])
 
     # --- the bar's state ----------------------------------------------------------------------
     def _plain_bar_features(self) -> list[float]:
@@ -807,8 +810,8 @@ class BarPushEnv(MultiRobotEnv):
     def _bar_features(self) -> list[float]:
         """The bar's state now (see `_plain_bar_features`), on Python floats."""
         if self._turns:
-            dx, dy, h = self.data.qpos[self._bar_qpos].tolist()
-            vx, vy, w = self.data.qvel[self._bar_qvel].tolist()
+            dx, dy, h = self._bar_qpos_now.tolist()
+            vx, vy, w = self._bar_qvel_now.tolist()
             px, py = self._sled_origin[0] + dx, self._sled_origin[1] + dy
             ux, uy = math.cos(h), math.sin(h)
             hx, hy = self._half_length * ux, self._half_length * uy
@@ -817,8 +820,8 @@ class BarPushEnv(MultiRobotEnv):
                 px - hx, py - hy, px + hx, py + hy,
             ]
         if self.bar.sled:
-            dx, dy = self.data.qpos[self._bar_qpos].tolist()
-            vx, vy = self.data.qvel[self._bar_qvel].tolist()
+            dx, dy = self._bar_qpos_now.tolist()
+            vx, vy = self._bar_qvel_now.tolist()
             px, py = self._sled_origin[0] + dx, self._sled_origin[1] + dy
             ux, uy = self._sled_axis
             hx, hy = self._half_length * ux, self._half_length * uy
@@ -826,8 +829,8 @@ class BarPushEnv(MultiRobotEnv):
                 px, py, ux, uy, vx, vy, 0.0, ux * ux - uy * uy, 2.0 * ux * uy,
                 px - hx, py - hy, px + hx, py + hy,
             ]
-        px, py, _, w, x, y, z = self.data.qpos[self._bar_qpos].tolist()
-        vx, vy, _, wx, wy, wz = self.data.qvel[self._bar_qvel].tolist()
+        px, py, _, w, x, y, z = self._bar_qpos_now.tolist()
+        vx, vy, _, wx, wy, wz = self._bar_qvel_now.tolist()
         ux, uy = 1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z)
         norm = math.hypot(ux, uy) or 1.0
         ux, uy = ux / norm, uy / norm
@@ -906,14 +909,27 @@ class BarPushEnv(MultiRobotEnv):
         return np.array(self._features + self._goal_list + self._read_positions(self.data) + _ZERO_LIST)
 
     def _observations(self) -> dict[str, np.ndarray]:
-        # One source [task source, every robot's proprioception], two gathers, one subtraction:
-        # the same numbers as the base class's _plain_observations (a fast path of it), in fewer calls.
-        source = np.concatenate((self._task_source(), self._read_proprioception(self.data).ravel()))
-        rows = source[self._full_gather_plus] - source[self._full_gather_minus]
+        # One source, two gathers, one subtraction: the same numbers as the base class's
+        # _plain_observations (a fast path of it), in fewer calls (see _build_observation_gather).
+        numbers = self._features + self._goal_list + _ZERO_LIST
+        if self._gathered:
+            source = np.concatenate((self._qpos_now, self._qvel_now, self._sensordata_now,
+                                     self._sensing_constants + numbers))
+        else:
+            source = np.array(numbers + self._read_sensing(self.data))
+        rows = source[self._full_gather_plus]
+        rows -= source[self._full_gather_minus]
         return dict(zip(self.possible_agents, rows))
 
-    def _build_observation_gather(self) -> None:
-        """Index arrays such that ``source[plus] - source[minus]`` is the task observation."""
+    def _build_observation_gather(self, sensing: SensingGather | None) -> None:
+        """Index arrays such that ``source[plus] - source[minus]`` is the task observation
+        (`_task_source`), and the same for the whole observation, from one of two sources:
+
+        * with a ``sensing`` gather of the robots (`Robot.sensing_gather`): their sensing source
+          ``[qpos, qvel, sensordata, its constants]``, then ``[bar features, goal view, 0]``;
+        * without: ``[bar features, goal view, 0]`` then what `Robot.sensing_reader` reads (every
+          robot's x-y, then every robot's proprioception).
+        """
         n = len(self.robots)
         goal = _NFEATURES + np.arange(BAR_GOAL_SIZE)
         robot_xy = [_NFEATURES + BAR_GOAL_SIZE + 2 * i + np.arange(2) for i in range(n)]
@@ -932,12 +948,22 @@ class BarPushEnv(MultiRobotEnv):
             plus.append(np.concatenate((world, mate)))
             minus.append(np.concatenate((own_slots, own)))
         self._gather_plus, self._gather_minus = np.stack(plus), np.stack(minus)
-        # The full observation: robot i's proprioception (after the task source) then its task part.
-        size = zero + 1
-        p = self.robots[0].proprioception_size
-        own = [size + i * p + np.arange(p) for i in range(n)]
-        self._full_gather_plus = np.stack([np.concatenate((own[i], plus[i])) for i in range(n)])
-        self._full_gather_minus = np.stack([np.concatenate((np.full(p, zero), minus[i])) for i in range(n)])
+        # Where each entry of the task source sits in the whole observation's source (`moved`),
+        # and where each robot's proprioception comes from.
+        self._gathered = sensing is not None
+        numbers = _NFEATURES + BAR_GOAL_SIZE
+        if self._gathered:
+            self._sensing_constants = list(sensing.constants)
+            tail = self.model.nq + self.model.nv + self.model.nsensordata + len(sensing.constants)
+            moved = np.concatenate((tail + np.arange(numbers), sensing.positions.ravel(), [tail + numbers]))
+            own_plus, own_minus = sensing.proprioception_plus, sensing.proprioception_minus
+        else:
+            moved = np.concatenate((np.arange(numbers), numbers + 1 + np.arange(2 * n), [numbers]))
+            p = self.robots[0].proprioception_size
+            own_plus = numbers + 1 + 2 * n + np.arange(n * p).reshape(n, p)
+            own_minus = np.full_like(own_plus, numbers)
+        self._full_gather_plus = np.concatenate((own_plus, moved[self._gather_plus]), axis=1)
+        self._full_gather_minus = np.concatenate((own_minus, moved[self._gather_minus]), axis=1)
 
     def _task_state(self) -> np.ndarray:
         return self._goal_view.copy()
@@ -979,26 +1005,59 @@ class BarPushEnv(MultiRobotEnv):
             "contact_impulse_shares": self._impulse / total if total else np.zeros_like(self._impulse),
         }
 
-    # From the features that _evaluate_success kept for this step, on Python floats.
-    @fast_path_of("_plain_task_info", exact=False)
-    def _task_info(self) -> dict[str, Any]:
+    def _info_numbers(self) -> tuple[float, float, list[float], list[float]]:
+        """The shared info's numbers on Python floats, from the features that _evaluate_success
+        kept for this step: the centre distance, the heading error, each robot's impulse and share."""
         f = self._features
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
-        cross = s * gc - c * gs
-        dot = c * gc + s * gs
         impulse = self._impulse.tolist()
         total = sum(impulse) or 1.0  # no contact yet: every share is 0
         self._shares = [value / total for value in impulse]
+        heading_error = 0.5 * abs(math.atan2(s * gc - c * gs, c * gc + s * gs))
+        return math.hypot(x - gx, y - gy), heading_error, impulse, self._shares
+
+    @fast_path_of("_plain_task_info", exact=False)
+    def _task_info(self) -> dict[str, Any]:
+        distance, heading_error, _, shares = self._info_numbers()
+        return {"bar_distance": distance, "heading_error": heading_error,
+                "contact_impulse_shares": np.array(shares)}
+
+    @fast_path_of("_plain_infos")
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        # _task_info and _agent_infos in one pass: each dict built once, in the base class's order.
+        success, physics_unstable = self._outcome
+        distance, heading_error, impulse, shares = self._info_numbers()
+        shared = {
+            "bar_distance": distance, "heading_error": heading_error,
+            "contact_impulse_shares": np.array(shares), "is_success": success,
+            "physics_unstable": physics_unstable, "cycle": self._cycle,
+        }
         return {
-            "bar_distance": math.hypot(x - gx, y - gy),
-            "heading_error": 0.5 * abs(math.atan2(cross, dot)),
-            "contact_impulse_shares": np.array(self._shares),
+            agent: {"contact_impulse": value, "contact_impulse_share": share, **own, **shared}
+            for agent, value, share, own in zip(
+                self.possible_agents, impulse, shares, self._read_robot_infos(self.data)
+            )
         }
 
+    def _plain_agent_infos(self) -> list[dict[str, Any]]:
+        """The definition of each robot's own info: its contact impulse on the bar so far (N s), its
+        share of the team's (0 before any contact), then its robot's own (`Robot.info`)."""
+        impulse = self._impulse
+        total = impulse.sum()
+        shares = impulse / total if total else np.zeros_like(impulse)
+        return [
+            {"contact_impulse": float(impulse[i]), "contact_impulse_share": float(shares[i]),
+             **robot.info(self.data)}
+            for i, robot in enumerate(self.robots)
+        ]
+
+    @fast_path_of("_plain_agent_infos")
     def _agent_infos(self) -> list[dict[str, Any]]:
         # After _task_info, which computed this step's shares.
         return [
-            {"contact_impulse": value, "contact_impulse_share": share}
-            for value, share in zip(self._impulse.tolist(), self._shares)
+            {"contact_impulse": value, "contact_impulse_share": share, **own}
+            for value, share, own in zip(
+                self._impulse.tolist(), self._shares, self._read_robot_infos(self.data)
+            )
         ]

@@ -544,13 +544,6 @@ class _AntBarPush(BarPushEnv):
         self._add_bar(scene)
         return scene
 
-    def _agent_infos(self) -> list[dict]:
-        infos = super()._agent_infos()
-        for info, robot in zip(infos, self.robots):
-            info["flipped"] = robot.is_flipped(self.data)
-            info["torso_xy"] = robot.position(self.data).copy()
-        return infos
-
 
 class TwoAntBarPushEnv(_AntBarPush, name="two_ant_bar_push_v2", render_fps=20,
                        arguments=TwoAntBarPushArguments):

@@ -231,7 +231,6 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
         self._goal_sites = [self.model.site(f"goal_{i}").id for i in range(2)]
         self._xy_index = np.stack([robot.qpos_index[:2] for robot in self.robots])
         self._xy_flat = self._xy_index.ravel()
-        self._torso_bodies = tuple(int(robot.torso_body) for robot in self.robots)
         self._velocity_xy_index = np.stack([robot.qvel_index[:2] for robot in self.robots])
         self._build_observation_gather()
 
@@ -395,19 +394,11 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
         }
 
     def _plain_agent_infos(self) -> list[dict[str, Any]]:
-        """The definition of each ant's own info: whether it is on its back, and its torso x-y."""
-        return [
-            {"flipped": robot.is_flipped(self.data), "torso_xy": robot.position(self.data).copy()}
-            for robot in self.robots
-        ]
+        """The definition of each ant's own info: its robot's (`Ant.info`: whether it is on its
+        back, its torso x-y)."""
+        return [robot.info(self.data) for robot in self.robots]
 
     @fast_path_of("_plain_agent_infos")
     def _agent_infos(self) -> list[dict[str, Any]]:
-        ants = self.data.qpos[self._xy_index]
-        xmat = self.data.xmat  # the same test as Ant.is_flipped, without two method calls
-        b0, b1 = self._torso_bodies
-        return [
-            {"flipped": bool(xmat[b0, 8] < 0.0), "torso_xy": ants[0]},
-            {"flipped": bool(xmat[b1, 8] < 0.0), "torso_xy": ants[1]},
-        ]
+        return self._read_robot_infos(self.data)
 

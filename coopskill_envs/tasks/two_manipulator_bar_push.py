@@ -446,12 +446,6 @@ class _FetchBarPush(BarPushEnv):
         self._add_bar(scene)
         return scene
 
-    def _agent_infos(self) -> list[dict]:
-        infos = super()._agent_infos()
-        for info, robot in zip(infos, self.robots):
-            info["grip_pos"] = robot.grip_position(self.data).copy()
-        return infos
-
 
 class TwoManipulatorBarPushEnv(
     _FetchBarPush, name="two_manipulator_bar_push_v2", render_fps=25,
