@@ -47,7 +47,7 @@ class SensingGather:
     ``[qpos, qvel, sensordata, constants]`` of one `MjData` (`Robot.sensing_gather`): robot ``i``'s
     proprioception is ``source[proprioception_plus[i]] - source[proprioception_minus[i]]``, its
     x-y ``source[positions[i]]``, bit for bit the numbers of its `Robot.proprioception` and
-    `Robot.position` (up to the sign of a zero)."""
+    `Robot.position` (for finite values, up to the sign of a zero)."""
 
     proprioception_plus: np.ndarray
     """``(n, proprioception_size)`` indices into the source."""
