@@ -193,6 +193,7 @@ class Ant(Robot):
             raise RuntimeError(f"{self.name}: found {len(actuators)} actuators, expected 8")
         self.ctrl_index = np.asarray(actuators)
         self._xy_slice = slice(qpos_start, qpos_start + 2)
+        self._xy_index = np.arange(qpos_start, qpos_start + 2)  # the same, for the batched reads
         self._own_reader = type(self).proprioception_reader([self])
         self._bound = True
 
@@ -234,12 +235,12 @@ class Ant(Robot):
         # subtract (the zero constant after sensordata).
         zero = model.nq + model.nv + model.nsensordata
         plus = np.stack([np.concatenate((r.qpos_index[2:], model.nq + r.qvel_index)) for r in robots])
-        positions = np.stack([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
+        positions = np.stack([r._xy_index for r in robots])
         return SensingGather(plus, np.full_like(plus, zero), positions, (0.0,))
 
     @classmethod
     def position_reader(cls, robots):
-        index = np.concatenate([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
+        index = np.concatenate([r._xy_index for r in robots])
         return lambda data: data.qpos[index].tolist()
 
     def info(self, data: mujoco.MjData) -> dict[str, Any]:
@@ -251,7 +252,7 @@ class Ant(Robot):
         # Two reads for all ants: each torso's up-axis z (element 8 of its row of the row-major
         # xmat, as in is_flipped) and every torso x-y, whose rows are the new arrays of the infos.
         up_z = np.array([9 * robot.torso_body + 8 for robot in robots])
-        xy = np.stack([np.arange(r._xy_slice.start, r._xy_slice.stop) for r in robots])
+        xy = np.stack([r._xy_index for r in robots])
 
         def read(data: mujoco.MjData) -> list[dict[str, Any]]:
             flat_xmat = data.xmat.reshape(-1)  # a view: MjData's arrays are contiguous
