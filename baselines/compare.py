@@ -32,6 +32,7 @@ import tyro
 
 from baselines.run import checkpoints, files
 from baselines.run.method import Budget, Method
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.discovery import find_exports
 
@@ -85,6 +86,8 @@ class CompareConfig:
         unknown = sorted(set(self.methods) - set(METHODS))
         if unknown:
             raise ValueError(f"unknown methods {unknown}, expected some of {list(METHODS)}")
+        for seed in self.seeds:
+            check_seed("--seeds", seed)
         if self.skill_interval is not None and self.skill_interval < 1:
             raise ValueError(f"skill_interval must be >= 1 or None, got {self.skill_interval}")
         if self.env_steps < (self.skill_interval or 10) * self.evaluations:

@@ -23,6 +23,7 @@ from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run.evaluation import evaluate
 from baselines.run.files import run_folder, write_summary
 from baselines.run.method import Budget, Method
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
@@ -52,6 +53,7 @@ class RandomSkillsConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        check_seed("--seed", self.seed)
         if self.skill_interval <= 0 or self.eval_episodes <= 0:
             raise ValueError("skill_interval and eval_episodes must be positive")
         check_action_scale(self.action_scale)

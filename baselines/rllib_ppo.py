@@ -39,6 +39,7 @@ import tyro
 import coopskill_envs
 from baselines.run.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
 from baselines.run.files import config_values, run_folder, write_summary
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
@@ -91,6 +92,7 @@ class RllibPpoConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        check_seed("--seed", self.seed)
         if self.env_steps is not None:
             if self.env_steps <= 0 or self.train_batch_size <= 0:
                 raise ValueError(f"env_steps and train_batch_size must be positive, got {self.env_steps} "

@@ -46,6 +46,7 @@ from typing import Literal
 
 import tyro
 
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line, warn_deprecated
 from primitives.precision import machine_line
 
@@ -120,6 +121,7 @@ class MainJobSpeedConfig:
     goes in the next version"""
 
     def __post_init__(self) -> None:
+        check_seed("--seed", self.seed)
         if self.skill_choices is not None:
             warn_deprecated("--skill-choices", "--env-steps", note=" (x 10, the skill interval)")
             self.env_steps, self.skill_choices = 10 * self.skill_choices, None

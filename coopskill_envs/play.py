@@ -34,6 +34,7 @@ import mujoco
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.files import atomic_path
@@ -241,6 +242,7 @@ class PlayConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        check_seed("--seed", self.seed)
         if self.video is None and self.strip is None:
             raise ValueError("give --video PATH and/or --strip PATH")
         if self.video is not None and self.video.suffix.lower() not in (".mp4", ".gif"):

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 
 
@@ -70,6 +71,7 @@ class RolloutConfig:
 
     def __post_init__(self) -> None:
         coopskill_envs.check_env_name(self.task)
+        check_seed("--seed", self.seed)
         if self.episodes <= 0:
             raise ValueError(f"--episodes must be a positive integer (episodes), got {self.episodes}")
         if self.max_cycles is not None and self.max_cycles <= 0:

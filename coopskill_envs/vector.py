@@ -128,7 +128,7 @@ class BatchedParallelEnv:
         seeds = self._copy_seeds(seed)
         # Every copy checks the options before any copy resets, so a refused batch reset leaves
         # all copies in their episodes (each copy's own reset checks them again; it costs little).
-        options = check_options(options)
+        options = check_options(options, self.envs[0].reset_option_keys)
         for env in self.envs:
             env._parse_options(options)
         observations = np.empty(self.observation_shape)

@@ -20,6 +20,7 @@ import gymnasium
 import numpy as np
 
 import coopskill_envs
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from primitives import objectives
@@ -58,6 +59,7 @@ class CeilingConfig:
     """seed of the skills and resets (the draws of primitives.evaluate)"""
 
     def __post_init__(self) -> None:
+        check_seed("--seed", self.seed)
         for flag, value, unit in (("--episodes", self.episodes, "episodes"),
                                   ("--max-cycles", self.max_cycles, "env steps")):
             if value < 1:

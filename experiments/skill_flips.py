@@ -21,6 +21,7 @@ import numpy as np
 
 import coopskill_envs
 import primitives
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.core.robot_spec import WORLD_FRAME
@@ -81,6 +82,7 @@ class FlipsConfig:
     """factor on the primitive's actions"""
 
     def __post_init__(self) -> None:
+        check_seed("--seed", self.seed)
         for flag, value, unit in (("--switch-every", self.switch_every, "env steps"),
                                   ("--episodes", self.episodes, "episodes"),
                                   ("--max-cycles", self.max_cycles, "env steps")):

@@ -5,7 +5,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from coopskill_envs.core.checks import check_finite, check_non_negative, check_positive, check_range
+from coopskill_envs.core.checks import (
+    check_finite,
+    check_non_negative,
+    check_positive,
+    check_range,
+    check_seed,
+)
 from coopskill_envs.core.robot_spec import START_HEADING_FRAME, check_frame
 from primitives.objectives import OBJECTIVES
 
@@ -165,10 +171,11 @@ class TrainConfig:
                           ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
                           ("hidden_layers", 1), ("skill_hidden_size", 1),
                           ("checkpoint_every", 1), ("eval_every", 0),
-                          ("threads", 1), ("seed", 0)):
+                          ("threads", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+        check_seed("--seed", self.seed)
         from primitives.precision import BF16_MODES, DEVICES
 
         if self.bf16 not in BF16_MODES:

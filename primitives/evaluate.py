@@ -22,6 +22,7 @@ from typing import Literal
 import numpy as np
 import torch
 
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.robot_spec import WORLD_FRAME
 from primitives import objectives
@@ -193,6 +194,7 @@ class EvaluateConfig:
     """plot title; None: the primitive's robot and objective"""
 
     def __post_init__(self) -> None:
+        check_seed("--seed", self.seed)
         for flag, value, unit in (("--episodes", self.episodes, "episodes"),
                                   ("--max-cycles", self.max_cycles, "env steps")):
             if value < 1:

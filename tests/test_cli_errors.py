@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from coopskill_envs.core.cli import usage_message
+from coopskill_envs.core.cli import run_main, usage_message
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -101,3 +101,68 @@ def test_installed_scripts_report_errors_the_same_way():
         module, _, function = target.partition(":")
         entry = getattr(importlib.import_module(module), function)
         assert entry.__name__ == "cli" and "run_main" in entry.__code__.co_names, target
+
+
+#: Every command that takes a seed, with the arguments that make it otherwise valid (``{out}`` is a
+#: folder under the test's own), and the flag its message must name.
+SEED_COMMANDS = [
+    ("baselines.hier_her", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.hier_her", ["--task", "two_manipulator_bar_push_v2", "--seed", "-1", "--out", "{out}"],
+     "--seed"),
+    ("baselines.flat_her", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.flat_her", ["--task", "two_ant_bar_push_v2", "--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.flat_marl", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.mappo", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.ippo", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.rllib_ppo", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.random_skills", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("baselines.compare", ["--seeds", "0", "-1", "--out", "{out}"], "--seeds"),
+    ("baselines.play", ["--seed", "-1", "--policy", "random", "--video", "{out}/a.mp4"], "--seed"),
+    ("coopskill_envs.rollout", ["--seed", "-1"], "--seed"),
+    ("coopskill_envs.play", ["--seed", "-1", "--video", "{out}/a.mp4"], "--seed"),
+    ("primitives.train", ["--seed", "-1", "--out", "{out}"], "--seed"),
+    ("primitives.evaluate", ["--robot", "ant", "--seed", "-1", "--json", "{out}/e.json"], "--seed"),
+    ("experiments.skill_flips", ["--seed", "-1"], "--seed"),
+    ("experiments.arm_push_ceiling", ["--seed", "-1"], "--seed"),
+    ("benchmarks.main_job_speed", ["--seed", "-1"], "--seed"),
+    ("baselines.hier_her", ["--seed", str(2**32), "--out", "{out}"], "--seed"),
+]
+
+
+@pytest.mark.parametrize("module, arguments, flag", SEED_COMMANDS,
+                         ids=[f"{m}:{' '.join(a)}" for m, a, _ in SEED_COMMANDS])
+def test_a_bad_seed_is_one_line_status_2_and_writes_nothing(tmp_path, monkeypatch, capsys, module, arguments,
+                                                           flag):
+    """``--seed -1`` used to give a 50-line traceback from inside gymnasium and leave an empty run
+    folder; every command checks its seed when it parses it, before it writes anything. In the
+    test's process, through `run_main` as the command runs it (three commands also as processes,
+    below)."""
+    if module == "baselines.rllib_ppo":
+        pytest.importorskip("ray")
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", [module, *(a.format(out=tmp_path / "out") for a in arguments)])
+    main = importlib.import_module(module).main
+    with pytest.raises(SystemExit) as exit_:
+        run_main(main)
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert exit_.value.code == 2, lines
+    assert len(lines) == 1 and lines[0].startswith("error: ") and flag in lines[0], lines
+    assert "must be an integer in [0, 2**32 - 1]" in lines[0], lines
+    assert not any(tmp_path.iterdir()), sorted(p.name for p in tmp_path.rglob("*"))
+
+
+@pytest.mark.parametrize("module", ["baselines.hier_her", "coopskill_envs.rollout", "primitives.train"])
+def test_a_bad_seed_as_a_process(tmp_path, module):
+    out = [] if module == "coopskill_envs.rollout" else ["--out", "out"]
+    result = _run(tmp_path, module, ["--seed", "-1", *out])
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1 and "--seed" in lines[0], result.stderr
+    assert not any(tmp_path.iterdir())
+
+
+def test_every_command_with_a_seed_flag_is_checked():
+    from test_cli_vocabulary import EXPECTED, SEED
+
+    seeded = {module for module, flags in EXPECTED.items() if SEED in flags or "--seeds" in flags}
+    checked = {module for module, _, _ in SEED_COMMANDS}
+    assert seeded <= checked, sorted(seeded - checked)

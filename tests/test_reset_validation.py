@@ -165,17 +165,22 @@ bad_seeds = st.one_of(
 def bad_resets(draw, env):
     """``(seed, options)`` of which exactly one thing is bad; a valid seed rides along with bad
     options so that a refused reset is also shown not to reseed."""
-    kind = draw(st.sampled_from(["seed", "not_a_mapping", "value", "outside"]))
+    kind = draw(st.sampled_from(["seed", "not_a_mapping", "unknown_key", "value", "outside"]))
     if kind == "seed":
-        return ResetError, draw(bad_seeds), draw(st.sampled_from([None, {}, {"unknown key": "ignored"}]))
+        return ResetError, draw(bad_seeds), draw(st.sampled_from([None, {}]))
     seed = draw(st.one_of(st.none(), st.integers(0, 2**40)))
     if kind == "not_a_mapping":
         return ResetTypeError, seed, draw(non_mappings)
     if kind == "outside":
         return ResetOptionError, seed, draw(_outside(env))
+    if kind == "unknown_key":
+        # A typo of a known key, or any other key, beside a valid known one or alone.
+        unknown = draw(st.one_of(st.sampled_from([key[:-1] or "x" for key in _keys(env)]
+                                                 + [key + "s" for key in _keys(env)]),
+                                 st.text(max_size=6), st.integers()))
+        return ResetOptionError, seed, {unknown: object()}
     key = draw(st.sampled_from(_keys(env)))
-    options = {key: draw(_bad_values(_shape(key))), "unknown key": object()}
-    return ResetOptionError, seed, options
+    return ResetOptionError, seed, {key: draw(_bad_values(_shape(key)))}
 
 
 @pytest.fixture(params=coopskill_envs.list_envs())
@@ -287,11 +292,25 @@ def test_bar_goal_on_the_start_is_refused_and_region_kept(name):
     env.close()
 
 
-def test_options_accept_any_mapping_and_ignore_unknown_keys(parallel_env):
-    _, infos = parallel_env.reset(seed=3)
+def test_options_accept_any_mapping(parallel_env):
+    parallel_env.reset(seed=3)
     first = parallel_env.state()
-    parallel_env.reset(seed=3, options=MappingProxyType({"no such key": object(), 7: "x"}))
+    parallel_env.reset(seed=3, options=MappingProxyType({}))
     np.testing.assert_array_equal(parallel_env.state(), first)
+
+
+def test_an_unknown_option_key_is_refused_and_the_known_keys_listed(parallel_env):
+    """A typo (``goals`` for ``goal``, ``goal`` for ``goals``) used to be ignored, and the episode
+    silently drew a random goal; it is refused, naming the key and every key the task takes."""
+    parallel_env.reset(seed=3)
+    before = parallel_env.state()
+    known = sorted(parallel_env.reset_option_keys)
+    assert known == sorted(_keys(parallel_env))
+    for typo in ({"goal": "goals", "goals": "goal"}[key] for key in known if key in ("goal", "goals")):
+        with pytest.raises(ResetOptionError, match=rf"unknown key '{typo}'") as error:
+            parallel_env.reset(seed=4, options={typo: np.zeros(3)})
+        assert all(repr(key) in str(error.value) for key in known), str(error.value)
+        np.testing.assert_array_equal(parallel_env.state(), before)
 
 
 def test_numpy_integer_seed_is_the_same_seed(parallel_env):

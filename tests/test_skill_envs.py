@@ -189,9 +189,13 @@ def test_bad_reset_is_refused_before_anything_changes(env_id, seed, options):
         env.reset(seed=seed, options=options)
     assert (env.data.qpos.tobytes(), env.data.qvel.tobytes(), env.data.time,
             repr(env.np_random.bit_generator.state)) == before
-    # Unknown option keys are ignored.
+    # An unknown option key is refused too, before anything changes.
+    with pytest.raises(ResetError, match="unknown key 'goals'"):
+        env.reset(seed=2, options={"goals": "a typo"})
+    assert (env.data.qpos.tobytes(), env.data.qvel.tobytes(), env.data.time,
+            repr(env.np_random.bit_generator.state)) == before
     first, _ = env.reset(seed=2)
-    again, _ = env.reset(seed=np.int64(2), options={"goals": "ignored"})
+    again, _ = env.reset(seed=np.int64(2), options={})
     np.testing.assert_array_equal(first, again)
 
 

@@ -19,6 +19,7 @@ import shutil
 from pathlib import Path
 from typing import Any
 
+from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.files import TEMP_MARK, atomic_path
 from primitives.precision import DEVICES
 
@@ -49,7 +50,9 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
 
 def check_run_options(config: Any) -> None:
     """The checks every trainer's config shares (``video``, ``eval``, ``resume``,
-    ``checkpoint_every``, ``log_every_s``, ``device``): a ValueError naming the option and value."""
+    ``checkpoint_every``, ``log_every_s``, ``device``, ``seed``): a ValueError naming the option
+    and value."""
+    check_seed("--seed", config.seed)
     if config.video is not None and config.eval is None:
         raise ValueError("--video needs --eval MODEL")
     if config.checkpoint_every is not None and config.checkpoint_every < 0:

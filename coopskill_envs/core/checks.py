@@ -55,5 +55,19 @@ def check_positive_int(name: str, value: Any) -> int:
     return int(value)
 
 
+#: The largest seed every consumer takes (numpy's legacy seeding, which SB3 and RLlib call, stops
+#: at 2**32 - 1).
+MAX_SEED = 2**32 - 1
+
+
+def check_seed(flag: str, value: Any) -> int:
+    """A seed: an integer in ``[0, MAX_SEED]`` (``bool`` is refused). ``flag`` names it in the
+    error (``--seed`` on a command line), so that a bad seed is refused in one line before a
+    command writes anything."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 0 <= value <= MAX_SEED:
+        raise ValueError(f"{flag} must be an integer in [0, 2**32 - 1], got {value!r}")
+    return int(value)
+
+
 def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)

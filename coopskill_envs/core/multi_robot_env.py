@@ -6,8 +6,9 @@ sparse reward and for Hindsight Experience Replay, and its diagnostics. This bas
 is the same for all tasks:
 
 * the model is composed and compiled once per env instance; ``reset`` resets the `MjData`;
-* ``reset`` checks ``seed`` (``None`` or an int >= 0), ``options`` (``None`` or a mapping; keys
-  the task does not know are ignored, Gymnasium's convention) and the task's known keys
+* ``reset`` checks ``seed`` (``None`` or an int >= 0), ``options`` (``None`` or a mapping whose
+  keys are among the task's `reset_option_keys`: an unknown key, a typo such as ``goals`` for
+  ``goal``, is refused, where Gymnasium's convention ignores it) and the task's known keys' values
   (``_parse_options``) before it changes anything: a refused reset raises a
   `~coopskill_envs.core.errors.ResetError` and leaves the env, its RNG and its episode as they were;
 * ``step`` validates every action *before* touching the simulation, clips finite out-of-range
@@ -143,6 +144,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         "is_parallelizable": True,
     }
 
+    #: The ``reset(options=...)`` keys the task takes (`_parse_options` reads them); any other
+    #: key is refused with a `~coopskill_envs.core.errors.ResetOptionError` that lists these.
+    reset_option_keys: ClassVar[frozenset[str]] = frozenset()
     #: The task's arguments dataclass (`~coopskill_envs.core.task_arguments`), named by
     #: ``arguments=`` in the class statement; ``None``: a task that spells them in its ``__init__``.
     Arguments: ClassVar[type[TaskArguments] | None] = None
@@ -268,8 +272,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """Length of the task part of :meth:`state` (after qpos and qvel): the desired goal."""
 
     def _parse_options(self, options: Mapping[str, Any]) -> Any:
-        """Check the task's known ``reset`` option keys and return them in the form that
-        `_initialize_episode` takes; other keys are ignored.
+        """Check the values of the task's ``reset`` option keys (`reset_option_keys`; ``reset`` has
+        refused any other key) and return them in the form that `_initialize_episode` takes.
 
         Called before anything is reset, so it must only read: a bad value raises a
         `~coopskill_envs.core.errors.ResetOptionError` (or its `TypeError` flavour) while the env
@@ -353,7 +357,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         # Everything that can be refused is checked before the RNG, the data or the model change.
         seed = check_seed(seed)
-        parsed_options = self._parse_options(check_options(options))
+        parsed_options = self._parse_options(check_options(options, self.reset_option_keys))
         if seed is not None:
             self._np_random, self._np_random_seed = seeding.np_random(seed)
         mujoco.mj_resetData(self.model, self.data)

@@ -62,14 +62,22 @@ def check_seed(seed: Any) -> int | None:
     return int(seed)
 
 
-def check_options(options: Any) -> Mapping[str, Any]:
-    """``None`` (no options) or a mapping; keys that a task does not know are ignored."""
+def check_options(options: Any, known: frozenset[str]) -> Mapping[str, Any]:
+    """``None`` (no options) or a mapping whose keys are all in ``known``: an unknown key (a typo
+    of a known one, most often) is refused rather than silently ignored."""
     if options is None:
         return NO_OPTIONS
     if not isinstance(options, Mapping):
         raise ResetTypeError(
             f"reset(options=...): expected None or a mapping (a dict) of option names to values, "
             f"got {describe(options)}"
+        )
+    unknown = [key for key in options if key not in known]
+    if unknown:
+        expected = f"keys among {sorted(known)}" if known else "no keys (this task takes no options)"
+        raise ResetOptionError(
+            f"reset(options=...): expected {expected}, got unknown {'key' if len(unknown) == 1 else 'keys'} "
+            f"{', '.join(repr(key) for key in unknown)}"
         )
     return options
 

@@ -221,9 +221,10 @@ class SingleRobotSkillEnv(gymnasium.Env, abc.ABC):
         self, *, seed: int | None = None, options: Mapping[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode. ``seed`` is ``None`` or an int >= 0; ``options`` is ``None`` or a
-        mapping, whose keys are all ignored (the skill envs have none; Gymnasium's convention).
-        Both are checked before anything changes: a refused reset raises a
-        `~coopskill_envs.core.errors.ResetError` and leaves the env and its RNG as they were."""
+        mapping of its task's `reset_option_keys` (a skill env without an object has none: any key
+        is refused, as an unknown key of every task is). Both are checked before anything changes:
+        a refused reset raises a `~coopskill_envs.core.errors.ResetError` and leaves the env and its
+        RNG as they were."""
         observations, infos = self.task.reset(seed=seed, options=options)
         return self._in_policy_frame(observations[self._agent]), infos[self._agent]
 

@@ -620,6 +620,8 @@ class BarPushEnv(MultiRobotEnv):
         return BAR_GOAL_SIZE
 
     # --- episode ----------------------------------------------------------------------------
+    reset_option_keys = frozenset(BarOptions._fields)
+
     def _parse_options(self, options: Mapping[str, Any]) -> BarOptions:
         """``options["bar"]`` and ``options["goal"]``, checked; see :class:`BarOptions`."""
         bar = self._parse_pose(options, "bar")

@@ -61,7 +61,9 @@ goals instead (evaluation on fixed layouts).
 
 ## Reset options
 `reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
-mapping. Keys other than the ones below are ignored (Gymnasium's convention).
+mapping whose keys are among the ones below. An unknown key (a typo such as `goal` for
+`goals`) raises `coopskill_envs.core.ResetOptionError` listing the known keys; until 2026-12-25
+(issue 38) it was ignored, Gymnasium's convention, so a typo silently drew a random pair of goals.
 
 | key | value |
 |---|---|
@@ -243,6 +245,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
         return 4
 
     # --- episode --------------------------------------------------------------------------
+    reset_option_keys = frozenset({"goals"})
+
     def _parse_options(self, options: Mapping[str, Any]) -> np.ndarray | None:
         """``options["goals"]`` as a checked ``(2, 2)`` array, or ``None`` to sample the goals."""
         if "goals" not in options:
