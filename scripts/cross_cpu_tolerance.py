@@ -15,7 +15,9 @@ twins that differ as another CPU would, and with twins whose dynamics differ by 
   for a CPU without FMA and AVX (``GLIBC_TUNABLES=glibc.cpu.hwcaps=...``): MuJoCo's ``sin``,
   ``cos``, ``exp`` and ``sqrt`` calls then round differently in their last bits;
 * ``qpos + 1e-14``: every coordinate of the start shifted by 1e-14 (a few last bits);
-* ``bar mass``, ``bar friction``, ``ant_0 gear``, ``ant_0 torso mass``: one parameter times 1.01.
+* ``bar mass``, ``bar friction``, ``ant_0 gear``, ``ant_0 torso mass`` and the others of
+  ``cross_cpu.dynamics_changes`` (the push rollouts': the gate's mass and frictions, each robot's
+  gear): one parameter times 1.01.
 
 ``measure-updates`` does the same for six skill updates of each objective (``tests/digests.py``,
 fp32, one thread): twins whose torch runs its AVX2 kernels or its unvectorised ones
@@ -57,9 +59,11 @@ _GLIBC_NO_FMA = "glibc.cpu.hwcaps=-AVX2,-FMA,-AVX512F,-AVX,-FMA4"
 
 
 def current_tasks() -> list[str]:
+    """Every current task's rollout case, and each bar task's push case (``"<task> push"``)."""
     import coopskill_envs
 
-    return sorted(coopskill_envs.list_envs())
+    return sorted([*coopskill_envs.list_envs(),
+                   *(cross_cpu.case_name(task, push=True) for task in cross_cpu.push_tasks())])
 
 
 def _recorded_in_child(command: list[str], environment: dict) -> dict[str, dict[str, np.ndarray]]:
@@ -95,13 +99,17 @@ def measure(tasks: list[str]) -> None:
     print("| task | twin | " + " | ".join(f"H={h}" for h in HORIZONS) + " |")
     print("|---|---|" + "---:|" * len(HORIZONS))
     for task in tasks:
-        base = cross_cpu.task_rollout(task, steps=max(HORIZONS))
+        # The children record each case's own length (a push rollout is shorter than H = 300).
+        steps = cross_cpu.case_steps(task)
+        horizons = [horizon for horizon in HORIZONS if horizon <= steps]
+        base = cross_cpu.task_rollout(task, steps=steps)
         twins = {name: rollouts[task] for name, rollouts in children.items()}
-        twins.update({name: cross_cpu.task_rollout(task, steps=max(HORIZONS), perturb=perturb)
+        twins.update({name: cross_cpu.task_rollout(task, steps=steps, perturb=perturb)
                       for name, perturb in cross_cpu.perturbations(task).items()})
         for name, twin in twins.items():
-            gaps = [cross_cpu.deviation(twin, base, horizon) for horizon in HORIZONS]
-            print(f"| {task} | {name} | " + " | ".join(f"{gap:.1e}" for gap in gaps) + " |", flush=True)
+            gaps = [f"{cross_cpu.deviation(twin, base, horizon):.1e}" for horizon in horizons]
+            gaps += ["-"] * (len(HORIZONS) - len(horizons))
+            print(f"| {task} | {name} | " + " | ".join(gaps) + " |", flush=True)
 
 
 def _updates(overrides: dict | None = None) -> dict[str, np.ndarray]:
@@ -143,7 +151,7 @@ def _write_npz(arrays: dict[str, np.ndarray], out: Path) -> None:
 def record(tasks: list[str], out: Path) -> None:
     arrays = {}
     for task in tasks:
-        for field, value in cross_cpu.task_rollout(task).items():
+        for field, value in cross_cpu.task_rollout(task, steps=cross_cpu.case_steps(task)).items():
             arrays[f"{task}/{field}"] = value
     _write_npz(arrays, out)
     print(f"wrote {out} ({', '.join(tasks)}) on {platform_line()}")
@@ -157,7 +165,8 @@ class ToleranceConfig:
     """measure: the rollouts' twins table; record: this machine's reference rollouts;
     measure-updates, record-updates: the same for the skill updates"""
     tasks: list[str] | None = None
-    """task names; None: every current task (measure, record)"""
+    """rollout cases: task names, or "<task> push" for a bar task's scripted pair push; None: every
+    current task and push (measure, record)"""
     name: str | None = None
     """record, record-updates: the machine's short name, e.g. amd_epyc"""
     out: Path | None = None

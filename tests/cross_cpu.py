@@ -18,12 +18,13 @@ change of a dynamics parameter moves it by 4e-2 or more.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
 import numpy as np
-from helpers import seeded_rollout
+from helpers import scripted_rollout, seeded_rollout
 
 #: Steps of the rollout that the cross-CPU check compares (the first episode of every task).
 HORIZON = 50
@@ -44,10 +45,76 @@ REFERENCE_FILES = sorted(DATA.glob("rollouts_*.npz"))
 UPDATE_REFERENCE_FILES = sorted(DATA.glob("skill_updates_*.npz"))
 
 
-def rollout_arrays(env, *, steps: int = STEPS, seed: int = SEED) -> dict[str, np.ndarray]:
-    """Observations ``(step, agent, dim)`` and rewards ``(step, agent)`` of the seeded rollout."""
+#: Steps of a recorded push rollout (the digest's and the reference's).
+PUSH_STEPS = 200
+#: The word that names a task's push rollout in a case: ``"<task> push"``.
+PUSH = "push"
+
+
+def pair_push(task: str) -> Callable:
+    """The scripted pair push of a current bar task, ``actions(env)``, through the robots' own
+    actuators: a rollout of it moves the task's own object, which the random rollout of the ant
+    gate never touches (its gate stays where it starts for all 600 steps), so that the pins and
+    the tolerance check see the object's mass and frictions. The ants both play `ANT_GATE_GAIT` open
+    loop at the hierarchy's scale 0.6 from the task's start (they reach the posts at about step
+    20 and push and turn the gate); the arms run the closed-loop scripted pushers
+    (`arm_pushers`), which carry the bar to its goal. A new bar task names its own here (the test
+    fails for one that has none)."""
+    from coopskill_envs.scripted import ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, arm_pushers, open_loop_gait
+
+    pushes = {
+        "two_ant_bar_push_v2": lambda: open_loop_gait((ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, False), None,
+                                                      scale=0.6),
+        "two_manipulator_bar_push_v2": lambda: arm_pushers((True, True)),
+    }
+    if task not in pushes:
+        raise ValueError(f"no pair push for task {task!r}, expected one of {sorted(pushes)}")
+    return pushes[task]()
+
+
+def push_tasks() -> list[str]:
+    """The current tasks whose robots push an object (`BarPushEnv`): each has a push rollout."""
+    import coopskill_envs
+    from coopskill_envs.tasks.bar import BarPushEnv
+
+    return sorted(task for task in coopskill_envs.list_envs()
+                  if issubclass(coopskill_envs.task_class(task), BarPushEnv))
+
+
+def case_name(task: str, *, push: bool = False) -> str:
+    """A rollout case: ``"<task>"`` (seeded random actions) or ``"<task> push"`` (`pair_push`)."""
+    return f"{task} {PUSH}" if push else task
+
+
+def parse_case(case: str) -> tuple[str, bool]:
+    """``(task, push)`` of a case name (:func:`case_name`)."""
+    task, _, kind = case.partition(" ")
+    if kind not in ("", PUSH):
+        raise ValueError(f"rollout case {case!r}: expected '<task>' or '<task> {PUSH}'")
+    return task, kind == PUSH
+
+
+def case_steps(case: str) -> int:
+    """How many steps a case's recorded rollout has."""
+    return PUSH_STEPS if parse_case(case)[1] else STEPS
+
+
+def case_results(env, case: str, *, steps: int, seed: int = SEED):
+    """``step``'s results along ``case``'s rollout of ``env`` (the case's task)."""
+    task, push = parse_case(case)
+    if push:
+        return scripted_rollout(env, pair_push(task), seed=seed, steps=steps)
+    return seeded_rollout(env, seed=seed, steps=steps)
+
+
+def rollout_arrays(env, *, steps: int = STEPS, seed: int = SEED,
+                   case: str | None = None) -> dict[str, np.ndarray]:
+    """Observations ``(step, agent, dim)`` and rewards ``(step, agent)`` of the seeded rollout
+    (``case``: the case's rollout, the random one by default)."""
     observations, rewards = [], []
-    for step_observations, step_rewards, *_ in seeded_rollout(env, seed=seed, steps=steps):
+    results = (seeded_rollout(env, seed=seed, steps=steps) if case is None
+               else case_results(env, case, steps=steps, seed=seed))
+    for step_observations, step_rewards, *_ in results:
         observations.append([step_observations[agent] for agent in env.possible_agents])
         rewards.append([step_rewards[agent] for agent in env.possible_agents])
     return {"observations": np.asarray(observations, dtype=np.float64),
@@ -55,25 +122,29 @@ def rollout_arrays(env, *, steps: int = STEPS, seed: int = SEED) -> dict[str, np
 
 
 def task_rollout(task: str, *, steps: int = STEPS, seed: int = SEED,
-                 perturb: Callable | None = None) -> dict[str, np.ndarray]:
-    """:func:`rollout_arrays` of a task by name (retired versions from their kept task class).
+                 perturb: Callable | Change | None = None) -> dict[str, np.ndarray]:
+    """:func:`rollout_arrays` of a case by name (a task, retired versions from their kept task
+    class, or ``"<task> push"``).
 
-    ``perturb(env)``, where given, changes the env's model in place before the first reset.
+    ``perturb``, where given, is a `Change`, or a function ``perturb(env)`` that changes the env's
+    model in place before the first reset.
     """
-    env = make_task(task)
-    if perturb is not None:
-        perturb(env)
+    change = perturb if isinstance(perturb, Change) else Change(perturb=perturb)
+    env = make_task(parse_case(task)[0], **change.task_arguments)
+    if change.perturb is not None:
+        change.perturb(env)
     try:
-        return rollout_arrays(env, steps=steps, seed=seed)
+        return rollout_arrays(env, steps=steps, seed=seed, case=task)
     finally:
         env.close()
 
 
-def make_task(task: str):
-    """The task's env at its defaults, also for a retired version (`coopskill_envs.task_class`)."""
+def make_task(task: str, **task_arguments):
+    """The task's env at its defaults (but ``task_arguments``), also for a retired version
+    (`coopskill_envs.task_class`)."""
     import coopskill_envs
 
-    return coopskill_envs.task_class(task)()
+    return coopskill_envs.task_class(task)(**task_arguments)
 
 
 def deviation(actual: dict[str, np.ndarray], reference: dict[str, np.ndarray],
@@ -89,7 +160,8 @@ def deviation(actual: dict[str, np.ndarray], reference: dict[str, np.ndarray],
 
 
 def load_references(task: str) -> dict[str, dict[str, np.ndarray]]:
-    """``{reference file stem: arrays}`` for every recorded machine that has ``task``."""
+    """``{reference file stem: arrays}`` for every recorded machine that has ``task`` (a case name:
+    ``"<task> push"`` for the push rollout)."""
     references = {}
     for path in REFERENCE_FILES:
         with np.load(path) as data:
@@ -98,9 +170,50 @@ def load_references(task: str) -> dict[str, dict[str, np.ndarray]]:
     return references
 
 
+@dataclasses.dataclass(frozen=True)
+class Change:
+    """A change of a task that a trajectory check must catch: task arguments other than the
+    defaults, and/or ``perturb(env)``, a change of the built env's model before the first reset."""
+
+    task_arguments: dict = dataclasses.field(default_factory=dict)
+    """keyword arguments of the task's constructor (a 1 % change of a default)"""
+    perturb: Callable | None = None
+    """``perturb(env)``: changes the env in place before its first reset"""
+
+
 def _scale(field: str, index_of, factor: float = 1.01) -> Callable:
     def perturb(env) -> None:
         getattr(env.model, field)[index_of(env.model)] *= factor
+    return perturb
+
+
+def _argument_change(task: str, name: str, factor: float = 1.01) -> Change:
+    """The task argument ``name`` at ``factor`` times its default: what the task builds from it
+    changes with it (the gate's mass also sets its slide friction force)."""
+    import coopskill_envs
+
+    arguments = coopskill_envs.task_class(task).Arguments
+    default = {f.name: f.default for f in dataclasses.fields(arguments)}[name]
+    return Change(task_arguments={name: default * factor})
+
+
+def _robot_gear(index: int, factor: float = 1.01) -> Callable:
+    """Robot ``index``'s actuation ``factor`` times stronger: an ant's every actuator gear; for a
+    Fetch arm, which has no actuator (it follows a mocap target through a weld), the move of its
+    target per unit action, the arm's gear in the same sense (the written action rows scaled)."""
+    def perturb(env) -> None:
+        agent, model = env.possible_agents[index], env.model
+        if model.nu:
+            own = [a for a in range(model.nu)
+                   if model.joint(model.actuator_trnid[a, 0]).name.startswith(f"{agent}/")]
+            if not own:
+                raise ValueError(f"{agent}: no actuator of its own to change")
+            model.actuator_gear[own, 0] *= factor
+            return
+        write = env._write_actions
+        scale = np.ones((len(env.robots), 1))
+        scale[index] = factor
+        env._write_actions = lambda data, actions: write(data, actions * scale)
     return perturb
 
 
@@ -117,21 +230,38 @@ def shift_start(env, shift: float = 1e-14) -> None:
     env.reset = shifted_reset
 
 
-def dynamics_changes(task: str) -> dict[str, Callable]:
-    """1 % changes of ``task``'s model that the check must catch, by name.
+def dynamics_changes(task: str) -> dict[str, Callable | Change]:
+    """1 % changes of a case's task (a task name, or ``"<task> push"``) that the check must catch,
+    by name.
 
-    For the ants, their own actuator gear and torso mass. For the arms, which follow mocap targets,
-    the bar's mass and friction. The ants' sled is left out: in the compared steps of a random
-    rollout no ant touches it, so its parameters cannot show there (the measurement in
-    docs/reliability.md). A new task names its own here; the test fails for one that names none.
+    The random rollouts: for the ants, each ant's actuator gear and ant_0's torso mass; for the
+    arms, which follow mocap targets, the bar's mass and friction. The ants' gate is left out of
+    the random rollout: no ant touches it there, so its parameters cannot show (the measurement
+    in docs/reliability.md); the push rollouts carry it: the gate's mass, slide friction and hinge
+    friction (its task arguments), the arm task's bar mass and friction, and each robot's gear.
+    A new task names its own here; the test fails for one that names none.
     """
-    changes = {}
-    if "manipulator" in task:
+    import coopskill_envs
+
+    task, push = parse_case(task)
+    changes: dict[str, Callable | Change] = {}
+    if "manipulator" in task and not push:
         changes["bar mass x1.01"] = _scale("body_mass", lambda m: m.body("bar").id)
         changes["bar friction x1.01"] = _scale("geom_friction", lambda m: (m.geom("bar").id, 0))
-    if "ant" in task:
-        changes["ant_0 gear x1.01"] = _scale("actuator_gear", lambda m: (0, 0))
+    if "ant" in task and not push:
+        changes["ant_0 gear x1.01"] = _robot_gear(0)
+        changes["ant_1 gear x1.01"] = _robot_gear(1)
         changes["ant_0 torso mass x1.01"] = _scale("body_mass", lambda m: m.body("ant_0/torso").id)
+    if push:
+        names = {"bar_mass": "mass", "bar_friction": "slide friction", "turn_friction": "hinge friction"}
+        arguments = {f.name for f in dataclasses.fields(coopskill_envs.task_class(task).Arguments)}
+        obj = "gate" if "ant" in task else "bar"
+        for name, quantity in names.items():
+            if name in arguments:
+                changes[f"{obj} {quantity} x1.01"] = _argument_change(task, name)
+        robot = "ant" if "ant" in task else "arm"
+        changes[f"{robot}_0 gear x1.01"] = Change(perturb=_robot_gear(0))
+        changes[f"{robot}_1 gear x1.01"] = Change(perturb=_robot_gear(1))
     return changes
 
 

@@ -1,6 +1,8 @@
 """The digests that ``tests/data/pins.json`` pins, each by a case name.
 
-* ``rollouts``: a task's seeded random-action rollout (:func:`helpers.rollout_digest`);
+* ``rollouts``: a task's seeded random-action rollout (:func:`helpers.rollout_digest`), and
+  ``"<task> push"`` for a bar task's scripted pair push (`cross_cpu.pair_push`), which moves its
+  object;
 * ``skill_envs``: a skill env's seeded rollout, ``"<env id>"`` or ``"<env id> key=value ..."``;
 * ``skill_updates``: six skill updates of each objective on a fixed batch stream (``metra``,
   ``metra_diayn``, ``diayn``), and two epochs of the whole skill trainer (``trainer``).
@@ -15,7 +17,7 @@ from pathlib import Path
 
 import gymnasium
 import numpy as np
-from helpers import info_fingerprint, rollout_digest
+from helpers import info_fingerprint, rollout_digest, steps_digest
 
 #: Every recorded rollout runs from this seed, for this many steps.
 SEED = 2026
@@ -25,14 +27,23 @@ SKILL_ENV_STEPS = 200
 TRAINER_CASE = "trainer"
 
 
-def task_rollout_digest(task: str) -> str:
-    """The pinned rollout digest of a task, also of a retired version (from its kept class)."""
-    from types import SimpleNamespace
+def task_rollout_digest(case: str) -> str:
+    """The pinned rollout digest of a rollout case: a task's seeded random rollout (also of a
+    retired version, from its kept class), or ``"<task> push"``, its scripted pair push
+    (`cross_cpu.pair_push`, `cross_cpu.PUSH_STEPS` steps)."""
+    from cross_cpu import case_results, case_steps, make_task, parse_case
 
-    from cross_cpu import make_task
+    task, push = parse_case(case)
+    if not push:
+        from types import SimpleNamespace
 
-    return rollout_digest(SimpleNamespace(parallel_env=lambda: make_task(task)), seed=SEED,
-                          steps=ROLLOUT_STEPS)
+        return rollout_digest(SimpleNamespace(parallel_env=lambda: make_task(task)), seed=SEED,
+                              steps=ROLLOUT_STEPS)
+    env = make_task(task)
+    try:
+        return steps_digest(env, case_results(env, case, steps=case_steps(case), seed=SEED))
+    finally:
+        env.close()
 
 
 def skill_env_case(env_id: str, kwargs: dict) -> str:

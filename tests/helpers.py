@@ -64,19 +64,37 @@ def seeded_rollout(env, *, seed: int, steps: int):
         yield env.step(random_actions(env, rng))
 
 
-def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None = None) -> str:
-    """SHA-256 of the observations, rewards, flags and infos of a seeded random rollout."""
-    env = env_module.parallel_env(**(env_kwargs or {}))
+def scripted_rollout(env, actions, *, seed: int, steps: int):
+    """Yield ``step``'s results for ``steps`` steps of the scripted policy ``actions(env)`` (a
+    `coopskill_envs.scripted` policy: every agent's action from the env's state), each episode end
+    followed by ``reset(seed=seed + k)`` as in :func:`seeded_rollout`."""
+    env.reset(seed=seed)
+    episode = 0
+    for _ in range(steps):
+        if not env.agents:
+            episode += 1
+            env.reset(seed=seed + episode)
+        yield env.step(actions(env))
+
+
+def steps_digest(env, results) -> str:
+    """SHA-256 of the observations, rewards, flags and infos of ``results`` (``step``'s returns)."""
     digest = hashlib.sha256()
-    for observations, rewards, terminations, truncations, infos in seeded_rollout(env, seed=seed,
-                                                                                  steps=steps):
+    for observations, rewards, terminations, truncations, infos in results:
         for agent in env.possible_agents:
             digest.update(observations[agent].tobytes())
             digest.update(np.float64(rewards[agent]).tobytes())
             digest.update(bytes([terminations[agent], truncations[agent]]))
             digest.update(repr(info_fingerprint(infos[agent])).encode())
-    env.close()
     return digest.hexdigest()
+
+
+def rollout_digest(env_module, *, seed: int, steps: int, env_kwargs: dict | None = None) -> str:
+    """SHA-256 of the observations, rewards, flags and infos of a seeded random rollout."""
+    env = env_module.parallel_env(**(env_kwargs or {}))
+    digest = steps_digest(env, seeded_rollout(env, seed=seed, steps=steps))
+    env.close()
+    return digest
 
 
 class LinearPrimitive:

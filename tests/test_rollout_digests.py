@@ -5,6 +5,9 @@ architecture work, so that refactors of the env layer are shown to leave the dyn
 observations, rewards and infos of every task exactly as they were. A deliberate change to a task
 gets a new version with its own digest; the old version's digest stays.
 
+Beside each bar task's random rollout, whose ants never touch the gate, its scripted pair push
+(``"<task> push"``, `cross_cpu.pair_push`) is pinned too, so that the object's own physics is.
+
 The bits hold on one CPU and build only, so each pin is keyed to its platform
 (``tests/pins.py``, ``tests/data/pins.json``): on a platform without a pin the exact test skips and
 says so, and ``tests/test_cross_cpu.py`` compares the rollout within a tolerance instead.
@@ -12,6 +15,7 @@ says so, and ``tests/test_cross_cpu.py`` compares the rollout within a tolerance
 
 from __future__ import annotations
 
+import cross_cpu
 import pytest
 from digests import task_rollout_digest
 from pins import all_cases, require_exact_pin
@@ -27,5 +31,6 @@ def test_seeded_rollout_is_unchanged(name):
 
 
 def test_every_registered_task_is_pinned():
-    """A new task (or version) joins the pins when it is added."""
+    """A new task (or version) joins the pins when it is added, a bar task with its push rollout."""
     assert set(coopskill_envs.list_envs()) <= set(PINNED_TASKS)
+    assert {cross_cpu.case_name(task, push=True) for task in cross_cpu.push_tasks()} <= set(PINNED_TASKS)
