@@ -21,7 +21,7 @@ import coopskill_envs
 from baselines import hier_her
 from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run.evaluation import evaluate
-from baselines.run.files import run_folder, write_summary
+from baselines.run.files import config_values, run_folder, write_summary
 from baselines.run.method import Budget, Method
 from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
@@ -76,6 +76,11 @@ def random_skill_policy(sizes: list[int], seed: int) -> Callable[[Any], np.ndarr
 
 
 def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]:
+    import torch
+
+    # One small network call per step: on 2 busy cores a second torch thread made the same
+    # evaluation 13x slower (experiments/bar_floors.py, 2026-12-25).
+    torch.set_num_threads(1)
     if primitives is None and config.primitives != "shipped":
         primitives = config.primitives
     env = SkillHierarchyEnv(
@@ -89,6 +94,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
         "method": config.method, "task": config.task, "seed": config.seed, "env_steps": 0,
         "low_level_steps": 0, "gradient_steps": 0, "wall_time_s": 0.0,
         "final_eval": {"timesteps": 0, "low_level_steps": 0, **dataclasses.asdict(result)},
+        "config": config_values(config),
     }
     write_summary(config.run_dir, summary)
     return summary

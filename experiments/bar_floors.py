@@ -177,13 +177,23 @@ def ant_schedules(*, gate: bool = True) -> list[tuple[str, Callable[[int], Calla
     ]
 
 
-def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int]) -> FloorResult:
-    """The shipped skills at random (``baselines.random_skills``), the hierarchy's defaults."""
+def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int], *, primitives: str | None = None,
+                        skill_interval: int = 10, action_scale: float | None = None,
+                        skill_seed: int = 0) -> FloorResult:
+    """Skills chosen at random every ``skill_interval`` steps (``baselines.random_skills``): by
+    default the shipped skills at the hierarchy's defaults; ``primitives`` (a shipped primitive's
+    name or a policy.pt), ``skill_interval`` and ``action_scale`` those of another recipe (the
+    hierarchy's for the task, `baselines.random_skills.compare_config`). "once" is success at
+    some low-level step, as for the other floors."""
+    import torch
+
     from baselines.envs.hierarchy import SkillHierarchyEnv
     from baselines.random_skills import random_skill_policy
 
-    env = SkillHierarchyEnv(make_task(task, kwargs))
-    policy = random_skill_policy(env.skill_dims, 0)
+    torch.set_num_threads(1)  # one small network per step: a second thread made it 13x slower
+    env = SkillHierarchyEnv(make_task(task, kwargs), skill_interval=skill_interval, action_scale=action_scale,
+                            primitives=None if primitives == "shipped" else primitives)
+    policy = random_skill_policy(env.skill_dims, skill_seed)
     once, end, moved = [], [], []
     for seed in seeds:
         observation, _ = env.reset(seed=seed)
@@ -196,8 +206,9 @@ def random_skills_floor(task: str, kwargs: dict, seeds: Sequence[int]) -> FloorR
         end.append(bool(info["is_success"]))
         moved.append(bar_moved(start, env.task.bar_pose()))
     env.close()
-    return FloorResult("random_skills (shipped skills, skill seed 0)", float(np.mean(once)),
-                       float(np.mean(end)), float(np.mean(moved)))
+    name = (f"random_skills ({primitives or 'shipped'} skills every {skill_interval} steps, "
+            f"skill seed {skill_seed})")
+    return FloorResult(name, float(np.mean(once)), float(np.mean(end)), float(np.mean(moved)))
 
 
 def grid_row(label: str, results: list[FloorResult], limit: float = 0.05) -> str:

@@ -309,11 +309,9 @@ class PlannerConfig:
                              f"{self.episodes}, {self.skill_interval}, {self.skip}")
 
 
-def main(argv: list[str] | None = None) -> None:
-    with usage_errors_on_one_line():
-        args = tyro.cli(PlannerConfig, args=argv, description=__doc__,
-                        prog="python experiments/bar_planner.py")
-    env = make_task(args.task, task_kwargs(args.task_kwargs))
+def make_planner(env, args: PlannerConfig) -> tuple[PushPlanner, int]:
+    """The planner that ``args`` asks for on ``env`` (its task), and its beam: what the command
+    runs, and what tests/test_card_figures.py runs for the env cards' figures."""
     arms = [0, 1] if args.robots == "both" else [int(args.robots)]
     if args.over == "skills":
         # A lone robot gets twice the directions and the best 3's continuations: 16 + 3 x 16 = 64
@@ -347,6 +345,16 @@ def main(argv: list[str] | None = None) -> None:
         ]
     if args.over == "skills" or env.robots[0].kind == "arm":
         planner = PushPlanner(env, candidates, beam=beam)
+    return planner, beam
+
+
+def main(argv: list[str] | None = None) -> None:
+    with usage_errors_on_one_line():
+        args = tyro.cli(PlannerConfig, args=argv, description=__doc__,
+                        prog="python experiments/bar_planner.py")
+    env = make_task(args.task, task_kwargs(args.task_kwargs))
+    arms = [0, 1] if args.robots == "both" else [int(args.robots)]
+    planner, beam = make_planner(env, args)
     trace = None
     if args.trace is not None:
         pathlib.Path(args.trace).mkdir(parents=True, exist_ok=True)
