@@ -12,7 +12,7 @@ By default it makes one gradient step every 10 task steps (``--train-freq 10``):
 low-level budget that is as many updates as the hierarchy makes at ``skill_interval`` 10 (one per
 skill choice), so the two methods get the same data and the same compute. ``--train-freq 1`` is
 SB3's usual one update per step; it costs about 37 ms per task step on one core of the 2-core
-development machine, about 1.5 hours per 150,000-step run (docs/results.md).
+development machine, about 1.5 hours per 150,000-step run (docs/history.md).
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ class FlatHerConfig(sac_her.SacHerConfig):
     and the other nine pay for the pipe"""
     fused_updates: bool = False
     """SAC's losses in one graph (baselines.sac.fused_sac); off by default here, where the measured
-    results (docs/results.md) are SB3's own gradient steps"""
+    results (docs/history.md) are SB3's own gradient steps"""
 
     method: ClassVar[str] = "flat_her"
 

@@ -18,7 +18,7 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 ``summary.json``.
 
 Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe measured on T
-(budget, learner, primitive, skill interval; docs/results.md has the runs), and every flag given
+(budget, learner, primitive, skill interval; docs/history.md has the runs), and every flag given
 overrides it. ``--help`` after ``--task T`` shows T's defaults. In code,
 ``HierHerConfig.for_task(T, **overrides)`` is the same.
 
@@ -86,10 +86,10 @@ class HierHerConfig(sac_her.SacHerConfig):
 
 #: Per task, the settings its best measured run changed from the class defaults (the reach
 #: defaults); a task not listed trains on the class defaults. Each recipe's runs are in
-#: docs/results.md, with their commands and seeds.
+#: docs/history.md, with their commands and seeds.
 TASK_DEFAULTS: dict[str, dict[str, Any]] = {
-    # v2: v1's recipe, untuned (seeds 0-2 scored 0.20, 0.30, 0.20, docs/results.md). v1's,
-    # docs/results.md "two_manipulator_bar_push_v1: the learners": the object-aware arm, skills of 5
+    # v2: v1's recipe, untuned (seeds 0-2 scored 0.20, 0.30, 0.20, docs/history.md). v1's,
+    # docs/history.md "two_manipulator_bar_push_v1: the learners": the object-aware arm, skills of 5
     # steps (10 gave headings off by 0.3-0.5 rad), TQC (SAC and TQC both peaked and fell at d = 10),
     # HER redraws (measured to change few relabels; kept, as the runs were made with it), twice the
     # reach budget (150,000 steps: 0.50, 0.50, 0.60; 300,000: 0.80, 0.75, 0.70, about 40 minutes a
@@ -101,7 +101,7 @@ TASK_DEFAULTS: dict[str, dict[str, Any]] = {
         "env_steps": 300_000, "buffer_size": 1_500_000, "learning_starts": 5_000, "train_freq": 5,
         "eval_freq": 7_500,
     },
-    # v2: untuned (the learners are issue 25; seeds 0-2 scored 0.00, docs/results.md). The class
+    # v2: untuned (the learners are issue 25; seeds 0-2 scored 0.00, docs/history.md). The class
     # defaults (the shipped ant skills at the hierarchy's x 0.6, SAC, d = 10) with twice the
     # reach's budget, as for the arm, and a gate that needs tens of seconds of pushing: an
     # episode of 600 steps is 60 choices.

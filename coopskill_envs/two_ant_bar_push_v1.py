@@ -4,7 +4,7 @@ left it where it was, issue 24), and whose goals lay straight ahead. Use
 :mod:`coopskill_envs.two_ant_bar_push_v2`; the version history is in its env card. As PettingZoo's
 retired versions do, every entry point raises an error naming the successor;
 ``TwoAntBarPushV1Env`` in :mod:`coopskill_envs.tasks.two_ant_bar_push` keeps v1's dynamics for its
-pinned digest and its measurements in docs/results.md."""
+pinned digest and its measurements in docs/history.md."""
 
 from coopskill_envs.core.errors import RetiredEnvError
 

@@ -4,7 +4,7 @@ constant forward action succeeded in 0.65 of the evaluation episodes, issue 24).
 :mod:`coopskill_envs.two_manipulator_bar_push_v2`; the version history is in its env card. As
 PettingZoo's retired versions do, every entry point raises an error naming the successor;
 ``TwoManipulatorBarPushV1Env`` in :mod:`coopskill_envs.tasks.two_manipulator_bar_push` keeps v1's
-dynamics for its pinned digest and its measurements in docs/results.md."""
+dynamics for its pinned digest and its measurements in docs/history.md."""
 
 from coopskill_envs.core.errors import RetiredEnvError
 

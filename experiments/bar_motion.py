@@ -10,7 +10,7 @@ the end of some skill interval); then the success rate and the shares of episode
 goal curriculum's at fraction F (`baselines.envs.goal_curriculum`, held there; with
 ``--heading-lead``), to measure how often goals nearer the start are reached. It tells which
 part of a goal the robots' skills produce unaided: on the ant gate the gate turns far more easily
-than it travels (docs/results.md, "The goal curriculum on the v2 bar pushes").
+than it travels (docs/history.md, "The goal curriculum on the v2 bar pushes").
 
     python experiments/bar_motion.py --task two_ant_bar_push_v2 --primitives L.pt --action-scale 0.6
         [--episodes 20] [--skill-interval 10] [--model runs/hier_her/two_ant_bar_push_v2_s0/model.zip]

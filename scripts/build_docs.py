@@ -20,7 +20,7 @@ most :data:`MAX_CHANGED_FRACTION` of its pixels differ by more than :data:`CHANG
 a changed camera, goal, model or scene fails both.
 
 The figures made from training runs (``compare.png``, ``hier_her_reach.png``, ``arm_bar_450k.png``)
-are drawn by ``baselines.compare`` and the trainers from their run folders (docs/results.md), not
+are drawn by ``baselines.compare`` and the trainers from their run folders (docs/history.md), not
 here: they record runs, not the current code.
 """
 

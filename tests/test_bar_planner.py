@@ -3,7 +3,7 @@ two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone a
 pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
 and the same presses fail on the retired v1. On two_ant_bar_push_v2's gate two ants with actions
 x 0.6 leave it at rest on its goal through their own gaits, and a lone ant at full scale does not.
-(The retired ant v1's planner figures are in docs/results.md; its dynamics are pinned by its
+(The retired ant v1's planner figures are in docs/history.md; its dynamics are pinned by its
 rollout digest.)"""
 
 from __future__ import annotations

@@ -254,7 +254,7 @@ def test_an_ant_walks_under_the_gates_beam(gate_env):
 def test_the_posts_stand_farther_apart_than_an_ants_legs_reach(gate_env):
     """The posts' inner faces are farther apart than an ant's span from foot to foot, so that a lone
     ant between them cannot strike both at once: with 0.5 m posts (inner faces 2.0 m apart) a lone
-    ant under the beam struck both and walked the gate to 2 of 20 goals (docs/results.md)."""
+    ant under the beam struck both and walked the gate to 2 of 20 goals (docs/history.md)."""
     from coopskill_envs.robots.ant import ANT_LEG_REACH
 
     model = gate_env.model
@@ -299,7 +299,7 @@ def _ant_floors():
 def test_ant_floors_fail_on_the_evaluation_seeds(name, gate_env):
     """Each succeeds in at most 1 of the 20 evaluation episodes, once or at the end (termination
     off): the issue's floor is 0.05. The two schedules are those that landed 0.15 and 0.10 of the
-    narrower goals of the candidate before v2 (docs/results.md)."""
+    narrower goals of the candidate before v2 (docs/history.md)."""
     runs = [run_episode(gate_env, seed=s, actions=_ant_floors()[name]) for s in eval_seeds(20)]
     assert sum(r["success_once"] for r in runs) <= 1, name
     assert sum(r["is_success"] for r in runs) <= 1, name

@@ -34,7 +34,7 @@ def test_flags_override_the_tasks_recipe(monkeypatch):
 
 
 def test_reach_trains_on_the_class_defaults():
-    """The reach results (docs/results.md) were measured on the class defaults: no recipe may
+    """The reach results (docs/history.md) were measured on the class defaults: no recipe may
     change them without new reach runs."""
     assert "two_ant_reach_v0" not in hier_her.TASK_DEFAULTS
     assert hier_her.HierHerConfig.for_task("two_ant_reach_v0") == hier_her.HierHerConfig()

@@ -1,7 +1,7 @@
 """A goal curriculum for the bar pushes: training goals a short push away, moved out as they succeed.
 
 On the v2 bar pushes a learner that never succeeds learns nothing from HER but "leave the bar
-where it lies": every relabelled goal is a pose the bar already had (docs/results.md, "The
+where it lies": every relabelled goal is a pose the bar already had (docs/history.md, "The
 hierarchy over the heading-frame ant"). `GoalCurriculum` gives the training episodes goals that a
 short push reaches first. Each training episode's goal is the task's own goal pulled towards the
 bar's start, a ``fraction`` of the way out:

@@ -120,6 +120,11 @@ def config_values(config: Any) -> dict[str, Any]:
 
 
 def write_summary(run_dir: Path, summary: dict[str, Any]) -> None:
+    """Write ``summary.json``, with the machine line of where it ran where the summary has none
+    (a stored run names its machine: scripts/build_results.py refuses one that does not)."""
+    from primitives.precision import machine_line
+
+    summary = {**summary, "machine": summary.get("machine") or machine_line()}
     atomic_write_text(Path(run_dir) / "summary.json", json.dumps(summary, indent=2) + "\n")
 
 

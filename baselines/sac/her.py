@@ -4,7 +4,7 @@ On the bar pushes the bar lies still for most of an episode, so SB3's ``future``
 relabels a transition with the pose the bar already has: a reward of 1 whatever the robots did.
 Those relabels teach only "leave it where it is": the critics' values of such transitions sit
 near their ceiling, ``1 / (1 - gamma)``, and carry no preference between actions (measured on
-two_manipulator_bar_push_v1, docs/results.md). `UnreachedGoalHerReplayBuffer` draws the
+two_manipulator_bar_push_v1, docs/history.md). `UnreachedGoalHerReplayBuffer` draws the
 relabelled goal again, up to ``redraws`` times, while the transition's start state already
 reaches it, so that relabels are mostly poses the bar had to be moved to. The reward of every
 relabelled transition is still the task's sparse ``compute_reward``; only which achieved goals

@@ -143,7 +143,7 @@ Every figure below on the 20 evaluation seeds (`baselines.run.evaluation.eval_se
 gives "once" (success at some step, where the episode ends by default) and "at the end" (at its
 last step). Machine: AMD EPYC, 2 cores usable (shared by two such runs), AMX no, Python 3.11,
 MuJoCo 4.2.0, numpy 2.4.6, torch 2.13.0+cpu, 2026-12-24, at the commit that gave the gate its
-0.2 m posts. How the defaults were reached, with every screen run on the way: docs/results.md
+0.2 m posts. How the defaults were reached, with every screen run on the way: docs/history.md
 ("two_ant_bar_push_v2: from the gate candidate to the task", then "two_ant_bar_push_v2: posts
 that a lone ant cannot reach both of").
 
@@ -180,7 +180,7 @@ The pair at x 0.6 first succeeds at step 169-479 (median 309); its one failure (
 strategies, 20 each); the nearest, `ant_1` at the centre on 1000019, ended inside the position
 tolerance but 0.114 rad off the goal heading (tolerance 0.1). With v2's first posts (0.5 m long,
 their inner faces 2.0 m apart, within an ant's reach of both) `ant_0` at the centre succeeded in
-2 of 20 (docs/results.md, "how a lone ant at the centre succeeds"): its feet struck both posts'
+2 of 20 (docs/history.md, "how a lone ant at the centre succeeds"): its feet struck both posts'
 inner faces and the light gate advanced in bursts. At full action scale (its macros a superset of
 the x 0.6 pair's) the pair reached 1 of the first 6 goals, its failures 0.33-1.66 m off: the gate
 gait is searched at x 0.6, and the one-macro-ahead search, given the full-scale pushes too, ends
@@ -251,12 +251,12 @@ The gate's depth is fixed (`BAR_WIDTH` 0.3 m) and its height (`GATE_HEIGHT` 1.3 
   hierarchy drives the ant at 0.6), so the shipped skills at random left it within 0.1 m of its
   start in 19 of 20 episodes and every learner scored 0.00; both ants playing the open-loop push
   gait scored 0.00 too, so its floors could not be told from its hardest level. The observation
-  layout, actions and rewards are unchanged. v1's figures are in docs/results.md, marked v1.
+  layout, actions and rewards are unchanged. v1's figures are in docs/history.md, marked v1.
   **Revised on 2026-12-24, while issue 24 was open**: the posts became 0.2 m long (were 0.5 m:
   inner faces 2.0 m apart, within an ant's reach of both), the ants' starts moved to behind the
   posts' centres (+-1.4 m, were +-1.25 m) and `ANT_GATE_GAIT` was searched again on the new gate.
   Reason: with the first posts a lone ant under the beam struck both with its feet and reached 2
-  of 20 goals, above issue 24's 0.05. The figures of the first gate are in docs/results.md, each
+  of 20 goals, above issue 24's 0.05. The figures of the first gate are in docs/history.md, each
   marked "0.5 m posts"; the shape of the spaces and every other default are as they were. The
   first gate is still `parallel_env(post_length=0.5, ant_start_offsets=((-1.25, 2.4), (1.25,
   2.4)))`: its seeded rollout gives the digest pinned for it before the revision (checked on the
@@ -270,7 +270,7 @@ The gate's depth is fixed (`BAR_WIDTH` 0.3 m) and its height (`GATE_HEIGHT` 1.3 
   ants were ever shown to move the bar to a goal through their own actuators, and one ant could
   turn it by one end (a pivot needs about half the friction), so walking it by pivots was a
   lone-ant strategy. Its planners, as its card reported them (20 evaluation episodes): both ants
-  19/20, each lone ant 0/20 (docs/results.md).
+  19/20, each lone ant 0/20 (docs/history.md).
 * v0 (retired: `two_ant_bar_push_v0`'s entry points raise an error naming v1;
   `TwoAntBarPushV0Env` keeps its dynamics): first release, a free 4 kg bar of friction 0.25.
 """  # noqa: E501  (the env card, docs/envs/: kept as written, tables cannot wrap)
@@ -565,11 +565,11 @@ class TwoAntBarPushV1Env(_AntBarPush, name="two_ant_bar_push_v1", render_fps=20,
                          arguments=TwoAntBarPushV1Arguments):
     """The retired v1 of the task (a 30 kg sled that cannot turn, goals straight ahead): its public
     module raises, this class keeps its dynamics reproducible (its pinned rollout digest, its
-    measurements in docs/results.md and in the v2 card's version history)."""
+    measurements in docs/history.md and in the v2 card's version history)."""
 
 
 class TwoAntBarPushV0Env(TwoAntBarPushV1Env, name="two_ant_bar_push_v0",
                          arguments=TwoAntBarPushV0Arguments):
     """The retired v0 of the task (`TwoAntBarPushV0Arguments`: a free 4 kg bar that turns): its
     public module raises, this class keeps its dynamics reproducible (its pinned rollout digest,
-    its measurements in docs/results.md)."""
+    its measurements in docs/history.md)."""

@@ -217,7 +217,7 @@ widened along y: 0.6 m deep, 0.4 m high, its near edge 0.358 m ahead of the base
   forward action succeeded in 0.65 of the evaluation episodes (every goal lay straight ahead,
   within 0.08 rad of the start heading, and success counted the first step at which the moving
   bar passed the goal pose); the hierarchy's 0.75 was 0.1 above it. The observation, actions,
-  arena and `state()` layout are unchanged. v1's figures are in docs/results.md, marked v1.
+  arena and `state()` layout are unchanged. v1's figures are in docs/history.md, marked v1.
 * v1 (retired: `two_manipulator_bar_push_v1`'s entry points raise an error naming v2;
   `TwoManipulatorBarPushV1Env` keeps its dynamics): each arm's workspace is a slab under the
   bar's top (`arm_workspace` z 0.44-0.48 m, v0: 0.44-0.75 m), its home pose in that slab behind
@@ -464,7 +464,7 @@ class TwoManipulatorBarPushV1Env(
     """The retired v1 of the task: goals straight ahead (``goal_distance``, ``goal_heading_range``)
     and success at the first step on the goal pose, moving or not. Its public module raises; this
     class keeps its dynamics reproducible (its pinned rollout digest, its measurements in
-    docs/results.md)."""
+    docs/history.md)."""
 
 
 class TwoManipulatorBarPushV0Env(
@@ -473,4 +473,4 @@ class TwoManipulatorBarPushV0Env(
 ):
     """The retired v0 of the task (`TwoManipulatorBarPushV0Arguments`: v1's with v0's defaults): its
     public module raises, this class keeps its dynamics reproducible (its pinned rollout digest, its
-    measurements in docs/results.md)."""
+    measurements in docs/history.md)."""
