@@ -8,6 +8,8 @@
 * :func:`arm_pusher_action`: a Fetch arm that moves behind its end of the bar and pushes it toward
   the goal, the scripted pusher of the manipulator task.
 * :func:`run_episode`: one episode of a bar-push env under such controllers.
+* :class:`BarCarrier` (:mod:`.jaco_carrier`): the two Jaco arms' scripted carrier (grasp both
+  ends, lift, carry, put down), or one arm's at its end or the bar's centre; :func:`run_carrier`.
 * :class:`PushPlanner`: a planner with simulator access that searches over closed-loop macros
   (:func:`arm_macros`: pushes and presses of the Fetch arms, :class:`ArmPush`) on a scratch copy
   of the env's `MjData`, the robots acting only through ``env.step`` (``experiments/bar_planner.py``).
@@ -52,6 +54,7 @@ from coopskill_envs.scripted.ant_planner import (
     steered_gait,
     turn_ant_action,
 )
+from coopskill_envs.scripted.jaco_carrier import BarCarrier, run_carrier
 from coopskill_envs.scripted.planner import (
     ARM_APPROACH_LIMIT,
     MACRO_STEP_LIMIT,
@@ -105,6 +108,7 @@ __all__ = [
     "ArmPush",
     "FINGER_HALF_THICKNESS",
     "HoldMacro",
+    "BarCarrier",
     "MACRO_STEP_LIMIT",
     "PlanResult",
     "PushPlanner",
@@ -124,6 +128,7 @@ __all__ = [
     "push_bar_ends",
     "ram_bar",
     "random_actions",
+    "run_carrier",
     "run_episode",
     "search_push_gait",
     "search_sled_gait",
