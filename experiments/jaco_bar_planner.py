@@ -16,17 +16,24 @@ goal's pose (simulator access).
 * ``floors``: zero actions; uniform random actions (seeded by the episode); constant actions (each
   of x, z in {-1, 0, 1} with y 0, yaw 0 and the fingers closing or opening, both arms: 18
   policies); and open-loop schedules: the pair's own action sequences from five seeds outside the
-  evaluation ones (0-4), replayed step for step without looking.
+  evaluation ones (0-4), replayed step for step without looking;
+* ``strength``: what one arm holds up through its torque limits: its hand held at a point (base
+  frame) by the zero action's gravity feed-forward and the closed loop, a downward force on the
+  hand raised in 5 N steps; the largest force under which the grip site stays within 1 cm of the
+  point for 2 s (the bar's weight is its mass times 9.81 m/s^2).
 
     python experiments/jaco_bar_planner.py --run pair [--action-scale 0.6] [--episodes 20]
     python experiments/jaco_bar_planner.py --run lone [--lone-budget 4]
     python experiments/jaco_bar_planner.py --run floors
+    python experiments/jaco_bar_planner.py --run strength
+    ... [--task-kwargs "{'bar_friction': 1.0}"]   (any run: task arguments other than the defaults)
 
 Prints one row per measurement (the tables of the env card) and the machine line.
 """
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import itertools
 import sys
@@ -42,6 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from baselines.run.evaluation import eval_seeds  # noqa: E402
 from coopskill_envs import two_jaco_bar_moving_v0  # noqa: E402
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line  # noqa: E402
+from coopskill_envs.robots.jaco import JACO_ACTION_SCALE  # noqa: E402
 from coopskill_envs.scripted import (  # noqa: E402
     BarCarrier,
     constant_actions,
@@ -78,6 +86,14 @@ class Row:
                 f"{self.steps:,} |")
 
 
+def task_kwargs(text: str) -> dict:
+    """``--task-kwargs``: a dict literal of task arguments."""
+    value = ast.literal_eval(text)
+    if not isinstance(value, dict):
+        raise ValueError(f"--task-kwargs must be a dict literal, got {text!r}")
+    return value
+
+
 def measure(name: str, env, play, seeds: list[int]) -> Row:
     """``play(env, seed) -> info`` on every seed; the row of its figures (medians of the final
     distance and heading error, means of the rest)."""
@@ -99,9 +115,46 @@ def carrier_play(**carrier_kwargs):
     return play
 
 
-def recorded_schedule(seed: int) -> list[dict[str, np.ndarray]]:
+#: Where ``--run strength`` holds the hand, base frame, metres, at the grasp height: nearer the
+#: base than the bar, at its handle's start, further out where goals take it, and over the bar's
+#: centre (the other arm's side).
+STRENGTH_POINTS = ((0.3, 0.0, 0.05), (0.4, 0.0, 0.05), (0.55, 0.0, 0.05), (0.4, 0.4, 0.05))
+
+
+def held_force(point: tuple[float, float, float], kwargs: dict, forces=range(0, 105, 5)) -> float | None:
+    """The largest downward force on the hand (N) under which one arm keeps its grip site within
+    1 cm of ``point`` (base frame) for 2 s, its actions steering it back to the point (the bar
+    moved out of the way); None where it is not held there even without a load."""
+    env = two_jaco_bar_moving_v0.parallel_env(**{**kwargs, "terminate_on_success": False,
+                                                 "max_cycles": 10**6})
+    robot = env.robots[0]
+    hand = env.model.body(f"{robot.prefix}jaco_hand/hand").id
+    bar = env.model.joint("bar_joint").qposadr[0]
+    held = None
+    for force in forces:
+        env.reset(seed=0)
+        env.data.qpos[bar:bar + 2] = 3.0  # off the table, out of reach: the arm alone
+        target = robot.base_to_world(point)
+        ok = True
+        for step in range(100):
+            here = robot.grip_position(env.data)
+            action = np.zeros(5)
+            action[:3] = np.clip(robot.to_base_direction(target - here) / JACO_ACTION_SCALE, -1, 1)
+            env.data.xfrc_applied[hand, 2] = -force if step >= 40 else 0.0
+            env.step({"jaco_0": action, "jaco_1": np.zeros(5)})
+            if step >= 60 and np.linalg.norm(robot.grip_position(env.data) - target) > 0.01:
+                ok = False
+                break
+        if not ok:
+            break
+        held = float(force)
+    env.close()
+    return held
+
+
+def recorded_schedule(seed: int, kwargs: dict) -> list[dict[str, np.ndarray]]:
     """The pair carrier's actions on ``seed``, every step of a whole episode."""
-    env = two_jaco_bar_moving_v0.parallel_env(terminate_on_success=False)
+    env = two_jaco_bar_moving_v0.parallel_env(**{**kwargs, "terminate_on_success": False})
     carrier, actions = BarCarrier(), []
     carrier.reset()
     env.reset(seed=seed)
@@ -122,14 +175,17 @@ def replay(schedule: list[dict[str, np.ndarray]]):
 class JacoPlannerConfig:
     """What to measure on the two-Jaco bar task."""
 
-    run: Literal["pair", "lone", "floors"] = "pair"
-    """pair: both arms; lone: each arm alone; floors: policies that look at nothing"""
+    run: Literal["pair", "lone", "floors", "strength"] = "pair"
+    """pair: both arms; lone: each arm alone; floors: policies that look at nothing; strength: the
+    force one arm holds up"""
     episodes: int = 20
     """evaluation episodes (fixed seeds)"""
     action_scale: float = 1.0
     """factor in (0, 1] on every action of the pair"""
     lone_budget: int = 4
     """a lone arm's episode length, in pair episode lengths"""
+    task_kwargs: str = "{}"
+    """task arguments, a Python dict literal"""
 
     def __post_init__(self) -> None:
         if self.episodes < 1:
@@ -145,18 +201,29 @@ def main(argv: list[str] | None = None) -> None:
         args = tyro.cli(JacoPlannerConfig, args=argv, description=__doc__,
                         prog="python experiments/jaco_bar_planner.py")
     seeds = eval_seeds(args.episodes)
+    kwargs = task_kwargs(args.task_kwargs)
+
+    def make(**overrides):
+        return two_jaco_bar_moving_v0.parallel_env(**{**kwargs, "terminate_on_success": False, **overrides})
+
     started = time.perf_counter()
-    print(f"two_jaco_bar_moving_v0, {args.episodes} evaluation episodes, termination off")
+    print(f"two_jaco_bar_moving_v0 {kwargs or ''}, {args.episodes} evaluation episodes, termination off")
     print("| policy | success once | at the end | lifted | final distance / heading error (median) | "
           "contact shares | steps per episode |\n|---|---|---|---|---|---|---|")
     rows = []
-    if args.run == "pair":
-        env = two_jaco_bar_moving_v0.parallel_env(terminate_on_success=False)
+    if args.run == "strength":
+        bar = make().bar
+        print(f"bar weight: {bar.mass * 9.81:.1f} N ({bar.mass} kg)")
+        for point in STRENGTH_POINTS:
+            held = held_force(point, kwargs)
+            shown = "not held within 1 cm unloaded" if held is None else f"{held:.0f} N"
+            print(f"| hand held at {point} m (base frame) | {shown} |", flush=True)
+    elif args.run == "pair":
+        env = make()
         rows.append(measure(f"both arms, ends, action scale {args.action_scale}", env,
                             carrier_play(action_scale=args.action_scale), seeds))
     elif args.run == "lone":
-        env = two_jaco_bar_moving_v0.parallel_env(terminate_on_success=False,
-                                                  max_cycles=args.lone_budget * PAIR_STEPS)
+        env = make(max_cycles=args.lone_budget * PAIR_STEPS)
         for index, grasp in itertools.product((0, 1), ("own_end", "centre")):
             active = tuple(i == index for i in range(2))
             rows.append(measure(f"jaco_{index} alone, {grasp}", env,
@@ -164,7 +231,7 @@ def main(argv: list[str] | None = None) -> None:
             print(rows[-1].line(), flush=True)
         rows = []
     else:
-        env = two_jaco_bar_moving_v0.parallel_env(terminate_on_success=False)
+        env = make()
 
         def fixed(actions):
             return lambda env_, seed: run_episode(env_, seed=seed, actions=actions)
@@ -182,7 +249,7 @@ def main(argv: list[str] | None = None) -> None:
         print(f"| constant actions (18 policies), best: {best.name} | {best.once:.2f} | {best.end:.2f} | "
               f"{max(r.lifted for r in constants):.2f} (most) | | | |", flush=True)
         schedules = [measure(f"open-loop: the pair's actions on seed {s}", env,
-                             fixed(replay(recorded_schedule(s))), seeds) for s in SCHEDULE_SEEDS]
+                             fixed(replay(recorded_schedule(s, kwargs))), seeds) for s in SCHEDULE_SEEDS]
         for r in schedules:
             print(r.line(), flush=True)
         rows = []

@@ -44,7 +44,7 @@ CHANGED_LEVEL = 32
 MAX_CHANGED_FRACTION = 0.005
 
 #: The tasks whose pictures the docs show, by the base name of their card.
-_STRIP_TASKS = ("two_ant_reach", "two_ant_bar_push", "two_manipulator_bar_push")
+_STRIP_TASKS = ("two_ant_reach", "two_ant_bar_push", "two_manipulator_bar_push", "two_jaco_bar_moving")
 
 
 @dataclasses.dataclass(frozen=True)

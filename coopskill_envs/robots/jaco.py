@@ -361,6 +361,11 @@ class Jaco(Robot):
         """A world point in this robot's base frame (for scripted controllers), metres."""
         return (np.asarray(world_point, dtype=np.float64) - self._base) @ self._to_world
 
+    def base_to_world(self, base_point: Sequence[float]) -> np.ndarray:
+        """A point in this robot's base frame in the world frame, metres (the inverse of
+        :meth:`target_in_base_frame`)."""
+        return self._base + self._to_world @ np.asarray(base_point, dtype=np.float64)
+
     def to_base_direction(self, world_vector: np.ndarray) -> np.ndarray:
         """A world-frame vector turned into the base frame."""
         return np.asarray(world_vector, dtype=np.float64) @ self._to_world
@@ -378,15 +383,43 @@ JACO_TABLE_TOP = 0.4
 
 class JacoSkillEnv(SingleRobotSkillEnv):
     """One Jaco arm on a table with a box, no task reward: the env its skill primitives would be
-    learnt in.
+    learnt in (none is shipped yet).
 
-    The arm stands on the table top (`JACO_TABLE_TOP`), its base 0.12 m in from the near edge,
-    facing +x; a 5 cm box of 0.3 kg rests on the table `box_offset` (base frame) ahead of the home
-    grip point, plus uniform noise of half-width `box_noise`. Observation: `Jaco.proprioception`
-    (9); action: the Jaco's (5); reward always 0, never terminated (registered with a 200-step
-    limit). Skill input: the box's x-y in the base frame (`"box"`, as the Fetch arm's) or the grip
-    site's x-y-z (`"gripper"`). Info: `skill_input`, `box_xy` (world), `grip_pos` (world),
-    `physics_unstable`.
+    ## Description
+    dm_control's Jaco arm and hand (:class:`Jaco`) stand on a table top (`JACO_TABLE_TOP`, 0.4 m),
+    the base 0.12 m in from the near edge, facing +x. A 5 cm box of 0.3 kg rests on the table
+    ``box_offset`` (base frame) ahead of the home grip point, plus uniform noise of half-width
+    ``box_noise`` in x and y. The reward is always 0: skills are learnt from the skill input alone.
+
+    ## Action space
+    ``Box(-1, 1, (5,), float32)``: the Jaco's (grip-site step, yaw step, fingers; see
+    :mod:`coopskill_envs.robots.jaco`).
+
+    ## Observation space
+    ``Box(-inf, inf, (9,), float64)``: exactly ``Jaco.proprioception``, the first 9 entries of an
+    arm's observation in the two-Jaco task.
+
+    ## Skill input
+    ``skill_input="box"`` (default): the box's x-y in the base frame, metres (object-centric, as the
+    Fetch arm's); ``"gripper"``: the grip site's x-y-z in the base frame.
+
+    ## Rewards
+    Always 0.0.
+
+    ## Episode end
+    Never terminated. Registered as ``coopskill/JacoSkill-v0`` with a 200-step time limit (10 s).
+    Truncated at once if the physics becomes unstable (``info["physics_unstable"]``).
+
+    ## Info
+    ``skill_input``, ``box_xy`` (world, m; what the coverage metric bins), ``grip_pos`` (world x-y-z),
+    ``physics_unstable``.
+
+    ## Arguments
+    ``skill_input`` ("box" or "gripper"), ``box_offset`` ((0.05, 0.0) m, base x-y from the home grip
+    point), ``box_noise`` (0.05 m), ``render_mode``, ``width``, ``height``.
+
+    ## Version history
+    * v0: first release.
     """
 
     def __init__(

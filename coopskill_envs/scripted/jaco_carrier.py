@@ -12,8 +12,8 @@ step limit:
    bar's sides);
 3. ``close``: fingers closed for :data:`CLOSE_STEPS` steps;
 4. ``lift``: :data:`LIFT_HEIGHT` straight up;
-5. ``carry``: each grasp point to where it lies on the goal pose, still lifted, the hands turning
-   to the goal heading;
+5. ``carry``: each grasp point of the bar (read from the bar's pose, not the hand's) to where it
+   lies on the goal pose, still lifted, the hands turning to the goal heading;
 6. ``lower``: down to the grasp height;
 7. ``open`` and ``up``: fingers open, hands up; with ``retry``, after :data:`RETRY_STEPS` steps
    up on a bar that is not on its goal at rest, the whole plan again from ``above``.
@@ -121,13 +121,16 @@ class BarCarrier:
             if phase in ("carry", "lower", "open", "up"):
                 yaw += _wrap_half_turn(goal_heading - 0.5 * math.pi - robot.base_yaw - yaw)
             grip = 1.0 if phase in ("close", "lift", "carry", "lower") else -1.0
+            # Carrying, the hand steers the bar's own grasp point onto its goal (the bar sits in the
+            # fingers off the grip site, and slips a little): where the hand is, plus what is left.
+            steer = here[:2] + goal_grasp - grasp
             target = {
                 "above": (*grasp, table + GRASP_HEIGHT + APPROACH_HEIGHT),
                 "down": (*grasp, table + GRASP_HEIGHT),
                 "close": (*grasp, table + GRASP_HEIGHT),
                 "lift": (*here[:2], table + GRASP_HEIGHT + LIFT_HEIGHT),
-                "carry": (*goal_grasp, table + GRASP_HEIGHT + LIFT_HEIGHT),
-                "lower": (*goal_grasp, table + GRASP_HEIGHT),
+                "carry": (*steer, table + GRASP_HEIGHT + LIFT_HEIGHT),
+                "lower": (*steer, table + GRASP_HEIGHT),
                 "open": (*here[:2], table + GRASP_HEIGHT),
                 "up": (*here[:2], table + GRASP_HEIGHT + APPROACH_HEIGHT),
             }[phase]
