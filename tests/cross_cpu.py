@@ -123,12 +123,20 @@ def dynamics_changes(task: str) -> dict[str, Callable]:
     For the ants, their own actuator gear and torso mass. For the arms, which follow mocap targets,
     the bar's mass and friction. The ants' sled is left out: in the compared steps of a random
     rollout no ant touches it, so its parameters cannot show there (the measurement in
-    docs/reliability.md). A new task names its own here; the test fails for one that names none.
+    docs/reliability.md). For the Jaco arms, which move through their own servos, the upper arm's
+    joint armature and link mass: their bar (5 kg, friction 3) is not moved by the random pokes of
+    the compared steps (a 1 % change of its mass shows by 5e-6 there, 3e-4 with the hands started
+    just over it; measured on issue 42's branch), so its parameters cannot show there. A new task
+    names its own here; the test fails for one that names none.
     """
     changes = {}
     if "manipulator" in task:
         changes["bar mass x1.01"] = _scale("body_mass", lambda m: m.body("bar").id)
         changes["bar friction x1.01"] = _scale("geom_friction", lambda m: (m.geom("bar").id, 0))
+    if "jaco" in task:
+        changes["jaco_0 joint_2 armature x1.01"] = _scale(
+            "dof_armature", lambda m: m.joint("jaco_0/joint_2").dofadr[0])
+        changes["jaco_0 upper arm mass x1.01"] = _scale("body_mass", lambda m: m.body("jaco_0/b_2").id)
     if "ant" in task:
         changes["ant_0 gear x1.01"] = _scale("actuator_gear", lambda m: (0, 0))
         changes["ant_0 torso mass x1.01"] = _scale("body_mass", lambda m: m.body("ant_0/torso").id)

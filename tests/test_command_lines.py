@@ -29,6 +29,7 @@ COMMANDS = {
     "experiments/bar_planner.py": {"--task", "--robots", "--episodes", "--primitives", "--skill-interval",
                                    "--action-scale", "--task-kwargs", "--spot"},
     "experiments/bar_floors.py": {"--task", "--episodes", "--task-kwargs", "--verbose"},
+    "experiments/jaco_bar_planner.py": {"--run", "--episodes", "--action-scale", "--task-kwargs"},
     "experiments/ant_gate_speeds.py": set(),
     "experiments/hierarchy_failures.py": {"--task", "--episodes", "--primitives", "--skill-interval"},
     "experiments/bar_motion.py": {"--task", "--episodes", "--primitives", "--skill-interval",

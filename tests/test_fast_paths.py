@@ -21,6 +21,7 @@ EXPECTED = {
     "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_infos", "_observations", "_task_info"},
     "two_ant_bar_push_v2": _BAR,
     "two_manipulator_bar_push_v2": _BAR,
+    "two_jaco_bar_moving_v0": _BAR,
 }
 
 
@@ -55,6 +56,8 @@ def test_task_fast_paths_match_their_definitions(name):
     if isinstance(env, BarPushEnv):
         env._set_bar_pose(env.goal_pose)
         mujoco.mj_forward(env.model, env.data)
+        if getattr(env, "lifted", None) is False:
+            env._lifted = True  # the Jaco task's success also asks for the lift on the way
     else:
         move_robots_to(env, env.goals)
     assert env._plain_success()

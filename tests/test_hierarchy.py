@@ -12,6 +12,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import coopskill_envs
 from baselines.envs.hierarchy import PrimitiveMismatchError, SkillHierarchyEnv
 from coopskill_envs.core import ActionError
+from coopskill_envs.robots import robot_spec
 
 # Tasks whose robots the stand-in fits; every task with ants joins through its robots' kind.
 ANT_TASKS = ["two_ant_reach_v0"]
@@ -203,7 +204,22 @@ def test_default_primitives_are_the_shipped_ones():
     assert info["low_level_steps"] == 2
 
 
-@pytest.mark.parametrize("task", coopskill_envs.list_envs())
+def _robot_kinds(task: str) -> set[str]:
+    return {robot.kind for robot in coopskill_envs.load_env_module(task).raw_env().robots}
+
+
+#: Tasks whose robots ship no primitive yet (the Jaco's is issue 42's item 3): no hierarchy.
+WITHOUT_PRIMITIVES = {"two_jaco_bar_moving_v0"}
+
+
+@pytest.mark.parametrize("task", sorted(WITHOUT_PRIMITIVES))
+def test_a_task_without_shipped_primitives_says_so(task):
+    assert all(not robot_spec(kind).primitives for kind in _robot_kinds(task))
+    with pytest.raises(PrimitiveMismatchError, match="no primitive is shipped for robot kind"):
+        SkillHierarchyEnv(task, skill_interval=2)
+
+
+@pytest.mark.parametrize("task", sorted(set(coopskill_envs.list_envs()) - WITHOUT_PRIMITIVES))
 def test_every_task_builds_with_its_robots_shipped_primitives(task):
     import primitives
 

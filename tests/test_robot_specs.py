@@ -18,6 +18,7 @@ import coopskill_envs
 from coopskill_envs.robots import Robot, RobotSpec, robot_spec, robot_specs
 from coopskill_envs.robots.ant import Ant
 from coopskill_envs.robots.fetch import Fetch
+from coopskill_envs.robots.jaco import Jaco
 from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE
 from coopskill_envs.skill_envs import SKILL_ENVS
 
@@ -26,9 +27,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_specs_are_found_beside_their_classes():
-    assert SPECS == {"ant": Ant.spec, "arm": Fetch.spec}
+    assert SPECS == {"ant": Ant.spec, "arm": Fetch.spec, "jaco": Jaco.spec}
     assert robot_spec("ant") is Ant.spec
-    with pytest.raises(ValueError, match=r"unknown robot 'dog', expected one of \['ant', 'arm'\]"):
+    with pytest.raises(ValueError, match=r"unknown robot 'dog', expected one of \['ant', 'arm', 'jaco'\]"):
         robot_spec("dog")
     with pytest.raises(ValueError, match=r"action_scale must be in \(0, 1\]"):
         RobotSpec(**{**vars(Ant.spec), "action_scale": 0.0})
@@ -72,7 +73,11 @@ def test_the_shipped_primitives_are_the_specs(kind):
     from primitives.robots import shipped_primitive, weights_dir
 
     spec = SPECS[kind]
-    robot = {"ant": Ant, "arm": Fetch}[kind]
+    robot = {"ant": Ant, "arm": Fetch, "jaco": Jaco}[kind]
+    if kind == "jaco":
+        # Issue 42's primitive (its item 3) is not trained yet: the kind ships none, and says so.
+        assert spec.primitives == {}
+        pytest.skip("jaco: no primitive shipped yet (issue 42, item 3)")
     assert spec.primitives, f"{kind}: no primitive shipped"
     for objective, file in spec.primitives.items():
         policy = primitives.load(weights_dir() / file)
@@ -172,7 +177,7 @@ def test_a_new_robot_is_one_module(tmp_path):
         return result.stdout
 
     assert json.loads(run("-c", TOY_CHECK).splitlines()[-1]) == {
-        "kinds": ["ant", "arm", "toy"], "spec_is_the_class_spec": True, "env_class": True,
+        "kinds": ["ant", "arm", "jaco", "toy"], "spec_is_the_class_spec": True, "env_class": True,
         "observation": [27], "steps": 10, "skill_input": [2],
     }
     run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--max-cycles", "4",
