@@ -176,9 +176,9 @@ the shape: only the handles can be held, and a bar held by one handle tips about
 
 * A, a plain bar 0.8 m x 4 cm x 4 cm of 5 kg, friction 3, `position_tolerance` 0.04 m,
   `heading_tolerance` 0.08 rad (commit 7804fb3): the pair 1.00 once / 0.90 at the end, at scale
-  0.6 0.95 / 0.95; `jaco_0` alone at its end 0.00 (never lifted), but `jaco_0` alone at the bar's
-  centre **lifted it in 20 of 20 episodes** (0.00 success only because its carry ended 0.32 m off):
-  one arm could hold a plain bar in the middle. (Before A, while the grasp was tuned with a
+  0.6 0.95 / 0.95; `jaco_0` and `jaco_1` alone at their ends 0.00 (never lifted), but `jaco_0`
+  alone at the bar's centre **lifted it in 20 of 20 episodes** (success 0.00, its bar ending a
+  median 0.32 m from the goal): one arm could hold a plain bar in the middle. (Before A, while the grasp was tuned with a
   script outside the repository on seeds 0-11, not the evaluation seeds: at friction 1.0 the pair
   lifted a 4 kg bar and it slipped out while carried, and did not lift 7 kg; at friction 3, 5 kg:
   12 of 12.)
