@@ -42,16 +42,19 @@ Why the robots' own actuators and not a mocap weld (as the Fetch arms): a weld h
 a single arm could lift the whole bar; through the servos' torque limits a load beyond one arm's
 strength is physically out of its reach (`coopskill_envs.tasks.two_jaco_bar_moving`).
 
-## Proprioception (9 numbers, base frame)
+## Proprioception (11 numbers, base frame)
 
 | index | quantity | unit |
 |---|---|---|
 | 0-2 | grip site minus base origin | m |
 | 3-5 | grip site linear velocity | m/s |
-| 6-7 | cos and sin of the hand's yaw (the fingers' closing direction) from the base x axis | |
-| 8 | finger closure, mean of the three fingers, 0 open to 1 closed | |
+| 6-7 | x and y of the fingers' closing direction (hand down: cos and sin of its yaw from base x) | |
+| 8-10 | the three finger joints' angles (0.15 open to 1.35 closed) | rad |
 
-From MuJoCo sensors and joint positions, at the start of the last physics substep of an env step.
+Entries 0-7 from MuJoCo sensors, computed at the start of the last physics substep of an env step
+(one substep, 2 ms, behind the integrated state); entries 8-10 from the finger joints' positions.
+Every entry is an entry of the state or of the sensors less a constant, so that a task gathers the
+robots' proprioception in one go (`Robot.sensing_gather`, for bases facing +x).
 """
 
 from __future__ import annotations
@@ -70,6 +73,7 @@ from coopskill_envs.core.robot import (
     OBJECT_CONAFFINITY,
     WORLD_COLLISION_BIT,
     Robot,
+    SensingGather,
     robot_collision_bits,
 )
 from coopskill_envs.core.robot_spec import RobotSpec
@@ -79,15 +83,15 @@ from coopskill_envs.core.skill_env import SingleRobotSkillEnv
 JACO_TIMESTEP = 0.002
 #: Physics steps per env step: 0.05 s per env step, 20 Hz.
 JACO_FRAME_SKIP = 25
-#: Grip-site displacement for an action of 1 along one axis, metres per env step (0.3 m/s, about
-#: what the joints' speed limits allow at the table).
+#: Grip-site displacement for an action of 1 along one axis, metres per env step (0.3 m/s asked;
+#: the joints' speed limits give about 0.14 m/s at the table, measured forward from the home pose).
 JACO_ACTION_SCALE = 0.015
 #: Yaw change of the hand for an action of 1, radians per env step.
 JACO_YAW_SCALE = 0.1
 #: Finger velocity command for a finger action of 1, rad/s (the finger servos' limit).
 JACO_FINGER_SPEED = 5.0
 JACO_ACTION_DIM = 5
-JACO_PROPRIOCEPTION_SIZE = 9
+JACO_PROPRIOCEPTION_SIZE = 11
 #: Default grip-site workspace, base frame, metres: `(low, high)` corners.
 JACO_WORKSPACE = ((0.2, -0.35, 0.015), (0.75, 0.35, 0.45))
 #: Grip-site target at reset, base frame, metres.
@@ -142,7 +146,7 @@ def load_jaco_spec() -> mujoco.MjSpec:
     """The composed Jaco, arm and hand, as a fresh `mujoco.MjSpec`, with the grip-site sensors."""
     xml, assets = _jaco_source()
     spec = mujoco.MjSpec.from_string(xml, assets=assets)
-    # dm_control's option (no native CCD) and its torque sensors' sites belong to its own tasks.
+    # dm_control's joint-torque sensors feed its own observables; this robot reads the grip site.
     for sensor in list(spec.sensors):
         spec.delete(sensor)
     for name, kind in (("grip_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
@@ -330,11 +334,26 @@ class Jaco(Robot):
 
     def proprioception(self, data: mujoco.MjData) -> np.ndarray:
         position, velocity, xaxis = data.sensordata[self._sensors].reshape(3, 3)
-        axis = xaxis @ self._to_world
-        norm = math.hypot(axis[0], axis[1]) or 1.0
-        closure = (float(np.mean(data.qpos[self.finger_qpos_index])) - 0.15) / 1.2
         return np.concatenate(((position - self._base) @ self._to_world, velocity @ self._to_world,
-                               (axis[0] / norm, axis[1] / norm, closure)))
+                               (xaxis @ self._to_world)[:2], data.qpos[self.finger_qpos_index]))
+
+    @classmethod
+    def sensing_gather(cls, robots, model):
+        # A base facing +x turns nothing: every entry is a sensor entry or a finger angle less a
+        # constant (the base position, or 0). Any other yaw turns them (then None: the reader).
+        if any(robot.base_yaw != 0.0 for robot in robots):
+            return None
+        sensors, zero = model.nq + model.nv, model.nq + model.nv + model.nsensordata
+        constants = (0.0, *(v for robot in robots for v in robot._base.tolist()))
+        plus, minus = [], []
+        for i, robot in enumerate(robots):
+            plus.append(np.concatenate((sensors + robot._sensors[:8], robot.finger_qpos_index)))
+            minus.append(np.concatenate((zero + 1 + 3 * i + np.arange(3), [zero] * 8)))
+        return SensingGather(
+            proprioception_plus=np.stack(plus), proprioception_minus=np.stack(minus),
+            positions=np.stack([sensors + robot._grip_pos.start + np.arange(2) for robot in robots]),
+            constants=constants,
+        )
 
     def position(self, data: mujoco.MjData) -> np.ndarray:
         return data.sensordata[self._grip_pos][:2]
@@ -396,7 +415,7 @@ class JacoSkillEnv(SingleRobotSkillEnv):
     :mod:`coopskill_envs.robots.jaco`).
 
     ## Observation space
-    ``Box(-inf, inf, (9,), float64)``: exactly ``Jaco.proprioception``, the first 9 entries of an
+    ``Box(-inf, inf, (11,), float64)``: exactly ``Jaco.proprioception``, the first 11 entries of an
     arm's observation in the two-Jaco task.
 
     ## Skill input

@@ -55,27 +55,26 @@ could not be physics. Why Cartesian actions rather than joint-space ones: the Fe
 and primitives act in the same end-effector frame; no joint-space version was measured.
 
 ## Observation space
-`Box(-inf, inf, (28,), float64)` per agent; "own" is the observing arm's grip site, world frame.
+`Box(-inf, inf, (30,), float64)` per agent; "own" is the observing arm's grip site, world frame.
 
 | index | quantity | unit |
 |---|---|---|
-| 0-8 | own proprioception, the layout of `coopskill_envs.robots.jaco` (grip position from the base and velocity, base frame; cos and sin of the hand's yaw; finger closure 0-1) | m, m/s |
-| 9-10 | bar centre minus own x-y | m |
-| 11-12 | bar heading as (cos 2h, sin 2h) | |
-| 13-14 | bar's local -x end minus own x-y | m |
-| 15-16 | bar's local +x end minus own x-y | m |
-| 17-18 | goal centre minus own x-y | m |
-| 19-20 | goal heading as (cos 2h, sin 2h) | |
-| 21-22 | bar centre x-y velocity | m/s |
-| 23 | bar yaw rate | rad/s |
-| 24-25 | teammate grip x-y minus own x-y | m |
-| 26 | bar centre height minus own grip height | m |
-| 27 | lifted: 1 once both ends have been `lift_height` above the table this episode | |
+| 0-10 | own proprioception, the layout of `coopskill_envs.robots.jaco` (grip position from the base and velocity, base frame; the fingers' closing direction; the three finger angles) | m, m/s, rad |
+| 11-12 | bar centre minus own x-y | m |
+| 13-14 | bar heading as (cos 2h, sin 2h) | |
+| 15-16 | bar's local -x end minus own x-y | m |
+| 17-18 | bar's local +x end minus own x-y | m |
+| 19-20 | goal centre minus own x-y | m |
+| 21-22 | goal heading as (cos 2h, sin 2h) | |
+| 23-24 | bar centre x-y velocity | m/s |
+| 25 | bar yaw rate | rad/s |
+| 26-27 | teammate grip x-y minus own x-y | m |
+| 28 | bar centre height minus own grip height | m |
+| 29 | lifted: 1 once both ends have been `lift_height` above the table this episode | |
 
-`state()`: `Box(-inf, inf, (53,), float64)`: `qpos` (25: `jaco_0`'s 6 arm joints and 3 fingers,
-`jaco_1`'s, the bar's free joint), `qvel` (24), then the goal pose view (4: `(x, y, cos 2h, sin 2h)`).
-The lifted flag is not in `qpos`/`qvel`: it is the episode's history, in the observation and the
-goal view.
+`state()`: `Box(-inf, inf, (54,), float64)`: `qpos` (25: `jaco_0`'s 6 arm joints and 3 fingers,
+`jaco_1`'s, the bar's free joint), `qvel` (24), the goal pose view (4: `(x, y, cos 2h, sin 2h)`),
+then the lifted flag (the episode's history, which `qpos` and `qvel` lack).
 
 ## Goal view (for HER)
 `achieved_goal()`: `(9,)` = the bar's `(x, y, cos 2h, sin 2h)`, its centre's x-y velocity (m/s),
@@ -440,6 +439,15 @@ class TwoJacoBarMovingEnv(
     @property
     def task_observation_size(self) -> int:
         return JACO_BAR_OBSERVATION_SIZE
+
+    @property
+    def task_state_size(self) -> int:
+        return super().task_state_size + 1
+
+    def _task_state(self) -> np.ndarray:
+        # The goal pose view, then the lifted flag: the episode's history that qpos and qvel lack,
+        # so that a centralised critic sees what success depends on.
+        return np.concatenate((super()._task_state(), (1.0 if self._lifted else 0.0,)))
 
     # --- episode ----------------------------------------------------------------------------
     def _initialize_episode(self, rng: np.random.Generator, options) -> None:
