@@ -2,15 +2,15 @@
 
 ![two_jaco_bar_moving_v0](../images/two_jaco_bar_moving_strip.png)
 
-*A random-action rollout (`python -m coopskill_envs.play --task two_jaco_bar_moving_v0 --policy random --seed 1 --max-cycles 30 --strip docs/images/two_jaco_bar_moving_strip.png`), seen from across the table: the bar (orange) and its goal pose (green).*
+*A random-action rollout (`python -m coopskill_envs.play --task two_jaco_bar_moving_v0 --policy random --seed 1 --max-cycles 30 --width 320 --height 320 --strip docs/images/two_jaco_bar_moving_strip.png --states docs/images/states/two_jaco_bar_moving_strip.npz`, as `scripts/build_docs.py` runs it), seen from across the table: the bar (orange) and its goal pose (green).*
 
 ## Description
 Two Kinova Jaco arms with their three-finger hands, dm_control's models composed with PyMJCF
 (`coopskill_envs.robots.jaco`), stand on a table 0.8 m apart, both facing +x. A bar 0.8 m long
 and 5 kg (`bar_mass`) lies across the table in front of them, one end before each arm: its
 middle is a plank 0.16 m wide, wider than the open hand (11 cm between its fingertips), and each
-end is a handle 0.12 m long and 4 cm square that the hand closes on. Each episode draws a goal pose further across the
-table that **turns** the bar: its heading changes by 0.1 to 0.3 rad, either way
+end is a handle 0.12 m long and 4 cm square that the hand closes on. Each episode draws a goal
+pose further across the table that **turns** the bar: its heading changes by 0.1 to 0.3 rad, either way
 (`goal_heading_change`), each end advancing away from the arms by 0.05 to 0.3 m
 (`goal_end_advance`; the two advances differ by `bar_length * sin(turn)`,
 `coopskill_envs.tasks.bar.TurnGoals`, as the Fetch bar push's goals). The team succeeds when the
@@ -31,13 +31,15 @@ no torsional friction), so a lone arm that lifts its end tips the bar about its 
 stays on the table: each lone arm, with 4 times the pair's episode length and retrying its whole
 plan, never lifted the bar (0.00 of 20, at its own handle and trying the middle). The middle is
 too wide to hold (attempt A below: on a plain 4 cm bar, one arm holding the centre lifted it in
-20 of 20 episodes). The bar's weight, 49 N, is also about what one arm's torque limits hold up at
-the handles' reach (`--run strength` below); the pair carries half each.
+20 of 20 episodes). The torque limits alone would not make it need two: one arm holds up 60 N at
+its handle's start and 85 N nearer its base, more than the bar's 49 N, though only 35 N over the
+bar's centre or out at the goals' far end (`--run strength` below); the pair carries half each.
 
 **Why a policy that looks at nothing does not win it**: success needs the bar lifted, which
-needs both hands closed on the handles at once, and then put down within 4 cm and 0.08 rad of a
+needs both hands closed on the handles at once, and then put down within 3 cm and 0.04 rad of a
 goal drawn per episode; zero, random and constant actions never lift it, and the pair's own
-action sequences replayed open loop on other seeds miss the handles.
+action sequences replayed open loop on other seeds grasp and lift it in most episodes but put it
+down where their own seed's goal was: at most 1 episode in 20 lands (0.05, the issue's bound).
 
 ## Agents
 `jaco_0` (base at y = -0.4 m, before the bar's local -x end) and `jaco_1` (y = +0.4 m).
@@ -177,10 +179,10 @@ the shape: only the handles can be held, and a bar held by one handle tips about
   `heading_tolerance` 0.08 rad (commit 7804fb3): the pair 1.00 once / 0.90 at the end, at scale
   0.6 0.95 / 0.95; `jaco_0` and `jaco_1` alone at their ends 0.00 (never lifted), but `jaco_0`
   alone at the bar's centre **lifted it in 20 of 20 episodes** (success 0.00, its bar ending a
-  median 0.32 m from the goal): one arm could hold a plain bar in the middle. (Before A, while the grasp was tuned with a
-  script outside the repository on seeds 0-11, not the evaluation seeds: at friction 1.0 the pair
-  lifted a 4 kg bar and it slipped out while carried, and did not lift 7 kg; at friction 3, 5 kg:
-  12 of 12.)
+  median 0.32 m from the goal): one arm could hold a plain bar in the middle. (Before A, while
+  the grasp was tuned with a script outside the repository on seeds 0-11, not the evaluation
+  seeds: at friction 1.0 the pair lifted a 4 kg bar and it slipped out while carried, and did not
+  lift 7 kg; at friction 3, 5 kg: 12 of 12.)
 * B, the bar with handles (a middle 0.16 m wide, wider than the open hand): the lone arms never
   lift it (0.00 each, at its handle and at the middle, 800 steps); the pair 1.00 / 1.00, at 0.6
   1.00 / 0.95; but an open-loop replay of the pair's actions succeeded in 0.10 of the episodes
