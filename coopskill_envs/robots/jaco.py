@@ -103,6 +103,7 @@ JACO_YAW_RANGE = (-math.pi, math.pi)
 _SERVO_GAIN = 500.0
 #: Damping of the least-squares solve, in the units of the task-space velocity (m/s, rad/s).
 _DAMPING = 0.05
+_DAMPED_IDENTITY = _DAMPING**2 * np.eye(6)
 #: A joint configuration near the one the controller keeps (elbow up, hand down), where the
 #: home pose's inverse kinematics starts.
 _IK_SEED = (0.14, 2.43, 4.87, 0.21, -0.82, 1.92)
@@ -166,6 +167,20 @@ def _orientation_error(current: np.ndarray, target: np.ndarray) -> np.ndarray:
     matrices whose columns are the axes): half the sum of the axes' cross products."""
     return 0.5 * (np.cross(current[:, 0], target[:, 0]) + np.cross(current[:, 1], target[:, 1])
                   + np.cross(current[:, 2], target[:, 2]))
+
+
+def down_orientation_error(frame: np.ndarray, yaw: float) -> list[float]:
+    """:func:`_orientation_error` of ``frame`` against the hand pointing down with its fingers
+    closing along world ``yaw`` (radians), on Python floats: the same products and sums in the
+    same order (so the same numbers), at a tenth of three `numpy.cross` calls' cost per step."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    f0, f1, f2, f3, f4, f5, f6, f7, f8 = frame.ravel().tolist()
+    # The target's axes (columns of Rz(yaw) @ _DOWN): x = (c, s, 0), y = (s, -c, 0), z = (0, 0, -1);
+    # the frame's columns: x = (f0, f3, f6), y = (f1, f4, f7), z = (f2, f5, f8).
+    xx, xy, xz = f3 * 0.0 - f6 * s, f6 * c - f0 * 0.0, f0 * s - f3 * c
+    yx, yy, yz = f4 * 0.0 - f7 * -c, f7 * s - f1 * 0.0, f1 * -c - f4 * s
+    zx, zy, zz = f5 * -1.0 - f8 * 0.0, f8 * 0.0 - f2 * -1.0, f2 * 0.0 - f5 * 0.0
+    return [0.5 * (xx + yx + zx), 0.5 * (xy + yy + zy), 0.5 * (xz + yz + zz)]
 
 
 @functools.lru_cache(maxsize=8)
@@ -318,11 +333,11 @@ class Jaco(Robot):
         yaw = math.atan2(frame[1, 0], frame[0, 0]) - self.base_yaw
         yaw = (yaw + math.pi) % (2.0 * math.pi) - math.pi
         yaw_target = min(max(yaw + JACO_YAW_SCALE * float(action[3]), self.yaw_range[0]), self.yaw_range[1])
-        angular = _orientation_error(frame, _yaw_matrix(self.base_yaw + yaw_target) @ _DOWN) / duration
+        angular = np.array(down_orientation_error(frame, self.base_yaw + yaw_target)) / duration
         mujoco.mj_jacSite(self._model, data, self._jacp, self._jacr, site)
         jacobian = np.vstack((self._jacp[:, self.qvel_index], self._jacr[:, self.qvel_index]))
         twist = np.concatenate((linear, angular))
-        speeds = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + _DAMPING**2 * np.eye(6), twist)
+        speeds = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + _DAMPED_IDENTITY, twist)
         # One factor for all six keeps the grip site's path straight when a joint saturates.
         over = np.max(np.abs(speeds) / self._speed_limits)
         if over > 1.0:
