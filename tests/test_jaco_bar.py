@@ -110,3 +110,19 @@ def test_the_arms_keep_dm_controls_torque_limits_and_the_middle_is_too_wide_to_h
     one, others = spans[0], np.concatenate(spans[1:])
     gap = max(one.min() - others.max(), others.min() - one.max())
     assert HANDLE_WIDTH < gap < MIDDLE_WIDTH
+
+
+def test_the_controllers_float_orientation_error_is_the_numpy_definition():
+    """`down_orientation_error` (Python floats, what the controller runs) against
+    `_orientation_error` of the same target frame (numpy), bit for bit, on random frames."""
+    from coopskill_envs.robots.jaco import _DOWN, _orientation_error, _yaw_matrix, down_orientation_error
+
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        quat = rng.normal(size=4)
+        frame = np.empty(9)
+        mujoco.mju_quat2Mat(frame, quat / np.linalg.norm(quat))
+        frame = frame.reshape(3, 3)
+        yaw = rng.uniform(-4.0, 4.0)
+        plain = _orientation_error(frame, _yaw_matrix(yaw) @ _DOWN)
+        assert np.array(down_orientation_error(frame, yaw)).tobytes() == plain.tobytes()
