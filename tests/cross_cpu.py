@@ -58,18 +58,36 @@ def pair_push(task: str) -> Callable:
     the tolerance check see the object's mass and frictions. The ants both play `ANT_GATE_GAIT` open
     loop at the hierarchy's scale 0.6 from the task's start (they reach the posts at about step
     20 and push and turn the gate); the arms run the closed-loop scripted pushers
-    (`arm_pushers`), which carry the bar to its goal. A new bar task names its own here (the test
-    fails for one that has none)."""
-    from coopskill_envs.scripted import ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, arm_pushers, open_loop_gait
+    (`arm_pushers`), which carry the bar to its goal; the Jacos their scripted carrier
+    (`BarCarrier`: grasp, lift, carry). A new bar task names its own here (the test fails for one
+    that has none)."""
+    from coopskill_envs.scripted import (
+        ANT_GATE_GAIT,
+        ANT_GATE_GAIT_TURNS,
+        BarCarrier,
+        arm_pushers,
+        open_loop_gait,
+    )
 
     pushes = {
         "two_ant_bar_push_v2": lambda: open_loop_gait((ANT_GATE_GAIT, ANT_GATE_GAIT_TURNS, False), None,
                                                       scale=0.6),
         "two_manipulator_bar_push_v2": lambda: arm_pushers((True, True)),
+        "two_jaco_bar_moving_v0": lambda: _each_episode(BarCarrier()),
     }
     if task not in pushes:
         raise ValueError(f"no pair push for task {task!r}, expected one of {sorted(pushes)}")
     return pushes[task]()
+
+
+def _each_episode(controller) -> Callable:
+    """A stateful scripted controller (``reset()``, then called with the env) restarted at the
+    first step of every episode."""
+    def actions(env):
+        if env._cycle == 0:
+            controller.reset()
+        return controller(env)
+    return actions
 
 
 def push_tasks() -> list[str]:
@@ -92,6 +110,18 @@ def parse_case(case: str) -> tuple[str, bool]:
     if kind not in ("", PUSH):
         raise ValueError(f"rollout case {case!r}: expected '<task>' or '<task> {PUSH}'")
     return task, kind == PUSH
+
+
+#: A push case's own horizon where the default one ends before its robots reach the object: the
+#: Jacos' carrier is at the bar from about step 50 (above it, then down) and lifts it from about
+#: step 100; their twins stay 1e-9 apart to step 200 (docs/reliability.md).
+PUSH_HORIZONS = {"two_jaco_bar_moving_v0": 100}
+
+
+def case_horizon(case: str) -> int:
+    """How many first steps of a case's rollout the tolerance check compares."""
+    task, push = parse_case(case)
+    return PUSH_HORIZONS.get(task, HORIZON) if push else HORIZON
 
 
 def case_steps(case: str) -> int:
@@ -235,11 +265,13 @@ def dynamics_changes(task: str) -> dict[str, Callable | Change]:
     by name.
 
     The random rollouts: for the ants, each ant's actuator gear and ant_0's torso mass; for the
-    arms, which follow mocap targets, the bar's mass and friction. The ants' gate is left out of
-    the random rollout: no ant touches it there, so its parameters cannot show (the measurement
-    in docs/reliability.md); the push rollouts carry it: the gate's mass, slide friction and hinge
-    friction (its task arguments), the arm task's bar mass and friction, and each robot's gear.
-    A new task names its own here; the test fails for one that names none.
+    arms, which follow mocap targets, the bar's mass and friction; for the Jaco arms, which move
+    through their own servos, the upper arm's joint armature and link mass. The ants' gate and the
+    Jacos' bar (5 kg, friction 3) are left out of the random rollouts: no random poke moves them in
+    the compared steps, so their parameters cannot show (the measurement in docs/reliability.md);
+    the push rollouts carry them: each object's mass and frictions (its task arguments: the
+    gate's slide and hinge friction, the bars' friction) and each robot's gear. A new task names
+    its own here; the test fails for one that names none.
     """
     import coopskill_envs
 
@@ -248,6 +280,10 @@ def dynamics_changes(task: str) -> dict[str, Callable | Change]:
     if "manipulator" in task and not push:
         changes["bar mass x1.01"] = _scale("body_mass", lambda m: m.body("bar").id)
         changes["bar friction x1.01"] = _scale("geom_friction", lambda m: (m.geom("bar").id, 0))
+    if "jaco" in task and not push:
+        changes["jaco_0 joint_2 armature x1.01"] = _scale(
+            "dof_armature", lambda m: m.joint("jaco_0/joint_2").dofadr[0])
+        changes["jaco_0 upper arm mass x1.01"] = _scale("body_mass", lambda m: m.body("jaco_0/b_2").id)
     if "ant" in task and not push:
         changes["ant_0 gear x1.01"] = _robot_gear(0)
         changes["ant_1 gear x1.01"] = _robot_gear(1)
@@ -259,7 +295,7 @@ def dynamics_changes(task: str) -> dict[str, Callable | Change]:
         for name, quantity in names.items():
             if name in arguments:
                 changes[f"{obj} {quantity} x1.01"] = _argument_change(task, name)
-        robot = "ant" if "ant" in task else "arm"
+        robot = "ant" if "ant" in task else "jaco" if "jaco" in task else "arm"
         changes[f"{robot}_0 gear x1.01"] = Change(perturb=_robot_gear(0))
         changes[f"{robot}_1 gear x1.01"] = Change(perturb=_robot_gear(1))
     return changes

@@ -34,7 +34,8 @@ def rollouts():
         if (case, change) not in cache:
             perturb = (None if change is None else cross_cpu.shift_start if change == "shift"
                        else cross_cpu.dynamics_changes(case)[change])
-            cache[case, change] = cross_cpu.task_rollout(case, steps=cross_cpu.HORIZON, perturb=perturb)
+            cache[case, change] = cross_cpu.task_rollout(case, steps=cross_cpu.case_horizon(case),
+                                                         perturb=perturb)
         return cache[case, change]
 
     return rollout
@@ -50,7 +51,8 @@ def test_every_bar_task_has_a_push_that_moves_its_object():
     the compared steps (the random rollout of the ant gate never moves the gate)."""
     for task in cross_cpu.push_tasks():
         env = cross_cpu.make_task(task)
-        results = cross_cpu.case_results(env, cross_cpu.case_name(task, push=True), steps=cross_cpu.HORIZON)
+        case = cross_cpu.case_name(task, push=True)
+        results = cross_cpu.case_results(env, case, steps=cross_cpu.case_horizon(case))
         poses = [env.bar_pose().copy() for _ in results]
         env.close()
         travel = np.hypot(*(poses[-1][:2] - poses[0][:2]))
@@ -63,15 +65,15 @@ def test_rollout_matches_every_recorded_machine(task, rollouts):
     references = cross_cpu.load_references(task)
     assert references
     for machine, reference in references.items():
-        gap = cross_cpu.deviation(rollouts(task), reference)
+        gap = cross_cpu.deviation(rollouts(task), reference, cross_cpu.case_horizon(task))
         assert gap <= cross_cpu.ATOL, (
-            f"{task}: the first {cross_cpu.HORIZON} steps differ from {machine}'s by {gap:.3g} "
+            f"{task}: the first {cross_cpu.case_horizon(task)} steps differ from {machine}'s by {gap:.3g} "
             f"(tolerance {cross_cpu.ATOL:g}) on {platform_line()}")
 
 
 @pytest.mark.parametrize("task", CASES)
 def test_a_last_bit_change_of_the_start_passes(task, rollouts):
-    gap = cross_cpu.deviation(rollouts(task, "shift"), rollouts(task))
+    gap = cross_cpu.deviation(rollouts(task, "shift"), rollouts(task), cross_cpu.case_horizon(task))
     assert gap <= cross_cpu.ATOL / 10
 
 
@@ -80,7 +82,7 @@ def test_a_last_bit_change_of_the_start_passes(task, rollouts):
 def test_a_one_percent_change_of_the_dynamics_fails(task, change, rollouts):
     perturbed = rollouts(task, change)
     for reference in cross_cpu.load_references(task).values():
-        assert cross_cpu.deviation(perturbed, reference) > 10 * cross_cpu.ATOL
+        assert cross_cpu.deviation(perturbed, reference, cross_cpu.case_horizon(task)) > 10 * cross_cpu.ATOL
 
 
 @pytest.mark.parametrize("task", CASES)
@@ -94,7 +96,7 @@ def test_every_physical_parameter_of_the_issue_is_mutated(task):
     task (issue 38: 1 % more gate mass, gate friction, hinge friction, the arm's bar mass, each
     robot's gear), and each robot's gear on every task's random rollout."""
     push = set(cross_cpu.dynamics_changes(cross_cpu.case_name(task, push=True)))
-    robot = "ant" if "ant" in task else "arm"
+    robot = "ant" if "ant" in task else "jaco" if "jaco" in task else "arm"
     expected = {f"{robot}_0 gear x1.01", f"{robot}_1 gear x1.01",
                 *(["gate mass x1.01", "gate slide friction x1.01", "gate hinge friction x1.01"]
                   if robot == "ant" else ["bar mass x1.01", "bar slide friction x1.01"])}
