@@ -160,7 +160,7 @@ def table(runs: list[Run], document: Path) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for group in rows(runs):
         evals = [r.summary["final_eval"] for r in group]
-        cells = [f"`{group[0].task}`", _label(group), f"{group[0].budget:,}",
+        cells = [f"`{group[0].task}`", _label(group), f"{group[0].budget:,}" if group[0].budget else "none",
                  ", ".join(str(r.seed) for r in group),
                  _figures([e["success_rate"] for e in evals]),
                  _figures([e.get("cooperative_success_rate") for e in evals])]

@@ -1,8 +1,8 @@
-"""The bar-push planner of `coopskill_envs.scripted` (the figures of `experiments/bar_planner.py`):
-two arms solve two_manipulator_bar_push_v2 through their own actuators, a lone arm does not,
-pushing or walking the bar; on the retired v0 a lone arm pressing on the bar's top solved it,
-and the same presses fail on the retired v1. On two_ant_bar_push_v2's gate two ants with actions
-x 0.6 leave it at rest on its goal through their own gaits, and a lone ant at full scale does not.
+"""The bar-push planner of `coopskill_envs.scripted` (the figures of `experiments/bar_planner.py`;
+the cards' own planners, the pairs and every lone strategy, are in tests/test_card_figures.py): a
+lone arm without presses does not solve two_manipulator_bar_push_v2, pushing or walking the bar; on
+the retired v0 a lone arm pressing on the bar's top solved it, and the same presses fail on the
+retired v1. On two_ant_bar_push_v2's gate a lone ant at full scale with a smaller search does not.
 (The retired ant v1's planner figures are in docs/history.md; its dynamics are pinned by its
 rollout digest.)"""
 
@@ -19,7 +19,6 @@ from coopskill_envs.scripted import (
     ArmMacro,
     ArmPush,
     PushPlanner,
-    ant_push_planner,
     arm_macros,
     mirror_ant_action,
     turn_ant_action,
@@ -51,16 +50,6 @@ def run_macros(env, seed: int, pushes: list[ArmPush]) -> dict:
             *_, infos = env.step(actions)
             info = infos["arm_0"]
     return {**info, "macros": k}
-
-
-def test_two_arms_succeed_through_their_actuators(arm_env):
-    planner = PushPlanner(arm_env, lambda e: arm_macros(e, [0, 1]))
-    for seed in SEEDS:
-        result = planner.run_episode(seed=seed)
-        assert result.success, (seed, result.info)
-        assert result.simulated_steps > 0
-        assert min(result.info["contact_impulse_shares"]) > 0.2  # both pushed
-    assert not arm_env.data.xfrc_applied.any()
 
 
 def test_a_lone_arm_planner_fails_on_the_same_seeds(arm_env):
@@ -152,18 +141,6 @@ def _small_gate_planner(env, ants, *, scale: float = 1.0) -> PushPlanner:
 
     return PushPlanner(env, candidates, score=AntPushScore(spots, approach=0.3, ends=True),
                        stop_on_success=True)
-
-
-def test_two_ants_push_the_gate_to_rest_on_its_goal():
-    """The benchmark's planner (`ant_push_planner`) with actions x 0.6, the hierarchy's ant scale
-    (termination on)."""
-    env = two_ant_bar_push_v2.parallel_env()
-    planner = ant_push_planner(env, [0, 1], action_scale=0.6)
-    for seed in GATE_SEEDS:
-        result = planner.run_episode(seed=seed)
-        assert result.success_once and result.success, (seed, result.info)
-        assert min(result.info["contact_impulse_shares"]) > 0.3  # both pushed
-    assert not env.data.xfrc_applied.any()
 
 
 @pytest.mark.parametrize("ant", [0, 1])

@@ -48,9 +48,13 @@ CI_SEEDS = {
     "arm grid floors": EVAL_SEEDS[:5],
     "arm pair": EVAL_SEEDS[:5],
     "ant pair": EVAL_SEEDS[:5],
-    "arm lone": EVAL_SEEDS[:5],
+    "arm lone": EVAL_SEEDS[:3],
     "ant lone": EVAL_SEEDS[:1],
 }
+#: The lone ants' strategies CI runs (on `CI_SEEDS`["ant lone"]): each ant at its own post, the
+#: cheapest two (a lone ant's planner costs 1-3 minutes an episode on 2 cores); walking and at the
+#: centre run under the benchmark mark only.
+CI_LONE_ANT_SPOTS = ("end",)
 ANT, ARM = "two_ant_bar_push_v2", "two_manipulator_bar_push_v2"
 
 
@@ -222,7 +226,9 @@ def _planner_outcomes(task: str, arguments: dict, seeds) -> list:
 
     def run_one(env, seed):
         planner, _ = planners.make_planner(env, config)
-        return planner.run_episode(seed=seed)
+        result = planner.run_episode(seed=seed)
+        assert not env.data.xfrc_applied.any()  # the robots' own actuators only
+        return result
 
     return _in_threads(run_one, seeds, lambda: planners.make_task(task, {}))
 
@@ -232,7 +238,8 @@ def test_two_arms_planner_succeeds(seeds):
     results = _planner_outcomes(ARM, PAIR_PLANNERS[ARM], seeds)
     assert sum(r.success for r in results) >= len(results) - (len(results) == len(EVAL_SEEDS)), \
         [r.info["bar_distance"] for r in results]
-    assert all(min(r.info["contact_impulse_shares"]) > 0.2 for r in results if r.success)
+    assert all(min(r.info["contact_impulse_shares"]) > 0.2 for r in results if r.success)  # both pushed
+    assert all(r.simulated_steps > 0 for r in results)
 
 
 @pytest.mark.parametrize("seeds", _seed_sets("ant pair"))
@@ -243,14 +250,19 @@ def test_two_ants_planner_succeeds(seeds):
     assert all(min(r.info["contact_impulse_shares"]) > 0.3 for r in results if r.success)
 
 
-LONE = [(task, arguments) for task in (ARM, ANT) for arguments in LONE_PLANNERS[task]]
+def _lone_cases() -> list:
+    cases = []
+    for task in (ARM, ANT):
+        for arguments in LONE_PLANNERS[task]:
+            in_ci = task == ARM or arguments["spot"] in CI_LONE_ANT_SPOTS
+            sets = _seed_sets("arm lone" if task == ARM else "ant lone") if in_ci else [
+                pytest.param(EVAL_SEEDS, id="all20", marks=pytest.mark.benchmark)]
+            cases += [pytest.param(task, arguments, seeds.values[0], id=f"{task}:{arguments}:{seeds.id}",
+                                   marks=seeds.marks) for seeds in sets]
+    return cases
 
 
-@pytest.mark.parametrize("task, arguments, seeds",
-                         [pytest.param(task, arguments, seeds.values[0], id=f"{task}:{arguments}:{seeds.id}",
-                                       marks=seeds.marks)
-                          for task, arguments in LONE
-                          for seeds in _seed_sets("arm lone" if task == ARM else "ant lone")])
+@pytest.mark.parametrize("task, arguments, seeds", _lone_cases())
 def test_a_lone_robots_planner_fails(task, arguments, seeds):
     results = _planner_outcomes(task, arguments, seeds)
     for key in ("success_once", "success"):

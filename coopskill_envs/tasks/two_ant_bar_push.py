@@ -224,10 +224,19 @@ and floor targets of issue 24.
 lands more goals, since the unsteered pair turns the gate by about as much as those goals ask;
 the pair's two failures there (1000001, 1000004) end 0.40 and 0.56 m off.
 
-`tests/test_bar_push.py` checks the gate's turn and its beam, the posts' spacing against an ant's
-reach, the stored gate gait's push, the rest rule in `compute_reward`, and four of the floors on
-the 20 evaluation seeds; `tests/test_bar_planner.py` the pair's planner
-on 2 seeds and a lone ant's (a smaller search) on one.
+**What CI checks** (`tests/test_card_figures.py`; `python -m pytest -m benchmark
+tests/test_card_figures.py` runs every one of these checks on all 20 evaluation seeds, about an
+hour on 2 cores): every floor above, zero, random and `random_skills` (the shipped skills every
+10 steps at 0.6, which is also the hierarchy recipe's) on all 20 evaluation seeds, and each of the
+24 constant actions and 20 open-loop schedules on the first 3 (1000000-1000002), each at most 0.05
+(none of a subset); the pair's planner at x 0.6 on the first 5 (every one a success, both ants
+pushing); each lone ant at its own post (`--spot end0`, `end1`) on the first (no success), the
+walking and centre strategies only under `-m benchmark` (a lone ant's planner costs 1-3 minutes
+an episode on 2 cores). `tests/test_bar_push.py` checks the gate's turn and its beam, the posts'
+spacing against an ant's reach, the stored gate gait's push, the rest rule in `compute_reward`,
+and three of the floors on all 20 evaluation seeds; `tests/test_bar_planner.py` a lone ant's
+smaller search on one. The gate's own physics (its mass, slide and hinge friction) is pinned by
+the push rollout of `tests/test_rollout_digests.py` and `tests/test_cross_cpu.py`.
 
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take the fields of

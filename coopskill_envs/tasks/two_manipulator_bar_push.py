@@ -187,8 +187,16 @@ lands 0.30 of the goals, as issue 24 measured on v1. Its planner does worse than
 `python experiments/bar_push_calibration.py arm` (seeded), with the scripted pushers of
 `coopskill_envs.scripted.arm_pushers` (each arm moves to a point behind its end and pushes along
 the bar's normal toward its end's goal line, then holds). `tests/test_bar_push.py` checks the same
-on 20 seeds, the floors of the issue's examples on the evaluation seeds and the rest rule;
-`tests/test_bar_planner.py` the planners on 2.
+on 20 seeds, five of the floors on the 20 evaluation seeds and the rest rule.
+
+**What CI checks** (`tests/test_card_figures.py`; `python -m pytest -m benchmark
+tests/test_card_figures.py` runs every one of these checks on all 20 evaluation seeds): zero,
+random and `random_skills` (the card's: the shipped `arm` skills every 10 steps; the hierarchy
+recipe's: `arm_object` every 5 steps; and the best floor found later, the shipped `arm` skills
+every 5 steps over skill seeds 0-2, at most its 3 of 60 plus one) on all 20 evaluation seeds;
+each of the 54 constant actions and 30 open-loop schedules on the first 5 (1000000-1000004), each
+at most 0.05 (none of a subset); both arms' planner on the first 5 (every one a success, both
+arms pushing); each lone arm's (`--beam 0`) on the first 3 (no success).
 
 | controller, 100 seeded episodes (seeds 0-99, termination on) | successes | `arm_0`'s impulse share |
 |---|---|---|
