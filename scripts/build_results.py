@@ -38,7 +38,7 @@ MARKERS = ("<!-- results-table -->", "<!-- /results-table -->")
 METHOD_LABELS = {
     "hier_her": "`hier_her` (SAC + HER over the skills)",
     "random_skills": "`random_skills` (the hierarchy's skills at random, no learning)",
-    "flat_her": "`flat_her` (SAC + HER on the joint actions)",
+    "flat_her": "`flat_her` (SAC + HER on the robots' own actions)",
     "flat_marl": "`flat_marl` (one shared PPO policy)",
     "mappo": "`mappo` (TorchRL)",
     "ippo": "`ippo` (TorchRL)",
@@ -142,7 +142,7 @@ def _is_task_default(run: Run) -> bool:
 def _link(group: list[Run], document: Path) -> str:
     folder = group[0].folder.parent.relative_to(ROOT)
     relative = Path("..") / folder.relative_to("docs") if document.parent.name == "docs" else folder
-    return f"[{len(group)} summaries]({relative.as_posix()}/)"
+    return f"[{len(group)} {'summary' if len(group) == 1 else 'summaries'}]({relative.as_posix()}/)"
 
 
 def _machines(group: list[Run]) -> str:

@@ -164,6 +164,7 @@ against a tolerance of 0.04 m and 0.04 rad): 0.25, so no single push lands most 
 | constant actions (54 policies) | 0.00 | 0.00 | 0.75 (mean) | none above 0.05 |
 | open-loop schedules, both arms (30 policies) | 0.00 | 0.00 | 0.58 (mean) | none above 0.05 |
 | `random_skills` (the shipped `arm` skills drawn at random every 10 steps, `baselines.random_skills`'s defaults; skill seed 0) | 0.00 | 0.00 | **1.00** | |
+| the same skills at random every **5** steps, skill seeds 0 / 1 / 2 (found by the comparison of 2026-12-24; measured again 2026-12-25 with `experiments/bar_floors.random_skills_floor(..., primitives="arm", skill_interval=5, skill_seed=S)`) | **0.10** / 0.05 / 0.00 (mean 0.05) | 0.05 / 0.00 / 0.00 | 1.00 | the best floor measured |
 | uneven open-loop schedules (42 policies; not a floor, see above) | 0.25 | 0.25 | 0.74 (mean) | best: `arm_0` 15 steps, `arm_1` 30; 8 above 0.05 |
 
 (`python experiments/bar_floors.py --uneven`, 712 s beside two other jobs.)
