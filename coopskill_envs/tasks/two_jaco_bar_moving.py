@@ -196,6 +196,16 @@ pair never lifts the bar (0.00, lifted 0.00: the grip slips), at 2.0 it succeeds
 1.00; the bar slips in the fingers as it is carried), at 3.0 (the default) 0.95; a 7 kg bar at
 friction 3, 0.60 once and 0.55 at the end.
 
+**What CI checks** (`tests/test_jaco_bar.py`, a stated subset of the evaluation seeds; the figures
+above are on all 20, by their commands): the pair's carrier on the first 3 (1000000-1000002), and
+at action scale 0.6 on the first; `jaco_0` alone at its handle and at the middle and `jaco_1` alone
+at its handle on the first (twice the pair's episode length, retrying; never lifted); two floors,
+zero actions and both hands down and closing, on the first 2. The random, the other constant and
+the replayed floors run only by the card's command (not yet in `tests/test_card_figures.py`). The
+bar's own physics (its mass
+and friction) and each arm's gear are pinned by the carrier's push rollout (`"two_jaco_bar_moving_v0
+push"`, `tests/test_rollout_digests.py`, `tests/test_cross_cpu.py` over its first 100 steps).
+
 ## Arguments
 `parallel_env(**kwargs)`, `env(**kwargs)` and `raw_env(**kwargs)` take the fields of
 `TwoJacoBarMovingArguments`, which the env keeps as `env.arguments`. A bad value raises a
