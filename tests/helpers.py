@@ -55,13 +55,7 @@ def seeded_rollout(env, *, seed: int, steps: int):
     cross-CPU reference arrays and their recording script all walk this one loop.
     """
     rng = np.random.default_rng(seed)
-    env.reset(seed=seed)
-    episode = 0
-    for _ in range(steps):
-        if not env.agents:
-            episode += 1
-            env.reset(seed=seed + episode)
-        yield env.step(random_actions(env, rng))
+    yield from scripted_rollout(env, lambda e: random_actions(e, rng), seed=seed, steps=steps)
 
 
 def scripted_rollout(env, actions, *, seed: int, steps: int):

@@ -142,21 +142,17 @@ def test_a_floor_that_looks_at_nothing_fails(task, name, policy):
         assert sum(r[key] for r in runs) <= _allowed(len(runs)), (task, name, key, runs)
 
 
-@pytest.mark.parametrize("seeds", [*_seed_sets("ant grid floors")])
-@pytest.mark.parametrize("task, name, policy", [f for f in GRID_FLOORS if f[0] == ANT],
-                         ids=[n for t, n, _ in GRID_FLOORS if t == ANT])
-def test_every_ant_grid_floor_fails(task, name, policy, seeds):
-    """The card's 24 constant actions (none reaches the gate) and 20 open-loop schedules."""
-    runs = _floor_outcomes(task, policy, seeds)
-    for key in ("once", "end"):
-        assert sum(r[key] for r in runs) <= _allowed(len(runs)), (name, key)
+def _grid_cases() -> list:
+    return [pytest.param(task, name, policy, seeds.values[0], id=f"{task}:{name}:{seeds.id}",
+                         marks=seeds.marks)
+            for task, name, policy in GRID_FLOORS
+            for seeds in _seed_sets("ant grid floors" if task == ANT else "arm grid floors")]
 
 
-@pytest.mark.parametrize("seeds", [*_seed_sets("arm grid floors")])
-@pytest.mark.parametrize("task, name, policy", [f for f in GRID_FLOORS if f[0] == ARM],
-                         ids=[n for t, n, _ in GRID_FLOORS if t == ARM])
-def test_every_arm_grid_floor_fails(task, name, policy, seeds):
-    """The card's 54 constant actions and 30 open-loop schedules."""
+@pytest.mark.parametrize("task, name, policy, seeds", _grid_cases())
+def test_every_grid_floor_fails(task, name, policy, seeds):
+    """The cards' constant actions (the ants' 24, none reaching the gate; the arms' 54) and open-loop
+    schedules (the ants' 20, the arms' 30)."""
     runs = _floor_outcomes(task, policy, seeds)
     for key in ("once", "end"):
         assert sum(r[key] for r in runs) <= _allowed(len(runs)), (name, key)
