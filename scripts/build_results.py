@@ -140,9 +140,10 @@ def _is_task_default(run: Run) -> bool:
 
 
 def _link(group: list[Run], document: Path) -> str:
-    folder = group[0].folder.parent.relative_to(ROOT)
-    relative = Path("..") / folder.relative_to("docs") if document.parent.name == "docs" else folder
-    return f"[{len(group)} {'summary' if len(group) == 1 else 'summaries'}]({relative.as_posix()}/)"
+    """The row's folder, ``<task>/<method>/`` under docs/runs/, as a link from ``document``."""
+    runs = RUNS.relative_to(ROOT) if document == README else RUNS.relative_to(document.parent)
+    folder = (runs / group[0].task / group[0].method).as_posix()
+    return f"[{len(group)} {'summary' if len(group) == 1 else 'summaries'}]({folder}/)"
 
 
 def _machines(group: list[Run]) -> str:

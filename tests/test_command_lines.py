@@ -22,6 +22,7 @@ COMMANDS = {
     "primitives.checkpoint": {"--manifest", "--check", "--add-checksum", "--weights-dir"},
     "scripts/build_docs.py": {"--group", "--check"},
     "scripts/build_env_cards.py": {"--check"},
+    "scripts/build_results.py": {"--check", "--store"},
     "scripts/cross_cpu_tolerance.py": {"--tasks", "--name", "--out"},
     "tests/pins.py": set(),
     "experiments/arm_push_ceiling.py": {"--episodes", "--max-cycles", "--seed"},

@@ -299,6 +299,15 @@ def test_options_accept_any_mapping(parallel_env):
     np.testing.assert_array_equal(parallel_env.state(), first)
 
 
+def test_pettingzoos_probe_of_the_options_argument_is_accepted(parallel_env):
+    """PettingZoo's api_test and parallel_api_test call ``reset(seed=0, options={"options": 1})`` to
+    see that ``reset`` takes ``options``: that one key is accepted and ignored."""
+    parallel_env.reset(seed=3)
+    first = parallel_env.state()
+    parallel_env.reset(seed=3, options={"options": 1})
+    np.testing.assert_array_equal(parallel_env.state(), first)
+
+
 def test_an_unknown_option_key_is_refused_and_the_known_keys_listed(parallel_env):
     """A typo (``goals`` for ``goal``, ``goal`` for ``goals``) used to be ignored, and the episode
     silently drew a random goal; it is refused, naming the key and every key the task takes."""

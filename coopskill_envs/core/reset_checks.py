@@ -62,9 +62,16 @@ def check_seed(seed: Any) -> int | None:
     return int(seed)
 
 
+#: The key of PettingZoo's own API tests' probe, ``reset(seed=0, options={"options": 1})``, which
+#: checks that ``reset`` takes ``options`` at all: accepted and ignored, so that the ecosystem's test
+#: suite runs on every task unchanged. Any other key a task does not know is refused.
+PETTINGZOO_PROBE_KEY = "options"
+
+
 def check_options(options: Any, known: frozenset[str]) -> Mapping[str, Any]:
-    """``None`` (no options) or a mapping whose keys are all in ``known``: an unknown key (a typo
-    of a known one, most often) is refused rather than silently ignored."""
+    """``None`` (no options) or a mapping whose keys are all in ``known`` (or PettingZoo's probe key,
+    `PETTINGZOO_PROBE_KEY`): an unknown key (a typo of a known one, most often) is refused rather
+    than silently ignored."""
     if options is None:
         return NO_OPTIONS
     if not isinstance(options, Mapping):
@@ -72,7 +79,7 @@ def check_options(options: Any, known: frozenset[str]) -> Mapping[str, Any]:
             f"reset(options=...): expected None or a mapping (a dict) of option names to values, "
             f"got {describe(options)}"
         )
-    unknown = [key for key in options if key not in known]
+    unknown = [key for key in options if key not in known and key != PETTINGZOO_PROBE_KEY]
     if unknown:
         expected = f"keys among {sorted(known)}" if known else "no keys (this task takes no options)"
         raise ResetOptionError(
