@@ -106,7 +106,8 @@ lies ahead of the gate (its +y side, away from the ants), along the chord of its
 `reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
 mapping whose keys are among the ones below. An unknown key (a typo such as `goals` for
 `goal`) raises `coopskill_envs.core.ResetOptionError` listing the known keys; until 2026-12-25
-(issue 38) it was ignored, Gymnasium's convention, so a typo silently drew a random goal.
+(issue 38) it was ignored, Gymnasium's convention, so a typo silently drew a random goal. PettingZoo's API tests'
+probe, `options={"options": 1}`, is accepted and ignored.
 
 | key | value |
 |---|---|

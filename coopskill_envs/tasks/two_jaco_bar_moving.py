@@ -101,7 +101,9 @@ poses.
 
 ## Reset options
 `reset(seed=None, options=None)`: `seed` is `None` or an int >= 0; `options` is `None` or a
-mapping. Keys other than the ones below are ignored (Gymnasium's convention).
+mapping whose keys are among the ones below. An unknown key (a typo such as `goals` for
+`goal`) raises `coopskill_envs.core.ResetOptionError` listing the known keys; PettingZoo's API
+tests' probe, `options={"options": 1}`, is accepted and ignored.
 
 | key | value |
 |---|---|
