@@ -28,11 +28,14 @@ class TrainConfig:
     robot: str = "ant"
     """Which robot's skill env to train in: a key of `primitives.robots.ROBOTS` ("ant", "arm")."""
     algo: str = "metra"
-    """Skill objective: "metra" (Eq. 4 of METRA), "metra_diayn" (METRA + diayn_alpha * DIAYN), "diayn"."""
+    """Skill objective: "metra" (Eq. 4 of METRA), "metra_diayn" (METRA + diayn_alpha * DIAYN), "diayn",
+    "metra_speed" (METRA's phi, SAC's reward -1/2 ||dphi - z||^2: skills in the unit ball, whose
+    length is the speed)."""
     seed: int = 0
     """Seed of every generator of the run (envs, skills, network init, minibatches); any int >= 0."""
     skill_dim: int = 2
-    """Dimension D of the continuous skill z, drawn uniformly on the unit sphere S^(D-1); >= 2."""
+    """Dimension D of the continuous skill z, drawn uniformly on the unit sphere S^(D-1) (in the
+    unit ball for "metra_speed"); >= 2."""
     skill_input: str | None = None
     """What phi / the discriminator see; None = the env's default ("xy" ant, "box" arm)."""
     observe_object: bool = False
@@ -128,6 +131,10 @@ class TrainConfig:
     """Weight of alpha * (log q(z|s') - log p(z)) in the skill reward for "metra_diayn"; >= 0."""
     diayn_kappa: float = 4.0
     """Concentration of the von Mises-Fisher discriminator q(z|s') on the unit sphere; > 0."""
+    skill_zero_share: float = 0.1
+    """For "metra_speed": the share of skill draws (episodes, or intervals with
+    skill_switch_every) whose z is exactly 0, the skill that holds still; the others have a
+    length uniform on [0, 1]. In [0, 1); the other objectives draw unit skills and ignore it."""
     checkpoint_every: int = 20
     """Epochs between atomic checkpoints (and at the last epoch); >= 1."""
     eval_every: int = 25
@@ -201,6 +208,9 @@ class TrainConfig:
             raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
         if self.diayn_alpha < 0:
             raise ValueError(f"diayn_alpha must be >= 0, got {self.diayn_alpha!r}")
+        if not 0 <= self.skill_zero_share < 1:
+            raise ValueError(f"skill_zero_share must be in [0, 1) (a share of the skill draws), "
+                             f"got {self.skill_zero_share!r}")
 
     def skill_env_options(self) -> dict:
         """The skill env's arguments this run sets (`RobotSpec.skill_env_options`; those not

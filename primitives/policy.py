@@ -13,7 +13,8 @@ from coopskill_envs.core.robot_spec import FRAMES, WORLD_FRAME
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint
 from primitives.checkpoint import POLICY_FORMAT, CheckpointError
-from primitives.networks import TanhGaussianPolicy
+from primitives.networks import MLP, TanhGaussianPolicy
+from primitives.skill_space import SKILL_SPACES, SPHERE_SKILLS
 
 __all__ = ["POLICY_FORMAT", "CheckpointError", "SkillPolicy", "load", "shipped_weights"]
 
@@ -24,7 +25,8 @@ class SkillPolicy:
     Call it on one observation ``(obs_size,)`` and one skill ``(skill_dim,)`` to get one action
     ``(action_size,)``, or on batches ``(n, obs_size)`` and ``(n, skill_dim)`` (or one skill for
     the whole batch) to get ``(n, action_size)``. Inputs may be any real dtype; the output is
-    float32 in [-1, 1]. Skills were trained on the unit sphere; others are passed through as given.
+    float32 in [-1, 1]. Skills were trained on the unit sphere or in the unit ball (``skill_space``);
+    others are passed through as given.
 
     Args:
         state: the content of a policy file (:func:`primitives.checkpoint.load`).
@@ -38,7 +40,11 @@ class SkillPolicy:
         frame: the frame of that observation, ``"world"`` or ``"start_heading"`` (seen from the
             robot's heading at the skill's start: `coopskill_envs.core.robot.Robot.to_heading_frame`;
             the hierarchy turns the task's observations so).
+        skill_space: where its skills were trained, ``"sphere"`` (unit vectors: METRA, DIAYN) or
+            ``"ball"`` (length <= 1, the speed: ``metra_speed``), `primitives.skill_space`.
         trained: epochs, env steps, updates, wall time and seed of the training run.
+        has_phi: whether the file holds the objective's phi (files of the ball do), read by
+            :meth:`phi`.
     """
 
     def __init__(self, state: dict, *, source: str | os.PathLike | None = None) -> None:
@@ -54,6 +60,11 @@ class SkillPolicy:
         self.frame: str = state.get("frame", WORLD_FRAME)
         if self.frame not in FRAMES:
             raise CheckpointError(f"{source}: frame must be one of {FRAMES}, got {self.frame!r}")
+        # ... and with unit skills.
+        self.skill_space: str = state.get("skill_space", SPHERE_SKILLS)
+        if self.skill_space not in SKILL_SPACES:
+            raise CheckpointError(f"{source}: skill_space must be one of {SKILL_SPACES}, got "
+                                  f"{self.skill_space!r}")
         self.trained: dict = dict(state.get("trained", {}))
         self._net = TanhGaussianPolicy(
             self.obs_size + self.skill_dim, self.action_size, int(state["hidden_size"]),
@@ -62,6 +73,12 @@ class SkillPolicy:
         checkpoint.load_module_state(self._net, state["policy"], path=source, what="policy")
         self._net.requires_grad_(False)
         self._net.eval()
+        self._phi: MLP | None = None
+        if "phi" in state:
+            self._phi = MLP(int(state["phi_input_size"]), self.skill_dim, int(state["phi_hidden_size"]),
+                            int(state["hidden_layers"]), torch.Generator())
+            checkpoint.load_module_state(self._phi, state["phi"], path=source, what="phi")
+            self._phi.requires_grad_(False)
         # The frozen layers as plain tensors, for `act` (no module calls on the way).
         layers = list(zip(self._net.net.weights, self._net.net.biases))
         self._hidden_layers, self._output_layer = layers[:-1], layers[-1]
@@ -109,6 +126,19 @@ class SkillPolicy:
                 x = torch.relu(torch.addmm(bias, x, weight))
             weight, bias = self._output_layer
             return torch.tanh(torch.addmm(bias, x, weight)[:, : self.action_size]).numpy()
+
+    @property
+    def has_phi(self) -> bool:
+        return self._phi is not None
+
+    def phi(self, skill_inputs: np.ndarray) -> np.ndarray:
+        """phi(s_in), ``(n, skill_dim)`` float32, of skill inputs ``(n, phi input size)``: where the
+        skills were trained to move (a ball primitive's skill z asks for phi(s') - phi(s) = z)."""
+        if self._phi is None:
+            raise ValueError(f"{self.robot} primitive ({self.algo}): its file holds no phi (only "
+                             "files of the ball's objectives, such as metra_speed, do)")
+        with torch.no_grad():
+            return self._phi(torch.as_tensor(np.asarray(skill_inputs, dtype=np.float32))).numpy()
 
     @property
     def observes_object(self) -> bool:

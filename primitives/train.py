@@ -1,7 +1,8 @@
 """Train skill primitives: ``python -m primitives.train --robot ant --algo metra``.
 
 One epoch collects ``num_envs`` episodes of ``max_cycles`` steps (each with its own skill z,
-uniform on the unit sphere, sampling the stochastic policy), then takes ``updates_per_epoch``
+uniform on the unit sphere, or in the unit ball for a ball objective such as
+``metra_speed``, sampling the stochastic policy), then takes ``updates_per_epoch``
 gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_every`` epochs
 the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
 then `os.replace`, see :mod:`primitives.checkpoint`), with the frozen policy alone in
@@ -46,6 +47,7 @@ from primitives.config import TrainConfig
 from primitives.replay import ReplayBuffer
 from primitives.robots import robot_spec
 from primitives.rollout import coverage, make_env, rollout
+from primitives.skill_space import SPHERE_SKILLS
 
 #: What this trainer writes in a run dir (and so whose stale temporary files it removes).
 RUN_FILES = ("checkpoint.pt", "policy.pt")
@@ -108,7 +110,7 @@ class Trainer:
         z = np.empty((steps, n, cfg.skill_dim), dtype=np.float32)
         switch = cfg.skill_switch_every or steps
         for start in range(0, steps, switch):
-            z[start:start + switch] = objectives.sample_skills(self.rng, n, cfg.skill_dim)
+            z[start:start + switch] = self.agent.objective.sample_skills(self.rng, n, cfg)
         obs = np.zeros((steps, n, self.obs_size), dtype=np.float32)
         next_obs = np.zeros_like(obs)
         skill_in = np.zeros((steps, n, self.skill_input_size), dtype=np.float32)
@@ -165,6 +167,7 @@ class Trainer:
     def evaluate_coverage(self) -> int:
         """METRA's policy state coverage with the current deterministic policy."""
         rng = np.random.default_rng(EVAL_SEED)
+        # Unit skills for every objective: a ball objective's at full speed, how far it reaches.
         skills = objectives.sample_skills(rng, EVAL_ROLLOUTS, self.config.skill_dim)
         seeds = rng.integers(0, 2**31, EVAL_ROLLOUTS)
         torch.set_num_threads(1)
@@ -349,13 +352,28 @@ def policy_state(trainer: Trainer) -> dict[str, Any]:
         "skill_input": cfg.skill_input, "obs_size": trainer.obs_size,
         "observation": OBJECT_OBSERVATION if cfg.observe_object else PROPRIOCEPTION,
         "frame": cfg.frame or WORLD_FRAME,
+        "skill_space": trainer.agent.objective.skill_space,
         "action_size": trainer.action_size, "hidden_size": cfg.hidden_size,
         "hidden_layers": cfg.hidden_layers,
         "policy": {k: v.detach().cpu().clone() for k, v in trainer.agent.policy.state_dict().items()},
+        **phi_state(trainer),
         "trained": {"epochs": trainer.epoch, "env_steps": trainer.env_steps,
                     "updates": trainer.updates, "wall_time_s": round(trainer.wall_time, 1),
                     "seed": cfg.seed},
     }
+
+
+def phi_state(trainer: Trainer) -> dict[str, Any]:
+    """For an objective of the ball (``metra_speed``), its phi and phi's sizes, so that the policy
+    file alone tells how fast its skills go in phi's space (``python -m primitives.evaluate``'s
+    speed figures, `primitives.policy.SkillPolicy.phi`); nothing for the others, whose files stay
+    as they were."""
+    networks = trainer.agent.objective.networks()
+    if trainer.agent.objective.skill_space == SPHERE_SKILLS or "phi" not in networks:
+        return {}
+    return {"phi": {k: v.detach().cpu().clone() for k, v in networks["phi"].state_dict().items()},
+            "phi_input_size": trainer.skill_input_size,
+            "phi_hidden_size": trainer.config.skill_hidden_size}
 
 
 # --- CLI -------------------------------------------------------------------------------------

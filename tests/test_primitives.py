@@ -62,7 +62,7 @@ def test_skills_are_unit_vectors():
 
 
 # --- the update -------------------------------------------------------------------------------
-@pytest.mark.parametrize("algo", ["metra", "metra_diayn", "diayn"])
+@pytest.mark.parametrize("algo", ["metra", "metra_diayn", "diayn", "metra_speed"])
 def test_update_changes_every_network(algo, tmp_path):
     cfg = tiny_config(tmp_path, algo=algo)
     generator = torch.Generator().manual_seed(0)
@@ -77,7 +77,7 @@ def test_update_changes_every_network(algo, tmp_path):
     changed = {k.split(".")[0] for k, v in agent.state_dict().items() if not torch.equal(v, before[k])}
     expected = {"policy", "critic", "target_critic", "log_alpha"}
     expected |= {"phi", "log_dual_lambda"} if algo != "diayn" else set()
-    expected |= {"discriminator"} if algo != "metra" else set()
+    expected |= {"discriminator"} if algo in ("diayn", "metra_diayn") else set()
     assert changed == expected
 
 
@@ -224,6 +224,30 @@ def test_skill_switching_gives_fresh_skills_inside_an_episode(tmp_path):
     torch.testing.assert_close(z.norm(dim=-1), torch.ones(16, 2))
     with pytest.raises(ValueError, match="skill_switch_every must be an integer >= 0"):
         tiny_config(tmp_path, skill_switch_every=-1).validate()
+
+
+def test_a_ball_objective_trains_on_skills_of_the_ball_and_its_policy_file_says_so(tmp_path):
+    trainer = Trainer(tiny_config(tmp_path, algo="metra_speed", epochs=1, skill_switch_every=2,
+                                  skill_zero_share=0.3))
+    trainer.run(progress=False)
+    z = trainer.replay.storage[: trainer.replay.size, -3:-1].reshape(16, 2, 2)  # (step, env, dim)
+    length = z.norm(dim=-1)
+    assert (length <= 1.0).all() and (length < 0.99).any()
+    assert (length == 0.0).any() and (length > 0.0).any()  # 16 draws at a share of 0.3
+    policy = primitives.load(trainer.run_dir / "policy.pt")
+    assert (policy.algo, policy.skill_space, policy.has_phi) == ("metra_speed", "ball", True)
+    # The file's phi is the run's: the probes measure the speed in the phi the skills learnt.
+    s_in = torch.randn(5, trainer.skill_input_size)
+    np.testing.assert_allclose(policy.phi(s_in.numpy()), trainer.agent.phi(s_in).detach().numpy(),
+                               rtol=1e-6)
+    # Files of the sphere hold no phi; those written before the record are of the sphere.
+    sphere = Trainer(tiny_config(tmp_path / "sphere", epochs=1))
+    sphere.run(progress=False)
+    old = primitives.load(sphere.run_dir / "policy.pt")
+    assert (old.skill_space, old.has_phi) == ("sphere", False)
+    assert primitives.load("arm_object").skill_space == "sphere"
+    with pytest.raises(ValueError, match="holds no phi"):
+        old.phi(np.zeros((1, 2)))
 
 
 def test_flips_end_the_episode_as_terminal_transitions(tmp_path):

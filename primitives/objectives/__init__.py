@@ -3,8 +3,10 @@
 * :mod:`~primitives.objectives.terms`: the objective terms, one small pure function per equation
   (re-exported here: ``objectives.metra_reward``, ``objectives.sample_skills``, ...).
 * :mod:`~primitives.objectives.metra`, :mod:`~primitives.objectives.diayn`,
-  :mod:`~primitives.objectives.metra_diayn`: the objectives, each an :class:`Objective` that
-  builds its networks and returns its loss, its SAC reward and its stats by name.
+  :mod:`~primitives.objectives.metra_diayn`, :mod:`~primitives.objectives.metra_speed`: the
+  objectives, each an :class:`Objective` that builds its networks, draws its skills (on the unit
+  sphere, or in the unit ball for ``metra_speed``) and returns its loss, its SAC reward and its
+  stats by name.
 
 A module of this package that sets ``OBJECTIVE = TheClass`` is found by :data:`OBJECTIVES`, and
 ``TheClass.name`` becomes a value of ``--algo``: a new objective is one module.
@@ -16,11 +18,14 @@ from coopskill_envs.core.discovery import find_exports
 from primitives.objectives.base import Objective, ObjectiveConfig, SkillReward
 from primitives.objectives.terms import (
     diayn_reward,
+    dphi_energy,
     dual_lambda_loss,
     log_sphere_area,
     metra_reward,
     phi_loss,
+    sample_ball_skills,
     sample_skills,
+    speed_matching_reward,
     temporal_distance_penalty,
     vmf_log_normalizer,
     vmf_log_prob,
@@ -36,7 +41,8 @@ def _find_objectives() -> dict[str, type[Objective]]:
 OBJECTIVES: dict[str, type[Objective]] = _find_objectives()
 
 __all__ = [
-    "OBJECTIVES", "Objective", "ObjectiveConfig", "SkillReward", "diayn_reward", "dual_lambda_loss",
-    "log_sphere_area", "metra_reward", "phi_loss", "sample_skills", "temporal_distance_penalty",
-    "vmf_log_normalizer", "vmf_log_prob",
+    "OBJECTIVES", "Objective", "ObjectiveConfig", "SkillReward", "diayn_reward", "dphi_energy",
+    "dual_lambda_loss", "log_sphere_area", "metra_reward", "phi_loss", "sample_ball_skills",
+    "sample_skills", "speed_matching_reward", "temporal_distance_penalty", "vmf_log_normalizer",
+    "vmf_log_prob",
 ]

@@ -5,8 +5,12 @@ from __future__ import annotations
 import abc
 from typing import ClassVar, NamedTuple, Protocol
 
+import numpy as np
 import torch
 from torch import nn
+
+from primitives.objectives import terms
+from primitives.skill_space import SPHERE_SKILLS
 
 
 class ObjectiveConfig(Protocol):
@@ -21,6 +25,7 @@ class ObjectiveConfig(Protocol):
     dual_lambda_init: float
     diayn_kappa: float
     diayn_alpha: float
+    skill_zero_share: float
 
 
 class SkillReward(NamedTuple):
@@ -53,6 +58,14 @@ class Objective(abc.ABC):
     name: ClassVar[str]
     #: Tensorboard tags of the stats :meth:`__call__` returns.
     stat_names: ClassVar[tuple[str, ...]]
+    #: Where its skills lie (`primitives.skill_space`), recorded in the policy file.
+    skill_space: ClassVar[str] = SPHERE_SKILLS
+
+    @classmethod
+    def sample_skills(cls, rng: np.random.Generator, n: int, config: ObjectiveConfig) -> np.ndarray:
+        """The ``n`` skills, ``(n, skill_dim)`` float32, that training episodes act with: uniform
+        on the unit sphere (an objective of another :attr:`skill_space` draws its own)."""
+        return terms.sample_skills(rng, n, config.skill_dim)
 
     @abc.abstractmethod
     def __init__(self, config: ObjectiveConfig, *, skill_input_size: int, generator: torch.Generator) -> None:
