@@ -116,6 +116,45 @@ def test_skills_are_normalised_per_robot():
     np.testing.assert_allclose(raw, [[0.5, 0.0], [0.0, -0.2]])
 
 
+def ball_primitive(seed: int = 0) -> LinearPrimitive:
+    """A stand-in primitive whose skills lie in the unit ball (a ``metra_speed`` one's record)."""
+    primitive = LinearPrimitive(seed=seed)
+    primitive.skill_space = "ball"
+    return primitive
+
+
+def test_a_ball_primitive_keeps_each_robots_speed_and_a_sphere_one_is_projected():
+    env = make(primitives=ball_primitive())
+    env.reset(seed=0)
+    # Inside the ball: as given; outside (the action box's corner): onto the sphere; 0 stays 0.
+    (skills,) = env._prepare_action(np.array([0.3, 0.4, 1.0, 1.0], np.float32))
+    np.testing.assert_allclose(skills, [[0.3, 0.4], [2**-0.5, 2**-0.5]], rtol=1e-6)
+    (still,) = env._prepare_action(np.zeros(4, np.float32))
+    assert not still.any()
+    mixed = make(primitives={"ant_0": ball_primitive(), "ant_1": LinearPrimitive(seed=1)})
+    mixed.reset(seed=0)
+    ball_part, sphere_part = mixed._prepare_action(np.array([0.3, 0.4, 0.3, 0.4], np.float32))
+    np.testing.assert_allclose(ball_part, [[0.3, 0.4]], rtol=1e-6)
+    np.testing.assert_allclose(sphere_part, [[0.6, 0.8]], rtol=1e-6)
+    odd = LinearPrimitive()
+    odd.skill_space = "cube"
+    with pytest.raises(ValueError, match="ant_0.*skill_space must be one of.*got 'cube'"):
+        make(primitives=odd)
+
+
+@pytest.mark.parametrize("space", ["sphere", "ball"])
+def test_only_a_ball_primitive_acts_differently_at_half_speed(space):
+    def run(length: float) -> bytes:
+        primitive = LinearPrimitive()
+        primitive.skill_space = space
+        env = make(primitives=primitive)
+        env.reset(seed=0)
+        observation, *_ = env.step(np.array([length, 0.0, 0.0, -length], np.float32))
+        return observation["observation"].tobytes()
+
+    assert (run(0.5) != run(1.0)) == (space == "ball")
+
+
 @pytest.mark.parametrize(
     "action", [np.zeros(3), np.zeros((2, 2)), np.array([0, np.nan, 0, 0]), np.array(["a"] * 4)]
 )

@@ -4,8 +4,13 @@
 single-agent, goal-conditioned `gymnasium.Env` (the seed paper's Algorithm 2):
 
 * **Action**: the concatenation of one skill vector per robot, ``Box(-1, 1, (sum of skill dims,))``.
-  With ``normalize_skills`` (default) each robot's part is projected onto the unit sphere, where
-  METRA's and DIAYN's continuous skills were trained; a part of norm below 1e-6 is taken as-is.
+  With ``normalize_skills`` (default) each robot's part is brought to where its primitive's skills
+  were trained (the policy file's ``skill_space``, `primitives.skill_space`): projected onto the
+  unit sphere for METRA's and DIAYN's unit skills (a part of norm below 1e-6 is taken as-is), and
+  for a primitive of the ball (``metra_speed``, whose skill's length is its speed and z = 0 holds
+  still) scaled into the unit ball, a part of norm above 1 onto its surface and a shorter one
+  kept, so the meta policy's action holds a direction and a speed per robot. A primitive that
+  records no skill space (every file written before the record) is of the sphere.
 * **Step**: holds those skills for ``skill_interval`` low-level steps; at each, every robot acts with
   its primitive on the proprioceptive part of its own per-agent observation (robots that share a
   primitive are evaluated in one batched call). The default, 10 steps (0.5 s of simulated time on
@@ -68,6 +73,7 @@ from coopskill_envs.robots.object_features import (
     PROPRIOCEPTION,
     object_aware_observation,
 )
+from primitives.skill_space import BALL_SKILLS, SPHERE_SKILLS, check_skill_space
 
 #: Skill vectors shorter than this are not normalised (their direction is undefined).
 _MIN_SKILL_NORM = 1e-6
@@ -106,11 +112,12 @@ class SkillHierarchyEnv(TaskGoalEnv):
         primitives: one primitive per agent: a mapping agent -> policy or path, one policy or path
             for all agents, or ``None`` for the shipped primitive of each robot's kind. A policy
             is any callable ``(observations (n, obs), skills (n, d)) -> actions (n, a)`` with
-            ``robot``, ``skill_dim``, ``obs_size`` and ``action_size`` attributes, such as
-            `primitives.SkillPolicy`.
+            ``robot``, ``skill_dim``, ``obs_size`` and ``action_size`` attributes (and perhaps
+            ``skill_space``, ``observation``, ``frame``), such as `primitives.SkillPolicy`.
         skill_interval: low-level steps per skill choice (the paper's ``d``).
         terminate_on_success: end the episode at the first successful low-level step.
-        normalize_skills: project each robot's skill onto the unit sphere.
+        normalize_skills: bring each robot's skill onto the unit sphere, or into the unit ball for a
+            primitive of the ball (see the module docstring).
         action_scale: factor in (0, 1] on every low-level action the primitives output, or
             ``None`` for each robot kind's measured default (its spec's ``action_scale``); see
             the module docstring.
@@ -154,6 +161,12 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self._group_calls = [getattr(policy, "act", policy) for policy, _, _ in self._groups]
         self._controls = np.zeros((len(self.task.possible_agents), self.task.robots[0].action_size))
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
+        # Each agent's skill space: a callable without the record acts on the sphere as before.
+        self._skill_spaces = [
+            check_skill_space(f"agent {a!r}: primitive skill_space",
+                              getattr(self.policies[a], "skill_space", SPHERE_SKILLS))
+            for a in self.task.possible_agents
+        ]
         self._skill_slices = np.cumsum([0, *self._skill_dims])
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (sum(self._skill_dims),), np.float32)
 
@@ -227,7 +240,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
 
     # --- internals ------------------------------------------------------------------------------
     def _prepare_action(self, action: Any) -> list[np.ndarray]:
-        """Check the skill action and split it into one (normalised) skill per robot, stacked for
+        """Check the skill action and split it into one skill per robot (on its sphere or in its
+        ball, with ``normalize_skills``), stacked for
         each group of robots that share a primitive."""
         skills = np.asarray(action)
         if skills.shape != self.action_space.shape:
@@ -240,7 +254,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
         skills = np.clip(skills.astype(np.float64), -1.0, 1.0)
         parts = [skills[a:b] for a, b in zip(self._skill_slices[:-1], self._skill_slices[1:])]
         if self.normalize_skills:
-            parts = [_to_unit_sphere(z) for z in parts]
+            parts = [_to_unit_ball(z) if space == BALL_SKILLS else _to_unit_sphere(z)
+                     for z, space in zip(parts, self._skill_spaces)]
         # The skills start here: a primitive of the heading frame sees the interval from here.
         data = self.task.data
         self._group_headings = [
@@ -321,3 +336,8 @@ def _check_fits(robot, policy) -> None:
 def _to_unit_sphere(z: np.ndarray) -> np.ndarray:
     norm = float(np.linalg.norm(z))
     return z / norm if norm > _MIN_SKILL_NORM else z
+
+
+def _to_unit_ball(z: np.ndarray) -> np.ndarray:
+    norm = float(np.linalg.norm(z))
+    return z / norm if norm > 1.0 else z
