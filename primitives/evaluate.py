@@ -8,6 +8,13 @@ its start, and in how many of 8 compass sectors it ended at least one cell away,
 ``directions_reached_of_8``); for a robot that can fall over (the ant), the fraction of episodes
 in which it never did, ``upright_fraction``. Writes a trajectory plot (colour = direction of z)
 and, with ``--json``, the figures.
+
+``--speed`` adds the speed probe (`primitives.probes.speed_figures`: the travel at |z| = 0, 0.5
+and 1 over 8 directions and start seeds of its own, ``--probe-seed``, and for a primitive of the
+ball the fit of the realised ||dphi|| against |z|), ``--stop`` the stop probe on the robot's v2 bar
+task (`primitives.probes.stop_figures`: with the bar moving at the end of a skill interval, how
+often z = 0 for every robot leaves it at rest after one and two intervals, against zero low-level
+actions from the same state).
 """
 
 from __future__ import annotations
@@ -26,6 +33,7 @@ from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_err
 from coopskill_envs.core.robot_spec import WORLD_FRAME
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
+from primitives.probes import STOP_TASKS, speed_figures, stop_figures
 from primitives.robots import ROBOTS, robot_spec
 from primitives.rollout import (
     PolicyFn,
@@ -48,6 +56,7 @@ def evaluate(
     object_bearing_range: tuple[float, float] | None = None, object_friction: float | None = None,
     object_mass: float | None = None, start_heading: float | None = None,
     start_heading_range: tuple[float, float] | None = None, object_distance: float | None = None,
+    speed: bool = False, speed_start_seeds: int = 6, probe_seed: int = 1,
 ) -> dict:
     """Roll out ``policy`` (None: uniform random actions) and return its coverage and paths.
 
@@ -60,7 +69,9 @@ def evaluate(
     way the robot faces at the start (None: the env's default), ``start_heading_range`` a range
     it is drawn from per episode (None: fixed), ``object_distance`` how far the object starts
     (None: the env's). A policy whose file records a frame other than the
-    world's acts in a skill env of that frame (``frame``).
+    world's acts in a skill env of that frame (``frame``). ``speed``: also the speed probe
+    (`primitives.probes.speed_figures`, ``speed_start_seeds`` start states drawn from
+    ``probe_seed``, ``steps`` env steps each) under ``"speed"``.
     """
     spec = robot_spec(robot)
     observes = policy is not None and policy.observes_object
@@ -96,6 +107,11 @@ def evaluate(
         travel["upright_fraction"] = float(1.0 - flipped.mean())
     if from_start:  # an object's travel: in which directions it went at least one cell
         travel["directions_reached_of_8"] = directions_reached(positions, cell)
+    if speed:
+        if policy is None:
+            raise ValueError("the speed probe needs a primitive (not random actions)")
+        travel["speed"] = speed_figures(policy, envs, act=act, coverage_key=coverage_key,
+                                        steps=steps, start_seeds=speed_start_seeds, seed=probe_seed)
     return {
         "robot": robot, "coverage": coverage(positions, cell, from_start=from_start),
         "with_object": with_object, "object_bearing_range": (
@@ -191,10 +207,26 @@ class EvaluateConfig:
     """JSON file for the figures"""
     title: str | None = None
     """plot title; None: the primitive's robot and objective"""
+    speed: bool = False
+    """also the speed probe: the travel at |z| = 0, 0.5 and 1 (8 directions x --speed-start-seeds
+    start states, --max-cycles env steps each) and, for a primitive of the ball, the fit of the
+    realised ||dphi|| against |z|"""
+    speed_start_seeds: int = 6
+    """start states per direction and length of the speed probe"""
+    stop: bool = False
+    """also the stop probe on the robot's v2 bar task (its skill interval: the arm's 5 steps, the
+    ant's 10): with the bar moving at the end of an interval, how often z = 0 for every robot
+    leaves it at rest after one and two intervals, against zero actions from the same state"""
+    stop_cases: int = 40
+    """moving-bar states of the stop probe (one per episode)"""
+    probe_seed: int = 1
+    """seed of the probes' start states and random skills, apart from --seed's"""
 
     def __post_init__(self) -> None:
         for flag, value, unit in (("--episodes", self.episodes, "episodes"),
-                                  ("--max-cycles", self.max_cycles, "env steps")):
+                                  ("--max-cycles", self.max_cycles, "env steps"),
+                                  ("--speed-start-seeds", self.speed_start_seeds, "start states"),
+                                  ("--stop-cases", self.stop_cases, "cases")):
             if value < 1:
                 raise ValueError(f"{flag} must be >= 1 ({unit}), got {value}")
 
@@ -211,7 +243,15 @@ def main(argv: list[str] | None = None) -> int:
                       object_bearing_range=args.object_bearing_range,
                       object_friction=args.object_friction, object_mass=args.object_mass,
                       object_distance=args.object_distance,
-                      start_heading=args.start_heading, start_heading_range=args.start_heading_range)
+                      start_heading=args.start_heading, start_heading_range=args.start_heading_range,
+                      speed=args.speed, speed_start_seeds=args.speed_start_seeds,
+                      probe_seed=args.probe_seed)
+    if args.stop:
+        if policy is None:
+            raise ValueError("--stop needs a primitive (not random actions)")
+        task_name, interval = STOP_TASKS[args.robot]
+        result["stop"] = stop_figures(policy, task_name=task_name, interval=interval,
+                                      cases=args.stop_cases, seed=args.probe_seed)
     name = "random actions" if policy is None else f"{policy.robot} {policy.algo}"
     summary = {k: v for k, v in result.items() if k not in ("positions", "skills")}
     if policy is not None:

@@ -36,7 +36,7 @@ def make_env(
 def rollout(
     envs: Sequence[gymnasium.Env], policy: PolicyFn, skills: np.ndarray, steps: int,
     coverage_key: str, seeds: Sequence[int] | None = None, flipped: np.ndarray | None = None,
-    flip_key: str | None = None,
+    flip_key: str | None = None, skill_inputs: np.ndarray | None = None,
 ) -> np.ndarray:
     """Run one episode per skill, ``len(envs)`` at a time; returns the binned x-y, ``(n, steps + 1, 2)``.
 
@@ -49,6 +49,8 @@ def rollout(
         seeds: reset seed per episode (``None``: continue each env's own generator).
         flipped: a boolean ``(n,)`` array to fill, with ``flip_key``: whether that ``info`` entry
             was true at some step of the episode (the robot fell over).
+        skill_inputs: a ``(n, steps + 1, skill input size)`` array to fill with every step's
+            ``info["skill_input"]`` (what phi sees), or None.
     """
     n = len(skills)
     positions = np.zeros((n, steps + 1, 2))
@@ -59,6 +61,8 @@ def rollout(
         for j, (env, k) in enumerate(zip(active, chunk)):
             obs[j], info = env.reset(seed=None if seeds is None else int(seeds[k]))
             positions[k, 0] = info[coverage_key]
+            if skill_inputs is not None:
+                skill_inputs[k, 0] = info["skill_input"]
             if flipped is not None:
                 flipped[k] = bool(info[flip_key])
         z = skills[start:start + len(chunk)]
@@ -67,6 +71,8 @@ def rollout(
             for j, (env, k) in enumerate(zip(active, chunk)):
                 obs[j], _, _, _, info = env.step(actions[j])
                 positions[k, t + 1] = info[coverage_key]
+                if skill_inputs is not None:
+                    skill_inputs[k, t + 1] = info["skill_input"]
                 if flipped is not None:
                     flipped[k] |= bool(info[flip_key])
     return positions
