@@ -31,7 +31,7 @@ given up after 15 steps.
     python experiments/bar_planner.py --task two_ant_bar_push_v1 --robots both|0|1
         [--over pushes|skills] [--spot centre|end0|end1|walk]
     python experiments/bar_planner.py --task T --over skills --primitives NAME_OR_POLICY_PT
-        [--action-scale S]
+        [--action-scale S] [--speeds 0 0.25 0.5 1]
 
 On the ant task the push macros are the ants' gaits (:func:`coopskill_envs.scripted.ant_push_planner`):
 every ant plays a searched open-loop push gait for 40 steps in one of 8 ways (as it is or mirrored,
@@ -55,7 +55,9 @@ first K seeds (one run in two parts).
 the macros are the shipped primitives' skills held for ``--skill-interval`` steps at the
 hierarchy's action scale, 8 directions per robot (all 64 pairs) for two robots, 16 and
 continuations after the best 3 for a lone one (64 per choice); they run on the ant task too (the
-push macros are the arms' only).
+push macros are the arms' only). ``--speeds`` tries every direction at each of several skill
+lengths (0: one z = 0 choice), for primitives of the ball (``metra_speed``), whose skill's length
+is its speed: 8 directions at 3 speeds and z = 0 are 25 choices per robot, 625 pairs.
 
 ``--trace DIR`` writes every episode step by step (how it succeeded). Prints every episode
 (success, final bar distance and heading error, contact shares, steps,
@@ -145,12 +147,15 @@ class SkillMacro:
 
 
 def skill_macros(env, robots: list[int], *, directions: int, interval: int, primitive: str | None = None,
-                 action_scale: float | None = None, idle: bool = False):
+                 action_scale: float | None = None, idle: bool = False,
+                 speeds: tuple[float, ...] = (1.0,)):
     """Candidates over the primitives' skills (the shipped ones, or ``primitive``, a shipped name
     or a policy.pt, for every robot) at the hierarchy's action scale (or ``action_scale``):
-    ``directions`` unit skills evenly spread on the circle per robot, every combination for two
-    robots; with ``idle``, each searched robot may also hold still for the interval (zero action:
-    an arm's gripper target stays where the gripper is)."""
+    ``directions`` skills evenly spread on the circle per robot at each length of ``speeds`` (a
+    length 0 is one choice, z = 0), every combination for two robots; with ``idle``, each searched
+    robot may also hold still for the interval (zero action: an arm's gripper target stays where
+    the gripper is). Lengths other than 1 need primitives of the ball (``skill_space``), where a
+    skill's length is its speed; a primitive of the sphere was trained on unit skills only."""
     import torch
 
     import primitives
@@ -165,12 +170,28 @@ def skill_macros(env, robots: list[int], *, directions: int, interval: int, prim
     check_action_scale(action_scale)
     # The hierarchy's defaults unless given.
     scales = [r.spec.action_scale if action_scale is None else action_scale for r in env.robots]
+    check_speeds(speeds, policies)
     angles = np.linspace(0.0, 2.0 * np.pi, directions, endpoint=False)
     circle = [np.array([np.cos(a), np.sin(a)]) for a in angles]
-    options = [[*circle, *([None] if idle else [])] if i in robots else [None]
+    skills = [length * z for length in speeds if length > 0 for z in circle]
+    skills += [np.zeros(2)] if 0.0 in speeds else []
+    options = [[*skills, *([None] if idle else [])] if i in robots else [None]
                for i in range(len(env.robots))]
     macros = [SkillMacro(list(combo), policies, scales, interval) for combo in itertools.product(*options)]
     return lambda _env: macros
+
+
+def check_speeds(speeds, policies) -> None:
+    """``--speeds``: distinct lengths in [0, 1]; other than (1,) only for primitives of the ball."""
+    from primitives.skill_space import BALL_SKILLS
+
+    if not speeds or len(set(speeds)) != len(speeds) or not all(0.0 <= v <= 1.0 for v in speeds):
+        raise ValueError(f"--speeds must be distinct skill lengths in [0, 1], got {list(speeds)}")
+    sphere = sorted({p.algo for p in policies if getattr(p, "skill_space", None) != BALL_SKILLS})
+    if tuple(speeds) != (1.0,) and sphere:
+        raise ValueError(f"--speeds {list(speeds)}: primitives of the sphere ({sphere}) were "
+                         "trained on unit skills only; give --speeds 1 or primitives of the ball "
+                         "(metra_speed)")
 
 
 def task_kwargs(text: str) -> dict:
@@ -268,6 +289,10 @@ class PlannerConfig:
     idle: bool = False
     """--over skills: each searched robot may also hold still for a skill interval (zero action: an
     arm's gripper stays where it is), beside its skills"""
+    speeds: list[float] = dataclasses.field(default_factory=lambda: [1.0])
+    """--over skills: the skill lengths each direction is tried at, in [0, 1] (0: one z = 0
+    choice per robot), e.g. 0 0.25 0.5 1; other than 1 only for primitives of the ball
+    (metra_speed), whose skill's length is its speed"""
     primitives: str | None = None
     """--over skills: a shipped primitive's name or a policy.pt for every robot (default: each
     kind's shipped one)"""
@@ -321,7 +346,8 @@ def main(argv: list[str] | None = None) -> None:
         directions = args.directions or (8 if len(arms) == 2 else 16)
         beam = args.beam if args.beam is not None else (0 if len(arms) == 2 else 3)
         candidates = skill_macros(env, arms, directions=directions, interval=args.skill_interval,
-                                  primitive=args.primitives, action_scale=args.action_scale, idle=args.idle)
+                                  primitive=args.primitives, action_scale=args.action_scale, idle=args.idle,
+                                  speeds=tuple(args.speeds))
     elif all(robot.kind == "ant" for robot in env.robots):
         from baselines.envs.hierarchy import check_action_scale
 
@@ -375,6 +401,7 @@ def main(argv: list[str] | None = None) -> None:
         f"{f', spot {args.spot}' if lone_ant else ''}"
         f"{', no presses' if args.no_press else ''}"
         f"{f', primitives {args.primitives}' if args.primitives else ''}"
+        f"{f', speeds {args.speeds}' if args.over == 'skills' else ''}"
         f"{f', action scale {args.action_scale}' if args.action_scale is not None else ''}"
         f"{f', amplitudes {args.amplitudes}' if ant_pushes else ''}: "
         f"success once {np.mean(once):.2f} ({sum(once)}/{len(results)}), at the end "

@@ -253,3 +253,23 @@ def test_skill_macros_spread_the_directions_and_add_an_idle_choice_per_robot(arm
     lone = planner.skill_macros(arm_env, [1], directions=4, interval=5, primitive="arm_object",
                                 idle=idle)(arm_env)
     assert len(lone) == per_robot and all(m.skills[0] is None for m in lone)
+
+
+def test_skill_macros_try_each_direction_at_each_speed_for_primitives_of_the_ball(arm_env, monkeypatch):
+    import primitives
+
+    planner = command_module("experiments/bar_planner.py", monkeypatch)
+    with pytest.raises(ValueError, match=r"--speeds \[0.0, 1.0\]: primitives of the sphere \(\['metra'\]\)"):
+        planner.skill_macros(arm_env, [0, 1], directions=4, interval=5, primitive="arm_object",
+                             speeds=(0.0, 1.0))
+    ball = primitives.load("arm_object")
+    ball.skill_space = "ball"  # a stand-in: the shipped weights, read as a primitive of the ball
+    monkeypatch.setattr(primitives, "load", lambda name: ball)
+    macros = planner.skill_macros(arm_env, [0, 1], directions=4, interval=5, primitive="arm_object",
+                                  speeds=(0.0, 0.5, 1.0))(arm_env)
+    assert len(macros) == (4 * 2 + 1) ** 2  # 4 directions at 2 speeds and z = 0, per arm
+    lengths = sorted({round(float(np.linalg.norm(m.skills[0])), 6) for m in macros})
+    assert lengths == [0.0, 0.5, 1.0]
+    with pytest.raises(ValueError, match="distinct skill lengths in"):
+        planner.skill_macros(arm_env, [0], directions=4, interval=5, primitive="arm_object",
+                             speeds=(0.5, 1.5))
