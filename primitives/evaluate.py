@@ -5,8 +5,9 @@ uniformly on the unit sphere, and counts the unique cells visited (METRA's "poli
 coverage" for the ant: 1 m x 1 m cells of the torso's x-y; CSD's object coverage for the arm:
 0.1 m cells of the box's x-y; the ant's sled with ``--with-object``: 0.5 m cells of its travel from
 its start, and in how many of 8 compass sectors it ended at least one cell away,
-``directions_reached_of_8``); for a robot that can fall over (the ant), the fraction of episodes
-in which it never did, ``upright_fraction``. Writes a trajectory plot (colour = direction of z)
+``directions_reached_of_8``, counted too for the arm's box with the object in the policy's view);
+for a robot that can fall over (the ant), the fraction of episodes in which it never did,
+``upright_fraction``. Writes a trajectory plot (colour = direction of z)
 and, with ``--json``, the figures.
 
 ``--speed`` adds the speed probe (`primitives.probes.speed_figures`: the travel at |z| = 0, 0.5
@@ -105,7 +106,7 @@ def evaluate(
     travel = {}
     if flipped is not None:  # a robot that can fall over: in how many rollouts it never did
         travel["upright_fraction"] = float(1.0 - flipped.mean())
-    if from_start:  # an object's travel: in which directions it went at least one cell
+    if from_start or with_object:  # an object's travel: in which directions it went one cell
         travel["directions_reached_of_8"] = directions_reached(positions, cell)
     if speed:
         if policy is None:

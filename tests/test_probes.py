@@ -78,6 +78,7 @@ def test_evaluate_reports_the_speed_and_stop_figures(ball_arm_policy, tmp_path):
                    "--max-cycles", "6", "--speed", "--speed-start-seeds", "1", "--stop",
                    "--stop-cases", "2", "--json", str(out)])
     figures = json.loads(out.read_text())
+    assert 0 <= figures["directions_reached_of_8"] <= 8  # the box's, with the object in view
     speed = figures["speed"]
     assert set(speed["travel_m"]) == {"0", "0.5", "1"} == set(speed["dphi_norm_per_length"])
     assert set(speed["travel_share_of_full"]) == set(speed["travel_m"])  # NaN where nothing moved
