@@ -274,7 +274,7 @@ def test_stale_temp_files_are_recognised_by_their_writer_only(tmp_path):
 def test_shipped_weights_are_all_listed_checksummed_and_verified():
     folder = checkpoint.shipped_weights_dir()
     files = checkpoint.check_shipped()
-    assert [p.name for p in files] == ["ant.pt", "ant_diayn.pt", "arm.pt", "arm_object.pt"]
+    assert [p.name for p in files] == ["ant.pt", "ant_diayn.pt", "arm.pt", "arm_object.pt", "arm_speed.pt"]
     assert sorted(checkpoint.read_manifest(folder)) == [p.name for p in files]
     for path in files:
         state = torch.load(path, weights_only=True)

@@ -547,6 +547,27 @@ def test_shipped_object_aware_arm_skills_push_the_box_different_ways():
     assert (unit @ unit.T).min() < 0.0, f"box moves within 90 degrees of each other: {moves}"
 
 
+def test_shipped_steerable_arm_skills_hold_still_at_zero_and_go_slower_at_half_speed():
+    policy = primitives.load("arm_speed")
+    assert (policy.skill_space, policy.observes_object, policy.has_phi) == ("ball", True, True)
+    env = gymnasium.make("coopskill/ArmSkill-v0", observe_object=True).unwrapped
+    travel = {}
+    for length in (0.0, 0.5, 1.0):
+        moves = []
+        for i, z in enumerate(length * _directions(8)):
+            obs, info = env.reset(seed=100 + i)
+            start = info["box_xy"].copy()
+            for _ in range(100):
+                obs, _, _, _, info = env.step(policy(obs, z))
+            moves.append(np.linalg.norm(info["box_xy"] - start))
+        travel[length] = np.array(moves)
+    # Measured when shipped: z = 0 moves no box, the mean travel is 0.13 m at half speed and
+    # 0.27 m at full speed, and 7 of 8 full-speed skills push the box more than 15 cm.
+    assert travel[0.0].max() < 0.01, f"z = 0 pushes the box: {travel[0.0]}"
+    assert 0.25 < travel[0.5].mean() / travel[1.0].mean() < 0.75, f"travel by length {travel}"
+    assert (travel[1.0] > 0.15).sum() >= 5, f"full-speed skills barely push: {travel[1.0]}"
+
+
 def test_actor_warmup_keeps_the_policy_while_the_critics_learn(tmp_path):
     trainer = Trainer(tiny_config(tmp_path, epochs=2, updates_per_epoch=3, actor_warmup_updates=6))
     policy = [p.detach().clone() for p in trainer.agent.policy.parameters()]

@@ -111,8 +111,10 @@ SPEC = RobotSpec(
     coverage_cell=0.1,
     coverage_label="box x-y",
     # "metra_object" also observes the box (coopskill_envs.robots.object_features); the default
-    # stays the proprioceptive one, which other results were measured with.
-    primitives={"metra": "arm.pt", "metra_object": "arm_object.pt"},
+    # stays the proprioceptive one, which other results were measured with. "metra_speed_object"
+    # is object-aware too, with skills of the ball (a speed; docs/skills.md, issue 39).
+    primitives={"metra": "arm.pt", "metra_object": "arm_object.pt",
+                "metra_speed_object": "arm_speed.pt"},
     object_observation=True,
 )
 
