@@ -205,19 +205,26 @@ def build(*, check: bool) -> int:
     return 1 if check and stale else 0
 
 
-def store(folders: list[Path]) -> None:
-    """Copy each finished run's `STORED_FILES` into ``docs/runs/<task>/<method>/s<seed>/``."""
+def store(folders: list[Path], root: Path = RUNS) -> None:
+    """Copy each finished run's `STORED_FILES` into ``root/<task>/<method>/s<seed>/`` (``root``:
+    docs/runs/); a stored run of other settings in that folder is refused, not replaced."""
     for folder in folders:
         summary_path = Path(folder) / "summary.json"
         if not summary_path.is_file():
             raise ValueError(f"--store: no summary.json in {folder} (an unfinished run?)")
         summary = json.loads(summary_path.read_text())
-        target = RUNS / summary["task"] / summary["method"] / f"s{summary['seed']}"
+        target = root / summary["task"] / summary["method"] / f"s{summary['seed']}"
+        stored = target / "summary.json"
+        if stored.is_file():
+            old = Run(target, json.loads(stored.read_text()))
+            if (old.budget, old.settings()) != (Run(target, summary).budget, Run(target, summary).settings()):
+                raise ValueError(f"--store: {stored} holds a run of other settings or budget; the layout "
+                                 f"<task>/<method>/s<seed> keeps one per seed, so it is not replaced")
         target.mkdir(parents=True, exist_ok=True)
         for name in STORED_FILES:
             if (Path(folder) / name).is_file():
                 shutil.copyfile(Path(folder) / name, target / name)
-        print(f"stored {folder} as {target.relative_to(ROOT)}")
+        print(f"stored {folder} as {target}")
 
 
 @dataclasses.dataclass

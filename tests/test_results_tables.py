@@ -77,3 +77,18 @@ def test_a_summary_in_the_wrong_folder_or_without_its_machine_is_refused(tmp_pat
 def test_a_table_without_its_markers_is_refused():
     with pytest.raises(ValueError, match="results-table"):
         build_results.with_table("no table here", "| a |", build_results.README)
+
+
+def test_storing_a_run_of_other_settings_over_a_stored_one_is_refused(tmp_path):
+    runs_dir = _copy(tmp_path)
+    stored = sorted(runs_dir.glob("two_ant_reach_v0/hier_her/s0/summary.json"))[0]
+    summary = json.loads(stored.read_text())
+    run = tmp_path / "new_run"
+    run.mkdir()
+    (run / "summary.json").write_text(json.dumps(summary))
+    build_results.store([run], root=runs_dir)  # the same run again: kept
+    summary["config"]["learning_rate"] = 0.5
+    (run / "summary.json").write_text(json.dumps(summary))
+    with pytest.raises(ValueError, match="other settings"):
+        build_results.store([run], root=runs_dir)
+    assert json.loads(stored.read_text())["config"]["learning_rate"] != 0.5
