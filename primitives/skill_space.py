@@ -9,6 +9,8 @@
 
 from __future__ import annotations
 
+from coopskill_envs.core.checks import check_choice
+
 SPHERE_SKILLS = "sphere"
 BALL_SKILLS = "ball"
 #: Every skill space; a policy file written before the record existed is :data:`SPHERE_SKILLS`.
@@ -17,6 +19,4 @@ SKILL_SPACES = (SPHERE_SKILLS, BALL_SKILLS)
 
 def check_skill_space(name: str, value: object) -> str:
     """``value`` itself if it is one of :data:`SKILL_SPACES`; else a ValueError naming ``name``."""
-    if value not in SKILL_SPACES:
-        raise ValueError(f"{name} must be one of {SKILL_SPACES}, got {value!r}")
-    return value
+    return check_choice(name, value, SKILL_SPACES)

@@ -101,10 +101,10 @@ def _in_threads(run_one, seeds, make_env):
             env.close()
 
 
-def _allowed(episodes: int, figure: float = 0.0) -> int:
-    """How many successful episodes a check allows: the card's figure, or the issue's bound where
-    the figure is 0, as whole episodes rounded down."""
-    return math.floor(max(figure, FLOOR_LIMIT) * episodes + 1e-9)
+def _allowed(episodes: int) -> int:
+    """How many successful episodes a check allows: the issue's bound as whole episodes, rounded
+    down."""
+    return math.floor(FLOOR_LIMIT * episodes + 1e-9)
 
 
 def _floor_outcomes(task: str, policy, seeds) -> list[dict]:

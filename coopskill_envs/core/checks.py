@@ -69,5 +69,12 @@ def check_seed(flag: str, value: Any) -> int:
     return int(value)
 
 
+def check_choice(name: str, value: Any, choices: tuple) -> Any:
+    """``value`` itself if it is one of ``choices``; else a ValueError naming ``name``."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {choices}, got {value!r}")
+    return value
+
+
 def _is_real(value: Any) -> bool:
     return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)

@@ -12,6 +12,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 
+from coopskill_envs.core.checks import check_choice
+
 #: A primitive's observation and skill input in the world frame (every primitive before frames).
 WORLD_FRAME = "world"
 #: ... or seen from the robot's heading at the skill's start (`RobotSpec.heading_frame`).
@@ -22,9 +24,7 @@ FRAMES = (WORLD_FRAME, START_HEADING_FRAME)
 
 def check_frame(name: str, value: str) -> str:
     """One of :data:`FRAMES` (a ValueError naming ``name`` otherwise)."""
-    if value not in FRAMES:
-        raise ValueError(f"{name} must be one of {FRAMES}, got {value!r}")
-    return value
+    return check_choice(name, value, FRAMES)
 
 
 @dataclass(frozen=True)
