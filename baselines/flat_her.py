@@ -65,6 +65,7 @@ def make_env(
     return JointActionGoalEnv(
         config.task, terminate_on_success=config.terminate_on_success, render_mode=render_mode,
         task_kwargs=config.task_kwargs, goal_curriculum=config.curriculum() if training else None,
+        start_curriculum=config.start_curriculum() if training else None,
     )
 
 

@@ -52,8 +52,10 @@ from baselines.run.evaluation import (
     StackedAgentsEnv,
     SuccessEvalCallback,
     atomic_save,
+    best_model_line,
     eval_task_kwargs,
     evaluate,
+    final_and_best,
     gradient_steps,
     plot_curve,
     write_video,
@@ -266,7 +268,7 @@ def train(config: FlatMarlConfig) -> dict:
     callback = SuccessEvalCallback(
         eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps // n_agents),
-        curve_path=run_dir / "curve.csv",
+        curve_path=run_dir / "curve.csv", validation_episodes=config.validations,
     )
     every = config.eval_freq if config.checkpoint_every is None else config.checkpoint_every
     recorder = venv.venv if isinstance(venv.venv, episodes.VecEpisodeRecorder) else None
@@ -295,7 +297,7 @@ def train(config: FlatMarlConfig) -> dict:
         "method": config.method, "task": config.task, "seed": config.seed,
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
-        "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        "wall_time_s": round(wall, 1), **final_and_best(callback.rows),
         "config": files.config_values(config),
     }
     files.finish_run(run_dir, summary)
@@ -353,7 +355,8 @@ def main() -> None:
     print(
         f"{config.task} {config.algo} seed {config.seed}: success rate {final['success_rate']:.2f} "
         f"(at episode end {final['final_success_rate']:.2f}) after {summary['low_level_steps']} "
-        f"env steps in {summary['wall_time_s']:.0f} s; outputs in {config.run_dir}"
+        f"env steps in {summary['wall_time_s']:.0f} s; "
+        f"{best_model_line(summary)}outputs in {config.run_dir}"
     )
 
 

@@ -144,6 +144,7 @@ def make_env(
         action_scale=config.action_scale,
         terminate_on_success=config.terminate_on_success, render_mode=render_mode,
         task_kwargs=config.task_kwargs, goal_curriculum=config.curriculum() if training else None,
+        start_curriculum=config.start_curriculum() if training else None,
     )
 
 

@@ -31,6 +31,7 @@ COMMANDS = {
                                    "--action-scale", "--task-kwargs", "--spot"},
     "experiments/bar_floors.py": {"--task", "--episodes", "--task-kwargs", "--verbose"},
     "experiments/jaco_bar_planner.py": {"--run", "--episodes", "--action-scale", "--task-kwargs"},
+    "experiments/record_demos.py": {"--task", "--episodes", "--demos", "--action-scale", "--over"},
     "experiments/ant_gate_speeds.py": set(),
     "experiments/hierarchy_failures.py": {"--task", "--episodes", "--primitives", "--skill-interval"},
     "experiments/bar_motion.py": {"--task", "--episodes", "--primitives", "--skill-interval",

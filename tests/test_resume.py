@@ -74,6 +74,10 @@ def _assert_same_run(uninterrupted: Path, resumed: Path) -> None:
     assert not different, different
     assert _curve(uninterrupted) == _curve(resumed)
     assert _summary(uninterrupted) == _summary(resumed)
+    # The best model on validation: the same policy (in process, the same file's every tensor).
+    best = [_policy_tensors(run / "best_model.zip") for run in (uninterrupted, resumed)]
+    assert best[0].keys() == best[1].keys()
+    assert not [name for name in best[0] if not torch.equal(best[0][name], best[1][name])]
 
 
 def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_path):

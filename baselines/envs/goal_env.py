@@ -7,7 +7,10 @@ the task's own vectorised ``compute_reward`` at the end of the env step, and epi
 truncation unless ``terminate_on_success`` is set (see `baselines.envs.hierarchy` for why that is
 the default). With a ``goal_curriculum`` (`baselines.envs.goal_curriculum`, a training env's
 option) each episode's goal is the curriculum's pull of the task's goal, and each episode's
-outcome goes back to the curriculum; the info then carries ``goal_fraction``.
+outcome goes back to the curriculum; the info then carries ``goal_fraction``. With a
+``start_curriculum`` (`baselines.envs.start_curriculum`: demonstrations, a training env's option)
+a share of the episodes start on a demonstration's way; the info then carries ``start_depth`` and
+``demo_start`` (the demonstration steps replayed, None for the task's own reset).
 
 `JointActionGoalEnv` is the flat view: the action is every agent's low-level action,
 concatenated in agent order, applied for ``steps_per_action`` task steps (default 1).
@@ -23,6 +26,7 @@ import numpy as np
 
 import coopskill_envs
 from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
+from baselines.envs.start_curriculum import Demo, StartCurriculum, check_demos_fit_task
 from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.errors import ActionError
 from coopskill_envs.core.multi_robot_env import MultiRobotEnv
@@ -52,6 +56,7 @@ class TaskGoalEnv(gymnasium.Env):
         task_kwargs: Mapping[str, Any] | None,
         render_mode: str | None,
         goal_curriculum: GoalCurriculum | None = None,
+        start_curriculum: StartCurriculum | None = None,
     ) -> None:
         self.steps_per_action = check_positive_int("steps_per_action", steps_per_action)
         self.terminate_on_success = bool(terminate_on_success)
@@ -68,7 +73,14 @@ class TaskGoalEnv(gymnasium.Env):
                              "the goal env decides whether success ends the episode")
         self.task = task
         self.goal_curriculum = check_curriculum_fits(goal_curriculum, task)
+        if start_curriculum is not None and goal_curriculum is not None:
+            raise ValueError("give a goal curriculum or a start curriculum (demonstrations), not both")
+        if start_curriculum is not None:
+            check_demos_fit_task(start_curriculum.demos, task)
+        self.start_curriculum = start_curriculum
         self._episode_succeeded = False
+        #: The demonstration steps this episode started after (None: the task's own reset).
+        self._demo_start: int | None = None
         self.render_mode = task.render_mode
         self.metadata = {**self.metadata, "render_fps": task.metadata["render_fps"]}
         goal_size = task.achieved_goal().shape[0]
@@ -98,6 +110,11 @@ class TaskGoalEnv(gymnasium.Env):
         curriculum = self.goal_curriculum
         if curriculum is not None and not curriculum.done and "goal" not in (options or {}):
             infos = self._reset_to_curriculum_goal(options)
+        self._demo_start = None
+        if self.start_curriculum is not None and not options:
+            drawn = self.start_curriculum.draw(self.np_random)
+            if drawn is not None:
+                infos = self._reset_on_demonstration(*drawn)
         self._low_level_steps = 0
         self._episode_succeeded = False
         info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
@@ -112,6 +129,19 @@ class TaskGoalEnv(gymnasium.Env):
                                          heading_tolerance=task.heading_tolerance)
         _, infos = task.reset(options={**(options or {}), "bar": start, "goal": goal})
         return infos
+
+    def _reset_on_demonstration(self, demo: Demo, steps: int) -> dict:
+        """Start the episode on ``demo``'s way: the task reset on its seed, then its first ``steps``
+        actions stepped again. The task's generator is left where the episode's own reset left it,
+        so the task's resets go on drawing as without the demonstration."""
+        task = self.task
+        stream = task.np_random.bit_generator.state
+        task.reset(seed=demo.seed)
+        for rows in demo.actions[:steps]:
+            task.step_rows(rows)
+        task.np_random.bit_generator.state = stream
+        self._demo_start = steps
+        return task.infos()
 
     def step(self, action: Any):
         if not self.task.agents:
@@ -145,6 +175,12 @@ class TaskGoalEnv(gymnasium.Env):
             self._episode_succeeded |= info["is_success"]
             if terminated or truncated:
                 self.goal_curriculum.episode_ended(self._episode_succeeded)
+        if self.start_curriculum is not None:
+            info["start_depth"] = self.start_curriculum.depth
+            info["demo_start"] = self._demo_start
+            self._episode_succeeded |= info["is_success"]
+            if (terminated or truncated) and self._demo_start is not None:
+                self.start_curriculum.episode_ended(self._episode_succeeded)
         if self.render_mode == "human":
             self.task.render()
         return observation, reward, terminated, truncated, info
@@ -198,6 +234,7 @@ class JointActionGoalEnv(TaskGoalEnv):
         task_kwargs: keyword arguments of the task (when ``task`` is a name).
         goal_curriculum: training goals pulled towards the bar's start (`GoalCurriculum`; bar
             pushes only), or None.
+        start_curriculum: training episodes started on demonstrations (`StartCurriculum`), or None.
     """
 
     def __init__(
@@ -209,10 +246,12 @@ class JointActionGoalEnv(TaskGoalEnv):
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
         goal_curriculum: GoalCurriculum | None = None,
+        start_curriculum: StartCurriculum | None = None,
     ) -> None:
         super().__init__(
             task, steps_per_action=steps_per_action, terminate_on_success=terminate_on_success,
             task_kwargs=task_kwargs, render_mode=render_mode, goal_curriculum=goal_curriculum,
+            start_curriculum=start_curriculum,
         )
         spaces = [self.task.action_space(a) for a in self.task.possible_agents]
         self._bounds = np.cumsum([0, *(space.shape[0] for space in spaces)])

@@ -124,6 +124,8 @@ class SkillHierarchyEnv(TaskGoalEnv):
         task_kwargs: keyword arguments of the task (ignored when ``task`` is an instance).
         goal_curriculum: training goals pulled towards the bar's start
             (`baselines.envs.goal_curriculum.GoalCurriculum`; bar pushes only), or None.
+        start_curriculum: training episodes started on demonstrations
+            (`baselines.envs.start_curriculum.StartCurriculum`), or None.
     """
 
     def __init__(
@@ -138,11 +140,13 @@ class SkillHierarchyEnv(TaskGoalEnv):
         task_kwargs: Mapping[str, Any] | None = None,
         render_mode: str | None = None,
         goal_curriculum: GoalCurriculum | None = None,
+        start_curriculum: Any = None,
     ) -> None:
         check_positive_int("skill_interval", skill_interval)
         super().__init__(
             task, steps_per_action=skill_interval, terminate_on_success=terminate_on_success,
             task_kwargs=task_kwargs, render_mode=render_mode, goal_curriculum=goal_curriculum,
+            start_curriculum=start_curriculum,
         )
         self.normalize_skills = bool(normalize_skills)
         check_action_scale(action_scale)

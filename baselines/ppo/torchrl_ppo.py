@@ -54,10 +54,17 @@ import tyro
 import coopskill_envs
 from baselines.run import checkpoints, files
 from baselines.run.evaluation import (
+    VALIDATION_COLUMNS,
     EvalResult,
     StackedAgentsEnv,
+    best_model_line,
+    episode_outcomes,
     evaluate,
+    final_and_best,
+    is_new_best,
     plot_curve,
+    summarize,
+    validation_seeds,
     write_curve,
     write_video,
 )
@@ -398,6 +405,10 @@ def ppo_update(batch: TensorDictBase, learner: Learner, config: TorchRLPpoConfig
 
 
 # --- files -----------------------------------------------------------------------------------------
+#: The best model on validation, beside ``model.pt`` (the last), in the format of `save_model`.
+BEST_TORCH_MODEL_FILE = "best_model.pt"
+
+
 def save_model(path: Path, policy, critic, shapes: Shapes, config: TorchRLPpoConfig) -> None:
     """``model.pt``: the networks and what they were built for, written atomically."""
     state = {
@@ -563,7 +574,13 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
 
     def evaluate_now() -> None:
         result = evaluate(predict, eval_env, episodes=config.eval_episodes)
-        progress.curve_rows.append(_row(progress.frames, result))
+        row = _row(progress.frames, result)
+        if config.validations:
+            validation = summarize(episode_outcomes(predict, eval_env, validation_seeds(config.validations)))
+            row.update({column: getattr(validation, field) for column, field in VALIDATION_COLUMNS.items()})
+        progress.curve_rows.append(row)
+        if config.validations and is_new_best(progress.curve_rows):
+            save_model(run_dir / BEST_TORCH_MODEL_FILE, learner.policy, learner.critic, shapes, config)
         write_curve(run_dir / "curve.csv", progress.curve_rows)
 
     collector = Collector(
@@ -610,7 +627,8 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     summary = {
         "method": config.method, "task": config.task, "seed": config.seed,
         "low_level_steps": progress.frames, "gradient_steps": progress.gradient_steps,
-        "wall_time_s": round(wall, 1), "final_eval": progress.curve_rows[-1],
+        "wall_time_s": round(wall, 1),
+        **final_and_best(progress.curve_rows, best_model=BEST_TORCH_MODEL_FILE),
         "config": files.config_values(config),
     }
     files.finish_run(run_dir, summary)
@@ -662,5 +680,5 @@ def run_cli(config_class: type[TorchRLPpoConfig], description: str) -> None:
     print(
         f"{config.method} {config.task} seed {config.seed}: success rate {final['success_rate']:.2f} "
         f"(at episode end {final['final_success_rate']:.2f}) after {summary['low_level_steps']} env steps "
-        f"in {summary['wall_time_s']:.0f} s; outputs in {config.run_dir}"
+        f"in {summary['wall_time_s']:.0f} s; {best_model_line(summary)}outputs in {config.run_dir}"
     )

@@ -94,14 +94,17 @@ class Checkpointer(BaseCallback):
         recorder: the training env's `EpisodeRecorder` or `VecEpisodeRecorder`, or None (the
             episodes in progress are then not saved, and a resumed run starts new ones).
         monitor: the training env's `Monitor` or `VecMonitor`, or None.
+        stateful: more of the run's parts whose state a checkpoint keeps, by name: each has
+            ``state_dict()`` and ``load_state_dict(state)`` (`baselines.run.exploration.ExplorationLog`).
     """
 
     def __init__(self, run_dir: Path, *, every: int, config: Any, eval_callback: BaseCallback,
                  recorder: EpisodeRecorder | VecEpisodeRecorder | None = None,
-                 monitor: Monitor | VecMonitor | None = None) -> None:
+                 monitor: Monitor | VecMonitor | None = None, stateful: dict[str, Any] | None = None) -> None:
         super().__init__(0)
         self.run_dir, self.every, self.config = Path(run_dir), int(every), config
         self.eval_callback, self.recorder, self.monitor = eval_callback, recorder, monitor
+        self.stateful = dict(stateful or {})
         self.next_due = self.every
 
     def _on_step(self) -> bool:
@@ -135,6 +138,7 @@ class Checkpointer(BaseCallback):
             # The action whose env step is in flight (`baselines.envs.env_process`): the resumed run
             # steps it first, as the uninterrupted run collects it.
             "prefetched_action": copy.deepcopy(getattr(model, "prefetched_action", None)),
+            "stateful": {name: copy.deepcopy(part.state_dict()) for name, part in self.stateful.items()},
         }
         model_bytes = io.BytesIO()
         model.save(model_bytes)
@@ -333,6 +337,9 @@ def restore_state(model: BaseAlgorithm, checkpoint: Checkpoint, *, eval_callback
     if in_flight:
         eval_callback.in_flight[:] = in_flight
     checkpointer.next_due = state["next_due"]
+    for name, part in checkpointer.stateful.items():
+        if name in state.get("stateful", {}):  # a checkpoint written before the part existed has none
+            part.load_state_dict(copy.deepcopy(state["stateful"][name]))
     if state.get("prefetched_action") is not None:
         if not hasattr(model, "prefetched_action"):
             raise RunError(f"{checkpoint.path}: its run stepped the env in a second process with an "

@@ -41,6 +41,8 @@ class EpisodeRecord:
     """the actions of its steps so far, in order"""
     curriculum_state: dict[str, Any] | None = None
     """the env's goal curriculum's state just before that reset (None: the env has none)"""
+    start_curriculum_state: dict[str, Any] | None = None
+    """the env's start curriculum's state just before that reset (None: the env has none)"""
 
 
 def _generators(env: gymnasium.Env) -> dict[str, np.random.Generator]:
@@ -59,6 +61,11 @@ def _curriculum(env: gymnasium.Env) -> Any:
     return getattr(env, "goal_curriculum", None)
 
 
+def _start_curriculum(env: gymnasium.Env) -> Any:
+    """The env's start curriculum (`baselines.envs.start_curriculum.StartCurriculum`), or None."""
+    return getattr(env, "start_curriculum", None)
+
+
 class EpisodeRecorder(gymnasium.Wrapper):
     """Keeps the `EpisodeRecord` of the episode in progress, so that `replay` can rebuild it."""
 
@@ -69,9 +76,10 @@ class EpisodeRecorder(gymnasium.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         generators = _generators(self.env.unwrapped)
         states = {name: copy.deepcopy(g.bit_generator.state) for name, g in generators.items()}
-        curriculum = _curriculum(self.env.unwrapped)
+        curriculum, starts = _curriculum(self.env.unwrapped), _start_curriculum(self.env.unwrapped)
         self.record = EpisodeRecord(seed, copy.deepcopy(options), states, [],
-                                    None if curriculum is None else curriculum.state())
+                                    None if curriculum is None else curriculum.state(),
+                                    None if starts is None else starts.state())
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
@@ -80,12 +88,20 @@ class EpisodeRecorder(gymnasium.Wrapper):
 
     def replay(self, record: EpisodeRecord) -> Any:
         """Rebuild the recorded episode on this env; returns its last observation."""
-        for name, generator in _generators(self.env.unwrapped).items():
+        unwrapped = self.env.unwrapped
+        if "env" in record.generator_states and getattr(unwrapped, "_np_random", None) is None:
+            # A fresh env has not drawn Gymnasium's generator yet (its first reset would seed it):
+            # one is made here for the recorded state (a start curriculum draws from it).
+            unwrapped._np_random = np.random.Generator(np.random.PCG64())
+        for name, generator in _generators(unwrapped).items():
             if name in record.generator_states:
                 generator.bit_generator.state = copy.deepcopy(record.generator_states[name])
         curriculum, state = _curriculum(self.env.unwrapped), getattr(record, "curriculum_state", None)
         if curriculum is not None and state is not None:
             curriculum.restore(state)
+        starts, state = _start_curriculum(self.env.unwrapped), getattr(record, "start_curriculum_state", None)
+        if starts is not None and state is not None:
+            starts.restore(state)
         observation, _ = self.env.reset(seed=record.seed, options=copy.deepcopy(record.options))
         for action in record.actions:
             observation, *_ = self.env.step(action)

@@ -32,10 +32,13 @@ from stable_baselines3.common.base_class import BaseAlgorithm
 from baselines.run.evaluation import (
     EvalResult,
     SuccessEvalCallback,
+    atomic_save,
     episode_outcomes,
     eval_seeds,
     evaluate,
+    save_with_actor,
     summarize,
+    validation_seeds,
 )
 
 
@@ -213,7 +216,7 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
         self.worker = EvalWorker(self.make_env, self.model, episodes=self.episodes)
         # A resumed run's evaluations that were in flight at its checkpoint (`baselines.run`).
         for key, state in self.in_flight:
-            self.worker.submit(key, state)
+            self.worker.submit(key, state, seeds=self._seeds() if self.validation_episodes else None)
 
     def _on_training_start(self) -> None:
         # A resumed run's evaluations in flight (its start's included) come back from the worker;
@@ -231,7 +234,8 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
             return  # the last step's evaluation is replaced by the final one: do not wait for it
         state = self._snapshot()
         key = (self.num_timesteps, self.low_level_steps())
-        self.worker.submit(key, state)
+        # With a validation, one job of both seed lists: its episode outcomes come back in order.
+        self.worker.submit(key, state, seeds=self._seeds() if self.validation_episodes else None)
         self.in_flight.append((key, state))
 
     def _on_training_end(self) -> None:
@@ -240,7 +244,7 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
             self.rows.pop()  # see SuccessEvalCallback._on_training_end
         # The final evaluation is of the model itself, split between this process and the worker
         # (nothing else is left to run): the same episodes, in the same order, in half the time.
-        seeds = eval_seeds(self.episodes)
+        seeds = self._seeds()
         half = (len(seeds) + 1) // 2
         here, there = seeds[:half], seeds[half:]
         if there:
@@ -252,7 +256,17 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
             [(_, theirs)] = self.worker.results(wait=True)
             outcomes += theirs
         self.worker.close()
-        self._record(self.num_timesteps, self.low_level_steps(), summarize(outcomes))
+        self._record(self.num_timesteps, self.low_level_steps(), *self._split(outcomes),
+                     save_best=lambda: atomic_save(self.model, self.best_model_path))
+
+    def _seeds(self) -> list[int]:
+        """The evaluation's seeds, then the validation's."""
+        return eval_seeds(self.episodes) + validation_seeds(self.validation_episodes)
+
+    def _split(self, outcomes: list) -> tuple[EvalResult, EvalResult | None]:
+        """The evaluation and the validation of the outcomes of `_seeds`, in that order."""
+        return (summarize(outcomes[:self.episodes]),
+                summarize(outcomes[self.episodes:]) if self.validation_episodes else None)
 
     def _snapshot(self) -> dict[str, torch.Tensor]:
         # On the CPU whatever the device: the worker evaluates there.
@@ -260,5 +274,7 @@ class ConcurrentSuccessEvalCallback(SuccessEvalCallback):
 
     def _record_finished(self, *, wait: bool) -> None:
         for (timesteps, low_level_steps), result in self.worker.results(wait=wait):
-            self.in_flight.pop(0)
-            self._record(timesteps, low_level_steps, result)
+            _, state = self.in_flight.pop(0)
+            evaluation, validation = (result, None) if isinstance(result, EvalResult) else self._split(result)
+            save = lambda state=state: save_with_actor(self.model, state, self.best_model_path)  # noqa: E731
+            self._record(timesteps, low_level_steps, evaluation, validation, save_best=save)

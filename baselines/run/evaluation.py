@@ -14,6 +14,14 @@ one episode gives both figures, side by side as ManiSkill reports them:
 The fraction in which it held at any *low-level* step, inside a skill interval too, is reported
 as well (``any_step_success_rate``); for flat methods, whose steps are the task's, it is the
 success once.
+
+**The best model.** Beside each evaluation, a run evaluates the same policy on *validation* seeds
+(`validation_seeds`: disjoint from the evaluation's and, for any run seed below
+`VALIDATION_SEED_BASE - 10**6`, from the training episodes' too) and keeps ``best_model.zip``: the
+policy of the evaluation with the best validation figures (`validation_key`; the earliest on a tie),
+as SB3's ``EvalCallback`` keeps its ``best_model.zip``. The validation figures choose the model and
+are never reported as results: the summary reports the last and the best model on the evaluation
+seeds (`best_row`).
 """
 
 from __future__ import annotations
@@ -71,6 +79,87 @@ def eval_task_kwargs(task_kwargs: dict[str, Any] | None = None) -> dict[str, Any
 def eval_seeds(episodes: int) -> list[int]:
     """The fixed episode seeds of an evaluation with ``episodes`` episodes."""
     return [EVAL_SEED_BASE + i for i in range(episodes)]
+
+
+#: Episode seeds of validation (`validation_seeds`): after the evaluation's, which stay below it
+#: for any evaluation of up to a million episodes.
+VALIDATION_SEED_BASE = 2_000_000
+
+#: The file of the best model on validation, beside ``model.zip`` (the last) in the run folder.
+BEST_MODEL_FILE = "best_model.zip"
+
+
+def validation_seeds(episodes: int) -> list[int]:
+    """The fixed episode seeds of a validation with ``episodes`` episodes: they choose the best
+    model, and no evaluation seed is among them."""
+    return [VALIDATION_SEED_BASE + i for i in range(episodes)]
+
+
+#: The curve columns of a validation, from `EvalResult`'s fields of the same names.
+VALIDATION_COLUMNS = {"validation_success_rate": "success_rate",
+                      "validation_final_success_rate": "final_success_rate"}
+
+
+def validation_key(row: dict[str, Any]) -> tuple[float, float] | None:
+    """What ranks an evaluation's policy for the best model: its validation success once, then at
+    the end (None for a row without a validation)."""
+    if row.get("validation_success_rate") in (None, ""):
+        return None
+    return float(row["validation_success_rate"]), float(row["validation_final_success_rate"])
+
+
+def best_row(rows: Sequence[dict[str, Any]]) -> dict[str, Any] | None:
+    """The curve row of the best model: the best `validation_key`, the earliest of equals (None
+    where no row has a validation)."""
+    best, best_key = None, None
+    for row in rows:
+        key = validation_key(row)
+        if key is not None and (best_key is None or key > best_key):
+            best, best_key = row, key
+    return best
+
+
+def is_new_best(rows: Sequence[dict[str, Any]]) -> bool:
+    """Whether the last of ``rows`` is the best model so far (`best_row`)."""
+    return bool(rows) and best_row(rows) is rows[-1]
+
+
+def evaluation_figures(row: dict[str, Any]) -> dict[str, Any]:
+    """A curve row without its validation columns: what a summary reports of a model."""
+    return {key: value for key, value in row.items() if key not in VALIDATION_COLUMNS}
+
+
+def final_and_best(rows: Sequence[dict[str, Any]], *, best_model: str = BEST_MODEL_FILE) -> dict[str, Any]:
+    """A summary's figures of the last model (``final_eval``) and, where the run validated, of the
+    best one (``best_eval``, with the ``timesteps`` it was taken at, and its file), both on the
+    evaluation seeds."""
+    summary: dict[str, Any] = {"final_eval": evaluation_figures(rows[-1])}
+    best = best_row(rows)
+    if best is not None:
+        summary.update(best_eval=evaluation_figures(best), best_model=best_model)
+    return summary
+
+
+def best_model_line(summary: dict[str, Any]) -> str:
+    """The best model's part of a trainer's closing line ("" where the run kept none)."""
+    best = summary.get("best_eval")
+    if best is None:
+        return ""
+    return (f"best on validation at {best['low_level_steps']} low-level steps: {best['success_rate']:.2f} "
+            f"(at episode end {best['final_success_rate']:.2f}) in {summary['best_model']}; ")
+
+
+def save_with_actor(model: BaseAlgorithm, actor_state: dict[str, Any], path: Path) -> None:
+    """`atomic_save` of ``model`` with its actor's weights set to ``actor_state`` for the file
+    only (the model's own come back after): the best model of an evaluation that ran in another
+    process on a snapshot, while the model trained on. Its critics and optimizers are of the time
+    it is written: it is for evaluating and playing, not for resuming."""
+    current = {key: value.detach().clone() for key, value in model.actor.state_dict().items()}
+    model.actor.load_state_dict(actor_state)
+    try:
+        atomic_save(model, path)
+    finally:
+        model.actor.load_state_dict(current)
 
 
 def evaluate(
@@ -200,7 +289,8 @@ def gradient_steps(model: BaseAlgorithm) -> int:
 
 
 class SuccessEvalCallback(BaseCallback):
-    """Evaluate every ``eval_freq`` env steps; log ``eval/success_rate`` and keep a curve.
+    """Evaluate every ``eval_freq`` env steps; log ``eval/success_rate``, keep a curve and the best
+    model on validation.
 
     Args:
         eval_env: the env to evaluate on (separate from the training env).
@@ -208,14 +298,21 @@ class SuccessEvalCallback(BaseCallback):
         episodes: evaluation episodes (fixed seeds, deterministic actions).
         steps_per_env_step: low-level env steps per trainer step, to plot against env steps.
         curve_path: CSV file written (atomically) after each evaluation.
+        validation_episodes: validation episodes beside each evaluation (`validation_seeds`); 0:
+            none, and no best model.
+        best_model_path: where the best model on validation is written (atomically) each time it
+            changes (default: `BEST_MODEL_FILE` beside ``curve_path``).
     """
 
     def __init__(self, eval_env, *, eval_freq: int, episodes: int, steps_per_env_step: Callable[[], int],
-                 curve_path: Path, verbose: int = 0) -> None:
+                 curve_path: Path, validation_episodes: int = 0, best_model_path: Path | None = None,
+                 verbose: int = 0) -> None:
         super().__init__(verbose)
         self.eval_env, self.eval_freq, self.episodes = eval_env, eval_freq, episodes
+        self.validation_episodes = validation_episodes
         self.low_level_steps = steps_per_env_step
         self.curve_path = Path(curve_path)
+        self.best_model_path = Path(best_model_path or self.curve_path.parent / BEST_MODEL_FILE)
         self.rows: list[dict[str, Any]] = []
 
     def _on_training_start(self) -> None:
@@ -223,26 +320,29 @@ class SuccessEvalCallback(BaseCallback):
             self._evaluate()
 
     def _on_step(self) -> bool:
-        if self.n_calls % self.eval_freq == 0:
+        # The last step's evaluation would see the policy one update before the saved one (SB3
+        # trains once more after the last step's callback): the final evaluation takes its place.
+        if self.n_calls % self.eval_freq == 0 and self.num_timesteps < self.model._total_timesteps:
             self._evaluate()
         return True
 
     def _on_training_end(self) -> None:
-        # SB3 trains once more after the last step's callback, so an evaluation at the last step
-        # saw the policy one update before the saved one: replace it, so the curve's last row is
-        # what `--eval` of the saved model reports.
         if self.rows and self.rows[-1]["timesteps"] == self.num_timesteps:
-            self.rows.pop()
+            self.rows.pop()  # a run resumed from a checkpoint of its very last step
         self._evaluate()
 
     def _evaluate(self) -> None:
-        result = evaluate(
-            lambda obs: self.model.predict(obs, deterministic=True)[0], self.eval_env, episodes=self.episodes
-        )
-        self._record(self.num_timesteps, self.low_level_steps(), result)
+        predict = lambda obs: self.model.predict(obs, deterministic=True)[0]  # noqa: E731
+        result = evaluate(predict, self.eval_env, episodes=self.episodes)
+        seeds = validation_seeds(self.validation_episodes)
+        validation = summarize(episode_outcomes(predict, self.eval_env, seeds)) if seeds else None
+        self._record(self.num_timesteps, self.low_level_steps(), result, validation,
+                     save_best=lambda: atomic_save(self.model, self.best_model_path))
 
-    def _record(self, timesteps: int, low_level_steps: int, result: EvalResult) -> None:
-        """Add the evaluation of the policy as it was at ``timesteps`` to the curve and the logs."""
+    def _record(self, timesteps: int, low_level_steps: int, result: EvalResult,
+                validation: EvalResult | None = None, save_best: Callable[[], None] | None = None) -> None:
+        """Add the evaluation of the policy as it was at ``timesteps`` to the curve and the logs;
+        with its ``validation``, ``save_best()`` writes that policy where it is the best so far."""
         row = {
             "timesteps": timesteps,
             "low_level_steps": low_level_steps,
@@ -253,7 +353,11 @@ class SuccessEvalCallback(BaseCallback):
             "mean_cooperation": result.mean_cooperation,
             "cooperative_success_rate": result.cooperative_success_rate,
         }
+        if validation is not None:
+            row.update({column: getattr(validation, field) for column, field in VALIDATION_COLUMNS.items()})
         self.rows.append(row)
+        if validation is not None and save_best is not None and is_new_best(self.rows):
+            save_best()
         self.logger.record("eval/success_rate", result.success_rate)
         self.logger.record("eval/final_success_rate", result.final_success_rate)
         self.logger.record("eval/any_step_success_rate", result.any_step_success_rate)
@@ -262,6 +366,8 @@ class SuccessEvalCallback(BaseCallback):
         if result.mean_cooperation is not None:
             self.logger.record("eval/min_contact_share", result.mean_cooperation)
             self.logger.record("eval/cooperative_success_rate", result.cooperative_success_rate)
+        if validation is not None:
+            self.logger.record("validation/success_rate", validation.success_rate)
         self.logger.dump(timesteps)
         write_curve(self.curve_path, self.rows)
 

@@ -50,9 +50,14 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
 
 def check_run_options(config: Any) -> None:
     """The checks every trainer's config shares (``video``, ``eval``, ``resume``,
-    ``checkpoint_every``, ``log_every_s``, ``device``, ``seed``): a ValueError naming the option
-    and value."""
+    ``checkpoint_every``, ``log_every_s``, ``device``, ``seed``, ``validation_episodes``): a
+    ValueError naming the option and value."""
     check_seed("--seed", config.seed)
+    validation = getattr(config, "validation_episodes", None)
+    if validation is not None and (isinstance(validation, bool) or not isinstance(validation, int)
+                                   or validation < 0):
+        raise ValueError(f"--validation-episodes must be an integer >= 0 (or None: as --eval-episodes), "
+                         f"got {validation!r}")
     if config.video is not None and config.eval is None:
         raise ValueError("--video needs --eval MODEL")
     if config.checkpoint_every is not None and config.checkpoint_every < 0:

@@ -23,6 +23,10 @@ class RunOptions:
     """seed of the networks, the exploration and the training episodes"""
     eval_episodes: int = 20
     """evaluation episodes (fixed seeds, deterministic actions)"""
+    validation_episodes: int | None = None
+    """validation episodes beside each evaluation (fixed seeds disjoint from the evaluation's):
+    they choose best_model.zip, the best policy of the run (None: as many as eval_episodes; 0: no
+    validation, no best model)"""
     checkpoint_every: int | None = None
     """env steps between checkpoints (checkpoint.zip in the run folder; None: eval_freq; 0: none)"""
     resume: Path | None = None
@@ -40,6 +44,11 @@ class RunOptions:
     """torch intra-op threads (1 is fastest for these small networks)"""
     device: Literal["auto", "cpu", "cuda"] = "auto"
     """where the networks run: auto = cuda if torch sees a GPU, else cpu"""
+
+    @property
+    def validations(self) -> int:
+        """The validation episodes of each evaluation (`validation_episodes`, None resolved)."""
+        return self.eval_episodes if self.validation_episodes is None else self.validation_episodes
 
     def check_run_options(self) -> None:
         """The checks of these options (`baselines.run.files.check_run_options`): a ValueError naming

@@ -30,17 +30,21 @@ import coopskill_envs
 from baselines.envs.env_process import EnvProcess, PrefetchedCollection
 from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from baselines.envs.goal_env import TaskGoalEnv
+from baselines.envs.start_curriculum import StartCurriculum, check_demos_fit, load_demos
 from baselines.run import checkpoints, episodes, files
 from baselines.run.eval_worker import ConcurrentSuccessEvalCallback
 from baselines.run.evaluation import (
     SuccessEvalCallback,
     atomic_save,
+    best_model_line,
     eval_seeds,
     evaluate,
+    final_and_best,
     gradient_steps,
     plot_curve,
     write_video,
 )
+from baselines.run.exploration import ExplorationLog, bar_task_of
 from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
 from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
@@ -83,6 +87,25 @@ class SacHerConfig(RunOptions):
     curriculum_heading_lead: float = 0.0
     """goal curriculum: how far the heading's fraction runs ahead of the centre's, in [0, 1] (1 with
     curriculum_start 0: the task's turns made in place first)"""
+    demos: Path | None = None
+    """a demonstrations file (experiments/record_demos.py): a share of the training episodes start
+    on a demonstration's way, moved back towards its start as they succeed
+    (baselines.envs.start_curriculum); evaluations use the task's resets, the reward stays the
+    sparse success"""
+    demo_count: int | None = None
+    """how many of the file's demonstrations to use, its first ones (None: all)"""
+    demo_share: float = 0.5
+    """share of the training episodes that start on a demonstration, in (0, 1]"""
+    demo_start: float = 0.1
+    """start curriculum: the first depth, the share of a demonstration's steps left to the learner,
+    in (0, 1]"""
+    demo_step: float = 0.1
+    """start curriculum: the depth's rise at each raise, in (0, 1]"""
+    demo_promote_at: float = 0.5
+    """start curriculum: share of the last demo_window demonstration-started episodes that must
+    succeed for a raise, in (0, 1]"""
+    demo_window: int = 10
+    """start curriculum: demonstration-started training episodes counted for each raise"""
     algo: Literal["sac", "tqc"] = "sac"
     """the off-policy learner: SB3's SAC, or sb3-contrib's TQC (SAC with distributional critics whose
     top quantiles are dropped against overestimation; what the RL Zoo pairs with HER on Fetch push)"""
@@ -196,6 +219,12 @@ class SacHerConfig(RunOptions):
         self.check_run_options()
         resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
         self.curriculum()  # a ValueError naming the field for a bad curriculum value
+        if self.demos is not None:
+            if self.goal_curriculum:
+                raise ValueError("give --goal-curriculum or --demos, not both")
+            if self.demo_count is not None and self.demo_count < 1:
+                raise ValueError(f"--demo-count must be >= 1 (or None: all), got {self.demo_count}")
+            self.start_curriculum()  # a DemoFileError or ValueError for a bad file or value
 
     def curriculum(self) -> GoalCurriculum | None:
         """A fresh goal curriculum of these settings for a training env (None: no curriculum)."""
@@ -205,6 +234,15 @@ class SacHerConfig(RunOptions):
         return GoalCurriculum(start=self.curriculum_start, step=self.curriculum_step,
                               promote_at=self.curriculum_promote_at, window=self.curriculum_window,
                               heading_lead=self.curriculum_heading_lead)
+
+    def start_curriculum(self) -> StartCurriculum | None:
+        """A fresh start curriculum on the config's demonstrations for a training env (None: none)."""
+        if self.demos is None:
+            return None
+        demos = load_demos(self.demos, task=self.task, count=self.demo_count)
+        check_demos_fit(demos, task=self.task, task_kwargs=self.task_kwargs)
+        return StartCurriculum(demos.demos, share=self.demo_share, start=self.demo_start, step=self.demo_step,
+                               promote_at=self.demo_promote_at, window=self.demo_window)
 
     @property
     def steps_per_trainer_step(self) -> int:
@@ -243,24 +281,28 @@ EnvFactory = Callable[..., TaskGoalEnv]
 
 
 class GoalFractionLog(BaseCallback):
-    """Logs the training env's goal-curriculum fraction (its info's ``goal_fraction``) to
-    tensorboard as ``train/goal_fraction``, and prints a line at each raise."""
+    """Logs the training env's curricula: the goal curriculum's fraction (its info's
+    ``goal_fraction``) as ``train/goal_fraction`` and the start curriculum's depth (``start_depth``)
+    as ``train/start_depth``, to tensorboard, and prints a line at each raise."""
 
     def __init__(self, steps_per_action: int) -> None:
         super().__init__()
         self.steps_per_action = steps_per_action
         self.fraction: float | None = None
+        self.depth: float | None = None
 
     def _on_step(self) -> bool:
         for info in self.locals.get("infos", ()):
-            fraction = info.get("goal_fraction")
-            if fraction is None:
-                continue
-            if self.fraction is not None and fraction != self.fraction:
-                print(f"goal curriculum: fraction {fraction:.2f} from env step "
-                      f"{self.num_timesteps * self.steps_per_action}", flush=True)
-            self.fraction = fraction
-            self.logger.record("train/goal_fraction", fraction)
+            for key, attribute, what in (("goal_fraction", "fraction", "goal curriculum: fraction"),
+                                         ("start_depth", "depth", "start curriculum: depth")):
+                value = info.get(key)
+                if value is None:
+                    continue
+                if getattr(self, attribute) is not None and value != getattr(self, attribute):
+                    print(f"{what} {value:.2f} from env step {self.num_timesteps * self.steps_per_action}",
+                          flush=True)
+                setattr(self, attribute, value)
+                self.logger.record(f"train/{key}", value)
         return True
 
 
@@ -330,6 +372,12 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
     )
 
 
+def demo_count(config: SacHerConfig) -> int:
+    """How many demonstrations the run learns from (0: none), for its summary and the tables."""
+    curriculum = config.start_curriculum()
+    return 0 if curriculum is None else len(curriculum.demos)
+
+
 def saved_algorithm(path: Path) -> str:
     """Which of `ALGORITHMS` saved the SB3 model file at ``path`` (its policy class's module), so
     that ``--eval`` reads a TQC model without ``--algo``; a ValueError for an unreadable file."""
@@ -375,14 +423,17 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     eval_kwargs = dict(
         eval_freq=config.in_trainer_steps("eval_freq"), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
-        curve_path=run_dir / "curve.csv",
+        curve_path=run_dir / "curve.csv", validation_episodes=config.validations,
     )
     callback = (ConcurrentSuccessEvalCallback(eval_env, make_env=make_env, **eval_kwargs)
                 if config.eval_process else SuccessEvalCallback(eval_env, **eval_kwargs))
     every = config.in_trainer_steps("eval_freq" if config.checkpoint_every is None else "checkpoint_every")
+    bar_task = bar_task_of(eval_env)
+    exploration = ExplorationLog(bar_task) if bar_task is not None else None
     checkpointer = checkpoints.Checkpointer(
         run_dir, every=every,
         config=config, eval_callback=callback, recorder=recorder, monitor=env,
+        stateful={} if exploration is None else {"exploration": exploration},
     )
     if checkpoint is not None:
         checkpoints.restore_state(model, checkpoint, eval_callback=callback, checkpointer=checkpointer,
@@ -393,7 +444,8 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     start = time.perf_counter()
     fraction_log = GoalFractionLog(steps_per_action)
     model.learn(config.trainer_steps - model.num_timesteps,
-                callback=[progress, callback, checkpointer, fraction_log],
+                callback=[progress, callback, checkpointer, fraction_log,
+                          *([] if exploration is None else [exploration])],
                 progress_bar=False, tb_log_name="sac_her", reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
     progress.close()
@@ -403,9 +455,14 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "method": config.method, "task": config.task, "seed": config.seed,
         "trainer_steps": config.trainer_steps, "low_level_steps": config.trainer_steps * steps_per_action,
         "gradient_steps": gradient_steps(model),
-        "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
+        "wall_time_s": round(wall, 1), **final_and_best(callback.rows),
         # The goal curriculum's last training fraction (None: no curriculum, or no step this process).
         "goal_fraction": fraction_log.fraction,
+        # The start curriculum's last depth (None: no demonstrations, or no step this process).
+        "start_depth": fraction_log.depth,
+        "demos": None if config.demos is None else {"file": str(config.demos), "count": demo_count(config)},
+        # Training episodes whose bar went half the way its goal asks (`baselines.run.exploration`).
+        **({} if exploration is None else exploration.summary()),
         # What "auto" resolved to here: bf16 updates and the device change the run's numbers.
         "algo": config.algo, "bf16": isinstance(model, (BF16Updates, FusedBF16SAC)),
         "fused_updates": isinstance(model, FusedSAC), "device": str(model.device),
@@ -524,5 +581,5 @@ def run_cli(config: SacHerConfig, make_env: EnvFactory) -> None:
         f"{final['success_rate']:.2f} (at any low-level step {final['any_step_success_rate']:.2f}, "
         f"at episode end {final['final_success_rate']:.2f}) after "
         f"{summary['low_level_steps']} low-level steps in {summary['wall_time_s']:.0f} s; "
-        f"outputs in {config.run_dir}"
+        f"{best_model_line(summary)}outputs in {config.run_dir}"
     )
