@@ -16,52 +16,26 @@ Importing :mod:`baselines` registers one Gymnasium id per task for its skill-hie
 (:func:`hierarchy_env_id`). The env layer (:mod:`coopskill_envs`) knows nothing of them: it
 depends on no trainer. ``gymnasium.make("baselines:coopskill/TwoAntReachSkills-v0")`` imports
 this package first, the way Gymnasium's ``module:id`` syntax intends.
+
+The modules that moved into the folders are not importable by their former names
+(`baselines.run.MOVED_MODULES`): a checkpoint or model saved before the move no longer loads, and
+the loaders' error names the module it moved to.
 """
 
 from __future__ import annotations
 
-import importlib
-import importlib.abc
-import importlib.util
-import sys
-
 import gymnasium
 
 import coopskill_envs
-
-#: Modules that moved into the folders, old name -> new. A checkpoint or model saved before the
-#: move names its classes by the old module (pickle and SB3's saved data store classes by
-#: reference: the HER buffer's class, a config's, an episode record's), so the old names still
-#: import, as the modules they became.
-MOVED_MODULES = {
-    "baselines.evaluation": "baselines.run.evaluation", "baselines.eval_worker": "baselines.run.eval_worker",
-    "baselines.progress": "baselines.run.progress", "baselines.method": "baselines.run.method",
-    "baselines.goal_env": "baselines.envs.goal_env", "baselines.hierarchy": "baselines.envs.hierarchy",
-    "baselines.vector_sb3": "baselines.envs.vector_sb3",
-    "baselines.env_process": "baselines.envs.env_process",
-    "baselines.sac_her": "baselines.sac.sac_her", "baselines.fused_sac": "baselines.sac.fused_sac",
-    "baselines.her": "baselines.sac.her", "baselines.lean_updates": "baselines.sac.lean_updates",
-    "baselines.precision": "baselines.sac.precision", "baselines.torchrl_ppo": "baselines.ppo.torchrl_ppo",
-}
+from baselines.run import MOVED_MODULES, moved_module_error
 
 
-class _MovedModuleFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
-    """Imports a name of `MOVED_MODULES` as the module it moved to (the same module object)."""
-
-    def find_spec(self, fullname, path=None, target=None):
-        if fullname not in MOVED_MODULES:
-            return None
-        return importlib.util.spec_from_loader(fullname, self)
-
-    def create_module(self, spec):
-        return importlib.import_module(MOVED_MODULES[spec.name])
-
-    def exec_module(self, module) -> None:
-        pass  # the module it moved to has run already
-
-
-if not any(isinstance(finder, _MovedModuleFinder) for finder in sys.meta_path):
-    sys.meta_path.append(_MovedModuleFinder())
+def __getattr__(name: str):
+    # `from baselines import sac_her` (not `import baselines.sac_her`, which Python answers itself,
+    # "No module named 'baselines.sac_her'"): the error names the module it became.
+    if f"{__name__}.{name}" in MOVED_MODULES:
+        raise moved_module_error(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def hierarchy_env_id(name: str) -> str:
@@ -85,4 +59,4 @@ def register_hierarchy_envs() -> None:
 
 register_hierarchy_envs()
 
-__all__ = ["MOVED_MODULES", "hierarchy_env_id", "register_hierarchy_envs"]
+__all__ = ["hierarchy_env_id", "register_hierarchy_envs"]

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from baselines.run import describe_load_error
 from coopskill_envs import play
 from coopskill_envs.core.cli import run_main
 from coopskill_envs.core.errors import PolicyError
@@ -37,7 +38,9 @@ def load_sb3_model(path: Path):
         algorithm = SAC if issubclass(data["policy_class"], SACPolicy) else PPO
         return algorithm.load(path, device="cpu")
     except Exception as error:  # SB3 raises zipfile/pickle/key errors of many kinds for a bad file
-        raise PolicyError(f"{path} is not a readable SB3 PPO or SAC model ({error})") from error
+        raise PolicyError(
+            f"{path} is not a readable SB3 PPO or SAC model ({describe_load_error(error)})"
+        ) from error
 
 
 def shared_sb3_policy(path: Path, env, *, seed: int) -> play.Policy:

@@ -20,9 +20,8 @@ import pytest
 import torch
 from helpers import LinearPrimitive
 
-import baselines
 from baselines import compare, flat_her, flat_marl, hier_her
-from baselines.run import checkpoints, files
+from baselines.run import MOVED_MODULES, checkpoints, files
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -264,18 +263,43 @@ def test_summary_keeps_config_types():
 
 
 
-@pytest.mark.parametrize("old", sorted(baselines.MOVED_MODULES))
-def test_a_module_that_moved_into_a_folder_still_imports_by_its_former_name(old):
-    """Pickles (state.pkl, replay_buffer.pkl) and SB3's saved data name classes by the module they
-    were in when saved; a checkpoint or model saved before the folders still loads."""
+@pytest.mark.parametrize("old", sorted(MOVED_MODULES))
+def test_a_module_that_moved_into_a_folder_is_not_importable_by_its_former_name(old, tmp_path):
+    """No import hook maps a former name to its module. Pickles (state.pkl, replay_buffer.pkl) and
+    SB3's saved data name classes by the module they were in when saved, so a checkpoint saved
+    before the folders no longer loads: the error names the module it moved to."""
     import importlib
 
-    assert importlib.import_module(old) is importlib.import_module(baselines.MOVED_MODULES[old])
+    new = MOVED_MODULES[old]
+    with pytest.raises(ModuleNotFoundError, match=rf"^No module named '{old}'$"):
+        importlib.import_module(old)
+    with pytest.raises(ModuleNotFoundError, match=rf"^{old} moved to {new}; "):
+        exec(f"from baselines import {old.rpartition('.')[2]}", {})
+    with zipfile.ZipFile(tmp_path / files.CHECKPOINT, "w") as archive:
+        archive.writestr("state.pkl", f"c{old}\nSomeClass\n.".encode())
+    expected = (rf"checkpoint.zip is not a readable checkpoint \({old} moved to {new}; a file saved before "
+                rf"the move names its classes by {old} and loads only with the version that wrote it\)")
+    with pytest.raises(files.RunError, match=expected):
+        checkpoints.read_checkpoint(tmp_path)
+    assert importlib.import_module(new).__name__ == new
+
+
+def test_an_sb3_model_saved_before_the_folders_is_refused_naming_the_module_it_moved_to(tmp_path):
+    """SB3 stores the policy and buffer classes by reference (cloudpickle) in the model's ``data``."""
+    import base64
+
+    from baselines.play import load_sb3_model
+    from coopskill_envs.core.errors import PolicyError
+
+    reference = base64.b64encode(b"cbaselines.her\nUnreachedGoalHerReplayBuffer\n.").decode()
+    with zipfile.ZipFile(tmp_path / "model.zip", "w") as archive:
+        archive.writestr("data", json.dumps({"policy_class": {":serialized:": reference}}))
+    with pytest.raises(PolicyError, match=r"model.zip is not a readable SB3 PPO or SAC model "
+                                          r"\(baselines.her moved to baselines.sac.her; "):
+        load_sb3_model(tmp_path / "model.zip")
 
 
 def test_a_pickle_of_the_former_run_module_loads():
     from baselines.run.episodes import EpisodeRecord
-    from baselines.sac.her import UnreachedGoalHerReplayBuffer
 
     assert pickle.loads(b"cbaselines.run\nEpisodeRecord\n.") is EpisodeRecord
-    assert pickle.loads(b"cbaselines.her\nUnreachedGoalHerReplayBuffer\n.") is UnreachedGoalHerReplayBuffer

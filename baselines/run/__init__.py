@@ -19,6 +19,38 @@ Nothing here knows a task, a skill or an algorithm's update: the envs that wrap 
 FORMER_NAMES = {"EpisodeRecord": "episodes", "RunError": "files", "Checkpoint": "checkpoints"}
 
 
+#: Modules that moved into the folders, former name -> current. The former names do not import
+#: (nothing maps them to the modules they became). A checkpoint or model saved before the move
+#: names its classes by the former module (pickle and SB3's saved data store classes by
+#: reference: the HER buffer's class, a config's), so it no longer loads: the loaders say so
+#: with `moved_module_error`, which names the current module.
+MOVED_MODULES = {
+    "baselines.evaluation": "baselines.run.evaluation", "baselines.eval_worker": "baselines.run.eval_worker",
+    "baselines.progress": "baselines.run.progress", "baselines.method": "baselines.run.method",
+    "baselines.goal_env": "baselines.envs.goal_env", "baselines.hierarchy": "baselines.envs.hierarchy",
+    "baselines.vector_sb3": "baselines.envs.vector_sb3",
+    "baselines.env_process": "baselines.envs.env_process",
+    "baselines.sac_her": "baselines.sac.sac_her", "baselines.fused_sac": "baselines.sac.fused_sac",
+    "baselines.her": "baselines.sac.her", "baselines.lean_updates": "baselines.sac.lean_updates",
+    "baselines.precision": "baselines.sac.precision", "baselines.torchrl_ppo": "baselines.ppo.torchrl_ppo",
+}
+
+
+def moved_module_error(name: str) -> ModuleNotFoundError:
+    """The error for the former module ``name`` (a key of `MOVED_MODULES`), naming its current one."""
+    return ModuleNotFoundError(
+        f"{name} moved to {MOVED_MODULES[name]}; a file saved before the move names its classes by "
+        f"{name} and loads only with the version that wrote it", name=name)
+
+
+def describe_load_error(error: BaseException) -> str:
+    """Why a saved file did not load: ``str(error)``, or for a former module of `MOVED_MODULES`
+    that the file names, the message of `moved_module_error`."""
+    if isinstance(error, ModuleNotFoundError) and error.name in MOVED_MODULES:
+        return str(moved_module_error(error.name))
+    return str(error)
+
+
 def __getattr__(name: str):
     if name in FORMER_NAMES:
         import importlib

@@ -45,6 +45,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecMonitor
 
+from baselines.run import describe_load_error
 from baselines.run.episodes import EpisodeRecorder, VecEpisodeRecorder
 from baselines.run.files import CHECKPOINT, RunError, config_values
 from coopskill_envs.core.files import atomic_path
@@ -208,7 +209,11 @@ class Checkpoint:
             if "replay_buffer.pkl" not in archive.namelist():
                 return None
             with archive.open("replay_buffer.pkl") as stream:
-                return _full_size(*pickle.load(stream))
+                try:
+                    return _full_size(*pickle.load(stream))
+                except ModuleNotFoundError as error:  # a class of a module that has moved since
+                    raise RunError(f"{self.path}: its replay buffer does not load "
+                                   f"({describe_load_error(error)})") from error
 
 
 def read_checkpoint(run_dir: Path) -> Checkpoint:
@@ -220,7 +225,7 @@ def read_checkpoint(run_dir: Path) -> Checkpoint:
         with zipfile.ZipFile(path) as archive:
             state = pickle.loads(archive.read("state.pkl"))
     except Exception as error:  # zipfile and pickle raise many kinds for a damaged file
-        raise RunError(f"{path} is not a readable checkpoint ({error})") from error
+        raise RunError(f"{path} is not a readable checkpoint ({describe_load_error(error)})") from error
     if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
         raise RunError(f"{path} is not a {CHECKPOINT_FORMAT} checkpoint")
     return Checkpoint(path, state)
@@ -292,8 +297,13 @@ def load_model(algorithm: type[BaseAlgorithm], checkpoint: Checkpoint, env, *, d
                tensorboard_log: Path) -> BaseAlgorithm:
     """The checkpoint's model on ``env``, with its replay buffer, ready for `restore_state`."""
     # force_reset=False keeps the saved _last_obs; the env is brought to it by restore_state.
-    model = algorithm.load(checkpoint.model_file(), env=env, device=device, force_reset=False,
-                           tensorboard_log=str(tensorboard_log))
+    try:
+        model = algorithm.load(checkpoint.model_file(), env=env, device=device, force_reset=False,
+                               tensorboard_log=str(tensorboard_log))
+    except ModuleNotFoundError as error:  # a class of a module that has moved since
+        raise RunError(
+            f"{checkpoint.path}: its model does not load ({describe_load_error(error)})"
+        ) from error
     buffer = checkpoint.replay_buffer()
     if buffer is not None:
         if isinstance(buffer, HerReplayBuffer):

@@ -30,7 +30,7 @@ import coopskill_envs
 from baselines.envs.env_process import EnvProcess, PrefetchedCollection
 from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from baselines.envs.goal_env import TaskGoalEnv
-from baselines.run import checkpoints, episodes, files
+from baselines.run import checkpoints, describe_load_error, episodes, files
 from baselines.run.eval_worker import ConcurrentSuccessEvalCallback
 from baselines.run.evaluation import (
     SuccessEvalCallback,
@@ -433,7 +433,9 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
         env.close()
         if "spaces do not match" in str(error):  # SB3's check_for_correct_spaces
             raise ValueError(f"--eval: {path} was trained on another task or setting ({error})") from error
-        raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
+        raise ValueError(
+            f"--eval: {path} is not a readable SB3 model ({describe_load_error(error)})"
+        ) from error
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.strip is not None:
         seed = write_success_strip(predict, env, config.strip, episodes=config.eval_episodes,
