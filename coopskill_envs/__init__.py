@@ -3,6 +3,8 @@
 Every task is a PettingZoo `ParallelEnv` with a versioned module (``two_ant_reach_v0``) that
 exports ``parallel_env``, ``env`` (AEC) and ``raw_env``. :func:`list_envs` names them; where the
 installed PettingZoo has a registry, they are registered there as ``coopskill/<name>-v<N>``.
+Importing the package registers them by name only: a task's module is imported when it is first
+asked for (``coopskill_envs.two_ant_reach_v0``, :func:`load_env_module`, a registry's ``make``).
 
 This package depends on no trainer: importing it loads neither torch, Stable-Baselines3 nor
 :mod:`baselines`. The skill-hierarchy envs (``coopskill/<Task>Skills-v0``) and the SB3 adapters
@@ -119,9 +121,19 @@ from coopskill_envs.skill_envs import register_skill_envs  # noqa: E402
 
 register_skill_envs()
 
-for _name in _ENV_MODULES:
-    globals()[_name] = load_env_module(_name)
-del _name
+
+def __getattr__(name: str) -> ModuleType:
+    # A versioned module loads when it is first asked for (PEP 562), as the registries' string
+    # entry points load it when its env is made: importing the package, or one of its modules,
+    # imports no task.
+    if name in _ENV_MODULES:
+        return load_env_module(name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_ENV_MODULES})
+
 
 __all__ = ["NAMESPACE", "check_env_name", "list_envs", "load_env_module", "registry_id", "retired_envs",
            "task_class", *_ENV_MODULES]

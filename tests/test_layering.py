@@ -211,3 +211,19 @@ def test_importing_the_env_layer_loads_no_trainer(code):
     result = subprocess.run([sys.executable, "-c", code + check], capture_output=True, text=True,
                             cwd=ROOT, check=True)
     assert result.stdout.strip().splitlines()[-1] == "[]"
+
+
+@pytest.mark.parametrize("module", ["coopskill_envs", "coopskill_envs.core.checks",
+                                    "coopskill_envs.core.errors"])
+def test_importing_the_package_or_a_light_module_loads_no_task(module):
+    """PEP 562: a versioned module, and its task, load when first asked for; the names are
+    registered without them, and ``coopskill_envs.<task>_v<N>`` still gives the module."""
+    code = (f"import sys, {module}\n"
+            "print(sorted(m for m in sys.modules\n"
+            "             if m.startswith(('coopskill_envs.tasks', 'coopskill_envs.two_'))))\n"
+            "import coopskill_envs\n"
+            "print(coopskill_envs.two_ant_reach_v0.__name__, 'two_ant_reach_v0' in dir(coopskill_envs))\n"
+            "print('coopskill_envs.tasks.two_ant_reach' in sys.modules)")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT,
+                            check=True)
+    assert result.stdout.splitlines() == ["[]", "coopskill_envs.two_ant_reach_v0 True", "True"]

@@ -9,7 +9,16 @@ from coopskill_envs.core.errors import (
     ResetTypeError,
     UnknownAgentError,
 )
-from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+
+
+def __getattr__(name: str):
+    # The base class loads MuJoCo, Gymnasium and PettingZoo: only when it is asked for (PEP 562),
+    # so that a light module of `core` (`checks`, `errors`, `files`) imports none of them.
+    if name == "MultiRobotEnv":
+        from coopskill_envs.core.multi_robot_env import MultiRobotEnv
+
+        return MultiRobotEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 __all__ = [
     "ActionError", "MultiRobotEnv", "ResetError", "ResetOptionError", "ResetOptionTypeError",
