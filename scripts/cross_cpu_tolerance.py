@@ -5,7 +5,7 @@
     python scripts/cross_cpu_tolerance.py measure-updates          # the same for the skill updates
     python scripts/cross_cpu_tolerance.py record-updates --name amd_epyc  # skill_updates_amd_epyc.npz
 
-``measure`` compares this machine's seeded rollout of every task (``tests/cross_cpu.py``) with
+``measure`` compares this machine's seeded rollout of every task (`coopskill_envs.cross_cpu`) with
 twins that differ as another CPU would, and with twins whose dynamics differ by 1 %:
 
 * ``numpy baseline ISA``: the same rollout in a child process whose numpy runs its vector loops on
@@ -19,14 +19,14 @@ twins that differ as another CPU would, and with twins whose dynamics differ by 
   ``cross_cpu.dynamics_changes`` (the push rollouts': the gate's mass and frictions, each robot's
   gear): one parameter times 1.01.
 
-``measure-updates`` does the same for six skill updates of each objective (``tests/digests.py``,
+``measure-updates`` does the same for six skill updates of each objective (`primitives.cross_cpu`,
 fp32, one thread): twins whose torch runs its AVX2 kernels or its unvectorised ones
 (``ATEN_CPU_CAPABILITY``), and one whose learning rate is 1 % higher; it prints the largest
 ``|a - b| / (1 + |b|)`` of the stats and parameters, against ``UPDATE_RTOL``.
 
 It prints the largest absolute difference of observations and rewards within the first H steps,
 for several H, and the machine it ran on. The check's :data:`HORIZON` and :data:`ATOL`
-(``tests/cross_cpu.py``) must sit between the two groups.
+(`coopskill_envs.cross_cpu`) must sit between the two groups.
 """
 
 from __future__ import annotations
@@ -41,15 +41,13 @@ from typing import Literal
 
 import numpy as np
 
+from coopskill_envs import cross_cpu
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 from coopskill_envs.core.files import atomic_path
+from coopskill_envs.core.machine import machine_line
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT / "tests"))
-
-import cross_cpu  # noqa: E402
-import digests  # noqa: E402
-from pins import platform_line  # noqa: E402
+#: Where the tests read the recorded arrays (``tests/cross_cpu_references.py``).
+DATA = Path(__file__).resolve().parent.parent / "tests" / "data"
 
 HORIZONS = (10, 25, 50, 75, 100, 150, 200, 300)
 #: numpy's run-time dispatched instruction sets on x86-64; disabling them leaves the baseline.
@@ -87,7 +85,7 @@ def _split(arrays: dict[str, np.ndarray]) -> dict[str, dict[str, np.ndarray]]:
 
 
 def measure(tasks: list[str]) -> None:
-    print(f"machine: {platform_line()}")
+    print(f"machine: {machine_line()}")
     print("largest |difference| of observations and rewards within the first H steps of the seeded "
           f"rollout (seed {cross_cpu.SEED}); check: H = {cross_cpu.HORIZON}, tolerance {cross_cpu.ATOL:g}")
     children = {
@@ -116,20 +114,22 @@ def _updates(overrides: dict | None = None) -> dict[str, np.ndarray]:
     import torch
 
     from primitives.config import ALGOS
+    from primitives.cross_cpu import update_arrays
 
     torch.set_num_threads(1)
     arrays = {}
     for algo in ALGOS:
-        for key, value in digests.update_arrays(algo, **(overrides or {})).items():
+        for key, value in update_arrays(algo, **(overrides or {})).items():
             arrays[f"{algo}/{key}"] = value
     return arrays
 
 
 def measure_updates() -> None:
     from primitives.config import ALGOS, TrainConfig
+    from primitives.cross_cpu import UPDATE_RTOL, update_deviation
 
-    print(f"machine: {platform_line()}")
-    print(f"largest |a - b| / (1 + |b|) after six skill updates; check: tolerance {cross_cpu.UPDATE_RTOL:g}")
+    print(f"machine: {machine_line()}")
+    print(f"largest |a - b| / (1 + |b|) after six skill updates; check: tolerance {UPDATE_RTOL:g}")
     base = _split(_updates())
     twins = {f"torch {cap} kernels": _recorded_in_child(["record-updates"], {"ATEN_CPU_CAPABILITY": cap})
              for cap in ("avx2", "default")}
@@ -140,7 +140,7 @@ def measure_updates() -> None:
         ours = base[algo]
         for name, twin in twins.items():
             theirs = twin[algo]
-            print(f"| {algo} | {name} | {cross_cpu.update_deviation(theirs, ours):.1e} |")
+            print(f"| {algo} | {name} | {update_deviation(theirs, ours):.1e} |")
 
 
 def _write_npz(arrays: dict[str, np.ndarray], out: Path) -> None:
@@ -154,7 +154,7 @@ def record(tasks: list[str], out: Path) -> None:
         for field, value in cross_cpu.task_rollout(task, steps=cross_cpu.case_steps(task)).items():
             arrays[f"{task}/{field}"] = value
     _write_npz(arrays, out)
-    print(f"wrote {out} ({', '.join(tasks)}) on {platform_line()}")
+    print(f"wrote {out} ({', '.join(tasks)}) on {machine_line()}")
 
 
 @dataclasses.dataclass
@@ -192,11 +192,11 @@ def main(argv: list[str] | None = None) -> int:
         measure_updates()
         return 0
     if args.command == "record-updates":
-        out = args.out or cross_cpu.DATA / f"skill_updates_{args.name}.npz"
+        out = args.out or DATA / f"skill_updates_{args.name}.npz"
         _write_npz(_updates(), out)
-        print(f"wrote {out} on {platform_line()}")
+        print(f"wrote {out} on {machine_line()}")
         return 0
-    record(args.tasks or current_tasks(), args.out or cross_cpu.DATA / f"rollouts_{args.name}.npz")
+    record(args.tasks or current_tasks(), args.out or DATA / f"rollouts_{args.name}.npz")
     return 0
 
 

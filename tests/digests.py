@@ -1,8 +1,8 @@
 """The digests that ``tests/data/pins.json`` pins, each by a case name.
 
 * ``rollouts``: a task's seeded random-action rollout (:func:`helpers.rollout_digest`), and
-  ``"<task> push"`` for a bar task's scripted pair push (`cross_cpu.pair_push`), which moves its
-  object;
+  ``"<task> push"`` for a bar task's scripted pair push (`coopskill_envs.cross_cpu.pair_push`),
+  which moves its object;
 * ``skill_envs``: a skill env's seeded rollout, ``"<env id>"`` or ``"<env id> key=value ..."``;
 * ``skill_updates``: six skill updates of each objective on a fixed batch stream (``metra``,
   ``metra_diayn``, ``diayn``), and two epochs of the whole skill trainer (``trainer``).
@@ -30,8 +30,8 @@ TRAINER_CASE = "trainer"
 def task_rollout_digest(case: str) -> str:
     """The pinned rollout digest of a rollout case: a task's seeded random rollout (also of a
     retired version, from its kept class), or ``"<task> push"``, its scripted pair push
-    (`cross_cpu.pair_push`, `cross_cpu.PUSH_STEPS` steps)."""
-    from cross_cpu import case_results, case_steps, make_task, parse_case
+    (`coopskill_envs.cross_cpu.pair_push`, ``PUSH_STEPS`` steps)."""
+    from coopskill_envs.cross_cpu import case_results, case_steps, make_task, parse_case
 
     task, push = parse_case(case)
     if not push:
@@ -82,41 +82,11 @@ def skill_env_case_digest(case: str) -> str:
     return skill_rollout_digest(env_id, kwargs)
 
 
-def update_stream(algo: str, *, updates: int = 6, **config_overrides):
-    """A fixed-seed agent and the stats, state and optimiser state after ``updates`` updates.
-
-    Returns ``(agent, stats)``: ``stats`` is ``(updates, len(STAT_NAMES))``. fp32 throughout
-    (``TrainConfig.bf16`` is off by default), one torch thread for the caller to set;
-    ``config_overrides`` change the `TrainConfig` (the tolerance test's perturbations).
-    """
-    import torch
-
-    from primitives import objectives
-    from primitives.agent import STAT_NAMES, SkillAgent
-    from primitives.config import TrainConfig
-
-    config = TrainConfig(algo=algo, hidden_size=16, skill_hidden_size=16, batch_size=32, **config_overrides)
-    agent = SkillAgent(config, obs_size=5, action_size=3, skill_input_size=2,
-                       generator=torch.Generator().manual_seed(7))
-    data = torch.Generator().manual_seed(11)
-    rng = np.random.default_rng(11)
-    stats = []
-    for _ in range(updates):
-        n = config.batch_size
-        batch = (torch.randn(n, 5, generator=data), torch.rand(n, 3, generator=data) * 2 - 1,
-                 torch.randn(n, 5, generator=data), torch.randn(n, 2, generator=data),
-                 torch.randn(n, 2, generator=data),
-                 torch.from_numpy(objectives.sample_skills(rng, n, 2)),
-                 (torch.rand(n, 1, generator=data) < 0.2).float())
-        step = agent.update(batch)
-        assert step.shape == (len(STAT_NAMES),)
-        stats.append(step.tolist())
-    return agent, np.asarray(stats, dtype=np.float64)
-
-
 def update_digest(algo: str, *, updates: int = 6) -> str:
-    """SHA-256 of :func:`update_stream`: every update's named stats, the weights, Adam's moments."""
+    """SHA-256 of `primitives.cross_cpu.update_stream`: every update's named stats, the weights,
+    Adam's moments."""
     from primitives.agent import STAT_NAMES
+    from primitives.cross_cpu import update_stream
 
     agent, stats = update_stream(algo, updates=updates)
     sha = hashlib.sha256()
@@ -168,12 +138,3 @@ def skill_update_case_digest(case: str) -> str:
         return update_digest(case)
     finally:
         torch.set_num_threads(previous)
-
-
-def update_arrays(algo: str, *, updates: int = 6, **config_overrides) -> dict[str, np.ndarray]:
-    """:func:`update_stream` as arrays: ``stats`` per update, and every parameter after the last."""
-    agent, stats = update_stream(algo, updates=updates, **config_overrides)
-    arrays = {"stats": stats}
-    for key, value in sorted(agent.state_dict().items()):
-        arrays[f"param/{key}"] = value.detach().numpy().astype(np.float64)
-    return arrays

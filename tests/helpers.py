@@ -13,15 +13,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-
-def random_actions(env, rng: np.random.Generator) -> dict[str, np.ndarray]:
-    """Uniform actions in each agent's box, drawn from ``rng`` (not from the spaces' own seeds)."""
-    return {
-        agent: rng.uniform(env.action_space(agent).low, env.action_space(agent).high).astype(
-            env.action_space(agent).dtype
-        )
-        for agent in env.agents
-    }
+from coopskill_envs.cross_cpu import seeded_rollout
 
 
 def move_robots_to(env, positions) -> None:
@@ -45,30 +37,6 @@ def info_fingerprint(info: dict[str, Any]) -> list:
         else:
             items.append((key, repr(value)))
     return items
-
-
-def seeded_rollout(env, *, seed: int, steps: int):
-    """Yield ``step``'s results for a seeded random-action rollout of ``steps`` steps.
-
-    Actions come from ``numpy.random.default_rng(seed)`` through :func:`random_actions`; each
-    episode end is followed by ``reset(seed=seed + k)`` for the k-th new episode. The digests, the
-    cross-CPU reference arrays and their recording script all walk this one loop.
-    """
-    rng = np.random.default_rng(seed)
-    yield from scripted_rollout(env, lambda e: random_actions(e, rng), seed=seed, steps=steps)
-
-
-def scripted_rollout(env, actions, *, seed: int, steps: int):
-    """Yield ``step``'s results for ``steps`` steps of the scripted policy ``actions(env)`` (a
-    `coopskill_envs.scripted` policy: every agent's action from the env's state), each episode end
-    followed by ``reset(seed=seed + k)`` as in :func:`seeded_rollout`."""
-    env.reset(seed=seed)
-    episode = 0
-    for _ in range(steps):
-        if not env.agents:
-            episode += 1
-            env.reset(seed=seed + episode)
-        yield env.step(actions(env))
 
 
 def steps_digest(env, results) -> str:

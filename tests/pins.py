@@ -6,7 +6,7 @@ vector code per instruction set, and contacts amplify a last-bit difference. So 
 ``tests/data/pins.json`` carries the platform it was recorded on, and a test compares against it
 only where :func:`platform_fingerprint` matches every key the entry names (an entry that names
 fewer keys, recorded before all were noted, matches more widely). Elsewhere the exact test skips
-and says so, and the cross-CPU checks with a tolerance (``tests/cross_cpu.py``,
+and says so, and the cross-CPU checks with a tolerance (`coopskill_envs.cross_cpu`,
 ``tests/test_skill_update_tolerance.py``) stand in.
 
     python tests/pins.py record   # add this platform's digests to tests/data/pins.json

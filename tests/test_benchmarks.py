@@ -31,9 +31,10 @@ def test_env_throughput_runs_and_its_step_pieces_are_one_step(monkeypatch, capsy
     """A short run prints its ratio rows; the pieces `step_pieces` times, done one after the
     other, are `env.step`: the same trajectory bit for bit."""
     import numpy as np
-    from helpers import command_module, random_actions
+    from helpers import command_module
 
     import coopskill_envs
+    from coopskill_envs.cross_cpu import random_actions
 
     module = command_module("benchmarks/env_throughput.py", monkeypatch)
     task = "two_manipulator_bar_push_v2"

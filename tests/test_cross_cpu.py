@@ -12,12 +12,13 @@ rollouts, which move the object; each robot's gear through both).
 
 from __future__ import annotations
 
-import cross_cpu
+import cross_cpu_references as recorded
 import numpy as np
 import pytest
 from pins import platform_line
 
 import coopskill_envs
+from coopskill_envs import cross_cpu
 
 TASKS = sorted(coopskill_envs.list_envs())
 #: The rollout cases: each current task's random rollout and each bar task's push.
@@ -43,7 +44,7 @@ def rollouts():
 
 def test_every_current_task_has_a_reference():
     for task in CASES:
-        assert cross_cpu.load_references(task), f"{task}: no reference rollout in {cross_cpu.DATA}"
+        assert recorded.load_references(task), f"{task}: no reference rollout in {recorded.DATA}"
 
 
 def test_every_bar_task_has_a_push_that_moves_its_object():
@@ -62,7 +63,7 @@ def test_every_bar_task_has_a_push_that_moves_its_object():
 
 @pytest.mark.parametrize("task", CASES)
 def test_rollout_matches_every_recorded_machine(task, rollouts):
-    references = cross_cpu.load_references(task)
+    references = recorded.load_references(task)
     assert references
     for machine, reference in references.items():
         gap = cross_cpu.deviation(rollouts(task), reference, cross_cpu.case_horizon(task))
@@ -81,7 +82,7 @@ def test_a_last_bit_change_of_the_start_passes(task, rollouts):
                          [(task, change) for task in CASES for change in cross_cpu.dynamics_changes(task)])
 def test_a_one_percent_change_of_the_dynamics_fails(task, change, rollouts):
     perturbed = rollouts(task, change)
-    for reference in cross_cpu.load_references(task).values():
+    for reference in recorded.load_references(task).values():
         assert cross_cpu.deviation(perturbed, reference, cross_cpu.case_horizon(task)) > 10 * cross_cpu.ATOL
 
 
@@ -108,7 +109,7 @@ def test_every_physical_parameter_of_the_issue_is_mutated(task):
 
 def test_a_wrong_shaped_rollout_is_refused(rollouts):
     task = TASKS[0]
-    reference = next(iter(cross_cpu.load_references(task).values()))
+    reference = next(iter(recorded.load_references(task).values()))
     wrong = {**rollouts(task), "observations": rollouts(task)["observations"][..., :-1]}
     with pytest.raises(ValueError, match="observations: shape"):
         cross_cpu.deviation(wrong, reference)

@@ -14,7 +14,7 @@ import numpy as np
 import pettingzoo
 import pytest
 from gymnasium.utils.passive_env_checker import check_action_space, check_observation_space
-from helpers import info_fingerprint, random_actions, rollout_digest
+from helpers import info_fingerprint, rollout_digest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pettingzoo.test import (
@@ -27,6 +27,7 @@ from pettingzoo.test import (
 
 import coopskill_envs
 from coopskill_envs.core import ActionError, UnknownAgentError
+from coopskill_envs.cross_cpu import random_actions
 from coopskill_envs.tasks.bar import at_rest
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")

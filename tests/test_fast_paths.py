@@ -7,10 +7,11 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
-from helpers import move_robots_to, random_actions
+from helpers import move_robots_to
 
 import coopskill_envs
 from coopskill_envs.core.fast_paths import fast_path_mismatches, fast_paths
+from coopskill_envs.cross_cpu import random_actions
 from coopskill_envs.skill_envs import SKILL_ENVS
 from coopskill_envs.tasks.bar import BarPushEnv
 

@@ -15,13 +15,13 @@ from types import MappingProxyType
 
 import numpy as np
 import pytest
-from helpers import random_actions
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import array_shapes, arrays
 
 import coopskill_envs
 from coopskill_envs.core import ResetError, ResetOptionError, ResetOptionTypeError, ResetTypeError
+from coopskill_envs.cross_cpu import random_actions
 from coopskill_envs.tasks.bar import BarPushEnv
 
 pytestmark = pytest.mark.filterwarnings("ignore:.*infinity.*:UserWarning")

@@ -15,12 +15,12 @@ says so, and ``tests/test_cross_cpu.py`` compares the rollout within a tolerance
 
 from __future__ import annotations
 
-import cross_cpu
 import pytest
 from digests import task_rollout_digest
 from pins import all_cases, require_exact_pin
 
 import coopskill_envs
+from coopskill_envs import cross_cpu
 
 PINNED_TASKS = sorted(all_cases()["rollouts"])
 

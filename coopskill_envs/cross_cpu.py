@@ -14,35 +14,62 @@ its twin whose glibc runs the math variants of a CPU without FMA, whose numpy ru
 baseline instruction set, or whose start is shifted by 1e-14, is at most 6.8e-7 (the arms' weld
 constraints settle to the solver's tolerance at once; the ants' twins stay below 2e-9); a 1 %
 change of a dynamics parameter moves it by 4e-2 or more.
+
+This module is what the tests and ``scripts/cross_cpu_tolerance.py`` share: the seeded rollout
+loops (the pinned digests walk them too), the cases, their perturbations and the deviation. The
+recorded arrays stay with the tests (``tests/data``, read by ``tests/cross_cpu_references.py``);
+the skill updates' counterpart is `primitives.cross_cpu`.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from pathlib import Path
 
 import mujoco
 import numpy as np
-from helpers import scripted_rollout, seeded_rollout
 
 #: Steps of the rollout that the cross-CPU check compares (the first episode of every task).
 HORIZON = 50
 #: Largest absolute difference of any observation entry or reward over :data:`HORIZON` steps.
 ATOL = 1e-4
-#: Largest ``|a - b| / (1 + |b|)`` of any logged stat or parameter after the skill updates of
-#: ``digests.update_arrays`` (measured: 6.8e-7 on torch's unvectorised kernels, 1.9e-5 and more
-#: with a learning rate 1 % higher).
-UPDATE_RTOL = 4e-6
 #: The seed and length of every recorded rollout (``reset(seed=SEED)``; actions from the same seed).
 SEED = 2026
 STEPS = 600
 
-DATA = Path(__file__).resolve().parent / "data"
-#: Reference rollouts, one file per machine they were recorded on (provenance in the .txt beside).
-REFERENCE_FILES = sorted(DATA.glob("rollouts_*.npz"))
-#: Reference skill updates (``digests.update_arrays`` of every objective), one file per machine.
-UPDATE_REFERENCE_FILES = sorted(DATA.glob("skill_updates_*.npz"))
+
+def random_actions(env, rng: np.random.Generator) -> dict[str, np.ndarray]:
+    """Uniform actions in each agent's box, drawn from ``rng`` (not from the spaces' own seeds)."""
+    return {
+        agent: rng.uniform(env.action_space(agent).low, env.action_space(agent).high).astype(
+            env.action_space(agent).dtype
+        )
+        for agent in env.agents
+    }
+
+
+def seeded_rollout(env, *, seed: int, steps: int):
+    """Yield ``step``'s results for a seeded random-action rollout of ``steps`` steps.
+
+    Actions come from ``numpy.random.default_rng(seed)`` through :func:`random_actions`; each
+    episode end is followed by ``reset(seed=seed + k)`` for the k-th new episode. The digests, the
+    cross-CPU reference arrays and their recording script all walk this one loop.
+    """
+    rng = np.random.default_rng(seed)
+    yield from scripted_rollout(env, lambda e: random_actions(e, rng), seed=seed, steps=steps)
+
+
+def scripted_rollout(env, actions, *, seed: int, steps: int):
+    """Yield ``step``'s results for ``steps`` steps of the scripted policy ``actions(env)`` (a
+    `coopskill_envs.scripted` policy: every agent's action from the env's state), each episode end
+    followed by ``reset(seed=seed + k)`` as in :func:`seeded_rollout`."""
+    env.reset(seed=seed)
+    episode = 0
+    for _ in range(steps):
+        if not env.agents:
+            episode += 1
+            env.reset(seed=seed + episode)
+        yield env.step(actions(env))
 
 
 #: Steps of a recorded push rollout (the digest's and the reference's).
@@ -189,17 +216,6 @@ def deviation(actual: dict[str, np.ndarray], reference: dict[str, np.ndarray],
     return float(max(gaps))
 
 
-def load_references(task: str) -> dict[str, dict[str, np.ndarray]]:
-    """``{reference file stem: arrays}`` for every recorded machine that has ``task`` (a case name:
-    ``"<task> push"`` for the push rollout)."""
-    references = {}
-    for path in REFERENCE_FILES:
-        with np.load(path) as data:
-            if f"{task}/observations" in data.files:
-                references[path.stem] = {key: data[f"{task}/{key}"] for key in ("observations", "rewards")}
-    return references
-
-
 @dataclasses.dataclass(frozen=True)
 class Change:
     """A change of a task that a trajectory check must catch: task arguments other than the
@@ -304,27 +320,3 @@ def dynamics_changes(task: str) -> dict[str, Callable | Change]:
 def perturbations(task: str) -> dict[str, Callable]:
     """The start shift (noise the check must accept) and the dynamics changes (it must catch)."""
     return {"qpos + 1e-14": shift_start, **dynamics_changes(task)}
-
-
-def update_deviation(actual: dict[str, np.ndarray], reference: dict[str, np.ndarray]) -> float:
-    """The largest ``|a - b| / (1 + |b|)`` over the stats and parameters of two update runs."""
-    if set(actual) != set(reference):
-        raise ValueError(f"arrays {sorted(set(actual) ^ set(reference))} are in one run only")
-    gaps = []
-    for key, value in reference.items():
-        if actual[key].shape != value.shape:
-            raise ValueError(f"{key}: shape {actual[key].shape}, the reference has {value.shape}")
-        gaps.append(np.max(np.abs(actual[key] - value) / (1.0 + np.abs(value))))
-    return float(max(gaps))
-
-
-def load_update_references(algo: str) -> dict[str, dict[str, np.ndarray]]:
-    """``{reference file stem: arrays}`` of ``algo``'s recorded skill updates, per machine."""
-    references = {}
-    for path in UPDATE_REFERENCE_FILES:
-        with np.load(path) as data:
-            prefix = f"{algo}/"
-            arrays = {key[len(prefix):]: data[key] for key in data.files if key.startswith(prefix)}
-            if arrays:
-                references[path.stem] = arrays
-    return references
