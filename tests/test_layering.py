@@ -215,12 +215,13 @@ def test_importing_the_env_layer_loads_no_trainer(code):
 
 @pytest.mark.parametrize("module", ["coopskill_envs", "coopskill_envs.core.checks",
                                     "coopskill_envs.core.errors"])
-def test_importing_the_package_or_a_light_module_loads_no_task(module):
+def test_importing_the_package_or_a_light_module_loads_no_task_nor_mujoco(module):
     """PEP 562: a versioned module, and its task, load when first asked for; the names are
-    registered without them, and ``coopskill_envs.<task>_v<N>`` still gives the module."""
+    registered without them (the skill envs' too, without their robots), and
+    ``coopskill_envs.<task>_v<N>`` still gives the module."""
     code = (f"import sys, {module}\n"
-            "print(sorted(m for m in sys.modules\n"
-            "             if m.startswith(('coopskill_envs.tasks', 'coopskill_envs.two_'))))\n"
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'mujoco' or m.startswith(\n"
+            "    ('coopskill_envs.tasks', 'coopskill_envs.two_', 'coopskill_envs.robots'))))\n"
             "import coopskill_envs\n"
             "print(coopskill_envs.two_ant_reach_v0.__name__, 'two_ant_reach_v0' in dir(coopskill_envs))\n"
             "print('coopskill_envs.tasks.two_ant_reach' in sys.modules)")

@@ -41,10 +41,17 @@ def test_every_task_robot_has_a_spec():
             assert isinstance(robot, Robot) and robot_spec(robot.kind) is type(robot).spec
 
 
+def test_every_registered_skill_env_is_a_robot_kinds():
+    assert sorted(SKILL_ENVS) == sorted(spec.skill_env_id for spec in SPECS.values())
+
+
 @pytest.mark.parametrize("kind", sorted(SPECS))
-def test_the_skill_env_is_registered_from_the_spec(kind):
+def test_the_skill_env_is_registered_as_the_spec_says(kind):
+    """`SKILL_ENVS` is written out, so that registering it imports no robot module."""
     spec = SPECS[kind]
-    assert SKILL_ENVS[spec.skill_env_id] == (spec.skill_env_entry_point, spec.skill_env_max_steps)
+    line = (spec.skill_env_entry_point, spec.skill_env_max_steps)
+    assert SKILL_ENVS.get(spec.skill_env_id) == line, (
+        f"robot {kind!r}: coopskill_envs.skill_envs.SKILL_ENVS should have {spec.skill_env_id!r}: {line!r}")
     env = gymnasium.make(spec.skill_env_id)
     assert env.spec.max_episode_steps == spec.skill_env_max_steps
     _, info = env.reset(seed=0)
@@ -158,9 +165,10 @@ TOY_CHECK = textwrap.dedent('''
 
 def test_a_new_robot_is_one_module(tmp_path):
     """docs/index.md "Extending": a robot kind is one module of `coopskill_envs.robots` (plus its
-    weights). The package is copied with one module added and nothing else changed; a fresh process
-    finds its spec, registers and steps its skill env, and the skill trainer's CLI trains a policy
-    file for it that `primitives.load` reads."""
+    weights and its skill env's line in `SKILL_ENVS`). The package is copied with the module and
+    the line added and nothing else changed; a fresh process finds its spec, registers and steps
+    its skill env, and the skill trainer's CLI trains a policy file for it that `primitives.load`
+    reads."""
     pytest.importorskip("torch")
     import primitives
 
@@ -168,6 +176,11 @@ def test_a_new_robot_is_one_module(tmp_path):
     shutil.copytree(ROOT / "coopskill_envs", source / "coopskill_envs",
                     ignore=shutil.ignore_patterns("__pycache__"))
     (source / "coopskill_envs" / "robots" / "toy.py").write_text(TOY_ROBOT_MODULE)
+    registration = source / "coopskill_envs" / "skill_envs" / "__init__.py"
+    last = '    "coopskill/JacoSkill-v0": ("coopskill_envs.robots.jaco:JacoSkillEnv", 200),\n'
+    assert last in registration.read_text()
+    registration.write_text(registration.read_text().replace(
+        last, last + '    "coopskill/ToySkill-v0": ("coopskill_envs.robots.toy:ToySkillEnv", 10),\n'))
     environment = {**os.environ, "PYTHONPATH": os.pathsep.join((str(source), str(ROOT)))}
 
     def run(*args: str) -> str:

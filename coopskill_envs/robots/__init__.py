@@ -3,8 +3,9 @@
 Each module of this package that defines a robot kind holds the whole kind: the robot class,
 its single-robot skill env (a `coopskill_envs.core.skill_env.SingleRobotSkillEnv`) and its
 ``SPEC`` (a `RobotSpec`, whose ``skill_env_entry_point`` names that class).
-:func:`robot_specs` finds the specs, so a new robot kind is one module here (plus its shipped
-weights) and nothing else lists it.
+:func:`robot_specs` finds the specs, so a new robot kind is one module here, plus its shipped
+weights and the line that registers its skill env (`coopskill_envs.skill_envs.SKILL_ENVS`, which
+registers without importing the robots).
 """
 
 from __future__ import annotations

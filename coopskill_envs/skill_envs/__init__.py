@@ -6,8 +6,11 @@ features, ``observe_object=True``, see `coopskill_envs.robots.object_features`) 
 skill discovery should look at through ``skill_input()`` / ``info["skill_input"]``. Each runs on
 the task loop: its ``task`` is a one-robot, reward-free `MultiRobotEnv`
 (`coopskill_envs.core.skill_env.NullTask`), so reset, action validation, the instability check
-and rendering are those of every task. Their ids, entry points and time limits are read from the
-robot specs (`coopskill_envs.robots.robot_specs`).
+and rendering are those of every task. Their ids, entry points and time limits are written out
+here, as Gymnasium lists its own envs, so that registering them (at ``import coopskill_envs``)
+imports no robot module, nor MuJoCo: the robot's module loads when its env is made. They are
+those of each robot's `RobotSpec` (``tests/test_robot_specs.py`` checks it, and names the line a
+new robot kind adds here).
 
 This package holds only the registration; the base class every skill env shares is
 `coopskill_envs.core.skill_env.SingleRobotSkillEnv`, below the robots that use it. Each
@@ -19,12 +22,12 @@ from __future__ import annotations
 
 import gymnasium
 
-from coopskill_envs.robots import robot_specs
-
-#: Registered ids -> (entry point, time limit in env steps), one per robot kind.
+#: Registered ids -> (entry point, time limit in env steps), one per robot kind: each its
+#: `RobotSpec`'s ``skill_env_id``, ``skill_env_entry_point`` and ``skill_env_max_steps``.
 SKILL_ENVS = {
-    spec.skill_env_id: (spec.skill_env_entry_point, spec.skill_env_max_steps)
-    for spec in robot_specs().values()
+    "coopskill/AntSkill-v0": ("coopskill_envs.robots.ant:AntSkillEnv", 200),
+    "coopskill/ArmSkill-v0": ("coopskill_envs.robots.fetch:ArmSkillEnv", 200),
+    "coopskill/JacoSkill-v0": ("coopskill_envs.robots.jaco:JacoSkillEnv", 200),
 }
 
 
