@@ -3,8 +3,9 @@
 Every task is a PettingZoo `ParallelEnv` with a versioned module (``two_ant_reach_v0``) that
 exports ``parallel_env``, ``env`` (AEC) and ``raw_env``. :func:`list_envs` names them; where the
 installed PettingZoo has a registry, they are registered there as ``coopskill/<name>-v<N>``.
-Importing the package registers them by name only: a task's module is imported when it is first
-asked for (``coopskill_envs.two_ant_reach_v0``, :func:`load_env_module`, a registry's ``make``).
+Importing the package registers them, and the skill envs (`coopskill_envs.skill_envs`), by name
+only: a task's module, or a robot's, is imported when it is first asked for
+(``coopskill_envs.two_ant_reach_v0``, :func:`load_env_module`, a registry's ``make``).
 
 This package depends on no trainer: importing it loads neither torch, Stable-Baselines3 nor
 :mod:`baselines`. The skill-hierarchy envs (``coopskill/<Task>Skills-v0``) and the SB3 adapters

@@ -20,6 +20,7 @@ def __getattr__(name: str):
         return MultiRobotEnv
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
+
 __all__ = [
     "ActionError", "MultiRobotEnv", "ResetError", "ResetOptionError", "ResetOptionTypeError",
     "ResetTypeError", "UnknownAgentError",
