@@ -47,6 +47,10 @@ class SkillPolicy:
             :meth:`phi`.
     """
 
+    #: The largest magnitude of an output component (a tanh): the skill hierarchy checks it once
+    #: against the action spaces instead of checking every action.
+    action_bound = 1.0
+
     def __init__(self, state: dict, *, source: str | os.PathLike | None = None) -> None:
         self.robot: str = state["robot"]
         self.algo: str = state["algo"]

@@ -33,6 +33,7 @@ def move_robots_to(env, positions) -> None:
     for robot, xy in zip(env.robots, positions):
         env.data.qpos[robot.qpos_index[:2]] = xy
     mujoco.mj_forward(env.model, env.data)
+    env._measure()  # what success and the infos read
 
 
 def info_fingerprint(info: dict[str, Any]) -> list:

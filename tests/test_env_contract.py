@@ -162,11 +162,11 @@ def test_the_lean_step_is_step_without_its_dicts(env_module):
     """`step_rows` (what the baselines' wrappers step) follows `step`'s trajectory bit for bit, and
     its `proprioception`, `observations` and `infos` are what `step` returns; 300 steps, with
     episodes ending on the way."""
-    envs = [env_module.parallel_env(max_cycles=60), env_module.parallel_env(max_cycles=60)]
+    envs = [env_module.parallel_env(max_cycles=60) for _ in range(3)]
     rngs = [np.random.default_rng(3), np.random.default_rng(3)]
     for env in envs:
         env.reset(seed=9)
-    full, lean = envs
+    full, lean, bounded = envs
     size = full.robots[0].proprioception_size
     for step in range(300):
         if not full.agents:
@@ -177,6 +177,10 @@ def test_the_lean_step_is_step_without_its_dicts(env_module):
         rows = np.stack([drawn[agent] for agent in lean.possible_agents])
         observations, rewards, terminations, truncations, infos = full.step(actions)
         success, terminated, truncated = lean.step_rows(rows)
+        # The unchecked step of rows within the action spaces (the hierarchy's path): the same.
+        assert bounded.step_bounded_rows(rows.astype(np.float64)) == (success, terminated, truncated)
+        assert bounded.state().tobytes() == lean.state().tobytes()
+        assert bounded.goal_reached == (lean.compute_reward(lean.achieved_goal(), lean.desired_goal(), None) > 0)
         first = full.possible_agents[0]
         assert (success, terminated, truncated) == (
             rewards[first] > 0, terminations[first], truncations[first])

@@ -15,10 +15,9 @@ from coopskill_envs.skill_envs import SKILL_ENVS
 from coopskill_envs.tasks.bar import BarPushEnv
 
 #: Marked methods each task must have: the fast ones its per-step work goes through.
-_BAR = {"_agent_infos", "_bar_features", "_evaluate_success", "_infos", "_observations", "_task_info",
-        "_task_observations"}
+_BAR = {"_bar_features", "_evaluate_success", "_goal_errors", "_infos", "_observations", "_task_observations"}
 EXPECTED = {
-    "two_ant_reach_v0": {"_agent_infos", "_evaluate_success", "_infos", "_observations", "_task_info"},
+    "two_ant_reach_v0": {"_evaluate_success", "_infos", "_observations", "_task_info"},
     "two_ant_bar_push_v2": _BAR,
     "two_manipulator_bar_push_v2": _BAR,
     "two_jaco_bar_moving_v0": _BAR,
@@ -58,6 +57,7 @@ def test_task_fast_paths_match_their_definitions(name):
         mujoco.mj_forward(env.model, env.data)
         if getattr(env, "lifted", None) is False:
             env._lifted = True  # the Jaco task's success also asks for the lift on the way
+        env._measure()
     else:
         move_robots_to(env, env.goals)
     assert env._plain_success()
@@ -80,6 +80,7 @@ def test_the_retired_ant_v1s_fast_paths_match_their_definitions():
     env.reset(seed=12)
     env._set_bar_pose(env.goal_pose)
     mujoco.mj_forward(env.model, env.data)
+    env._measure()
     assert env._plain_success()
     assert mismatches(env) == []
 
@@ -192,3 +193,21 @@ def test_a_primitives_unchecked_act_is_its_network(name):
         skills = rng.normal(size=(n, policy.skill_dim)).astype(np.float32)
         assert fast_path_mismatches(policy, observations=observations, skills=skills) == []
         assert policy(observations, skills).tobytes() == policy.act(observations, skills).tobytes()
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_one_agents_info_is_what_every_agents_infos_hold_for_it(name):
+    """`MultiRobotEnv.info` builds one agent's info alone (what the goal envs keep), the same
+    keys in the same order and the same bits as `infos`."""
+    from helpers import info_fingerprint
+
+    env = coopskill_envs.load_env_module(name).parallel_env()
+    rng = np.random.default_rng(3)
+    env.reset(seed=5)
+    for _ in range(15):
+        env.step(random_actions(env, rng))
+        infos = env.infos()
+        for agent in env.possible_agents:
+            one = env.info(agent)
+            assert list(one) == list(infos[agent])
+            assert info_fingerprint(one) == info_fingerprint(infos[agent])

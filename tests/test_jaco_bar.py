@@ -62,6 +62,7 @@ def test_success_needs_the_lift_the_goal_pose_the_table_and_rest(env):
     env.reset(seed=SEEDS[0])
     env._set_bar_pose(env.goal_pose)
     mujoco.mj_forward(env.model, env.data)
+    env._measure()
     assert not env._evaluate_success()  # on the goal, at rest, but never lifted
     achieved = env.achieved_goal()
     assert achieved[8] == 0.0 and env.compute_reward(achieved, env.desired_goal(), None) == 0.0
@@ -73,6 +74,7 @@ def test_success_needs_the_lift_the_goal_pose_the_table_and_rest(env):
     # Held up over the goal it does not lie on the table.
     env.data.qpos[env._bar_qpos.start + 2] += 0.02
     mujoco.mj_forward(env.model, env.data)
+    env._measure()
     assert not env._evaluate_success()
     assert env.achieved_goal()[7] == pytest.approx(0.02)
 

@@ -67,6 +67,9 @@ class TaskGoalEnv(gymnasium.Env):
             raise ValueError("pass a task built with terminate_on_success=False; "
                              "the goal env decides whether success ends the episode")
         self.task = task
+        #: One low-level step of the task on the rows of `_act_one_step`: the checked
+        #: `MultiRobotEnv.step_rows`, or a subclass's trusted path for actions bounded by construction.
+        self._step_task = task.step_rows
         self.goal_curriculum = check_curriculum_fits(goal_curriculum, task)
         self._episode_succeeded = False
         self.render_mode = task.render_mode
@@ -100,7 +103,8 @@ class TaskGoalEnv(gymnasium.Env):
             infos = self._reset_to_curriculum_goal(options)
         self._low_level_steps = 0
         self._episode_succeeded = False
-        info = self._info(infos, success=infos[self.task.possible_agents[0]]["is_success"])
+        first = infos[self.task.possible_agents[0]]
+        info = self._info(first, success=first["is_success"])
         info["success_during_interval"] = False
         return self._goal_observation(), info
 
@@ -122,7 +126,7 @@ class TaskGoalEnv(gymnasium.Env):
         # The task's lean step: no observation or info dicts at each low-level step, only the
         # outcome; the infos of the interval's last step are built once, below.
         for _ in range(self.steps_per_action):
-            success, task_terminated, task_truncated = self.task.step_rows(self._act_one_step(prepared))
+            success, task_terminated, task_truncated = self._step_task(self._act_one_step(prepared))
             self._low_level_steps += 1
             if self.low_level_hook is not None:
                 self.low_level_hook()
@@ -134,11 +138,12 @@ class TaskGoalEnv(gymnasium.Env):
                 truncated = True
                 break
         observation = self._goal_observation()
-        info = self._info(self.task.infos(), success=None)
+        # Only the first agent's info is kept, so only it is built.
+        info = self._info(self.task.info(self.task.possible_agents[0]), success=None)
         info["success_during_interval"] = success_during_interval
-        reward = float(
-            self.compute_reward(observation["achieved_goal"], observation["desired_goal"], info)
-        )
+        # compute_reward of this observation's goals, which the task's last step already evaluated
+        # (its fast path of the same test, equal bit for bit: tests/test_fast_paths.py).
+        reward = 1.0 if self.task.goal_reached else 0.0
         info["is_success"] = reward > 0.0
         if self.goal_curriculum is not None:
             info["goal_fraction"] = self.goal_curriculum.fraction
@@ -166,8 +171,8 @@ class TaskGoalEnv(gymnasium.Env):
             "desired_goal": self.task.desired_goal(),
         }
 
-    def _info(self, infos: Mapping[str, dict], *, success: bool | None) -> dict[str, Any]:
-        first = infos[self.task.possible_agents[0]]
+    def _info(self, first: dict[str, Any], *, success: bool | None) -> dict[str, Any]:
+        """The goal env's info around the task's info of its first agent, ``first``."""
         info = {
             "low_level_steps": self._low_level_steps,
             "physics_unstable": bool(first.get("physics_unstable", False)),

@@ -72,6 +72,7 @@ from coopskill_envs.robots.object_features import (
     OBJECT_OBSERVATION,
     PROPRIOCEPTION,
     object_aware_observation,
+    task_object,
 )
 from primitives.skill_space import BALL_SKILLS, SPHERE_SKILLS, check_skill_space
 
@@ -153,6 +154,10 @@ class SkillHierarchyEnv(TaskGoalEnv):
         self.policies = self._resolve_primitives(primitives)
         self._groups = self._group_agents_by_policy()
         self._group_objects = [self._object_robots(policy, agents) for policy, _, agents in self._groups]
+        # The pushed object's box geoms, looked up once (its features are read at every step).
+        self._object_boxes = next(
+            (task_object(self.task, robots[0]) for robots in self._group_objects if robots is not None), None
+        )
         self._group_turned = [self._turned_robots(policy, agents) for policy, _, agents in self._groups]
         self._group_headings: list[np.ndarray | None] = [None] * len(self._groups)
         self._group_scales = [self._group_scale(agents) for _, _, agents in self._groups]
@@ -160,6 +165,9 @@ class SkillHierarchyEnv(TaskGoalEnv):
         # were checked above, the skills are checked once per skill choice), else the policy.
         self._group_calls = [getattr(policy, "act", policy) for policy, _, _ in self._groups]
         self._controls = np.zeros((len(self.task.possible_agents), self.task.robots[0].action_size))
+        if self._outputs_fit_action_spaces():
+            # Checked once here instead of at every low-level step: bounded outputs need no check.
+            self._step_task = self.task.step_bounded_rows
         self._skill_dims = [self.policies[a].skill_dim for a in self.task.possible_agents]
         # Each agent's skill space: a callable without the record acts on the sphere as before.
         self._skill_spaces = [
@@ -238,6 +246,23 @@ class SkillHierarchyEnv(TaskGoalEnv):
         scale = scales.pop()
         return None if scale == 1.0 else scale
 
+    def _outputs_fit_action_spaces(self) -> bool:
+        """Whether every primitive's outputs, times its action scale, lie within its robots' action
+        spaces by construction: each declares an ``action_bound`` (a `primitives.SkillPolicy`'s
+        tanh: 1), so the task may step them unchecked (`MultiRobotEnv.step_bounded_rows`). A
+        callable without one is checked at every step, as any user's action."""
+        robots = {robot.name: robot for robot in self.task.robots}
+        for (policy, _, agents), scale in zip(self._groups, self._group_scales):
+            bound = getattr(policy, "action_bound", None)
+            if bound is None:
+                return False
+            reach = float(bound) * (1.0 if scale is None else scale)
+            for agent in agents:
+                space = robots[agent].action_space
+                if not (np.all(space.low <= -reach) and np.all(reach <= space.high)):
+                    return False
+        return True
+
     # --- internals ------------------------------------------------------------------------------
     def _prepare_action(self, action: Any) -> list[np.ndarray]:
         """Check the skill action and split it into one skill per robot (on its sphere or in its
@@ -275,7 +300,7 @@ class SkillHierarchyEnv(TaskGoalEnv):
                 observations = proprioception[indices, : policy.obs_size]
             else:
                 observations = np.stack([
-                    object_aware_observation(self.task, robot, proprioception[i])
+                    object_aware_observation(self.task, robot, proprioception[i], self._object_boxes)
                     for robot, i in zip(objects, indices)
                 ])
             if turned is not None:

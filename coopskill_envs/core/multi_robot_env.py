@@ -18,9 +18,15 @@ is the same for all tasks:
   ``return end_step()``. `coopskill_envs.vector` drives the phases itself, to run the physics
   phase of many copies in threads (MuJoCo releases the GIL in `mj_step`) and the Python phases
   around it; a task customises the step through its hooks, never by overriding the phases;
+* after every change of the state it makes (``reset``, each step) it calls the task's `_measure`
+  once, then success, the observations and the infos read what it measured: a quantity is
+  computed once per step, and no hook depends on another having run;
 * per-agent observations are the robot's proprioception followed by the task part
   (`_plain_observations`; success is `_plain_success`); a task's faster versions of these are
   marked with `~coopskill_envs.core.fast_paths.fast_path_of` and checked against them;
+* each agent's info is its own (`_agent_info`, from its robot's `Robot.info`), then the shared
+  ones (`_task_info`), then the outcome and the cycle: each key is written in one place, and
+  ``info(agent)`` builds one agent's alone;
 * a physics blow-up (MuJoCo's bad qpos/qvel/qacc warnings) ends the episode as truncated with
   ``info[agent]["physics_unstable"] = True``; the next ``reset`` starts cleanly;
 * spaces are created once and the same objects are returned on every call;
@@ -215,6 +221,8 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._read_positions = robot_class.position_reader(self.robots)
         self._write_actions = robot_class.action_writer(self.robots)
         self._read_robot_infos = robot_class.info_reader(self.robots)
+        self._read_robot_info = [robot_class.info_reader([robot]) for robot in self.robots]
+        self._agent_index = {agent: i for i, agent in enumerate(self.possible_agents)}
         self._read_sensing = robot_class.sensing_reader(self.robots)
         self._sensing_gather = robot_class.sensing_gather(self.robots, self.model)
         self._bind_task()
@@ -248,6 +256,7 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
 
         self._np_random, self._np_random_seed = seeding.np_random(None)
         self._cycle = 0
+        self._goal_reached = False
         self._renderer = None
         self.render_preset = render_preset
 
@@ -311,16 +320,27 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         """Vectorised sparse reward over ``(..., goal_size)`` arrays; equals the env's own reward."""
 
     def _after_physics_step(self) -> None:
-        """Per-step bookkeeping of the task (contact statistics, ...), after the physics step."""
+        """Per-step bookkeeping of the task (contact statistics, ...), after the physics step
+        (skipped on a step whose physics blew up)."""
+
+    def _measure(self) -> None:
+        """Compute and keep the per-step quantities that `_evaluate_success`, the observations and
+        the infos read (a bar's pose, a team's distances to its goals); nothing by default.
+
+        Called once after every change of the state that the env makes: at the end of ``reset``
+        and after the physics (and `_after_physics_step`) of every step. Code that changes
+        :attr:`data` by hand and then reads success, observations or infos calls it too.
+        """
 
     @abc.abstractmethod
     def _task_info(self) -> dict[str, Any]:
-        """Diagnostics shared by all agents, added to every ``info[agent]``."""
+        """Diagnostics shared by all agents, added to every ``info[agent]`` (a new dict)."""
 
-    def _agent_infos(self) -> list[dict[str, Any]]:
-        """Diagnostics of each agent: a new dict per agent, in agent order, that becomes its info.
-        A task that reports its robots' own (`Robot.info`) reads them with ``_read_robot_infos``."""
-        return [{} for _ in self.robots]
+    def _agent_info(self, index: int, robot_info: dict[str, Any]) -> dict[str, Any]:
+        """The diagnostics of the agent at ``index`` (agent order), a new dict that becomes its
+        info: by default its robot's own, ``robot_info`` (`Robot.info`, a new dict), which a task
+        may extend with its per-agent keys."""
+        return robot_info
 
     def _agent_label(self, agent: str) -> str:
         """How an error message names ``agent``'s action (``"agent 'ant_0'"``)."""
@@ -368,7 +388,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._warning_counts = self._instability_warning_count()
         self._cycle = 0
         self.agents = list(self.possible_agents)
-        self._outcome = (self._evaluate_success(), False)
+        self._measure()
+        self._goal_reached = self._evaluate_success()
+        self._outcome = (self._goal_reached, False)
         infos = self._infos()
         if self.render_mode == "human":
             self.render()
@@ -414,12 +436,24 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
 
         It checks, clips and simulates exactly as `step` (the same trajectory, bit for bit:
         `tests/test_env_contract.py`), but builds no observation and info dicts; `proprioception`,
-        `observations` and `infos` give them afterwards, where the caller needs them.
+        `observations`, `infos` and `info` give them afterwards, where the caller needs them.
         """
         if not self.agents:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         self._validate_action_rows(actions)
-        self._write_actions(self.data, self._action_buffer)
+        return self.step_bounded_rows(self._action_buffer)
+
+    def step_bounded_rows(self, actions: np.ndarray) -> tuple[bool, bool, bool]:
+        """`step_rows` without its checks, for a caller that vouches for ``actions``: one float64
+        array of shape ``(num_agents, action_size)``, finite and within every agent's action space
+        (where `step_rows` would neither refuse nor clip them, the same step bit for bit).
+
+        The skill hierarchy's path: its primitives' outputs are bounded by construction (a tanh
+        times a scale in (0, 1]), which it checks once, when it is built, against the action spaces.
+        """
+        if not self.agents:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        self._write_actions(self.data, actions)
         self.step_physics()
         return self._finish_step()
 
@@ -432,7 +466,9 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         self._warning_counts = warnings
         if not physics_unstable:
             self._after_physics_step()
-        success = self._evaluate_success() and not physics_unstable
+        self._measure()
+        self._goal_reached = self._evaluate_success()
+        success = self._goal_reached and not physics_unstable
         terminated = success and self.terminate_on_success
         truncated = physics_unstable or (self._cycle >= self._cycle_limit and not terminated)
         self._outcome = (success, physics_unstable)
@@ -454,6 +490,24 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
     def infos(self) -> dict[str, dict[str, Any]]:
         """Each agent's info for the last `reset`, `step` or `step_rows`: what `step` returned."""
         return self._infos()
+
+    def info(self, agent: str) -> dict[str, Any]:
+        """``infos()[agent]``, building that agent's info alone (for a caller that keeps one, as
+        the goal envs keep the first agent's)."""
+        try:
+            index = self._agent_index[agent]
+        except KeyError:
+            raise UnknownAgentError(agent, self.possible_agents) from None
+        own = self._agent_info(index, self._read_robot_info[index](self.data)[0])
+        own.update(self._shared_info())
+        return own
+
+    @property
+    def goal_reached(self) -> bool:
+        """Whether the state of the last `reset` or step reaches the task's own goal, as that step
+        evaluated it once: ``compute_reward(achieved_goal(), desired_goal(), None) > 0``. Unlike the
+        step's success it is not cleared on a step whose physics blew up."""
+        return self._goal_reached
 
     def state(self) -> np.ndarray:
         return np.concatenate((self.data.qpos, self.data.qvel, self._task_state()))
@@ -528,10 +582,10 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
 
     @fast_path_of("_plain_success")
     def _evaluate_success(self) -> bool:
-        """Whether the current state succeeds; called once per step, before observations and infos.
+        """Whether the current state succeeds; called once per step, after `_measure`.
 
-        A task may override it to compute (and keep for `_task_info`) intermediate quantities;
-        the override is checked against `_plain_success` (`coopskill_envs.core.fast_paths`).
+        A task may override it to test what `_measure` kept; the override is checked against
+        `_plain_success` (`coopskill_envs.core.fast_paths`).
         """
         return self._plain_success()
 
@@ -549,24 +603,38 @@ class MultiRobotEnv(ParallelEnv, EzPickle, abc.ABC):
         rows = np.concatenate((self._read_proprioception(self.data), self._task_observations()), axis=1)
         return dict(zip(self.possible_agents, rows))
 
-    def _plain_infos(self) -> dict[str, dict[str, Any]]:
-        """The definition of the infos of the last `reset` or step: each agent's own
-        (`_agent_infos`), then the shared ones (`_task_info`), then the outcome and the cycle."""
+    def _shared_info(self) -> dict[str, Any]:
+        """What every agent's info ends with: the task's shared diagnostics (`_task_info`), then the
+        outcome of the last `reset` or step and its cycle."""
         success, physics_unstable = self._outcome
         shared = self._task_info()
         shared["is_success"] = success
         shared["physics_unstable"] = physics_unstable
         shared["cycle"] = self._cycle
+        return shared
+
+    def _plain_infos(self) -> dict[str, dict[str, Any]]:
+        """The definition of the infos of the last `reset` or step: each agent's own
+        (`_agent_info` of its robot's `Robot.info`), then the shared ones (`_shared_info`)."""
+        shared = self._shared_info()
         infos = {}
-        for agent, own in zip(self.possible_agents, self._agent_infos()):
+        for i, (agent, robot) in enumerate(zip(self.possible_agents, self.robots)):
+            own = self._agent_info(i, robot.info(self.data))
             own.update(shared)
             infos[agent] = own
         return infos
 
     @fast_path_of("_plain_infos")
     def _infos(self) -> dict[str, dict[str, Any]]:
-        """The infos of the last `reset` or step; a task may fuse its hooks into one pass here."""
-        return self._plain_infos()
+        """The infos of the last `reset` or step: `_plain_infos` with every robot's own info read
+        at once (`Robot.info_reader`)."""
+        shared = self._shared_info()
+        infos = {}
+        for i, (agent, robot_info) in enumerate(zip(self.possible_agents, self._read_robot_infos(self.data))):
+            own = self._agent_info(i, robot_info)
+            own.update(shared)
+            infos[agent] = own
+        return infos
 
     def _instability_warning_count(self) -> int:
         return instability_warning_count(self._warning_numbers)

@@ -116,6 +116,12 @@ class NullTask(MultiRobotEnv, name="null_task"):
         # The skill envs' info is their own (no success, no cycle count): see SingleRobotSkillEnv.
         return {self.possible_agents[0]: self._skill_env._info(physics_unstable=self._outcome[1])}
 
+    def _infos(self) -> dict[str, dict[str, Any]]:
+        return self._plain_infos()
+
+    def info(self, agent: str) -> dict[str, Any]:
+        return self._plain_infos()[agent] if agent in self.possible_agents else super().info(agent)
+
     def _agent_label(self, agent: str) -> str:
         return type(self._skill_env).__name__
 

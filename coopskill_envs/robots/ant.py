@@ -53,7 +53,7 @@ from coopskill_envs.core.robot import (
 )
 from coopskill_envs.core.robot_spec import START_HEADING_FRAME, WORLD_FRAME, RobotSpec, check_frame
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
-from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
+from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_boxes, object_features
 
 ANT_XML = resources.files("gymnasium.envs.mujoco") / "assets" / "ant.xml"
 ANT_ACTION_DIM = 8
@@ -509,6 +509,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
     def _bind_task(self) -> None:
         if self.observe_object:
             self._object_body = self.model.body("object").id
+            self._object_boxes = object_boxes(self.model, self._object_body)
             joint = self.model.joint("object_x")
             self._object_qpos = slice(int(joint.qposadr[0]), int(joint.qposadr[0]) + 2)
             self._object_qvel = slice(int(joint.dofadr[0]), int(joint.dofadr[0]) + 2)
@@ -539,7 +540,7 @@ class AntSkillEnv(SingleRobotSkillEnv):
     def _task_observation(self) -> np.ndarray:
         if not self.observe_object:
             return np.zeros(0)
-        return object_features(self.robot, self.model, self.data, self._object_body)
+        return object_features(self.robot, self.model, self.data, self._object_boxes)
 
     def object_position(self) -> np.ndarray:
         """World x-y of the sled's centre, metres (a new array)."""

@@ -78,7 +78,7 @@ from coopskill_envs.core.robot import (
 )
 from coopskill_envs.core.robot_spec import RobotSpec
 from coopskill_envs.core.skill_env import SingleRobotSkillEnv
-from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_features
+from coopskill_envs.robots.object_features import OBJECT_FEATURES_SIZE, object_boxes, object_features
 
 #: Physics timestep the Fetch model is tuned for, seconds (`FetchPush`'s).
 FETCH_TIMESTEP = 0.002
@@ -605,6 +605,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
 
     def _bind_task(self) -> None:
         self._box_body = self.model.body("box").id
+        self._box_object = object_boxes(self.model, self._box_body)
         joint = self.model.joint("box_joint")
         self._box_qpos = slice(int(joint.qposadr[0]), int(joint.qposadr[0]) + 7)
         self._box_qvel = slice(int(joint.dofadr[0]), int(joint.dofadr[0]) + 6)
@@ -626,7 +627,7 @@ class ArmSkillEnv(SingleRobotSkillEnv):
 
     def object_features(self) -> np.ndarray:
         """The box's 6 features (observation entries 6-11 with ``observe_object``), a new array."""
-        return object_features(self.robot, self.model, self.data, self._box_body)
+        return object_features(self.robot, self.model, self.data, self._box_object)
 
     def box_position(self) -> np.ndarray:
         """World x-y-z of the box centre, metres (a new array)."""

@@ -23,7 +23,7 @@ policy file records ``observation == OBJECT_OBSERVATION``).
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import mujoco
 import numpy as np
@@ -54,18 +54,39 @@ def nearest_point_on_box(
     return center + rotation @ np.clip(local, -np.asarray(half_size), np.asarray(half_size))
 
 
-def object_features(robot: Robot, model: mujoco.MjModel, data: mujoco.MjData, body: int) -> np.ndarray:
-    """The ``(6,)`` features of the module docstring for ``robot`` and the box-shaped ``body``.
+class ObjectBoxes(NamedTuple):
+    """An object body's id and its box geoms' ids in a compiled model, bound once
+    (:func:`object_boxes`) by whoever reads its features at every step."""
 
-    Read from ``geom_xpos``/``geom_xmat``/``cvel`` and the robot's reference point, which all
-    describe the state at the start of the last physics substep, so position and velocity belong
-    to one instant.
-    """
+    body: int
+    """The body's id."""
+    boxes: tuple[int, ...]
+    """Its box-shaped geoms' ids (at least one)."""
+
+
+def object_boxes(model: mujoco.MjModel, body: int) -> ObjectBoxes:
+    """The box geoms of ``body`` in ``model``; a ValueError for a body without one. Geom ids and
+    types are fixed at compilation, so the binding holds for the model's life (a sled that turns
+    its geoms at reset moves them, it does not replace them)."""
     first, count = int(model.body_geomadr[body]), int(model.body_geomnum[body])
     boxes = [g for g in range(first, first + count) if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX]
     if first < 0 or not boxes:
         raise ValueError(f"object body {model.body(body).name!r}: expected a box geom, got "
                          f"{'none' if first < 0 else mujoco.mjtGeom(model.geom_type[first]).name}")
+    return ObjectBoxes(body, tuple(boxes))
+
+
+def object_features(
+    robot: Robot, model: mujoco.MjModel, data: mujoco.MjData, body: int | ObjectBoxes
+) -> np.ndarray:
+    """The ``(6,)`` features of the module docstring for ``robot`` and the box-shaped ``body``
+    (its id, or its :func:`object_boxes`, which a caller at every step binds once).
+
+    Read from ``geom_xpos``/``geom_xmat``/``cvel`` and the robot's reference point, which all
+    describe the state at the start of the last physics substep, so position and velocity belong
+    to one instant.
+    """
+    body, boxes = body if isinstance(body, ObjectBoxes) else object_boxes(model, body)
     reference = robot.object_reference_point(data)
     # A gate is several boxes (two posts, a beam): the nearest point of any of them.
     candidates = [
@@ -81,21 +102,29 @@ def object_features(robot: Robot, model: mujoco.MjModel, data: mujoco.MjData, bo
                            robot.to_observation_frame(point_velocity)))
 
 
-def task_object_features(task, robot: Robot) -> np.ndarray:
-    """:func:`object_features` of ``robot`` and the object a task's arms push (its
-    ``pushed_object`` body, e.g. the bar); a ValueError for a task that names none."""
+def task_object(task, robot: Robot) -> ObjectBoxes:
+    """The :func:`object_boxes` of the object a task's arms push (its ``pushed_object`` body, e.g.
+    the bar); a ValueError for a task that names none (``robot`` is the agent named in it)."""
     name = getattr(task, "pushed_object", None)
     if name is None:
         raise ValueError(f"task {type(task).__name__} names no pushed_object body, expected one for an "
                          f"object-aware primitive of agent {robot.name!r}")
-    return object_features(robot, task.model, task.data, task.model.body(name).id)
+    return object_boxes(task.model, task.model.body(name).id)
 
 
-def object_aware_observation(task, robot: Robot, observation: np.ndarray) -> np.ndarray:
+def task_object_features(task, robot: Robot, boxes: ObjectBoxes | None = None) -> np.ndarray:
+    """:func:`object_features` of ``robot`` and the object a task's arms push (its
+    :func:`task_object`, or ``boxes`` where the caller bound it once)."""
+    return object_features(robot, task.model, task.data, task_object(task, robot) if boxes is None else boxes)
+
+
+def object_aware_observation(
+    task, robot: Robot, observation: np.ndarray, boxes: ObjectBoxes | None = None
+) -> np.ndarray:
     """What an object-aware primitive of ``robot`` sees in ``task``: the proprioception (the first
     entries of the robot's task ``observation``), then :func:`task_object_features`."""
-    return np.concatenate((observation[: robot.proprioception_size], task_object_features(task, robot)))
+    return np.concatenate((observation[: robot.proprioception_size], task_object_features(task, robot, boxes)))
 
 
-__all__ = ["OBJECT_FEATURES_SIZE", "OBJECT_OBSERVATION", "PROPRIOCEPTION", "nearest_point_on_box",
-           "object_aware_observation", "object_features", "task_object_features"]
+__all__ = ["OBJECT_FEATURES_SIZE", "OBJECT_OBSERVATION", "PROPRIOCEPTION", "ObjectBoxes", "nearest_point_on_box",
+           "object_aware_observation", "object_boxes", "object_features", "task_object", "task_object_features"]

@@ -217,20 +217,34 @@ def heading_offset(start_heading: float, heading: float) -> float:
     return (heading - start_heading + 0.5 * math.pi) % math.pi - 0.5 * math.pi
 
 
+def doubled_angle_error(ac, as_, dc, ds, *, atan2=np.arctan2):
+    """Half the angle between the doubled-angle vectors ``(ac, as_)`` and ``(dc, ds)``: the heading
+    error modulo pi, in ``[0, pi/2]`` radians.
+
+    The one formula for goal views in numpy (:func:`heading_error`) and for the infos' Python
+    floats (``atan2=math.atan2``, far cheaper on a float; the two may round differently).
+    """
+    return 0.5 * abs(atan2(as_ * dc - ac * ds, ac * dc + as_ * ds))
+
+
+def planar_distance(ax, ay, dx, dy, *, hypot=np.hypot):
+    """Distance between the x-y points ``(ax, ay)`` and ``(dx, dy)``, metres; as
+    :func:`doubled_angle_error`, one formula for arrays and (``hypot=math.hypot``) floats."""
+    return hypot(ax - dx, ay - dy)
+
+
 def heading_error(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
     """Heading difference modulo pi, in ``[0, pi/2]`` radians, of two ``(..., 4)`` goal views."""
     a = np.asarray(achieved_goal, dtype=np.float64)
     d = np.asarray(desired_goal, dtype=np.float64)
-    cross = a[..., 3] * d[..., 2] - a[..., 2] * d[..., 3]
-    dot = a[..., 2] * d[..., 2] + a[..., 3] * d[..., 3]
-    return 0.5 * np.abs(np.arctan2(cross, dot))
+    return doubled_angle_error(a[..., 2], a[..., 3], d[..., 2], d[..., 3])
 
 
 def centre_distance(achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
     """Distance between the bar centres of two ``(..., 4)`` goal views, metres."""
     a = np.asarray(achieved_goal, dtype=np.float64)
     d = np.asarray(desired_goal, dtype=np.float64)
-    return np.hypot(a[..., 0] - d[..., 0], a[..., 1] - d[..., 1])
+    return planar_distance(a[..., 0], a[..., 1], d[..., 0], d[..., 1])
 
 
 def pose_reached(
@@ -868,10 +882,13 @@ class BarPushEnv(MultiRobotEnv):
         crossed = np.linalg.norm(bar - ends[::-1], axis=1).sum()
         return ends if straight <= crossed else ends[::-1]
 
+    def _measure(self) -> None:
+        # The bar's state, read once per step: success, the observations and the infos use it.
+        self._features = self._bar_features()
+
     def _evaluate_success(self) -> bool:
-        # compute_reward's own test on the same numbers (as floats), so the same answer bit for
-        # bit; the bar's features are kept for this step's observations and infos.
-        f = self._features = self._bar_features()
+        # compute_reward's own test on the same numbers (as floats), so the same answer bit for bit.
+        f = self._features
         x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
         gx, gy, gc, gs = self._goal_list
         reached = pose_reached(
@@ -996,70 +1013,37 @@ class BarPushEnv(MultiRobotEnv):
         return reward if reward.ndim else float(reward)
 
     # --- info -----------------------------------------------------------------------------------
-    def _plain_task_info(self) -> dict[str, Any]:
-        """The definition of the shared info: the bar centre's distance to the goal centre (m), the
-        heading error modulo pi (rad), and each robot's share of the contact impulse so far."""
-        achieved, desired = self.achieved_goal(), self.desired_goal()
-        total = self._impulse.sum()
-        return {
-            "bar_distance": float(centre_distance(achieved, desired)),
-            "heading_error": float(heading_error(achieved, desired)),
-            "contact_impulse_shares": self._impulse / total if total else np.zeros_like(self._impulse),
-        }
-
-    def _info_numbers(self) -> tuple[float, float, list[float], list[float]]:
-        """The shared info's numbers on Python floats, from the features that _evaluate_success
-        kept for this step: the centre distance, the heading error, each robot's impulse and share."""
-        f = self._features
-        x, y, c, s = f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2]
-        gx, gy, gc, gs = self._goal_list
-        impulse = self._impulse.tolist()
-        total = sum(impulse) or 1.0  # no contact yet: every share is 0
-        self._shares = [value / total for value in impulse]
-        heading_error = 0.5 * abs(math.atan2(s * gc - c * gs, c * gc + s * gs))
-        return math.hypot(x - gx, y - gy), heading_error, impulse, self._shares
-
-    @fast_path_of("_plain_task_info", exact=False)
+    # Each key is written once: the shared ones in _task_info, each robot's own in _agent_info (the
+    # base class adds the outcome and the cycle, and builds one agent's info or every agent's).
     def _task_info(self) -> dict[str, Any]:
-        distance, heading_error, _, shares = self._info_numbers()
-        return {"bar_distance": distance, "heading_error": heading_error,
-                "contact_impulse_shares": np.array(shares)}
+        """The shared info: the bar centre's distance to the goal centre (m), the heading error
+        modulo pi (rad), and every robot's share of the contact impulse so far (agent order)."""
+        distance, turn = self._goal_errors()
+        return {"bar_distance": distance, "heading_error": turn,
+                "contact_impulse_shares": np.array(self._impulse_shares())}
 
-    @fast_path_of("_plain_infos")
-    def _infos(self) -> dict[str, dict[str, Any]]:
-        # _task_info and _agent_infos in one pass: each dict built once, in the base class's order.
-        success, physics_unstable = self._outcome
-        distance, heading_error, impulse, shares = self._info_numbers()
-        shared = {
-            "bar_distance": distance, "heading_error": heading_error,
-            "contact_impulse_shares": np.array(shares), "is_success": success,
-            "physics_unstable": physics_unstable, "cycle": self._cycle,
-        }
-        return {
-            agent: {"contact_impulse": value, "contact_impulse_share": share, **own, **shared}
-            for agent, value, share, own in zip(
-                self.possible_agents, impulse, shares, self._read_robot_infos(self.data)
-            )
-        }
+    def _agent_info(self, index: int, robot_info: dict[str, Any]) -> dict[str, Any]:
+        """A robot's own info: its contact impulse on the bar so far (N s), its share of the team's
+        (0 before any contact), then its robot's own (`Robot.info`)."""
+        return {"contact_impulse": self._impulse.item(index),
+                "contact_impulse_share": self._impulse_shares()[index], **robot_info}
 
-    def _plain_agent_infos(self) -> list[dict[str, Any]]:
-        """The definition of each robot's own info: its contact impulse on the bar so far (N s), its
-        share of the team's (0 before any contact), then its robot's own (`Robot.info`)."""
-        impulse = self._impulse
-        total = impulse.sum()
-        shares = impulse / total if total else np.zeros_like(impulse)
-        return [
-            {"contact_impulse": float(impulse[i]), "contact_impulse_share": float(shares[i]),
-             **robot.info(self.data)}
-            for i, robot in enumerate(self.robots)
-        ]
+    def _impulse_shares(self) -> list[float]:
+        """Each robot's fraction of the team's contact impulse so far, every one 0 before any contact."""
+        impulse = self._impulse.tolist()
+        total = sum(impulse) or 1.0
+        return [value / total for value in impulse]
 
-    @fast_path_of("_plain_agent_infos")
-    def _agent_infos(self) -> list[dict[str, Any]]:
-        # After _task_info, which computed this step's shares.
-        return [
-            {"contact_impulse": value, "contact_impulse_share": share, **own}
-            for value, share, own in zip(
-                self._impulse.tolist(), self._shares, self._read_robot_infos(self.data)
-            )
-        ]
+    def _plain_goal_errors(self) -> tuple[float, float]:
+        """The definition of the goal errors that the infos report: the centre distance (m) and the
+        heading error (rad) of the goal views (:func:`centre_distance`, :func:`heading_error`)."""
+        achieved, desired = self.achieved_goal(), self.desired_goal()
+        return float(centre_distance(achieved, desired)), float(heading_error(achieved, desired))
+
+    # The same formulas on Python floats, from the features measured for this step.
+    @fast_path_of("_plain_goal_errors", exact=False)
+    def _goal_errors(self) -> tuple[float, float]:
+        f = self._features
+        gx, gy, gc, gs = self._goal_list
+        return (planar_distance(f[_F_X], f[_F_Y], gx, gy, hypot=math.hypot),
+                doubled_angle_error(f[_F_COS2], f[_F_SIN2], gc, gs, atan2=math.atan2))

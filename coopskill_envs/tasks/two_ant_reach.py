@@ -357,11 +357,11 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
         reward = (squared_assignment_distance(squared) <= self._squared_tolerance).astype(np.float64)
         return reward if reward.ndim else float(reward)
 
-    def _evaluate_success(self) -> bool:
+    def _measure(self) -> None:
         # The arithmetic of squared_pairwise_distances and squared_assignment_distance on Python
         # floats (numpy's overhead on 2x2 arrays was a quarter of a step's Python time); the same
-        # IEEE operations in the same order, so the answer equals compute_reward's bit for bit (a
-        # fast path of _plain_success, checked against it). The distances are kept for the infos.
+        # IEEE operations in the same order, so success equals compute_reward's bit for bit (a
+        # fast path of _plain_success, checked against it). Success and the infos read them.
         ax0, ay0, ax1, ay1 = self.data.qpos[self._xy_flat].tolist()
         gx0, gy0, gx1, gy1 = self.goals.ravel().tolist()
         dx, dy = ax0 - gx0, ay0 - gy0
@@ -377,6 +377,8 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
         straight = d00 if d00 >= d11 else d11
         crossed = d01 if d01 >= d10 else d10
         self._squared_assignment = straight if straight <= crossed else crossed
+
+    def _evaluate_success(self) -> bool:
         return self._squared_assignment <= self._squared_tolerance
 
     # --- info -----------------------------------------------------------------------------------
@@ -391,19 +393,10 @@ class TwoAntReachEnv(MultiRobotEnv, name="two_ant_reach_v0", render_fps=20, argu
 
     @fast_path_of("_plain_task_info")
     def _task_info(self) -> dict[str, Any]:
-        # From the distances that _evaluate_success kept for this step.
+        # From the distances measured for this step.
         d00, d01, d10, d11 = self._squared_pairwise
         return {
             "goal_distances": np.array((math.sqrt(min(d00, d10)), math.sqrt(min(d01, d11)))),
             "assignment_distance": math.sqrt(self._squared_assignment),
         }
-
-    def _plain_agent_infos(self) -> list[dict[str, Any]]:
-        """The definition of each ant's own info: its robot's (`Ant.info`: whether it is on its
-        back, its torso x-y)."""
-        return [robot.info(self.data) for robot in self.robots]
-
-    @fast_path_of("_plain_agent_infos")
-    def _agent_infos(self) -> list[dict[str, Any]]:
-        return self._read_robot_infos(self.data)
 

@@ -512,9 +512,8 @@ class TwoJacoBarMovingEnv(
         return reward if reward.ndim else float(reward)
 
     def _evaluate_success(self) -> bool:
-        # The bar task's test on the same numbers (its features kept for this step's observations
-        # and infos), then the lift part.
-        f = self._features = self._bar_features()
+        # The bar task's test on the features measured for this step, then the lift part.
+        f = self._features
         gx, gy, gc, gs = self._goal_list
         if not pose_reached(f[_F_X], f[_F_Y], f[_F_COS2], f[_F_SIN2], gx, gy, gc, gs,
                             squared_tolerance=self._squared_tolerance,
@@ -549,34 +548,9 @@ class TwoJacoBarMovingEnv(
         return dict(zip(self.possible_agents, rows))
 
     # --- info -----------------------------------------------------------------------------------
-    def _plain_task_info(self) -> dict[str, Any]:
-        """The bar tasks' shared info, then the bar's higher end above the table (m) and the lifted flag."""
-        info = super()._plain_task_info()
-        info["bar_raise"] = float(self.bar_end_heights().max())
-        info["lifted"] = self._lifted
-        return info
-
-    @fast_path_of("_plain_task_info", exact=False)
     def _task_info(self) -> dict[str, Any]:
+        """The bar tasks' shared info, then the bar's higher end above the table (m) and the lifted flag."""
         info = super()._task_info()
         info["bar_raise"] = float(self.bar_end_heights().max())
         info["lifted"] = self._lifted
         return info
-
-    @fast_path_of("_plain_infos")
-    def _infos(self) -> dict[str, dict[str, Any]]:
-        # _task_info and _agent_infos in one pass, in the base class's order (as the bar tasks').
-        success, physics_unstable = self._outcome
-        distance, heading_error, impulse, shares = self._info_numbers()
-        shared = {
-            "bar_distance": distance, "heading_error": heading_error,
-            "contact_impulse_shares": np.array(shares), "bar_raise": float(self.bar_end_heights().max()),
-            "lifted": self._lifted, "is_success": success, "physics_unstable": physics_unstable,
-            "cycle": self._cycle,
-        }
-        return {
-            agent: {"contact_impulse": value, "contact_impulse_share": share, **own, **shared}
-            for agent, value, share, own in zip(
-                self.possible_agents, impulse, shares, self._read_robot_infos(self.data)
-            )
-        }
