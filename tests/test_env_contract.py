@@ -180,7 +180,8 @@ def test_the_lean_step_is_step_without_its_dicts(env_module):
         # The unchecked step of rows within the action spaces (the hierarchy's path): the same.
         assert bounded.step_bounded_rows(rows.astype(np.float64)) == (success, terminated, truncated)
         assert bounded.state().tobytes() == lean.state().tobytes()
-        assert bounded.goal_reached == (lean.compute_reward(lean.achieved_goal(), lean.desired_goal(), None) > 0)
+        reward = lean.compute_reward(lean.achieved_goal(), lean.desired_goal(), None)
+        assert bounded.goal_reached == (reward > 0)
         first = full.possible_agents[0]
         assert (success, terminated, truncated) == (
             rewards[first] > 0, terminations[first], truncations[first])

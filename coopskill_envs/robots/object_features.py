@@ -123,8 +123,10 @@ def object_aware_observation(
 ) -> np.ndarray:
     """What an object-aware primitive of ``robot`` sees in ``task``: the proprioception (the first
     entries of the robot's task ``observation``), then :func:`task_object_features`."""
-    return np.concatenate((observation[: robot.proprioception_size], task_object_features(task, robot, boxes)))
+    features = task_object_features(task, robot, boxes)
+    return np.concatenate((observation[: robot.proprioception_size], features))
 
 
-__all__ = ["OBJECT_FEATURES_SIZE", "OBJECT_OBSERVATION", "PROPRIOCEPTION", "ObjectBoxes", "nearest_point_on_box",
-           "object_aware_observation", "object_boxes", "object_features", "task_object", "task_object_features"]
+__all__ = ["OBJECT_FEATURES_SIZE", "OBJECT_OBSERVATION", "PROPRIOCEPTION", "ObjectBoxes",
+           "nearest_point_on_box", "object_aware_observation", "object_boxes", "object_features",
+           "task_object", "task_object_features"]
