@@ -33,7 +33,7 @@ import tyro
 from baselines.run import checkpoints, files
 from baselines.run.method import Budget, Method
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.discovery import find_exports
 
 
@@ -227,7 +227,7 @@ def _curve(config: CompareConfig, method: str, task: str, seed: int) -> np.ndarr
 def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(CompareConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], {"--low-level-steps": "--env-steps"}))
+                          args=check_retired_flags(sys.argv[1:]))
     run(config)
 
 

@@ -30,15 +30,13 @@ from baselines.envs.goal_env import JointActionGoalEnv
 from baselines.run import checkpoints
 from baselines.run.method import Budget, Method
 from baselines.sac import sac_her
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
 class FlatHerConfig(sac_her.SacHerConfig):
     """Settings of one flat SAC + HER run."""
 
-    eval_freq: int = 15_000
-    """env steps between evaluations"""
     learning_starts: int = 10_000
     """env steps with random actions before learning"""
     buffer_size: int = 1_000_000
@@ -69,8 +67,8 @@ def make_env(
 
 
 def train(config: FlatHerConfig) -> dict[str, Any]:
-    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
-    config = checkpoints.resumed_config(config)
+    """Train one run; a config with ``resume`` set is the run's saved one
+    (`baselines.run.checkpoints.resumed_config`), and the run continues from its checkpoint."""
     # A partial, not a lambda: the evaluation process gets the factory pickled.
     return sac_her.train(config, functools.partial(make_env, config))
 
@@ -93,8 +91,7 @@ METHOD = Method("flat_her", compare_config, train)
 
 def main() -> None:
     with usage_errors_on_one_line():
-        config = tyro.cli(FlatHerConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], FlatHerConfig.RENAMED_FLAGS))
+        config = tyro.cli(FlatHerConfig, description=__doc__, args=check_retired_flags(sys.argv[1:]))
     config = checkpoints.resumed_config(config)
     sac_her.run_cli(config, functools.partial(make_env, config))
 

@@ -3,26 +3,29 @@
     python -m baselines.flat_marl                                  # PPO on two_ant_reach_v0
     python -m baselines.flat_marl --task two_ant_reach_v0 --env-steps 150000 --algo sac
     python -m baselines.flat_marl --vectorization batched --step-threads 2
-    python -m baselines.flat_marl --eval runs/flat_marl_ppo/two_ant_reach_v0_s0/model.zip
-    python -m baselines.flat_marl --resume runs/flat_marl_ppo/two_ant_reach_v0_s0   # after a kill
-    python -m coopskill_envs.play --task two_ant_reach_v0 --policy MODEL --video out.mp4
+    python -m baselines.flat_marl --model runs/flat_marl/two_ant_reach_v0_s0/model.zip
+    python -m baselines.flat_marl --resume runs/flat_marl/two_ant_reach_v0_s0   # after a kill
+    python -m baselines.play --task two_ant_reach_v0 --model MODEL --video out.mp4
 
 The "flat MARL" row of the results table: no skills and no hierarchy, each robot acts on its own
 observation every env step with the same network (parameter sharing), learning from the sparse
 success reward alone. PettingZoo -> SuperSuit -> SB3: ``pettingzoo_env_to_vec_env_v1`` makes each
 agent of a task one sub-env, ``concat_vec_envs_v1`` stacks ``num_copies`` copies (in worker
-processes when ``num_cpus > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
+processes when ``num_workers > 0``), and SB3 sees ``num_copies * n_agents`` sub-envs. With
 ``--vectorization batched`` the copies are `baselines.envs.vector_sb3.BatchedVecEnv` instead (one
 process, physics in threads), the same layout.
 
 ``--checkpoint-every`` writes ``checkpoint.zip`` in the run folder and ``--resume RUN_DIR``
 continues from it to the uninterrupted run's model, bit for bit (`baselines.run`); with
-``--num-cpus`` > 0 the copies' episodes in progress, in SuperSuit's worker processes, restart
+``--num-workers`` > 0 the copies' episodes in progress, in SuperSuit's worker processes, restart
 there instead.
 
 ``--env-steps`` is a budget in env steps of the team (each step moves every robot once), the unit
-of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets. A run writes,
-under ``--out``: tensorboard logs, ``curve.csv`` (success rate vs env steps, deterministic
+of ``hier_her``'s low-level steps, so the two rows of the table compare equal budgets; SAC's
+``--buffer-size`` and ``--learning-starts`` count env steps too (SB3's counts are their agent
+transitions, times the robots). A run writes, under ``out/flat_marl/<task>_s<seed>`` (a PPO run
+and a SAC run of the same task and seed share it: give one another ``--out``): tensorboard logs,
+``curve.csv`` (success rate vs env steps, deterministic
 evaluations on the fixed seeds of `baselines.run.evaluation`), ``curve.png``, ``model.zip`` and
 ``summary.json``.
 """
@@ -61,12 +64,8 @@ from baselines.run.evaluation import (
 from baselines.run.method import Budget, Method
 from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
-from coopskill_envs.core.cli import (
-    rename_deprecated_flags,
-    run_main,
-    usage_errors_on_one_line,
-    warn_deprecated,
-)
+from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from primitives.precision import resolve_device
 
 
@@ -76,18 +75,14 @@ class FlatMarlConfig(RunOptions):
 
     algo: Literal["ppo", "sac"] = "ppo"
     """SB3 algorithm of the shared policy"""
-    env_steps: int = 150_000
-    """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 8
     """copies of the task stepped together (SB3 sees num_copies * n_agents sub-envs)"""
     vectorization: Literal["supersuit", "batched"] = "supersuit"
     """supersuit: concat_vec_envs_v1; batched: baselines.envs.vector_sb3 (threads, one process)"""
-    num_cpus: int = 0
-    """supersuit: worker processes for the copies (0: all in this process)"""
+    num_workers: int = 0
+    """supersuit: worker processes that step the copies (0: all in this process)"""
     step_threads: int = 1
     """batched: threads that step the copies (--threads is torch's)"""
-    max_cycles: int | None = None
-    """override the task's episode length, env steps (None: the task's default)"""
     learning_rate: float = 3e-4
     """Adam learning rate"""
     gamma: float = 0.99
@@ -100,69 +95,27 @@ class FlatMarlConfig(RunOptions):
     """ppo: env steps per copy between updates (the rollout is n_steps * sub-envs transitions)"""
     n_epochs: int = 10
     """ppo: passes over each rollout"""
-    buffer_size: int = 1_000_000
-    """sac: replay capacity, agent transitions"""
-    learning_starts: int = 10_000
-    """sac: agent transitions of random actions before learning"""
-    eval_freq: int = 15_000
-    """env steps of the team between evaluations"""
-    out: Path = Path("runs")
-    """output folder; the run goes to out/flat_marl_<algo>/<task>_s<seed>"""
-    checkpoint_every: int | None = None
-    """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
+    buffer_size: int = 500_000
+    """sac: replay capacity, env steps (each stores one transition per robot)"""
+    learning_starts: int = 5_000
+    """sac: env steps of random actions before learning"""
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
-    progress: bool = True
-    """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
-    after each evaluation when stdout is not a terminal (a log file)"""
-    timesteps: int | None = None
-    """deprecated alias of --env-steps (the same unit); goes in the next version"""
 
-    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
-    RENAMED_FLAGS: ClassVar[dict[str, str]] = {
-        "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
-        "--num-threads": "--step-threads", "--net-width": "--hidden-size",
-    }
-    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
-    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads",
-                                                 "num_threads": "step_threads", "net_width": "hidden_size"}
-    #: What a checkpoint's run did before this field existed: the networks on the CPU.
-    OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, str]] = {"device": "cpu"}
+    method: ClassVar[str] = "flat_marl"
 
     def __post_init__(self) -> None:
-        coopskill_envs.check_env_name(self.task)
-        if self.timesteps is not None:
-            warn_deprecated("--timesteps", "--env-steps")
-            self.env_steps, self.timesteps = self.timesteps, None
-        for name in ("env_steps", "num_copies", "step_threads", "batch_size", "hidden_size", "n_steps",
-                     "n_epochs", "buffer_size", "eval_freq", "eval_episodes", "threads"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.num_cpus < 0 or self.learning_starts < 0:
+        super().__post_init__()
+        for name in ("num_copies", "step_threads", "batch_size", "hidden_size", "n_steps", "n_epochs",
+                     "buffer_size"):
+            check_positive_int(name, getattr(self, name))
+        if self.num_workers < 0 or self.learning_starts < 0:
             raise ValueError(
-                f"num_cpus and learning_starts must be >= 0, got {self.num_cpus} and {self.learning_starts}"
+                f"num_workers and learning_starts must be >= 0, got {self.num_workers} and "
+                f"{self.learning_starts}"
             )
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
-        if self.max_cycles is not None and self.max_cycles <= 0:
-            raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
-        self.check_run_options()
-
-    @property
-    def method(self) -> str:
-        """The run's method name in its summary and run folder checks: ``flat_marl_<algo>``."""
-        return f"flat_marl_{self.algo}"
-
-    @property
-    def run_dir(self) -> Path:
-        """The run folder: ``resume`` when resuming, else out/flat_marl_<algo>/<task>_s<seed>."""
-        if self.resume is not None:
-            return Path(self.resume)
-        return files.run_folder(self.out, self.method, self.task, self.seed)
-
-    @property
-    def task_kwargs(self) -> dict:
-        return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
 
 
 class SeededSuperSuitVecEnv(SB3VecEnvWrapper):
@@ -214,10 +167,10 @@ def make_vec_env(config: FlatMarlConfig) -> VecEnv:
     else:
         env = coopskill_envs.load_env_module(config.task).parallel_env(**config.task_kwargs)
         venv = ss.pettingzoo_env_to_vec_env_v1(env)
-        venv = ss.concat_vec_envs_v1(venv, config.num_copies, num_cpus=config.num_cpus,
+        venv = ss.concat_vec_envs_v1(venv, config.num_copies, num_cpus=config.num_workers,
                                      base_class="gymnasium")
-        # SuperSuit's ConcatVecEnv keeps its copies here; its worker processes (num_cpus > 0) do not
-        copies = [vec_env.par_env for vec_env in venv.vec_envs] if config.num_cpus == 0 else None
+        # SuperSuit's ConcatVecEnv keeps its copies here; its worker processes (num_workers > 0) do not
+        copies = [vec_env.par_env for vec_env in venv.vec_envs] if config.num_workers == 0 else None
         venv = SeededSuperSuitVecEnv(venv)
     return VecMonitor(venv if copies is None else episodes.VecEpisodeRecorder(venv, copies))
 
@@ -231,24 +184,28 @@ def make_eval_env(config: FlatMarlConfig, *, render_mode: str | None = None) -> 
     return StackedAgentsEnv(env)
 
 
-def build_model(config: FlatMarlConfig, venv: VecEnv) -> BaseAlgorithm:
+def build_model(config: FlatMarlConfig, venv: VecEnv, device: torch.device) -> BaseAlgorithm:
+    """The shared policy's SB3 model on ``device``; SAC's buffer and warm-up, given in env steps,
+    in SB3's agent transitions (each env step stores one per robot)."""
+    n_agents = venv.num_envs // config.num_copies
     common = dict(
         learning_rate=config.learning_rate, gamma=config.gamma, batch_size=config.batch_size,
         policy_kwargs={"net_arch": [config.hidden_size, config.hidden_size]},
         tensorboard_log=str(config.run_dir / "tb"), seed=config.seed,
-        device=resolve_device(config.device), verbose=0,
+        device=device, verbose=0,
     )
     if config.algo == "ppo":
         return PPO("MlpPolicy", venv, n_steps=config.n_steps, n_epochs=config.n_epochs, **common)
-    return SAC("MlpPolicy", venv, buffer_size=config.buffer_size,
-               learning_starts=config.learning_starts, **common)
+    return SAC("MlpPolicy", venv, buffer_size=config.buffer_size * n_agents,
+               learning_starts=config.learning_starts * n_agents, **common)
 
 
 def train(config: FlatMarlConfig) -> dict:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
-    With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
-    config = checkpoints.resumed_config(config)
+    A config with ``resume`` set is the run's saved one (`baselines.run.checkpoints.resumed_config`),
+    and the run continues from its checkpoint."""
     torch.set_num_threads(config.threads)
+    device = resolve_device(config.device)
     run_dir = config.run_dir
     files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=config.method)
     venv = make_vec_env(config)
@@ -256,12 +213,11 @@ def train(config: FlatMarlConfig) -> dict:
     eval_env = make_eval_env(config)
     if config.resume is None:
         checkpoint = None
-        model = build_model(config, venv)
+        model = build_model(config, venv, device)
     else:
         checkpoint = checkpoints.read_checkpoint(run_dir)
         model = checkpoints.load_model({"ppo": PPO, "sac": SAC}[config.algo], checkpoint, venv,
-                                       device=resolve_device(config.device),
-                                       tensorboard_log=run_dir / "tb")
+                                       device=device, tensorboard_log=run_dir / "tb")
     # One callback call is one step of every copy: num_copies env steps, num_envs agent transitions.
     callback = SuccessEvalCallback(
         eval_env, eval_freq=max(1, config.eval_freq // config.num_copies), episodes=config.eval_episodes,
@@ -292,7 +248,7 @@ def train(config: FlatMarlConfig) -> dict:
     plot_curve(run_dir / "curve.csv", run_dir / "curve.png",
                title=f"flat_marl ({config.algo}) on {config.task}")
     summary = {
-        "method": config.method, "task": config.task, "seed": config.seed,
+        "method": config.method, "algo": config.algo, "task": config.task, "seed": config.seed,
         "low_level_steps": int(model.num_timesteps // n_agents), "agent_transitions": model.num_timesteps,
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), "final_eval": callback.rows[-1],
@@ -305,8 +261,8 @@ def train(config: FlatMarlConfig) -> dict:
 
 
 def evaluate_saved(config: FlatMarlConfig) -> dict:
-    """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
-    model = load_sb3_model(Path(config.eval))
+    """Evaluate ``config.model`` on the fixed seeds; optionally write ``config.video``."""
+    model = load_sb3_model(Path(config.model))
     env = make_eval_env(config, render_mode="rgb_array" if config.video else None)
     task = env.env
     expected = (task.observation_space(task.possible_agents[0]).shape,
@@ -314,7 +270,7 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
     given = (model.observation_space.shape, model.action_space.shape)
     if given != expected:
         env.close()
-        raise ValueError(f"--eval: {config.eval} has observation and action shapes {given}, expected one "
+        raise ValueError(f"--model: {config.model} has observation and action shapes {given}, expected one "
                          f"agent's {expected} of {config.task} (a model of another task?)")
     env.env.render_preset = config.render_preset
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
@@ -328,7 +284,7 @@ def evaluate_saved(config: FlatMarlConfig) -> dict:
 
 
 def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlConfig:
-    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl_ppo``."""
+    """The comparison's run (PPO): the budget in team steps, under ``out/flat_marl``."""
     steps = budget.env_steps
     return FlatMarlConfig(
         task=task, seed=seed, eval_episodes=budget.eval_episodes, out=out,
@@ -338,14 +294,18 @@ def compare_config(task: str, seed: int, budget: Budget, out: Path) -> FlatMarlC
 
 METHOD = Method("flat_marl", compare_config, train)
 
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--num-cpus": "--num-workers (worker processes)"}
+
 
 
 def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(FlatMarlConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], FlatMarlConfig.RENAMED_FLAGS))
+                          args=check_retired_flags(sys.argv[1:], RETIRED_FLAGS))
     config = checkpoints.resumed_config(config)
-    if config.eval is not None:
+    if config.model is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return
     summary = train(config)

@@ -2,10 +2,10 @@
 
     python -m baselines.hier_her                          # two_ant_reach_v0, shipped primitives
     python -m baselines.hier_her --task two_ant_reach_v0 --env-steps 300000 --seed 1
-    python -m baselines.hier_her --eval runs/hier_her/two_ant_reach_v0_s0/model.zip
+    python -m baselines.hier_her --model runs/hier_her/two_ant_reach_v0_s0/model.zip
     python -m baselines.hier_her --resume runs/hier_her/two_ant_reach_v0_s0   # after a kill
-    python -m baselines.hier_her --eval MODEL --video rollout.mp4
-    python -m baselines.hier_her --task T --eval MODEL --strip success.png   # frames of a success
+    python -m baselines.hier_her --model MODEL --video rollout.mp4
+    python -m baselines.hier_her --task T --model MODEL --strip success.png   # frames of a success
     python -m baselines.hier_her --task two_ant_bar_push_v2 --goal-curriculum   # short pushes first
 
 The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
@@ -19,14 +19,16 @@ steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip
 
 Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe measured on T
 (budget, learner, primitive, skill interval; docs/history.md has the runs), and every flag given
-overrides it. ``--help`` after ``--task T`` shows T's defaults. In code,
+overrides it. ``--help`` with ``--task T`` shows T's defaults. How: tyro reads ``--task`` alone
+first (`parse_config`), then parses the whole command line with T's recipe as its ``default``
+instance (``tyro.cli(HierHerConfig, default=...)``); the config is built once from it. In code,
 ``HierHerConfig.for_task(T, **overrides)`` is the same.
 
 ``--goal-curriculum`` trains on goals pulled towards the bar's start, moved out to the task's as the
 training episodes succeed (`baselines.envs.goal_curriculum`; the ``--curriculum-*`` flags set its
 pace); the evaluations use the task's goals and the reward stays the sparse success.
 
-``--eval MODEL`` acts over the primitives, skill interval and action scale of the command line,
+``--model MODEL`` acts over the primitives, skill interval and action scale of the command line,
 which must be those of MODEL's run (its ``summary.json`` beside it): a run made with
 ``--primitives P.pt --action-scale 0.6`` is evaluated with the same flags, and other ones are
 refused with the flags to pass (the spaces would fit, and the model act over other skills).
@@ -46,7 +48,7 @@ from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run import checkpoints
 from baselines.run.method import Budget, Method
 from baselines.sac import sac_her
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
@@ -121,17 +123,6 @@ def check_task_defaults(defaults: dict[str, dict[str, Any]]) -> None:
             raise ValueError(f"TASK_DEFAULTS[{task!r}] names {unknown}, not fields of HierHerConfig")
 
 
-def task_in_argv(argv: list[str], default: str) -> str:
-    """The value of ``--task`` in ``argv`` (``--task T`` or ``--task=T``; the last one), else ``default``."""
-    task = default
-    for index, arg in enumerate(argv):
-        if arg == "--task" and index + 1 < len(argv):
-            task = argv[index + 1]
-        elif arg.startswith("--task="):
-            task = arg.partition("=")[2]
-    return task
-
-
 def make_env(
     config: HierHerConfig, *, primitives: Any = None, render_mode: str | None = None, training: bool = False
 ) -> SkillHierarchyEnv:
@@ -148,8 +139,8 @@ def make_env(
 
 
 def train(config: HierHerConfig, *, primitives: Any = None) -> dict[str, Any]:
-    """Train one run (with ``config.resume``: continue that run, with its saved settings)."""
-    config = checkpoints.resumed_config(config)
+    """Train one run; a config with ``resume`` set is the run's saved one
+    (`baselines.run.checkpoints.resumed_config`), and the run continues from its checkpoint."""
     # A partial, not a lambda: the evaluation process gets the factory pickled.
     return sac_her.train(config, functools.partial(make_env, config, primitives=primitives))
 
@@ -187,18 +178,29 @@ METHOD = Method("hier_her", compare_config, train)
 
 
 
+@dataclasses.dataclass
+class TaskChoice:
+    """The command line's ``--task`` alone, which `parse_config` reads first."""
+
+    task: str = HierHerConfig.task
+    """task name, one of coopskill_envs.list_envs()"""
+
+
 def parse_config(argv: list[str]) -> HierHerConfig:
-    """The command line's config: the task's recipe (`TASK_DEFAULTS`) with the flags given on top."""
-    argv = rename_deprecated_flags(argv, HierHerConfig.RENAMED_FLAGS)
-    # The task's recipe is the parser's default, so that any flag given overrides it.
-    default = HierHerConfig.for_task(task_in_argv(argv, HierHerConfig.task))
-    return tyro.cli(HierHerConfig, description=__doc__, args=argv, default=default)
+    """The command line's config: the task's recipe (`TASK_DEFAULTS`) with the flags given on top.
+
+    tyro reads ``--task`` first, leaving the other flags; the task's recipe is then the default
+    instance that tyro parses the whole command line over, so that any flag given overrides it
+    and ``--help`` shows the recipe."""
+    with usage_errors_on_one_line():
+        choice, _ = tyro.cli(TaskChoice, args=argv, return_unknown_args=True, add_help=False)
+    default = HierHerConfig.for_task(choice.task)
+    with usage_errors_on_one_line():
+        return tyro.cli(HierHerConfig, description=__doc__, args=argv, default=default)
 
 
 def main() -> None:
-    with usage_errors_on_one_line():
-        config = parse_config(sys.argv[1:])
-    config = checkpoints.resumed_config(config)
+    config = checkpoints.resumed_config(parse_config(check_retired_flags(sys.argv[1:])))
     sac_her.run_cli(config, functools.partial(make_env, config))
 
 

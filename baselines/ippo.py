@@ -3,7 +3,7 @@
     python -m baselines.ippo                                        # two_ant_reach_v0, 150,000 steps
     python -m baselines.ippo --task two_manipulator_bar_push_v2 --env-steps 300000 --seed 1
     python -m baselines.ippo --resume runs/ippo/two_ant_reach_v0_s0      # after a kill
-    python -m baselines.ippo --eval runs/ippo/two_ant_reach_v0_s0/model.pt
+    python -m baselines.ippo --model runs/ippo/two_ant_reach_v0_s0/model.pt
 
 Independent PPO (de Witt et al., 2020), MAPPO's decentralised twin: everything as
 `baselines.mappo` (the shared module `baselines.ppo.torchrl_ppo`) but the critic, a parameter-shared

@@ -3,7 +3,7 @@
     python -m baselines.mappo                                       # two_ant_reach_v0, 150,000 steps
     python -m baselines.mappo --task two_ant_bar_push_v2 --env-steps 300000 --seed 1
     python -m baselines.mappo --resume runs/mappo/two_ant_reach_v0_s0     # after a kill
-    python -m baselines.mappo --eval runs/mappo/two_ant_reach_v0_s0/model.pt
+    python -m baselines.mappo --model runs/mappo/two_ant_reach_v0_s0/model.pt
 
 The field's reference for cooperative continuous control (Yu et al., 2022): PPO whose critic sees
 the global state, here the task's ``state()`` (qpos, qvel and the goals), while each robot acts on

@@ -1,13 +1,13 @@
 """`coopskill_envs.play` with Stable-Baselines3 models as policies.
 
-    python -m baselines.play --task two_ant_bar_push_v2 --policy MODEL.zip --video out.mp4
+    python -m baselines.play --task two_ant_bar_push_v2 --model MODEL.zip --video out.mp4
     python -m baselines.play --task two_ant_reach_v0 \\
-        --policy runs/flat_marl_ppo/two_ant_reach_v0_s0/model.zip --video trained.mp4 --episodes 3
+        --model runs/flat_marl/two_ant_reach_v0_s0/model.zip --video trained.mp4 --episodes 3
 
-Every flag is `coopskill_envs.play`'s; ``--policy`` may also be the path of an SB3 model (PPO or
+Every flag is `coopskill_envs.play`'s; ``--model`` is the path of an SB3 model (PPO or
 SAC) whose observation and action spaces are one agent's, used for every agent (a
 parameter-shared policy, what ``baselines.flat_marl`` saves in
-``runs/flat_marl_<algo>/<task>_s<seed>/model.zip``). The env layer reads no policy file itself:
+``runs/flat_marl/<task>_s<seed>/model.zip``). The env layer reads no policy file itself:
 this module hands it :func:`shared_sb3_policy` as the loader of ``.zip`` files.
 """
 

@@ -17,24 +17,21 @@ from typing import Any, ClassVar
 import numpy as np
 import tyro
 
-import coopskill_envs
 from baselines import hier_her
 from baselines.envs.hierarchy import SkillHierarchyEnv, check_action_scale
 from baselines.run.evaluation import evaluate
-from baselines.run.files import config_values, run_folder, write_summary
+from baselines.run.files import config_values, write_summary
 from baselines.run.method import Budget, Method
-from coopskill_envs.core.checks import check_seed
+from baselines.run.options import MethodOptions
+from coopskill_envs.core.checks import check_positive_int
 from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
 
 
 @dataclasses.dataclass
-class RandomSkillsConfig:
-    """Settings of a random-skills evaluation."""
+class RandomSkillsConfig(MethodOptions):
+    """Settings of a random-skills evaluation (``--seed`` seeds the random skills; the summary goes
+    to out/random_skills/<task>_s<seed>/summary.json)."""
 
-    task: str = "two_ant_reach_v0"
-    """task name, one of coopskill_envs.list_envs()"""
-    seed: int = 0
-    """seed of the random skills"""
     primitives: str = "shipped"
     """'shipped' for the package's primitive per robot kind, a shipped primitive's name
     (primitives/weights/<name>.pt, e.g. arm_object) or a policy.pt path"""
@@ -42,25 +39,13 @@ class RandomSkillsConfig:
     """low-level env steps per skill choice"""
     action_scale: float | None = None
     """factor in (0, 1] on the primitives' actions; None: each robot kind's default (as hier_her)"""
-    eval_episodes: int = 20
-    """episodes, on the fixed evaluation seeds"""
-    max_cycles: int | None = None
-    """override the task's episode length, low-level steps"""
-    out: Path = Path("runs")
-    """output folder; the summary goes to out/random_skills/<task>_s<seed>/summary.json"""
 
     method: ClassVar[str] = "random_skills"
 
     def __post_init__(self) -> None:
-        coopskill_envs.check_env_name(self.task)
-        check_seed("--seed", self.seed)
-        if self.skill_interval <= 0 or self.eval_episodes <= 0:
-            raise ValueError("skill_interval and eval_episodes must be positive")
+        super().__post_init__()
+        check_positive_int("skill_interval", self.skill_interval)
         check_action_scale(self.action_scale)
-
-    @property
-    def run_dir(self) -> Path:
-        return run_folder(self.out, self.method, self.task, self.seed)
 
 
 def random_skill_policy(sizes: list[int], seed: int) -> Callable[[Any], np.ndarray]:
@@ -86,7 +71,7 @@ def run(config: RandomSkillsConfig, *, primitives: Any = None) -> dict[str, Any]
     env = SkillHierarchyEnv(
         config.task, primitives=primitives, skill_interval=config.skill_interval,
         action_scale=config.action_scale,
-        task_kwargs={} if config.max_cycles is None else {"max_cycles": config.max_cycles},
+        task_kwargs=config.task_kwargs,
     )
     result = evaluate(random_skill_policy(env.skill_dims, config.seed), env, episodes=config.eval_episodes)
     env.close()

@@ -1,7 +1,7 @@
 """Ray RLlib PPO with one policy shared by every robot: the trainer for more than one machine.
 
     python -m baselines.rllib_ppo                                   # local Ray, sampling in-process
-    python -m baselines.rllib_ppo --task two_ant_reach_v0 --iterations 200 --num-env-runners 2
+    python -m baselines.rllib_ppo --task two_ant_reach_v0 --env-steps 800000 --num-env-runners 2
     python -m baselines.rllib_ppo --address auto --num-env-runners 64     # on a Ray cluster
 
 Needs the ``rllib`` extra and the ``train`` one (tyro, and SB3 for `baselines.run.evaluation`):
@@ -10,7 +10,7 @@ Needs the ``rllib`` extra and the ``train`` one (tyro, and SB3 for `baselines.ru
 ``register_env`` under ``coopskill_<task>``; every agent maps to the policy (RL module) ``shared``.
 
 Local by default: without ``--address`` a Ray instance is started on this machine with
-``--num-cpus`` CPUs, and with ``--num-env-runners 0`` (the default) the episodes are sampled in
+``--ray-cpus`` CPUs, and with ``--num-env-runners 0`` (the default) the episodes are sampled in
 this process, so a run behaves like any single-process trainer.
 
 On a cluster: start Ray on every machine (``ray start --head`` on one, ``ray start
@@ -21,9 +21,13 @@ script on a cluster machine with ``--address auto`` (or from outside with Ray Cl
 with; ``--num-learners`` puts the PPO updates on their own workers. ``--address`` is passed to
 ``ray.init(address=...)`` as given.
 
-A run writes, under ``--out``: ``curve.csv`` (success rate vs env steps of the team, from
-deterministic evaluations on the fixed seeds of `baselines.run.evaluation`), ``summary.json`` and an
-RLlib checkpoint in ``checkpoint/``.
+The budget ``--env-steps`` and ``--eval-freq`` count env steps of the team, as in every trainer:
+the run makes ``ceil(env_steps / train_batch_size)`` RLlib iterations, and evaluates at the end of
+the first iteration at or after every ``eval_freq`` env steps.
+
+A run writes, under ``out/rllib_ppo/<task>_s<seed>``: ``curve.csv`` (success rate vs env steps of
+the team, from deterministic evaluations on the fixed seeds of `baselines.run.evaluation`),
+``summary.json`` and an RLlib checkpoint in ``checkpoint/``.
 """
 
 from __future__ import annotations
@@ -31,39 +35,32 @@ from __future__ import annotations
 import dataclasses
 import sys
 import time
-from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
 import tyro
 
 import coopskill_envs
 from baselines.run.evaluation import EvalResult, StackedAgentsEnv, eval_task_kwargs, evaluate, write_curve
-from baselines.run.files import config_values, run_folder, write_summary
-from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from baselines.run.files import config_values, write_summary
+from baselines.run.options import TrainingOptions
+from coopskill_envs.core.checks import check_positive_int
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 
 #: The one RL module that every agent uses.
 SHARED_POLICY = "shared"
 
 
 @dataclasses.dataclass
-class RllibPpoConfig:
+class RllibPpoConfig(TrainingOptions):
     """Settings of one RLlib PPO run with a shared policy."""
 
-    task: str = "two_ant_reach_v0"
-    """task name, one of coopskill_envs.list_envs()"""
-    seed: int = 0
-    """seed of the networks and the env runners"""
-    iterations: int = 40
-    """training iterations (each samples train_batch_size env steps), RLlib's own budget unit"""
-    env_steps: int | None = None
-    """training budget, env steps of the team: sets iterations = ceil(env_steps / train_batch_size)
-    (None: --iterations)"""
     train_batch_size: int = 4_000
-    """env steps of the team sampled per iteration (agent transitions: times the robots)"""
+    """env steps of the team sampled per iteration (agent transitions: times the robots); the run
+    makes ceil(env_steps / train_batch_size) iterations"""
     minibatch_size: int = 500
     """env steps per PPO minibatch"""
-    num_epochs: int = 10
+    n_epochs: int = 10
     """PPO passes over each iteration's batch"""
     learning_rate: float = 3e-4
     """Adam learning rate"""
@@ -71,8 +68,6 @@ class RllibPpoConfig:
     """discount per env step"""
     hidden_size: int = 256
     """hidden units per layer of the policy and value networks (two layers)"""
-    max_cycles: int | None = None
-    """override the task's episode length, env steps (None: the task's default)"""
     num_env_runners: int = 0
     """Ray workers that sample episodes (0: sample in this process)"""
     num_envs_per_env_runner: int = 1
@@ -81,27 +76,16 @@ class RllibPpoConfig:
     """Ray workers for the PPO updates (0: update in this process)"""
     address: str | None = None
     """Ray cluster to join: 'auto', 'HOST:6379' or 'ray://HOST:10001' (None: start a local Ray)"""
-    num_cpus: int | None = None
+    ray_cpus: int | None = None
     """CPUs of the local Ray instance (None: all); ignored with --address"""
-    eval_every: int = 10
-    """iterations between evaluations"""
-    eval_episodes: int = 20
-    """evaluation episodes (fixed seeds, deterministic actions)"""
-    out: Path = Path("runs")
-    """output folder; the run goes to out/rllib_ppo/<task>_s<seed>"""
+
+    method: ClassVar[str] = "rllib_ppo"
 
     def __post_init__(self) -> None:
-        coopskill_envs.check_env_name(self.task)
-        check_seed("--seed", self.seed)
-        if self.env_steps is not None:
-            if self.env_steps <= 0 or self.train_batch_size <= 0:
-                raise ValueError(f"env_steps and train_batch_size must be positive, got {self.env_steps} "
-                                 f"and {self.train_batch_size}")
-            self.iterations = -(-self.env_steps // self.train_batch_size)
-        for name in ("iterations", "train_batch_size", "minibatch_size", "num_epochs", "hidden_size",
-                     "num_envs_per_env_runner", "eval_every", "eval_episodes"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        super().__post_init__()
+        for name in ("train_batch_size", "minibatch_size", "n_epochs", "hidden_size",
+                     "num_envs_per_env_runner"):
+            check_positive_int(name, getattr(self, name))
         if self.num_env_runners < 0 or self.num_learners < 0:
             raise ValueError(
                 f"num_env_runners and num_learners must be >= 0, got {self.num_env_runners} and "
@@ -114,12 +98,11 @@ class RllibPpoConfig:
             )
         if not 0.0 < self.gamma <= 1.0:
             raise ValueError(f"gamma must be in (0, 1], got {self.gamma}")
-        if self.max_cycles is not None and self.max_cycles <= 0:
-            raise ValueError(f"max_cycles must be positive or None, got {self.max_cycles}")
 
     @property
-    def run_dir(self) -> Path:
-        return run_folder(self.out, "rllib_ppo", self.task, self.seed)
+    def iterations(self) -> int:
+        """RLlib's training iterations of the budget: ceil(env_steps / train_batch_size)."""
+        return -(-self.env_steps // self.train_batch_size)
 
     @property
     def env_name(self) -> str:
@@ -127,7 +110,7 @@ class RllibPpoConfig:
 
     @property
     def env_config(self) -> dict:
-        return {"task": self.task, **({} if self.max_cycles is None else {"max_cycles": self.max_cycles})}
+        return {"task": self.task, **self.task_kwargs}
 
 
 def make_rllib_env(env_config: dict):
@@ -152,7 +135,7 @@ def init_ray(config: RllibPpoConfig) -> None:
     if config.address is not None:
         ray.init(address=config.address)
     else:
-        ray.init(num_cpus=config.num_cpus, include_dashboard=False)
+        ray.init(num_cpus=config.ray_cpus, include_dashboard=False)
 
 
 def build_algorithm(config: RllibPpoConfig):
@@ -174,7 +157,7 @@ def build_algorithm(config: RllibPpoConfig):
                      num_envs_per_env_runner=config.num_envs_per_env_runner)
         .learners(num_learners=config.num_learners)
         .training(train_batch_size_per_learner=config.train_batch_size,
-                  minibatch_size=config.minibatch_size, num_epochs=config.num_epochs, lr=config.learning_rate,
+                  minibatch_size=config.minibatch_size, num_epochs=config.n_epochs, lr=config.learning_rate,
                   gamma=config.gamma)
         .debugging(seed=config.seed)
     )
@@ -209,7 +192,8 @@ def evaluate_algorithm(algorithm, config: RllibPpoConfig, *, episodes: int) -> E
 
 
 def train(config: RllibPpoConfig) -> dict:
-    """Train, evaluate every ``eval_every`` iterations, checkpoint; returns the run summary."""
+    """Train, evaluate after the first iteration at or after every ``eval_freq`` env steps and at
+    the end, checkpoint; returns the run summary."""
     run_dir = config.run_dir
     run_dir.mkdir(parents=True, exist_ok=True)
     init_ray(config)
@@ -221,18 +205,19 @@ def train(config: RllibPpoConfig) -> dict:
         rows.append({"low_level_steps": env_steps, **dataclasses.asdict(result)})
         write_curve(run_dir / "curve.csv", rows)
 
-    start, env_steps = time.perf_counter(), 0
+    start, env_steps, next_eval = time.perf_counter(), 0, config.eval_freq
     record(0)
     for iteration in range(1, config.iterations + 1):
         result = algorithm.train()
         env_steps = int(result["env_runners"]["num_env_steps_sampled_lifetime"])
-        if iteration % config.eval_every == 0 or iteration == config.iterations:
+        if env_steps >= next_eval or iteration == config.iterations:
             record(env_steps)
+            next_eval = (env_steps // config.eval_freq + 1) * config.eval_freq
     wall = time.perf_counter() - start
     checkpoint = algorithm.save_to_path(str((run_dir / "checkpoint").resolve()))
     algorithm.stop()
     summary = {
-        "method": "rllib_ppo", "task": config.task, "seed": config.seed,
+        "method": config.method, "task": config.task, "seed": config.seed,
         "low_level_steps": env_steps, "wall_time_s": round(wall, 1), "final_eval": rows[-1],
         "checkpoint": str(checkpoint),
         "config": config_values(config),
@@ -241,11 +226,15 @@ def train(config: RllibPpoConfig) -> dict:
     return summary
 
 
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--num-cpus": "--ray-cpus (the local Ray instance's CPUs)"}
+
+
 def main() -> None:
     with usage_errors_on_one_line():
         config = tyro.cli(RllibPpoConfig, description=__doc__,
-                          args=rename_deprecated_flags(sys.argv[1:], {"--lr": "--learning-rate",
-                                                                       "--net-width": "--hidden-size"}))
+                          args=check_retired_flags(sys.argv[1:], RETIRED_FLAGS))
     summary = train(config)
     final = summary["final_eval"]
     print(

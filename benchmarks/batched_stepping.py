@@ -14,10 +14,10 @@ process got meanwhile (CPU time / wall time): threads need idle cores, and on a 
 other busy processes (Linux's autogroup scheduler shares the CPUs between sessions, not threads)
 the threaded way gets no more than its share. The load average is printed before and after.
 
-    python benchmarks/batched_stepping.py [--copies 16] [--step-threads 2] [--env-steps 200] [--repeats 5]
+    python benchmarks/batched_stepping.py [--num-copies 16] [--step-threads 2] [--env-steps 200] [--repeats 5]
 
 ``--env-steps`` counts the steps of each copy (batched steps), so a repeat runs
-``copies x env-steps`` env steps in all.
+``num-copies x env-steps`` env steps in all.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.vector import BatchedParallelEnv
 
@@ -98,16 +98,16 @@ def bench_task(name: str, *, copies: int, threads: int, steps: int, rounds: int,
     }
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks",
-                 "--threads": "--step-threads"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--steps": "--env-steps", "--threads": "--step-threads"}
 
 
 @dataclasses.dataclass
 class BatchedConfig:
     """What to time, and how often."""
 
-    copies: int = 16
+    num_copies: int = 16
     """copies of the task"""
     step_threads: int = 2
     """threads of the batched env"""
@@ -123,7 +123,7 @@ class BatchedConfig:
     def __post_init__(self) -> None:
         for task in self.tasks:
             coopskill_envs.check_env_name(task)
-        for flag, value in (("--copies", self.copies), ("--step-threads", self.step_threads),
+        for flag, value in (("--num-copies", self.num_copies), ("--step-threads", self.step_threads),
                             ("--env-steps", self.env_steps), ("--repeats", self.repeats),
                             ("--max-cycles", self.max_cycles)):
             if value < 1:
@@ -131,18 +131,18 @@ class BatchedConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(BatchedConfig, args=argv, description=__doc__,
                         prog="python benchmarks/batched_stepping.py")
 
     print(
-        f"machine: {machine_line()}; copies={args.copies} threads={args.step_threads} "
+        f"machine: {machine_line()}; copies={args.num_copies} threads={args.step_threads} "
         f"env steps per copy/repeat={args.env_steps} repeats={args.repeats} (medians; min-max in brackets)"
     )
     print("load average (1, 5, 15 min) before: " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     rows = [
-        bench_task(name, copies=args.copies, threads=args.step_threads, steps=args.env_steps,
+        bench_task(name, copies=args.num_copies, threads=args.step_threads, steps=args.env_steps,
                    rounds=args.repeats, max_cycles=args.max_cycles)
         for name in args.tasks
     ]

@@ -41,7 +41,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 
 
@@ -289,8 +289,9 @@ def _row(name, env_rates, raw_rates, resets, lean_rates=None) -> dict:
             "lean_ratio": ratio(lean_rates) if lean_rates else None}
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--steps": "--env-steps", "--rounds": "--repeats", "--envs": "--tasks"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--steps": "--env-steps"}
 
 
 @dataclasses.dataclass
@@ -322,7 +323,7 @@ class ThroughputConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(ThroughputConfig, args=argv, description=__doc__,
                         prog="python benchmarks/env_throughput.py")

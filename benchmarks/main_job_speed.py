@@ -39,6 +39,7 @@ import dataclasses
 import os
 import resource
 import statistics
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -47,7 +48,7 @@ from typing import Literal
 import tyro
 
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line, warn_deprecated
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from primitives.precision import machine_line
 
 #: The main job's schedule, in env steps (baselines.hier_her's defaults: 15,000 skill choices of 10
@@ -116,15 +117,9 @@ class MainJobSpeedConfig:
     """seed of every run"""
     eval_freq: int = MAIN_JOB["eval_freq"]
     """env steps between evaluations (the main job's 15,000)"""
-    skill_choices: int | None = None
-    """deprecated alias of --env-steps in skill choices of 10 steps (env_steps = 10 x skill_choices);
-    goes in the next version"""
 
     def __post_init__(self) -> None:
         check_seed("--seed", self.seed)
-        if self.skill_choices is not None:
-            warn_deprecated("--skill-choices", "--env-steps", note=" (x 10, the skill interval)")
-            self.env_steps, self.skill_choices = 10 * self.skill_choices, None
         if min(self.env_steps, self.repeats, self.eval_freq) <= 0:
             raise ValueError(f"--env-steps, --repeats and --eval-freq must be positive, got "
                              f"{self.env_steps}, {self.repeats}, {self.eval_freq}")
@@ -133,6 +128,7 @@ class MainJobSpeedConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv)
     with usage_errors_on_one_line():
         args = tyro.cli(MainJobSpeedConfig, args=argv, description=__doc__,
                         prog="python benchmarks/main_job_speed.py")

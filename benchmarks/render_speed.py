@@ -23,12 +23,7 @@ import numpy as np
 import tyro
 
 import coopskill_envs
-from coopskill_envs.core.cli import (
-    rename_deprecated_flags,
-    run_main,
-    usage_errors_on_one_line,
-    warn_deprecated,
-)
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.core.multi_robot_env import RENDER_PRESETS
 
@@ -78,24 +73,6 @@ def bench_task(name: str, *, width: int, height: int, frames: int, rounds: int) 
     return {preset: statistics.median(values) for preset, values in rates.items()}, renderer
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--rounds": "--repeats", "--envs": "--tasks"}
-
-
-def _size_as_width_and_height(argv: list[str]) -> list[str]:
-    """``argv`` with the deprecated ``--size N`` (``--size=N``) as ``--width N --height N``."""
-    out, args = [], iter(argv)
-    for arg in args:
-        name, eq, value = arg.partition("=")
-        if name != "--size":
-            out.append(arg)
-            continue
-        warn_deprecated("--size", "--width and --height", note=" (the same number of pixels each)")
-        value = value if eq else next(args, "")
-        out += ["--width", value, "--height", value]
-    return out
-
-
 @dataclasses.dataclass
 class RenderConfig:
     """What to render, and how often."""
@@ -121,8 +98,7 @@ class RenderConfig:
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = _size_as_width_and_height(
-        rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS))
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv)
     with usage_errors_on_one_line():
         args = tyro.cli(RenderConfig, args=argv, description=__doc__,
                         prog="python benchmarks/render_speed.py")

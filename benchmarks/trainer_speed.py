@@ -38,12 +38,7 @@ import numpy as np
 import torch
 import tyro
 
-from coopskill_envs.core.cli import (
-    rename_deprecated_flags,
-    run_main,
-    usage_errors_on_one_line,
-    warn_deprecated,
-)
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from primitives.precision import machine_line, resolve_bf16
 
 OBS, ACT, SKILL_DIM = 27, 8, 2
@@ -147,8 +142,9 @@ def matmul_rate(width: int, batch: int, seconds: float = 1.0, dtype: torch.dtype
     return n * batch * width * width / (clock() - start)
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--width": "--hidden-size", "--steps": "--updates", "--batch": "--batch-size"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--width": "--hidden-size", "--steps": "--updates"}
 
 
 @dataclasses.dataclass
@@ -181,17 +177,8 @@ class TrainerSpeedConfig:
                 raise ValueError(f"{flag} must be >= 1, got {value}")
 
 
-def _no_bf16_as_bf16_off(argv: list[str]) -> list[str]:
-    """``argv`` with the deprecated ``--no-bf16`` as ``--bf16 off``."""
-    if "--no-bf16" not in argv:
-        return list(argv)
-    warn_deprecated("--no-bf16", "--bf16 off")
-    return [part for arg in argv for part in (["--bf16", "off"] if arg == "--no-bf16" else [arg])]
-
-
 def main(argv: list[str] | None = None) -> None:
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
-    argv = _no_bf16_as_bf16_off(argv)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(TrainerSpeedConfig, args=argv, description=__doc__,
                         prog="python benchmarks/trainer_speed.py", config=(tyro.conf.FlagCreatePairsOff,))

@@ -3,10 +3,11 @@
     python -m coopskill_envs.play --task two_ant_reach_v0 --policy random --video out.mp4
     python -m coopskill_envs.play --policy random --strip docs/images/two_ant_reach_strip.png
     python -m coopskill_envs.play --policy random --video long.mp4 --episodes 5 --render-preset fast
-    python -m baselines.play --task two_ant_bar_push_v2 --policy MODEL.zip --video out.mp4
+    python -m baselines.play --task two_ant_bar_push_v2 --model MODEL.zip --video out.mp4
 
-``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``) or ``zero``.
-A policy in code is any callable ``policy(observations) -> actions`` over the agents' dicts
+``--policy`` is ``random`` (uniform actions from a generator seeded with ``--seed``) or ``zero``;
+``--model PATH`` plays a saved model instead. A policy in code is any callable
+``policy(observations) -> actions`` over the agents' dicts
 (:data:`Policy`), given to :func:`play`. Policy *files* are read by loaders that the caller of
 :func:`main` passes in, by file suffix (:data:`PolicyLoader`): this package depends on no
 trainer, so it reads none itself. ``python -m baselines.play`` is this command with the loader
@@ -29,13 +30,14 @@ import dataclasses
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Literal
 
 import mujoco
 import numpy as np
 
 import coopskill_envs
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.errors import PolicyError
 from coopskill_envs.core.files import atomic_path
 from coopskill_envs.core.multi_robot_env import RenderPreset
@@ -64,11 +66,11 @@ def make_policy(
     loader = loaders.get(path.suffix.lower())
     if loader is None:
         hint = "" if loaders else " (SB3 models play through `python -m baselines.play`)"
-        raise PolicyError(f"--policy must be 'random', 'zero' or {files}, got {spec!r}{hint}")
+        raise PolicyError(f"--model must be {files}, got {spec!r}{hint}")
     if not path.exists():
-        raise PolicyError(f"--policy: no file at {spec} (expected 'random', 'zero' or {files})")
+        raise PolicyError(f"--model: no file at {spec} (expected {files})")
     if not path.is_file():
-        raise PolicyError(f"--policy: {spec} is a folder, expected 'random', 'zero' or {files}")
+        raise PolicyError(f"--model: {spec} is a folder, expected {files}")
     return loader(path, env, seed=seed)
 
 
@@ -217,8 +219,10 @@ class PlayConfig:
 
     task: str = "two_ant_reach_v0"
     """task name, one of coopskill_envs.list_envs()"""
-    policy: str = "random"
-    """'random', 'zero', or a policy file that this command reads (see above)"""
+    policy: Literal["random", "zero"] = "random"
+    """the actions without a model: uniform random ones (seeded with --seed), or zero"""
+    model: Path | None = None
+    """a saved model to play instead of --policy, a file this command reads (see above)"""
     video: Path | None = None
     """write the episodes to this .mp4 or .gif"""
     strip: Path | None = None
@@ -264,9 +268,9 @@ def main(
     """The command line; ``loaders`` read policy files by suffix (see the module docstring)."""
     import tyro
 
-    files = "".join(f" or a {suffix} file" for suffix in sorted(loaders or {}))
-    description = (description or __doc__) + f"\n--policy here: 'random', 'zero'{files}."
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, {"--env": "--task"})
+    files = " or ".join(f"a {suffix} file" for suffix in sorted(loaders or {})) or "none"
+    description = (description or __doc__) + f"\n--model here: {files}."
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv)
     with usage_errors_on_one_line():
         args = tyro.cli(PlayConfig, args=argv, description=description, prog=prog)
 
@@ -278,7 +282,8 @@ def main(
     env = coopskill_envs.load_env_module(args.task).parallel_env(**env_kwargs)
     env.render_preset = args.render_preset
     fps = env.metadata["render_fps"]
-    policy = make_policy(args.policy, env, seed=args.seed, loaders=loaders)
+    spec = args.policy if args.model is None else str(args.model)
+    policy = make_policy(spec, env, seed=args.seed, loaders=loaders)
     writer = None
     if args.video is not None:
         args.video.parent.mkdir(parents=True, exist_ok=True)
@@ -322,7 +327,7 @@ def main(
             SceneStates.of_frames([strip_states[i] for i in picks], task=args.task, seed=args.seed,
                                   width=args.width, height=args.height, gap=4).save(args.states)
             print(f"wrote {args.states}")
-    print(f"{args.task}, policy {args.policy}: success in {sum(successes)} of {len(successes)} episodes")
+    print(f"{args.task}, policy {spec}: success in {sum(successes)} of {len(successes)} episodes")
 
 
 def cli() -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 import coopskill_envs
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 
 
 def random_rollouts(name: str, *, episodes: int, seed: int, **env_kwargs) -> list[dict]:
@@ -81,7 +81,7 @@ class RolloutConfig:
 def main(argv: Sequence[str] | None = None) -> None:
     import tyro
 
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, {"--env": "--task"})
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv)
     with usage_errors_on_one_line():
         args = tyro.cli(RolloutConfig, args=argv, description=__doc__,
                         prog="python -m coopskill_envs.rollout")

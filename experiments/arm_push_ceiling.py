@@ -21,7 +21,7 @@ import numpy as np
 
 import coopskill_envs
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from primitives import objectives
 from primitives.evaluate import evaluate
@@ -69,8 +69,7 @@ class CeilingConfig:
 def main(argv: list[str] | None = None) -> None:
     import tyro
 
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv,
-                                   {"--rollouts": "--episodes", "--steps": "--max-cycles"})
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, {"--steps": "--max-cycles"})
     with usage_errors_on_one_line():
         args = tyro.cli(CeilingConfig, args=argv, description=__doc__,
                         prog="python experiments/arm_push_ceiling.py")

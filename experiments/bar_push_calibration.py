@@ -44,7 +44,7 @@ import numpy as np
 import tyro
 
 from coopskill_envs import two_ant_bar_push_v2, two_manipulator_bar_push_v2
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.play import SceneStates, strip_image, write_png
 from coopskill_envs.robots.ant import ANT_XML
@@ -245,7 +245,7 @@ class CalibrationConfig:
     """rerun the ant gait searches"""
     episodes: int | None = None
     """episodes per controller (None: ant 10, ant-v0 50, arm 100)"""
-    out: Path = DOC_IMAGES
+    images_dir: Path = DOC_IMAGES
     """images: the folder to write to"""
 
     def __post_init__(self) -> None:
@@ -253,12 +253,13 @@ class CalibrationConfig:
             raise ValueError(f"--episodes must be >= 1, got {self.episodes}")
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--seeds": "--episodes"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--seeds": "--episodes", "--out": "--images-dir"}
 
 
 def main(argv: list[str] | None = None) -> None:
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(CalibrationConfig, args=argv, description=__doc__,
                         prog="python experiments/bar_push_calibration.py")
@@ -272,7 +273,7 @@ def main(argv: list[str] | None = None) -> None:
     elif args.measurement == "arm":
         calibrate_arm(seeds=args.episodes or 100)
     else:
-        render_images(args.out)
+        render_images(args.images_dir)
     print(f"({time.perf_counter() - start:.0f} s)")
 
 

@@ -1,8 +1,8 @@
 """Why does a trained meta policy fail? Per evaluation episode: success, flips, closest approach.
 
 Runs a saved `baselines.hier_her` model (or, with ``--method flat_her``, a `baselines.flat_her`
-one) on its task on the trainers' fixed evaluation seeds (deterministic actions, as `--eval` does)
-and prints, for every episode:
+one) on its task on the trainers' fixed evaluation seeds (deterministic actions, as a trainer's
+`--model` does) and prints, for every episode:
 
 * whether it succeeded at the end of some skill interval, and at some low-level step;
 * which ants were ever on their backs (`Ant.is_flipped`, read after every skill interval, or
@@ -13,7 +13,7 @@ and prints, for every episode:
 
 then how many failed episodes had a flip.
 
-    python experiments/hierarchy_failures.py runs/hier_her/two_ant_reach_v0_s0/model.zip
+    python experiments/hierarchy_failures.py --model runs/hier_her/two_ant_reach_v0_s0/model.zip
         [--task two_ant_reach_v0] [--episodes 20] [--action-scale A] [--method flat_her]
         [--primitives primitives/weights/arm_object.pt] [--skill-interval 10]
 """
@@ -65,7 +65,7 @@ def closest_approach(task_info: dict) -> tuple[float, str]:
 class FailuresConfig:
     """Which saved model to run, and on what."""
 
-    model: tyro.conf.Positional[Path]
+    model: Path
     """model.zip of a hier_her run (or of a flat_her run, with --method flat_her)"""
     task: str = "two_ant_reach_v0"
     """the task the model was trained on"""

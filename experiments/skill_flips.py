@@ -22,7 +22,7 @@ import numpy as np
 import coopskill_envs
 import primitives
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.machine import machine_line
 from coopskill_envs.core.robot_spec import WORLD_FRAME
 from coopskill_envs.robots.ant import Ant
@@ -60,8 +60,9 @@ def flip_steps(policy, *, switch_every: int, rollouts: int, steps: int, seed: in
     return firsts, float(np.mean(moves))
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--policy": "--primitives", "--rollouts": "--episodes", "--steps": "--max-cycles"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--policy": "--primitives", "--steps": "--max-cycles"}
 
 
 @dataclasses.dataclass
@@ -93,7 +94,7 @@ class FlipsConfig:
 def main(argv: list[str] | None = None) -> None:
     import tyro
 
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(FlipsConfig, args=argv, description=__doc__, prog="python experiments/skill_flips.py")
     print(f"machine: {machine_line()}")

@@ -119,7 +119,7 @@ class SkillAgent(nn.Module):
             next_q = self.target_critic(torch.cat((next_x, next_action), dim=1)).squeeze(-1)
             # Time-limit ends bootstrap; only a terminal transition (a flip, with
             # terminate_on_flip) has done = 1 and no future.
-            bootstrap = cfg.discount * (1.0 - done.squeeze(-1))
+            bootstrap = cfg.gamma * (1.0 - done.squeeze(-1))
             target = reward + bootstrap * (next_q.min(0).values - alpha.detach() * next_log_prob)
         q = self.critic(torch.cat((x, action), dim=1)).squeeze(-1)
         loss_critic = 0.5 * (q - target).square().mean(1).sum()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from typing import Literal
 
 from coopskill_envs.core.checks import (
     check_finite,
@@ -12,6 +13,7 @@ from coopskill_envs.core.checks import (
     check_range,
     check_seed,
 )
+from coopskill_envs.core.files import run_folder
 from coopskill_envs.core.robot_spec import START_HEADING_FRAME, check_frame
 from primitives.objectives import OBJECTIVES
 
@@ -23,8 +25,11 @@ SKILL_ENV_OPTION_CHECKS = {"start_heading": check_finite, "start_heading_range":
                            "frame": check_frame, "object_bearing_range": check_range,
                            "object_friction": check_non_negative, "object_mass": check_positive,
                            "object_distance": check_positive}
-#: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary").
-RENAMED_FIELDS = {"lr": "learning_rate", "episode_length": "max_cycles"}
+#: Config fields renamed, old -> new (docs/index.md "Command-line vocabulary"): the one migration of
+#: a config saved in an older checkpoint (`TrainConfig.from_dict`).
+RENAMED_FIELDS = {"lr": "learning_rate", "episode_length": "max_cycles", "discount": "gamma"}
+#: Fields of older checkpoints' configs that are gone, with the value that needs no conversion.
+RETIRED_FIELDS = {"run_dir": ""}
 
 
 @dataclass
@@ -116,8 +121,8 @@ class TrainConfig:
     """Adam learning rate of the policy, the critics and the SAC temperature; > 0."""
     phi_lr: float = 1e-4
     """Adam learning rate of phi, the dual variable lambda and the discriminator (METRA's 1e-4); > 0."""
-    discount: float = 0.99
-    """SAC discount gamma, in [0, 1)."""
+    gamma: float = 0.99
+    """SAC's discount per env step, in [0, 1)."""
     tau: float = 0.005
     """Polyak rate of the target critics per gradient step, in (0, 1]."""
     actor_warmup_updates: int = 0
@@ -141,29 +146,28 @@ class TrainConfig:
     """For "metra_speed": the share of skill draws (episodes, or intervals with
     skill_switch_every) whose z is exactly 0, the skill that holds still; the others have a
     length uniform on [0, 1]. In [0, 1); the other objectives draw unit skills and ignore it."""
-    checkpoint_every: int = 20
-    """Epochs between atomic checkpoints (and at the last epoch); >= 1."""
-    eval_every: int = 25
-    """Epochs between coverage evaluations logged to tensorboard (0 = never)."""
+    checkpoint_every: int = 32_000
+    """Env steps between atomic checkpoints, taken at the end of the epoch that reaches each (and at
+    the last epoch); >= 1 (the default: every 20 epochs of 8 x 200 steps)."""
+    eval_freq: int = 40_000
+    """Env steps between coverage evaluations logged to tensorboard, at the end of the epoch that
+    reaches each; 0 = never (the default: every 25 epochs of 8 x 200 steps)."""
     checkpoint_buffer: bool = True
     """Store the replay buffer in checkpoints, so that --resume continues exactly (else refilled)."""
     compile: bool = False
     """Run the loss computation through torch.compile (see docs/benchmarks.md for its effect)."""
-    bf16: str = "off"
+    bf16: Literal["auto", "on", "off"] = "off"
     """Gradient steps in bf16 autocast: "auto" (on where the CPU has bf16 units: AMX or
     avx512_bf16), "on", "off" (see primitives.precision; fp32 weights and losses either way). Off by
     default: in two seeds of 20 epochs bf16 reached a lower coverage (docs/benchmarks.md), and fp32
     runs do not depend on the CPU."""
-    device: str = "auto"
+    device: Literal["auto", "cpu", "cuda"] = "auto"
     """Where the networks and updates run: "auto" (cuda if torch sees a GPU), "cpu", "cuda"."""
     threads: int = 1
     """torch threads for the updates (acting uses 1); >= 1; on a busy 2-core box 2 was 2.4x slower."""
     out: str = "runs"
-    """The folder the run's folder goes under, as the baselines' --out: checkpoints and tensorboard
-    events go to out/<robot>_<algo>_s<seed>."""
-    run_dir: str = ""
-    """Deprecated (goes in the next version): the run's folder itself, in place of --out's
-    out/<robot>_<algo>_s<seed>; "" = that."""
+    """The folder the run's folder goes under, as every command's --out: checkpoints, the policy
+    and tensorboard events go to out/<algo>/<robot>_s<seed>."""
 
     def validate(self) -> None:
         """Raise ValueError naming the first field that is out of range."""
@@ -177,7 +181,7 @@ class TrainConfig:
                           ("skill_switch_every", 0), ("epochs", 0), ("actor_warmup_updates", 0),
                           ("updates_per_epoch", 0), ("batch_size", 1), ("hidden_size", 1),
                           ("hidden_layers", 1), ("skill_hidden_size", 1),
-                          ("checkpoint_every", 1), ("eval_every", 0),
+                          ("checkpoint_every", 1), ("eval_freq", 0),
                           ("threads", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
@@ -209,8 +213,8 @@ class TrainConfig:
                      "diayn_kappa"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
-        if not 0 <= self.discount < 1:
-            raise ValueError(f"discount must be in [0, 1), got {self.discount!r}")
+        if not 0 <= self.gamma < 1:
+            raise ValueError(f"gamma must be in [0, 1), got {self.gamma!r}")
         if not 0 < self.tau <= 1:
             raise ValueError(f"tau must be in (0, 1], got {self.tau!r}")
         if self.diayn_alpha < 0:
@@ -225,8 +229,19 @@ class TrainConfig:
         values = {name: getattr(self, name) for name in SKILL_ENV_OPTION_CHECKS}
         return {name: value for name, value in values.items() if value is not None}
 
+    @property
+    def steps_per_epoch(self) -> int:
+        """Env steps of one epoch: ``num_envs`` episodes of ``max_cycles`` steps."""
+        return self.num_envs * self.max_cycles
+
+    def epochs_between(self, name: str) -> int:
+        """``checkpoint_every`` or ``eval_freq`` (env steps) in whole epochs, at least one (0: never)."""
+        steps = getattr(self, name)
+        return 0 if steps == 0 else max(1, steps // self.steps_per_epoch)
+
     def resolved_run_dir(self) -> str:
-        return self.run_dir or f"{self.out}/{self.robot}_{self.algo}_s{self.seed}"
+        """The run's folder: out/<algo>/<robot>_s<seed> (`coopskill_envs.core.files.run_folder`)."""
+        return run_folder(self.out, self.algo, self.robot, self.seed).as_posix()
 
     def to_dict(self) -> dict:
         return dataclasses.asdict(self)
@@ -234,8 +249,19 @@ class TrainConfig:
     @classmethod
     def from_dict(cls, values: dict) -> TrainConfig:
         """The config of a checkpoint; one written before a field was renamed has the old name
-        (`RENAMED_FIELDS`)."""
+        (`RENAMED_FIELDS`); one of a field now gone (`RETIRED_FIELDS`) must hold the value that
+        needs no conversion."""
+        values = dict(values)
+        for name, harmless in RETIRED_FIELDS.items():
+            value = values.pop(name, harmless)
+            if value != harmless:
+                raise ValueError(f"config field {name!r} is gone (a run's folder is "
+                                 f"out/<algo>/<robot>_s<seed>); this checkpoint set it to {value!r}")
         values = {RENAMED_FIELDS.get(k, k): v for k, v in values.items()}
+        if "eval_every" in values:  # saved when checkpoint_every and eval_every counted epochs
+            epoch = values.get("num_envs", cls.num_envs) * values.get("max_cycles", cls.max_cycles)
+            values["eval_freq"] = values.pop("eval_every") * epoch
+            values["checkpoint_every"] = values.get("checkpoint_every", 20) * epoch
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:

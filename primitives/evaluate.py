@@ -31,7 +31,7 @@ import numpy as np
 import torch
 
 from coopskill_envs.core.checks import check_seed
-from coopskill_envs.core.cli import rename_deprecated_flags, run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.robot_spec import WORLD_FRAME
 from primitives import objectives
 from primitives.policy import SkillPolicy, load
@@ -165,8 +165,9 @@ def plot(result: dict, path: str | Path, title: str) -> None:
     plt.close(fig)
 
 
-#: The flags renamed to the shared vocabulary (docs/index.md), old -> new, kept for one version.
-RENAMED_FLAGS = {"--policy": "--primitives", "--rollouts": "--episodes", "--steps": "--max-cycles"}
+#: Flags removed from this command, old -> what to give instead (besides the shared
+#: `coopskill_envs.core.cli.RETIRED_FLAGS`).
+RETIRED_FLAGS = {"--policy": "--primitives", "--steps": "--max-cycles"}
 
 
 @dataclasses.dataclass
@@ -237,7 +238,7 @@ class EvaluateConfig:
 def main(argv: list[str] | None = None) -> int:
     import tyro
 
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, RETIRED_FLAGS)
     with usage_errors_on_one_line():
         args = tyro.cli(EvaluateConfig, args=argv, description=__doc__, prog="python -m primitives.evaluate")
     policy = None if args.primitives == "random" else load(args.primitives or args.robot)

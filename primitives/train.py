@@ -3,18 +3,20 @@
 One epoch collects ``num_envs`` episodes of ``max_cycles`` steps (each with its own skill z,
 uniform on the unit sphere, or in the unit ball for a ball objective such as
 ``metra_speed``, sampling the stochastic policy), then takes ``updates_per_epoch``
-gradient steps (:meth:`primitives.agent.SkillAgent.update`). Every ``checkpoint_every`` epochs
-the full training state is written atomically to ``<run_dir>/checkpoint.pt`` (a temporary file,
-then `os.replace`, see :mod:`primitives.checkpoint`), with the frozen policy alone in
-``<run_dir>/policy.pt``; both carry a checksum checked when they are read. A run removes the
-temporary files that a killed run left in its run dir when it starts.
+gradient steps (:meth:`primitives.agent.SkillAgent.update`). At the end of the epoch that reaches
+each ``checkpoint_every`` env steps the full training state is written atomically to
+``<run_dir>/checkpoint.pt`` (a temporary file, then `os.replace`, see :mod:`primitives.checkpoint`),
+with the frozen policy alone in ``<run_dir>/policy.pt``; both carry a checksum checked when they
+are read. A run removes the temporary files that a killed run left in its run dir when it starts.
 
-``--init-from <checkpoint>`` starts a new run (its own run dir) from a checkpoint's networks,
+A run's folder is ``out/<algo>/<robot>_s<seed>`` (``--out``, as every command's).
+
+``--init-from RUN_FOLDER`` starts a new run (its own run dir) from the checkpoint's networks,
 optimiser, dual variable and replay buffer, with the checkpoint's config updated by the flags
 given: fine-tuning, e.g. with ``--skill-switch-every``. Counters (epochs, env steps, updates)
 carry on from the checkpoint so that the policy file reports the whole training.
 
-``--resume <checkpoint>`` continues exactly where the checkpoint stopped: network and Adam states,
+``--resume RUN_FOLDER`` continues exactly where the folder's checkpoint stopped: network and Adam states,
 the replay buffer, the numpy and torch generators and every env's generator are restored, and
 epochs always end at episode boundaries, so no mid-episode simulator state is needed. (With
 ``--no-checkpoint-buffer`` the buffer is not saved and a resumed run starts with an empty one.)
@@ -32,12 +34,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from coopskill_envs.core.cli import (
-    rename_deprecated_flags,
-    run_main,
-    usage_errors_on_one_line,
-    warn_deprecated,
-)
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.robot_spec import WORLD_FRAME
 from coopskill_envs.robots.object_features import OBJECT_OBSERVATION, PROPRIOCEPTION
 from primitives import checkpoint, objectives
@@ -60,8 +57,10 @@ EVAL_SEED = 12345
 class Trainer:
     """Owns the envs, the agent, the replay buffer and every generator of one run."""
 
-    def __init__(self, config: TrainConfig, *, start: bool = True) -> None:
-        """``start`` False: the state comes from a checkpoint next, so ``init_policy`` is not read."""
+    def __init__(self, config: TrainConfig, *, start: bool = True,
+                 run_dir: str | os.PathLike | None = None) -> None:
+        """``start`` False: the state comes from a checkpoint next, so ``init_policy`` is not read;
+        ``run_dir``: the run's folder (None: the config's, ``TrainConfig.resolved_run_dir``)."""
         config.validate()
         self.config = config
         self.spec = robot_spec(config.robot)
@@ -96,7 +95,7 @@ class Trainer:
         self.env_steps = 0
         self.updates = 0
         self.wall_time = 0.0
-        self.run_dir = Path(config.resolved_run_dir())
+        self.run_dir = Path(config.resolved_run_dir() if run_dir is None else run_dir)
         self._eval_envs: list | None = None
 
     # --- one epoch ---------------------------------------------------------------------------
@@ -203,14 +202,14 @@ class Trainer:
                 self.epoch += 1
                 if stats is not None:
                     scalars.update(zip(STAT_NAMES, stats.tolist()))
-                if cfg.eval_every and self.epoch % cfg.eval_every == 0:
+                if cfg.eval_freq and self.epoch % cfg.epochs_between("eval_freq") == 0:
                     scalars["charts/coverage"] = self.evaluate_coverage()
                 self.wall_time += time.perf_counter() - start
                 scalars["charts/env_steps"] = self.env_steps
                 scalars["charts/steps_per_second"] = self.env_steps / max(self.wall_time, 1e-9)
                 for tag, value in scalars.items():
                     writer.add_scalar(tag, value, self.epoch)
-                if self.epoch % cfg.checkpoint_every == 0 or self.epoch == cfg.epochs:
+                if self.epoch % cfg.epochs_between("checkpoint_every") == 0 or self.epoch == cfg.epochs:
                     self.save_checkpoint()
                     writer.flush()
                 bar.update(1)
@@ -265,14 +264,15 @@ class Trainer:
 
     @classmethod
     def from_checkpoint(cls, path: str | os.PathLike, **overrides: Any) -> Trainer:
-        """Rebuild a run from ``path``; ``overrides`` may only extend ``epochs``."""
+        """Rebuild a run from ``path`` (a ``checkpoint.pt``), in its folder; ``overrides`` may only
+        extend ``epochs``."""
         state = load_checkpoint(path)
         values = state["config"]
         bad = sorted(set(overrides) - {"epochs"})
         if bad:
             raise ValueError(f"only 'epochs' can be changed on --resume, got {bad}")
         values.update(overrides)
-        trainer = cls(TrainConfig.from_dict(values), start=False)
+        trainer = cls(TrainConfig.from_dict(values), start=False, run_dir=Path(path).parent)
         try:
             trainer.load_state_dict(state)
         except (RuntimeError, ValueError, KeyError, TypeError) as err:
@@ -384,17 +384,15 @@ class TrainArgs(TrainConfig):
     env_steps: int | None = None
     """Training budget in env steps, the baselines' unit, instead of --epochs: epochs =
     env_steps // (num_envs * max_cycles) (an epoch ends at episode boundaries). None: --epochs."""
-    resume: str | None = None
-    """Continue the run saved in this checkpoint.pt (only --epochs / --env-steps may change)."""
-    init_from: str | None = None
-    """Start a new run from this checkpoint.pt's learnt state, with its config updated by the flags
-    given (fine-tuning)."""
+    resume: Path | None = None
+    """Continue the run in this folder from its checkpoint.pt (only --epochs / --env-steps may change)."""
+    init_from: Path | None = None
+    """Start a new run from the learnt state of the run in this folder (its checkpoint.pt), with its
+    config updated by the flags given (fine-tuning)."""
     progress: bool = True
     """Show a progress bar."""
 
 
-#: Deprecated flags of the same unit as their new names (docs/index.md "Command-line vocabulary").
-RENAMED_FLAGS = {"--lr": "--learning-rate", "--episode-length": "--max-cycles"}
 _COMMAND_FIELDS = ("env_steps", "resume", "init_from", "progress")
 
 
@@ -408,6 +406,13 @@ def _given_fields(argv: list[str]) -> set[str]:
     return {flags[arg.partition("=")[0]] for arg in argv if arg.partition("=")[0] in flags}
 
 
+def checkpoint_in(folder: Path, flag: str) -> Path:
+    """The ``checkpoint.pt`` of the run folder given to ``flag``; a ValueError for a file."""
+    if Path(folder).is_file():
+        raise ValueError(f"{flag} takes the run's folder, got the file {folder} (give {Path(folder).parent})")
+    return Path(folder) / "checkpoint.pt"
+
+
 def _epochs_of(env_steps: int, num_envs: int, max_cycles: int) -> int:
     if env_steps <= 0:
         raise ValueError(f"env_steps must be positive, got {env_steps}")
@@ -417,16 +422,14 @@ def _epochs_of(env_steps: int, num_envs: int, max_cycles: int) -> int:
 def main(argv: list[str] | None = None) -> int:
     import tyro
 
-    argv = rename_deprecated_flags(sys.argv[1:] if argv is None else argv, RENAMED_FLAGS)
-    if any(arg.partition("=")[0] == "--run-dir" for arg in argv):
-        warn_deprecated("--run-dir", "--out", note=" (the folder the run's folder goes under: "
-                        "out/<robot>_<algo>_s<seed>; --run-dir is that folder itself)")
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv)
     with usage_errors_on_one_line():
         args = tyro.cli(TrainArgs, args=argv, description=__doc__, prog="python -m primitives.train")
     given = {name: getattr(args, name) for name in _given_fields(argv)}
     if args.resume and args.init_from:
         raise SystemExit("give --resume or --init-from, not both")
-    source = args.resume or args.init_from
+    folder = args.resume or args.init_from
+    source = None if folder is None else checkpoint_in(folder, "--resume" if args.resume else "--init-from")
     if args.env_steps is not None:
         if "epochs" in given:
             raise ValueError("give --epochs or --env-steps, not both")
@@ -436,10 +439,10 @@ def main(argv: list[str] | None = None) -> int:
             given.get("max_cycles", saved.get("max_cycles", saved.get("episode_length", args.max_cycles))),
         )
     if args.init_from:
-        trainer = Trainer.fine_tune_from(args.init_from, **given)
+        trainer = Trainer.fine_tune_from(source, **given)
         print(f"fine-tuning from {args.init_from} at epoch {trainer.epoch}", file=sys.stderr)
     elif args.resume:
-        trainer = Trainer.from_checkpoint(args.resume, **given)
+        trainer = Trainer.from_checkpoint(source, **given)
         print(f"resuming {args.resume} at epoch {trainer.epoch}", file=sys.stderr)
     else:
         trainer = Trainer(TrainConfig(**given))

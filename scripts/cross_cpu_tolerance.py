@@ -41,7 +41,7 @@ from typing import Literal
 
 import numpy as np
 
-from coopskill_envs.core.cli import run_main, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, run_main, usage_errors_on_one_line
 from coopskill_envs.core.files import atomic_path
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -71,7 +71,7 @@ def _recorded_in_child(command: list[str], environment: dict) -> dict[str, dict[
     added (a twin that takes another CPU's code paths), its arrays split by task or objective."""
     with tempfile.TemporaryDirectory() as folder:
         out = Path(folder) / "recorded.npz"
-        subprocess.run([sys.executable, __file__, *command, "--out", str(out)],
+        subprocess.run([sys.executable, __file__, *command, "--output-file", str(out)],
                        env={**os.environ, **environment}, check=True, stdout=subprocess.DEVNULL)
         with np.load(out) as data:
             return _split(dict(data))
@@ -169,18 +169,19 @@ class ToleranceConfig:
     current task and push (measure, record)"""
     name: str | None = None
     """record, record-updates: the machine's short name, e.g. amd_epyc"""
-    out: Path | None = None
+    output_file: Path | None = None
     """record, record-updates: the file to write; None: tests/data/rollouts_NAME.npz
     (skill_updates_NAME.npz)"""
 
     def __post_init__(self) -> None:
-        if self.command.startswith("record") and self.out is None and not self.name:
-            raise ValueError(f"{self.command} needs --name or --out, got neither")
+        if self.command.startswith("record") and self.output_file is None and not self.name:
+            raise ValueError(f"{self.command} needs --name or --output-file, got neither")
 
 
 def main(argv: list[str] | None = None) -> int:
     import tyro
 
+    argv = check_retired_flags(sys.argv[1:] if argv is None else argv, {"--out": "--output-file"})
     with usage_errors_on_one_line():
         args = tyro.cli(ToleranceConfig, args=argv, description=__doc__,
                         prog="python scripts/cross_cpu_tolerance.py",
@@ -192,11 +193,11 @@ def main(argv: list[str] | None = None) -> int:
         measure_updates()
         return 0
     if args.command == "record-updates":
-        out = args.out or cross_cpu.DATA / f"skill_updates_{args.name}.npz"
+        out = args.output_file or cross_cpu.DATA / f"skill_updates_{args.name}.npz"
         _write_npz(_updates(), out)
         print(f"wrote {out} on {platform_line()}")
         return 0
-    record(args.tasks or current_tasks(), args.out or cross_cpu.DATA / f"rollouts_{args.name}.npz")
+    record(args.tasks or current_tasks(), args.output_file or cross_cpu.DATA / f"rollouts_{args.name}.npz")
     return 0
 
 

@@ -140,8 +140,8 @@ def trainer_state(run_dir) -> dict:
 
     config = TrainConfig(algo="metra_diayn", num_envs=2, max_cycles=16, epochs=2,
                          updates_per_epoch=4, batch_size=16, hidden_size=16, skill_hidden_size=16,
-                         buffer_size=500, checkpoint_every=2, eval_every=0, run_dir=str(run_dir))
-    trainer = Trainer(config)
+                         buffer_size=500, checkpoint_every=64, eval_freq=0)
+    trainer = Trainer(config, run_dir=run_dir)
     trainer.run(progress=False)
     return trainer.agent.state_dict()
 

@@ -17,16 +17,16 @@ REPO = Path(__file__).resolve().parents[1]
 
 #: (module, arguments, what the line must name): a missing file where the command reads one.
 USER_ERRORS = [
-    ("coopskill_envs.play", ["--policy", "missing.zip", "--video", "out.mp4"], "missing.zip"),
-    ("baselines.play", ["--policy", "missing.zip", "--video", "out.mp4"], "no file at missing.zip"),
+    ("coopskill_envs.play", ["--model", "missing.zip", "--video", "out.mp4"], "missing.zip"),
+    ("baselines.play", ["--model", "missing.zip", "--video", "out.mp4"], "no file at missing.zip"),
     ("coopskill_envs.rollout", ["--episodes", "0"], "episodes"),
-    ("baselines.hier_her", ["--eval", "missing.zip"], "missing.zip"),
+    ("baselines.hier_her", ["--model", "missing.zip"], "missing.zip"),
     ("baselines.hier_her", ["--resume", "missing_run"], "missing_run"),
     ("baselines.hier_her", ["--primitives", "missing.pt", "--env-steps", "100"], "missing.pt"),
-    ("baselines.flat_her", ["--eval", "missing.zip"], "missing.zip"),
-    ("baselines.flat_marl", ["--eval", "missing.zip"], "missing.zip"),
+    ("baselines.flat_her", ["--model", "missing.zip"], "missing.zip"),
+    ("baselines.flat_marl", ["--model", "missing.zip"], "missing.zip"),
     ("baselines.flat_marl", ["--resume", "missing_run"], "missing_run"),
-    ("baselines.mappo", ["--eval", "missing.pt"], "missing.pt"),
+    ("baselines.mappo", ["--model", "missing.pt"], "missing.pt"),
     ("baselines.ippo", ["--resume", "missing_run"], "missing_run"),
     ("baselines.random_skills", ["--primitives", "missing.pt"], "missing.pt"),
     ("baselines.compare", ["--methods", "magic"], "magic"),
@@ -58,7 +58,7 @@ def test_user_error_is_one_line_and_status_2(tmp_path, module, arguments, named)
 
 
 def test_debug_flag_and_variable_show_the_traceback(tmp_path):
-    flagged = _run(tmp_path, "baselines.flat_her", ["--eval", "missing.zip", "--debug"])
+    flagged = _run(tmp_path, "baselines.flat_her", ["--model", "missing.zip", "--debug"])
     assert "Traceback" in flagged.stderr and "no saved model at missing.zip" in flagged.stderr
     variable = _run(tmp_path, "primitives.evaluate", ["--robot", "ant", "--primitives", "missing.pt"],
                     COOPSKILL_DEBUG="1")
@@ -72,7 +72,7 @@ def test_a_model_of_another_task_is_one_line(tmp_path):
 
     PPO("MlpPolicy", make_vec_env("Pendulum-v1"), n_steps=8, batch_size=8, device="cpu").save(
         tmp_path / "pendulum.zip")
-    result = _run(tmp_path, "baselines.play", ["--policy", "pendulum.zip", "--video", "out.mp4"])
+    result = _run(tmp_path, "baselines.play", ["--model", "pendulum.zip", "--video", "out.mp4"])
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert result.stderr.count("\n") == 1 and "pendulum.zip" in result.stderr
 
@@ -161,8 +161,9 @@ def test_a_bad_seed_as_a_process(tmp_path, module):
 
 
 def test_every_command_with_a_seed_flag_is_checked():
-    from test_cli_vocabulary import EXPECTED, SEED
+    from test_cli_vocabulary import commands, flags
 
-    seeded = {module for module, flags in EXPECTED.items() if SEED in flags or "--seeds" in flags}
+    seeded = {name.removesuffix(".py").replace("/", ".") for name, command in commands().items()
+              if {"--seed", "--seeds"} & set(flags(command))}
     checked = {module for module, _, _ in SEED_COMMANDS}
     assert seeded <= checked, sorted(seeded - checked)

@@ -39,7 +39,7 @@ def test_supersuit_ppo_smoke_on_every_task(env_module, tmp_path):
     # two copies x two robots = 4 sub-envs: a rollout of 200 transitions, 2 minibatches of 100
     rollouts = summary["agent_transitions"] // (config.n_steps * 4)
     assert summary["gradient_steps"] == rollouts * config.n_epochs * 2
-    assert json.loads((run / "summary.json").read_text())["method"] == "flat_marl_ppo"
+    assert json.loads((run / "summary.json").read_text())["method"] == "flat_marl"
 
 
 def test_batched_sac_smoke_and_saved_model_evaluation(tmp_path):
@@ -48,7 +48,7 @@ def test_batched_sac_smoke_and_saved_model_evaluation(tmp_path):
     flat_marl.train(config)
     video = tmp_path / "rollout.gif"
     evaluated = flat_marl.evaluate_saved(
-        flat_marl.FlatMarlConfig(eval=config.run_dir / "model.zip", video=video, eval_episodes=2,
+        flat_marl.FlatMarlConfig(model=config.run_dir / "model.zip", video=video, eval_episodes=2,
                                  max_cycles=20, render_preset="fast")
     )
     assert set(evaluated) >= {"success_rate", "final_success_rate", "episodes"}
@@ -57,7 +57,7 @@ def test_batched_sac_smoke_and_saved_model_evaluation(tmp_path):
 
 def test_seeded_supersuit_env_is_the_same_in_worker_processes():
     here = flat_marl.make_vec_env(flat_marl.FlatMarlConfig(num_copies=2, max_cycles=5))
-    workers = flat_marl.make_vec_env(flat_marl.FlatMarlConfig(num_copies=2, max_cycles=5, num_cpus=1))
+    workers = flat_marl.make_vec_env(flat_marl.FlatMarlConfig(num_copies=2, max_cycles=5, num_workers=1))
     for venv in (here, workers):
         venv.seed(3)
     assert here.reset().tobytes() == workers.reset().tobytes()

@@ -145,8 +145,8 @@ def test_training_in_the_heading_frame_records_it_in_the_policy_file(tmp_path):
     config = TrainConfig(robot="ant", observe_object=True, init_policy="ant", hidden_size=128,
                          frame="start_heading", start_heading_range=(-np.pi, np.pi), num_envs=2,
                          max_cycles=16, epochs=1, updates_per_epoch=2, batch_size=16, skill_hidden_size=16,
-                         buffer_size=500, checkpoint_every=1, eval_every=0, run_dir=str(tmp_path / "run"))
-    trainer = Trainer(config)
+                         buffer_size=500, checkpoint_every=32, eval_freq=0)
+    trainer = Trainer(config, run_dir=tmp_path / "run")
     trainer.run(progress=False)
     policy = primitives.load(trainer.run_dir / "policy.pt")
     assert (policy.frame, policy.observes_object) == ("start_heading", True)

@@ -43,7 +43,7 @@ def test_an_objective_returns_its_named_stats_and_a_reward_without_gradient(algo
 
 @pytest.mark.parametrize("algo", sorted(OBJECTIVES))
 def test_the_agent_holds_the_objectives_networks_and_logs_only_its_stats(algo, tmp_path):
-    config = TrainConfig(algo=algo, hidden_size=8, skill_hidden_size=8, run_dir=str(tmp_path))
+    config = TrainConfig(algo=algo, hidden_size=8, skill_hidden_size=8, out=str(tmp_path))
     agent = SkillAgent(config, obs_size=5, action_size=3, skill_input_size=2,
                        generator=torch.Generator().manual_seed(0))
     for name, network in agent.objective.networks().items():

@@ -52,7 +52,7 @@ def test_a_policy_file_needs_a_loader(tmp_path):
     with pytest.raises(PolicyError, match="no file at"):
         play.make_policy(str(tmp_path / "missing.ctl"), env, seed=0, loaders={".ctl": loader})
     strip = tmp_path / "strip.png"
-    play.main(["--policy", str(tmp_path / "model.ctl"), "--strip", str(strip), "--max-cycles", "2",
+    play.main(["--model", str(tmp_path / "model.ctl"), "--strip", str(strip), "--max-cycles", "2",
                "--width", "32", "--height", "32", "--render-preset", "fast"], loaders={".ctl": loader})
     assert seen == [("model.ctl", 0)] and strip.is_file()
 
@@ -68,7 +68,7 @@ def test_baselines_play_plays_an_sb3_model(tmp_path):
     PPO("MlpPolicy", venv, n_steps=8, batch_size=8, device="cpu").save(tmp_path / "model.zip")
     venv.close()
     video = tmp_path / "out.gif"
-    sb3_play.main(["--policy", str(tmp_path / "model.zip"), "--video", str(video), "--max-cycles", "3",
+    sb3_play.main(["--model", str(tmp_path / "model.zip"), "--video", str(video), "--max-cycles", "3",
                    "--width", "32", "--height", "32", "--render-preset", "fast"])
     assert len(imageio.mimread(video)) == 4
 

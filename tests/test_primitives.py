@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -22,7 +23,7 @@ from primitives.train import CheckpointError, Trainer, load_checkpoint, main
 def tiny_config(tmp_path, **overrides) -> TrainConfig:
     values = {"num_envs": 2, "max_cycles": 16, "epochs": 3, "updates_per_epoch": 4,
               "batch_size": 16, "hidden_size": 16, "skill_hidden_size": 16, "buffer_size": 500,
-              "checkpoint_every": 1, "eval_every": 0, "threads": 1, "run_dir": str(tmp_path / "run")}
+              "checkpoint_every": 32, "eval_freq": 0, "threads": 1, "out": str(tmp_path / "runs")}
     values.update(overrides)
     return TrainConfig(**values)
 
@@ -148,8 +149,8 @@ def test_corrupt_and_missing_checkpoints(tmp_path):
 def test_stale_temp_files_are_removed_on_start_and_on_resume(tmp_path):
     """What a kill -9 mid-save leaves (``.checkpoint.pt.tmp<pid>`` from the writer before, and the
     current ``.<name>.tmp-<pid>-<random>``) is removed; nothing else in the run dir is touched."""
-    run_dir = tmp_path / "run"
-    run_dir.mkdir()
+    run_dir = Path(tiny_config(tmp_path).resolved_run_dir())
+    run_dir.mkdir(parents=True)
     stale = [".checkpoint.pt.tmp31337", ".policy.pt.tmp-31337-a1b2c3d4"]
     keep = [".notes.tmp-1-00000000", "notes.txt"]
     for name in stale + keep:
@@ -161,7 +162,7 @@ def test_stale_temp_files_are_removed_on_start_and_on_resume(tmp_path):
 
     (run_dir / ".checkpoint.pt.tmp-4242-deadbeef").write_bytes(b"PK\3\4 half a checkpoint")
     assert load_checkpoint(run_dir / "checkpoint.pt")["epoch"] == 1, "the real checkpoint was touched"
-    main(["--resume", str(run_dir / "checkpoint.pt"), "--epochs", "2", "--no-progress"])
+    main(["--resume", str(run_dir), "--epochs", "2", "--no-progress"])
     assert not (run_dir / ".checkpoint.pt.tmp-4242-deadbeef").exists()
     assert load_checkpoint(run_dir / "checkpoint.pt")["epoch"] == 2
     assert primitives.load(run_dir / "policy.pt").trained["epochs"] == 2
@@ -190,7 +191,7 @@ def test_a_checkpoint_with_a_changed_tensor_or_a_wrong_shape_is_refused(tmp_path
     (["--robot", "dog"], "robot must be one of"),
     (["--algo", "lsd"], "algo must be one of"),
     (["--skill-dim", "1"], "skill_dim must be an integer >= 2"),
-    (["--discount", "1.0"], r"discount must be in \[0, 1\)"),
+    (["--gamma", "1.0"], r"gamma must be in \[0, 1\)"),
     (["--robot", "arm", "--start-heading", "1.0"], "arm's skill env does not take it"),
     (["--object-friction", "0.1"], "object_friction needs observe_object"),
     (["--observe-object", "--object-bearing-range", "1", "0"], "low <= high"),
@@ -311,19 +312,19 @@ def test_fine_tune_starts_from_the_checkpoint_with_new_settings(tmp_path):
     source.run(progress=False)
     checkpoint = source.run_dir / "checkpoint.pt"
     tuned = Trainer.fine_tune_from(checkpoint, epochs=3, skill_switch_every=4,
-                                   run_dir=str(tmp_path / "tuned"))
+                                   out=str(tmp_path / "tuned"))
     assert tuned.config.skill_switch_every == 4 and tuned.config.hidden_size == 16
     assert (tuned.epoch, tuned.env_steps, tuned.updates) == (2, source.env_steps, source.updates)
     for key, value in source.agent.state_dict().items():
         torch.testing.assert_close(tuned.agent.state_dict()[key], value, rtol=0, atol=0, msg=key)
     assert tuned.replay.size == source.replay.size
     tuned.run(progress=False)
-    assert tuned.epoch == 3 and (tmp_path / "tuned" / "policy.pt").is_file()
+    assert tuned.epoch == 3 and (tmp_path / "tuned" / "metra" / "ant_s0" / "policy.pt").is_file()
     assert load_checkpoint(checkpoint)["epoch"] == 2, "the source checkpoint was touched"
     with pytest.raises(ValueError, match="holds the checkpoint it starts from"):
-        Trainer.fine_tune_from(checkpoint, run_dir=str(source.run_dir))
+        Trainer.fine_tune_from(checkpoint, out=source.config.out)
     with pytest.raises(CheckpointError, match="does not fit this config"):
-        Trainer.fine_tune_from(checkpoint, hidden_size=8, run_dir=str(tmp_path / "wide"))
+        Trainer.fine_tune_from(checkpoint, hidden_size=8, out=str(tmp_path / "wide"))
 
 
 def test_object_aware_arm_training_records_its_observation(tmp_path):

@@ -21,9 +21,8 @@ def ball_arm_policy(tmp_path_factory):
     folder = tmp_path_factory.mktemp("ball_arm")
     config = TrainConfig(robot="arm", algo="metra_speed", observe_object=True, skill_input="box",
                          num_envs=2, max_cycles=16, epochs=1, updates_per_epoch=2, batch_size=16,
-                         hidden_size=16, skill_hidden_size=16, buffer_size=500, eval_every=0,
-                         run_dir=str(folder / "run"))
-    Trainer(config).run(progress=False)
+                         hidden_size=16, skill_hidden_size=16, buffer_size=500, eval_freq=0)
+    Trainer(config, run_dir=folder / "run").run(progress=False)
     return folder / "run" / "policy.pt"
 
 

@@ -140,7 +140,7 @@ def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_
 
 def test_flat_marl_with_worker_processes_resumes_to_the_budget_with_the_same_curve_before_the_checkpoint(
         tmp_path):
-    settings = {**_MARL_SETTINGS, "num_cpus": 1}
+    settings = {**_MARL_SETTINGS, "num_workers": 1}
     whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **settings)
     flat_marl.train(whole)
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
@@ -218,7 +218,7 @@ def test_run_folder_rules(tmp_path):
     (config.run_dir / "summary.json").write_text("not json")
     files.prepare_run_dir(config.run_dir, resuming=False, method="hier_her")  # no readable summary
     with pytest.raises(ValueError, match="not both"):
-        hier_her.HierHerConfig(resume=tmp_path, eval=tmp_path / "model.zip")
+        hier_her.HierHerConfig(resume=tmp_path, model=tmp_path / "model.zip")
     with pytest.raises(ValueError, match="checkpoint_every"):
         flat_marl.FlatMarlConfig(checkpoint_every=-1)
 

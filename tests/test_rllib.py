@@ -25,8 +25,8 @@ def local_ray():
 
 def test_one_training_iteration_on_two_ant_reach(local_ray, tmp_path):
     config = rllib_ppo.RllibPpoConfig(
-        task="two_ant_reach_v0", iterations=1, train_batch_size=200, minibatch_size=100,
-        num_epochs=1, hidden_size=32, max_cycles=50, eval_every=1, eval_episodes=1, out=tmp_path,
+        task="two_ant_reach_v0", env_steps=200, train_batch_size=200, minibatch_size=100,
+        n_epochs=1, hidden_size=32, max_cycles=50, eval_freq=200, eval_episodes=1, out=tmp_path,
     )
     summary = rllib_ppo.train(config)
     assert summary["low_level_steps"] >= 200

@@ -184,7 +184,7 @@ def test_a_new_robot_is_one_module(tmp_path):
         "--epochs", "2", "--updates-per-epoch", "1", "--batch-size", "4", "--hidden-size", "8",
         "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-every", "0", "--device", "cpu",
         "--no-progress", "--out", str(tmp_path))
-    run_dir = tmp_path / "toy_metra_s0"  # out/<robot>_<algo>_s<seed>, as the baselines' --out
+    run_dir = tmp_path / "metra" / "toy_s0"  # out/<algo>/<robot>_s<seed>, as every command's --out
     policy = primitives.load(run_dir / "policy.pt")
     assert (policy.robot, policy.obs_size, policy.action_size) == ("toy", 27, 8)
     assert (policy.trained["epochs"], policy.trained["env_steps"], policy.trained["updates"]) == (2, 8, 2)

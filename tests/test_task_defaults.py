@@ -58,5 +58,5 @@ def test_task_recipe_trains(task, tmp_path):
     assert summary["final_eval"]["timesteps"] == config.trainer_steps
     evaluated = hier_her.evaluate_saved(dataclasses.replace(
         hier_her.HierHerConfig.for_task(task, max_cycles=200, eval_episodes=1),
-        eval=config.run_dir / "model.zip"))
+        model=config.run_dir / "model.zip"))
     assert evaluated["episodes"] == 1

@@ -74,7 +74,7 @@ def test_smoke_on_every_task_and_eval_reproduces_the_saved_figure(method, env_mo
     assert summary["gradient_steps"] == 2
     assert json.loads((run_dir / "summary.json").read_text())["final_eval"] == summary["final_eval"]
     # --eval takes the run's episode length from the model; the figure is the curve's last row.
-    evaluated = torchrl_ppo.evaluate_saved(CONFIGS[method](task=config.task, eval=run_dir / "model.pt",
+    evaluated = torchrl_ppo.evaluate_saved(CONFIGS[method](task=config.task, model=run_dir / "model.pt",
                                                            eval_episodes=1))
     final = summary["final_eval"]
     assert {key: final[key] for key in evaluated} == evaluated
@@ -114,16 +114,16 @@ def test_eval_writes_a_video_and_refuses_a_model_of_another_task_or_file(tmp_pat
     torchrl_ppo.train(config)
     model = config.run_dir / "model.pt"
     video = tmp_path / "episode.gif"
-    torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=model, video=video, eval_episodes=1, max_cycles=5,
+    torchrl_ppo.evaluate_saved(ippo.IppoConfig(model=model, video=video, eval_episodes=1, max_cycles=5,
                                                render_preset="fast"))
     assert video.stat().st_size > 1000
     with pytest.raises(files.RunError, match="trained on two_ant_reach_v0, not two_ant_bar_push_v2"):
-        torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v2", eval=model))
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(task="two_ant_bar_push_v2", model=model))
     with pytest.raises(files.RunError, match="no saved model"):
-        torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "missing.pt"))
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(model=tmp_path / "missing.pt"))
     (tmp_path / "other.pt").write_bytes(b"not a model")
     with pytest.raises(files.RunError, match="not a readable torch file"):
-        torchrl_ppo.evaluate_saved(ippo.IppoConfig(eval=tmp_path / "other.pt"))
+        torchrl_ppo.evaluate_saved(ippo.IppoConfig(model=tmp_path / "other.pt"))
 
 
 @pytest.mark.parametrize("overrides, message", [

@@ -92,7 +92,7 @@ def test_hier_her_smoke(tmp_path):
 
     video = tmp_path / "rollout.gif"
     evaluated = hier_her.evaluate_saved(
-        hier_her.HierHerConfig(eval=run / "model.zip", video=video, eval_episodes=2,
+        hier_her.HierHerConfig(model=run / "model.zip", video=video, eval_episodes=2,
                                max_cycles=30),  # 30 frames: rendering is most of the time
         primitives=LinearPrimitive(),
     )
@@ -138,11 +138,11 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
     with pytest.raises(ValueError, match="train_freq must be positive, got 0"):
         flat_her.FlatHerConfig(train_freq=0)
     with pytest.raises(ValueError, match="no saved model"):
-        hier_her.evaluate_saved(hier_her.HierHerConfig(eval=tmp_path / "missing.zip"))
+        hier_her.evaluate_saved(hier_her.HierHerConfig(model=tmp_path / "missing.zip"))
     corrupt = tmp_path / "corrupt.zip"
     corrupt.write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="not a readable SB3 model"):
-        hier_her.evaluate_saved(hier_her.HierHerConfig(eval=corrupt), primitives=LinearPrimitive())
+        hier_her.evaluate_saved(hier_her.HierHerConfig(model=corrupt), primitives=LinearPrimitive())
 
 
 def test_flat_her_smoke(tmp_path):
@@ -218,7 +218,7 @@ def test_hier_her_trains_and_evaluates_with_tqc(tmp_path, bf16):
     assert model.tau == 0.05
     # --eval reads the learner from the file: no --algo needed.
     evaluated = hier_her.evaluate_saved(
-        hier_her.HierHerConfig(eval=config.run_dir / "model.zip", eval_episodes=1, max_cycles=100),
+        hier_her.HierHerConfig(model=config.run_dir / "model.zip", eval_episodes=1, max_cycles=100),
         primitives=LinearPrimitive(),
     )
     assert evaluated["episodes"] == 1
@@ -275,11 +275,11 @@ def test_eval_refuses_env_settings_other_than_the_runs(tmp_path):
     trained = {"task": "two_ant_bar_push_v2", "primitives": str(policy), "skill_interval": 10,
                "action_scale": 0.6}
     (run / "summary.json").write_text(json.dumps({"method": "hier_her", "config": trained}))
-    config = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", eval=run / "model.zip")
+    config = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", model=run / "model.zip")
     with pytest.raises(ValueError, match=r"trained with --primitives .*K\.pt --action-scale 0\.6 .*"
                                          r"primitives='shipped', action_scale=None"):
         hier_her.evaluate_saved(config)
-    same = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", eval=run / "model.zip",
+    same = hier_her.HierHerConfig.for_task("two_ant_bar_push_v2", model=run / "model.zip",
                                            primitives=os.path.relpath(policy), action_scale=0.6)
     with pytest.raises(ValueError, match="is not a readable SB3 model"):  # past the check
         hier_her.evaluate_saved(same)

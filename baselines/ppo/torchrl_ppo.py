@@ -65,7 +65,7 @@ from baselines.run.method import Budget
 from baselines.run.options import RunOptions
 from baselines.run.progress import TrainingProgress
 from coopskill_envs.core.checks import check_non_negative, check_positive, check_positive_int, check_within
-from coopskill_envs.core.cli import rename_deprecated_flags, usage_errors_on_one_line
+from coopskill_envs.core.cli import check_retired_flags, usage_errors_on_one_line
 from primitives.checkpoint import load_module_state
 from primitives.precision import resolve_device
 
@@ -73,7 +73,7 @@ if TYPE_CHECKING:
     from tensordict import TensorDictBase
     from torchrl.envs import EnvBase
 
-#: Format of a run's ``model.pt`` (the policy and the critic, for ``--eval``).
+#: Format of a run's ``model.pt`` (the policy and the critic, for ``--model``).
 MODEL_FORMAT = "coopskill-torchrl-ppo-model-1"
 #: The critics, by the methods' ``critic``: the env's global state, or each agent's observation.
 CRITICS = ("state", "observation")
@@ -83,15 +83,11 @@ CRITICS = ("state", "observation")
 class TorchRLPpoConfig(RunOptions):
     """Settings of one multi-agent PPO run on TorchRL (MAPPO and IPPO alike)."""
 
-    env_steps: int = 150_000
-    """training budget, env steps of the team (each moves every robot once; hier_her's low-level steps)"""
     num_copies: int = 4
     """copies of the task stepped together (a TorchRL SerialEnv, in this process)"""
     rollout_steps: int | None = None
     """env steps per copy in each batch (None: one whole episode, the task's max_cycles); a batch is
     num_copies * rollout_steps team steps and starts new episodes, so fewer steps cut every episode"""
-    max_cycles: int | None = None
-    """override the task's episode length, env steps (None: the task's default)"""
     learning_rate: float = 3e-4
     """Adam learning rate of the policy and the critic"""
     gamma: float = 0.99
@@ -116,38 +112,20 @@ class TorchRLPpoConfig(RunOptions):
     """hidden units per layer of the policy and the critic"""
     hidden_layers: int = 2
     """hidden layers of the policy and the critic"""
-    eval_freq: int = 15_000
-    """env steps of the team between evaluations (taken at the first batch end after each)"""
-    out: Path = Path("runs")
-    """output folder; the run goes to out/<method>/<task>_s<seed>"""
-    checkpoint_every: int | None = None
-    """env steps of the team between checkpoints (checkpoint.zip; None: eval_freq; 0: none)"""
-    eval: Path | None = None
-    """evaluate this saved model.pt instead of training"""
     render_preset: Literal["default", "fast"] = "default"
     """look of the video: MuJoCo's default, or fast (no shadows, reflections, multisampling)"""
-    progress: bool = True
-    """show progress in team steps: a bar in a terminal, a plain line every log_every_s seconds and
-    after each evaluation when stdout is not a terminal (a log file)"""
 
     #: The method's name (the subclass's): in the summary, the progress lines and compare.
     method: ClassVar[str] = "torchrl_ppo"
-    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
-    RENAMED_FLAGS: ClassVar[dict[str, str]] = {"--net-width": "--hidden-size",
-                                               "--net-depth": "--hidden-layers"}
-    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
-    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"net_width": "hidden_size", "net_depth": "hidden_layers"}
     #: What the critic sees, one of `CRITICS` (the subclass's).
     critic: ClassVar[str] = "state"
 
     def __post_init__(self) -> None:
-        coopskill_envs.check_env_name(self.task)
-        for name in ("env_steps", "num_copies", "n_epochs", "minibatches", "hidden_size", "hidden_layers",
-                     "eval_freq", "eval_episodes", "threads"):
+        super().__post_init__()
+        for name in ("num_copies", "n_epochs", "minibatches", "hidden_size", "hidden_layers"):
             check_positive_int(name, getattr(self, name))
-        for name in ("rollout_steps", "max_cycles"):
-            if getattr(self, name) is not None:
-                check_positive_int(name, getattr(self, name))
+        if self.rollout_steps is not None:
+            check_positive_int("rollout_steps", self.rollout_steps)
         if self.minibatches > self.frames_per_batch:
             raise ValueError(
                 f"minibatches must be at most a batch's team transitions, num_copies * rollout_steps = "
@@ -160,7 +138,6 @@ class TorchRLPpoConfig(RunOptions):
         check_non_negative("entropy_coef", self.entropy_coef)
         if self.critic not in CRITICS:
             raise ValueError(f"{type(self).__name__}.critic must be one of {CRITICS}, got {self.critic!r}")
-        self.check_run_options()
 
     @property
     def episode_steps(self) -> int:
@@ -182,16 +159,6 @@ class TorchRLPpoConfig(RunOptions):
         """Batches of the run: the budget rounded up to whole batches."""
         return -(-self.env_steps // self.frames_per_batch)
 
-    @property
-    def run_dir(self) -> Path:
-        """The run folder: ``resume`` when resuming, else out/<method>/<task>_s<seed>."""
-        if self.resume is not None:
-            return Path(self.resume)
-        return files.run_folder(self.out, self.method, self.task, self.seed)
-
-    @property
-    def task_kwargs(self) -> dict:
-        return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
 
 
 @functools.cache
@@ -415,20 +382,20 @@ def load_model(path: Path, config: TorchRLPpoConfig) -> tuple[Any, Shapes, dict[
     what it was built for and the run's config values."""
     path = Path(path)
     if not path.is_file():
-        raise files.RunError(f"--eval: no saved model at {path}")
+        raise files.RunError(f"--model: no saved model at {path}")
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises many kinds for a damaged or foreign file
-        raise files.RunError(f"--eval: {path} is not a readable torch file ({error})") from error
+        raise files.RunError(f"--model: {path} is not a readable torch file ({error})") from error
     if not isinstance(state, dict) or state.get("format") != MODEL_FORMAT:
-        raise files.RunError(f"--eval: {path} is not a {MODEL_FORMAT} file (a model.pt of mappo or ippo)")
+        raise files.RunError(f"--model: {path} is not a {MODEL_FORMAT} file (a model.pt of mappo or ippo)")
     if state["task"] != config.task:
-        raise files.RunError(f"--eval: {path} was trained on {state['task']}, not {config.task}; "
+        raise files.RunError(f"--model: {path} was trained on {state['task']}, not {config.task}; "
                              f"pass --task {state['task']}")
     expected = Shapes.of_task(config.task, config.task_kwargs)
     saved = Shapes(**state["shapes"])
     if saved != expected:
-        raise files.RunError(f"--eval: {path} was built for {saved}, expected {config.task}'s {expected} "
+        raise files.RunError(f"--model: {path} was built for {saved}, expected {config.task}'s {expected} "
                              f"(was the task changed since?)")
     # A model.pt saved before the networks' sizes took the vocabulary's names holds the old keys.
     built = dataclasses.replace(config, hidden_size=state.get("hidden_size", state.get("net_width")),
@@ -539,10 +506,10 @@ def _training_progress(config: TorchRLPpoConfig, progress: Progress) -> tuple[Tr
 # --- training --------------------------------------------------------------------------------------
 def train(config: TorchRLPpoConfig) -> dict[str, Any]:
     """Train, evaluate along the way, save; returns the run summary (also in summary.json).
-    With ``config.resume``, continue that run with its saved settings (`baselines.run`)."""
+    A config with ``resume`` set is the run's saved one (`baselines.run.checkpoints.resumed_config`),
+    and the run continues from its checkpoint."""
     from torchrl.collectors import Collector
 
-    config = checkpoints.resumed_config(config)
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     run_dir = config.run_dir
@@ -619,11 +586,11 @@ def train(config: TorchRLPpoConfig) -> dict[str, Any]:
 
 
 def evaluate_saved(config: TorchRLPpoConfig) -> dict[str, Any]:
-    """Evaluate ``config.eval`` (a ``model.pt``) on the fixed seeds, with the episode length it
+    """Evaluate ``config.model`` (a ``model.pt``) on the fixed seeds, with the episode length it
     was trained with unless ``--max-cycles`` says otherwise (so its curve's last row is
     reproduced); optionally write ``config.video``."""
     torch.set_num_threads(config.threads)
-    policy, shapes, trained = load_model(Path(config.eval), config)
+    policy, shapes, trained = load_model(Path(config.model), config)
     if config.max_cycles is None and trained.get("max_cycles") is not None:
         config = dataclasses.replace(config, max_cycles=trained["max_cycles"])
     predict = deterministic_predict(policy, shapes.group, torch.device("cpu"))
@@ -649,12 +616,12 @@ def compare_config(config_class: type[TorchRLPpoConfig], task: str, seed: int, b
 
 
 def run_cli(config_class: type[TorchRLPpoConfig], description: str) -> None:
-    """``python -m baselines.<method>``: train, or with ``--eval MODEL`` evaluate a saved model."""
-    argv = rename_deprecated_flags(sys.argv[1:], config_class.RENAMED_FLAGS)
+    """``python -m baselines.<method>``: train, or with ``--model MODEL`` evaluate a saved model."""
+    argv = check_retired_flags(sys.argv[1:])
     with usage_errors_on_one_line():
         config = tyro.cli(config_class, description=description, args=argv)
     config = checkpoints.resumed_config(config)
-    if config.eval is not None:
+    if config.model is not None:
         print(json.dumps(evaluate_saved(config), indent=2))
         return
     summary = train(config)

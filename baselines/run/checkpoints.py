@@ -17,7 +17,7 @@ interval; 0: never) the `Checkpointer` callback writes ``checkpoint.zip``, one f
 It is written between two of SB3's rollouts (``on_rollout_start``): after the gradient steps of
 the last collected step and before the next env step, where SB3's own loop can pick up again.
 
-**Resuming.** ``--resume RUN_DIR`` reads the run's config from its checkpoint (flags that
+**Resuming.** ``--resume RUN_FOLDER`` reads the run's config from its checkpoint (flags that
 contradict it are refused, see `resumed_config`), loads the model and the buffer, restores every
 generator, rebuilds the training episode in progress and continues with
 ``learn(..., reset_num_timesteps=False)`` to the configured budget. A finished run deletes its
@@ -233,6 +233,7 @@ def resumed_config(config: Any) -> Any:
     its default and the saved value is a `RunError` (the run continues with its own settings).
     ``progress`` is taken from the command line. A config saved before a field was renamed
     (docs/index.md "Command-line vocabulary") is brought to the current names (`current_config`).
+    The config is built from the saved one once (``dataclasses.replace``), and not rebuilt after.
     """
     if config.resume is None:
         return config
@@ -259,33 +260,47 @@ def resumed_config(config: Any) -> Any:
     return dataclasses.replace(saved, **{name: getattr(config, name) for name in RUNTIME_FIELDS})
 
 
+#: The one migration of a config saved in a checkpoint by an older version: fields renamed since,
+#: old -> new, of every trainer's config (the value and its unit unchanged).
+RENAMED_FIELDS = {
+    "progress_bar": "progress", "torch_threads": "threads", "net_width": "hidden_size",
+    "net_depth": "hidden_layers", "num_threads": "step_threads", "eval": "model",
+}
+#: Fields of older configs whose unit or meaning changed since: a checkpoint holding one (with a value
+#: other than the one that needs no conversion) is refused, naming the field.
+CHANGED_FIELDS = {
+    "step_unit": ("env_steps", "buffer_size, learning_starts, train_freq, eval_freq and checkpoint_every "
+                               "counted skill choices"),
+    "timesteps": (None, "the budget was --timesteps, in the trainer's steps"),
+    "num_cpus": (None, "flat_marl's buffer_size and learning_starts counted agent transitions"),
+}
+
+
 def current_config(saved: Any) -> Any:
     """A config unpickled from a checkpoint, rebuilt with the current field names.
 
     Unpickling restores the saved attributes without calling ``__init__``, so a field renamed
     since would read the class's default. The saved values are passed to the constructor under
-    their new names (the class's ``RENAMED_FIELDS``, old -> new); a deprecated field kept under its
-    old name (``timesteps``) is converted by ``__post_init__`` as a flag would be, without the
-    warning; a field added since takes the value the old run had in effect (the class's
-    ``OLDER_CHECKPOINT_VALUES``), else its default. A value the config no longer knows is a
-    `RunError`.
+    their new names (`RENAMED_FIELDS`, the one migration); a field added since takes its default
+    (which is what runs did before it existed). A field whose unit changed (`CHANGED_FIELDS`) or
+    that the config no longer knows is a `RunError`: resume such a run with the version that
+    wrote it.
     """
-    import warnings
-
     names = {f.name for f in dataclasses.fields(saved)}
     values = dict(vars(saved))
     if set(values) == names:
         return saved
-    renamed = getattr(type(saved), "RENAMED_FIELDS", {})
-    values = {**getattr(type(saved), "OLDER_CHECKPOINT_VALUES", {}),
-              **{renamed.get(k, k): v for k, v in values.items()}}
+    kind = type(saved).__name__
+    for name, (harmless, change) in CHANGED_FIELDS.items():
+        if name in values and values.pop(name) != harmless:
+            raise RunError(f"the checkpoint's {kind} was saved by an older version ({change}); resume it "
+                           f"with the version that wrote it")
+    values = {RENAMED_FIELDS.get(k, k): v for k, v in values.items()}
     unknown = sorted(set(values) - names)
     if unknown:
-        raise RunError(f"the checkpoint's {type(saved).__name__} has fields {unknown} that this version "
+        raise RunError(f"the checkpoint's {kind} has fields {unknown} that this version "
                        f"does not know; resume it with the version that wrote it")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", FutureWarning)
-        return type(saved)(**values)
+    return type(saved)(**values)
 
 
 def load_model(algorithm: type[BaseAlgorithm], checkpoint: Checkpoint, env, *, device: str,

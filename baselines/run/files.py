@@ -5,8 +5,8 @@ removed, the summary, the refusal to start over an unfinished run.
 ``checkpoint.zip``) goes to a temp file in the same folder, ``<name>.tmp-<random>``, that is then
 renamed over the target (`atomic_path`): a kill leaves the old file or the new one, never half of
 one. Temp files left by a killed run are removed when a run starts or resumes in the folder
-(`prepare_run_dir`), which also refuses a new run over another method's finished run (the methods
-lay out ``--out`` differently, so one folder can be two methods' run folder). ``summary.json``
+(`prepare_run_dir`), which also refuses a new run over another method's finished run (a flat_marl
+SAC run and a PPO one of the same task and seed share ``out/flat_marl/<task>_s<seed>``). ``summary.json``
 keeps each config value's JSON type (`config_values`).
 """
 
@@ -19,7 +19,6 @@ import shutil
 from pathlib import Path
 from typing import Any
 
-from coopskill_envs.core.checks import check_seed
 from coopskill_envs.core.files import TEMP_MARK, atomic_path
 from primitives.precision import DEVICES
 
@@ -49,26 +48,18 @@ def remove_stale_temp_files(run_dir: Path) -> list[Path]:
 
 
 def check_run_options(config: Any) -> None:
-    """The checks every trainer's config shares (``video``, ``eval``, ``resume``,
-    ``checkpoint_every``, ``log_every_s``, ``device``, ``seed``): a ValueError naming the option
-    and value."""
-    check_seed("--seed", config.seed)
-    if config.video is not None and config.eval is None:
-        raise ValueError("--video needs --eval MODEL")
+    """The checks of `baselines.run.options.RunOptions` (``video``, ``model``, ``resume``,
+    ``checkpoint_every``, ``log_every_s``, ``device``): a ValueError naming the option and value."""
+    if config.video is not None and config.model is None:
+        raise ValueError("--video needs --model MODEL")
     if config.checkpoint_every is not None and config.checkpoint_every < 0:
         raise ValueError(f"checkpoint_every must be >= 0 or None, got {config.checkpoint_every}")
-    if config.resume is not None and config.eval is not None:
-        raise ValueError("give --resume RUN_DIR or --eval MODEL, not both")
+    if config.resume is not None and config.model is not None:
+        raise ValueError("give --resume RUN_FOLDER or --model MODEL, not both")
     if not config.log_every_s > 0:
         raise ValueError(f"log_every_s must be positive, got {config.log_every_s}")
     if config.device not in DEVICES:
         raise ValueError(f"device must be one of {list(DEVICES)}, got {config.device!r}")
-
-
-def run_folder(out: Path, method: str, task: str, seed: int) -> Path:
-    """Where a new run goes: ``out/<method>/<task>_s<seed>``, the one layout of every trainer (so two
-    methods given one ``--out`` never share a folder, and `baselines.compare` passes its own)."""
-    return Path(out) / method / f"{task}_s{seed}"
 
 
 def finished_method(run_dir: Path) -> str | None:

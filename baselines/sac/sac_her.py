@@ -20,13 +20,11 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 import torch
-import tyro
 from sb3_contrib import TQC
 from stable_baselines3 import SAC, HerReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 
-import coopskill_envs
 from baselines.envs.env_process import EnvProcess, PrefetchedCollection
 from baselines.envs.goal_curriculum import GoalCurriculum, check_task_fits
 from baselines.envs.goal_env import TaskGoalEnv
@@ -47,19 +45,14 @@ from baselines.sac.fused_sac import FusedBF16SAC, FusedSAC
 from baselines.sac.her import UnreachedGoalHerReplayBuffer
 from baselines.sac.lean_updates import LeanActorStep
 from baselines.sac.precision import BF16SAC, BF16TQC, BF16Updates, fused_adam_kwargs
-from coopskill_envs.core.cli import warn_deprecated
-from primitives.precision import machine_line, resolve_bf16, resolve_device
+from coopskill_envs.core.checks import check_positive_int
+from primitives.precision import BF16_MODES, machine_line, resolve_bf16, resolve_device
 
 
 @dataclasses.dataclass
 class SacHerConfig(RunOptions):
     """Settings shared by the SAC + HER trainers."""
 
-    env_steps: int = 150_000
-    """training budget, low-level task steps (the hierarchy makes env_steps // skill_interval
-    skill choices)"""
-    max_cycles: int | None = None
-    """override the task's episode length, low-level task steps (None: the task's default)"""
     n_sampled_goal: int = 4
     """HER: relabelled goals per real transition"""
     goal_selection_strategy: Literal["future", "final", "episode"] = "future"
@@ -107,14 +100,10 @@ class SacHerConfig(RunOptions):
     """gradient steps per update"""
     hidden_size: int = 256
     """hidden units per layer of actor and critics (two layers)"""
-    eval_freq: int = 15_000
-    """env steps between evaluations (the hierarchy: rounded down to whole skill choices, at least one)"""
     terminate_on_success: bool = False
     """end episodes at success (biases HER's relabelled targets; see baselines.envs.hierarchy)"""
-    out: Path = Path("runs")
-    """output folder; the run goes to out/<method>/<task>_s<seed>"""
     strip: Path | None = None
-    """with --eval: write a PNG strip of frames of the first successful evaluation episode, from
+    """with --model: write a PNG strip of frames of the first successful evaluation episode, from
     its start to its first success"""
     strip_frames: int = 5
     """frames in the --strip picture"""
@@ -134,32 +123,13 @@ class SacHerConfig(RunOptions):
     fused_adam: bool = True
     """Adam's fused kernel (one call for all parameters) for actor and critics, where this torch
     has it for the device (torch >= 2.4 on the CPU)"""
-    timesteps: int | None = None
-    """deprecated alias of --env-steps, in the trainer's steps (for the hierarchy: skill choices,
-    converted to env_steps = timesteps * skill_interval); goes in the next version"""
-    step_unit: tyro.conf.Suppress[Literal["env_steps", "trainer_steps"]] = "env_steps"
-    """what buffer_size, learning_starts, train_freq, eval_freq and checkpoint_every count: env steps
-    (a config saved before they did counted the trainer's steps, and is converted on resume)"""
 
-    #: Deprecated flags of the same unit as their new names (``rename_deprecated_flags``).
-    RENAMED_FLAGS: ClassVar[dict[str, str]] = {
-        "--progress-bar": "--progress", "--no-progress-bar": "--no-progress", "--torch-threads": "--threads",
-        "--net-width": "--hidden-size",
-    }
-    #: Config fields renamed, old -> new (a checkpoint written before the rename holds the old).
-    RENAMED_FIELDS: ClassVar[dict[str, str]] = {"progress_bar": "progress", "torch_threads": "threads",
-                                                 "net_width": "hidden_size"}
-    #: What a checkpoint's run did before these fields existed: fp32 updates on the CPU.
-    OLDER_CHECKPOINT_VALUES: ClassVar[dict[str, Any]] = {
-        "bf16": "off", "device": "cpu", "env_process": False, "fused_adam": False,
-        "fused_updates": False, "step_unit": "trainer_steps",
-    }
     #: The fields counted in env steps that SAC counts in its own steps (`in_trainer_steps`).
     ENV_STEP_FIELDS: ClassVar[tuple[str, ...]] = (
         "buffer_size", "learning_starts", "train_freq", "eval_freq", "checkpoint_every",
     )
 
-    #: The fields that shape what a model's actions do (the hierarchy's skills): ``--eval MODEL``
+    #: The fields that shape what a model's actions do (the hierarchy's skills): ``--model MODEL``
     #: refuses values other than those its run recorded (`check_eval_settings`). The episode's
     #: length is not one of them: a shorter evaluation (a video) is a choice, not a mistake.
     ENV_FIELDS: ClassVar[tuple[str, ...]] = ()
@@ -168,23 +138,10 @@ class SacHerConfig(RunOptions):
     method: ClassVar[str] = "sac_her"
 
     def __post_init__(self) -> None:
-        coopskill_envs.check_env_name(self.task)
-        if self.timesteps is not None:
-            unit = self.steps_per_trainer_step
-            warn_deprecated("--timesteps", "--env-steps",
-                            note=f" (x {unit}, the skill interval)" if unit > 1 else "")
-            self.env_steps, self.timesteps = self.timesteps * unit, None
-        if self.step_unit == "trainer_steps":  # a config saved before these counted env steps
-            for name in self.ENV_STEP_FIELDS:
-                if getattr(self, name) is not None:
-                    setattr(self, name, getattr(self, name) * self.steps_per_trainer_step)
-            self.step_unit = "env_steps"
-        for name in ("env_steps", "trainer_steps", "strip_frames", "batch_size", "buffer_size", "eval_freq",
-                     "eval_episodes", "train_freq", "gradient_steps", "hidden_size", "threads"):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        if self.max_cycles is not None and self.max_cycles <= 0:
-            raise ValueError(f"max_cycles must be positive, got {self.max_cycles}")
+        super().__post_init__()
+        for name in ("trainer_steps", "strip_frames", "batch_size", "buffer_size", "train_freq",
+                     "gradient_steps", "hidden_size"):
+            check_positive_int(name, getattr(self, name))
         if self.n_sampled_goal < 0 or self.learning_starts < 0 or self.her_redraws < 0:
             raise ValueError("n_sampled_goal, learning_starts and her_redraws must be >= 0")
         if not 0.0 < self.gamma <= 1.0:
@@ -193,8 +150,8 @@ class SacHerConfig(RunOptions):
             raise ValueError(f"tau must be in (0, 1], got {self.tau}")
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {sorted(ALGORITHMS)}, got {self.algo!r}")
-        self.check_run_options()
-        resolve_bf16(self.bf16)  # a ValueError naming the choices for a bad value
+        if self.bf16 not in BF16_MODES:
+            raise ValueError(f"bf16 must be one of {list(BF16_MODES)}, got {self.bf16!r}")
         self.curriculum()  # a ValueError naming the field for a bad curriculum value
 
     def curriculum(self) -> GoalCurriculum | None:
@@ -225,16 +182,6 @@ class SacHerConfig(RunOptions):
         steps = value // self.steps_per_trainer_step
         return steps if name == "learning_starts" else max(1, steps)
 
-    @property
-    def run_dir(self) -> Path:
-        """The run folder: ``resume`` when resuming, else out/<method>/<task>_s<seed>."""
-        if self.resume is not None:
-            return Path(self.resume)
-        return files.run_folder(self.out, self.method, self.task, self.seed)
-
-    @property
-    def task_kwargs(self) -> dict[str, Any]:
-        return {} if self.max_cycles is None else {"max_cycles": self.max_cycles}
 
 
 #: Builds a trainer's env: ``make_env()`` the evaluation env, ``make_env(training=True)`` the
@@ -274,12 +221,31 @@ ALGORITHMS: dict[str, tuple[type[SAC | TQC], type[BF16Updates]]] = {
 FUSED_SAC: tuple[type[FusedSAC], type[FusedSAC]] = (FusedSAC, FusedBF16SAC)
 
 
-def algorithm_class(config: SacHerConfig) -> type[SAC | TQC]:
+@dataclasses.dataclass(frozen=True)
+class Placement:
+    """Where SAC's networks run and whether its gradient steps are in bf16: ``config.device`` and
+    ``config.bf16`` resolved (`placement`), once per run."""
+
+    device: torch.device
+    """the device of the networks"""
+    bf16: bool
+    """bf16 autocast of the gradient steps"""
+
+
+def placement(config: SacHerConfig) -> Placement:
+    """``config.device`` resolved (auto: cuda where torch sees a GPU), then ``config.bf16`` for it
+    (auto: on where the CPU has bf16 units): what a run computes once and passes down."""
+    device = resolve_device(config.device)
+    return Placement(device, resolve_bf16(config.bf16, device))
+
+
+def algorithm_class(config: SacHerConfig, where: Placement | None = None) -> type[SAC | TQC]:
     """``config.algo``'s class: with ``config.fused_updates`` and SAC, `FusedSAC` (`FusedBF16SAC`
-    where ``config.bf16`` resolves to on for ``config.device``); else the bf16 version (`BF16SAC`,
-    `BF16TQC`) where it resolves to on, or SB3's `SAC` / sb3-contrib's `TQC`, with `LeanActorStep`
-    (the same arithmetic). With ``config.env_process`` `PrefetchedCollection` goes on top."""
-    bf16_on = resolve_bf16(config.bf16, resolve_device(config.device))
+    with bf16 updates, ``where.bf16``; None: `placement` of ``config``); else the bf16 version
+    (`BF16SAC`, `BF16TQC`) with bf16 updates, or SB3's `SAC` / sb3-contrib's `TQC`, with
+    `LeanActorStep` (the same arithmetic). With ``config.env_process`` `PrefetchedCollection` goes
+    on top."""
+    bf16_on = (where or placement(config)).bf16
     if config.fused_updates and config.algo == "sac":
         return composed(FUSED_SAC[bf16_on], prefetch=config.env_process, lean=False)
     plain, bf16 = ALGORITHMS[config.algo]
@@ -298,11 +264,12 @@ def composed(algorithm: type[SAC | TQC], *, prefetch: bool, lean: bool = True) -
     return type(name, (*mixins, algorithm), {"__module__": __name__, "__doc__": doc})
 
 
-def build_model(config: SacHerConfig, env) -> SAC | TQC:
-    """SAC (TQC) + HER as configured: the bf16 class where ``config.bf16`` resolves to on, on
-    ``config.device``."""
-    device = resolve_device(config.device)
-    return algorithm_class(config)(
+def build_model(config: SacHerConfig, env, where: Placement | None = None) -> SAC | TQC:
+    """SAC (TQC) + HER as configured, on ``where`` (None: `placement` of ``config``): its device,
+    the bf16 class with bf16 updates."""
+    where = where or placement(config)
+    device = where.device
+    return algorithm_class(config, where)(
         "MultiInputPolicy",
         env,
         # SB3's own class where nothing is redrawn: the runs and pins made before baselines.sac.her
@@ -332,19 +299,19 @@ def build_model(config: SacHerConfig, env) -> SAC | TQC:
 
 def saved_algorithm(path: Path) -> str:
     """Which of `ALGORITHMS` saved the SB3 model file at ``path`` (its policy class's module), so
-    that ``--eval`` reads a TQC model without ``--algo``; a ValueError for an unreadable file."""
+    that ``--model`` reads a TQC model without ``--algo``; a ValueError for an unreadable file."""
     import zipfile
 
     try:
         with zipfile.ZipFile(path) as archive:
             module = json.loads(archive.read("data"))["policy_class"]["__module__"]
     except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile) as error:
-        raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
+        raise ValueError(f"--model: {path} is not a readable SB3 model ({error})") from error
     if module.startswith("sb3_contrib.tqc"):
         return "tqc"
     if module.startswith("stable_baselines3.sac"):
         return "sac"
-    raise ValueError(f"--eval: {path} holds a {module} policy, expected one of {sorted(ALGORITHMS)}")
+    raise ValueError(f"--model: {path} holds a {module} policy, expected one of {sorted(ALGORITHMS)}")
 
 
 def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
@@ -354,6 +321,7 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     the checkpoint in that folder; ``wall_time_s`` then counts this process's training only.
     """
     torch.set_num_threads(config.threads)
+    where = placement(config)
     run_dir = config.run_dir
     files.prepare_run_dir(run_dir, resuming=config.resume is not None, method=config.method)
     eval_env = make_env()
@@ -367,11 +335,11 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
     if config.resume is None:
         checkpoint = None
         env.reset(seed=config.seed)
-        model = build_model(config, env)
+        model = build_model(config, env, where)
     else:
         checkpoint = checkpoints.read_checkpoint(run_dir)
-        model = checkpoints.load_model(algorithm_class(config), checkpoint, env,
-                                       device=resolve_device(config.device), tensorboard_log=run_dir / "tb")
+        model = checkpoints.load_model(algorithm_class(config, where), checkpoint, env,
+                                       device=where.device, tensorboard_log=run_dir / "tb")
     eval_kwargs = dict(
         eval_freq=config.in_trainer_steps("eval_freq"), episodes=config.eval_episodes,
         steps_per_env_step=lambda: int(model.num_timesteps * steps_per_action),
@@ -419,10 +387,10 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
 
 
 def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
-    """Evaluate ``config.eval`` on the fixed seeds; optionally write ``config.video``."""
-    path = Path(config.eval)
+    """Evaluate ``config.model`` on the fixed seeds; optionally write ``config.video``."""
+    path = Path(config.model)
     if not path.is_file():
-        raise ValueError(f"--eval: no saved model at {path}")
+        raise ValueError(f"--model: no saved model at {path}")
     check_eval_settings(config, path)
     algorithm = ALGORITHMS[saved_algorithm(path)][0]
     env = make_env(render_mode="rgb_array" if config.video or config.strip else None)
@@ -432,8 +400,8 @@ def evaluate_saved(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]
     except Exception as error:  # SB3 raises zipfile/pickle errors of many kinds for a bad file
         env.close()
         if "spaces do not match" in str(error):  # SB3's check_for_correct_spaces
-            raise ValueError(f"--eval: {path} was trained on another task or setting ({error})") from error
-        raise ValueError(f"--eval: {path} is not a readable SB3 model ({error})") from error
+            raise ValueError(f"--model: {path} was trained on another task or setting ({error})") from error
+        raise ValueError(f"--model: {path} is not a readable SB3 model ({error})") from error
     predict = lambda obs: model.predict(obs, deterministic=True)[0]  # noqa: E731
     if config.strip is not None:
         seed = write_success_strip(predict, env, config.strip, episodes=config.eval_episodes,
@@ -470,7 +438,7 @@ def check_eval_settings(config: SacHerConfig, model: Path) -> None:
     if differ:
         flags = " ".join(f"--{name.replace('_', '-')} {was}" for name, (was, _) in differ.items())
         given = ", ".join(f"{name}={now!r}" for name, (_, now) in differ.items())
-        raise ValueError(f"--eval: {model} was trained with {flags} (its summary.json), this command has "
+        raise ValueError(f"--model: {model} was trained with {flags} (its summary.json), this command has "
                          f"{given}; pass the same flags to evaluate it as it was trained")
 
 
@@ -514,7 +482,7 @@ def write_success_strip(predict: Callable[[Any], np.ndarray], env: TaskGoalEnv, 
 
 def run_cli(config: SacHerConfig, make_env: EnvFactory) -> None:
     """What ``main`` of a trainer does with its parsed config."""
-    if config.eval is not None:
+    if config.model is not None:
         print(json.dumps(evaluate_saved(config, make_env), indent=2))
         return
     summary = train(config, make_env)

@@ -21,9 +21,8 @@ value of the wrong type, a config's ``__post_init__`` refusing a value), which a
 after the usage and tyro in a box of several lines.
 
 The shared flags of every command (docs/index.md "Command-line vocabulary") replaced older names,
-which stay for one version as deprecated aliases: :func:`rename_deprecated_flags` rewrites those of
-the same unit before the parser reads ``argv``, and :func:`warn_deprecated` is the warning, for a
-config that converts an old unit itself.
+which are gone: :func:`check_retired_flags` refuses one before the parser reads ``argv``, with one
+line naming its replacement (``error: --steps was removed; use --max-cycles``).
 
 This module imports only the standard library, so that every package (`coopskill_envs`,
 `primitives`, `baselines`) can use it.
@@ -123,7 +122,7 @@ def usage_errors_on_one_line() -> Iterator[None]:
     and message, tyro's box) becomes one ``error: <message>`` line; with ``--debug`` or
     ``COOPSKILL_DEBUG=1`` it is shown as the parser wrote it. Help (status 0) passes unchanged."""
     captured = io.StringIO()
-    # Warnings (a deprecated flag's) are held and shown on their own lines after the block, not
+    # Warnings are held and shown on their own lines after the block, not
     # folded into the error line.
     caught: list[warnings.WarningMessage] = []
     try:
@@ -150,27 +149,38 @@ def _reemit(caught: list[warnings.WarningMessage]) -> None:
         warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
 
 
-# --- deprecated flags ------------------------------------------------------------------------------
-#: When the deprecated aliases of docs/index.md "Command-line vocabulary" go.
-DEPRECATED_UNTIL = "the next version"
+# --- retired flags -------------------------------------------------------------------------------
+#: Flags removed from the commands (docs/index.md "Command-line vocabulary"), old -> what to give
+#: instead; shared by every command that calls `check_retired_flags`. A command adds the flags whose
+#: replacement is its own (``--steps`` meant an episode's length, env steps or gradient steps).
+RETIRED_FLAGS: dict[str, str] = {
+    "--lr": "--learning-rate", "--torch-threads": "--threads", "--progress-bar": "--progress",
+    "--no-progress-bar": "--no-progress", "--net-width": "--hidden-size", "--net-depth": "--hidden-layers",
+    "--env": "--task", "--envs": "--tasks", "--rounds": "--repeats", "--rollouts": "--episodes",
+    "--episode-length": "--max-cycles", "--timesteps": "--env-steps (low-level env steps)",
+    "--low-level-steps": "--env-steps", "--num-threads": "--step-threads", "--eval": "--model",
+    "--run-dir": "--out (the run goes to OUT/<method>/<task>_s<seed>)",
+    "--eval-every": "--eval-freq (env steps)", "--discount": "--gamma", "--num-epochs": "--n-epochs",
+    "--copies": "--num-copies", "--iterations": "--env-steps (RLlib's iterations of train_batch_size)",
+    "--skill-choices": "--env-steps (x 10, the skill interval)", "--size": "--width and --height",
+    "--no-bf16": "--bf16 off", "--batch": "--batch-size",
+}
 
 
-def warn_deprecated(old: str, new: str, *, note: str = "") -> None:
-    """A `FutureWarning` (shown by default, once per message) that flag ``old`` is an alias of
-    ``new`` until `DEPRECATED_UNTIL`; ``note`` says how the value is converted, where it is."""
-    warnings.warn(f"{old} is deprecated and goes in {DEPRECATED_UNTIL}: use {new}{note}",
-                  FutureWarning, stacklevel=3)
+class RetiredFlagError(ValueError):
+    """A flag that was removed, with its replacement: ``--steps was removed; use --max-cycles``."""
 
 
-def rename_deprecated_flags(argv: Sequence[str], renames: Mapping[str, str]) -> list[str]:
-    """``argv`` with each deprecated flag of ``renames`` (old -> new, the same unit) replaced by
-    its new name, in both ``--old VALUE`` and ``--old=VALUE`` forms, warning once per flag
-    (`warn_deprecated`); everything else unchanged. For a command's parser to read."""
-    out = []
-    for arg in argv:
-        name, eq, value = arg.partition("=")
-        if name in renames and arg.startswith("--"):
-            warn_deprecated(name, renames[name])
-            arg = renames[name] + eq + value
-        out.append(arg)
-    return out
+def check_retired_flags(argv: Sequence[str], retired: Mapping[str, str] | None = None) -> list[str]:
+    """``argv`` as a list, after checking that it gives none of the removed flags of
+    `RETIRED_FLAGS` and the command's own ``retired`` (old -> replacement): a `RetiredFlagError`
+    naming the first one found and what to give instead, which `run_main` prints on one line."""
+    table = {**RETIRED_FLAGS, **(retired or {})}
+    args = list(argv)
+    for arg in args:
+        if arg == "--":
+            break
+        name = arg.partition("=")[0].replace("_", "-")
+        if arg.startswith("--") and name in table:
+            raise RetiredFlagError(f"{name} was removed; use {table[name]}")
+    return args

@@ -17,6 +17,13 @@ from pathlib import Path
 TEMP_MARK = ".tmp"
 
 
+def run_folder(out: str | os.PathLike, method: str, task: str, seed: int) -> Path:
+    """Where a new run goes: ``out/<method>/<task>_s<seed>``, the one layout of every command that
+    writes a run (the trainers, ``random_skills``, and ``primitives.train`` with its objective as
+    the method and its robot as the task), so two methods given one ``--out`` never share a folder."""
+    return Path(out) / method / f"{task}_s{seed}"
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
     """A temp path beside ``path`` to write to; renamed over ``path`` when the block ends without
