@@ -86,9 +86,9 @@ def test_stacked_agents_env_checks_its_actions():
 def test_bad_config_and_bad_model(tmp_path):
     with pytest.raises(ValueError, match="task must be one of"):
         flat_marl.FlatMarlConfig(task="three_ant_dance_v0")
-    with pytest.raises(ValueError, match="num_copies must be positive"):
+    with pytest.raises(ValueError, match="num_copies must be a positive integer"):
         flat_marl.FlatMarlConfig(num_copies=0)
-    with pytest.raises(ValueError, match="--video needs --eval"):
+    with pytest.raises(ValueError, match="--video needs --model"):
         flat_marl.FlatMarlConfig(video=tmp_path / "v.mp4")
     with pytest.raises(ValueError, match="no saved model"):
         load_sb3_model(tmp_path / "missing.zip")

@@ -94,7 +94,6 @@ def test_the_hierarchy_fuses_sac_only_and_older_runs_keep_sb3s_steps():
     assert not issubclass(tqc, FusedSAC)
     assert not issubclass(sac_her.algorithm_class(flat_her.FlatHerConfig()), FusedSAC)
     assert not issubclass(sac_her.algorithm_class(hier_her.HierHerConfig(fused_updates=False)), FusedSAC)
-    assert sac_her.SacHerConfig.OLDER_CHECKPOINT_VALUES["fused_updates"] is False
 
 
 def test_networks_other_than_relu_mlps_are_refused():

@@ -33,7 +33,7 @@ def test_sb3_policy_must_fit_the_task(tmp_path):
     env = two_ant_reach_v0.parallel_env()
     with pytest.raises(PolicyError, match=r"expected one agent's \(\(35,\), \(8,\)\)"):
         play.make_policy(str(tmp_path / "pendulum.zip"), env, seed=0, loaders=LOADERS)
-    with pytest.raises(PolicyError, match=r"'random', 'zero' or a \.zip file, got 'greedy'$"):
+    with pytest.raises(PolicyError, match=r"--model must be a \.zip file, got 'greedy'$"):
         play.make_policy("greedy", env, seed=0, loaders=LOADERS)
 
 

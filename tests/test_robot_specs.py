@@ -182,7 +182,7 @@ def test_a_new_robot_is_one_module(tmp_path):
     }
     run("-m", "primitives.train", "--robot", "toy", "--num-envs", "1", "--max-cycles", "4",
         "--epochs", "2", "--updates-per-epoch", "1", "--batch-size", "4", "--hidden-size", "8",
-        "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-every", "0", "--device", "cpu",
+        "--skill-hidden-size", "8", "--buffer-size", "8", "--eval-freq", "0", "--device", "cpu",
         "--no-progress", "--out", str(tmp_path))
     run_dir = tmp_path / "metra" / "toy_s0"  # out/<algo>/<robot>_s<seed>, as every command's --out
     policy = primitives.load(run_dir / "policy.pt")

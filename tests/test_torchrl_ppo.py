@@ -12,7 +12,7 @@ import torch
 
 from baselines import ippo, mappo
 from baselines.ppo import torchrl_ppo
-from baselines.run import files
+from baselines.run import checkpoints, files
 from baselines.run.method import Budget
 
 #: The two methods' configs: they differ by the critic alone.
@@ -100,7 +100,7 @@ def test_resume_ends_with_the_uninterrupted_model(tmp_path, monkeypatch):
     monkeypatch.setattr(torchrl_ppo, "_save_checkpoint", original)
     with pytest.raises(files.RunError, match="--resume"):
         torchrl_ppo.train(killed)  # a new run over an unfinished one's checkpoint
-    torchrl_ppo.train(mappo.MappoConfig(resume=killed.run_dir, progress=False))
+    torchrl_ppo.train(checkpoints.resumed_config(mappo.MappoConfig(resume=killed.run_dir, progress=False)))
     saved = [torch.load(config.run_dir / "model.pt", weights_only=True) for config in (whole, killed)]
     for part in ("policy", "critic"):
         for name, tensor in saved[0][part].items():

@@ -135,7 +135,7 @@ def test_hier_her_bad_config_and_bad_model(tmp_path):
         hier_her.HierHerConfig(skill_interval=0)
     with pytest.raises(ValueError, match="action_scale"):
         hier_her.HierHerConfig(action_scale=1.5)
-    with pytest.raises(ValueError, match="train_freq must be positive, got 0"):
+    with pytest.raises(ValueError, match="train_freq must be a positive integer, got 0"):
         flat_her.FlatHerConfig(train_freq=0)
     with pytest.raises(ValueError, match="no saved model"):
         hier_her.evaluate_saved(hier_her.HierHerConfig(model=tmp_path / "missing.zip"))
@@ -265,7 +265,7 @@ def test_success_strip_shows_the_first_successful_episode_up_to_its_success(tmp_
 
 
 def test_eval_refuses_env_settings_other_than_the_runs(tmp_path):
-    """``--eval MODEL`` with other primitives, skill interval or action scale than the run recorded
+    """``--model MODEL`` with other primitives, skill interval or action scale than the run recorded
     in its summary.json would act over other skills with the same spaces: refused, naming the
     flags to pass; the run's own settings (a policy path given relative or absolute) pass."""
     run = tmp_path / "run"
