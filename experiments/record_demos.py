@@ -22,6 +22,7 @@ import dataclasses
 import pathlib
 import sys
 import time
+from typing import Literal
 
 import numpy as np
 import tyro
@@ -42,7 +43,7 @@ class RecordConfig:
     """a bar task"""
     episodes: int = 20
     """episodes planned, on seeds DEMO_SEED_BASE + 0 .. episodes - 1 (the successful ones are kept)"""
-    over: str = "pushes"
+    over: Literal["pushes", "skills"] = "pushes"
     """the planner's macros: pushes (the arms' pushes, the ants' gaits) or skills (the primitives')"""
     action_scale: float | None = None
     """factor on every robot's actions (the planner's --action-scale; the ant gate's card uses 0.6)"""

@@ -102,7 +102,7 @@ def test_best_model_holds_the_best_validations_policy_in_and_out_of_process(tmp_
     assert not np.array_equal(probes[1], probes[2]) and not np.array_equal(probes[1], probes[0])
 
     # --eval of best_model.zip gives the summary's best figures (on the evaluation seeds)
-    evaluated = hier_her.evaluate_saved(hier_her.HierHerConfig(eval=here.run_dir / "best_model.zip",
+    evaluated = hier_her.evaluate_saved(hier_her.HierHerConfig(model=here.run_dir / "best_model.zip",
                                                                **_SETTINGS), primitives=LinearPrimitive())
     for name in ("success_rate", "final_success_rate", "any_step_success_rate", "mean_return"):
         assert evaluated[name] == summary["best_eval"][name], name
@@ -167,6 +167,6 @@ def test_torchrl_ppo_keeps_its_best_model_too(tmp_path, best_at_step_100):
     best = torch.load(config.run_dir / "best_model.pt", weights_only=False)
     last = torch.load(config.run_dir / "model.pt", weights_only=False)
     assert not all(torch.equal(best["policy"][k], last["policy"][k]) for k in last["policy"])
-    evaluated = torchrl_ppo.evaluate_saved(mappo.MappoConfig(eval=config.run_dir / "best_model.pt",
+    evaluated = torchrl_ppo.evaluate_saved(mappo.MappoConfig(model=config.run_dir / "best_model.pt",
                                                              **{**settings, "validation_episodes": 0}))
     assert evaluated["success_rate"] == summary["best_eval"]["success_rate"]
