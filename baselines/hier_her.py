@@ -7,6 +7,8 @@
     python -m baselines.hier_her --model MODEL --video rollout.mp4
     python -m baselines.hier_her --task T --model MODEL --strip success.png   # frames of a success
     python -m baselines.hier_her --task two_ant_bar_push_v2 --goal-curriculum   # short pushes first
+    python experiments/record_demos.py --task two_manipulator_bar_push_v2 --episodes 220 --demos D.zip
+    python -m baselines.hier_her --task two_manipulator_bar_push_v2 --demos D.zip   # start on them
 
 The budget ``--env-steps`` counts low-level task steps, as in every command: the meta policy
 makes ``env_steps // skill_interval`` skill choices (15,000 by default). Every ``skill_interval``
@@ -14,8 +16,11 @@ low-level steps it picks one skill per robot for
 `baselines.envs.hierarchy.SkillHierarchyEnv`; Stable-Baselines3's SAC learns from the sparse success
 reward alone, with `HerReplayBuffer` relabelling goals (strategy ``future``). A run writes, under
 ``out/hier_her/<task>_s<seed>``: tensorboard logs, ``curve.csv`` (success rate vs low-level env
-steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip`` and
-``summary.json``.
+steps from deterministic evaluations on fixed seeds), ``curve.png``, ``model.zip`` (the last
+model), ``best_model.zip`` (the best on ``--validation-episodes`` validation seeds, disjoint from
+the evaluation's, as SB3's ``EvalCallback`` keeps it) and ``summary.json`` (both models on the
+evaluation seeds, ``final_eval`` and ``best_eval``; on a bar task, the share of training episodes
+whose bar went half the way its goal asks, ``exploration_share``: `baselines.run.exploration`).
 
 Per-task defaults: ``--task T`` starts from `TASK_DEFAULTS` [T], the best recipe measured on T
 (budget, learner, primitive, skill interval; docs/history.md has the runs), and every flag given
@@ -27,6 +32,12 @@ instance (``tyro.cli(HierHerConfig, default=...)``); the config is built once fr
 ``--goal-curriculum`` trains on goals pulled towards the bar's start, moved out to the task's as the
 training episodes succeed (`baselines.envs.goal_curriculum`; the ``--curriculum-*`` flags set its
 pace); the evaluations use the task's goals and the reward stays the sparse success.
+
+``--demos FILE`` starts a share of the training episodes on the way of a planner's successful
+episodes (experiments/record_demos.py records them on training-side seeds), a little before their
+success at first and further back as the learner succeeds from there (`baselines.envs.start_curriculum`;
+the ``--demo-*`` flags set its share and pace); the evaluations use the task's own resets, and the
+reward stays the sparse success.
 
 ``--model MODEL`` acts over the primitives, skill interval and action scale of the command line,
 which must be those of MODEL's run (its ``summary.json`` beside it): a run made with

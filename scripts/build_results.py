@@ -5,12 +5,15 @@
     python scripts/build_results.py --store RUN_FOLDER ...  # copy finished runs into docs/runs/
 
 Every run that a table counts keeps its ``summary.json`` (and ``curve.csv`` where it has one)
-under ``docs/runs/<task>/<method>/s<seed>/``, as the trainer wrote them (``--store`` copies them
-from a run folder, ``<out>/<method>/<task>_s<seed>``). A table row is one (task, method, budget,
-settings) over its seeds: its figures are the summaries' final evaluations on the 20 fixed
-evaluation seeds, never typed in by hand, and its last cell links the folder that holds them. The
-tables sit between ``<!-- results-table -->`` markers; ``tests/test_results_tables.py`` fails where
-a table differs from what its summaries give, or cites a folder without a summary.
+under ``docs/runs/<task>/<method>/s<seed>/`` (``<method>+demos`` for a run that learned from
+demonstrations), as the trainer wrote them (``--store`` copies them from a run folder,
+``<out>/<method>/<task>_s<seed>``). A table row is one (task, method, budget, settings) over its
+seeds: its figures are the summaries' evaluations on the 20 fixed evaluation seeds, of the last
+model and (where the run kept one) of its best model on validation seeds, never typed in by hand,
+with the number of demonstrations it learned from (0: sparse reward alone); its last cell links
+the folder that holds them. The tables sit between ``<!-- results-table -->`` markers;
+``tests/test_results_tables.py`` fails where a table differs from what its summaries give, or
+cites a folder without a summary.
 """
 
 from __future__ import annotations
@@ -45,8 +48,9 @@ METHOD_LABELS = {
 }
 #: Config fields that say where and how a run was watched, not what it learned: two runs that
 #: differ only in these are seeds of one row.
-BOOKKEEPING = {"seed", "out", "progress", "log_every_s", "checkpoint_every", "resume", "eval", "video",
-               "strip", "strip_frames", "threads", "device", "eval_process", "env_process", "run_dir"}
+BOOKKEEPING = {"seed", "out", "progress", "log_every_s", "checkpoint_every", "resume", "eval", "model",
+               "video", "strip", "strip_frames", "threads", "device", "eval_process", "env_process",
+               "run_dir", "validation_episodes"}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,6 +73,17 @@ class Run:
         return int(self.summary["seed"])
 
     @property
+    def variant(self) -> str:
+        """The folder of its method's runs: the method, ``+demos`` for a run that learned from
+        demonstrations (one stored run per seed of each)."""
+        return stored_variant(self.summary)
+
+    @property
+    def demos(self) -> int:
+        """How many demonstrations the run learned from (0: sparse reward alone)."""
+        return int((self.summary.get("demos") or {}).get("count", 0))
+
+    @property
     def budget(self) -> int:
         return int(self.summary.get("low_level_steps", 0))
 
@@ -76,6 +91,12 @@ class Run:
         """The config values that make a run what it is (all but `BOOKKEEPING`), as a key."""
         config = self.summary.get("config", {})
         return tuple(sorted((k, json.dumps(v)) for k, v in config.items() if k not in BOOKKEEPING))
+
+
+def stored_variant(summary: dict) -> str:
+    """The folder of a run's method under its task: ``<method>``, or ``<method>+demos`` where it
+    learned from demonstrations (its summary's ``demos``)."""
+    return summary["method"] + ("+demos" if summary.get("demos") else "")
 
 
 def load_runs(root: Path = RUNS) -> list[Run]:
@@ -89,7 +110,7 @@ def load_runs(root: Path = RUNS) -> list[Run]:
             raise ValueError(f"{path}: not a readable summary ({error})") from error
         run = Run(path.parent, summary)
         expected = (path.parts[-4], path.parts[-3], path.parts[-2])
-        given = (run.task, run.method, f"s{run.seed}")
+        given = (run.task, run.variant, f"s{run.seed}")
         if given != expected:
             raise ValueError(f"{path}: holds task, method, seed {given}, its folder says {expected}")
         if not summary.get("machine"):
@@ -136,13 +157,16 @@ def _is_task_default(run: Run) -> bool:
 
     default = config_values(HierHerConfig.for_task(run.task))
     config = run.summary.get("config", {})
-    return all(json.dumps(config.get(k)) == json.dumps(v) for k, v in default.items() if k not in BOOKKEEPING)
+    # A field the summary lacks came after the run (the demonstrations' settings, say): the run
+    # had none of it.
+    return all(json.dumps(config[k]) == json.dumps(v) for k, v in default.items()
+               if k not in BOOKKEEPING and k in config)
 
 
 def _link(group: list[Run], document: Path) -> str:
     """The row's folder, ``<task>/<method>/`` under docs/runs/, as a link from ``document``."""
     runs = RUNS.relative_to(ROOT) if document == README else RUNS.relative_to(document.parent)
-    folder = (runs / group[0].task / group[0].method).as_posix()
+    folder = (runs / group[0].task / group[0].variant).as_posix()
     return f"[{len(group)} {'summary' if len(group) == 1 else 'summaries'}]({folder}/)"
 
 
@@ -154,16 +178,19 @@ def _machines(group: list[Run]) -> str:
 def table(runs: list[Run], document: Path) -> str:
     """The Markdown table of ``runs`` for ``document`` (README.md: the short one)."""
     full = document == RESULTS
-    header = ["task", "method", "env steps", "seeds", "success", "cooperative success"]
+    header = ["task", "method", "demos", "env steps", "seeds", "success", "best on validation",
+              "cooperative success"]
     if full:
         header += ["at any env step", "at episode end", "wall time (s)", "machine"]
     header.append("runs")
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for group in rows(runs):
         evals = [r.summary["final_eval"] for r in group]
-        cells = [f"`{group[0].task}`", _label(group), f"{group[0].budget:,}" if group[0].budget else "none",
+        best = [r.summary.get("best_eval", {}).get("success_rate") for r in group]
+        cells = [f"`{group[0].task}`", _label(group), str(group[0].demos),
+                 f"{group[0].budget:,}" if group[0].budget else "none",
                  ", ".join(str(r.seed) for r in group),
-                 _figures([e["success_rate"] for e in evals]),
+                 _figures([e["success_rate"] for e in evals]), _figures(best) or "-",
                  _figures([e.get("cooperative_success_rate") for e in evals])]
         if full:
             cells += [_figures([e.get("any_step_success_rate") for e in evals]),
@@ -213,7 +240,7 @@ def store(folders: list[Path], root: Path = RUNS) -> None:
         if not summary_path.is_file():
             raise ValueError(f"--store: no summary.json in {folder} (an unfinished run?)")
         summary = json.loads(summary_path.read_text())
-        target = root / summary["task"] / summary["method"] / f"s{summary['seed']}"
+        target = root / summary["task"] / stored_variant(summary) / f"s{summary['seed']}"
         stored = target / "summary.json"
         if stored.is_file():
             old = Run(target, json.loads(stored.read_text()))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import importlib
 import importlib.util
@@ -93,3 +94,28 @@ def command_module(command: str, monkeypatch):
     monkeypatch.syspath_prepend(str(path.parent))
     spec.loader.exec_module(module)
     return module
+
+
+class Interrupted(Exception):
+    """Stands for a kill right after a training's first checkpoint was written."""
+
+
+@contextlib.contextmanager
+def killed_after_first_checkpoint():
+    """The block's training stops right after its first checkpoint is written, as if killed."""
+    import pytest
+
+    from baselines.run import checkpoints
+
+    original = checkpoints.Checkpointer.save
+
+    def save_then_stop(self):
+        original(self)
+        raise Interrupted
+
+    checkpoints.Checkpointer.save = save_then_stop
+    try:
+        with pytest.raises(Interrupted):
+            yield
+    finally:
+        checkpoints.Checkpointer.save = original

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from helpers import LinearPrimitive
+from helpers import LinearPrimitive, killed_after_first_checkpoint
 
 from baselines import hier_her, mappo
 from baselines.ppo import torchrl_ppo
@@ -131,21 +131,8 @@ def test_a_resumed_run_keeps_the_uninterrupted_runs_best_model(tmp_path, best_at
     hier_her.train(whole, primitives=LinearPrimitive())
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", eval_process=False, checkpoint_every=1300,
                                  **_SETTINGS)
-    original = checkpoints.Checkpointer.save
-
-    class Interrupted(Exception):
-        pass
-
-    def save_then_stop(self):
-        original(self)
-        raise Interrupted
-
-    checkpoints.Checkpointer.save = save_then_stop
-    try:
-        with pytest.raises(Interrupted):
-            hier_her.train(cut, primitives=LinearPrimitive())
-    finally:
-        checkpoints.Checkpointer.save = original
+    with killed_after_first_checkpoint():
+        hier_her.train(cut, primitives=LinearPrimitive())
     # cut at trainer step 130: after the best evaluation (100), before the last
     assert checkpoints.read_checkpoint(cut.run_dir).state["num_timesteps"] == 130
     resumed = checkpoints.resumed_config(hier_her.HierHerConfig(resume=cut.run_dir, progress=False))

@@ -9,7 +9,7 @@ import zipfile
 import numpy as np
 import pytest
 import torch
-from helpers import LinearPrimitive
+from helpers import LinearPrimitive, killed_after_first_checkpoint
 
 from baselines import hier_her
 from baselines.envs.env_process import EnvProcess, EnvProcessError, env_process_of
@@ -173,22 +173,9 @@ def test_resumed_with_an_action_in_flight_ends_with_the_same_model_bit_for_bit(t
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
 
-    original = checkpoints.Checkpointer.save
-
-    class Interrupted(Exception):
-        pass
-
-    def save_then_stop(self):
-        original(self)
-        raise Interrupted
-
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
-    checkpoints.Checkpointer.save = save_then_stop
-    try:
-        with pytest.raises(Interrupted):
-            hier_her.train(cut, primitives=LinearPrimitive())
-    finally:
-        checkpoints.Checkpointer.save = original
+    with killed_after_first_checkpoint():
+        hier_her.train(cut, primitives=LinearPrimitive())
     state = checkpoints.read_checkpoint(cut.run_dir).state
     assert state["prefetched_action"] is not None  # the step of choice 74 was in flight
     assert len(state["episode"].actions) == 73 % 5

@@ -184,7 +184,8 @@ def test_only_the_trainers_training_env_gets_the_curriculum():
 
 
 def test_flat_her_with_a_curriculum_resumes_to_the_same_model_bit_for_bit(tmp_path):
-    from test_resume import _assert_same_run, _killed_after_first_checkpoint
+    from helpers import killed_after_first_checkpoint
+    from test_resume import _assert_same_run
 
     settings = dict(task="two_manipulator_bar_push_v2", env_steps=200, learning_starts=50, eval_freq=100,
                     eval_episodes=1, batch_size=32, max_cycles=60, hidden_size=32, checkpoint_every=73,
@@ -194,7 +195,7 @@ def test_flat_her_with_a_curriculum_resumes_to_the_same_model_bit_for_bit(tmp_pa
     summary = flat_her.train(whole)
     assert summary["goal_fraction"] == 0.5
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         flat_her.train(cut)
     flat_her.train(checkpoints.resumed_config(flat_her.FlatHerConfig(resume=cut.run_dir, progress=False)))
     _assert_same_run(whole.run_dir, cut.run_dir)

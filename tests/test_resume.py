@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
 import io
@@ -18,33 +17,12 @@ from pathlib import Path
 
 import pytest
 import torch
-from helpers import LinearPrimitive
+from helpers import LinearPrimitive, killed_after_first_checkpoint
 
 from baselines import compare, flat_her, flat_marl, hier_her
 from baselines.run import MOVED_MODULES, checkpoints, files
 
 REPO = Path(__file__).resolve().parents[1]
-
-
-class _Interrupted(Exception):
-    """Stands for a kill right after the first checkpoint was written."""
-
-
-@contextlib.contextmanager
-def _killed_after_first_checkpoint():
-    """The block's training stops right after its first checkpoint is written, as if killed."""
-    original = checkpoints.Checkpointer.save
-
-    def save_then_stop(self):
-        original(self)
-        raise _Interrupted
-
-    checkpoints.Checkpointer.save = save_then_stop
-    try:
-        with pytest.raises(_Interrupted):
-            yield
-    finally:
-        checkpoints.Checkpointer.save = original
 
 
 def _policy_tensors(model_zip: Path) -> dict[str, torch.Tensor]:
@@ -90,7 +68,7 @@ def test_hier_her_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_p
     whole = hier_her.HierHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     hier_her.train(whole, primitives=LinearPrimitive())
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", **settings)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         hier_her.train(cut, primitives=LinearPrimitive())
     state = checkpoints.read_checkpoint(cut.run_dir).state
     assert state["num_timesteps"] == 73 and len(state["episode"].actions) == 73 % 5
@@ -110,7 +88,7 @@ def test_flat_her_resumed_ends_with_the_same_model_bit_for_bit_on_every_task(tmp
     whole = flat_her.FlatHerConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_her.train(whole)
     cut = flat_her.FlatHerConfig(out=tmp_path / "cut", **settings)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         flat_her.train(cut)
     # train_freq 10: the checkpoint waits for the rollout boundary after step 73
     assert checkpoints.read_checkpoint(cut.run_dir).state["num_timesteps"] == 80
@@ -132,7 +110,7 @@ def test_flat_marl_resumed_mid_episode_ends_with_the_same_model_bit_for_bit(tmp_
     whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **{**settings, "checkpoint_every": 0})
     flat_marl.train(whole)
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         flat_marl.train(cut)
     state = checkpoints.read_checkpoint(cut.run_dir).state
     # 100 team steps, 50 of each copy, in episodes of 40: both copies 10 steps into their second
@@ -147,7 +125,7 @@ def test_flat_marl_with_worker_processes_resumes_to_the_budget_with_the_same_cur
     whole = flat_marl.FlatMarlConfig(out=tmp_path / "whole", **settings)
     flat_marl.train(whole)
     cut = flat_marl.FlatMarlConfig(out=tmp_path / "cut", **settings)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         flat_marl.train(cut)
     assert checkpoints.read_checkpoint(cut.run_dir).state["episode"] is None  # the copies are out of reach
     at = 100
@@ -230,7 +208,7 @@ def test_resume_refuses_flags_that_contradict_the_saved_run(tmp_path):
     config = flat_her.FlatHerConfig(env_steps=100, learning_starts=20, eval_freq=50, eval_episodes=1,
                                     batch_size=16, max_cycles=20, hidden_size=16, out=tmp_path,
                                     progress=False)
-    with _killed_after_first_checkpoint():
+    with killed_after_first_checkpoint():
         flat_her.train(config)
     with pytest.raises(files.RunError, match=r"--learning-rate \(given 0.5, the run has 0.001\)"):
         checkpoints.resumed_config(flat_her.FlatHerConfig(resume=config.run_dir, learning_rate=0.5))

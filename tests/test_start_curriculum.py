@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from helpers import LinearPrimitive
+from helpers import LinearPrimitive, killed_after_first_checkpoint
 
 from baselines import flat_her, hier_her
 from baselines.envs.goal_env import JointActionGoalEnv
@@ -146,21 +146,8 @@ def test_hier_her_learns_from_demonstration_starts_and_resumes_bit_for_bit(tmp_p
     assert summary["demos"] == {"file": str(arm_demos), "count": 2}
     assert summary["start_depth"] is not None
     cut = hier_her.HierHerConfig(out=tmp_path / "cut", checkpoint_every=370, **_settings(arm_demos))
-    original = checkpoints.Checkpointer.save
-
-    class Interrupted(Exception):
-        pass
-
-    def save_then_stop(self):
-        original(self)
-        raise Interrupted
-
-    checkpoints.Checkpointer.save = save_then_stop
-    try:
-        with pytest.raises(Interrupted):
-            hier_her.train(cut, primitives=_arm_primitive())
-    finally:
-        checkpoints.Checkpointer.save = original
+    with killed_after_first_checkpoint():
+        hier_her.train(cut, primitives=_arm_primitive())
     # 74 choices of 5 steps: inside the 8th episode (10 choices each at most, fewer from a demo's way)
     state = checkpoints.read_checkpoint(cut.run_dir).state
     assert state["episode"].start_curriculum_state is not None

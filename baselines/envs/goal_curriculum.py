@@ -74,14 +74,9 @@ class GoalCurriculum:
 
     def episode_ended(self, success: bool) -> None:
         """Count one training episode's outcome; raise the fraction after a good enough window."""
-        if self.done:
-            return
-        self.outcomes.append(bool(success))
-        if len(self.outcomes) < self.window:
-            return
-        if sum(self.outcomes) >= self.promote_at * self.window:
+        if not self.done and window_earns_raise(self.outcomes, success, window=self.window,
+                                                promote_at=self.promote_at):
             self.fraction = min(1.0, self.fraction + self.step)
-        self.outcomes = []
 
     def goal(self, start: np.ndarray, goal: np.ndarray, *, position_tolerance: float,
              heading_tolerance: float) -> np.ndarray:
@@ -100,6 +95,17 @@ class GoalCurriculum:
     def restore(self, state: dict[str, Any]) -> None:
         self.fraction = float(state["fraction"])
         self.outcomes = [bool(o) for o in state["outcomes"]]
+
+
+def window_earns_raise(outcomes: list[bool], success: bool, *, window: int, promote_at: float) -> bool:
+    """Count ``success`` into ``outcomes``; once they fill a ``window``, empty them and say whether
+    at least ``promote_at`` of them succeeded (a curriculum's raise)."""
+    outcomes.append(bool(success))
+    if len(outcomes) < window:
+        return False
+    earned = sum(outcomes) >= promote_at * window
+    outcomes.clear()
+    return earned
 
 
 def pulled_goal(start: np.ndarray, goal: np.ndarray, *, fraction: float, position_tolerance: float,

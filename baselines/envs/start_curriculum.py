@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from baselines.envs.goal_curriculum import window_earns_raise
 from baselines.run.files import atomic_path
 from coopskill_envs.core.checks import check_positive_int, check_within
 
@@ -182,14 +183,9 @@ class StartCurriculum:
 
     def episode_ended(self, success: bool) -> None:
         """Count one demonstration-started episode's outcome; raise the depth after a good window."""
-        if self.done:
-            return
-        self.outcomes.append(bool(success))
-        if len(self.outcomes) < self.window:
-            return
-        if sum(self.outcomes) >= self.promote_at * self.window:
+        if not self.done and window_earns_raise(self.outcomes, success, window=self.window,
+                                                promote_at=self.promote_at):
             self.depth = min(1.0, round(self.depth + self.step, 12))
-        self.outcomes = []
 
     def state(self) -> dict[str, Any]:
         """What `restore` needs to go on exactly from here."""
