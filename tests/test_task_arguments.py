@@ -8,6 +8,7 @@ import dataclasses
 import inspect
 import math
 import pickle
+import typing
 from pathlib import Path
 
 import pytest
@@ -31,6 +32,201 @@ CARDS = [name for name in TASKS if name in coopskill_envs.list_envs()]
 def test_the_converted_tasks_declare_arguments():
     assert {"two_ant_reach_v0", "two_manipulator_bar_push_v2", "two_manipulator_bar_push_v1",
             "two_manipulator_bar_push_v0"} <= set(TASKS)
+
+
+_OFFSETS = tuple[tuple[float, float], tuple[float, float]]
+_BOX = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+#: Every task version's arguments as they were before the retired versions' dataclasses derived
+#: from shared bases (main at 2143a7f): field name -> (type, default). A refactor of the classes
+#: keeps each version's arguments; a new version or a deliberate change of one edits this table.
+ARGUMENTS = {
+    "two_ant_bar_push_v0": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 1000),
+        "bar_length": (float, 3.0),
+        "bar_mass": (float, 4.0),
+        "bar_friction": (float, 0.25),
+        "sled": (bool, False),
+        "goal_distance": (tuple[float, float], (1.0, 2.0)),
+        "goal_heading_range": (float, 0.3),
+        "position_tolerance": (float, 0.3),
+        "heading_tolerance": (float, 0.15),
+        "bar_start_noise": (tuple[float, float], (0.1, 0.1)),
+        "ant_start_offsets": (_OFFSETS | None, None),
+        "reset_noise_scale": (float, 0.1),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 5),
+    },
+    "two_ant_bar_push_v1": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 1000),
+        "bar_length": (float, 3.0),
+        "bar_mass": (float, 30.0),
+        "bar_friction": (float, 0.0255),
+        "sled": (bool, True),
+        "goal_distance": (tuple[float, float], (1.0, 2.0)),
+        "goal_heading_range": (float, 0.0),
+        "position_tolerance": (float, 0.3),
+        "heading_tolerance": (float, 0.15),
+        "bar_start_noise": (tuple[float, float], (0.1, 0.1)),
+        "ant_start_offsets": (_OFFSETS | None, None),
+        "reset_noise_scale": (float, 0.1),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 5),
+    },
+    "two_ant_bar_push_v2": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 600),
+        "bar_length": (float, 3.0),
+        "bar_mass": (float, 3.0),
+        "bar_friction": (float, 0.2),
+        "turn_friction": (float, 0.5),
+        "span_clearance": (float | None, 1.1),
+        "post_length": (float, 0.2),
+        "yaw_inertia": (float | None, 0.3),
+        "turn_limit": (float | None, None),
+        "goal_heading_change": (tuple[float, float], (0.3, 0.6)),
+        "goal_end_advance": (tuple[float, float], (0.8, 3.0)),
+        "position_tolerance": (float, 0.3),
+        "heading_tolerance": (float, 0.1),
+        "rest_speed": (float, 0.05),
+        "rest_yaw_rate": (float, 0.05),
+        "bar_start_noise": (tuple[float, float], (0.1, 0.1)),
+        "ant_start_offsets": (_OFFSETS | None, ((-1.4, 2.4), (1.4, 2.4))),
+        "reset_noise_scale": (float, 0.1),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 5),
+    },
+    "two_ant_reach_v0": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 500),
+        "arena_radius": (float, 5.0),
+        "goal_tolerance": (float, 0.5),
+        "min_goal_separation": (float, 2.0),
+        "min_start_distance": (float, 2.0),
+        "ant_spacing": (float, 3.0),
+        "reset_noise_scale": (float, 0.1),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 5),
+    },
+    "two_jaco_bar_moving_v0": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 200),
+        "bar_length": (float, 0.8),
+        "bar_mass": (float, 5.0),
+        "bar_friction": (float, 3.0),
+        "goal_heading_change": (tuple[float, float], (0.1, 0.3)),
+        "goal_end_advance": (tuple[float, float], (0.05, 0.3)),
+        "position_tolerance": (float, 0.03),
+        "heading_tolerance": (float, 0.04),
+        "rest_speed": (float, 0.01),
+        "rest_yaw_rate": (float, 0.05),
+        "lift_height": (float, 0.03),
+        "lie_tolerance": (float, 0.01),
+        "bar_start_noise": (tuple[float, float], (0.02, 0.05)),
+        "arm_spacing": (float, 0.8),
+        "arm_workspace": (_BOX, ((0.2, -0.5, 0.015), (0.75, 0.5, 0.4))),
+        "arm_home": (tuple[float, float, float], (0.4, 0.0, 0.15)),
+        "bar_start_x": (float, 0.4),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 25),
+    },
+    "two_manipulator_bar_push_v0": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 100),
+        "bar_length": (float, 0.8),
+        "bar_mass": (float, 1.0),
+        "bar_friction": (float, 0.5),
+        "goal_distance": (tuple[float, float], (0.15, 0.25)),
+        "goal_heading_range": (float, 0.08),
+        "position_tolerance": (float, 0.04),
+        "heading_tolerance": (float, 0.08),
+        "bar_start_noise": (tuple[float, float], (0.02, 0.05)),
+        "arm_spacing": (float, 0.8),
+        "arm_workspace": (_BOX, ((0.45, -0.2, 0.44), (0.85, 0.2, 0.75))),
+        "arm_home": (tuple[float, float, float], (0.55, 0.0, 0.6)),
+        "bar_start_x": (float, 0.52),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 20),
+    },
+    "two_manipulator_bar_push_v1": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 100),
+        "bar_length": (float, 0.8),
+        "bar_mass": (float, 1.0),
+        "bar_friction": (float, 0.5),
+        "goal_distance": (tuple[float, float], (0.15, 0.25)),
+        "goal_heading_range": (float, 0.08),
+        "position_tolerance": (float, 0.04),
+        "heading_tolerance": (float, 0.08),
+        "bar_start_noise": (tuple[float, float], (0.02, 0.05)),
+        "arm_spacing": (float, 0.8),
+        "arm_workspace": (_BOX, ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48))),
+        "arm_home": (tuple[float, float, float], (0.45, 0.0, 0.47)),
+        "bar_start_x": (float, 0.56),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 20),
+    },
+    "two_manipulator_bar_push_v2": {
+        "render_mode": (str | None, None),
+        "render_preset": (str, "default"),
+        "width": (int, 480),
+        "height": (int, 480),
+        "max_cycles": (int, 100),
+        "bar_length": (float, 0.8),
+        "bar_mass": (float, 1.0),
+        "bar_friction": (float, 0.5),
+        "goal_heading_change": (tuple[float, float], (0.1, 0.3)),
+        "goal_end_advance": (tuple[float, float], (0.08, 0.32)),
+        "position_tolerance": (float, 0.04),
+        "heading_tolerance": (float, 0.04),
+        "rest_speed": (float, 0.01),
+        "rest_yaw_rate": (float, 0.05),
+        "bar_start_noise": (tuple[float, float], (0.02, 0.05)),
+        "arm_spacing": (float, 0.8),
+        "arm_workspace": (_BOX, ((0.45, -0.2, 0.44), (0.85, 0.2, 0.48))),
+        "arm_home": (tuple[float, float, float], (0.45, 0.0, 0.47)),
+        "bar_start_x": (float, 0.53),
+        "terminate_on_success": (bool, True),
+        "frame_skip": (int, 20),
+    },
+}
+
+
+def test_every_version_has_the_arguments_it_had():
+    """Each arguments dataclass's field names, types and defaults are the table's, in any order (the
+    cards' test checks the order that a current version's card and signature show)."""
+    found = {}
+    for name in ARGUMENTS:
+        arguments = coopskill_envs.task_class(name).Arguments
+        hints = typing.get_type_hints(arguments)
+        found[name] = {f.name: (hints[f.name], f.default) for f in dataclasses.fields(arguments)}
+        assert all(f.default_factory is dataclasses.MISSING for f in dataclasses.fields(arguments))
+    assert set(TASKS) == set(ARGUMENTS)
+    for name, fields in ARGUMENTS.items():
+        assert found[name] == fields, name
 
 
 @pytest.mark.parametrize("name", TASKS)
