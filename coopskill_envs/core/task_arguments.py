@@ -31,6 +31,12 @@ docstrings are inherited), and a subclass of the env class that names it::
 
     class TaskV0Env(TaskV1Env, name="task_v0", arguments=TaskV0Arguments):
         ...  # no __init__: TaskV1Env's parses TaskV0Arguments
+
+Versions whose fields differ (v1's straight goals, v2's turning goals) derive from one base
+dataclass of the fields that they share, written once with the current version's defaults and
+docstrings: each adds its own fields and declares again those whose default it changed, as above
+(`two_ant_bar_push`, `two_manipulator_bar_push`). Its own fields follow the shared ones in its
+card and signature.
 """
 
 from __future__ import annotations

@@ -359,8 +359,10 @@ def _check_ant_offsets(ant_start_offsets, bar_length: float) -> np.ndarray:
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoAntBarPushArguments(RenderArguments):
-    """The arguments of v2 (`TwoAntBarPushEnv`): the table of its card."""
+class _AntBarPushArguments(RenderArguments):
+    """The arguments that every version takes, with v2's defaults and v2's words (its bar is the
+    gate). A version's class adds its own fields, declares again those whose default it changed,
+    and gives the ``bar_config`` and ``goal_rule`` that `_AntBarPush` builds the env from."""
 
     max_cycles: int = 600
     """steps per episode before truncation (30 s)"""
@@ -371,6 +373,30 @@ class TwoAntBarPushArguments(RenderArguments):
     bar_friction: float = 0.2
     """floor friction coefficient: each slide joint resists with `bar_friction * bar_mass * g` (5.9 N); also
     the posts' contact friction with the ants"""
+    position_tolerance: float = 0.3
+    """success radius of the gate's centre, m"""
+    heading_tolerance: float = 0.1
+    """success bound of the heading error, rad"""
+    bar_start_noise: tuple[float, float] = (0.1, 0.1)
+    """uniform start noise on the gate's x-y (m) and heading (rad)"""
+    ant_start_offsets: tuple[tuple[float, float], tuple[float, float]] | None = GATE_ANT_OFFSETS
+    """each ant's (along, behind) offset from the gate's start centre, m (`None`: v1's, 0.3 m in from each end
+    and 1.35 m behind)"""
+    reset_noise_scale: float = 0.1
+    """`Ant-v5`'s reset noise"""
+    terminate_on_success: bool = True
+    """end the episode at the first success step"""
+    frame_skip: int = 5
+    """physics steps (0.01 s each) per env step"""
+
+    def __post_init__(self) -> None:
+        self.goal_rule()
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoAntBarPushArguments(_AntBarPushArguments):
+    """The arguments of v2 (`TwoAntBarPushEnv`): the table of its card."""
+
     turn_friction: float = 0.5
     """dry friction of the hinge about the gate's centre, N m"""
     span_clearance: float | None = GATE_CLEARANCE
@@ -386,28 +412,10 @@ class TwoAntBarPushArguments(RenderArguments):
     goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE
     """range of each end's advance along the push direction, m (max - min must be at least `bar_length *
     sin(max heading change)`)"""
-    position_tolerance: float = 0.3
-    """success radius of the gate's centre, m"""
-    heading_tolerance: float = 0.1
-    """success bound of the heading error, rad"""
     rest_speed: float = REST_SPEED
     """success needs the gate's centre slower than this, m/s"""
     rest_yaw_rate: float = REST_YAW_RATE
     """success needs the gate's yaw rate under this in magnitude, rad/s"""
-    bar_start_noise: tuple[float, float] = (0.1, 0.1)
-    """uniform start noise on the gate's x-y (m) and heading (rad)"""
-    ant_start_offsets: tuple[tuple[float, float], tuple[float, float]] | None = GATE_ANT_OFFSETS
-    """each ant's (along, behind) offset from the gate's start centre, m (`None`: v1's, 0.3 m in from each end
-    and 1.35 m behind)"""
-    reset_noise_scale: float = 0.1
-    """`Ant-v5`'s reset noise"""
-    terminate_on_success: bool = True
-    """end the episode at the first success step"""
-    frame_skip: int = 5
-    """physics steps (0.01 s each) per env step"""
-
-    def __post_init__(self) -> None:
-        self.goal_rule()
 
     def bar_config(self) -> BarConfig:
         """The gate as :class:`~coopskill_envs.tasks.bar.BarConfig` (which checks its numbers)."""
@@ -439,19 +447,19 @@ class TwoAntBarPushArguments(RenderArguments):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoAntBarPushV1Arguments(RenderArguments):
+class TwoAntBarPushV1Arguments(_AntBarPushArguments):
     """The arguments of the retired v1 (`TwoAntBarPushV1Env`): a 30 kg sled that cannot turn, goals
-    straight ahead, success at the first step on the goal."""
+    straight ahead, success at the first step on the goal. The docstrings it does not declare
+    again are v2's: their gate is this version's solid bar."""
 
     max_cycles: int = 1000
     """steps per episode before truncation (50 s)"""
-    bar_length: float = 3.0
-    """bar length, m"""
     bar_mass: float = 30.0
-    """bar mass, kg"""
     bar_friction: float = 0.0255
     """floor friction coefficient of the bar: the sled's joints resist sliding with `bar_friction * bar_mass *
     g` (7.5 N); also its contact friction with the ants"""
+    heading_tolerance: float = 0.15
+    ant_start_offsets: tuple[tuple[float, float], tuple[float, float]] | None = None
     sled: bool = True
     """the bar slides on x and y joints and cannot turn or tip (False: v0's free bar, whose floor friction is
     a contact's)"""
@@ -459,24 +467,6 @@ class TwoAntBarPushV1Arguments(RenderArguments):
     """range of the goal centre's distance from the start centre, m"""
     goal_heading_range: float = 0.0
     """largest goal heading change, rad (a sled keeps its heading)"""
-    position_tolerance: float = 0.3
-    """success radius of the bar centre, m"""
-    heading_tolerance: float = 0.15
-    """success bound of the heading error, rad"""
-    bar_start_noise: tuple[float, float] = (0.1, 0.1)
-    """uniform start noise on the bar's x-y (m) and heading (rad)"""
-    ant_start_offsets: tuple[tuple[float, float], tuple[float, float]] | None = None
-    """each ant's (along, behind) offset from the bar's start centre, m; None: 0.3 m in from each end, 1.35 m
-    behind"""
-    reset_noise_scale: float = 0.1
-    """`Ant-v5`'s reset noise"""
-    terminate_on_success: bool = True
-    """end the episode at the first success step"""
-    frame_skip: int = 5
-    """physics steps (0.01 s each) per env step"""
-
-    def __post_init__(self) -> None:
-        self.goal_rule()
 
     def bar_config(self) -> BarConfig:
         """The bar as :class:`~coopskill_envs.tasks.bar.BarConfig` (which checks its numbers)."""

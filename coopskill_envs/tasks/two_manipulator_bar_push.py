@@ -250,7 +250,7 @@ import mujoco
 
 from coopskill_envs.arenas import table_arena
 from coopskill_envs.core.checks import check_finite
-from coopskill_envs.core.task_arguments import RenderArguments, TaskArguments
+from coopskill_envs.core.task_arguments import RenderArguments
 from coopskill_envs.robots.fetch import (
     FETCH_FRAME_SKIP,
     FETCH_HOME,
@@ -286,20 +286,11 @@ REST_SPEED = 0.01
 REST_YAW_RATE = 0.05
 
 
-def _check_arm_layout(args: TaskArguments) -> None:
-    """Every version's rules for ``arm_spacing`` and ``bar_start_x`` (the arms check their own
-    ``arm_workspace`` and ``arm_home``)."""
-    spacing = args.arm_spacing
-    if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing >= 0.7):
-        raise ValueError(
-            f"arm_spacing must be a finite number >= 0.7 m (the Fetch bases are 0.7 m wide), got {spacing!r}"
-        )
-    check_finite("bar_start_x (m)", args.bar_start_x)
-
-
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoManipulatorBarPushArguments(RenderArguments):
-    """The arguments of v2 (`TwoManipulatorBarPushEnv`): the table of its card."""
+class _FetchBarPushArguments(RenderArguments):
+    """The arguments that every version takes, with v2's defaults. A version's class adds its own
+    fields, declares again those whose default it changed, and gives the ``goal_rule`` that
+    `_FetchBarPush` passes on to `BarPushEnv`."""
 
     max_cycles: int = 100
     """steps per episode before truncation (4 s)"""
@@ -309,19 +300,10 @@ class TwoManipulatorBarPushArguments(RenderArguments):
     """bar mass, kg"""
     bar_friction: float = 0.5
     """bar's sliding friction against the table and the grippers"""
-    goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE
-    """range of the magnitude of the goal's heading change, either way, rad"""
-    goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE
-    """range of each bar end's advance along the push direction, m (max - min must be at least
-    `bar_length * sin(max heading change)`)"""
     position_tolerance: float = 0.04
     """success radius of the bar centre, m"""
     heading_tolerance: float = 0.04
     """success bound of the heading error, rad"""
-    rest_speed: float = REST_SPEED
-    """success needs the bar's centre slower than this, m/s"""
-    rest_yaw_rate: float = REST_YAW_RATE
-    """success needs the bar's yaw rate under this in magnitude, rad/s"""
     bar_start_noise: tuple[float, float] = (0.02, 0.05)
     """uniform start noise on the bar's x-y (m) and heading (rad)"""
     arm_spacing: float = 0.8
@@ -338,8 +320,31 @@ class TwoManipulatorBarPushArguments(RenderArguments):
     """physics steps (0.002 s each) per env step, `FetchPush`'s"""
 
     def __post_init__(self) -> None:
+        # The version's goal rule first (v2's checks its own; v1's is checked by `BarPushEnv`),
+        # then the layout; the arms check their own `arm_workspace` and `arm_home`.
         self.goal_rule()
-        _check_arm_layout(self)
+        spacing = self.arm_spacing
+        if not (isinstance(spacing, (int, float)) and math.isfinite(spacing) and spacing >= 0.7):
+            raise ValueError(
+                "arm_spacing must be a finite number >= 0.7 m (the Fetch bases are 0.7 m wide), got "
+                f"{spacing!r}"
+            )
+        check_finite("bar_start_x (m)", self.bar_start_x)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TwoManipulatorBarPushArguments(_FetchBarPushArguments):
+    """The arguments of v2 (`TwoManipulatorBarPushEnv`): the table of its card."""
+
+    goal_heading_change: tuple[float, float] = GOAL_HEADING_CHANGE
+    """range of the magnitude of the goal's heading change, either way, rad"""
+    goal_end_advance: tuple[float, float] = GOAL_END_ADVANCE
+    """range of each bar end's advance along the push direction, m (max - min must be at least
+    `bar_length * sin(max heading change)`)"""
+    rest_speed: float = REST_SPEED
+    """success needs the bar's centre slower than this, m/s"""
+    rest_yaw_rate: float = REST_YAW_RATE
+    """success needs the bar's yaw rate under this in magnitude, rad/s"""
 
     def goal_rule(self) -> dict[str, Any]:
         """v2's goals and success rule as `BarPushEnv` takes them: turning goals and the rest rule."""
@@ -356,43 +361,16 @@ class TwoManipulatorBarPushArguments(RenderArguments):
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TwoManipulatorBarPushV1Arguments(RenderArguments):
+class TwoManipulatorBarPushV1Arguments(_FetchBarPushArguments):
     """The arguments of the retired v1 (`TwoManipulatorBarPushV1Env`): goals straight ahead, success
     at the first step on the goal pose."""
 
-    max_cycles: int = 100
-    """steps per episode before truncation (4 s)"""
-    bar_length: float = 0.8
-    """bar length, m"""
-    bar_mass: float = 1.0
-    """bar mass, kg"""
-    bar_friction: float = 0.5
-    """bar's sliding friction against the table and the grippers"""
+    heading_tolerance: float = 0.08
+    bar_start_x: float = BAR_START_X
     goal_distance: tuple[float, float] = (0.15, 0.25)
     """range of the goal centre's distance straight ahead of the start centre, m"""
     goal_heading_range: float = 0.08
     """largest change of the goal's heading from the start heading, either way, rad"""
-    position_tolerance: float = 0.04
-    """success radius of the bar centre, m"""
-    heading_tolerance: float = 0.08
-    """success bound of the heading error, rad"""
-    bar_start_noise: tuple[float, float] = (0.02, 0.05)
-    """uniform start noise on the bar's x-y (m) and heading (rad)"""
-    arm_spacing: float = 0.8
-    """distance between the two arm bases along y, m"""
-    arm_workspace: tuple[tuple[float, float, float], tuple[float, float, float]] = ARM_WORKSPACE
-    """each arm's gripper-link target box `(low, high)`, base frame, m"""
-    arm_home: tuple[float, float, float] = ARM_HOME
-    """each arm's gripper-link target at reset, base frame, m"""
-    bar_start_x: float = BAR_START_X
-    """nominal x of the bar's centre at the start (the bases are at x = 0), m"""
-    terminate_on_success: bool = True
-    """end the episode at the first success step"""
-    frame_skip: int = FETCH_FRAME_SKIP
-    """physics steps (0.002 s each) per env step, `FetchPush`'s"""
-
-    def __post_init__(self) -> None:
-        _check_arm_layout(self)
 
     def goal_rule(self) -> dict[str, Any]:
         """v1's goals and success rule as `BarPushEnv` takes them (it checks them): straight ahead,
