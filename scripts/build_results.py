@@ -5,7 +5,8 @@
     python scripts/build_results.py --store RUN_FOLDER ...  # copy finished runs into docs/runs/
 
 Every run that a table counts keeps its ``summary.json`` (and ``curve.csv`` where it has one)
-under ``docs/runs/<task>/<method>/s<seed>/`` (``<method>+demos`` for a run that learned from
+under ``docs/runs/<task>/<method>/s<seed>/`` (`stored_variant`: ``<method>+<primitive>`` for a
+hierarchy over other primitives than its recipe's, ``+demos`` for a run that learned from
 demonstrations), as the trainer wrote them (``--store`` copies them from a run folder,
 ``<out>/<method>/<task>_s<seed>``). A table row is one (task, method, budget, settings) over its
 seeds: its figures are the summaries' evaluations on the 20 fixed evaluation seeds, of the last
@@ -90,13 +91,24 @@ class Run:
     def settings(self) -> tuple:
         """The config values that make a run what it is (all but `BOOKKEEPING`), as a key."""
         config = self.summary.get("config", {})
-        return tuple(sorted((k, json.dumps(v)) for k, v in config.items() if k not in BOOKKEEPING))
+        # A field set to None and a field the run's version did not have yet say the same; and
+        # ``step_unit`` was retired when every count became env steps, what a run without it counts.
+        return tuple(sorted((k, json.dumps(v)) for k, v in config.items() if k not in BOOKKEEPING
+                            and v is not None and (k, v) != ("step_unit", "env_steps")))
 
 
 def stored_variant(summary: dict) -> str:
-    """The folder of a run's method under its task: ``<method>``, or ``<method>+demos`` where it
+    """The folder of a run's method under its task: ``<method>``, then ``+<primitive>`` for a
+    hierarchy over other primitives than its task's recipe (``+arm_speed``), and ``+demos`` where it
     learned from demonstrations (its summary's ``demos``)."""
-    return summary["method"] + ("+demos" if summary.get("demos") else "")
+    variant = summary["method"]
+    primitives = summary.get("config", {}).get("primitives")
+    if summary["method"] == "hier_her" and primitives is not None:
+        from baselines.hier_her import HierHerConfig
+
+        if primitives != HierHerConfig.for_task(summary["task"]).primitives:
+            variant += f"+{Path(primitives).stem}"
+    return variant + ("+demos" if summary.get("demos") else "")
 
 
 def load_runs(root: Path = RUNS) -> list[Run]:
@@ -143,6 +155,9 @@ def _figures(values: list[float | None]) -> str:
 def _label(group: list[Run]) -> str:
     method = group[0].method
     label = METHOD_LABELS.get(method, f"`{method}`")
+    variant = stored_variant(group[0].summary).removeprefix(method).removesuffix("+demos")
+    if variant:
+        label += f", over `{variant.removeprefix('+')}`"
     if method == "hier_her" and _is_task_default(group[0]):
         label += ", the task's default command"
         if group[0].task == "two_ant_reach_v0":
