@@ -227,7 +227,7 @@ class SacHerConfig(RunOptions):
 EnvFactory = Callable[..., TaskGoalEnv]
 
 
-class GoalFractionLog(BaseCallback):
+class CurriculumLog(BaseCallback):
     """Logs the training env's curricula: the goal curriculum's fraction (its info's
     ``goal_fraction``) as ``train/goal_fraction`` and the start curriculum's depth (``start_depth``)
     as ``train/start_depth``, to tensorboard, and prints a line at each raise."""
@@ -410,9 +410,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
                                 enabled=config.progress, log_every_s=config.log_every_s,
                                 done=model.num_timesteps)
     start = time.perf_counter()
-    fraction_log = GoalFractionLog(steps_per_action)
+    curriculum_log = CurriculumLog(steps_per_action)
     model.learn(config.trainer_steps - model.num_timesteps,
-                callback=[progress, callback, checkpointer, fraction_log,
+                callback=[progress, callback, checkpointer, curriculum_log,
                           *([] if exploration is None else [exploration])],
                 progress_bar=False, tb_log_name="sac_her", reset_num_timesteps=checkpoint is None)
     wall = time.perf_counter() - start
@@ -425,9 +425,9 @@ def train(config: SacHerConfig, make_env: EnvFactory) -> dict[str, Any]:
         "gradient_steps": gradient_steps(model),
         "wall_time_s": round(wall, 1), **final_and_best(callback.rows),
         # The goal curriculum's last training fraction (None: no curriculum, or no step this process).
-        "goal_fraction": fraction_log.fraction,
+        "goal_fraction": curriculum_log.fraction,
         # The start curriculum's last depth (None: no demonstrations, or no step this process).
-        "start_depth": fraction_log.depth,
+        "start_depth": curriculum_log.depth,
         "demos": None if config.demos is None else {"file": str(config.demos), "count": demo_count(config)},
         # Training episodes whose bar went half the way its goal asks (`baselines.run.exploration`).
         **({} if exploration is None else exploration.summary()),
